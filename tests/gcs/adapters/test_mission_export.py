@@ -1,0 +1,56 @@
+"""QGroundControl plan and KML export of a local path."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from gcs.adapters.mission_export import ExportError, kml_document, qgc_plan, write_kml, write_qgc_plan
+
+PATH = [
+    {"lat_deg": 49.685, "lon_deg": 19.19, "alt_amsl_m": 900.0},
+    {"lat_deg": 49.686, "lon_deg": 19.191, "alt_amsl_m": 905.5},
+    {"lat_deg": 49.687, "lon_deg": 19.193, "alt_amsl_m": 910.0},
+]
+
+
+def test_qgc_plan_items_are_amsl_waypoints_in_order(tmp_path: Path) -> None:
+    out = tmp_path / "m.plan"
+    write_qgc_plan(out, PATH)
+    doc = json.loads(out.read_text())
+    assert doc["fileType"] == "Plan" and doc["version"] == 1
+    items = doc["mission"]["items"]
+    assert [it["doJumpId"] for it in items] == [1, 2, 3]
+    for it, wp in zip(items, PATH):
+        assert it["command"] == 16 and it["frame"] == 0 and it["AltitudeMode"] == 2
+        assert it["params"][4:] == [wp["lat_deg"], wp["lon_deg"], wp["alt_amsl_m"]]
+        assert it["Altitude"] == wp["alt_amsl_m"]
+    assert doc["mission"]["plannedHomePosition"] == [49.685, 19.19, 900.0]
+
+
+def test_kml_coordinates_are_lon_lat_alt() -> None:
+    root = ET.fromstring(kml_document(PATH, name="a & b"))
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    coords = root.find(".//k:coordinates", ns).text.split()
+    assert coords[0] == "19.1900000,49.6850000,900.0"
+    assert len(coords) == 3
+    assert root.find(".//k:altitudeMode", ns).text == "absolute"
+
+
+@pytest.mark.parametrize("bad, needle", [
+    ([], "empty"),
+    ([{"lat_deg": 91.0, "lon_deg": 0.0, "alt_amsl_m": 1.0}], "local_path[0].lat_deg: 91.0"),
+    ([PATH[0], {"lat_deg": 1.0, "alt_amsl_m": 1.0}], "local_path[1]: missing field 'lon_deg'"),
+    ([{"lat_deg": 1.0, "lon_deg": 2.0, "alt_amsl_m": float("nan")}], "alt_amsl_m: nan"),
+])
+def test_bad_waypoints_name_the_field_and_write_nothing(tmp_path: Path, bad: list, needle: str) -> None:
+    for writer, name in ((write_qgc_plan, "x.plan"), (write_kml, "x.kml")):
+        with pytest.raises(ExportError, match=None) as err:
+            writer(tmp_path / name, bad)
+        assert needle in str(err.value)
+        assert not (tmp_path / name).exists()
+    with pytest.raises(ExportError):
+        qgc_plan(bad)
