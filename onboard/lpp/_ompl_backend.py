@@ -1,0 +1,290 @@
+"""The OMPL side of the Local Path Planner (the only module of the project that imports ompl).
+
+Space: `ob.OwenStateSpace(R_min, gamma_max)`, the Dubins airplane of Owen, Beard & McLain (the
+dissertation's ref. [24], section 2.6). OMPL's Owen space takes one symmetric pitch limit, so it is
+built with the climb limit (+pi/12) and a motion validator rejects every descent steeper than the
+envelope's -pi/90 (measured on the horizontal 2D Dubins length, the low-altitude case of Owen et
+al.); accepted motions are then exactly the ones the asymmetric envelope admits. (ompl.md: the
+asymmetric constructors of Vana/VanaOwen are not reachable from Python.)
+
+Validity: the conservative `FloorGrid`, scalar lookups per state, start and goal whitelisted (they
+are checked against the exact obstacle map before planning). Motions are checked about every
+100 m of Owen arc by OMPL's own Owen motion validator, wrapped by ours.
+
+Termination: OMPL polls a `PlannerTerminationCondition` built from our `Termination` (deadline OR
+cancel event); because RRTConnect's inner connect loop ignores it (ompl.md: 7 overruns in 16,000,
+worst 214 s), our motion validator also rejects every motion once the termination fires, which
+ends any inner loop within one motion check.
+
+Headings: OMPL's yaw is counter-clockwise from +x, ours clockwise from north: yaw = pi/2 - chi.
+
+RRT* rewiring ball: OMPL computes ``r = min(range, f * r_rrg(d, measure) * (log n / n)^(1/d))``
+and lets us set only the factor ``f``. We pick ``f`` so the ball equals ``rewire_radius_m`` at
+``n = REWIRE_REFERENCE_VERTICES`` (20, about the thesis's mean tree of 17, Tab. 5.15); the ball is
+larger for smaller trees and shrinks as the tree grows, as RRT* requires.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from onboard.lpp.config import PlannerConfig, PlannerName
+from onboard.lpp.floor_grid import FloorGrid
+
+FloatArray = NDArray[np.float64]
+REWIRE_REFERENCE_VERTICES = 20
+_seeded = False
+
+
+def quiet_ompl() -> None:
+    """OMPL's console warnings (e.g. "RRTstar requires a symmetric space") are expected here."""
+    ou.setLogLevel(ou.LOG_ERROR)
+
+
+def seed_process(seed: int) -> bool:
+    """Seed OMPL's global RNG. Only effective before the first draw in this process (ompl.md);
+    returns True if it took effect. A persistent worker is therefore seeded once at start and a
+    query sequence is reproducible given the seed and the order of queries."""
+    global _seeded
+    if _seeded:
+        return False
+    ou.RNG.setSeed(int(seed))
+    _seeded = True
+    return True
+
+
+def yaw_from_chi(chi: float) -> float:
+    return math.pi / 2.0 - chi
+
+
+def chi_from_yaw(yaw: float) -> float:
+    return math.atan2(math.cos(yaw), math.sin(yaw))   # pi/2 - yaw wrapped to (-pi, pi]
+
+
+@dataclass
+class RawCandidate:
+    """A raw OMPL path: poses (K, 4) in our convention, OMPL's (unreliable) cost for triage."""
+
+    poses: FloatArray
+    ompl_cost_m: float
+    exact: bool
+    ntree: int
+    nrrt: int
+    t_found_s: float
+
+
+class _OwenLength(ob.OptimizationObjective):
+    """Path length as the Owen distance, without PathLengthOptimizationObjective's informed sampler
+    (which raises "PathLengthDirectInfSampler only supports RealVector, SE2..." in Owen space,
+    ompl.md); BIT* and Informed RRT* then fall back to rejection sampling."""
+
+    def __init__(self, si: ob.SpaceInformation) -> None:
+        super().__init__(si)
+        self._si = si
+
+    def motionCost(self, a: ob.State, b: ob.State) -> ob.Cost:  # noqa: N802 (OMPL API)
+        return ob.Cost(self._si.distance(a, b))
+
+    def stateCost(self, s: ob.State) -> ob.Cost:  # noqa: N802
+        return ob.Cost(0.0)
+
+
+class _GuardedMotionValidator(ob.MotionValidator):
+    """Owen motion validator + descent limit + termination guard (see the module docstring)."""
+
+    def __init__(self, si: ob.SpaceInformation, inner: ob.MotionValidator, r_min_m: float,
+                 tan_descent: float, stop: Callable[[], bool]) -> None:
+        super().__init__(si)
+        self._inner = inner
+        self._stop = stop
+        self._tan = tan_descent
+        self._d2 = ob.DubinsStateSpace(r_min_m)
+        self._a = self._d2.allocState()
+        self._b = self._d2.allocState()
+        self.stopped = 0
+
+    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL API)
+        if self._stop():
+            self.stopped += 1
+            return False
+        dz = s2[2] - s1[2]
+        if dz < 0.0:
+            a, b = self._a, self._b
+            a.setX(s1[0]); a.setY(s1[1]); a.setYaw(s1.getYaw())   # noqa: E702
+            b.setX(s2[0]); b.setY(s2[1]); b.setYaw(s2.getYaw())   # noqa: E702
+            if -dz > self._d2.distance(a, b) * self._tan + 1e-6:
+                return False
+        return bool(self._inner.checkMotion(s1, s2))
+
+
+class OwenQuery:
+    """One query's OMPL objects: space, SpaceInformation, ProblemDefinition, planner factory.
+
+    Cheap to build (microseconds); the expensive per-map part is the `FloorGrid`, built once.
+    Not thread safe; one query at a time per process (``solve()`` holds the GIL anyway).
+    """
+
+    def __init__(self, grid: FloorGrid, r_min_m: float, gamma_min_rad: float, gamma_max_rad: float,
+                 start: FloatArray, goal: FloatArray, config: PlannerConfig,
+                 stop: Callable[[], bool]) -> None:
+        quiet_ompl()
+        self.grid = grid
+        self.config = config
+        self._stop = stop
+        x_lo, x_hi, y_lo, y_hi = grid.bounds_m
+        z_lo = grid.terrain_min_m
+        z_hi = max(float(np.max(grid.floor_m)), start[2], goal[2]) + config.z_headroom_m + 1.0
+        self.space = ob.OwenStateSpace(r_min_m, gamma_max_rad)
+        b = ob.RealVectorBounds(3)
+        for i, (lo, hi) in enumerate(((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))):
+            b.setLow(i, lo)
+            b.setHigh(i, hi)
+        self.space.setBounds(b)
+        self.si = ob.SpaceInformation(self.space)
+        sx, sy, sz = float(start[0]), float(start[1]), float(start[2])
+        gx, gy, gz = float(goal[0]), float(goal[1]), float(goal[2])
+        is_valid = grid.is_valid
+
+        def valid(s: ob.State) -> bool:
+            x, y, z = s[0], s[1], s[2]
+            if is_valid(x, y, z):
+                return True
+            # start / goal were verified against the exact map; the grid is conservative
+            return ((abs(x - sx) < 1e-3 and abs(y - sy) < 1e-3 and abs(z - sz) < 1e-3)
+                    or (abs(x - gx) < 1e-3 and abs(y - gy) < 1e-3 and abs(z - gz) < 1e-3))
+
+        self._valid = valid
+        self.si.setStateValidityChecker(valid)
+        self.si.setStateValidityCheckingResolution(
+            min(1.0, grid.cell_m / self.space.getMaximumExtent()))
+        self.si.setup()
+        self.motion_validator = _GuardedMotionValidator(
+            self.si, self.si.getMotionValidator(), r_min_m, math.tan(-gamma_min_rad), stop)
+        self.si.setMotionValidator(self.motion_validator)
+        self.start_state = self._state(start)
+        self.goal_state = self._state(goal)
+        self.pdef = self._new_pdef()
+
+    def _state(self, pose: FloatArray) -> ob.State:
+        s = self.space.allocState()
+        s[0], s[1], s[2] = float(pose[0]), float(pose[1]), float(pose[2])
+        s.setYaw(yaw_from_chi(float(pose[3])))
+        return s
+
+    def _new_pdef(self) -> ob.ProblemDefinition:
+        pd = ob.ProblemDefinition(self.si)
+        pd.setStartAndGoalStates(self.start_state, self.goal_state, self.config.goal_tolerance_m)
+        name = self.config.planner
+        if name in (PlannerName.INFORMED_RRTSTAR, PlannerName.BITSTAR):
+            pd.setOptimizationObjective(_OwenLength(self.si))
+        else:
+            pd.setOptimizationObjective(ob.PathLengthOptimizationObjective(self.si))
+        return pd
+
+    def make_planner(self) -> ob.Planner:
+        c = self.config
+        name = c.planner
+        if name == PlannerName.RRT:
+            p = og.RRT(self.si)
+            p.setRange(c.max_connection_distance_m)
+            p.setGoalBias(c.goal_bias)
+        elif name in (PlannerName.RRTCONNECT, PlannerName.RRTCONNECT_ANYTIME):
+            p = og.RRTConnect(self.si)
+            p.setRange(c.max_connection_distance_m)
+        elif name in (PlannerName.RRTSTAR, PlannerName.INFORMED_RRTSTAR):
+            p = og.RRTstar(self.si) if name == PlannerName.RRTSTAR else og.InformedRRTstar(self.si)
+            p.setRange(c.max_connection_distance_m)
+            p.setGoalBias(c.goal_bias)
+            p.setKNearest(False)
+            p.setRewireFactor(self._rewire_factor())
+        elif name == PlannerName.BITSTAR:
+            p = og.BITstar(self.si)
+            p.setRewireFactor(max(1.0, self._rewire_factor()))
+            p.setSamplesPerBatch(50)
+        else:  # pragma: no cover - PlannerName is closed
+            raise AssertionError(name)
+        p.setProblemDefinition(self.pdef)
+        p.setup()
+        return p
+
+    def _rewire_factor(self) -> float:
+        d = 4.0   # Owen space: R^3 x SO(2)
+        measure = self.si.getSpaceMeasure()
+        unit_ball = math.pi ** (d / 2.0) / math.gamma(d / 2.0 + 1.0)
+        r_rrg = 2.0 * (1.0 + 1.0 / d) ** (1.0 / d) * (measure / unit_ball) ** (1.0 / d)
+        n = REWIRE_REFERENCE_VERTICES
+        shrink = (math.log(n) / n) ** (1.0 / d)
+        return max(1e-3, self.config.rewire_radius_m / (r_rrg * shrink))
+
+    def poses_of(self, path: og.PathGeometric) -> FloatArray:
+        states = path.getStates()
+        out = np.empty((len(states), 4))
+        for k, s in enumerate(states):
+            out[k] = (s[0], s[1], s[2], chi_from_yaw(s.getYaw()))
+        return out
+
+    def simplify(self, path: og.PathGeometric) -> og.PathGeometric:
+        """OMPL's safe simplifiers only (ompl.md: partialShortcutPath, smoothBSpline and
+        ropeShortcutPath produced collisions, broken paths or hangs)."""
+        p = og.PathGeometric(path)
+        if self.config.simplify_ompl and p.getStateCount() > 2:
+            ps = og.PathSimplifier(self.si)
+            ps.reduceVertices(p)
+            ps.collapseCloseVertices(p)
+        return p
+
+    def tree_size(self, planner: ob.Planner) -> int:
+        data = ob.PlannerData(self.si)
+        planner.getPlannerData(data)
+        return int(data.numVertices())
+
+    def run(self, plan_stop: Callable[[], bool], on_candidate: Callable[[RawCandidate], None],
+            t0: float) -> tuple[int, str]:
+        """Plan until ``plan_stop()``; call ``on_candidate`` with every new raw path.
+
+        Returns (NTREE of the last tree, OMPL's last status string). Anytime planners are solved
+        in slices of ``chunk_s`` (a solve() continues the same tree); ``rrtconnect_anytime``
+        restarts RRTConnect after each solution; ``rrt`` and ``rrtconnect`` stop at the first.
+        """
+        c = self.config
+        name = c.planner
+        restarts = name == PlannerName.RRTCONNECT_ANYTIME
+        first_only = name in (PlannerName.RRT, PlannerName.RRTCONNECT)
+        planner = self.make_planner()
+        last_key: tuple[float, int] | None = None
+        ntree = 0
+        status = "no solve"
+        while not plan_stop():
+            slice_end = time.monotonic() + c.chunk_s
+            if restarts or first_only:
+                ptc = ob.PlannerTerminationCondition(plan_stop)
+            else:
+                ptc = ob.PlannerTerminationCondition(lambda: plan_stop() or time.monotonic() >= slice_end)
+            st = planner.solve(ptc)
+            status = st.asString()
+            ntree = self.tree_size(planner)
+            if self.pdef.hasSolution():
+                exact = self.pdef.hasExactSolution()
+                raw = self.pdef.getSolutionPath()
+                key = (round(raw.length(), 3), raw.getStateCount())
+                if key != last_key:
+                    last_key = key
+                    nrrt = raw.getStateCount()
+                    simp = self.simplify(raw) if exact else og.PathGeometric(raw)
+                    on_candidate(RawCandidate(self.poses_of(simp), float(simp.length()), exact,
+                                              ntree, nrrt, time.monotonic() - t0))
+                if exact and first_only:
+                    break
+            if restarts:
+                planner.clear()
+                self.pdef.clearSolutionPaths()
+        return ntree, status

@@ -1,0 +1,143 @@
+"""Local Path Planner parameters (Tabs. 5.13 and 5.17), declared with their ranges and defaults.
+
+Every numeric field carries its allowed closed range in the dataclass field metadata
+(``PlannerConfig.ranges()`` lists them); ``__post_init__`` rejects a value outside it with an
+`LppError` naming the field and the value, so a config is valid once constructed.
+
+Thesis parameters and how they map onto OMPL (section 5.6.3, Tab. 5.13; tuning 5.6.4, Tab. 5.17):
+
+- ``goal_bias`` (GB, Tab. 5.13 #5): probability of sampling the goal; 0.3 won Tab. 5.17.
+- ``max_connection_distance_m`` (MCD, #7): OMPL's ``range`` (longest tree edge, measured in the
+  Owen Dubins-airplane distance). 5.6.4 bounds it below by two full turns (3000 m); Tab. 5.17 picked
+  10 km but 5.6.5 then lowered it to 5 km because 10 km produced long detours (Fig. 5.26).
+- ``rewire_radius_m`` (ball radius, #2): OMPL's RRT* shrinks its rewiring ball as
+  ``r = min(range, r_rrg (log n / n)^(1/d))`` and exposes only the factor of ``r_rrg``; we choose the
+  factor so the ball equals ``rewire_radius_m`` at ``n = REWIRE_REFERENCE_VERTICES`` vertices
+  (the thesis's mean tree is about 17 vertices, Tab. 5.15), documented in `_ompl_backend`.
+- ``goal_tolerance_m`` (#6): the goal threshold of OMPL's ProblemDefinition (Owen distance, m).
+- ``waypoint_spacing_m`` (#3): local waypoint step; 100 m after 5.6.5 found 500 m too sparse.
+- Max iterations / max vertices (#8, #9) are replaced by the time budget (anytime planning, the
+  improvement 5.6.6 asks for): the planner stops on a deadline or a cancel event.
+
+The default planner and its settings are the ones `bench/lpp.py` measured best against the
+targets (success 100 %, worst CT <= 1 s with a 1 s budget, NCOL = 0, median LEN within 10 % of a
+30 s run); see the module docstring of `onboard.lpp.planner` for the figures.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from onboard.lpp.errors import LppError
+
+
+class PlannerName(str, enum.Enum):
+    """The planners selectable by name."""
+
+    RRTSTAR = "rrtstar"                      # Karaman & Frazzoli RRT*, the thesis's choice (Tab. 5.16)
+    RRT = "rrt"                              # LaValle RRT (Algorithm 5)
+    RRTCONNECT = "rrtconnect"                # BiRRT: one RRTConnect solve, its first path
+    INFORMED_RRTSTAR = "informed_rrtstar"    # Gammell et al. Informed RRT* (rejection sampling here)
+    BITSTAR = "bitstar"                      # Batch Informed Trees
+    RRTCONNECT_ANYTIME = "rrtconnect_anytime"  # portfolio in time: RRTConnect restarts, best kept
+
+    @classmethod
+    def parse(cls, value: str | PlannerName) -> PlannerName:
+        if isinstance(value, PlannerName):
+            return value
+        try:
+            return cls(str(value).strip().lower())
+        except ValueError:
+            names = ", ".join(p.value for p in cls)
+            raise LppError(f"planner: unknown planner name {value!r} (choose one of {names})") from None
+
+
+def _rng(lo: float, hi: float, doc: str) -> Any:
+    return {"range": (lo, hi), "doc": doc}
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of one local planning query (immutable, validated on construction)."""
+
+    planner: PlannerName = PlannerName.RRTCONNECT_ANYTIME
+    goal_bias: float = field(default=0.3, metadata=_rng(
+        0.0, 1.0, "probability of sampling the goal (Tab. 5.13 #5, Tab. 5.17)"))
+    max_connection_distance_m: float = field(default=4000.0, metadata=_rng(
+        1000.0, 50000.0, "longest tree edge, OMPL range (Tab. 5.13 #7; >= 2 turns, 5.6.4)"))
+    rewire_radius_m: float = field(default=1000.0, metadata=_rng(
+        50.0, 50000.0, "RRT* rewiring ball at the reference tree size (Tab. 5.13 #2)"))
+    goal_tolerance_m: float = field(default=10.0, metadata=_rng(
+        0.01, 1000.0, "goal reached when the Owen distance is below this (Tab. 5.13 #6)"))
+    waypoint_spacing_m: float = field(default=100.0, metadata=_rng(
+        5.0, 2000.0, "spacing of the returned local waypoints (Tab. 5.13 #3, 5.6.5)"))
+    verify_step_m: float = field(default=15.0, metadata=_rng(
+        1.0, 50.0, "sampling step of the final exact verification of the Dubins path"))
+    grid_cell_m: float = field(default=100.0, metadata=_rng(
+        10.0, 2000.0, "cell of the conservative floor grid the OMPL validity checker reads"))
+    grid_extra_margin_m: float = field(default=20.0, metadata=_rng(
+        0.0, 500.0, "extra vertical margin of the floor grid over the obstacle-map margins"))
+    z_headroom_m: float = field(default=500.0, metadata=_rng(
+        0.0, 10000.0, "space ceiling above max(terrain + margin, start, goal)"))
+    post_reserve_s: float = field(default=0.2, metadata=_rng(
+        0.0, 60.0, "part of the budget kept for smoothing + verification (at most 40 %)"))
+    chunk_s: float = field(default=0.05, metadata=_rng(
+        0.001, 10.0, "anytime slice: a candidate path is collected after each slice"))
+    max_candidates: int = field(default=8, metadata=_rng(
+        1, 1000, "distinct raw paths kept for post-processing, shortest first"))
+    simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)
+    smooth_algorithm6: bool = True   # Algorithm 6 with exact Dubins checks
+    seed: int = field(default=1, metadata=_rng(0, 2**31 - 1, "seed of OMPL's RNG and of restarts"))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "planner", PlannerName.parse(self.planner))
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.type == "bool":
+                if not isinstance(value, bool):
+                    raise LppError(f"{f.name}: expected a bool, got {value!r}")
+                continue
+            if "range" not in f.metadata:
+                continue
+            lo, hi = f.metadata["range"]
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise LppError(f"{f.name}: expected a number in [{lo}, {hi}], got {value!r}")
+            if isinstance(lo, int) and isinstance(hi, int) and not isinstance(value, int):
+                if not float(value).is_integer():
+                    raise LppError(f"{f.name}: expected an integer in [{lo}, {hi}], got {value!r}")
+                object.__setattr__(self, f.name, int(value))
+                value = int(value)
+            if not math.isfinite(value) or not lo <= value <= hi:
+                raise LppError(f"{f.name}: {value!r} is outside the allowed range [{lo}, {hi}]")
+
+    @classmethod
+    def ranges(cls) -> dict[str, tuple[float, float, Any, str]]:
+        """``name -> (low, high, default, description)`` of every ranged parameter."""
+        out: dict[str, tuple[float, float, Any, str]] = {}
+        for f in dataclasses.fields(cls):
+            if "range" in f.metadata:
+                lo, hi = f.metadata["range"]
+                out[f.name] = (lo, hi, f.default, f.metadata["doc"])
+        return out
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> PlannerConfig:
+        """Build from a YAML/JSON mapping; an unknown key raises naming it."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        for key in data:
+            if key not in known:
+                raise LppError(f"planner config: unknown parameter {key!r} (known: {sorted(known)})")
+        return cls(**dict(data))
+
+    def replace(self, **changes: Any) -> PlannerConfig:
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["planner"] = self.planner.value
+        return d
