@@ -1,0 +1,225 @@
+"""What every GPP optimizer shares: bounds, the termination condition, the stall rule, results.
+
+An optimizer minimises a *batch* objective ``f(X (P, D)) -> (P,)`` (one call per population)
+inside box bounds. It polls a `Termination` (deadline, CFE budget, cancel event) once per
+iteration, so cancelling is cooperative and never abandons a worker. Stopping on stall follows
+Tab. 5.7: the run ends after ``max_stall`` consecutive iterations whose best cost improved by less
+than ``function_tolerance``.
+
+Threading: an optimizer instance holds only its frozen settings; `minimize` keeps its state on the
+stack and may run in any thread. Blocking: `minimize` runs to completion in the caller's thread.
+"""
+
+from __future__ import annotations
+
+import enum
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Protocol, TypeVar
+
+import numpy as np
+
+from gcs.gpp.errors import GppError
+
+Objective = Callable[[np.ndarray], np.ndarray]
+Progress = Callable[[int, int, float], None]   # (iteration, cfe, best cost)
+
+
+class StopReason(enum.Enum):
+    """Why an optimizer run ended."""
+
+    STALLED = "stalled"              # max_stall iterations without a gain > function_tolerance
+    MAX_ITERATIONS = "max_iterations"
+    MAX_CFE = "max_cfe"              # the termination's evaluation budget
+    DEADLINE = "deadline"
+    CANCELLED = "cancelled"
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Box bounds Omega of the decision vector: ``lo <= x <= hi`` element-wise, shape (D,)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    def __post_init__(self) -> None:
+        lo = np.asarray(self.lo, dtype=float)
+        hi = np.asarray(self.hi, dtype=float)
+        if lo.ndim != 1 or lo.shape != hi.shape or lo.size == 0:
+            raise GppError(f"bounds: lo {lo.shape} and hi {hi.shape} must be equal non-empty 1-D")
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise GppError("bounds: lo and hi must be finite")
+        bad = np.flatnonzero(hi <= lo)
+        if bad.size:
+            i = int(bad[0])
+            raise GppError(f"bounds[{i}]: hi {hi[i]!r} must exceed lo {lo[i]!r}")
+        object.__setattr__(self, "lo", lo)
+        object.__setattr__(self, "hi", hi)
+
+    @property
+    def dim(self) -> int:
+        return int(self.lo.size)
+
+    @property
+    def span(self) -> np.ndarray:
+        return self.hi - self.lo
+
+    def clip(self, x: np.ndarray) -> np.ndarray:
+        return np.clip(x, self.lo, self.hi)
+
+    def uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return self.lo + rng.random((n, self.dim)) * self.span
+
+
+class Termination:
+    """When to stop, polled by the optimizer once per iteration (cooperative cancellation).
+
+    ``deadline_s`` is an absolute value of ``clock()`` (monotonic seconds); ``max_cfe`` a budget of
+    cost-function evaluations; ``event`` a `threading.Event` set from another thread to cancel.
+    ``clock`` is injectable for tests.
+    """
+
+    def __init__(self, *, deadline_s: float | None = None, max_cfe: int | None = None,
+                 event: threading.Event | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        if max_cfe is not None and max_cfe < 1:
+            raise GppError(f"max_cfe: {max_cfe!r} must be >= 1")
+        self.deadline_s = deadline_s
+        self.max_cfe = max_cfe
+        self.event = event
+        self.clock = clock
+
+    @classmethod
+    def after(cls, timeout_s: float, **kw: Any) -> Termination:
+        clock = kw.get("clock", time.monotonic)
+        return cls(deadline_s=clock() + timeout_s, **kw)
+
+    def reason(self, cfe: int) -> StopReason | None:
+        """The reason to stop now, or None to go on."""
+        if self.event is not None and self.event.is_set():
+            return StopReason.CANCELLED
+        if self.max_cfe is not None and cfe >= self.max_cfe:
+            return StopReason.MAX_CFE
+        if self.deadline_s is not None and self.clock() >= self.deadline_s:
+            return StopReason.DEADLINE
+        return None
+
+    def budget(self, cfe: int) -> int | None:
+        """Evaluations still allowed (None: unlimited)."""
+        return None if self.max_cfe is None else max(0, self.max_cfe - cfe)
+
+
+@dataclass(frozen=True)
+class OptimResult:
+    """Outcome of one run: best point and cost, CFE, CT (wall s), stop reason and the history.
+
+    ``history`` rows are ``(iteration, cfe, best_cost)`` after each iteration (convergence plot).
+    """
+
+    x: np.ndarray
+    cost: float
+    cfe: int
+    iterations: int
+    ct_s: float
+    stop_reason: StopReason
+    history: np.ndarray = field(repr=False)
+
+
+class Optimizer(Protocol):
+    name: str
+
+    def minimize(self, f: Objective, bounds: Bounds, rng: np.random.Generator,
+                 termination: Termination, progress: Progress | None = None,
+                 x0: np.ndarray | None = None) -> OptimResult: ...
+
+
+class Tracker:
+    """Best-so-far, CFE counting, stall rule and termination polling of one run."""
+
+    def __init__(self, f: Objective, termination: Termination, max_iterations: int,
+                 max_stall: int, function_tolerance: float, progress: Progress | None) -> None:
+        self._f = f
+        self.termination = termination
+        self.max_iterations = max_iterations
+        self.max_stall = max_stall
+        self.tol = function_tolerance
+        self.progress = progress
+        self.cfe = 0
+        self.iteration = 0
+        self.best_x: np.ndarray | None = None
+        self.best_cost = np.inf
+        self._stall = 0
+        self._history: list[tuple[int, int, float]] = []
+        self._t0 = time.perf_counter()
+        self.stop_reason: StopReason | None = None
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        """Cost of a population (one batch call), updating the best-so-far."""
+        X = np.atleast_2d(X)
+        c = np.asarray(self._f(X), dtype=float).reshape(-1)
+        if c.shape[0] != X.shape[0]:
+            raise GppError(f"objective: returned {c.shape[0]} costs for {X.shape[0]} candidates")
+        c = np.where(np.isnan(c), np.inf, c)
+        self.cfe += X.shape[0]
+        i = int(np.argmin(c))
+        if c[i] < self.best_cost:
+            self.best_cost = float(c[i])
+            self.best_x = X[i].copy()
+        return c
+
+    def room(self, n: int) -> int:
+        """How many of ``n`` planned evaluations the budget still allows."""
+        b = self.termination.budget(self.cfe)
+        return n if b is None else min(n, b)
+
+    def end_iteration(self, best_before: float) -> bool:
+        """Record one iteration; True when the run must stop (sets ``stop_reason``)."""
+        self.iteration += 1
+        gain = best_before - self.best_cost
+        self._stall = 0 if gain > self.tol else self._stall + 1
+        self._history.append((self.iteration, self.cfe, self.best_cost))
+        if self.progress is not None:
+            self.progress(self.iteration, self.cfe, self.best_cost)
+        reason = self.termination.reason(self.cfe)
+        if reason is None and self._stall >= self.max_stall:
+            reason = StopReason.STALLED
+        if reason is None and self.iteration >= self.max_iterations:
+            reason = StopReason.MAX_ITERATIONS
+        self.stop_reason = reason
+        return reason is not None
+
+    def result(self) -> OptimResult:
+        assert self.best_x is not None
+        return OptimResult(x=self.best_x, cost=self.best_cost, cfe=self.cfe,
+                           iterations=self.iteration, ct_s=time.perf_counter() - self._t0,
+                           stop_reason=self.stop_reason or StopReason.MAX_ITERATIONS,
+                           history=np.asarray(self._history, dtype=float).reshape(-1, 3))
+
+
+S = TypeVar("S")
+
+
+def with_overrides(settings: S, overrides: dict[str, Any] | None, where: str) -> S:
+    """``settings`` with the given fields replaced; unknown keys or wrong types raise GppError."""
+    if not overrides:
+        return settings
+    known = {f.name: f for f in fields(settings)}  # type: ignore[arg-type]
+    out: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if key not in known:
+            raise GppError(f"{where}.{key}: unknown setting (known: {', '.join(sorted(known))})")
+        current = getattr(settings, key)
+        if isinstance(current, bool) or isinstance(value, bool):
+            if not isinstance(value, bool) or not isinstance(current, bool):
+                raise GppError(f"{where}.{key}: {value!r} has the wrong type")
+        elif isinstance(current, int):
+            if not isinstance(value, int) or value < 1:
+                raise GppError(f"{where}.{key}: {value!r} must be a positive integer")
+        elif isinstance(current, float):
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+                raise GppError(f"{where}.{key}: {value!r} must be a non-negative number")
+            value = float(value)
+        out[key] = value
+    return replace(settings, **out)  # type: ignore[type-var]

@@ -1,0 +1,98 @@
+"""Particle swarm optimisation with adaptive inertia and neighbourhood, settings of Tab. 5.7.
+
+Velocity update (eq. B.1 with inertia): ``v <- W v + y1 u1 (p_i - x) + y2 u2 (g_i - x)`` where
+``p_i`` is the particle's best, ``g_i`` the best of a random neighbourhood of ``N`` particles,
+``u1, u2 ~ U(0, 1)`` per coordinate. The adaptation follows the description of MATLAB's
+``particleswarm`` (whose defaults the thesis kept): ``N`` starts at ``max(2, floor(S * f_min))``;
+after an iteration that improves the global best a counter ``c`` is decreased, ``N`` reset to the
+minimum, and ``W`` doubled when ``c < 2`` or halved when ``c > 5`` (kept in ``inertia_range``);
+otherwise ``c`` is increased and ``N`` grows by the minimum up to the swarm size. Particles that
+leave the bounds are put back on them with that velocity component zeroed. Choices: neighbours
+are drawn with replacement (one vectorised draw); velocities are clamped to
+``max_velocity_fraction`` (0.2) of the box per coordinate, the ``v_max`` bound of Appendix B.3.2:
+with the inertia held at 1.1 between improvements the unclamped swarm diverges and stalls; for
+the same reason the inertia is also halved after more than 5 consecutive non-improving
+iterations (MATLAB halves it only at the next improvement).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Termination, Tracker
+
+
+@dataclass(frozen=True)
+class PsoSettings:
+    max_iterations: int = 150
+    swarm_size: int = 400
+    social_weight: float = 1.49
+    self_weight: float = 1.49
+    min_neighbors_fraction: float = 0.5
+    inertia_min: float = 0.1
+    inertia_max: float = 1.1
+    max_velocity_fraction: float = 0.2
+    max_stall: int = 25
+    function_tolerance: float = 1.0
+
+
+class Pso:
+    name = "pso"
+
+    def __init__(self, settings: PsoSettings = PsoSettings()) -> None:
+        self.settings = settings
+
+    def minimize(self, f: Objective, bounds: Bounds, rng: np.random.Generator,
+                 termination: Termination, progress: Progress | None = None,
+                 x0: np.ndarray | None = None) -> OptimResult:
+        s = self.settings
+        S, D = s.swarm_size, bounds.dim
+        tr = Tracker(f, termination, s.max_iterations, s.max_stall, s.function_tolerance, progress)
+        x = bounds.uniform(rng, S)
+        if x0 is not None:
+            x[0] = bounds.clip(np.asarray(x0, dtype=float))
+        v = (rng.random((S, D)) * 2.0 - 1.0) * bounds.span
+        fx = tr.evaluate(x)
+        p, fp = x.copy(), fx.copy()
+        n_min = max(2, int(np.floor(S * s.min_neighbors_fraction)))
+        n = n_min
+        w = s.inertia_max
+        c = 0
+        while True:
+            best_before = tr.best_cost
+            m = tr.room(S)
+            if m == 0:
+                tr.end_iteration(best_before)
+                break
+            nb = rng.integers(0, S, size=(S, n))
+            g = p[nb[np.arange(S), np.argmin(fp[nb], axis=1)]]
+            u1, u2 = rng.random((S, D)), rng.random((S, D))
+            v = w * v + s.self_weight * u1 * (p - x) + s.social_weight * u2 * (g - x)
+            vmax = s.max_velocity_fraction * bounds.span
+            v = np.clip(v, -vmax, vmax)
+            x = x + v
+            out = (x < bounds.lo) | (x > bounds.hi)
+            x = bounds.clip(x)
+            v[out] = 0.0
+            fx = np.full(S, np.inf)
+            fx[:m] = tr.evaluate(x[:m])
+            better = fx < fp
+            p[better], fp[better] = x[better], fx[better]
+            if tr.best_cost < best_before:
+                c = max(0, c - 1)
+                n = n_min
+                if c < 2:
+                    w = 2.0 * w
+                if c > 5:
+                    w = w / 2.0
+                w = float(np.clip(w, s.inertia_min, s.inertia_max))
+            else:
+                c += 1
+                n = min(n + n_min, S)
+                if c > 5:   # deviation: also calm the swarm while it stalls (see module doc)
+                    w = max(s.inertia_min, w / 2.0)
+            if tr.end_iteration(best_before):
+                break
+        return tr.result()
