@@ -1,0 +1,446 @@
+"""Airspace map: no-fly zones as vertical prisms (dissertation 3.4, eqs. 3.11-3.13).
+
+A `NoFlyZone` is a simple polygon in the map frame (x east, y north, metres; eq. 3.11) extruded
+between `floor_m` and `ceiling_m` AMSL (eq. 3.12). `Airspace.contains` is the negation of the
+`free(w, M_a)` operator of eq. (3.13), widened by safety margins:
+
+* a point is inside a zone when its horizontal position is inside the polygon or within
+  `margin_h_m` of one of its edges (the polygon grown by a disc), and
+  `floor_m - margin_v_m <= z <= ceiling_m + margin_v_m`;
+* all boundaries are closed (a point on a face is inside); NaN coordinates are never inside.
+
+Speed: queries over many points use a lazily built acceleration grid per horizontal margin. Every
+grid cell lists the zones whose grown polygon may touch it and whether the cell is entirely inside
+that grown polygon (classified with the 1-Lipschitz signed distance at the cell centre), so exact
+point-in-polygon / edge-distance tests run only for points in boundary cells. Results are exact.
+The grid cache is filled on first use; concurrent first queries from several threads at worst
+build the same grid twice (no locks, no shared mutable results).
+
+Maps are immutable: `with_zone` / `without` return new `Airspace` objects.
+
+GeoJSON input (`Airspace.from_geojson`): a FeatureCollection of Polygon features, coordinates
+`[lon, lat]` (a third element is ignored) in WGS84 degrees, exterior ring only (holes are
+rejected), `properties`: `floor_m`, `ceiling_m` (AMSL metres, numbers, floor < ceiling), optional
+`id` (else the feature's `id`, else `nfz-<index>`) and `name` (defaults to the id).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from shared.maps.errors import MapError
+from shared.maps.geometry import (BOUNDARY_TOL_M, clean_polygon, points_within_margin,
+                                  signed_distance_m)
+
+__all__ = ["NoFlyZone", "Airspace", "MapFrame"]
+
+# Point-query work is chunked so (points x edges) temporaries stay around 10 MB.
+_CHUNK = 65536
+# The acceleration grid has at most this many cells ...
+_MAX_CELLS = 1 << 19
+# ... and needs no cell finer than the typical zone extent divided by this.
+_CELLS_PER_ZONE = 64
+
+
+class MapFrame(Protocol):
+    """What the airspace needs from `shared.geo.LocalFrame`."""
+
+    def map_from_lla(self, lat_deg: Any, lon_deg: Any, alt_amsl_m: Any) -> np.ndarray: ...
+
+    def lla_from_map(self, pos_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+def _as_points(points: np.ndarray) -> np.ndarray:
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim == 1 and p.shape == (3,):
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise MapError(f"points must have shape (N, 3), got {p.shape}")
+    return p
+
+
+def _check_margin(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v < 0:
+        raise MapError(f"{name} must be finite and >= 0, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class NoFlyZone:
+    """One prism of the airspace map (eq. 3.12).
+
+    `polygon_m`: `(K, 2)` map-frame vertices (x east, y north, m), K >= 3, simple, stored
+    read-only without a closing repeat. `floor_m` < `ceiling_m`: AMSL metres.
+    """
+
+    id: str
+    name: str
+    polygon_m: np.ndarray
+    floor_m: float
+    ceiling_m: float
+
+    def __post_init__(self) -> None:
+        where = f"no-fly zone {self.id!r}"
+        if not isinstance(self.id, str) or not self.id:
+            raise MapError(f"no-fly zone id must be a non-empty string, got {self.id!r}")
+        object.__setattr__(self, "polygon_m", clean_polygon(self.polygon_m, where))
+        floor = _number(self.floor_m, where, "floor_m")
+        ceiling = _number(self.ceiling_m, where, "ceiling_m")
+        if not floor < ceiling:
+            raise MapError(f"{where}: floor_m ({floor}) must be below ceiling_m ({ceiling})")
+        object.__setattr__(self, "floor_m", floor)
+        object.__setattr__(self, "ceiling_m", ceiling)
+        object.__setattr__(self, "name", str(self.name))
+
+    @property
+    def bbox_m(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the polygon, map metres (as `Terrain.bounds_m`)."""
+        lo = self.polygon_m.min(axis=0)
+        hi = self.polygon_m.max(axis=0)
+        return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+
+    def contains(self, points: np.ndarray, margin_h_m: float = 0.0,
+                 margin_v_m: float = 0.0) -> np.ndarray:
+        """bool `(N,)`: inside this prism grown by the margins (closed; exact, unaccelerated)."""
+        p = _as_points(points)
+        mh = _check_margin("margin_h_m", margin_h_m)
+        mv = _check_margin("margin_v_m", margin_v_m)
+        out = (p[:, 2] >= self.floor_m - mv) & (p[:, 2] <= self.ceiling_m + mv)
+        idx = np.flatnonzero(out)
+        for s in range(0, len(idx), _CHUNK):
+            sub = idx[s:s + _CHUNK]
+            out[sub] = points_within_margin(p[sub, 0], p[sub, 1], self.polygon_m, mh)
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, NoFlyZone):
+            return NotImplemented
+        return (self.id == other.id and self.name == other.name
+                and self.floor_m == other.floor_m and self.ceiling_m == other.ceiling_m
+                and np.array_equal(self.polygon_m, other.polygon_m))
+
+    def __hash__(self) -> int:
+        return hash((self.id, self.name, self.floor_m, self.ceiling_m,
+                     self.polygon_m.tobytes()))
+
+
+def _number(value: Any, where: str, field_name: str) -> float:
+    if isinstance(value, bool) or value is None:
+        raise MapError(f"{where}: {field_name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise MapError(f"{where}: {field_name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise MapError(f"{where}: {field_name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """Acceleration grid for one horizontal margin (see the module docstring)."""
+
+    x0_m: float
+    y0_m: float
+    inv_cell: float
+    nx: int
+    ny: int
+    offsets: np.ndarray   # (nx*ny + 1,) int64, CSR row starts per cell (row-major, cell = iy*nx+ix)
+    counts: np.ndarray    # (nx*ny,) int32
+    zone: np.ndarray      # (pairs,) int32 zone index
+    full: np.ndarray      # (pairs,) bool: the whole cell is inside the grown polygon
+
+
+def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
+    bb = np.array([z.bbox_m for z in zones], dtype=np.float64)[:, [0, 2, 1, 3]]  # x0 y0 x1 y1
+    bb[:, :2] -= margin_h_m
+    bb[:, 2:] += margin_h_m
+    x0, y0 = float(bb[:, 0].min()), float(bb[:, 1].min())
+    w = max(float(bb[:, 2].max()) - x0, 1e-6)
+    h = max(float(bb[:, 3].max()) - y0, 1e-6)
+    extent = np.median(np.maximum(bb[:, 2] - bb[:, 0], bb[:, 3] - bb[:, 1]))
+    cell = max(math.sqrt(w * h / _MAX_CELLS), float(extent) / _CELLS_PER_ZONE, 1e-3)
+    nx, ny = int(math.ceil(w / cell)) + 1, int(math.ceil(h / cell)) + 1
+    half_diag = cell * math.sqrt(0.5)
+    cells_l, zone_l, full_l = [], [], []
+    for k, (z, b) in enumerate(zip(zones, bb)):
+        ix0, iy0 = int((b[0] - x0) // cell), int((b[1] - y0) // cell)
+        ix1 = min(int((b[2] - x0) // cell), nx - 1)
+        iy1 = min(int((b[3] - y0) // cell), ny - 1)
+        gx, gy = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1))
+        gx, gy = gx.ravel(), gy.ravel()
+        cx, cy = x0 + (gx + 0.5) * cell, y0 + (gy + 0.5) * cell
+        sd = np.empty(len(gx))
+        for s in range(0, len(gx), _CHUNK):
+            sd[s:s + _CHUNK] = signed_distance_m(cx[s:s + _CHUNK], cy[s:s + _CHUNK], z.polygon_m)
+        touch = sd - half_diag <= margin_h_m + BOUNDARY_TOL_M  # part of the cell may be inside
+        full = sd + half_diag < margin_h_m    # every point of the cell is
+        cells_l.append((gy * nx + gx)[touch])
+        zone_l.append(np.full(int(touch.sum()), k, dtype=np.int32))
+        full_l.append(full[touch])
+    cells = np.concatenate(cells_l)
+    order = np.argsort(cells, kind="stable")
+    counts = np.bincount(cells, minlength=nx * ny).astype(np.int32)
+    offsets = np.zeros(nx * ny + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return _Grid(x0, y0, 1.0 / cell, nx, ny, offsets, counts,
+                 np.concatenate(zone_l)[order], np.concatenate(full_l)[order])
+
+
+@dataclass(frozen=True, eq=False)
+class Airspace:
+    """The airspace map M_a: a tuple of no-fly prisms with unique ids (eqs. 3.11-3.13)."""
+
+    zones: tuple[NoFlyZone, ...] = ()
+    _floor_m: np.ndarray = field(init=False, repr=False)
+    _ceiling_m: np.ndarray = field(init=False, repr=False)
+    _grids: dict[float, _Grid] = field(init=False, repr=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        zones = tuple(self.zones)
+        for i, z in enumerate(zones):
+            if not isinstance(z, NoFlyZone):
+                raise MapError(f"airspace zone {i} must be a NoFlyZone, got {type(z).__name__}")
+        ids = [z.id for z in zones]
+        if len(set(ids)) != len(ids):
+            dup = next(i for i in ids if ids.count(i) > 1)
+            raise MapError(f"airspace: duplicate no-fly zone id {dup!r}")
+        object.__setattr__(self, "zones", zones)
+        object.__setattr__(self, "_floor_m", np.array([z.floor_m for z in zones], dtype=float))
+        object.__setattr__(self, "_ceiling_m", np.array([z.ceiling_m for z in zones], dtype=float))
+
+    # -- construction ---------------------------------------------------------------------------
+
+    @classmethod
+    def from_polygons(cls, polygons_m: Iterable[np.ndarray], floors_m: Iterable[float],
+                      ceilings_m: Iterable[float], ids: Iterable[str] | None = None,
+                      names: Iterable[str] | None = None) -> Airspace:
+        """Build from map-frame polygons `(K_i, 2)` and AMSL floors/ceilings (ids default nfz-i)."""
+        polys = list(polygons_m)
+        fl, ce = list(floors_m), list(ceilings_m)
+        if not len(polys) == len(fl) == len(ce):
+            raise MapError(f"airspace: {len(polys)} polygons, {len(fl)} floors and {len(ce)} "
+                           "ceilings must match")
+        id_l = list(ids) if ids is not None else [f"nfz-{i}" for i in range(len(polys))]
+        nm_l = list(names) if names is not None else list(id_l)
+        return cls(tuple(NoFlyZone(i, n, p, f, c)
+                         for i, n, p, f, c in zip(id_l, nm_l, polys, fl, ce)))
+
+    @classmethod
+    def from_geojson(cls, path: str | Path, frame: MapFrame) -> Airspace:
+        """Read a GeoJSON FeatureCollection file (format in the module docstring)."""
+        p = Path(path)
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise MapError(f"{p}: cannot read airspace file: {exc}") from exc
+        except json.JSONDecodeError as exc:
+            raise MapError(f"{p}: not valid JSON: {exc}") from exc
+        return cls.from_geojson_dict(doc, frame, source=str(p))
+
+    @classmethod
+    def from_geojson_dict(cls, doc: Any, frame: MapFrame, source: str = "<geojson>") -> Airspace:
+        """Parse an already loaded GeoJSON FeatureCollection; errors name `source` and feature."""
+        if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
+            got = doc.get("type") if isinstance(doc, dict) else type(doc).__name__
+            raise MapError(f"{source}: type must be 'FeatureCollection', got {got!r}")
+        feats = doc.get("features")
+        if not isinstance(feats, list):
+            raise MapError(f"{source}: 'features' must be a list, got {type(feats).__name__}")
+        zones = []
+        for idx, feat in enumerate(feats):
+            zones.append(_zone_from_feature(feat, idx, frame, source))
+        ids = [z.id for z in zones]
+        for i, zid in enumerate(ids):
+            if zid in ids[:i]:
+                raise MapError(f"{source} feature {i}: duplicate id {zid!r}")
+        return cls(tuple(zones))
+
+    def to_geojson_dict(self, frame: MapFrame) -> dict[str, Any]:
+        """The inverse of `from_geojson_dict` (closed rings, [lon, lat] degrees)."""
+        feats = []
+        for z in self.zones:
+            pos = np.column_stack([z.polygon_m, np.full(len(z.polygon_m), z.floor_m)])
+            lat, lon, _ = frame.lla_from_map(pos)
+            ring = [[float(a), float(b)] for a, b in zip(lon, lat)]
+            ring.append(ring[0])
+            feats.append({"type": "Feature", "id": z.id,
+                          "properties": {"id": z.id, "name": z.name, "floor_m": z.floor_m,
+                                         "ceiling_m": z.ceiling_m},
+                          "geometry": {"type": "Polygon", "coordinates": [ring]}})
+        return {"type": "FeatureCollection", "features": feats}
+
+    # -- immutable updates ----------------------------------------------------------------------
+
+    def with_zone(self, zone: NoFlyZone) -> Airspace:
+        """A new Airspace with `zone` added, replacing an existing zone with the same id."""
+        kept = tuple(z for z in self.zones if z.id != zone.id)
+        return Airspace(kept + (zone,))
+
+    def without(self, zone_id: str) -> Airspace:
+        """A new Airspace without the zone `zone_id` (MapError if there is no such zone)."""
+        if zone_id not in self.ids:
+            raise MapError(f"airspace: no no-fly zone with id {zone_id!r} (have {list(self.ids)})")
+        return Airspace(tuple(z for z in self.zones if z.id != zone_id))
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return tuple(z.id for z in self.zones)
+
+    def __len__(self) -> int:
+        return len(self.zones)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Airspace):
+            return NotImplemented
+        return self.zones == other.zones
+
+    __hash__ = None  # type: ignore[assignment]
+
+    # -- queries --------------------------------------------------------------------------------
+
+    def contains(self, points: np.ndarray, margin_h_m: float = 0.0,
+                 margin_v_m: float = 0.0) -> np.ndarray:
+        """bool `(N,)`: the point lies in some prism grown by the margins, i.e. NOT free (3.13).
+
+        `points`: `(N, 3)` map frame, z AMSL metres. Margins in metres, >= 0.
+        """
+        p = _as_points(points)
+        mh = _check_margin("margin_h_m", margin_h_m)
+        mv = _check_margin("margin_v_m", margin_v_m)
+        out = np.zeros(len(p), dtype=bool)
+        if not self.zones or len(p) == 0:
+            return out
+        g = self._grids.get(mh)
+        if g is None:
+            g = _build_grid(self.zones, mh)
+            self._grids[mh] = g
+        gx = (p[:, 0] - g.x0_m) * g.inv_cell
+        gy = (p[:, 1] - g.y0_m) * g.inv_cell
+        ing = (gx >= 0) & (gx < g.nx) & (gy >= 0) & (gy < g.ny)  # NaN -> False
+        sel = np.flatnonzero(ing)
+        cell = gy[sel].astype(np.int64) * g.nx + gx[sel].astype(np.int64)
+        cnt = g.counts[cell]
+        has = cnt > 0
+        sel, cell, cnt = sel[has], cell[has], cnt[has]
+        if len(sel) == 0:
+            return out
+        # CSR expansion: one row per (point, candidate zone) pair.
+        total = int(cnt.sum())
+        point = np.repeat(sel, cnt)
+        first = np.cumsum(cnt) - cnt
+        pair = np.arange(total, dtype=np.int64) + np.repeat(g.offsets[cell] - first, cnt)
+        zone = g.zone[pair]
+        z = p[point, 2]
+        vert = (z >= self._floor_m[zone] - mv) & (z <= self._ceiling_m[zone] + mv)
+        full = g.full[pair]
+        out[point[vert & full]] = True
+        edge = vert & ~full
+        edge[edge] = ~out[point[edge]]
+        point, zone = point[edge], zone[edge]
+        if len(point) == 0:
+            return out
+        order = np.argsort(zone, kind="stable")
+        point, zone = point[order], zone[order]
+        bounds = np.flatnonzero(np.diff(zone)) + 1
+        for part in np.split(np.arange(len(zone)), bounds):
+            poly = self.zones[int(zone[part[0]])].polygon_m
+            pts = point[part]
+            for s in range(0, len(pts), _CHUNK):
+                sub = pts[s:s + _CHUNK]
+                hit = points_within_margin(p[sub, 0], p[sub, 1], poly, mh)
+                out[sub[hit]] = True
+        return out
+
+    # -- bundle serialisation -------------------------------------------------------------------
+
+    def to_npz_arrays(self) -> dict[str, np.ndarray]:
+        """Plain arrays for `np.savez` (no pickle); `from_npz_arrays` restores an equal map."""
+        n = [len(z.polygon_m) for z in self.zones]
+        offsets = np.zeros(len(n) + 1, dtype=np.int64)
+        np.cumsum(n, out=offsets[1:])
+        verts = (np.concatenate([z.polygon_m for z in self.zones]) if self.zones
+                 else np.zeros((0, 2)))
+        return {
+            "zone_id": np.array([z.id for z in self.zones], dtype=np.str_),
+            "zone_name": np.array([z.name for z in self.zones], dtype=np.str_),
+            "zone_floor_m": self._floor_m.copy(),
+            "zone_ceiling_m": self._ceiling_m.copy(),
+            "zone_vertex_offsets": offsets,
+            "zone_vertices_m": np.asarray(verts, dtype=np.float64),
+        }
+
+    @classmethod
+    def from_npz_arrays(cls, arrays: Mapping[str, np.ndarray]) -> Airspace:
+        """Inverse of `to_npz_arrays`; MapError names a missing or inconsistent array."""
+        keys = ("zone_id", "zone_name", "zone_floor_m", "zone_ceiling_m",
+                "zone_vertex_offsets", "zone_vertices_m")
+        for k in keys:
+            if k not in arrays:
+                raise MapError(f"airspace arrays: missing {k!r}")
+        ids, names = np.asarray(arrays["zone_id"]), np.asarray(arrays["zone_name"])
+        floors = np.asarray(arrays["zone_floor_m"], dtype=float)
+        ceils = np.asarray(arrays["zone_ceiling_m"], dtype=float)
+        off = np.asarray(arrays["zone_vertex_offsets"], dtype=np.int64)
+        verts = np.asarray(arrays["zone_vertices_m"], dtype=float)
+        n = len(ids)
+        if not (len(names) == len(floors) == len(ceils) == n and len(off) == n + 1):
+            raise MapError(f"airspace arrays: inconsistent lengths (ids {n}, names {len(names)}, "
+                           f"floors {len(floors)}, ceilings {len(ceils)}, offsets {len(off)})")
+        if off[0] != 0 or off[-1] != len(verts) or np.any(np.diff(off) < 0):
+            raise MapError(f"airspace arrays: zone_vertex_offsets {off.tolist()} do not index "
+                           f"{len(verts)} vertices")
+        return cls(tuple(NoFlyZone(str(ids[i]), str(names[i]), verts[off[i]:off[i + 1]],
+                                   float(floors[i]), float(ceils[i])) for i in range(n)))
+
+
+def _zone_from_feature(feat: Any, idx: int, frame: MapFrame, source: str) -> NoFlyZone:
+    where = f"{source} feature {idx}"
+    if not isinstance(feat, dict) or feat.get("type") != "Feature":
+        raise MapError(f"{where}: type must be 'Feature', got "
+                       f"{feat.get('type') if isinstance(feat, dict) else type(feat).__name__!r}")
+    props = feat.get("properties") or {}
+    if not isinstance(props, dict):
+        raise MapError(f"{where}: properties must be an object, got {props!r}")
+    zid = props.get("id", feat.get("id", f"nfz-{idx}"))
+    zid = str(zid)
+    where = f"{source} feature {idx} (id {zid!r})"
+    geom = feat.get("geometry")
+    gtype = geom.get("type") if isinstance(geom, dict) else None
+    if gtype != "Polygon":
+        raise MapError(f"{where}: geometry type must be 'Polygon', got {gtype!r}")
+    rings = geom.get("coordinates")
+    if not isinstance(rings, list) or not rings:
+        raise MapError(f"{where}: Polygon coordinates must be a non-empty list of rings, "
+                       f"got {rings!r}")
+    if len(rings) > 1:
+        raise MapError(f"{where}: Polygon has {len(rings) - 1} holes; holes are not supported "
+                       "(split the zone into hole-free polygons)")
+    for name in ("floor_m", "ceiling_m"):
+        if name not in props:
+            raise MapError(f"{where}: missing property {name!r}")
+    floor = _number(props["floor_m"], where, "floor_m")
+    ceiling = _number(props["ceiling_m"], where, "ceiling_m")
+    if not floor < ceiling:
+        raise MapError(f"{where}: floor_m ({floor}) must be below ceiling_m ({ceiling})")
+    ring = rings[0]
+    try:
+        ll = np.array([[float(c[0]), float(c[1])] for c in ring], dtype=np.float64)
+    except (TypeError, ValueError, IndexError, KeyError) as exc:
+        raise MapError(f"{where}: coordinates must be [lon, lat] number pairs: {exc}") from exc
+    if ll.ndim != 2 or len(ll) == 0:
+        raise MapError(f"{where}: empty exterior ring")
+    if np.any(np.abs(ll[:, 1]) > 90) or np.any(np.abs(ll[:, 0]) > 180):
+        raise MapError(f"{where}: coordinates out of range (lon in [-180, 180], lat in [-90, 90])")
+    xyz = np.asarray(frame.map_from_lla(ll[:, 1], ll[:, 0], np.full(len(ll), floor)))
+    poly = clean_polygon(xyz[:, :2], where)
+    name = str(props.get("name", zid))
+    return NoFlyZone(zid, name, poly, floor, ceiling)
