@@ -1,0 +1,484 @@
+"""The 2.5D terrain map (dissertation ch. 3.2, eqs. 3.2-3.8) and the SRTM reader that fills it.
+
+`Terrain` is the discrete elevation grid M_t^D of eq. (3.2) on a regular map-frame grid
+(``x_m`` east, ``y_m`` north, metres from the map origin; ``elev_m[j, i]`` is the elevation AMSL at
+``(x_m[i], y_m[j])``, float32) and the continuous map M_t^C of eq. (3.3) by bilinear (default,
+C0) or nearest-neighbour interpolation. ``is_free`` is the collision operator of eq. (3.8):
+free iff ``w_z > M_t^C(w_x, w_y) + margin``. Points outside the grid or with a NaN coordinate are
+**not free** and their elevation / clearance is NaN.
+
+SRTM tiles (``.hgt``): big-endian int16 metres AMSL, ``n x n`` samples with n = 3601 (1 arc-second)
+or 1201 (3 arc-second), detected from the file size; row 0 is the north edge; the name
+(``N49E019.hgt``) is the south-west corner; neighbouring tiles share their edge rows/columns. Void
+samples (-32768) are filled per tile by an iterative mean of the valid 8-neighbours (a Jacobi
+sweep over the remaining voids, so the result does not depend on any visiting order).
+
+Resampling (`Terrain.from_srtm`): the grid is the largest map-frame rectangle inside the lat/lon
+box, with nodes on multiples of ``spacing_m`` from the origin. Each node's lat/lon is found with
+`LocalFrame.lla_from_map` at the origin altitude, the mosaic is sampled bilinearly in lat/lon,
+then the lat/lon is recomputed at the sampled elevation and sampled once more (the map frame's
+horizontal position of a point depends slightly on its altitude: 3 m per km at 20 km).
+
+Threading: `Terrain` is immutable (read-only arrays); queries are safe from any thread.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from shared.geo import LocalFrame
+from shared.maps.errors import MapError
+
+__all__ = ["Box", "HgtTile", "Terrain", "fill_voids", "grid_axes_in_box", "read_hgt",
+           "srtm_tile_name", "validate_box"]
+
+FloatArray = NDArray[np.float64]
+Box = tuple[float, float, float, float]          # (south, west, north, east) degrees
+
+SRTM_VOID = -32768
+_HGT_SIZES = {1201 * 1201 * 2: 1201, 3601 * 3601 * 2: 3601}
+_HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})\.hgt$", re.IGNORECASE)
+_MAX_NODES = 25_000_000
+
+
+# --------------------------------------------------------------------------------------------
+# SRTM tiles
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class HgtTile:
+    """One SRTM tile: south-west corner ``lat_sw_deg``, ``lon_sw_deg`` and ``samples`` (n, n)
+    elevations [m AMSL] with **row 0 = south** (flipped from the file), voids already filled."""
+
+    path: Path
+    lat_sw_deg: int
+    lon_sw_deg: int
+    samples_m: NDArray[np.float32]
+    voids_filled: int
+
+    @property
+    def n(self) -> int:
+        return int(self.samples_m.shape[0])
+
+
+def srtm_tile_name(lat_sw_deg: int, lon_sw_deg: int) -> str:
+    """The SRTM file name of the tile whose south-west corner is (lat, lon), e.g. ``N49E019.hgt``."""
+    ns = "N" if lat_sw_deg >= 0 else "S"
+    ew = "E" if lon_sw_deg >= 0 else "W"
+    return f"{ns}{abs(lat_sw_deg):02d}{ew}{abs(lon_sw_deg):03d}.hgt"
+
+
+def _parse_tile_name(path: Path) -> tuple[int, int]:
+    m = _HGT_NAME.match(path.name)
+    if m is None:
+        raise MapError(f"{path}: SRTM file name must look like N49E019.hgt, got {path.name!r}")
+    lat = int(m.group(2)) * (1 if m.group(1).upper() == "N" else -1)
+    lon = int(m.group(4)) * (1 if m.group(3).upper() == "E" else -1)
+    if not (-90 <= lat < 90 and -180 <= lon < 180):
+        raise MapError(f"{path}: SRTM tile corner out of range: lat {lat}, lon {lon}")
+    return lat, lon
+
+
+def fill_voids(samples: ArrayLike, void_value: float = SRTM_VOID,
+               where: str = "elevation grid") -> tuple[NDArray[np.float32], int]:
+    """Fill void samples by the iterative mean of their valid 8-neighbours.
+
+    Returns ``(filled float32 copy, number of voids filled)``. Each sweep fills, simultaneously,
+    every void that has at least one valid neighbour (from the values before the sweep), so the
+    result is independent of the order. Raises `MapError` naming ``where`` if no sample is valid.
+    """
+    a = np.asarray(samples)
+    out = a.astype(np.float32)                     # a copy
+    void = a == void_value
+    n_void = int(np.count_nonzero(void))
+    if n_void == 0:
+        return out, 0
+    if n_void == a.size:
+        raise MapError(f"{where}: all {a.size} samples are voids ({void_value}), nothing to fill from")
+    ny, nx = a.shape
+    rows, cols = np.nonzero(void)
+    valid = ~void
+    offsets = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+    while rows.size:
+        total = np.zeros(rows.size, dtype=np.float64)
+        count = np.zeros(rows.size, dtype=np.int64)
+        for dr, dc in offsets:                      # 8 vectorised gathers per sweep
+            r = rows + dr
+            c = cols + dc
+            inside = (r >= 0) & (r < ny) & (c >= 0) & (c < nx)
+            rc = np.clip(r, 0, ny - 1)
+            cc = np.clip(c, 0, nx - 1)
+            ok = inside & valid[rc, cc]
+            total += np.where(ok, out[rc, cc], 0.0)
+            count += ok
+        done = count > 0
+        if not done.any():                          # cannot happen with >= 1 valid sample
+            raise MapError(f"{where}: void filling made no progress with {rows.size} voids left")
+        out[rows[done], cols[done]] = (total[done] / count[done]).astype(np.float32)
+        valid[rows[done], cols[done]] = True
+        rows, cols = rows[~done], cols[~done]
+    return out, n_void
+
+
+def read_hgt(path: str | Path) -> HgtTile:
+    """Read one SRTM ``.hgt`` tile, detect 1" / 3" from the size, fill its voids.
+
+    Raises `MapError` naming the file for a bad name or a size that is neither 1201^2 nor 3601^2
+    int16 samples (e.g. a truncated download).
+    """
+    p = Path(path)
+    lat, lon = _parse_tile_name(p)
+    try:
+        size = p.stat().st_size
+    except OSError as exc:
+        raise MapError(f"{p}: cannot read SRTM tile: {exc}") from exc
+    n = _HGT_SIZES.get(size)
+    if n is None:
+        raise MapError(f"{p}: SRTM tile size {size} bytes is neither 1201x1201 (2884802) nor "
+                       f"3601x3601 (25934402) int16 samples (truncated or not an .hgt file?)")
+    raw = np.fromfile(p, dtype=">i2").reshape(n, n)[::-1]        # row 0 = south
+    filled, n_void = fill_voids(raw, SRTM_VOID, where=str(p))
+    filled.setflags(write=False)
+    return HgtTile(path=p, lat_sw_deg=lat, lon_sw_deg=lon, samples_m=filled, voids_filled=n_void)
+
+
+def _find_tile(srtm_dir: Path, lat: int, lon: int) -> Path | None:
+    name = srtm_tile_name(lat, lon)
+    for candidate in (name, name.lower()):
+        p = srtm_dir / candidate
+        if p.is_file():
+            return p
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# Boxes and grids
+# --------------------------------------------------------------------------------------------
+def validate_box(box: ArrayLike, where: str = "box") -> Box:
+    """Check a (south, west, north, east) degree box; returns it as floats or raises MapError."""
+    try:
+        vals = [float(v) for v in np.asarray(box, dtype=np.float64).ravel()]
+    except (TypeError, ValueError) as exc:
+        raise MapError(f"{where} must be 4 numbers S,W,N,E in degrees, got {box!r}") from exc
+    if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
+        raise MapError(f"{where} must be 4 finite numbers S,W,N,E in degrees, got {box!r}")
+    s, w, n, e = vals
+    if not (-90.0 <= s < n <= 90.0):
+        raise MapError(f"{where} needs -90 <= south < north <= 90, got S={s} N={n}")
+    if not (-180.0 <= w < e <= 180.0):
+        raise MapError(f"{where} needs -180 <= west < east <= 180, got W={w} E={e}")
+    return s, w, n, e
+
+
+def _check_spacing(spacing_m: float) -> float:
+    sp = float(spacing_m)
+    if not math.isfinite(sp) or sp <= 0.0:
+        raise MapError(f"spacing_m must be a positive number of metres, got {spacing_m!r}")
+    return sp
+
+
+def grid_axes_in_box(frame: LocalFrame, box: Box, spacing_m: float) -> tuple[FloatArray, FloatArray]:
+    """Map-frame axes (x_m, y_m) of the largest grid inside the lat/lon box.
+
+    Nodes sit on multiples of ``spacing_m`` from the origin; the rectangle is bounded by the
+    innermost points of the box edges (evaluated at the origin altitude).
+    """
+    s, w, n, e = validate_box(box)
+    sp = _check_spacing(spacing_m)
+    t = np.linspace(0.0, 1.0, 65)
+    lat_edge = s + (n - s) * t
+    lon_edge = w + (e - w) * t
+    alt = frame.alt0_m
+    x_lo = float(np.max(frame.map_from_lla(lat_edge, w, alt)[:, 0]))
+    x_hi = float(np.min(frame.map_from_lla(lat_edge, e, alt)[:, 0]))
+    y_lo = float(np.max(frame.map_from_lla(s, lon_edge, alt)[:, 1]))
+    y_hi = float(np.min(frame.map_from_lla(n, lon_edge, alt)[:, 1]))
+    i0, i1 = math.ceil(x_lo / sp - 1e-9), math.floor(x_hi / sp + 1e-9)
+    j0, j1 = math.ceil(y_lo / sp - 1e-9), math.floor(y_hi / sp + 1e-9)
+    nx, ny = i1 - i0 + 1, j1 - j0 + 1
+    if nx < 2 or ny < 2:
+        raise MapError(f"box {box} holds fewer than 2x2 grid nodes at spacing_m {sp} "
+                       f"(got {max(nx, 0)}x{max(ny, 0)})")
+    if nx * ny > _MAX_NODES:
+        raise MapError(f"box {box} at spacing_m {sp} needs {nx}x{ny} nodes, more than {_MAX_NODES}")
+    return sp * np.arange(i0, i1 + 1, dtype=np.float64), sp * np.arange(j0, j1 + 1, dtype=np.float64)
+
+
+def _regular_axis(a: ArrayLike, name: str) -> tuple[FloatArray, float]:
+    v = np.array(a, dtype=np.float64)
+    if v.ndim != 1 or v.size < 2:
+        raise MapError(f"Terrain {name} must be 1-D with at least 2 nodes, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise MapError(f"Terrain {name} has non-finite values")
+    d = np.diff(v)
+    step = (v[-1] - v[0]) / (v.size - 1)
+    if step <= 0 or np.max(np.abs(d - step)) > 1e-6 * max(step, 1.0):
+        raise MapError(f"Terrain {name} must be strictly increasing and regularly spaced, "
+                       f"got steps in [{d.min()}, {d.max()}]")
+    v.setflags(write=False)
+    return v, float(step)
+
+
+# --------------------------------------------------------------------------------------------
+# Terrain
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """2.5D terrain map on a regular map-frame grid (eqs. 3.2, 3.3).
+
+    ``x_m`` (nx,), ``y_m`` (ny,): increasing, regularly spaced node coordinates [m, map frame].
+    ``elev_m`` (ny, nx) float32: elevation AMSL [m], row = y. ``source`` describes the origin of the
+    data; ``voids_filled`` counts SRTM void samples filled in the tiles read.
+    """
+
+    x_m: FloatArray
+    y_m: FloatArray
+    elev_m: NDArray[np.float32]
+    source: str = "custom"
+    voids_filled: int = 0
+    _dx: float = field(init=False, repr=False)
+    _dy: float = field(init=False, repr=False)
+    _coef: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        x, dx = _regular_axis(self.x_m, "x_m")
+        y, dy = _regular_axis(self.y_m, "y_m")
+        z = np.array(self.elev_m, dtype=np.float32)
+        if z.shape != (y.size, x.size):
+            raise MapError(f"Terrain elev_m must have shape (ny, nx) = {(y.size, x.size)}, "
+                           f"got {z.shape}")
+        if not np.all(np.isfinite(z)):
+            raise MapError(f"Terrain elev_m has {int(np.count_nonzero(~np.isfinite(z)))} "
+                           "non-finite values")
+        z.setflags(write=False)
+        object.__setattr__(self, "x_m", x)
+        object.__setattr__(self, "y_m", y)
+        object.__setattr__(self, "elev_m", z)
+        object.__setattr__(self, "_dx", dx)
+        object.__setattr__(self, "_dy", dy)
+        object.__setattr__(self, "voids_filled", int(self.voids_filled))
+        # Bilinear coefficients per cell, four contiguous float64 tables indexed by the flat cell:
+        # z = c0 + tx c1 + ty (c2 + tx c3), tx, ty in [0, 1]  (eq. 3.3).
+        z64 = z.astype(np.float64)
+        z00, z10 = z64[:-1, :-1], z64[:-1, 1:]
+        z01, z11 = z64[1:, :-1], z64[1:, 1:]
+        coef = np.stack([z00, z10 - z00, z01 - z00, z11 - z10 - z01 + z00]).reshape(4, -1)
+        coef.setflags(write=False)
+        object.__setattr__(self, "_coef", coef)
+
+    # --- geometry -----------------------------------------------------------------------------
+    @property
+    def spacing_m(self) -> tuple[float, float]:
+        """Node spacing (dx, dy) [m]."""
+        return self._dx, self._dy
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(ny, nx)."""
+        return int(self.y_m.size), int(self.x_m.size)
+
+    @property
+    def bounds_m(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) [m, map frame]."""
+        return float(self.x_m[0]), float(self.x_m[-1]), float(self.y_m[0]), float(self.y_m[-1])
+
+    def max_slope_deg(self) -> float:
+        """Largest terrain slope on the grid [deg] (central differences)."""
+        gy, gx = np.gradient(self.elev_m.astype(np.float64), self._dy, self._dx)
+        return float(np.degrees(np.arctan(np.sqrt(np.max(gx * gx + gy * gy)))))
+
+    # --- queries ------------------------------------------------------------------------------
+    def _cell(self, x: FloatArray, y: FloatArray) -> tuple[NDArray[np.intp], FloatArray,
+                                                             FloatArray, NDArray[np.bool_]]:
+        """Flat cell index, in-cell fractions in [0, 1] and validity of points.
+
+        NaN or outside -> invalid (and index 0). Written as in-place passes over the arrays: this
+        is the hot path of every collision check.
+        """
+        nx1 = self.x_m.size - 1
+        ny1 = self.y_m.size - 1
+        fx = x - self.x_m[0]
+        fx *= 1.0 / self._dx
+        fy = y - self.y_m[0]
+        fy *= 1.0 / self._dy
+        valid = fx >= 0.0                          # comparisons with NaN are False
+        valid &= fx <= nx1
+        valid &= fy >= 0.0
+        valid &= fy <= ny1
+        if not valid.all():
+            invalid = ~valid
+            fx[invalid] = 0.0
+            fy[invalid] = 0.0
+        ix = fx.astype(np.intp)                    # truncation = floor for fx >= 0
+        np.minimum(ix, nx1 - 1, out=ix)
+        iy = fy.astype(np.intp)
+        np.minimum(iy, ny1 - 1, out=iy)
+        fx -= ix                                   # now the fraction in [0, 1]
+        fy -= iy
+        iy *= nx1
+        iy += ix                                   # flat cell index
+        return iy, fx, fy, valid
+
+    def _bilinear(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """Bilinear elevation (eq. 3.3) and validity; invalid points get an arbitrary value."""
+        k, tx, ty, valid = self._cell(x, y)
+        c0, c1, c2, c3 = self._coef
+        z = np.take(c3, k)                         # np.take is much faster than fancy indexing
+        z *= tx
+        z += np.take(c2, k)
+        z *= ty
+        tx *= np.take(c1, k)
+        z += tx
+        z += np.take(c0, k)
+        return z, valid
+
+    def elevation_m(self, x_m: ArrayLike, y_m: ArrayLike,
+                    method: Literal["bilinear", "nearest"] = "bilinear") -> FloatArray:
+        """Terrain elevation AMSL [m] at map-frame (x_m, y_m), broadcast, eq. (3.3).
+
+        ``bilinear`` (default) is C0-continuous; ``nearest`` returns the closest node (M_t^D of
+        eq. 3.2). Outside the grid or NaN -> NaN.
+        """
+        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=np.float64), np.asarray(y_m, dtype=np.float64))
+        shape = x.shape
+        xf, yf = x.ravel(), y.ravel()
+        if method == "bilinear":
+            z, valid = self._bilinear(xf, yf)
+        elif method == "nearest":
+            _, tx, ty, valid = self._cell(xf, yf)
+            ix = np.rint((xf - self.x_m[0]) / self._dx)
+            iy = np.rint((yf - self.y_m[0]) / self._dy)
+            ix = np.where(valid, ix, 0).astype(np.intp)
+            iy = np.where(valid, iy, 0).astype(np.intp)
+            z = self.elev_m[iy, ix].astype(np.float64)
+        else:
+            raise MapError(f"Terrain.elevation_m method must be 'bilinear' or 'nearest', got {method!r}")
+        z[~valid] = np.nan
+        return z.reshape(shape)
+
+    def clearance_m(self, points: ArrayLike) -> FloatArray:
+        """Height above the terrain ``z - elevation`` [m] of map-frame points (N, 3); NaN outside."""
+        p = _points(points)
+        z, valid = self._bilinear(p[:, 0], p[:, 1])
+        out = p[:, 2] - z
+        out[~valid] = np.nan
+        return out
+
+    def is_free(self, points: ArrayLike, margin_m: float = 0.0) -> NDArray[np.bool_]:
+        """Collision operator eq. (3.8): ``w_z > M_t^C(w_x, w_y) + margin_m`` for points (N, 3).
+
+        Points outside the grid or with any NaN coordinate are not free.
+        """
+        p = _points(points)
+        z, valid = self._bilinear(p[:, 0], p[:, 1])
+        z += float(margin_m)
+        free = p[:, 2] > z                         # NaN z -> False
+        free &= valid
+        return free
+
+    # --- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_srtm(cls, srtm_dir: str | Path, frame: LocalFrame, box: Box,
+                  spacing_m: float = 90.0) -> Terrain:
+        """Mosaic the SRTM tiles of ``srtm_dir`` covering ``box`` (S, W, N, E deg), fill voids and
+        resample bilinearly to a map-frame grid of ``spacing_m`` [m] about ``frame``.
+
+        Raises `MapError` naming the missing tile, or a bad tile (name, size).
+        """
+        d = Path(srtm_dir)
+        s, w, n, e = validate_box(box)
+        x, y = grid_axes_in_box(frame, (s, w, n, e), spacing_m)
+        lat_tiles = range(math.floor(s), max(math.ceil(n), math.floor(s) + 1))
+        lon_tiles = range(math.floor(w), max(math.ceil(e), math.floor(w) + 1))
+        tiles: dict[tuple[int, int], HgtTile] = {}
+        for lat in lat_tiles:
+            for lon in lon_tiles:
+                p = _find_tile(d, lat, lon)
+                if p is None:
+                    raise MapError(f"box {(s, w, n, e)} needs SRTM tile {srtm_tile_name(lat, lon)} "
+                                   f"which is not in {d}")
+                tiles[(lat, lon)] = read_hgt(p)
+        sizes = {t.n for t in tiles.values()}
+        if len(sizes) != 1:
+            raise MapError(f"SRTM tiles in {d} mix resolutions {sorted(sizes)}; use one kind")
+        m = sizes.pop() - 1                       # samples per degree
+        lat_s, lon_w = lat_tiles[0], lon_tiles[0]
+        mosaic = np.empty((len(lat_tiles) * m + 1, len(lon_tiles) * m + 1), dtype=np.float32)
+        for (lat, lon), t in tiles.items():
+            r0, c0 = (lat - lat_s) * m, (lon - lon_w) * m
+            mosaic[r0:r0 + m + 1, c0:c0 + m + 1] = t.samples_m
+
+        gx, gy = np.meshgrid(x, y)
+        pos = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, frame.alt0_m)], axis=1)
+        elev = _sample_latlon(mosaic, lat_s, lon_w, m, *frame.lla_from_map(pos)[:2])
+        pos[:, 2] = elev                           # refine at the sampled altitude
+        elev = _sample_latlon(mosaic, lat_s, lon_w, m, *frame.lla_from_map(pos)[:2])
+        names = ",".join(srtm_tile_name(*k) for k in sorted(tiles))
+        return cls(x_m=x, y_m=y, elev_m=elev.reshape(gx.shape).astype(np.float32),
+                   source=f"srtm:{names}", voids_filled=sum(t.voids_filled for t in tiles.values()))
+
+    @classmethod
+    def synthetic(cls, frame: LocalFrame, box: Box, spacing_m: float = 90.0,
+                  seed: int = 1) -> Terrain:
+        """Deterministic mountain-like terrain (see `shared.maps.synthetic_terrain`) on the grid
+        `from_srtm` would use for this box. The same seed gives the same ground at the same
+        map-frame point whatever the box or spacing."""
+        from shared.maps.synthetic_terrain import synthetic_elevation_m
+        validate_box(box)
+        x, y = grid_axes_in_box(frame, box, spacing_m)
+        elev = synthetic_elevation_m(x, y, seed)
+        return cls(x_m=x, y_m=y, elev_m=elev.astype(np.float32), source=f"synthetic:seed={int(seed)}")
+
+    # --- storage (no pickle) ----------------------------------------------------------------
+    def to_npz_arrays(self) -> dict[str, np.ndarray]:
+        """Arrays for `MapBundle` / ``np.savez``: axes float64, elevations float32, strings as unicode."""
+        return {"x_m": np.asarray(self.x_m), "y_m": np.asarray(self.y_m),
+                "elev_m": np.asarray(self.elev_m), "source": np.array(self.source),
+                "voids_filled": np.array(self.voids_filled, dtype=np.int64)}
+
+    @classmethod
+    def from_npz_arrays(cls, arrays: Mapping[str, np.ndarray]) -> Terrain:
+        """Inverse of `to_npz_arrays`; raises `MapError` naming a missing or malformed field."""
+        missing = [k for k in ("x_m", "y_m", "elev_m") if k not in arrays]
+        if missing:
+            raise MapError(f"terrain arrays lack field(s) {missing}")
+        elev = np.asarray(arrays["elev_m"])
+        if elev.dtype.kind not in "fi":
+            raise MapError(f"terrain field elev_m must be numeric, got dtype {elev.dtype}")
+        return cls(x_m=np.asarray(arrays["x_m"]), y_m=np.asarray(arrays["y_m"]), elev_m=elev,
+                   source=str(arrays["source"]) if "source" in arrays else "custom",
+                   voids_filled=int(arrays["voids_filled"]) if "voids_filled" in arrays else 0)
+
+
+def _points(points: ArrayLike) -> FloatArray:
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim == 1 and p.shape[0] == 3:
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise MapError(f"points must have shape (N, 3) (map frame x, y, z AMSL), got {p.shape}")
+    return p
+
+
+def _sample_latlon(mosaic: NDArray[np.float32], lat_s: int, lon_w: int, m: int,
+                   lat_deg: FloatArray, lon_deg: FloatArray) -> FloatArray:
+    """Bilinear sample of a south-up lat/lon mosaic (m samples per degree) at lat/lon points."""
+    r = (lat_deg - lat_s) * m
+    c = (lon_deg - lon_w) * m
+    nr, nc = mosaic.shape
+    if not (np.all(r >= 0) and np.all(r <= nr - 1) and np.all(c >= 0) and np.all(c <= nc - 1)):
+        raise MapError("grid node outside the SRTM mosaic (box edge rounding); shrink the box")
+    r0 = np.minimum(r.astype(np.intp), nr - 2)
+    c0 = np.minimum(c.astype(np.intp), nc - 2)
+    tr, tc = r - r0, c - c0
+    z00 = mosaic[r0, c0]
+    z01 = mosaic[r0, c0 + 1]
+    z10 = mosaic[r0 + 1, c0]
+    z11 = mosaic[r0 + 1, c0 + 1]
+    return ((z00 * (1 - tc) + z01 * tc) * (1 - tr) + (z10 * (1 - tc) + z11 * tc) * tr).astype(np.float64)
