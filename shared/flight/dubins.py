@@ -1,0 +1,669 @@
+"""Dubins airplane paths (dissertation 2.6.2, eq. (2.7); Owen, Beard & McLain 2014).
+
+A Dubins airplane flies at constant airspeed with a bounded turn radius ``R = r_min_m`` and a
+bounded flight-path angle. The shortest path between two poses is found from the shortest planar
+Dubins car path (:mod:`shared.flight.dubins2d`) of horizontal length ``L`` and the altitude
+change ``dz``. Let ``gamma_lim`` be the limit that applies to the sign of ``dz``
+(``gamma_max_rad`` for climbs, ``|gamma_min_rad|`` for descents: the envelope is **asymmetric**)
+and ``l_req = |dz| / tan(gamma_lim)`` the horizontal length the climb or descent needs.
+
+* **low** altitude, ``l_req <= L``: the car path flown at the constant ``gamma = atan(dz / L)``.
+* **high** altitude, ``l_req >= L + 2 pi R``: ``k = floor((l_req - L) / (2 pi R))`` full helical
+  turns at the constant limit angle. *Helix radius rule (our choice)*: the car path keeps ``R``
+  and only the helix radius is enlarged to ``R_h = (l_req - L) / (2 pi k)`` (in
+  ``[R, 2R)``), which is closed form and vectorises. The paper (and OMPL) instead enlarge the
+  radius of the whole path and find it by bisection. Both give a horizontal length of exactly
+  ``l_req``, which is the lower bound of every admissible path, so **the lengths are equal**;
+  only the geometry differs. The helix turns in the direction of the adjacent arc and is flown at
+  the start for climbs (``H_L LSL``) and at the end for descents (``LSL H_L``), as in eq. (2.7).
+* **medium** altitude, otherwise: an intermediate arc is inserted (the paper's approach) so that
+  the horizontal length becomes exactly ``l_req``: for climbs the path starts with a turn of
+  angle ``psi`` on one of the two start circles and continues with a Dubins word from the state
+  reached (words such as ``RLSR``, ``LRSL``, ``LRLR``); ``psi`` is found by a vectorised grid
+  scan over ``[0, 2 pi]`` followed by bisection, accepting a root only when the residual is below
+  1e-9 R (a bracket around a jump of the word length is rejected). For descents the reversed
+  problem is solved and the path reversed, which puts the intermediate arc before the final turn
+  (``LSRL``, ``RSLR``, ...), as in the thesis's eq. (2.7). The result again reaches the lower
+  bound ``|dz| / sin(gamma_lim)``. For close poses (horizontal distance below about 4 R) the
+  lengths of bounded-curvature paths can have gaps, and about 4 % of medium pairs (0.5 % of random
+  pairs) have no root in these families; the path is then the shortest scanned candidate that is
+  at least ``l_req`` long (flown at a shallower angle ``atan(|dz| / length_2d_m)``); a turn of
+  ``psi = 2 pi`` followed by the car path (``L + 2 pi R``, one full circle) is always such a
+  candidate. These paths are admissible but may be slightly longer than optimal; OMPL returns no
+  path at all for them.
+
+Outputs: ``length_m`` is the 3D arc length ``hypot(length_2d_m, dz)`` (the flight-path angle is
+constant along a path). Poses are ``(x east m, y north m, z AMSL m, heading_rad clockwise from
+north)``; sampled headings are wrapped to ``[0, 2 pi)``.
+
+Coincident start and goal positions (all three coordinates within 1e-6 m) raise
+:class:`FlightError`, whatever the headings: a zero-length path has no direction of travel, and a
+turn on the spot is not a Dubins path (the aircraft would have to fly a full loop, which the caller
+should ask for explicitly with an intermediate pose).
+
+Where we differ from OMPL's ``OwenStateSpace`` (OMPL 2.0.1, measured in
+tests/shared/flight/test_dubins_ompl.py): OMPL takes one symmetric pitch limit; its low and high
+altitude lengths agree with ours to 1e-9 relative; it returns no path (``getPath`` is None,
+``distance`` = maximum extent) for a few per cent of pairs; and it reports wrong lengths for some
+medium-altitude paths while our sampled geometry re-measures to our ``length_m``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Final, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from shared.flight.dubins2d import TWO_PI, WORD_SIGNS, WORDS, dubins_words, shortest_words
+from shared.flight.envelope import Envelope
+from shared.flight.errors import FlightError
+
+__all__ = [
+    "DubinsAirplanePath",
+    "DubinsSegment",
+    "dubins_airplane_lengths",
+    "dubins_airplane_path",
+    "dubins_airplane_sample",
+    "dubins_path_through",
+]
+
+Case = Literal["low", "medium", "high"]
+_CASES: Final[tuple[Case, Case, Case]] = ("low", "medium", "high")
+_LOW, _MEDIUM, _HIGH = 0, 1, 2
+#: Segment kinds in the plan table.
+_EMPTY, _LINE, _ARC, _HELIX = 0, 1, 2, 3
+_NSEG: Final[int] = 4
+#: Positions closer than this (m, in every coordinate) are coincident.
+COINCIDENT_TOL_M: Final[float] = 1e-6
+_GRID: Final[int] = 32  # medium case: grid cells over psi in [0, 2 pi]
+_BISECT: Final[int] = 52  # bisection steps (2 pi / 32 / 2^52 ~ 4e-17 rad)
+_ROOT_TOL: Final[float] = 1e-9  # accepted residual, in units of R
+
+
+# ----------------------------------------------------------------------------------------------
+# Input checks
+# ----------------------------------------------------------------------------------------------
+
+
+def _check_env(env: Envelope) -> Envelope:
+    if not isinstance(env, Envelope):
+        raise FlightError(f"env must be an Envelope, got {type(env).__name__}")
+    return env
+
+
+def _as_pose_array(name: str, poses: ArrayLike) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(poses, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise FlightError(f"{name} must be a numeric (N, 4) array, got {poses!r}") from exc
+    if arr.ndim != 2 or arr.shape[1] != 4:
+        raise FlightError(f"{name} must have shape (N, 4), got {arr.shape}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise FlightError(f"{name}[{i}] must be finite, got {arr[i].tolist()}")
+    return arr
+
+
+def _as_pose(name: str, pose: ArrayLike) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(pose, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise FlightError(f"{name} must be a numeric pose (4,), got {pose!r}") from exc
+    if arr.shape != (4,):
+        raise FlightError(f"{name} must have shape (4,) = (x, y, z, heading_rad), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise FlightError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def _check_pairs(
+    starts: ArrayLike, goals: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    s = _as_pose_array("starts", starts)
+    g = _as_pose_array("goals", goals)
+    if s.shape != g.shape:
+        raise FlightError(f"starts and goals must have the same shape, got {s.shape} and {g.shape}")
+    same = (np.abs(g[:, :3] - s[:, :3]) <= COINCIDENT_TOL_M).all(axis=1)
+    if same.any():
+        i = int(np.flatnonzero(same)[0])
+        raise FlightError(
+            f"start and goal positions coincide at pair {i}: start={s[i].tolist()}, "
+            f"goal={g[i].tolist()} (no Dubins path between poses at the same position)"
+        )
+    return s, g
+
+
+def _check_step(step_m: float) -> float:
+    try:
+        st = float(step_m)
+    except (TypeError, ValueError) as exc:
+        raise FlightError(f"step_m must be a number, got {step_m!r}") from exc
+    if not math.isfinite(st) or st <= 0.0:
+        raise FlightError(f"step_m must be finite and > 0, got {step_m!r}")
+    return st
+
+
+# ----------------------------------------------------------------------------------------------
+# The plan table: every path as four typed segments (N, 4) plus one flight-path angle per path
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Vectorised description of N paths (internal). Turn signs are map-frame: +1 = R
+    (clockwise, heading increases), -1 = L, 0 = straight."""
+
+    kind: NDArray[np.int8]  # (N, 4) _EMPTY/_LINE/_ARC/_HELIX
+    turn: NDArray[np.float64]  # (N, 4)
+    radius_m: NDArray[np.float64]  # (N, 4) (inf for lines and empty)
+    len2d_m: NDArray[np.float64]  # (N, 4)
+    helix_turns: NDArray[np.int64]  # (N,) full helical turns (0 if none)
+    tan_gamma: NDArray[np.float64]  # (N,)
+    case: NDArray[np.int8]  # (N,)
+    exact: NDArray[np.bool_]  # (N,) False for medium paths longer than the lower bound
+
+    @property
+    def length_2d_m(self) -> NDArray[np.float64]:
+        return self.len2d_m.sum(axis=1)
+
+
+def _word_segments(
+    k: NDArray[np.intp], t: NDArray[np.float64], p: NDArray[np.float64], q: NDArray[np.float64],
+    r_m: float,
+) -> tuple[NDArray[np.int8], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(kind, turn, radius, len2d) of shape (N, 3) for the 2D words ``k`` with params t, p, q."""
+    sg = WORD_SIGNS[k]  # (N, 3) math signs, +1 = L
+    turn = -sg  # map frame: +1 = R
+    ang = np.stack([t, p, q], axis=1)
+    kind = np.where(sg == 0.0, _LINE, _ARC).astype(np.int8)
+    radius = np.where(sg == 0.0, np.inf, r_m)
+    len2d = ang * r_m  # arcs: angle * R; straight: p is length / R
+    return kind, turn, radius, len2d
+
+
+def _state_after_arc(
+    x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64], sigma: float,
+    psi: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Normalised (radius 1) math-frame state after turning ``psi`` rad (sigma +1 = left)."""
+    th1 = th + sigma * psi
+    return x + sigma * (np.sin(th1) - np.sin(th)), y - sigma * (np.cos(th1) - np.cos(th)), th1
+
+
+def _continuation(
+    x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64],
+    gx: NDArray[np.float64], gy: NDArray[np.float64], gth: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """All six words (t, p, q), each (6, ...), from normalised math-frame states to the goals."""
+    dx, dy = gx - x, gy - y
+    bearing = np.arctan2(dy, dx)
+    return dubins_words(np.hypot(dx, dy), th - bearing, gth - bearing)
+
+
+def _solve_medium(
+    gx: NDArray[np.float64], gy: NDArray[np.float64], th0: NDArray[np.float64],
+    gth: NDArray[np.float64], l_req: NDArray[np.float64],
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.intp],
+           NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Intermediate-arc paths of normalised horizontal length ``l_req`` (radius 1).
+
+    The start is at the origin with math heading ``th0``; the goal at ``(gx, gy, gth)``.
+    Candidate families: a turn ``psi`` in direction sigma (+1 L, -1 R), then either one fixed
+    word w (6 choices) or the shortest word (family 6). For each pair we scan psi on a grid for
+    a sign change of ``f(psi) - l_req``, bisect, and accept the first family whose residual is
+    below ``_ROOT_TOL``.
+
+    Returns ``ok, sigma, psi, word, t, p, q`` (each (M,)).
+    """
+    m = gx.size
+    ok = np.zeros(m, dtype=bool)
+    out_sigma = np.zeros(m)
+    out_psi = np.zeros(m)
+    out_w = np.zeros(m, dtype=np.intp)
+    out_t = np.zeros(m)
+    out_p = np.zeros(m)
+    out_q = np.zeros(m)
+    if m == 0:
+        return ok, out_sigma, out_psi, out_w, out_t, out_p, out_q
+    psi_grid = np.linspace(0.0, TWO_PI, _GRID + 1)
+
+    def family_value(
+        x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64],
+        idx: NDArray[np.intp], sigma: float, fam: int, psi: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64],
+               NDArray[np.float64]]:
+        xs, ys, ths = _state_after_arc(x, y, th, sigma, psi)
+        t, p, q = _continuation(xs, ys, ths, gx[idx], gy[idx], gth[idx])
+        tot = np.where(np.isnan(t), np.inf, t + p + q)
+        if fam == 6:
+            w = np.argmin(tot, axis=0)
+        else:
+            w = np.full(psi.shape, fam, dtype=np.intp)
+        sel = np.take_along_axis(tot, w[None], axis=0)[0]
+        tw = np.take_along_axis(t, w[None], axis=0)[0]
+        pw = np.take_along_axis(p, w[None], axis=0)[0]
+        qw = np.take_along_axis(q, w[None], axis=0)[0]
+        return psi + sel - l_req[idx], w, tw, pw, qw
+
+    zeros = np.zeros(m)
+    # best admissible grid point (f >= l_req) per pair: the fallback when no root exists
+    best_h = np.full(m, np.inf)
+    best_sigma = np.ones(m)
+    best_fam = np.full(m, 6, dtype=np.intp)
+    best_psi = np.full(m, TWO_PI)
+    for sigma in (1.0, -1.0):
+        # grid values for all families at once: (m, G+1)
+        psi2 = np.broadcast_to(psi_grid, (m, _GRID + 1))
+        idx2 = np.broadcast_to(np.arange(m)[:, None], psi2.shape)
+        xs, ys, ths = _state_after_arc(zeros[:, None], zeros[:, None], th0[:, None], sigma, psi2)
+        t, p, q = _continuation(xs, ys, ths, gx[idx2], gy[idx2], gth[idx2])
+        tot = np.where(np.isnan(t), np.inf, t + p + q)  # (6, m, G+1)
+        fams = np.concatenate([tot, tot.min(axis=0)[None]], axis=0) + psi2 - l_req[:, None]
+        above = np.where(np.isfinite(fams) & (fams >= 0.0), fams, np.inf)  # (7, m, G+1)
+        flat = above.transpose(1, 0, 2).reshape(m, -1)
+        arg = np.argmin(flat, axis=1)
+        val = flat[np.arange(m), arg]
+        better = val < best_h
+        best_h = np.where(better, val, best_h)
+        best_sigma = np.where(better, sigma, best_sigma)
+        best_fam = np.where(better, arg // (_GRID + 1), best_fam)
+        best_psi = np.where(better, psi_grid[arg % (_GRID + 1)], best_psi)
+        for fam in range(7):
+            todo = np.flatnonzero(~ok)
+            if todo.size == 0:
+                break
+            h = fams[fam][todo]  # (n, G+1)
+            finite = np.isfinite(h[:, :-1]) & np.isfinite(h[:, 1:])
+            change = finite & (h[:, :-1] <= 0.0) & (h[:, 1:] >= 0.0)
+            has = change.any(axis=1)
+            if not has.any():
+                continue
+            sel = todo[has]
+            j = np.argmax(change[has], axis=1)
+            lo = psi_grid[j].copy()
+            hi = psi_grid[j + 1].copy()
+            x0 = np.zeros(sel.size)
+            for _ in range(_BISECT):
+                mid = 0.5 * (lo + hi)
+                hm = family_value(x0, x0, th0[sel], sel, sigma, fam, mid)[0]
+                below = hm <= 0.0
+                lo = np.where(below, mid, lo)
+                hi = np.where(below, hi, mid)
+            psi = 0.5 * (lo + hi)
+            hm, w, tw, pw, qw = family_value(x0, x0, th0[sel], sel, sigma, fam, psi)
+            good = np.isfinite(hm) & (np.abs(hm) <= _ROOT_TOL)
+            g = sel[good]
+            ok[g] = True
+            out_sigma[g] = sigma
+            out_psi[g] = psi[good]
+            out_w[g] = w[good]
+            out_t[g] = tw[good]
+            out_p[g] = pw[good]
+            out_q[g] = qw[good]
+    # no exact root (close poses, where bounded-curvature path lengths can have gaps): the
+    # shortest admissible grid path that is at least l_req long. psi = 2 pi with the shortest
+    # word (a full circle then the car path) is always such a path, so this never fails.
+    for sigma in (1.0, -1.0):
+        for fam in range(7):
+            sel = np.flatnonzero(~ok & (best_sigma == sigma) & (best_fam == fam))
+            if sel.size == 0:
+                continue
+            x0 = np.zeros(sel.size)
+            psi = best_psi[sel]
+            _, w, tw, pw, qw = family_value(x0, x0, th0[sel], sel, sigma, fam, psi)
+            out_sigma[sel] = sigma
+            out_psi[sel] = psi
+            out_w[sel] = w
+            out_t[sel] = tw
+            out_p[sel] = pw
+            out_q[sel] = qw
+    return ok, out_sigma, out_psi, out_w, out_t, out_p, out_q
+
+
+def _plan(starts: NDArray[np.float64], goals: NDArray[np.float64], env: Envelope) -> _Plan:
+    """Shortest Dubins airplane paths for validated (N, 4) pose pairs."""
+    n = starts.shape[0]
+    r = env.r_min_m
+    x0, y0, z0, c0 = starts.T
+    x1, y1, z1, c1 = goals.T
+    th0 = np.pi / 2 - c0  # math-frame headings
+    th1 = np.pi / 2 - c1
+    dz = z1 - z0
+    dxn = (x1 - x0) / r
+    dyn = (y1 - y0) / r
+    bearing = np.arctan2(dyn, dxn)
+    k2, t2, p2, q2 = shortest_words(np.hypot(dxn, dyn), th0 - bearing, th1 - bearing)
+    l_car = (t2 + p2 + q2) * r  # (N,) shortest car length, eq. (2.6)
+    tan_lim = np.where(dz >= 0.0, env.tan_gamma_max, env.tan_gamma_min_abs)
+    l_req = np.abs(dz) / tan_lim
+    case = np.where(l_req <= l_car, _LOW, np.where(l_req >= l_car + TWO_PI * r, _HIGH, _MEDIUM))
+    case = case.astype(np.int8)
+
+    kind = np.zeros((n, _NSEG), dtype=np.int8)
+    turn = np.zeros((n, _NSEG))
+    radius = np.full((n, _NSEG), np.inf)
+    len2d = np.zeros((n, _NSEG))
+    helix_turns = np.zeros(n, dtype=np.int64)
+
+    wk, wt, wr, wl = _word_segments(k2, t2, p2, q2, r)
+    climb = dz > 0.0
+    # low: the car path in slots 0..2
+    lo = case == _LOW
+    kind[lo, :3], turn[lo, :3], radius[lo, :3], len2d[lo, :3] = wk[lo], wt[lo], wr[lo], wl[lo]
+
+    # high: k helical turns of radius R_h >= R (closed form, see the module docstring)
+    hi = case == _HIGH
+    if hi.any():
+        extra = l_req[hi] - l_car[hi]
+        k = np.maximum(np.floor(extra / (TWO_PI * r)), 1.0)
+        r_h = extra / (TWO_PI * k)
+        hc = climb[hi]
+        first = wt[hi, 0]
+        last = wt[hi, 2]
+        rows = np.flatnonzero(hi)
+        cr, dr = rows[hc], rows[~hc]
+        # climbs: helix first (turning like the first arc), then the car path
+        kind[cr, 0], turn[cr, 0], radius[cr, 0], len2d[cr, 0] = (
+            _HELIX, first[hc], r_h[hc], extra[hc])
+        kind[cr, 1:], turn[cr, 1:], radius[cr, 1:], len2d[cr, 1:] = (
+            wk[cr], wt[cr], wr[cr], wl[cr])
+        # descents: the car path, then the helix (turning like the last arc)
+        kind[dr, :3], turn[dr, :3], radius[dr, :3], len2d[dr, :3] = (
+            wk[dr], wt[dr], wr[dr], wl[dr])
+        kind[dr, 3], turn[dr, 3], radius[dr, 3], len2d[dr, 3] = (
+            _HELIX, last[~hc], r_h[~hc], extra[~hc])
+        helix_turns[hi] = k.astype(np.int64)
+
+    me = np.flatnonzero(case == _MEDIUM)
+    if me.size:
+        mc = climb[me]
+        # climbs: solve forward; descents: solve the reversed problem (goal with the opposite
+        # heading to the start with the opposite heading) and reverse the result.
+        fx = np.where(mc, dxn[me], -dxn[me])
+        fy = np.where(mc, dyn[me], -dyn[me])
+        fth0 = np.where(mc, th0[me], th1[me] + np.pi)
+        fth1 = np.where(mc, th1[me], th0[me] + np.pi)
+        ok, sigma, psi, w, t, p, q = _solve_medium(fx, fy, fth0, fth1, l_req[me] / r)
+        mk, mt, mr, ml = _word_segments(w, t, p, q, r)
+        f_kind = np.concatenate([np.full((me.size, 1), _ARC, np.int8), mk], axis=1)
+        f_turn = np.concatenate([-sigma[:, None], mt], axis=1)
+        f_rad = np.concatenate([np.full((me.size, 1), r), mr], axis=1)
+        f_len = np.concatenate([psi[:, None] * r, ml], axis=1)
+        # reversal: segment order reversed, every turn direction flipped
+        f_kind = np.where(mc[:, None], f_kind, f_kind[:, ::-1])
+        f_turn = np.where(mc[:, None], f_turn, -f_turn[:, ::-1])
+        f_rad = np.where(mc[:, None], f_rad, f_rad[:, ::-1])
+        f_len = np.where(mc[:, None], f_len, f_len[:, ::-1])
+        kind[me], turn[me], radius[me], len2d[me] = f_kind, f_turn, f_rad, f_len
+        medium_exact = np.ones(n, dtype=bool)
+        medium_exact[me] = ok
+    else:
+        medium_exact = np.ones(n, dtype=bool)
+
+    l2 = len2d.sum(axis=1)
+    tan_gamma = np.where(l2 > 0.0, dz / np.where(l2 > 0.0, l2, 1.0), 0.0)
+    return _Plan(kind, turn, radius, len2d, helix_turns, tan_gamma, case, medium_exact)
+
+
+# ----------------------------------------------------------------------------------------------
+# Geometry of the plan table
+# ----------------------------------------------------------------------------------------------
+
+
+def _advance(
+    x: NDArray[np.float64], y: NDArray[np.float64], chi: NDArray[np.float64],
+    turn: NDArray[np.float64], radius: NDArray[np.float64], s: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Pose after ``s`` horizontal metres on a segment (map frame, chi clockwise from north).
+
+    Turn ``c`` = +1 (R) / -1 (L), radius rho: chi(s) = chi0 + c s / rho,
+    x = x0 + c rho (cos chi0 - cos chi), y = y0 + c rho (sin chi - sin chi0)
+    (Beard & McLain 11.2); straight (c = 0): x += s sin chi0, y += s cos chi0.
+    """
+    arc = turn != 0.0
+    rho = np.where(arc, radius, 1.0)
+    chi1 = chi + np.where(arc, turn * s / rho, 0.0)
+    xa = x + turn * rho * (np.cos(chi) - np.cos(chi1))
+    ya = y + turn * rho * (np.sin(chi1) - np.sin(chi))
+    xl = x + s * np.sin(chi)
+    yl = y + s * np.cos(chi)
+    return np.where(arc, xa, xl), np.where(arc, ya, yl), chi1
+
+
+def _segment_starts(starts: NDArray[np.float64], plan: _Plan) -> NDArray[np.float64]:
+    """(N, 4, 4) start pose of every segment (the last slot's end is the path end)."""
+    n = starts.shape[0]
+    out = np.empty((n, _NSEG + 1, 4))
+    x, y, z, chi = starts[:, 0].copy(), starts[:, 1].copy(), starts[:, 2].copy(), starts[:, 3]
+    chi = np.mod(chi, TWO_PI)
+    for j in range(_NSEG):
+        out[:, j] = np.stack([x, y, z, chi], axis=1)
+        x, y, chi = _advance(x, y, chi, plan.turn[:, j], plan.radius_m[:, j], plan.len2d_m[:, j])
+        z = z + plan.len2d_m[:, j] * plan.tan_gamma
+    out[:, _NSEG] = np.stack([x, y, z, chi], axis=1)
+    return out
+
+
+def _sample_plan(
+    starts: NDArray[np.float64], goals: NDArray[np.float64], plan: _Plan, step_m: float
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    n = starts.shape[0]
+    l2 = plan.length_2d_m
+    dz = goals[:, 2] - starts[:, 2]
+    l3 = np.hypot(l2, dz)
+    nseg = np.maximum(np.ceil(l3 / step_m - 1e-9), 1).astype(np.int64)  # intervals per path
+    counts = nseg + 1
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    total = int(offsets[-1])
+    pair = np.repeat(np.arange(n), counts)
+    j = np.arange(total) - offsets[pair]
+    frac = j / nseg[pair]
+    s2 = frac * l2[pair]  # horizontal distance along the path
+    seg_starts = _segment_starts(starts, plan)
+    cum = np.cumsum(plan.len2d_m, axis=1)  # (N, 4) end of each segment
+    seg = (s2[:, None] > cum[pair]).sum(axis=1)
+    seg = np.minimum(seg, _NSEG - 1)
+    base = np.where(seg > 0, cum[pair, np.maximum(seg - 1, 0)], 0.0)
+    ds = np.clip(s2 - base, 0.0, None)
+    st = seg_starts[pair, seg]
+    x, y, chi = _advance(st[:, 0], st[:, 1], st[:, 3], plan.turn[pair, seg],
+                         plan.radius_m[pair, seg], ds)
+    z = starts[pair, 2] + s2 * plan.tan_gamma[pair]
+    pts = np.stack([x, y, z, np.mod(chi, TWO_PI)], axis=1)
+    first = offsets[:-1]
+    last = offsets[1:] - 1
+    pts[first, :3] = starts[:, :3]
+    pts[first, 3] = np.mod(starts[:, 3], TWO_PI)
+    pts[last, :3] = goals[:, :3]
+    pts[last, 3] = np.mod(goals[:, 3], TWO_PI)
+    pts[:, 3] = np.where(pts[:, 3] >= TWO_PI, 0.0, pts[:, 3])
+    return pts, offsets
+
+
+# ----------------------------------------------------------------------------------------------
+# Public API
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DubinsSegment:
+    """One segment of a Dubins airplane path.
+
+    Attributes:
+        kind: ``'arc'`` (a turn of less than a full circle, possibly climbing), ``'line'`` or
+            ``'helix'`` (``turns`` full circles of ``radius_m``).
+        turn: ``'L'`` (counter-clockwise seen from above), ``'R'`` (clockwise) or ``'S'``.
+        start_pose: ``(x, y, z, heading_rad)`` where the segment begins (map frame).
+        length_2d_m: horizontal length in metres.
+        radius_m: turn radius in metres (``inf`` for a line).
+        gamma_rad: constant flight-path angle (positive = climbing).
+        turns: full helical turns (0 unless ``kind == 'helix'``).
+    """
+
+    kind: Literal["arc", "line", "helix"]
+    turn: Literal["L", "R", "S"]
+    start_pose: tuple[float, float, float, float]
+    length_2d_m: float
+    radius_m: float
+    gamma_rad: float
+    turns: int = 0
+
+    @property
+    def length_m(self) -> float:
+        """3D arc length in metres."""
+        return self.length_2d_m / math.cos(self.gamma_rad)
+
+    @property
+    def center_m(self) -> tuple[float, float] | None:
+        """Horizontal centre ``(x, y)`` of the turn circle (None for a line)."""
+        if self.turn == "S":
+            return None
+        x, y, _, chi = self.start_pose
+        c = 1.0 if self.turn == "R" else -1.0
+        # centre is to the right of the velocity (cos chi, -sin chi) for R, to the left for L
+        return (x + c * self.radius_m * math.cos(chi), y - c * self.radius_m * math.sin(chi))
+
+    @property
+    def end_pose(self) -> tuple[float, float, float, float]:
+        """``(x, y, z, heading_rad)`` at the end of the segment (heading not wrapped)."""
+        x, y, z, chi = self.start_pose
+        c = {"R": 1.0, "L": -1.0, "S": 0.0}[self.turn]
+        xe, ye, ce = _advance(np.array([x]), np.array([y]), np.array([chi]), np.array([c]),
+                              np.array([self.radius_m]), np.array([self.length_2d_m]))
+        return (float(xe[0]), float(ye[0]), z + self.length_2d_m * math.tan(self.gamma_rad),
+                float(ce[0]))
+
+
+@dataclass(frozen=True)
+class DubinsAirplanePath:
+    """The shortest admissible Dubins airplane path between two poses (eq. 2.7).
+
+    Attributes:
+        start, goal: ``(4,)`` poses ``(x east m, y north m, z AMSL m, heading_rad)``.
+        env: the envelope the path respects.
+        length_m: 3D arc length in metres.
+        length_2d_m: horizontal length in metres.
+        word: the turn letters, helices as ``HL``/``HR`` (``'RSL'``, ``'HLLSR'``, ``'RLSR'``).
+        case: ``'low'``, ``'medium'`` or ``'high'`` altitude (Owen et al. 2014).
+        gamma_rad: the constant flight-path angle in radians.
+        segments: the typed segments in flight order (zero-length segments omitted).
+    """
+
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    env: Envelope
+    length_m: float
+    length_2d_m: float
+    word: str
+    case: Case
+    gamma_rad: float
+    segments: tuple[DubinsSegment, ...]
+    _plan: _Plan
+
+    def sample(self, step_m: float) -> NDArray[np.float64]:
+        """Poses every at most ``step_m`` metres of 3D arc length, evenly spaced, ``(M, 4)``.
+
+        The first row is the start and the last the goal (positions copied exactly, headings
+        wrapped to ``[0, 2 pi)``).
+        """
+        st = _check_step(step_m)
+        pts, _ = _sample_plan(self.start[None], self.goal[None], self._plan, st)
+        return pts
+
+
+_KIND_NAME: Final[dict[int, Literal["arc", "line", "helix"]]] = {
+    _LINE: "line", _ARC: "arc", _HELIX: "helix"}
+
+
+def _turn_letter(c: float) -> Literal["L", "R", "S"]:
+    return "R" if c > 0 else ("L" if c < 0 else "S")
+
+
+def dubins_airplane_path(start: ArrayLike, goal: ArrayLike, env: Envelope) -> DubinsAirplanePath:
+    """Shortest Dubins airplane path from ``start`` to ``goal`` (``(4,)`` map-frame poses).
+
+    Raises:
+        FlightError: non-finite or wrongly shaped poses, coincident positions, bad envelope.
+    """
+    env = _check_env(env)
+    s = _as_pose("start", start)
+    g = _as_pose("goal", goal)
+    s2, g2 = _check_pairs(s[None], g[None])
+    plan = _plan(s2, g2, env)
+    seg_starts = _segment_starts(s2, plan)[0]
+    gamma = math.atan(float(plan.tan_gamma[0]))
+    segs: list[DubinsSegment] = []
+    letters: list[str] = []
+    for j in range(_NSEG):
+        kd = int(plan.kind[0, j])
+        ln = float(plan.len2d_m[0, j])
+        if kd == _EMPTY:
+            continue
+        letter = _turn_letter(float(plan.turn[0, j]))
+        letters.append(("H" + letter) if kd == _HELIX else letter)
+        if ln <= 0.0:
+            continue  # zero-length segments keep their letter in the word only
+        seg = DubinsSegment(
+            kind=_KIND_NAME[kd], turn=letter,
+            start_pose=tuple(float(v) for v in seg_starts[j]),  # type: ignore[arg-type]
+            length_2d_m=ln, radius_m=float(plan.radius_m[0, j]), gamma_rad=gamma,
+            turns=int(plan.helix_turns[0]) if kd == _HELIX else 0,
+        )
+        segs.append(seg)
+    l2 = float(plan.length_2d_m[0])
+    return DubinsAirplanePath(
+        start=s.copy(), goal=g.copy(), env=env,
+        length_m=float(np.hypot(l2, g[2] - s[2])), length_2d_m=l2,
+        word="".join(letters) if letters else "S", case=_CASES[int(plan.case[0])],
+        gamma_rad=gamma, segments=tuple(segs), _plan=plan,
+    )
+
+
+def dubins_airplane_lengths(starts: ArrayLike, goals: ArrayLike, env: Envelope) -> NDArray[np.float64]:
+    """3D lengths (m) of the shortest Dubins airplane paths for N pose pairs, ``(N,)``.
+
+    ``starts``, ``goals``: ``(N, 4)`` map-frame poses. Equal to
+    ``dubins_airplane_path(starts[i], goals[i], env).length_m``. Vectorised over N.
+    """
+    env = _check_env(env)
+    s, g = _check_pairs(starts, goals)
+    plan = _plan(s, g, env)
+    return np.hypot(plan.length_2d_m, g[:, 2] - s[:, 2])
+
+
+def dubins_airplane_sample(
+    starts: ArrayLike, goals: ArrayLike, env: Envelope, step_m: float
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Sample N shortest paths every at most ``step_m`` metres of 3D arc length.
+
+    Returns:
+        ``points (M, 4)`` poses and ``offsets (N + 1,)``: pair i is
+        ``points[offsets[i]:offsets[i + 1]]``, from its exact start to its exact goal.
+    """
+    env = _check_env(env)
+    st = _check_step(step_m)
+    s, g = _check_pairs(starts, goals)
+    plan = _plan(s, g, env)
+    return _sample_plan(s, g, plan, st)
+
+
+def dubins_path_through(poses: ArrayLike, env: Envelope, step_m: float) -> NDArray[np.float64]:
+    """Chain of shortest Dubins airplane paths through ``poses (K, 4)``, K >= 2, sampled every at
+    most ``step_m`` metres; each joint pose appears once. Returns ``(M, 4)``."""
+    env = _check_env(env)
+    st = _check_step(step_m)
+    p = _as_pose_array("poses", poses)
+    if p.shape[0] < 2:
+        raise FlightError(f"poses must hold at least 2 poses, got {p.shape[0]}")
+    pts, off = dubins_airplane_sample(p[:-1], p[1:], env, st)
+    keep = np.ones(pts.shape[0], dtype=bool)
+    keep[off[1:-1]] = False  # first point of every later leg == last point of the previous
+    return pts[keep]
+
+
+_ = WORDS  # re-exported vocabulary of the 2D words (eq. 2.6)
