@@ -141,8 +141,11 @@ class OwenQuery:
         self.config = config
         self._stop = stop
         x_lo, x_hi, y_lo, y_hi = grid.bounds_m
-        z_lo = grid.terrain_min_m
-        z_hi = max(float(np.max(grid.floor_m)), start[2], goal[2]) + config.z_headroom_m + 1.0
+        # Altitude band of the samples: within z_headroom_m of the start/goal altitudes. Uniform
+        # samples over the whole column (terrain min .. max) mostly land where the -2 deg descent
+        # limit cannot reach the goal from; the band keeps the tree reachable.
+        z_lo = max(grid.terrain_min_m, min(start[2], goal[2]) - config.z_headroom_m)
+        z_hi = max(start[2], goal[2]) + config.z_headroom_m + 1.0
         self.space = ob.OwenStateSpace(r_min_m, gamma_max_rad)
         b = ob.RealVectorBounds(3)
         for i, (lo, hi) in enumerate(((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))):

@@ -82,8 +82,8 @@ class PlannerConfig:
         10.0, 2000.0, "cell of the conservative floor grid the OMPL validity checker reads"))
     grid_extra_margin_m: float = field(default=20.0, metadata=_rng(
         0.0, 500.0, "extra vertical margin of the floor grid over the obstacle-map margins"))
-    z_headroom_m: float = field(default=500.0, metadata=_rng(
-        0.0, 10000.0, "space ceiling above max(terrain + margin, start, goal)"))
+    z_headroom_m: float = field(default=600.0, metadata=_rng(
+        10.0, 10000.0, "samples span min(start, goal) - this .. max(start, goal) + this (m)"))
     post_reserve_s: float = field(default=0.2, metadata=_rng(
         0.0, 60.0, "part of the budget kept for smoothing + verification (at most 40 %)"))
     chunk_s: float = field(default=0.05, metadata=_rng(

@@ -1,0 +1,189 @@
+"""Local Path Planner: `plan_local(problem, config, termination, world=...)` (4.5, eq. 4.16, 5.6).
+
+Pipeline (Fig. 4.6, 5.6.2): validate the input; check start and goal against the exact obstacle map
+(INVALID_START / INVALID_GOAL with the reason); grow the tree in OMPL's Owen Dubins-airplane space
+until the planning deadline (the budget minus a post-processing reserve) or the cancel event;
+every new raw path is simplified (OMPL reduceVertices + collapseCloseVertices), smoothed with
+Algorithm 6 using exact Dubins checks, joined by the Dubins airplane path through the remaining
+vertices and verified by sampling it every ``verify_step_m`` against the exact obstacle map. The
+shortest *verified* path (by our own length) is returned; a path failing verification is never
+returned, the next candidate is tried. Anytime: the first verified path exists as soon as the
+first raw path is found; the rest of the budget only improves it.
+
+Statuses: EXACT (verified to the goal), APPROXIMATE (verified to the closest reachable pose),
+TIMEOUT / CANCELLED (nothing verified), INVALID_START / INVALID_GOAL. Misuse raises `LppError`.
+
+Blocking: runs on the calling thread and holds the GIL inside OMPL's solve for up to the budget;
+the daemon uses `onboard.lpp.worker` (a persistent process) instead.
+
+Default configuration (``PlannerConfig()``): see `DEFAULT_RATIONALE` below, written from the
+`bench/lpp.py` figures.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, seed_process
+from onboard.lpp.config import PlannerConfig
+from onboard.lpp.errors import LppError
+from onboard.lpp.postprocess import VerifiedPath, segment_free, smooth_algorithm6, verify_through
+from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
+from onboard.lpp.world import PlanningWorld
+from shared.flight.dubins import dubins_path_through
+from shared.flight.metrics import len_m as _len_m
+from shared.flight.metrics import smoo as _smoo
+
+log = logging.getLogger(__name__)
+FloatArray = NDArray[np.float64]
+AIRSPEED_MPS = 22.0          # Tab. 5.13 #1, for FT = LEN / v_a
+SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.6.5)
+
+DEFAULT_RATIONALE = """\
+(filled from bench/lpp.py; see the report)"""
+
+
+@dataclass
+class _Best:
+    path: VerifiedPath
+    cand: RawCandidate
+
+
+def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
+               termination: Termination | None = None, *, world: PlanningWorld) -> LocalPlanResult:
+    """Plan from ``problem.start`` to ``problem.goal``; see the module docstring.
+
+    ``termination`` (deadline OR cancel event) is combined with ``problem.budget_s``: the query
+    ends at whichever comes first. Returns within the budget plus one motion check / one exact
+    verification (measured worst overrun in `bench/lpp.py`).
+    """
+    t0 = time.monotonic()
+    if not isinstance(problem, LocalProblem):
+        raise LppError(f"problem: expected a LocalProblem, got {type(problem).__name__}")
+    cfg = config if config is not None else PlannerConfig()
+    if not isinstance(cfg, PlannerConfig):
+        raise LppError(f"config: expected a PlannerConfig, got {type(cfg).__name__}")
+    term = Termination(t0 + problem.budget_s)
+    if termination is not None:
+        term = termination.sooner(term.deadline_s)
+    env = world.envelope
+
+    def result(status: PlanStatus, reason: str, **kw: object) -> LocalPlanResult:
+        metrics = kw.pop("metrics", None) or PlanMetrics(ct_s=time.monotonic() - t0)
+        return LocalPlanResult(status=status, metrics=metrics, reason=reason,  # type: ignore[arg-type]
+                               planner=cfg.planner.value, seed=cfg.seed, **kw)  # type: ignore[arg-type]
+
+    why = world.blocked_reason(problem.start)
+    if why is not None:
+        return result(PlanStatus.INVALID_START, f"start {why}")
+    why = world.blocked_reason(problem.goal)
+    if why is not None:
+        return result(PlanStatus.INVALID_GOAL, f"goal {why}")
+
+    seed_process(cfg.seed)
+    grid = world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)
+    query = OwenQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                      problem.start, problem.goal, cfg, stop=term)
+    reserve = min(cfg.post_reserve_s, 0.4 * problem.budget_s)
+    plan_stop = term.sooner(term.deadline_s - reserve)
+    step = cfg.verify_step_m
+
+    def feasible(a: FloatArray, b: FloatArray) -> bool:
+        return segment_free(a, b, env, world.is_free, step)
+
+    best: _Best | None = None
+    best_approx: tuple[float, VerifiedPath, RawCandidate] | None = None
+    pending: list[RawCandidate] = []
+    tried = 0
+    rejected = 0
+    last_reject = ""
+    first_s = math.nan
+
+    def process(c: RawCandidate) -> VerifiedPath | None:
+        nonlocal tried, rejected, last_reject
+        tried += 1
+        poses = c.poses
+        if cfg.smooth_algorithm6:
+            poses = smooth_algorithm6(poses, feasible, stop=term)
+        vp, why_not = verify_through(poses, env, world.is_free, step)
+        if vp is None and cfg.smooth_algorithm6:
+            # Algorithm 6 keeps nodes whose own edge may be infeasible in the exact geometry; the
+            # raw simplified vertices are the other candidate of the same tree path.
+            vp, why_not = verify_through(c.poses, env, world.is_free, step)
+        if vp is None:
+            rejected += 1
+            last_reject = why_not
+            log.debug("candidate rejected: %s", why_not)
+        return vp
+
+    def on_candidate(c: RawCandidate) -> None:
+        nonlocal best, best_approx, first_s
+        if math.isnan(first_s):
+            first_s = c.t_found_s
+        if not c.exact:
+            d = float(np.linalg.norm(c.poses[-1, :3] - problem.goal[:3]))
+            if best is None and (best_approx is None or d < best_approx[0] - 1.0) and not term():
+                vp = process(c)
+                if vp is not None:
+                    best_approx = (d, vp, c)
+            return
+        # Verify at once while nothing is verified or it may beat the best (triage by OMPL's cost;
+        # the decision uses our own length).
+        if best is None or c.ompl_cost_m < best.path.length_m:
+            if best is None and not term():
+                vp = process(c)
+                if vp is not None:
+                    best = _Best(vp, c)
+                return
+            pending.append(c)
+
+    ntree, ompl_status = query.run(plan_stop, on_candidate, t0)
+    # Post-processing reserve: the most promising pending candidates, best first, until the hard
+    # deadline (each exact check is short, so the overrun is bounded by one verification).
+    pending.sort(key=lambda c: c.ompl_cost_m)
+    for c in pending[: cfg.max_candidates]:
+        if term():
+            break
+        if best is not None and c.ompl_cost_m >= best.path.length_m * 1.5:
+            continue
+        vp = process(c)
+        if vp is not None and (best is None or vp.length_m < best.path.length_m):
+            best = _Best(vp, c)
+
+    if best is not None:
+        chosen, cand, status, gdist, reason = best.path, best.cand, PlanStatus.EXACT, 0.0, ""
+    elif best_approx is not None:
+        gdist, chosen, cand = best_approx
+        status = PlanStatus.APPROXIMATE
+        reason = f"goal not reached; path ends {gdist:.0f} m from the goal (closest reachable)"
+    else:
+        ct = time.monotonic() - t0
+        if tried:
+            why = f"{rejected} of {tried} candidate paths failed exact verification (last: {last_reject})"
+        else:
+            why = f"no path found by {cfg.planner.value} (OMPL: {ompl_status})"
+        st = PlanStatus.CANCELLED if term.cancelled() else PlanStatus.TIMEOUT
+        return result(st, f"{why} within {ct:.3f} s",
+                      metrics=PlanMetrics(ct_s=ct, ntree=ntree, candidates=tried, rejected=rejected,
+                                          first_solution_s=first_s))
+
+    waypoints = np.asarray(dubins_path_through(chosen.vertices, env, cfg.waypoint_spacing_m),
+                           dtype=np.float64)
+    coarse = np.asarray(dubins_path_through(chosen.vertices, env, SMOO_STEP_M), dtype=np.float64)
+    ncol = int(world.obstacle_map.count_collisions(waypoints[:, :3]))
+    length = _len_m(waypoints[:, :3])
+    ct = time.monotonic() - t0
+    metrics = PlanMetrics(ct_s=ct, len_m=length, smoo=_smoo(coarse[:, :3]), ntree=cand.ntree, nrrt=cand.nrrt,
+                          npts=len(waypoints), ncol=ncol, ft_s=length / AIRSPEED_MPS,
+                          first_solution_s=first_s, candidates=tried, rejected=rejected)
+    if ncol:   # cannot happen after verify_through at a finer step; never return it as valid
+        return result(PlanStatus.TIMEOUT, f"internal: verified path has {ncol} colliding waypoints",
+                      metrics=metrics)
+    return result(status, reason, metrics=metrics, waypoints=waypoints, vertices=chosen.vertices,
+                  goal_distance_m=gdist)
