@@ -1,0 +1,352 @@
+"""`MapBundle`: one versioned, checksummed file with the map origin, box, margins and all layers.
+
+File format, version 1 (a ZIP archive, members stored with DEFLATE, fixed timestamps so the same
+content gives the same bytes; **no pickle anywhere**):
+
+``manifest.json``
+    ``{"format": "stratos-map-bundle", "version": 1, "sha256": "<64 hex>", "payload": [names]}``.
+``meta.json`` (payload)
+    ``{"frame": {"lat0_deg", "lon0_deg", "alt0_m"}, "box_deg": [S, W, N, E], "spacing_m",
+    "margin_h_m", "margin_v_m", "layers": {"<layer>": {"class": "<ClassName>",
+    "arrays": [array names]}}}``. Layers: ``terrain`` (required, class `Terrain`), ``airspace``
+    (`Airspace`), ``wind`` (`WindMap`), ``pollution`` (`PollutionModel` or `PollutionGrid`).
+``layers/<layer>/<array>.npy`` (payload)
+    Each array of the layer's ``to_npz_arrays()`` in ``.npy`` format (``allow_pickle=False``;
+    strings are numpy unicode arrays). Terrain elevations are float32, axes float64.
+
+The checksum is SHA-256 over the payload members in sorted name order, each contributing
+``name (UTF-8) + b"\\0" + len(data) as 8 bytes big-endian + data``. It covers the metadata, so
+the origin and margins cannot change without changing the checksum. ``bundle_id`` is its first 16
+hex digits. ``load`` rejects an unknown format or version, a member set different from the
+manifest, or a checksum mismatch, with `MapError` naming the file and the offending value.
+
+``save`` is atomic: it writes a temporary file in the target folder, fsyncs it, renames it over
+the target and fsyncs the folder, so a failed or interrupted write never damages the previous
+file. ``load`` builds a new object; nothing already loaded is touched when it fails.
+
+Threading: a `MapBundle` is immutable; the layers are immutable too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import io
+import json
+import math
+import os
+import tempfile
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shared.geo import LocalFrame
+from shared.maps.errors import MapError
+from shared.maps.terrain import Box, Terrain, validate_box
+
+__all__ = ["BUNDLE_FORMAT", "BUNDLE_VERSION", "LAYER_CLASSES", "MapBundle"]
+
+BUNDLE_FORMAT = "stratos-map-bundle"
+BUNDLE_VERSION = 1
+_MANIFEST = "manifest.json"
+_META = "meta.json"
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+#: Layer class name -> module. The class must provide ``to_npz_arrays`` / ``from_npz_arrays``.
+LAYER_CLASSES: dict[str, str] = {
+    "Terrain": "shared.maps.terrain",
+    "Airspace": "shared.maps.airspace",
+    "WindMap": "shared.maps.wind",
+    "PollutionModel": "shared.maps.measurement",
+    "PollutionGrid": "shared.maps.measurement",
+}
+_LAYER_NAMES = ("terrain", "airspace", "wind", "pollution")
+
+
+def _layer_class(class_name: str, where: str) -> Any:
+    module = LAYER_CLASSES.get(class_name)
+    if module is None:
+        raise MapError(f"{where}: unknown layer class {class_name!r} "
+                       f"(known: {sorted(LAYER_CLASSES)})")
+    return getattr(importlib.import_module(module), class_name)
+
+
+def _npy_bytes(a: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.asarray(a), allow_pickle=False)
+    return buf.getvalue()
+
+
+def _checksum(payload: Mapping[str, bytes]) -> str:
+    h = hashlib.sha256()
+    for name in sorted(payload):
+        data = payload[name]
+        h.update(name.encode("utf-8"))
+        h.update(b"\0")
+        h.update(len(data).to_bytes(8, "big"))
+        h.update(data)
+    return h.hexdigest()
+
+
+def _positive(value: float, name: str) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v < 0.0:
+        raise MapError(f"MapBundle {name} must be a finite number >= 0 metres, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class MapBundle:
+    """Everything the planners need about the world, in one immutable object.
+
+    ``frame``: the map origin; ``box``: (S, W, N, E) degrees; ``terrain``: required; ``airspace``,
+    ``wind``, ``pollution``: optional layers; ``spacing_m``: terrain grid spacing (defaults to
+    the terrain's dx); ``margin_h_m`` / ``margin_v_m``: horizontal / vertical safety margins of
+    the obstacle map (defaults 100 m / 100 m, Tab. 5.5).
+    """
+
+    frame: LocalFrame
+    box: Box
+    terrain: Terrain
+    airspace: Any = None
+    wind: Any = None
+    pollution: Any = None
+    spacing_m: float | None = None
+    margin_h_m: float = 100.0
+    margin_v_m: float = 100.0
+    _payload_cache: dict[str, bytes] = field(init=False, repr=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.frame, LocalFrame):
+            raise MapError(f"MapBundle frame must be a LocalFrame, got {type(self.frame).__name__}")
+        if not isinstance(self.terrain, Terrain):
+            raise MapError(f"MapBundle terrain must be a Terrain, got {type(self.terrain).__name__}")
+        object.__setattr__(self, "box", validate_box(self.box, "MapBundle box"))
+        sp = self.terrain.spacing_m[0] if self.spacing_m is None else self.spacing_m
+        object.__setattr__(self, "spacing_m", _positive(sp, "spacing_m"))
+        object.__setattr__(self, "margin_h_m", _positive(self.margin_h_m, "margin_h_m"))
+        object.__setattr__(self, "margin_v_m", _positive(self.margin_v_m, "margin_v_m"))
+        for name in ("airspace", "wind", "pollution"):
+            layer = getattr(self, name)
+            if layer is not None and type(layer).__name__ not in LAYER_CLASSES:
+                raise MapError(f"MapBundle {name} layer of class {type(layer).__name__!r} cannot be "
+                               f"stored (known: {sorted(LAYER_CLASSES)})")
+
+    # --- identity -----------------------------------------------------------------------------
+    @property
+    def margins_m(self) -> tuple[float, float]:
+        """(horizontal, vertical) safety margins [m]."""
+        return float(self.margin_h_m), float(self.margin_v_m)
+
+    def layers(self) -> dict[str, Any]:
+        """The present layers by name (terrain first)."""
+        return {n: getattr(self, n) for n in _LAYER_NAMES if getattr(self, n) is not None}
+
+    def replace(self, **changes: Any) -> MapBundle:
+        """A copy with some fields changed (e.g. a new airspace after a map update)."""
+        return dataclasses.replace(self, **changes)
+
+    def _payload(self) -> dict[str, bytes]:
+        if not self._payload_cache:
+            payload: dict[str, bytes] = {}
+            layers_meta: dict[str, Any] = {}
+            for name, layer in self.layers().items():
+                arrays = layer.to_npz_arrays()
+                for key, arr in arrays.items():
+                    if "/" in key or not key:
+                        raise MapError(f"layer {name} array name {key!r} is not a plain name")
+                    a = np.asarray(arr)
+                    if a.dtype.hasobject:
+                        raise MapError(f"layer {name} array {key!r} has dtype object (no pickle)")
+                    payload[f"layers/{name}/{key}.npy"] = _npy_bytes(a)
+                layers_meta[name] = {"class": type(layer).__name__, "arrays": sorted(arrays)}
+            meta = {"frame": {"lat0_deg": self.frame.lat0_deg, "lon0_deg": self.frame.lon0_deg,
+                              "alt0_m": self.frame.alt0_m},
+                    "box_deg": list(self.box), "spacing_m": self.spacing_m,
+                    "margin_h_m": self.margin_h_m, "margin_v_m": self.margin_v_m,
+                    "layers": layers_meta}
+            payload[_META] = json.dumps(meta, sort_keys=True, indent=1).encode("utf-8")
+            self._payload_cache.update(payload)
+        return self._payload_cache
+
+    @property
+    def checksum(self) -> str:
+        """SHA-256 (64 hex) of the payload, as stored in the file's manifest."""
+        return _checksum(self._payload())
+
+    @property
+    def bundle_id(self) -> str:
+        """The first 16 hex digits of the checksum: a short content id."""
+        return self.checksum[:16]
+
+    # --- bytes and files ----------------------------------------------------------------------
+    def to_bytes(self) -> bytes:
+        """The whole bundle file as bytes (deterministic for the same content)."""
+        payload = self._payload()
+        manifest = {"format": BUNDLE_FORMAT, "version": BUNDLE_VERSION,
+                    "sha256": _checksum(payload), "payload": sorted(payload)}
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as zf:
+            for name, data in [(_MANIFEST, json.dumps(manifest, indent=1).encode("utf-8"))] + \
+                    sorted(payload.items()):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                zf.writestr(info, data)
+        return buf.getvalue()
+
+    def save(self, path: str | Path) -> Path:
+        """Write the bundle atomically to ``path`` (temp file + fsync + rename); returns the path."""
+        target = Path(path)
+        data = self.to_bytes()                     # every layer serialised before touching disk
+        folder = target.parent if str(target.parent) else Path(".")
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp_name, target)
+        except BaseException:
+            try:
+                os.unlink(tmp_name)
+            except FileNotFoundError:
+                pass
+            raise
+        try:
+            dir_fd = os.open(folder, os.O_RDONLY)
+        except OSError:
+            return target
+        try:
+            os.fsync(dir_fd)
+        except OSError:
+            pass
+        finally:
+            os.close(dir_fd)
+        return target
+
+    @classmethod
+    def load(cls, path: str | Path) -> MapBundle:
+        """Read and verify a bundle file; `MapError` names the file and the offending value."""
+        p = Path(path)
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise MapError(f"{p}: cannot read map bundle: {exc}") from exc
+        return cls.from_bytes(data, source=str(p))
+
+    @classmethod
+    def from_bytes(cls, data: bytes, source: str = "<bytes>") -> MapBundle:
+        """Parse and verify bundle bytes; errors name ``source``."""
+        try:
+            zf = zipfile.ZipFile(io.BytesIO(data))
+        except zipfile.BadZipFile as exc:
+            raise MapError(f"{source}: not a map bundle (not a zip archive: {exc})") from exc
+        with zf:
+            names = set(zf.namelist())
+            if _MANIFEST not in names:
+                raise MapError(f"{source}: not a map bundle (no {_MANIFEST})")
+            try:
+                manifest = json.loads(zf.read(_MANIFEST))
+                fmt, version = manifest.get("format"), manifest.get("version")
+                listed, stored_sum = manifest.get("payload"), manifest.get("sha256")
+            except (ValueError, AttributeError, zipfile.BadZipFile) as exc:
+                raise MapError(f"{source}: unreadable {_MANIFEST}: {exc}") from exc
+            if fmt != BUNDLE_FORMAT:
+                raise MapError(f"{source}: format {fmt!r} is not {BUNDLE_FORMAT!r}")
+            if version != BUNDLE_VERSION:
+                raise MapError(f"{source}: unknown map bundle version {version!r} "
+                               f"(this software reads version {BUNDLE_VERSION})")
+            if not isinstance(listed, list) or set(listed) != names - {_MANIFEST}:
+                raise MapError(f"{source}: members {sorted(names - {_MANIFEST})} do not match the "
+                               f"manifest payload {listed!r}")
+            try:
+                payload = {n: zf.read(n) for n in listed}
+            except (zipfile.BadZipFile, OSError, ValueError) as exc:   # CRC errors included
+                raise MapError(f"{source}: corrupt member: {exc}") from exc
+        actual = _checksum(payload)
+        if actual != stored_sum:
+            raise MapError(f"{source}: checksum mismatch: manifest sha256 {stored_sum!r}, "
+                           f"content sha256 {actual!r}")
+        bundle = cls._from_payload(payload, source)
+        bundle._payload_cache.update(payload)
+        return bundle
+
+    @classmethod
+    def _from_payload(cls, payload: Mapping[str, bytes], source: str) -> MapBundle:
+        try:
+            meta = json.loads(payload[_META])
+            fr = meta["frame"]
+            frame = LocalFrame(float(fr["lat0_deg"]), float(fr["lon0_deg"]), float(fr["alt0_m"]))
+            layers_meta = meta["layers"]
+            box = tuple(float(v) for v in meta["box_deg"])
+            spacing, mh, mv = meta["spacing_m"], meta["margin_h_m"], meta["margin_v_m"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise MapError(f"{source}: malformed {_META}: {exc!r}") from exc
+        if "terrain" not in layers_meta:
+            raise MapError(f"{source}: bundle has no terrain layer (layers {sorted(layers_meta)})")
+        layers: dict[str, Any] = {}
+        for name, info in layers_meta.items():
+            if name not in _LAYER_NAMES:
+                raise MapError(f"{source}: unknown layer {name!r} (known: {list(_LAYER_NAMES)})")
+            where = f"{source} layer {name}"
+            klass = _layer_class(str(info.get("class")), where)
+            arrays: dict[str, np.ndarray] = {}
+            for key in info.get("arrays", []):
+                member = f"layers/{name}/{key}.npy"
+                if member not in payload:
+                    raise MapError(f"{where}: missing array member {member!r}")
+                try:
+                    arrays[key] = np.load(io.BytesIO(payload[member]), allow_pickle=False)
+                except ValueError as exc:
+                    raise MapError(f"{where}: array {key!r} unreadable: {exc}") from exc
+            try:
+                layers[name] = klass.from_npz_arrays(arrays)
+            except MapError as exc:
+                raise MapError(f"{where}: {exc}") from exc
+        return cls(frame=frame, box=box, spacing_m=spacing, margin_h_m=mh,  # type: ignore[arg-type]
+                   margin_v_m=mv, **layers)
+
+    # --- derived ------------------------------------------------------------------------------
+    def obstacle_map(self) -> Any:
+        """The obstacle map (terrain + airspace with this bundle's margins; outside = not free)."""
+        from shared.maps.obstacle import ObstacleMap
+        return ObstacleMap(self.terrain, self.airspace, margin_h_m=self.margin_h_m,
+                           margin_v_m=self.margin_v_m)
+
+    def summary(self) -> dict[str, Any]:
+        """A JSON-ready description: ids, origin, box, margins and per-layer sizes."""
+        t = self.terrain
+        out: dict[str, Any] = {
+            "format": BUNDLE_FORMAT, "version": BUNDLE_VERSION,
+            "bundle_id": self.bundle_id, "checksum": self.checksum,
+            "origin": {"lat0_deg": self.frame.lat0_deg, "lon0_deg": self.frame.lon0_deg,
+                       "alt0_m": self.frame.alt0_m},
+            "box_deg": list(self.box), "spacing_m": self.spacing_m,
+            "margin_h_m": self.margin_h_m, "margin_v_m": self.margin_v_m,
+            "size_bytes": sum(len(v) for v in self._payload().values()),
+            "layers": {},
+        }
+        out["layers"]["terrain"] = {
+            "class": "Terrain", "source": t.source, "shape_ny_nx": list(t.shape),
+            "spacing_m": list(t.spacing_m), "bounds_m": list(t.bounds_m),
+            "elev_min_m": float(t.elev_m.min()), "elev_max_m": float(t.elev_m.max()),
+            "voids_filled": t.voids_filled,
+        }
+        for name in ("airspace", "wind", "pollution"):
+            layer = getattr(self, name)
+            if layer is None:
+                continue
+            info: dict[str, Any] = {"class": type(layer).__name__}
+            arrays = layer.to_npz_arrays()
+            info["arrays"] = {k: list(np.shape(v)) for k, v in sorted(arrays.items())}
+            zones = getattr(layer, "zones", None)
+            if zones is not None:
+                info["zones"] = [{"id": z.id, "name": z.name, "floor_m": z.floor_m,
+                                  "ceiling_m": z.ceiling_m} for z in zones]
+            out["layers"][name] = info
+        return out
