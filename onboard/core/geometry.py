@@ -1,0 +1,70 @@
+"""Small-distance geometry on WGS84 points for the mission core (pure, no I/O).
+
+Uses a local equirectangular approximation about the first point (metres east/north). Over the
+few kilometres these helpers are used for (look-ahead, cross-track, goal tolerance) its error is
+below 0.1 %, far inside the 100 m safety margins; the planner itself works in `shared.geo` frames.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from shared.plan import GeoPoint, Pose, Waypoint
+
+R_EARTH_M = 6_371_008.8
+
+
+def _en(lat0: float, lon0: float, lat: float, lon: float) -> tuple[float, float]:
+    k = math.cos(math.radians(lat0))
+    return (math.radians(lon - lon0) * R_EARTH_M * k, math.radians(lat - lat0) * R_EARTH_M)
+
+
+def distance_m(a: GeoPoint | Waypoint | Pose, b: GeoPoint | Waypoint | Pose) -> float:
+    """3D distance in metres (horizontal by equirectangular approximation, vertical AMSL)."""
+    e, n = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
+    return math.sqrt(e * e + n * n + (b.alt_amsl_m - a.alt_amsl_m) ** 2)
+
+
+def horizontal_distance_m(a: GeoPoint | Waypoint | Pose, b: GeoPoint | Waypoint | Pose) -> float:
+    e, n = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
+    return math.hypot(e, n)
+
+
+def dead_reckon(pose: Pose, ahead_s: float, min_speed_mps: float = 15.0) -> Waypoint:
+    """The pose ``ahead_s`` seconds ahead along the current heading and climb rate."""
+    v = max(pose.groundspeed_mps, min_speed_mps)
+    d = v * ahead_s
+    h = math.radians(pose.heading_deg)
+    de, dn = d * math.sin(h), d * math.cos(h)
+    lat = pose.lat_deg + math.degrees(dn / R_EARTH_M)
+    lon = pose.lon_deg + math.degrees(de / (R_EARTH_M * math.cos(math.radians(pose.lat_deg))))
+    alt = pose.alt_amsl_m + pose.climb_rate_mps * ahead_s
+    return Waypoint(max(-90.0, min(90.0, lat)), ((lon + 180.0) % 360.0) - 180.0, alt, pose.heading_deg % 360.0)
+
+
+def cross_track_m(p: GeoPoint | Pose, a: GeoPoint, b: GeoPoint) -> float:
+    """Horizontal distance from ``p`` to the segment ``a``-``b`` in metres."""
+    pe, pn = _en(a.lat_deg, a.lon_deg, p.lat_deg, p.lon_deg)
+    be, bn = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
+    ll = be * be + bn * bn
+    t = 0.0 if ll == 0 else max(0.0, min(1.0, (pe * be + pn * bn) / ll))
+    return math.hypot(pe - t * be, pn - t * bn)
+
+
+def nearest_indices(points: Sequence[GeoPoint], targets: Sequence[GeoPoint | Waypoint], start: int = 0) -> list[int]:
+    """For each target in order, the index of the nearest point at or after the previous match.
+
+    Monotonic, so a path that passes near a waypoint twice maps it to the pass in sequence.
+    """
+    out: list[int] = []
+    i0 = start
+    for t in targets:
+        best, best_d = i0, math.inf
+        for i in range(i0, len(points)):
+            d = distance_m(points[i], t)
+            if d < best_d:
+                best, best_d = i, d
+        out.append(best)
+        i0 = best
+    return out

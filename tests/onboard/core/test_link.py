@@ -1,0 +1,50 @@
+from onboard.core import LinkEvent, LinkMonitor, LinkState
+
+S = 10**9
+
+
+def test_token_loss_grace_and_restore() -> None:
+    m = LinkMonitor(0, lease_s=1.0, grace_s=5.0)
+    assert m.step(0).state is LinkState.SUSPECT
+    st = m.step(1 * S, LinkEvent.TOKEN_UP)
+    assert st.state is LinkState.UP and st.changed
+    assert m.step(2 * S, LinkEvent.TOKEN_DOWN).state is LinkState.SUSPECT
+    assert m.step(6 * S).state is LinkState.SUSPECT
+    st = m.step(7 * S)
+    assert st.state is LinkState.LOST and st.changed and st.since_ns == 7 * S
+    assert not m.step(8 * S).changed
+    assert m.step(9 * S, LinkEvent.TOKEN_UP).state is LinkState.UP
+
+
+def test_never_seen_gcs_is_lost_after_grace() -> None:
+    m = LinkMonitor(0, lease_s=1.0, grace_s=3.0)
+    assert m.step(2 * S).state is LinkState.SUSPECT
+    assert m.step(3 * S).state is LinkState.LOST
+
+
+def test_messages_keep_link_up_for_the_lease() -> None:
+    m = LinkMonitor(0, lease_s=2.0, grace_s=1.0)
+    assert m.step(0, LinkEvent.MESSAGE).state is LinkState.UP
+    assert m.step(int(1.9 * S)).state is LinkState.UP
+    # Lease expired at 2 s; grace runs from then (checked late, at 2.5 s and 3 s).
+    assert m.step(int(2.5 * S)).state is LinkState.SUSPECT
+    assert m.step(3 * S).state is LinkState.LOST
+
+
+def test_flapping_within_grace_never_loses() -> None:
+    m = LinkMonitor(0, lease_s=1.0, grace_s=2.0)
+    t = 0
+    for _ in range(10):
+        m.step(t, LinkEvent.TOKEN_UP)
+        t += S
+        assert m.step(t, LinkEvent.TOKEN_DOWN).state is LinkState.SUSPECT
+        t += S
+        assert m.step(t).state is LinkState.SUSPECT
+
+
+def test_bad_parameters() -> None:
+    import pytest
+    with pytest.raises(ValueError, match="lease_s"):
+        LinkMonitor(0, lease_s=0, grace_s=1)
+    with pytest.raises(ValueError, match="grace_s"):
+        LinkMonitor(0, lease_s=1, grace_s=-1)

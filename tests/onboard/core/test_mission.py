@@ -1,0 +1,296 @@
+"""Mission state machine with a fake clock: every behaviour of issue 7."""
+
+from __future__ import annotations
+
+import logging
+
+from shared.plan import Command, GeoPoint, Waypoint
+from onboard.core import (ActionDone, CancelPlanning, CommandReceived, EnsureMission, HoldPosition, LinkChanged,
+                          LinkState, MapUpdated, MissionCore, MissionKind, MissionState as S, NaiveRtl, Persist,
+                          PlanKind, PlannerResult, PlanReceived, RequestPlanning, StartMission, Telemetry, Tick,
+                          UploadMission)
+from onboard.core.geometry import horizontal_distance_m
+
+from conftest import DLON, HOME, LAT, LON0, BoxChecker, make_plan, vehicle
+
+
+def of(step, cls):
+    return [a for a in step.actions if isinstance(a, cls)]
+
+
+def path_to(goal: Waypoint, start_lon: float, n: int = 5) -> tuple[GeoPoint, ...]:
+    return tuple(GeoPoint(LAT + (goal.lat_deg - LAT) * k / (n - 1),
+                          start_lon + (goal.lon_deg - start_lon) * k / (n - 1), goal.alt_amsl_m) for k in range(n))
+
+
+def flying(core, clock):
+    plan = make_plan()
+    st = core.step(clock(), PlanReceived(plan))
+    assert st.reply.accepted
+    core.step(clock(), CommandReceived(Command("start")))
+    core.step(clock(1), Telemetry(vehicle(seq=5)))
+    assert core.state is S.MISSION
+    return plan
+
+
+def test_plan_needs_map_and_matching_bundle(cfg, clock) -> None:
+    c = MissionCore(cfg, clock())
+    r = c.step(clock(), PlanReceived(make_plan())).reply
+    assert not r.accepted and "no map" in r.reason
+    c.step(clock(), MapUpdated("other", "bb" * 32, BoxChecker()))
+    r = c.step(clock(), PlanReceived(make_plan())).reply
+    assert not r.accepted and "plan.map_bundle_id" in r.reason and "other" in r.reason
+    assert c.state is S.IDLE and c.plan is None
+
+
+def test_blocked_plan_rejected_with_index(cfg, clock) -> None:
+    c = MissionCore(cfg, clock())
+    c.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker([(LON0 + 9.5 * DLON, LON0 + 10.5 * DLON)])))
+    st = c.step(clock(), PlanReceived(make_plan()))
+    assert not st.reply.accepted and "plan.local_path[10]" in st.reply.reason
+    assert st.actions == () and c.state is S.IDLE
+
+
+def test_accept_upload_then_start(core, clock, caplog) -> None:
+    caplog.set_level(logging.INFO, logger="onboard.core.mission")
+    plan = make_plan()
+    st = core.step(clock(), PlanReceived(plan))
+    assert st.reply.accepted and st.reply.detail["plan_id"] == plan.plan_id
+    (up,) = of(st, UploadMission)
+    assert up.start is False and up.mission.points == plan.local_path and up.mission.kind is MissionKind.PLAN
+    assert core.state is S.READY and of(st, Persist)
+    # Same plan again: acknowledged, nothing uploaded.
+    st = core.step(clock(), PlanReceived(plan))
+    assert st.reply.accepted and "already" in st.reply.reason and st.actions == ()
+    # An older version of the same scenario is refused.
+    core.plan = make_plan(version=5)
+    r = core.step(clock(), PlanReceived(make_plan(version=2, alt=2100))).reply
+    assert not r.accepted and "plan.version" in r.reason
+    core.plan = plan
+    st = core.step(clock(), CommandReceived(Command("start")))
+    assert st.reply.accepted and of(st, StartMission) and core.state is S.MISSION
+    recs = [r for r in caplog.records if getattr(r, "event", None) == "transition"]
+    assert [(r.__dict__["from"], r.to) for r in recs] == [("IDLE", "READY"), ("READY", "MISSION")]
+
+
+def test_commands_rejected_when_not_flying(core, clock) -> None:
+    for cmd in ("start", "rth", "hold", "resume", "replan"):
+        r = core.step(clock(), CommandReceived(Command(cmd))).reply
+        assert not r.accepted and "command.kind" in r.reason and "IDLE" in r.reason
+
+
+def test_progress_and_completion(core, clock) -> None:
+    flying(core, clock)
+    st = core.step(clock(1), Telemetry(vehicle(seq=6)))
+    assert core.current_seq == 6 and of(st, Persist)
+    assert core.step(clock(1), Telemetry(vehicle(seq=6))).actions == ()      # no change, no persist
+    core.step(clock(1), Telemetry(vehicle(seq=49, finished=True)))
+    assert core.state is S.COMPLETE
+
+
+def test_map_update_blocks_path_replans_to_next_free_waypoint(core, clock) -> None:
+    flying(core, clock)
+    # New map: an NFZ around global waypoint 2 (local index 20): the next free one is waypoint 3 (index 30).
+    checker = BoxChecker([(LON0 + 18.5 * DLON, LON0 + 21.5 * DLON)])
+    st = core.step(clock(), MapUpdated("m2", "cc" * 32, checker))
+    (req,) = of(st, RequestPlanning)
+    assert req.kind is PlanKind.REPLAN and core.state is S.REPLANNING
+    assert req.goal.lon_deg == LON0 + 30 * DLON
+    pose_lon = LON0 + 4.5 * DLON
+    ahead = horizontal_distance_m(req.start, GeoPoint(LAT, pose_lon, 2000))
+    assert 105 < ahead < 115                       # 5 s at 22 m/s ahead of the pose
+    assert not of(st, UploadMission)               # keeps flying the old mission meanwhile
+    path = path_to(req.goal, req.start.lon_deg)
+    st = core.step(clock(2), PlannerResult(req.request_id, "EXACT", path))
+    (up,) = of(st, UploadMission)
+    assert up.start and up.mission.kind is MissionKind.REPLAN
+    assert up.mission.points[:5] == path and len(up.mission.points) == 5 + 19   # + plan after index 30
+    assert core.state is S.MISSION and core.current_seq == 0
+
+
+def test_map_update_with_free_path_changes_nothing(core, clock) -> None:
+    flying(core, clock)
+    st = core.step(clock(), MapUpdated("m2", "cc" * 32, BoxChecker([(LON0 - 1, LON0 - 0.5)])))
+    assert not of(st, RequestPlanning) and not of(st, UploadMission) and core.state is S.MISSION
+    assert core.map_bundle_id == "m2"
+
+
+def test_link_lost_plans_rth_and_flies_it(core, clock) -> None:
+    flying(core, clock)
+    st = core.step(clock(), LinkChanged(LinkState.LOST))
+    (req,) = of(st, RequestPlanning)
+    assert req.kind is PlanKind.RTH and req.goal == HOME and core.state is S.RTH_PLANNING
+    st = core.step(clock(3), PlannerResult(req.request_id, "EXACT", path_to(HOME, req.start.lon_deg)))
+    (up,) = of(st, UploadMission)
+    assert up.mission.kind is MissionKind.RTH and up.start and core.state is S.RTH
+    core.step(clock(1), LinkChanged(LinkState.UP))
+    assert core.state is S.RTH                      # link back: keep going home until told otherwise
+    core.step(clock(60), Telemetry(vehicle(seq=4, total=5, finished=True)))
+    assert core.state is S.HOME
+
+
+def test_link_lost_on_ground_does_nothing(core, clock) -> None:
+    core.step(clock(), PlanReceived(make_plan()))
+    st = core.step(clock(), LinkChanged(LinkState.LOST))
+    assert not of(st, RequestPlanning) and core.state is S.READY
+
+
+def test_planner_failure_holds_retries_then_naive_rtl(core, clock) -> None:
+    flying(core, clock)
+    req = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)[0]
+    st = core.step(clock(8), PlannerResult(req.request_id, "TIMEOUT"))
+    (hold,) = of(st, HoldPosition)
+    assert hold.alt_amsl_m == 2000.0 and core.state is S.HOLD and "retry" in core.reason
+    assert not of(core.step(clock(4), Tick()), RequestPlanning)           # before retry_s
+    st = core.step(clock(1), Tick())
+    (req2,) = of(st, RequestPlanning)
+    assert req2.kind is PlanKind.RTH and core.state is S.HOLD
+    st = core.step(clock(8), PlannerResult(req2.request_id, "INVALID_START"))
+    assert not of(st, HoldPosition)                                      # already holding: no spam
+    req3 = of(core.step(clock(5), Tick()), RequestPlanning)[0]
+    st = core.step(clock(8), PlannerResult(req3.request_id, "TIMEOUT"))
+    assert of(st, NaiveRtl) and core.state is S.NAIVE_RTL and "last resort" in core.reason
+
+
+def test_hold_altitude_is_safe(core, clock) -> None:
+    flying(core, clock)
+    core.checker = BoxChecker(min_alt_m=2300.0)
+    st = core.step(clock(), CommandReceived(Command("hold")))
+    assert of(st, HoldPosition)[0].alt_amsl_m == 2300.0
+
+
+def test_replan_failures_escalate_to_rth(core, clock) -> None:
+    flying(core, clock)
+    req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
+    for _ in range(2):
+        core.step(clock(8), PlannerResult(req.request_id, "TIMEOUT"))
+        req = of(core.step(clock(5), Tick()), RequestPlanning)[0]
+        assert req.kind is PlanKind.REPLAN
+    st = core.step(clock(8), PlannerResult(req.request_id, "TIMEOUT"))
+    (rth,) = of(st, RequestPlanning)
+    assert rth.kind is PlanKind.RTH and core.state is S.RTH_PLANNING
+
+
+def test_invalid_goal_moves_to_next_waypoint(core, clock) -> None:
+    flying(core, clock)
+    req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
+    assert req.goal.lon_deg == LON0 + 10 * DLON
+    st = core.step(clock(1), PlannerResult(req.request_id, "INVALID_GOAL"))
+    (req2,) = of(st, RequestPlanning)
+    assert req2.goal.lon_deg == LON0 + 20 * DLON and not of(st, HoldPosition)
+
+
+def test_bad_paths_are_failures(core, clock) -> None:
+    flying(core, clock)
+    req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
+    far = path_to(Waypoint(LAT, req.goal.lon_deg - 5 * DLON, 2000, 90), req.start.lon_deg)
+    st = core.step(clock(1), PlannerResult(req.request_id, "APPROXIMATE", far))
+    assert of(st, HoldPosition) and "m from the goal" in core.reason
+    req = of(core.step(clock(5), Tick()), RequestPlanning)[0]
+    core.checker = BoxChecker([(req.start.lon_deg + DLON, req.start.lon_deg + 2 * DLON)])
+    core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(req.goal, req.start.lon_deg, 20)))
+    assert "collides" in core.reason and core.state is S.HOLD
+
+
+def test_stale_result_ignored_and_new_request_cancels_old(core, clock) -> None:
+    flying(core, clock)
+    req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
+    st = core.step(clock(), CommandReceived(Command("rth")))
+    assert of(st, CancelPlanning)[0].request_id == req.request_id
+    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(req.goal, req.start.lon_deg)))
+    assert st.actions == () and core.state is S.RTH_PLANNING
+
+
+def test_hold_resume_goto_set_goal(core, clock) -> None:
+    flying(core, clock)
+    core.step(clock(), CommandReceived(Command("hold")))
+    assert core.state is S.HOLD
+    st = core.step(clock(), CommandReceived(Command("resume")))
+    assert of(st, StartMission) and core.state is S.MISSION
+    target = Waypoint(LAT + 0.01, LON0, 2000, 0)
+    st = core.step(clock(), CommandReceived(Command("goto", target)))
+    req = of(st, RequestPlanning)[0]
+    assert req.kind is PlanKind.GOTO and req.goal == target
+    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(target, req.start.lon_deg)))
+    assert core.state is S.GOTO and of(st, UploadMission)[0].mission.kind is MissionKind.GOTO
+    core.step(clock(30), Telemetry(vehicle(seq=4, total=5, finished=True)))
+    assert core.state is S.HOLD
+    goal = Waypoint(LAT, LON0 + 40 * DLON, 1900, 90)
+    st = core.step(clock(), CommandReceived(Command("set_goal", goal)))
+    req = of(st, RequestPlanning)[0]
+    assert req.kind is PlanKind.REPLAN and req.goal == goal and st.reply.accepted
+    blocked = BoxChecker([(LON0 + 39 * DLON, LON0 + 41 * DLON)])
+    core.checker = blocked
+    r = core.step(clock(), CommandReceived(Command("set_goal", goal))).reply
+    assert not r.accepted and "command.target" in r.reason
+
+
+def test_periodic_replan(cfg, clock) -> None:
+    from dataclasses import replace
+    c = MissionCore(replace(cfg, replan_period_s=900.0), clock())
+    c.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
+    c.step(clock(), Telemetry(vehicle(seq=-1, total=0)))
+    flying(c, clock)
+    assert not of(c.step(clock(898), Tick()), RequestPlanning)
+    assert not of(c.step(clock(0.5), Tick()), RequestPlanning)
+    assert of(c.step(clock(0.5), Tick()), RequestPlanning)[0].kind is PlanKind.REPLAN
+
+
+def test_deviation_triggers_replan(cfg, clock) -> None:
+    from dataclasses import replace
+    c = MissionCore(replace(cfg, deviation_m=200.0), clock())
+    c.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
+    c.step(clock(), Telemetry(vehicle(seq=-1, total=0)))
+    flying(c, clock)
+    v = vehicle(seq=6)
+    off = Telemetry(v.__class__(**{**v.__dict__, "pose": v.pose.__class__(LAT + 0.003, v.pose.lon_deg, 2000, 90, 22, 0)}))
+    st = c.step(clock(1), off)
+    assert of(st, RequestPlanning) and c.state is S.REPLANNING
+
+
+def test_autopilot_absent_defers_without_spam(core, clock, caplog) -> None:
+    caplog.set_level(logging.WARNING, logger="onboard.core.mission")
+    flying(core, clock)
+    core.step(clock(), Telemetry(vehicle(seq=6, connected=False)))
+    assert core.state is S.MISSION
+    req = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)[0]
+    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(HOME, req.start.lon_deg)))
+    assert not of(st, UploadMission) and core.state is S.RTH
+    for _ in range(5):
+        assert not [a for a in core.step(clock(1), Tick()).actions if not isinstance(a, Persist)]
+    deferred = [r for r in caplog.records if getattr(r, "event", None) == "autopilot_deferred"]
+    assert len(deferred) == 1
+    st = core.step(clock(), Telemetry(vehicle(seq=0, total=5)))
+    (up,) = of(st, UploadMission)
+    assert up.mission.kind is MissionKind.RTH
+
+
+def test_failed_upload_is_retried(core, clock) -> None:
+    st = core.step(clock(), PlanReceived(make_plan()))
+    up = of(st, UploadMission)[0]
+    core.step(clock(), ActionDone(up.action_id, False, "TIMEOUT"))
+    assert not of(core.step(clock(1), Tick()), UploadMission)
+    (again,) = of(core.step(clock(1.5), Tick()), UploadMission)
+    assert again.mission == up.mission and again.action_id != up.action_id
+
+
+def test_restore_ensures_same_mission(core, cfg, clock) -> None:
+    flying(core, clock)
+    core.step(clock(1), Telemetry(vehicle(seq=12)))
+    snap = core.snapshot()
+    r = MissionCore.restore(cfg, clock(), snap)
+    assert r.state is S.MISSION and r.current_seq == 12 and r.plan == core.plan
+    r.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
+    st = r.step(clock(), Telemetry(vehicle(seq=12)))
+    (ens,) = of(st, EnsureMission)
+    assert ens.mission.mission_id == core.mission.mission_id and ens.current_seq == 12 and ens.start
+    assert not of(st, UploadMission)
+
+
+def test_restore_during_rth_planning_replans_home(core, cfg, clock) -> None:
+    flying(core, clock)
+    core.step(clock(), LinkChanged(LinkState.LOST))
+    r = MissionCore.restore(cfg, clock(), core.snapshot())
+    r.step(clock(), Telemetry(vehicle(seq=6)))
+    st = r.step(clock(), Tick())
+    assert of(st, RequestPlanning)[0].kind is PlanKind.RTH
