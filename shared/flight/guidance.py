@@ -88,8 +88,8 @@ class PolylineTracker:
 
     The active leg i runs from waypoint i to i+1. It advances when the aircraft passes the plane
     bisecting the corner at waypoint i+1 (the normal is the mean of the two leg directions) or
-    comes within `acceptance_m` (horizontal) of it; the last waypoint is reached on passing the
-    plane normal to the last leg through it, or within `acceptance_m`. The L1 reference walks
+    comes within `acceptance_m` (horizontal) of it; the last waypoint is reached only on passing
+    the plane normal to the last leg through it (so the flight ends abreast of the goal). The L1 reference walks
     ahead across the following legs. The altitude command is the altitude of the active leg
     interpolated at the aircraft's along-track position (so climbs follow the planned ramp).
     Consecutive waypoints closer than 1e-6 m horizontally are merged (the later one is kept).
@@ -157,6 +157,8 @@ class PolylineTracker:
         wy = self._y[i + 1]
         if (px - wx) * self._nx[i] + (py - wy) * self._ny[i] >= 0.0:
             return True
+        if i + 2 == len(self._x):                # the goal: only its plane counts
+            return False
         return math.hypot(px - wx, py - wy) <= self.acceptance_m
 
     def update(self, px: float, py: float) -> Tuple[float, float, float]:

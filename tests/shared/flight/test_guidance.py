@@ -1,0 +1,147 @@
+"""L1 follower (Park, Deyst & How 2004) and the 5.4.3 calibration of the follower + plant."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from shared.flight import TWIN_STRATOS, FlightError, PolylineTracker, simulate
+from shared.flight.dubins import dubins_path_through
+from shared.flight.envelope import TWIN_STRATOS_ENVELOPE
+from shared.flight.guidance import l1_course_command, line_reference, orbit_reference
+
+
+def test_l1_command_turns_towards_the_reference_point() -> None:
+    # flying north (chi = 0) at 22 m/s; reference to the north-east: turn right (chi grows)
+    right = l1_course_command(0.0, 0.0, 0.0, 22.0, 0.0, 50.0, 86.6, 2.0)
+    left = l1_course_command(0.0, 0.0, 0.0, 22.0, 0.0, -50.0, 86.6, 2.0)
+    assert right > 0.0 > left and right == pytest.approx(-left)
+    # chi_dot requested = a_cmd / v = 2 v sin(eta) / L1, with eta = 30 deg and L1 = 100 m
+    assert right * 2.0 == pytest.approx(2.0 * 22.0 * 0.5 / 100.0, rel=1e-3)
+    # reference straight ahead: no turn; behind: the full-turn command
+    assert l1_course_command(0.0, 0.0, 0.0, 22.0, 0.0, 0.0, 100.0, 2.0) == 0.0
+    behind = l1_course_command(0.0, 0.0, 0.0, 22.0, 0.0, 10.0, -100.0, 2.0)
+    assert behind == pytest.approx(2.0 * 22.0 / math.hypot(10.0, 100.0) / 2.0)
+
+
+def test_l1_command_uses_ground_velocity() -> None:
+    # crabbing: nose north-west but the ground track is north, reference ahead: no turn
+    assert l1_course_command(0.0, 0.0, 0.0, 20.0, 0.0, 0.0, 100.0, 2.0) == 0.0
+
+
+def test_line_reference() -> None:
+    rx, ry, t = line_reference(0.0, -60.0, -500.0, 0.0, 500.0, 0.0, 100.0)
+    assert (rx, ry) == pytest.approx((80.0, 0.0)) and t == pytest.approx(0.5)
+    rx, ry, _ = line_reference(0.0, -300.0, -500.0, 0.0, 500.0, 0.0, 100.0)   # beyond L1
+    assert (rx, ry) == pytest.approx((0.0, 0.0))
+
+
+def test_orbit_reference_is_ahead_at_l1() -> None:
+    for cw in (True, False):
+        rx, ry = orbit_reference(0.0, -1000.0, 0.0, 0.0, 1000.0, cw, 100.0)
+        assert math.hypot(rx, ry) == pytest.approx(1000.0)
+        assert math.hypot(rx, ry + 1000.0) == pytest.approx(100.0)
+        assert (rx < 0.0) == cw          # south of the centre, clockwise travel is westwards
+    # far outside: aims at the nearest orbit point
+    rx, ry = orbit_reference(0.0, -5000.0, 0.0, 0.0, 1000.0, True, 100.0)
+    assert (rx, ry) == pytest.approx((0.0, -1000.0))
+
+
+def test_tracker_switches_on_the_bisector_and_ends_at_the_goal_plane() -> None:
+    w = np.array([[0.0, 0.0, 100.0], [1000.0, 0.0, 200.0], [1000.0, 1000.0, 300.0]])
+    tr = PolylineTracker(w, 100.0, acceptance_m=0.0)
+    rx, ry, h = tr.update(500.0, 0.0)
+    assert tr.leg == 0 and h == pytest.approx(150.0) and (rx, ry) == pytest.approx((600.0, 0.0))
+    rx, ry, _ = tr.update(950.0, 0.0)   # L1 circle reaches past the corner: looks ahead
+    assert tr.leg == 0 and rx == pytest.approx(1000.0) and ry > 0.0
+    tr.update(990.0, 11.0)              # past the 45 deg bisector of the corner
+    assert tr.leg == 1 and tr.active_waypoint_index == 2
+    tr.update(1000.0, 999.0)
+    assert not tr.done
+    tr.update(1000.0, 1000.5)
+    assert tr.done
+
+
+def test_tracker_merges_duplicates_and_rejects_bad_input() -> None:
+    w = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 5.0], [100.0, 0.0, 0.0], [200.0, 0.0, 0.0]])
+    tr = PolylineTracker(w, 100.0)
+    assert tr.n_waypoints == 3 and tr.original_index == [1, 2, 3]
+    with pytest.raises(FlightError, match="l1_m"):
+        PolylineTracker(w, 0.0)
+    with pytest.raises(FlightError, match="acceptance_m"):
+        PolylineTracker(w, 100.0, acceptance_m=-1.0)
+    with pytest.raises(FlightError, match=r"waypoints_m\[1, 2\]"):
+        PolylineTracker(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, np.nan]]), 100.0)
+
+
+def _helix_poses() -> np.ndarray:
+    """The calibration helix of 5.4.3 / Fig. 5.7: 100 waypoints, the thesis gives only the
+    Dubins length (about 18837 m). Our reconstruction: radius 1000 m, three turns, 300 m of
+    climb, headings tangent; its Dubins airplane path is 18836.7 m long."""
+    th = np.linspace(0.0, 6.0 * math.pi, 100)
+    return np.stack([1000.0 * np.cos(th), 1000.0 * np.sin(th), 1000.0 + 300.0 * th / th[-1],
+                     (-th) % (2.0 * math.pi)], axis=1)
+
+
+def _min_dist_to_polyline(poly: np.ndarray, q: np.ndarray) -> float:
+    a = poly[:-1]
+    d = poly[1:] - a
+    t = np.clip(np.sum((q - a) * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-12), 0, 1)
+    return float(np.min(np.linalg.norm(a + t[:, None] * d - q, axis=1)))
+
+
+def test_helix_calibration_5_4_3() -> None:
+    """Thesis: mean distance to the waypoints 3.37 m, to the ideal path 4.88 m (no wind).
+
+    The follower flies the Dubins airplane path through the 100 waypoints, sampled every 100 m
+    (the LPP's local waypoint spacing)."""
+    poses = _helix_poses()
+    ideal = dubins_path_through(poses, TWIN_STRATOS_ENVELOPE, 1.0)[:, :3]
+    length = float(np.sum(np.linalg.norm(np.diff(ideal, axis=0), axis=1)))
+    assert length == pytest.approx(18837.0, abs=5.0)
+    wp = dubins_path_through(poses, TWIN_STRATOS_ENVELOPE, 100.0)[:, :3]
+    tr = simulate(wp, record_dt_s=0.5)
+    assert tr.reached_goal
+    err_wp = np.array([_min_dist_to_polyline(tr.pos_m, q) for q in poses[:, :3]])
+    err_path, _ = cKDTree(ideal).query(tr.pos_m)
+    assert err_wp.mean() <= 5.0
+    assert err_path.mean() <= 7.0
+    assert tr.ft_s == pytest.approx(length / 22.0, rel=0.01)
+
+
+def test_helix_through_the_bare_waypoints() -> None:
+    """The same helix flown through the 100 waypoints themselves (chords of 190 m)."""
+    poses = _helix_poses()
+    ideal = dubins_path_through(poses, TWIN_STRATOS_ENVELOPE, 1.0)[:, :3]
+    tr = simulate(poses[:, :3], record_dt_s=0.5)
+    err_path, _ = cKDTree(ideal).query(tr.pos_m)
+    assert err_path.mean() <= 7.0
+
+
+def _sine(amplitude_m: float, wavelength_m: float, step_m: float) -> np.ndarray:
+    x = np.arange(0.0, 3.0 * wavelength_m + step_m / 2, step_m)
+    return np.stack([x, amplitude_m * np.sin(2 * math.pi * x / wavelength_m),
+                     np.full_like(x, 1500.0)], axis=1)
+
+
+def test_sine_path_feasible_and_too_tight() -> None:
+    """A sine-shaped path. With its tightest radius (811 m) above R_min (470 m) the follower
+    holds it within a few metres. With 203 m (A = 500 m, wavelength 2 km) the roll limit pi/30
+    cannot be beaten: the aircraft cuts the bends by up to ~190 m, more than the 100 m safety
+    margin of Tab. 5.5 -- the mechanism behind the terrain hit of Fig. 5.28 (a path the follower
+    cannot hold). The roll PD (40 / 3.9, damping 0.31) also overshoots the pi/30 soft limit to
+    about 0.16 rad when the command swings from one limit to the other."""
+    ref_ok = _sine(500.0, 4000.0, 1.0)
+    ok = simulate(_sine(500.0, 4000.0, 20.0))
+    d_ok, _ = cKDTree(ref_ok).query(ok.pos_m)
+    assert ok.reached_goal and d_ok.max() < 5.0
+    ref_tight = _sine(500.0, 2000.0, 1.0)
+    tight = simulate(_sine(500.0, 2000.0, 20.0))
+    d, _ = cKDTree(ref_tight).query(tight.pos_m)
+    assert tight.reached_goal
+    assert 100.0 < d.max() < 250.0                       # bounded, but beyond the margin
+    assert np.max(np.abs(tight.phi)) < 2.0 * TWIN_STRATOS.phi_max_rad
+    assert np.max(np.abs(tight.pos_m[:, 2] - 1500.0)) < 0.5
