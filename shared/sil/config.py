@@ -1,0 +1,150 @@
+"""Configuration of one SIL autopilot run (a frozen dataclass, validated on construction)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from shared.sil.errors import SilError
+from shared.sil.link import LinkFaults, parse_address
+
+#: Fault kinds accepted by `SilAutopilot.apply_fault`, `--fault KIND[=VALUE]@T` and the stdin
+#: control channel of the CLI.
+FAULT_KINDS = ("cut", "restore", "loss", "burst", "latency", "freeze", "unfreeze", "gps-loss",
+               "gps-restore")
+
+
+@dataclass(frozen=True)
+class ScheduledFault:
+    """Apply fault `kind` (with `value`) when simulation time reaches `t_sim_s`."""
+
+    t_sim_s: float
+    kind: str
+    value: float | None = None
+
+    def __post_init__(self) -> None:
+        check_fault(self.kind, self.value)
+        if not (math.isfinite(self.t_sim_s) and self.t_sim_s >= 0.0):
+            raise SilError(f"ScheduledFault.t_sim_s must be >= 0, got {self.t_sim_s!r}")
+
+    @classmethod
+    def parse(cls, text: str) -> ScheduledFault:
+        """'cut@1800', 'loss=0.3@10', 'latency=0.2@0' (value after '=', sim time after '@')."""
+        spec, sep, t = text.partition("@")
+        if not sep:
+            raise SilError(f"fault must be KIND[=VALUE]@T_SIM_S, got {text!r}")
+        kind, _, value = spec.partition("=")
+        try:
+            t_s = float(t)
+            v = float(value) if value else None
+        except ValueError:
+            raise SilError(f"fault must be KIND[=VALUE]@T_SIM_S with numbers, got {text!r}") \
+                from None
+        return cls(t_s, kind.strip(), v)
+
+
+def check_fault(kind: str, value: float | None) -> None:
+    if kind not in FAULT_KINDS:
+        raise SilError(f"fault kind must be one of {FAULT_KINDS}, got {kind!r}")
+    if kind in ("loss", "burst", "latency") and value is None:
+        raise SilError(f"fault {kind!r} needs a value (e.g. {kind}=0.2), got none")
+    if kind == "loss" and value is not None:
+        LinkFaults(loss=value)
+    if kind == "burst" and value is not None and not (value >= 0 and float(value).is_integer()):
+        raise SilError(f"fault 'burst' value is a packet count >= 0, got {value!r}")
+    if kind == "latency" and value is not None:
+        LinkFaults(latency_s=value)
+
+
+def _finite(name: str, v: Any, lo: float = -math.inf, hi: float = math.inf) -> None:
+    if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+        raise SilError(f"SilConfig.{name} must be a finite number in [{lo}, {hi}], got {v!r}")
+
+
+@dataclass(frozen=True)
+class SilConfig:
+    """Everything one SIL run needs.
+
+    link: ``udpout:HOST:PORT`` or ``udpin:HOST:PORT``.
+    home_*: the home / launch position (RTL target), altitude AMSL m.
+    start_*: the initial airborne pose (altitude AMSL m, heading deg clockwise from north).
+    speed: simulation / wall time factor in [1, 100] (larger values are accepted up to 1000, but
+      the achieved factor is bounded by the CPU; see the bench).
+    telemetry_rate_hz: rate of the fast streams in simulation time; max_wall_rate_hz caps each
+      stream in wall time (0: no cap).
+    map_path: a `shared.maps.bundle.MapBundle` file (frame, terrain, wind); alternatively pass
+      `terrain` / `wind` / `frame` objects directly from Python.
+    events_path / log_path: JSON-lines events; trajectory (.csv or .npz) at log_rate_hz (sim).
+    faults: initial link faults; scheduled_faults: faults applied at simulation times.
+    """
+
+    link: str
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_amsl_m: float
+    start_lat_deg: float
+    start_lon_deg: float
+    start_alt_amsl_m: float
+    start_heading_deg: float = 0.0
+    speed: float = 1.0
+    telemetry_rate_hz: float = 10.0
+    max_wall_rate_hz: float = 50.0
+    heartbeat_hz: float = 1.0
+    sysid: int = 1
+    compid: int = 1
+    map_path: str | Path | None = None
+    terrain: Any = None
+    wind: Any = None
+    frame: Any = None
+    faults: LinkFaults = field(default_factory=LinkFaults)
+    seed: int = 0
+    scheduled_faults: tuple[ScheduledFault, ...] = ()
+    events_path: str | Path | None = None
+    log_path: str | Path | None = None
+    log_rate_hz: float = 1.0
+    battery_capacity_wh: float = 600.0
+    loiter_radius_m: float = 500.0
+    acceptance_m: float = 50.0
+    rtl_alt_m: float = 150.0
+    max_items: int = 1000
+    retry_timeout_s: float = 0.25
+    max_retries: int = 20
+    dt_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        parse_address(self.link)
+        _finite("home_lat_deg", self.home_lat_deg, -90, 90)
+        _finite("home_lon_deg", self.home_lon_deg, -180, 180)
+        _finite("home_alt_amsl_m", self.home_alt_amsl_m, -500, 30000)
+        _finite("start_lat_deg", self.start_lat_deg, -90, 90)
+        _finite("start_lon_deg", self.start_lon_deg, -180, 180)
+        _finite("start_alt_amsl_m", self.start_alt_amsl_m, -500, 30000)
+        _finite("start_heading_deg", self.start_heading_deg, -360, 360)
+        _finite("speed", self.speed, 0.01, 1000)
+        _finite("telemetry_rate_hz", self.telemetry_rate_hz, 0.01, 1000)
+        _finite("max_wall_rate_hz", self.max_wall_rate_hz, 0, 10000)
+        _finite("heartbeat_hz", self.heartbeat_hz, 0.5, 50)
+        _finite("log_rate_hz", self.log_rate_hz, 0.001, 100)
+        _finite("battery_capacity_wh", self.battery_capacity_wh, 1e-3, 1e6)
+        _finite("loiter_radius_m", self.loiter_radius_m, 1, 1e5)
+        _finite("acceptance_m", self.acceptance_m, 0.1, 1e5)
+        _finite("rtl_alt_m", self.rtl_alt_m, -1e4, 3e4)
+        _finite("retry_timeout_s", self.retry_timeout_s, 0.01, 10)
+        _finite("dt_s", self.dt_s, 1e-3, 1.0)
+        for name, lo, hi in (("sysid", 1, 255), ("compid", 1, 255), ("max_items", 1, 65535),
+                             ("max_retries", 0, 1000)):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and lo <= v <= hi):
+                raise SilError(f"SilConfig.{name} must be an int in [{lo}, {hi}], got {v!r}")
+        if not isinstance(self.seed, int):
+            raise SilError(f"SilConfig.seed must be an int, got {self.seed!r}")
+        if not isinstance(self.faults, LinkFaults):
+            raise SilError(f"SilConfig.faults must be a LinkFaults, got {self.faults!r}")
+        if self.map_path is not None and not Path(self.map_path).exists():
+            raise SilError(f"SilConfig.map_path does not exist: {str(self.map_path)!r}")
+        if self.log_path is not None and Path(self.log_path).suffix.lower() not in (".csv",
+                                                                                    ".npz"):
+            raise SilError(f"SilConfig.log_path must end in .csv or .npz, got "
+                           f"{str(self.log_path)!r}")

@@ -1,0 +1,232 @@
+"""The network edge of the SIL: one UDP socket with fault injection (loss, bursts, latency, cut).
+
+`FaultInjector` decides, per packet and direction, whether it is dropped (seeded, so a run is
+reproducible for a given packet sequence) and when it is delivered (added latency).
+`UdpLink` owns the non-blocking socket and the delay queues.
+
+Addresses: ``udpout:HOST:PORT`` (send to a listening ground station; replies come back to our
+ephemeral port) or ``udpin:HOST:PORT`` (bind and reply to the last sender). ``udpout://`` and
+``udpin://`` spellings are accepted too.
+
+Threading: `UdpLink` is owned by one thread (the SIL loop). `LinkFaults` settings are replaced
+atomically (`FaultInjector.set(...)` swaps one immutable object), so other threads may change
+them at any time. Times are wall-clock seconds (`time.monotonic()`).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import random
+import socket
+from dataclasses import dataclass, replace
+from typing import Any
+
+from shared.sil.errors import SilError
+
+_MAX_DATAGRAM = 65535
+
+
+@dataclass(frozen=True)
+class LinkFaults:
+    """Fault settings, applied to both directions.
+
+    loss: probability in [0, 1] that a packet is dropped (independently per packet).
+    burst_prob: probability per packet in [0, 1] that a burst of losses starts.
+    burst_len: packets dropped in a row once a burst starts (counted over both directions).
+    latency_s: added one-way delay, >= 0 s, each direction.
+    cut: drop everything both ways (a silent total link loss) until restored.
+    """
+
+    loss: float = 0.0
+    burst_prob: float = 0.0
+    burst_len: int = 0
+    latency_s: float = 0.0
+    cut: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("loss", "burst_prob"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0.0 <= v <= 1.0):
+                raise SilError(f"LinkFaults.{name} must be a probability in [0, 1], got {v!r}")
+        if not (isinstance(self.burst_len, int) and self.burst_len >= 0):
+            raise SilError(f"LinkFaults.burst_len must be an int >= 0, got {self.burst_len!r}")
+        if not (isinstance(self.latency_s, (int, float)) and 0.0 <= self.latency_s <= 60.0):
+            raise SilError(f"LinkFaults.latency_s must be in [0, 60] s, got {self.latency_s!r}")
+
+
+class FaultInjector:
+    """Seeded drop / delay decisions (sans-I/O). One RNG for both directions."""
+
+    def __init__(self, faults: LinkFaults | None = None, seed: int = 0) -> None:
+        self._faults = faults or LinkFaults()
+        self._rng = random.Random(seed)
+        self._burst_left = 0
+        self.dropped = {"tx": 0, "rx": 0}
+        self.passed = {"tx": 0, "rx": 0}
+
+    @property
+    def faults(self) -> LinkFaults:
+        return self._faults
+
+    def set(self, **changes: Any) -> LinkFaults:
+        """Change some settings (keywords of `LinkFaults`); returns the new settings."""
+        try:
+            self._faults = replace(self._faults, **changes)
+        except TypeError as exc:
+            raise SilError(f"unknown link fault setting in {sorted(changes)!r}: {exc}") from None
+        return self._faults
+
+    def start_burst(self, packets: int) -> None:
+        """Drop the next `packets` packets (both directions together)."""
+        if packets < 0:
+            raise SilError(f"burst length must be >= 0 packets, got {packets!r}")
+        self._burst_left = max(self._burst_left, int(packets))
+
+    def admit(self, direction: str) -> bool:
+        """True if a packet in `direction` ("tx" or "rx") gets through."""
+        f = self._faults
+        drop = f.cut
+        if not drop and self._burst_left > 0:
+            self._burst_left -= 1
+            drop = True
+        if not drop and f.burst_prob > 0.0 and f.burst_len > 0 and \
+                self._rng.random() < f.burst_prob:
+            self._burst_left = f.burst_len - 1
+            drop = True
+        if not drop and f.loss > 0.0 and self._rng.random() < f.loss:
+            drop = True
+        (self.dropped if drop else self.passed)[direction] += 1
+        return not drop
+
+
+def parse_address(text: str) -> tuple[str, str, int]:
+    """'udpout:HOST:PORT' / 'udpin://HOST:PORT' -> (mode, host, port)."""
+    if not isinstance(text, str):
+        raise SilError(f"link address must be a string like udpout:127.0.0.1:14540, got {text!r}")
+    mode, sep, rest = text.partition(":")
+    rest = rest[2:] if rest.startswith("//") else rest
+    host, sep2, port_s = rest.rpartition(":")
+    if mode not in ("udpout", "udpin") or not sep or not sep2 or not host:
+        raise SilError(f"link address must be udpout:HOST:PORT or udpin:HOST:PORT, got {text!r}")
+    try:
+        port = int(port_s)
+    except ValueError:
+        raise SilError(f"link address port must be an integer, got {port_s!r} in {text!r}") \
+            from None
+    if not 0 <= port <= 65535 or (mode == "udpout" and port == 0):
+        raise SilError(f"link address port out of range, got {port} in {text!r}")
+    return mode, host, port
+
+
+class UdpLink:
+    """A non-blocking UDP endpoint that applies a `FaultInjector` both ways.
+
+    Blocking: never; `recv` returns what is ready. Resource handling: `close()` is idempotent;
+    using a closed link raises SilError.
+    """
+
+    def __init__(self, address: str, injector: FaultInjector) -> None:
+        self.mode, host, port = parse_address(address)
+        self.injector = injector
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 20)
+        try:
+            if self.mode == "udpin":
+                self._sock.bind((host, port))
+                self.remote: tuple[str, int] | None = None
+            else:
+                self._sock.bind(("0.0.0.0" if host not in ("127.0.0.1", "localhost")
+                                 else "127.0.0.1", 0))
+                self.remote = (socket.gethostbyname(host), port)
+        except OSError as exc:
+            self._sock.close()
+            raise SilError(f"cannot open link {address!r}: {exc}") from None
+        self._sock.setblocking(False)
+        self._tx_delay: list[tuple[float, int, bytes]] = []
+        self._rx_delay: list[tuple[float, int, bytes, tuple[str, int]]] = []
+        self._counter = itertools.count()
+        self._closed = False
+        self.bytes_tx = 0
+        self.bytes_rx = 0
+
+    @property
+    def local_address(self) -> tuple[str, int]:
+        self._check()
+        host, port = self._sock.getsockname()[:2]
+        return str(host), int(port)
+
+    def fileno(self) -> int:
+        self._check()
+        return self._sock.fileno()
+
+    def send(self, data: bytes, now_s: float) -> None:
+        """Queue or send one datagram (dropped silently by faults or if no peer is known yet)."""
+        self._check()
+        if not self.injector.admit("tx"):
+            return
+        latency = self.injector.faults.latency_s
+        if latency > 0.0:
+            heapq.heappush(self._tx_delay, (now_s + latency, next(self._counter), data))
+        else:
+            self._sendto(data)
+
+    def recv(self, now_s: float) -> list[bytes]:
+        """Datagrams that arrived (after faults) and whose added latency has elapsed."""
+        self._check()
+        out: list[bytes] = []
+        latency = self.injector.faults.latency_s
+        while True:
+            try:
+                data, addr = self._sock.recvfrom(_MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                break
+            except ConnectionRefusedError:  # ICMP port unreachable from an earlier send
+                continue
+            self.bytes_rx += len(data)
+            if not self.injector.admit("rx"):
+                continue
+            if latency > 0.0:
+                heapq.heappush(self._rx_delay, (now_s + latency, next(self._counter), data, addr))
+            else:
+                self._learn(addr)
+                out.append(data)
+        while self._rx_delay and self._rx_delay[0][0] <= now_s:
+            _, _, data, addr = heapq.heappop(self._rx_delay)
+            self._learn(addr)
+            out.append(data)
+        return out
+
+    def flush(self, now_s: float) -> None:
+        """Send delayed datagrams that are due."""
+        self._check()
+        while self._tx_delay and self._tx_delay[0][0] <= now_s:
+            self._sendto(heapq.heappop(self._tx_delay)[2])
+
+    def next_due_s(self) -> float | None:
+        """Wall time of the next delayed datagram (either direction), or None."""
+        dues = [q[0][0] for q in (self._tx_delay, self._rx_delay) if q]
+        return min(dues) if dues else None
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self._sock.close()
+
+    def _learn(self, addr: tuple[str, int]) -> None:
+        if self.mode == "udpin":
+            self.remote = (addr[0], addr[1])
+
+    def _sendto(self, data: bytes) -> None:
+        if self.remote is None:
+            return
+        try:
+            self._sock.sendto(data, self.remote)
+            self.bytes_tx += len(data)
+        except (BlockingIOError, ConnectionRefusedError, InterruptedError):
+            pass  # UDP: a full buffer or an absent listener is a lost packet
+
+    def _check(self) -> None:
+        if self._closed:
+            raise SilError("UdpLink is closed")
