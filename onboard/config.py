@@ -1,0 +1,280 @@
+"""The daemon's configuration: one YAML file -> frozen dataclasses, validated once at start.
+
+Unknown keys, missing required keys and invalid values raise `ConfigError` naming the dotted key
+and the value (the CLI prints it and exits 2). Relative paths are resolved against the folder of
+the YAML file. Example: ``deploy/onboard.sil.yaml``.
+
+```yaml
+vehicle_id: ts1
+mavlink: {url: "udpin://0.0.0.0:14540", connect_timeout_s: 10}
+zenoh:
+  listen: ["tcp/127.0.0.1:7501"]      # the GCS connects here
+  connect: []                          # optional endpoints to dial
+  lease_ms: 1000                       # Zenoh transport lease: silent-loss detection in about 1 s
+  tls: {root_ca: ca.pem, certificate: uav.pem, private_key: uav.key, mtls: true}   # optional
+link: {grace_s: 10}                    # LOST after this long without the GCS
+security:
+  trusted_keys: [{path: gcs.pub}, {path: backup.pub, key_id: backup}]
+  replay_window_s: 30
+cache_dir: /var/lib/stratos-onboard
+home: {lat_deg: 49.685, lon_deg: 19.19, alt_amsl_m: 900, heading_deg: 270}
+planner: {name: rrtstar, budget_s: 10, lookahead_s: 5, max_attempts: 3, retry_s: 5}
+telemetry: {rate_hz: 2}
+map_bundle: maps/zywiec.bundle         # optional fallback when the cache has none
+log: {level: INFO}
+```
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from shared.plan import PlanError, Waypoint, key_id_of, load_public_key, public_key_raw
+
+
+class ConfigError(ValueError):
+    """Invalid configuration; the message names the key and the value."""
+
+
+@dataclass(frozen=True)
+class MavlinkConfig:
+    url: str
+    connect_timeout_s: float = 10.0
+
+
+@dataclass(frozen=True)
+class TlsConfig:
+    root_ca: Path
+    certificate: Path
+    private_key: Path
+    mtls: bool = False
+
+
+@dataclass(frozen=True)
+class ZenohConfig:
+    listen: tuple[str, ...]
+    connect: tuple[str, ...] = ()
+    lease_ms: int = 1000
+    tls: TlsConfig | None = None
+
+
+@dataclass(frozen=True)
+class TrustedKey:
+    key_id: str
+    path: Path
+    raw: bytes = field(repr=False)
+
+
+@dataclass(frozen=True)
+class SecurityConfig:
+    trusted_keys: tuple[TrustedKey, ...]
+    replay_window_s: float = 30.0
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    name: str = "rrtstar"
+    budget_s: float = 10.0
+    lookahead_s: float = 5.0
+    max_attempts: int = 3
+    retry_s: float = 5.0
+    goal_tolerance_m: float = 50.0
+    deviation_m: float = 0.0
+    replan_period_s: float = 0.0
+    hold_min_alt_amsl_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class OnboardConfig:
+    vehicle_id: str
+    mavlink: MavlinkConfig
+    zenoh: ZenohConfig
+    grace_s: float
+    security: SecurityConfig
+    cache_dir: Path
+    home: Waypoint
+    planner: PlannerConfig
+    telemetry_rate_hz: float
+    map_bundle: Path | None
+    log_level: str
+    source: Path | None = None
+
+
+_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+
+
+class _Reader:
+    def __init__(self, base: Path) -> None:
+        self.base = base
+
+    def section(self, d: Any, path: str, allowed: set[str], required: set[str] = set()) -> Mapping[str, Any]:
+        if not isinstance(d, Mapping):
+            raise ConfigError(f"{path or 'config'}: expected a mapping, got {d!r:.60}")
+        for k in d:
+            if k not in allowed:
+                raise ConfigError(f"{_j(path, k)}: unknown key (allowed: {', '.join(sorted(allowed))})")
+        for k in sorted(required):
+            if k not in d:
+                raise ConfigError(f"{_j(path, k)}: required key missing")
+        return d
+
+    def num(self, d: Mapping[str, Any], k: str, path: str, default: Any = None, *, lo: float | None = None,
+            gt: float | None = None, hi: float | None = None) -> float:
+        v = d.get(k, default)
+        name = _j(path, k)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"{name}: expected a finite number, got {v!r}")
+        if lo is not None and v < lo:
+            raise ConfigError(f"{name}: must be >= {lo}, got {v!r}")
+        if gt is not None and not v > gt:
+            raise ConfigError(f"{name}: must be > {gt}, got {v!r}")
+        if hi is not None and v > hi:
+            raise ConfigError(f"{name}: must be <= {hi}, got {v!r}")
+        return float(v)
+
+    def int_(self, d: Mapping[str, Any], k: str, path: str, default: Any = None, *, lo: int = 0) -> int:
+        v = d.get(k, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ConfigError(f"{_j(path, k)}: expected an integer >= {lo}, got {v!r}")
+        return v
+
+    def str_(self, d: Mapping[str, Any], k: str, path: str, default: Any = None) -> str:
+        v = d.get(k, default)
+        if not isinstance(v, str) or not v:
+            raise ConfigError(f"{_j(path, k)}: expected a non-empty string, got {v!r}")
+        return v
+
+    def strs(self, d: Mapping[str, Any], k: str, path: str, default: Any = ()) -> tuple[str, ...]:
+        v = d.get(k, default)
+        if isinstance(v, str):
+            v = [v]
+        if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) and x for x in v):
+            raise ConfigError(f"{_j(path, k)}: expected a list of strings, got {v!r}")
+        return tuple(v)
+
+    def path(self, d: Mapping[str, Any], k: str, path: str, must_exist: bool = True) -> Path:
+        p = Path(self.str_(d, k, path)).expanduser()
+        if not p.is_absolute():
+            p = self.base / p
+        if must_exist and not p.exists():
+            raise ConfigError(f"{_j(path, k)}: file {str(p)!r} does not exist")
+        return p
+
+
+def _j(path: str, k: str | int) -> str:
+    return f"{path}[{k}]" if isinstance(k, int) else (f"{path}.{k}" if path else str(k))
+
+
+def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> OnboardConfig:
+    r = _Reader(base_dir)
+    top = r.section(data, "", {"vehicle_id", "mavlink", "zenoh", "link", "security", "cache_dir", "home", "planner",
+                               "telemetry", "map_bundle", "log"},
+                    {"vehicle_id", "mavlink", "zenoh", "security", "cache_dir", "home"})
+    vid = r.str_(top, "vehicle_id", "")
+    try:
+        from shared.plan.keys import plan_key
+        plan_key(vid)
+    except PlanError:
+        raise ConfigError(f"vehicle_id: {vid!r} is not an identifier (A-Z a-z 0-9 _ . : -)") from None
+
+    m = r.section(top["mavlink"], "mavlink", {"url", "connect_timeout_s"}, {"url"})
+    url = r.str_(m, "url", "mavlink")
+    if not url.startswith(("udpin://", "udpout://", "tcpin://", "tcpout://", "serial://", "udp://", "tcp://")):
+        raise ConfigError(f"mavlink.url: {url!r} is not a MAVSDK connection url (udpin://, udpout://, tcp..., serial://)")
+    mav = MavlinkConfig(url, r.num(m, "connect_timeout_s", "mavlink", 10.0, gt=0))
+
+    z = r.section(top["zenoh"], "zenoh", {"listen", "connect", "lease_ms", "tls"}, {"listen"})
+    listen = r.strs(z, "listen", "zenoh")
+    connect = r.strs(z, "connect", "zenoh", ())
+    for i, ep in enumerate(listen + connect):
+        if not ep.startswith(("tcp/", "tls/", "udp/", "quic/", "unixsock-stream/")):
+            where = f"zenoh.listen[{i}]" if i < len(listen) else f"zenoh.connect[{i - len(listen)}]"
+            raise ConfigError(f"{where}: {ep!r} is not a Zenoh endpoint (tcp/HOST:PORT, tls/..., ...)")
+    if not listen and not connect:
+        raise ConfigError("zenoh.listen: at least one endpoint needed")
+    tls = None
+    if "tls" in z and z["tls"] is not None:
+        t = r.section(z["tls"], "zenoh.tls", {"root_ca", "certificate", "private_key", "mtls"},
+                      {"root_ca", "certificate", "private_key"})
+        mtls = t.get("mtls", False)
+        if not isinstance(mtls, bool):
+            raise ConfigError(f"zenoh.tls.mtls: expected true/false, got {mtls!r}")
+        tls = TlsConfig(r.path(t, "root_ca", "zenoh.tls"), r.path(t, "certificate", "zenoh.tls"),
+                        r.path(t, "private_key", "zenoh.tls"), mtls)
+    zen = ZenohConfig(listen, connect, r.int_(z, "lease_ms", "zenoh", 1000, lo=100), tls)
+
+    link = r.section(top.get("link", {}), "link", {"grace_s"})
+    grace_s = r.num(link, "grace_s", "link", 10.0, lo=0)
+
+    s = r.section(top["security"], "security", {"trusted_keys", "replay_window_s"}, {"trusted_keys"})
+    keys_raw = s["trusted_keys"]
+    if not isinstance(keys_raw, list) or not keys_raw:
+        raise ConfigError(f"security.trusted_keys: expected a non-empty list, got {keys_raw!r}")
+    keys: list[TrustedKey] = []
+    for i, k in enumerate(keys_raw):
+        kp = f"security.trusted_keys[{i}]"
+        if isinstance(k, str):
+            k = {"path": k}
+        k = r.section(k, kp, {"path", "key_id"}, {"path"})
+        p = r.path(k, "path", kp)
+        try:
+            pub = load_public_key(p)
+        except PlanError as exc:
+            raise ConfigError(f"{kp}.path: {exc}") from None
+        kid = r.str_(k, "key_id", kp, key_id_of(pub))
+        if any(t.key_id == kid for t in keys):
+            raise ConfigError(f"{kp}.key_id: {kid!r} is used twice")
+        keys.append(TrustedKey(kid, p, public_key_raw(pub)))
+    sec = SecurityConfig(tuple(keys), r.num(s, "replay_window_s", "security", 30.0, gt=0))
+
+    cache_dir = r.path(top, "cache_dir", "", must_exist=False)
+
+    h = r.section(top["home"], "home", {"lat_deg", "lon_deg", "alt_amsl_m", "heading_deg"},
+                  {"lat_deg", "lon_deg", "alt_amsl_m", "heading_deg"})
+    try:
+        home = Waypoint.from_dict(dict(h), "home")
+    except PlanError as exc:
+        raise ConfigError(str(exc)) from None
+
+    pl = r.section(top.get("planner", {}), "planner",
+                   {"name", "budget_s", "lookahead_s", "max_attempts", "retry_s", "goal_tolerance_m", "deviation_m",
+                    "replan_period_s", "hold_min_alt_amsl_m"})
+    planner = PlannerConfig(
+        r.str_(pl, "name", "planner", "rrtstar"), r.num(pl, "budget_s", "planner", 10.0, gt=0, hi=600),
+        r.num(pl, "lookahead_s", "planner", 5.0, gt=0, hi=120), r.int_(pl, "max_attempts", "planner", 3, lo=1),
+        r.num(pl, "retry_s", "planner", 5.0, gt=0), r.num(pl, "goal_tolerance_m", "planner", 50.0, gt=0),
+        r.num(pl, "deviation_m", "planner", 0.0, lo=0), r.num(pl, "replan_period_s", "planner", 0.0, lo=0),
+        r.num(pl, "hold_min_alt_amsl_m", "planner", 0.0, lo=-500))
+
+    tel = r.section(top.get("telemetry", {}), "telemetry", {"rate_hz"})
+    rate = r.num(tel, "rate_hz", "telemetry", 2.0, gt=0, hi=50)
+
+    bundle = r.path(top, "map_bundle", "") if top.get("map_bundle") is not None else None
+
+    lg = r.section(top.get("log", {}), "log", {"level"})
+    level = r.str_(lg, "level", "log", "INFO").upper()
+    if level not in _LEVELS:
+        raise ConfigError(f"log.level: {lg.get('level')!r} is not one of {', '.join(_LEVELS)}")
+
+    return OnboardConfig(vid, mav, zen, grace_s, sec, cache_dir, home, planner, rate, bundle, level, source)
+
+
+def load_config(path: str | Path) -> OnboardConfig:
+    """Read and validate a YAML config file (errors name the file and the key)."""
+    p = Path(path)
+    try:
+        data = yaml.safe_load(p.read_text())
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{p}: not valid YAML ({exc})") from None
+    try:
+        return parse_config(data, p.resolve().parent, p)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
