@@ -204,8 +204,13 @@ class MapBundle:
         target = Path(path)
         data = self.to_bytes()                     # every layer serialised before touching disk
         folder = target.parent if str(target.parent) else Path(".")
+        try:
+            mode = target.stat().st_mode & 0o777    # keep the previous file's permissions
+        except OSError:
+            mode = 0o644
         fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
         try:
+            os.fchmod(fd, mode)
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
                 f.flush()

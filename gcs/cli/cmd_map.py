@@ -1,0 +1,241 @@
+"""``stratos-gcs map``: build a map bundle from terrain / airspace / wind sources, inspect one.
+
+    stratos-gcs map build --box S,W,N,E --origin LAT,LON,ALT [--srtm-dir DIR | --synthetic SEED]
+                          [--airspace FILE.geojson] [--wind FILE.npz | --synthetic-wind SEED]
+                          [--spacing M] [--margin-h M] [--margin-v M] -o BUNDLE
+    stratos-gcs map info BUNDLE [--at LAT,LON[,ALT_AMSL]] [--t-s S] [--json]
+
+Without ``--srtm-dir`` or ``--synthetic`` the terrain is the synthetic world of seed 1 (the
+embedded default). ``--wind`` reads a `WindMap` ``.npz`` file (`shared.maps.wind`);
+``--synthetic-wind`` makes a seeded forecast-like field over the terrain grid, 0-8000 m AMSL and
+12 h. ``info --at`` reports the terrain elevation, and with an altitude also the wind vector (ENU,
+blowing towards, at ``--t-s``), the clearance and whether the point is free in the obstacle map
+(terrain + airspace with the bundle's margins).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from shared.cli import CliError
+from shared.geo import LocalFrame
+from shared.maps.bundle import MapBundle
+from shared.maps.terrain import Box, Terrain, validate_box
+
+DEFAULT_SPACING_M = 90.0
+WIND_TOP_AMSL_M = 8000.0
+WIND_WINDOW_S = 43200.0
+
+
+def _floats(text: str, n_min: int, n_max: int, what: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{what} must be comma-separated numbers, got {text!r}") from exc
+    if not n_min <= len(vals) <= n_max or not all(math.isfinite(v) for v in vals):
+        want = str(n_min) if n_min == n_max else f"{n_min}-{n_max}"
+        raise argparse.ArgumentTypeError(f"{what} needs {want} finite numbers, got {text!r}")
+    return vals
+
+
+def _box_arg(text: str) -> Box:
+    s, w, n, e = _floats(text, 4, 4, "--box S,W,N,E")
+    return s, w, n, e
+
+
+def _origin_arg(text: str) -> list[float]:
+    return _floats(text, 2, 3, "--origin LAT,LON[,ALT]")
+
+
+def _at_arg(text: str) -> list[float]:
+    return _floats(text, 2, 3, "--at LAT,LON[,ALT_AMSL]")
+
+
+@dataclass(frozen=True)
+class MapSources:
+    """Where each layer of a new bundle comes from (None = absent / default)."""
+
+    srtm_dir: Path | None = None
+    synthetic_seed: int | None = None
+    airspace_geojson: Path | None = None
+    wind_file: Path | None = None
+    synthetic_wind_seed: int | None = None
+
+
+def build_bundle(box: Box, frame: LocalFrame, sources: MapSources,
+                 spacing_m: float = DEFAULT_SPACING_M, margin_h_m: float = 100.0,
+                 margin_v_m: float = 100.0) -> MapBundle:
+    """Assemble a `MapBundle` from the sources (synthetic terrain seed 1 when none is given)."""
+    box = validate_box(box, "--box")
+    if sources.srtm_dir is not None and sources.synthetic_seed is not None:
+        raise CliError("give either --srtm-dir or --synthetic, not both")
+    if sources.wind_file is not None and sources.synthetic_wind_seed is not None:
+        raise CliError("give either --wind or --synthetic-wind, not both")
+    if sources.srtm_dir is not None:
+        terrain = Terrain.from_srtm(sources.srtm_dir, frame, box, spacing_m)
+    else:
+        seed = 1 if sources.synthetic_seed is None else sources.synthetic_seed
+        terrain = Terrain.synthetic(frame, box, spacing_m, seed)
+    airspace = None
+    if sources.airspace_geojson is not None:
+        from shared.maps.airspace import Airspace
+        airspace = Airspace.from_geojson(sources.airspace_geojson, frame)
+    wind = None
+    if sources.wind_file is not None or sources.synthetic_wind_seed is not None:
+        from shared.maps.wind import WindMap
+        if sources.wind_file is not None:
+            wind = WindMap.load(sources.wind_file)
+        else:
+            x0, x1, y0, y1 = terrain.bounds_m
+            ground = float(terrain.elev_m.min())
+            wind = WindMap.synthetic((x0, x1), (y0, y1), (0.0, WIND_TOP_AMSL_M),
+                                     (0.0, WIND_WINDOW_S), seed=int(sources.synthetic_wind_seed or 0),
+                                     ground_amsl_m=ground)
+    return MapBundle(frame=frame, box=box, terrain=terrain, airspace=airspace, wind=wind,
+                     spacing_m=spacing_m, margin_h_m=margin_h_m, margin_v_m=margin_v_m)
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """Human-readable lines for a `MapBundle.summary()` dict."""
+    o = summary["origin"]
+    s, w, n, e = summary["box_deg"]
+    lines = [f"map bundle {summary['bundle_id']}  ({summary['format']} v{summary['version']}, "
+             f"{summary['size_bytes'] / 1e6:.2f} MB payload)",
+             f"  checksum   sha256:{summary['checksum']}",
+             f"  origin     {o['lat0_deg']:.6f} N, {o['lon0_deg']:.6f} E, {o['alt0_m']:.1f} m",
+             f"  box        S {s} W {w} N {n} E {e} (deg)",
+             f"  margins    horizontal {summary['margin_h_m']:g} m, vertical {summary['margin_v_m']:g} m"]
+    t = summary["layers"]["terrain"]
+    x0, x1, y0, y1 = t["bounds_m"]
+    lines.append(f"  terrain    {t['shape_ny_nx'][1]} x {t['shape_ny_nx'][0]} nodes at "
+                 f"{t['spacing_m'][0]:g} m, x {x0:.0f}..{x1:.0f} m, y {y0:.0f}..{y1:.0f} m, "
+                 f"elevation {t['elev_min_m']:.0f}..{t['elev_max_m']:.0f} m ({t['source']}, "
+                 f"{t['voids_filled']} voids filled)")
+    for name in ("airspace", "wind", "pollution"):
+        info = summary["layers"].get(name)
+        if info is None:
+            lines.append(f"  {name:<10} -")
+            continue
+        if "zones" in info:
+            zones = ", ".join(f"{z['id']} [{z['floor_m']:g}..{z['ceiling_m']:g} m]"
+                              for z in info["zones"])
+            lines.append(f"  {name:<10} {len(info['zones'])} zone(s): {zones or '-'}")
+        else:
+            sizes = ", ".join(f"{k} {'x'.join(map(str, v)) or 'scalar'}"
+                              for k, v in info["arrays"].items() if v)
+            lines.append(f"  {name:<10} {info['class']}: {sizes}")
+    return "\n".join(lines)
+
+
+def point_report(bundle: MapBundle, lat_deg: float, lon_deg: float, alt_amsl_m: float | None,
+                 t_s: float = 0.0) -> dict[str, Any]:
+    """Terrain elevation (and with an altitude: wind, clearance, free) at a geodetic point."""
+    alt = 0.0 if alt_amsl_m is None else alt_amsl_m
+    pos = bundle.frame.map_from_lla(lat_deg, lon_deg, alt)
+    elev = float(bundle.terrain.elevation_m(pos[:, 0], pos[:, 1])[0])
+    out: dict[str, Any] = {"lat_deg": lat_deg, "lon_deg": lon_deg,
+                           "x_m": float(pos[0, 0]), "y_m": float(pos[0, 1]),
+                           "elevation_m": None if math.isnan(elev) else elev}
+    if alt_amsl_m is None:
+        return out
+    out["alt_amsl_m"] = alt
+    out["clearance_m"] = None if math.isnan(elev) else alt - elev
+    if bundle.wind is not None:
+        out["wind_enu_mps"] = [float(v) for v in bundle.wind.wind_enu_mps_at(pos, t_s)[0]]
+        out["t_s"] = t_s
+    else:
+        out["wind_enu_mps"] = None
+    out["free"] = bool(bundle.obstacle_map().is_free(pos)[0])
+    return out
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    origin = args.origin
+    frame = LocalFrame(origin[0], origin[1], origin[2] if len(origin) > 2 else 0.0)
+    sources = MapSources(srtm_dir=args.srtm_dir, synthetic_seed=args.synthetic,
+                         airspace_geojson=args.airspace, wind_file=args.wind,
+                         synthetic_wind_seed=args.synthetic_wind)
+    bundle = build_bundle(args.box, frame, sources, args.spacing, args.margin_h, args.margin_v)
+    path = bundle.save(args.output)
+    print(format_summary(bundle.summary()))
+    print(f"wrote {path}")
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    bundle = MapBundle.load(args.bundle)
+    summary = bundle.summary()
+    point = None
+    if args.at is not None:
+        alt = args.at[2] if len(args.at) > 2 else None
+        point = point_report(bundle, args.at[0], args.at[1], alt, args.t_s)
+    if args.json:
+        doc = dict(summary)
+        if point is not None:
+            doc["point"] = point
+            doc.update({k: point[k] for k in ("elevation_m", "clearance_m", "wind_enu_mps", "free")
+                        if k in point})
+        print(json.dumps(doc, indent=1, sort_keys=True))
+        return 0
+    print(format_summary(summary))
+    if point is not None:
+        elev = point["elevation_m"]
+        line = (f"at {point['lat_deg']:.6f} N {point['lon_deg']:.6f} E "
+                f"(x {point['x_m']:.0f} m, y {point['y_m']:.0f} m): terrain "
+                + ("outside the map" if elev is None else f"{elev:.1f} m AMSL"))
+        if "free" in point:
+            wind = point["wind_enu_mps"]
+            wtxt = "no wind layer" if wind is None else \
+                "wind E {:.2f} N {:.2f} U {:.2f} m/s".format(*wind)
+            line += (f"; at {point['alt_amsl_m']:.1f} m AMSL: {wtxt}, "
+                     f"{'FREE' if point['free'] else 'NOT FREE'}")
+        print(line)
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add ``map build`` and ``map info``."""
+    p = subparsers.add_parser("map", help="build or inspect a map bundle",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="map_command", metavar="SUBCOMMAND")
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+    b = sub.add_parser("build", help="build a map bundle file")
+    b.add_argument("--box", type=_box_arg, required=True, metavar="S,W,N,E",
+                   help="lat/lon box in degrees")
+    b.add_argument("--origin", type=_origin_arg, required=True, metavar="LAT,LON,ALT",
+                   help="map origin (deg, deg, m AMSL)")
+    terr = b.add_mutually_exclusive_group()
+    terr.add_argument("--srtm-dir", type=Path, metavar="DIR", help="folder of SRTM .hgt tiles")
+    terr.add_argument("--synthetic", type=int, metavar="SEED",
+                      help="synthetic terrain seed (default 1 when no --srtm-dir)")
+    b.add_argument("--airspace", type=Path, metavar="FILE.geojson", help="no-fly zones")
+    wnd = b.add_mutually_exclusive_group()
+    wnd.add_argument("--wind", type=Path, metavar="FILE.npz", help="WindMap .npz file")
+    wnd.add_argument("--synthetic-wind", type=int, metavar="SEED", help="synthetic wind seed")
+    b.add_argument("--spacing", type=float, default=DEFAULT_SPACING_M, metavar="M",
+                   help=f"terrain grid spacing in metres (default {DEFAULT_SPACING_M:g})")
+    b.add_argument("--margin-h", type=float, default=100.0, metavar="M",
+                   help="horizontal safety margin (default 100 m)")
+    b.add_argument("--margin-v", type=float, default=100.0, metavar="M",
+                   help="vertical safety margin (default 100 m)")
+    b.add_argument("-o", "--output", type=Path, required=True, metavar="BUNDLE",
+                   help="output bundle file")
+    b.set_defaults(func=_cmd_build)
+
+    i = sub.add_parser("info", help="describe a bundle, optionally query a point")
+    i.add_argument("bundle", type=Path, metavar="BUNDLE")
+    i.add_argument("--at", type=_at_arg, metavar="LAT,LON[,ALT_AMSL]",
+                   help="report terrain elevation (and with ALT: wind and free) at this point")
+    i.add_argument("--t-s", type=float, default=0.0, metavar="S",
+                   help="mission time of the wind query (default 0)")
+    i.add_argument("--json", action="store_true", help="print JSON")
+    i.set_defaults(func=_cmd_info)
+
+
+__all__ = ["MapSources", "build_bundle", "format_summary", "point_report", "register"]
