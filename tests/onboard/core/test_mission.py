@@ -11,7 +11,7 @@ from onboard.core import (ActionDone, CancelPlanning, CommandReceived, EnsureMis
                           UploadMission)
 from onboard.core.geometry import horizontal_distance_m
 
-from conftest import DLON, HOME, LAT, LON0, BoxChecker, make_plan, vehicle
+from core_fixtures import DLON, HOME, LAT, LON0, BoxChecker, make_plan, vehicle
 
 
 def of(step, cls):

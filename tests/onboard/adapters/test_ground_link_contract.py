@@ -1,0 +1,97 @@
+"""One contract suite over LoopbackGroundLink and ZenohGroundLink (real sessions on 127.0.0.1)."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+
+import pytest
+
+from onboard.adapters.ground import GcsPresence, GroundLinkEvent, GroundRequest, LinkClosedError, LoopbackGroundLink
+from onboard.config import ZenohConfig
+
+from zenoh_gcs_client import ZenohGcs
+
+
+@pytest.fixture(params=["loopback", "zenoh"])
+async def pair(request, tcp_port):
+    if request.param == "loopback":
+        link = LoopbackGroundLink()
+        await link.open()
+        gcs = link.gcs_side()
+    else:
+        from onboard.adapters.zenoh_link import ZenohGroundLink
+        link = ZenohGroundLink("ts1", ZenohConfig(listen=(f"tcp/127.0.0.1:{tcp_port}",), lease_ms=500))
+        await link.open()
+        gcs = await asyncio.to_thread(ZenohGcs, "ts1", f"tcp/127.0.0.1:{tcp_port}")
+    try:
+        yield link, gcs
+    finally:
+        await gcs.close()
+        await link.close()
+
+
+async def next_request(link) -> GroundRequest:
+    while True:
+        item = await asyncio.wait_for(link.recv(), 5)
+        if isinstance(item, GroundRequest):
+            return item
+
+
+async def serve(link, n: int = 1):
+    for _ in range(n):
+        req = await next_request(link)
+        req.respond(json.dumps({"accepted": True, "reason": req.kind, "detail": {"n": len(req.payload)}}).encode())
+
+
+@pytest.mark.parametrize("kind", ["plan", "map", "cmd"])
+async def test_request_reply(pair, kind) -> None:
+    link, gcs = pair
+    server = asyncio.ensure_future(serve(link))
+    out = json.loads(await gcs.request(kind, b"x" * 1000))
+    await server
+    assert out == {"accepted": True, "reason": kind, "detail": {"n": 1000}}
+
+
+async def test_large_payload(pair) -> None:
+    link, gcs = pair
+    server = asyncio.ensure_future(serve(link))
+    out = json.loads(await gcs.request("map", bytes(2 * 1024 * 1024)))
+    await server
+    assert out["detail"]["n"] == 2 * 1024 * 1024
+
+
+async def test_liveliness_up_down(pair) -> None:
+    link, gcs = pair
+    await gcs.set_alive(True)
+    item = await asyncio.wait_for(link.recv(), 5)
+    assert item == GroundLinkEvent(GcsPresence.UP)
+    await gcs.set_alive(False)
+    item = await asyncio.wait_for(link.recv(), 5)
+    assert item == GroundLinkEvent(GcsPresence.DOWN)
+
+
+async def test_status_published(pair) -> None:
+    link, gcs = pair
+    got = asyncio.ensure_future(gcs.next_status())
+    for _ in range(50):
+        if got.done():
+            break
+        link.publish_status(b'{"state":"IDLE"}')
+        await asyncio.sleep(0.05)
+    assert await got == b'{"state":"IDLE"}'
+
+
+async def test_close_answers_pending_and_is_idempotent(pair) -> None:
+    link, gcs = pair
+    pending = asyncio.ensure_future(gcs.request("cmd", b"hold"))
+    req = await next_request(link)
+    assert req.kind == "cmd" and req.payload == b"hold"
+    await link.close()
+    await link.close()
+    out = json.loads(await pending)
+    assert out["accepted"] is False and "dropped" in out["reason"]
+    with pytest.raises(LinkClosedError):
+        await link.recv()
+    with pytest.raises(LinkClosedError):
+        link.publish_status(b"{}")
