@@ -9,9 +9,12 @@ from shared.maps.errors import MapError
 from shared.maps.terrain import Terrain, fill_voids, read_hgt, srtm_tile_name
 from shared.maps.airspace import Airspace, NoFlyZone
 from shared.maps.wind import WindMap, meteorological_from_wind_enu, wind_enu_from_meteorological
+from shared.maps.measurement import (MeasurementMap, PollutionGrid, PollutionModel,
+                                     pollution_from_npz_arrays)
 from shared.maps.bundle import MapBundle
 
 __all__ = [
-    "Airspace", "MapBundle", "MapError", "NoFlyZone", "Terrain", "WindMap", "fill_voids",
-    "meteorological_from_wind_enu", "read_hgt", "srtm_tile_name", "wind_enu_from_meteorological",
+    "Airspace", "MapBundle", "MapError", "MeasurementMap", "NoFlyZone", "PollutionGrid",
+    "PollutionModel", "Terrain", "WindMap", "fill_voids", "meteorological_from_wind_enu",
+    "pollution_from_npz_arrays", "read_hgt", "srtm_tile_name", "wind_enu_from_meteorological",
 ]

@@ -174,3 +174,15 @@ def test_obstacle_map_uses_the_margins(bundle: MapBundle) -> None:
     # Above the NFZ ceiling (1200 m) by less than the vertical margin: not free; far above: free.
     pts = np.array([[0.0, 0.0, 1250.0], [0.0, 0.0, max(high, 1400.0)], [x1 + 1e3, 0.0, high]])
     assert om.is_free(pts).tolist() == [False, True, False]
+
+
+def test_pollution_layers_round_trip(bundle: MapBundle, tmp_path: Path) -> None:
+    meas = pytest.importorskip("shared.maps.measurement")
+    model = meas.PollutionModel(np.array([100.0, 200.0, 800.0]))
+    grid = meas.PollutionGrid.from_model(model, np.linspace(-2e3, 2e3, 5), np.linspace(-2e3, 2e3, 4),
+                                         np.linspace(0.0, 2e3, 3))
+    pts = np.array([[0.0, 0.0, 900.0], [500.0, -300.0, 1200.0]])
+    for layer in (model, grid):
+        back = MapBundle.load(bundle.replace(pollution=layer).save(tmp_path / "p.stmap"))
+        assert type(back.pollution) is type(layer)
+        assert np.array_equal(back.pollution.pollution(pts), layer.pollution(pts))
