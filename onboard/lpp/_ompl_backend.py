@@ -63,7 +63,8 @@ def seed_process(seed: int) -> bool:
 
 
 def yaw_from_chi(chi: float) -> float:
-    return math.pi / 2.0 - chi
+    """OMPL yaw (counter-clockwise from +x, in [-pi, pi), as SO(2) bounds require) of a heading."""
+    return (math.pi / 2.0 - chi + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def chi_from_yaw(yaw: float) -> float:
@@ -135,8 +136,9 @@ class OwenQuery:
 
     def __init__(self, grid: FloorGrid, r_min_m: float, gamma_min_rad: float, gamma_max_rad: float,
                  start: FloatArray, goal: FloatArray, config: PlannerConfig,
-                 stop: Callable[[], bool]) -> None:
+                 stop: Callable[[], bool], descent_space: bool = False) -> None:
         quiet_ompl()
+        self.descent_space = descent_space
         self.grid = grid
         self.config = config
         self._stop = stop
@@ -146,7 +148,12 @@ class OwenQuery:
         # limit cannot reach the goal from; the band keeps the tree reachable.
         z_lo = max(grid.terrain_min_m, min(start[2], goal[2]) - config.z_headroom_m)
         z_hi = max(start[2], goal[2]) + config.z_headroom_m + 1.0
-        self.space = ob.OwenStateSpace(r_min_m, gamma_max_rad)
+        # Climb space: pitch limit gamma_max + descent validator. Descent space: the symmetric
+        # limit |gamma_min| (pi/90), whose high-altitude helices are the only way to lose much
+        # altitude over a short horizontal distance; its climbs are shallower than needed but
+        # admissible. `run_portfolio` alternates both.
+        pitch = -gamma_min_rad if descent_space else gamma_max_rad
+        self.space = ob.OwenStateSpace(r_min_m, pitch)
         b = ob.RealVectorBounds(3)
         for i, (lo, hi) in enumerate(((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))):
             b.setLow(i, lo)
@@ -171,10 +178,14 @@ class OwenQuery:
             min(1.0, grid.cell_m / self.space.getMaximumExtent()))
         self.si.setup()
         self.motion_validator = _GuardedMotionValidator(
-            self.si, self.si.getMotionValidator(), r_min_m, math.tan(-gamma_min_rad), stop)
+            self.si, self.si.getMotionValidator(), r_min_m,
+            math.inf if descent_space else math.tan(-gamma_min_rad), stop)
         self.si.setMotionValidator(self.motion_validator)
         self.start_state = self._state(start)
         self.goal_state = self._state(goal)
+        for what, st in (("start", self.start_state), ("goal", self.goal_state)):
+            if not (self.si.satisfiesBounds(st) and self.si.isValid(st)):
+                raise AssertionError(f"internal: {what} state rejected by OMPL after the exact check")
         self.pdef = self._new_pdef()
 
     def _state(self, pose: FloatArray) -> ob.State:
@@ -274,6 +285,9 @@ class OwenQuery:
                 ptc = ob.PlannerTerminationCondition(lambda: plan_stop() or time.monotonic() >= slice_end)
             st = planner.solve(ptc)
             status = st.asString()
+            if st.getStatus() in (ob.PlannerStatus.INVALID_START, ob.PlannerStatus.INVALID_GOAL,
+                                  ob.PlannerStatus.CRASH, ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE):
+                break
             ntree = self.tree_size(planner)
             if self.pdef.hasSolution():
                 exact = self.pdef.hasExactSolution()
@@ -291,3 +305,30 @@ class OwenQuery:
                 planner.clear()
                 self.pdef.clearSolutionPaths()
         return ntree, status
+
+
+def run_portfolio(queries: list[OwenQuery], plan_stop: Callable[[], bool],
+                  on_candidate: Callable[[RawCandidate], None], t0: float) -> tuple[int, str]:
+    """``rrtconnect_anytime``: RRTConnect restarted until ``plan_stop()``, alternating between the
+    given queries (climb and descent spaces); every solution is a candidate (ompl.md's recipe
+    that met < 1 s worst case, with the two pitch variants in one process instead of two)."""
+    planners = [q.make_planner() for q in queries]
+    ntree, status, k = 0, "no solve", 0
+    while not plan_stop():
+        i = k % len(queries)
+        k += 1
+        q, planner = queries[i], planners[i]
+        st = planner.solve(ob.PlannerTerminationCondition(plan_stop))
+        status = st.asString()
+        if st.getStatus() in (ob.PlannerStatus.INVALID_START, ob.PlannerStatus.INVALID_GOAL,
+                              ob.PlannerStatus.CRASH, ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE):
+            break
+        if q.pdef.hasExactSolution():
+            ntree = q.tree_size(planner)
+            raw = q.pdef.getSolutionPath()
+            simp = q.simplify(raw)
+            on_candidate(RawCandidate(q.poses_of(simp), float(simp.length()), True, ntree,
+                                      raw.getStateCount(), time.monotonic() - t0))
+        planner.clear()
+        q.pdef.clearSolutionPaths()
+    return ntree, status

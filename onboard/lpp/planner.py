@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, seed_process
-from onboard.lpp.config import PlannerConfig
+from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, run_portfolio, seed_process
+from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
 from onboard.lpp.postprocess import VerifiedPath, segment_free, smooth_algorithm6, verify_through
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
@@ -88,8 +88,14 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
 
     seed_process(cfg.seed)
     grid = world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)
-    query = OwenQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
-                      problem.start, problem.goal, cfg, stop=term)
+    def query(descent_space: bool) -> OwenQuery:
+        return OwenQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                         problem.start, problem.goal, cfg, stop=term, descent_space=descent_space)
+
+    # Single-space planners take the space the start-goal pair needs: the descent space when the
+    # goal is lower than a -2 deg straight glide reaches, else the climb space.
+    horiz = float(np.hypot(*(problem.goal[:2] - problem.start[:2])))
+    steep_descent = problem.start[2] - problem.goal[2] > horiz * math.tan(-env.gamma_min_rad)
     reserve = min(cfg.post_reserve_s, 0.4 * problem.budget_s)
     plan_stop = term.sooner(term.deadline_s - reserve)
     step = cfg.verify_step_m
@@ -105,7 +111,17 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     last_reject = ""
     first_s = math.nan
 
+    proc_max_s = 0.0
+
     def process(c: RawCandidate) -> VerifiedPath | None:
+        nonlocal proc_max_s
+        t = time.monotonic()
+        try:
+            return _process(c)
+        finally:
+            proc_max_s = max(proc_max_s, time.monotonic() - t)
+
+    def _process(c: RawCandidate) -> VerifiedPath | None:
         nonlocal tried, rejected, last_reject
         tried += 1
         poses = c.poses
@@ -143,12 +159,16 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
                 return
             pending.append(c)
 
-    ntree, ompl_status = query.run(plan_stop, on_candidate, t0)
+    if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
+        ntree, ompl_status = run_portfolio([query(False), query(True)], plan_stop, on_candidate, t0)
+    else:
+        ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
     # Post-processing reserve: the most promising pending candidates, best first, until the hard
     # deadline (each exact check is short, so the overrun is bounded by one verification).
     pending.sort(key=lambda c: c.ompl_cost_m)
     for c in pending[: cfg.max_candidates]:
-        if term():
+        # start another verification only if the slowest one so far still fits the budget
+        if term() or term.remaining_s() < 1.5 * proc_max_s:
             break
         if best is not None and c.ompl_cost_m >= best.path.length_m * 1.5:
             continue

@@ -63,7 +63,7 @@ class PlanningWorld:
 
     @classmethod
     def load(cls, path: str | Path, envelope: Envelope = TWIN_STRATOS_ENVELOPE) -> PlanningWorld:
-        from shared.maps import MapBundle
+        from shared.maps.bundle import MapBundle
 
         return cls.from_bundle(MapBundle.load(path), envelope)
 

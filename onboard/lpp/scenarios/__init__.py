@@ -1,0 +1,179 @@
+"""LPP scenarios as package data (section 5.6): the 10-random-pairs experiment (5.6.1, Tab. 5.12)
+on the real Western Tatras terrain with abstract no-fly zones, and AdaptiveLPP1/2/3 (5.6.5,
+Tabs. 5.18, 5.20, 5.22) with the placements adapted to the available SRTM tile (SPEC.md).
+
+A scenario file (``<name>.yaml``) holds the map frame, box (S, W, N, E deg), terrain spacing,
+margins, no-fly zones in map metres and the poses ``(x_m, y_m, z_amsl_m, heading_rad)``.
+`build_bundle` turns it into a `shared.maps.MapBundle` from the SRTM tiles of ``srtm_dir``
+(``shared.paths.srtm_dir()``; the tile itself is not part of the project).
+
+`generate_pairs` is how the pairs of ``tatra_pairs.yaml`` were drawn (Tab. 5.12's procedure):
+coordinates uniform per axis in the box, headings uniform, altitudes uniform between the terrain
++ margin + ``clearance_m`` and the highest point of the map (5.6.1: "limited to stay below the
+highest point of the map ... to encourage LPP to generate paths around or over terrain"), then
+paired so that each pair is as close as possible to ``d_m`` apart (the thesis's optimisation of
+eq. in 5.6, here a greedy choice among ``pool`` uniform goal candidates).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from onboard.lpp.errors import LppError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario file, parsed. ``pairs``: (start, goal) poses; ``events``: scenario stages."""
+
+    name: str
+    description: str
+    lat0_deg: float
+    lon0_deg: float
+    alt0_m: float
+    box_deg: tuple[float, float, float, float]
+    spacing_m: float
+    margin_h_m: float
+    margin_v_m: float
+    nfz: tuple[dict[str, Any], ...]
+    pairs: tuple[tuple[FloatArray, FloatArray], ...]
+    events: tuple[dict[str, Any], ...] = ()
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def frame(self) -> Any:
+        from shared.geo import LocalFrame
+
+        return LocalFrame(self.lat0_deg, self.lon0_deg, self.alt0_m)
+
+    def airspace(self, include_events: bool = False) -> Any:
+        from shared.maps.airspace import Airspace, NoFlyZone
+
+        zones = [NoFlyZone(z["id"], z.get("name", z["id"]), np.asarray(z["polygon_m"], float),
+                           float(z["floor_m"]), float(z["ceiling_m"])) for z in self.nfz]
+        if include_events:
+            for ev in self.events:
+                if "nfz" in ev:
+                    z = ev["nfz"]
+                    zones.append(NoFlyZone(z["id"], z.get("name", z["id"]),
+                                           np.asarray(z["polygon_m"], float),
+                                           float(z["floor_m"]), float(z["ceiling_m"])))
+        return Airspace(tuple(zones))
+
+    def build_bundle(self, srtm_dir: str | Path | None = None, include_events: bool = False) -> Any:
+        """The MapBundle of this scenario from the real SRTM tiles (``shared.paths.srtm_dir()``)."""
+        from shared.maps.bundle import MapBundle
+        from shared.maps.terrain import Terrain
+        from shared.paths import srtm_dir as default_srtm
+
+        frame = self.frame()
+        terrain = Terrain.from_srtm(srtm_dir if srtm_dir is not None else default_srtm(), frame,
+                                    self.box_deg, self.spacing_m)
+        return MapBundle(frame=frame, box=self.box_deg, terrain=terrain,
+                         airspace=self.airspace(include_events), margin_h_m=self.margin_h_m,
+                         margin_v_m=self.margin_v_m)
+
+
+def _pose(v: Any, where: str) -> FloatArray:
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.shape != (4,) or not np.all(np.isfinite(a)):
+        raise LppError(f"{where}: expected 4 finite numbers (x_m, y_m, z_amsl_m, heading_rad), got {v!r}")
+    return a
+
+
+def _heading(v: Any) -> float:
+    """Headings may be written as numbers or as expressions of pi ("pi/4", "-3*pi/4")."""
+    if isinstance(v, str):
+        expr = v.replace("pi", repr(math.pi))
+        if not set(expr) <= set("0123456789.+-*/() e"):
+            raise LppError(f"heading: cannot parse {v!r}")
+        return float(eval(expr, {"__builtins__": {}}))  # noqa: S307 - digits and operators only
+    return float(v)
+
+
+def parse(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    try:
+        fr = doc["frame"]
+        pairs = []
+        for i, p in enumerate(doc.get("pairs", [])):
+            s = list(p["start"][:3]) + [_heading(p["start"][3])]
+            g = list(p["goal"][:3]) + [_heading(p["goal"][3])]
+            pairs.append((_pose(s, f"{source} pair {i} start"), _pose(g, f"{source} pair {i} goal")))
+        events = []
+        for ev in doc.get("events", []):
+            ev = dict(ev)
+            if "goal" in ev:
+                ev["goal"] = _pose(list(ev["goal"][:3]) + [_heading(ev["goal"][3])], f"{source} event")
+            events.append(ev)
+        return Scenario(
+            name=str(doc["name"]), description=str(doc.get("description", "")),
+            lat0_deg=float(fr["lat0_deg"]), lon0_deg=float(fr["lon0_deg"]),
+            alt0_m=float(fr.get("alt0_m", 0.0)),
+            box_deg=tuple(float(v) for v in doc["box_deg"]),  # type: ignore[arg-type]
+            spacing_m=float(doc.get("spacing_m", 90.0)),
+            margin_h_m=float(doc.get("margin_h_m", 100.0)),
+            margin_v_m=float(doc.get("margin_v_m", 100.0)),
+            nfz=tuple(doc.get("nfz", [])), pairs=tuple(pairs), events=tuple(events),
+            extra={k: v for k, v in doc.items() if k not in {
+                "name", "description", "frame", "box_deg", "spacing_m", "margin_h_m",
+                "margin_v_m", "nfz", "pairs", "events"}},
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise LppError(f"{source}: malformed scenario ({exc!r})") from None
+
+
+def names() -> list[str]:
+    return sorted(p.name[:-5] for p in resources.files(__name__).iterdir()
+                  if p.name.endswith(".yaml"))
+
+
+def load(name: str) -> Scenario:
+    """A packaged scenario by name (see `names()`)."""
+    f = resources.files(__name__) / f"{name}.yaml"
+    if not f.is_file():
+        raise LppError(f"scenario: unknown name {name!r} (known: {', '.join(names())})")
+    return parse(yaml.safe_load(f.read_text()), f"{name}.yaml")
+
+
+def generate_pairs(world: Any, n: int, d_m: float, seed: int, clearance_m: float = 150.0,
+                   pool: int = 400) -> list[tuple[FloatArray, FloatArray]]:
+    """Draw ``n`` start/goal pairs about ``d_m`` apart in ``world`` (a `PlanningWorld`); see the
+    module docstring. Deterministic for a seed."""
+    rng = np.random.default_rng(seed)
+    x_lo, x_hi, y_lo, y_hi = world.bounds_m
+    edge = 1500.0                                   # room to turn inside the box
+    top = float(np.max(world.terrain.elev_m))
+
+    def draw(k: int) -> FloatArray:
+        out = []
+        while len(out) < k:
+            x = rng.uniform(x_lo + edge, x_hi - edge)
+            y = rng.uniform(y_lo + edge, y_hi - edge)
+            ground = float(world.terrain.elevation_m(np.array([x]), np.array([y]))[0])
+            lo = ground + world.margin_v_m + clearance_m
+            if lo >= top:
+                continue
+            z = rng.uniform(lo, top)
+            p = np.array([x, y, z, rng.uniform(-math.pi, math.pi)])
+            if world.blocked_reason(p) is None:
+                out.append(p)
+        return np.asarray(out)
+
+    starts = draw(n)
+    cand = draw(pool)
+    pairs = []
+    for s in starts:
+        d = np.linalg.norm(cand[:, :3] - s[:3], axis=1)
+        k = int(np.argmin(np.abs(d - d_m)))
+        pairs.append((s, cand[k].copy()))
+        cand = np.delete(cand, k, axis=0)
+    return pairs
