@@ -1,0 +1,105 @@
+"""The Global Path Planner: ``GlobalPathPlanner.solve(problem, termination) -> GppResult``.
+
+The same protocol as the LPP (`onboard.lpp`): the problem is data, the termination condition
+(deadline, CFE budget, cancel event) is polled once per optimizer iteration, and the expected
+outcomes are a `GppStatus`, not exceptions. Seeds make runs reproducible: the optimizer's
+generator is ``numpy.random.default_rng(seed)``.
+
+Outcomes:
+
+* ``SOLVED``: the optimizer stopped by its own rule (stall + tolerance or its iteration limit)
+  and the best plan has no colliding sampled point;
+* ``TERMINATED``: stopped by the deadline or the CFE budget, plan collision free;
+* ``CANCELLED``: the termination's event was set (the best plan so far is still returned);
+* ``INFEASIBLE``: the best plan found still collides (c_o > 0): do not fly it.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcs.gpp.optim import OptimResult, StopReason, Termination, make_optimizer
+from gcs.gpp.optim.base import Progress
+from gcs.gpp.problem import GppProblem
+
+log = logging.getLogger(__name__)
+
+LOCAL_PATH_STEP_M = 100.0      # local waypoint spacing of 5.6.4 (500 m was too sparse)
+
+
+class GppStatus(enum.Enum):
+    SOLVED = "solved"
+    TERMINATED = "terminated"
+    CANCELLED = "cancelled"
+    INFEASIBLE = "infeasible"
+
+
+@dataclass(frozen=True)
+class GppResult:
+    """A solved GPP problem: the decision vector, its criteria, the plan and the run's figures.
+
+    ``control_poses`` (K, 4) are the global waypoints (map frame, heading rad); ``local_path``
+    (M, 4) the dense initial local path every <= 100 m; ``history`` rows (iteration, cfe, best).
+    """
+
+    status: GppStatus
+    algorithm: str
+    seed: int
+    x: np.ndarray
+    cost: float
+    criteria: dict[str, float]
+    cfe: int
+    ct_s: float
+    iterations: int
+    stop_reason: StopReason
+    control_poses: np.ndarray
+    local_path: np.ndarray
+    history: np.ndarray = field(repr=False)
+
+    def figures(self) -> dict[str, Any]:
+        return {"cost": self.cost, "cfe": self.cfe, "ct_s": self.ct_s,
+                "iterations": self.iterations, "stop_reason": self.stop_reason.value,
+                "status": self.status.value}
+
+
+class GlobalPathPlanner:
+    """Plans with one optimizer of `gcs.gpp.optim` (``aco_r`` by default, see bench/gpp.py)."""
+
+    def __init__(self, algorithm: str = "aco_r", settings: dict[str, Any] | None = None,
+                 seed: int = 1, local_step_m: float = LOCAL_PATH_STEP_M) -> None:
+        self.optimizer = make_optimizer(algorithm, settings)
+        self.algorithm = algorithm
+        self.seed = int(seed)
+        self.local_step_m = float(local_step_m)
+
+    def solve(self, problem: GppProblem, termination: Termination | None = None,
+              progress: Progress | None = None, x0: np.ndarray | None = None) -> GppResult:
+        """Optimise ``problem``; blocking, in the caller's thread; polls ``termination``."""
+        term = termination or Termination()
+        rng = np.random.default_rng(self.seed)
+        t0 = time.perf_counter()
+        res: OptimResult = self.optimizer.minimize(problem, problem.bounds, rng, term, progress, x0)
+        crit = problem.evaluate(res.x[None, :]).row(0)
+        poses = problem.control_poses(res.x)
+        local = problem.path(res.x, self.local_step_m)
+        ct = time.perf_counter() - t0
+        if crit["planned_ncol"] > 0:
+            status = GppStatus.INFEASIBLE
+        elif res.stop_reason is StopReason.CANCELLED:
+            status = GppStatus.CANCELLED
+        elif res.stop_reason in (StopReason.DEADLINE, StopReason.MAX_CFE):
+            status = GppStatus.TERMINATED
+        else:
+            status = GppStatus.SOLVED
+        log.info("gpp solved scenario=%s algo=%s seed=%d status=%s cost=%.3f cfe=%d ct=%.2fs",
+                 problem.scenario_id, self.algorithm, self.seed, status.value, res.cost, res.cfe, ct)
+        return GppResult(status=status, algorithm=self.algorithm, seed=self.seed, x=res.x,
+                         cost=float(res.cost), criteria=crit, cfe=res.cfe, ct_s=ct,
+                         iterations=res.iterations, stop_reason=res.stop_reason,
+                         control_poses=poses, local_path=local, history=res.history)

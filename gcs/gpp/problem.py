@@ -1,0 +1,353 @@
+"""The GPP optimisation problem: decision vector (eq. 4.5), decoding, and the batch cost (4.4).
+
+Decision vector ``p = [W^S, W^G, N_S, N_G, w^M]`` (eq. 4.5), flat and of constant length
+``D = 4 (N_S,max + N_G,max) + 4``: control waypoints ``(x, y, z, chi)`` from the start to the
+measurement path and from it to the goal, the active counts (continuous genes rounded to
+``0..N_max``; only the first ``N`` waypoints of each group are used) and the centre ``w^M = (x,
+y)`` of the measurement polygon (its altitude is the scenario's). Consecutive active control poses
+are joined by the shortest Dubins airplane path. With a zero pollution weight the measurement path
+is skipped (point-to-point planning, 4.4.3): start -> W^S -> W^G -> goal.
+
+Bounds Omega: waypoint x/y inside the map box shrunk by ``box_margin_m``, z inside
+``[alt_min_m, alt_max_m]``, headings in ``[0, 2 pi)``; w^M keeps the polygon and its turns
+(radius + lane spacing) inside the shrunk box.
+
+Cost of a whole population in one vectorised pass (`evaluate`): all legs of all candidates go to
+one `dubins_airplane_lengths` and one `dubins_airplane_sample` call; the zigzag is a precomputed
+template shifted per candidate; terrain, airspace, wind, power and pollution are each queried once
+for all sampled points. Criteria (Tab. 4.1):
+
+* c_o, eqs. (4.6)-(4.8): ``s_fo`` x number of sampled points below terrain + vertical margin or
+  outside the map, plus the number inside an NFZ grown by the margins (not normalised, 4.4.2).
+* c_m, eq. (4.10): ``s_fm`` x total 3D length of the Dubins paths, summed over the sampled
+  segments (chords: on a 469 m turn sampled every 100 m the chord is 0.2 % short of the arc;
+  measuring the samples spares a second Dubins solve per leg).
+* c_w, eq. (4.11): the three Gaussian terms per sampled segment. Choices: the relative angle is
+  measured from the direction the wind blows *from*, so 0 = headwind on the nose, +-pi = tailwind
+  (the reading the text and Figs. 4.2-4.4 describe); the typo'd crosswind term uses +pi/2 and
+  -pi/2; each term is weighted by the horizontal wind speed / airspeed (the thesis defines v_wn but
+  never uses it; this makes calm air cost nothing).
+* c_e, eq. (4.13) with 5.7.1: ``s_fe`` x energy in Wh, ``sum P(v_a, z, gamma) dt`` with
+  `shared.flight.energy.power_required_w` (includes P_ctrl) and ``dt = ds / v_g``, ``v_g`` from
+  the wind triangle (`shared.flight.model.ground_speed_array`, clamped to >= 1 m/s) when
+  ``energy_wind_aware`` else ``ds / v_a``. The time of each segment for the 4D wind lookup is
+  estimated at airspeed from ``t0_s``.
+* c_p, eq. (4.15): ``s_fp x pollution(w^M)`` at the polygon altitude; `shared.maps.measurement`
+  returns a pollution-induced *cost* (0 at the highest concentration, growing 0.005 / m for the
+  explicit linear model of eq. 3.14), so s_fp > 0 (footnote 3 of 4.4).
+
+Total (4.4): ``sum_n omega_n c_n``. Threading: evaluation is pure (read-only maps) and re-entrant.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from gcs.gpp.coverage import MeasurementPolygon
+from gcs.gpp.errors import GppError
+from gcs.gpp.optim import Bounds
+from shared.flight import TWIN_STRATOS, AircraftParams, Envelope, power_required_w
+from shared.flight.dubins import dubins_airplane_sample, dubins_path_through
+from shared.flight.model import ground_speed_array
+
+TWO_PI = 2.0 * math.pi
+_SIG = math.pi / 6.0                    # sigma of the wind Gaussians (4.4.2, "chosen empirically")
+_NORM = 1.0 / (_SIG * math.sqrt(2.0 * math.pi))
+VG_MIN_MPS = 1.0
+
+
+class WindSource(Protocol):
+    def wind_enu_mps_at(self, points: np.ndarray, t_s: float) -> np.ndarray: ...
+
+
+def _gauss(x: np.ndarray, mu: float) -> np.ndarray:
+    return _NORM * np.exp(-0.5 * ((x - mu) / _SIG) ** 2)
+
+
+@dataclass(frozen=True)
+class Criteria:
+    """Per-candidate criteria (already scaled by s_f), the weighted total and diagnostics."""
+
+    obstacle: np.ndarray
+    length: np.ndarray
+    wind: np.ndarray
+    energy: np.ndarray
+    pollution: np.ndarray
+    total: np.ndarray
+    n_collisions: np.ndarray     # colliding sampled points (terrain + NFZ), unscaled
+    length_m: np.ndarray
+    energy_wh: np.ndarray
+
+    def row(self, i: int = 0) -> dict[str, float]:
+        return {"c_o": float(self.obstacle[i]), "c_m": float(self.length[i]),
+                "c_w": float(self.wind[i]), "c_e": float(self.energy[i]),
+                "c_p": float(self.pollution[i]), "cost": float(self.total[i]),
+                "planned_ncol": int(self.n_collisions[i]), "planned_len_m": float(self.length_m[i]),
+                "planned_eee_wh": float(self.energy_wh[i])}
+
+
+@dataclass(frozen=True)
+class Decoded:
+    ws: np.ndarray        # (P, ns_max, 4)
+    wg: np.ndarray        # (P, ng_max, 4)
+    ns: np.ndarray        # (P,) int
+    ng: np.ndarray        # (P,) int
+    wm: np.ndarray        # (P, 2)
+
+
+def _legs(nodes: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Legs between consecutive active nodes: (cand (L,), starts (L, 4), goals (L, 4)),
+    candidate-major and in path order."""
+    P, K = active.shape
+    idx = np.where(active, np.arange(K)[None, :], K)
+    nxt = np.minimum.accumulate(idx[:, ::-1], axis=1)[:, ::-1]
+    after = np.concatenate([nxt[:, 1:], np.full((P, 1), K)], axis=1)
+    mask = active & (after < K)
+    p, j = np.nonzero(mask)
+    starts = nodes[p, j]
+    goals = nodes[p, after[p, j]].copy()
+    same = np.all(np.abs(goals[:, :3] - starts[:, :3]) < 1e-3, axis=1)
+    if np.any(same):                      # clipped waypoints can coincide: 1 cm apart is a leg
+        goals[same, 0] += 0.01
+    return p, starts, goals
+
+
+class GppProblem:
+    """A built GPP problem: maps, poses, shape of the mission, criteria. See the module doc."""
+
+    def __init__(self, *, scenario_id: str, terrain: Any, airspace: Any, wind: WindSource | None,
+                 pollution: Callable[[np.ndarray], np.ndarray], env: Envelope, airspeed_mps: float,
+                 start: np.ndarray, goal: np.ndarray, polygon: MeasurementPolygon | None,
+                 n_s_max: int, n_g_max: int,
+                 alt_range_m: tuple[float, float], box_margin_m: float,
+                 weights: dict[str, float], scaling: dict[str, float],
+                 margin_h_m: float, margin_v_m: float, sample_step_m: float = 100.0,
+                 energy_wind_aware: bool = True, t0_s: float = 0.0,
+                 params: AircraftParams = TWIN_STRATOS) -> None:
+        self.scenario_id = scenario_id
+        self.terrain, self.airspace, self.wind = terrain, airspace, wind
+        self.pollution = pollution
+        self.env = env
+        self.va = float(airspeed_mps)
+        self.start = np.asarray(start, dtype=float).reshape(4)
+        self.goal = np.asarray(goal, dtype=float).reshape(4)
+        self.weights, self.scaling = dict(weights), dict(scaling)
+        self.measuring = polygon is not None and self.weights.get("pollution", 0.0) > 0.0
+        self.polygon = polygon if self.measuring else None
+        self.n_s_max, self.n_g_max = int(n_s_max), int(n_g_max)
+        self.margin_h_m, self.margin_v_m = float(margin_h_m), float(margin_v_m)
+        self.step = float(sample_step_m)
+        self.wind_aware = bool(energy_wind_aware)
+        self.t0_s = float(t0_s)
+        self.params = params
+        xmin, xmax, ymin, ymax = terrain.bounds_m
+        self.box_m = (xmin, xmax, ymin, ymax)
+        bm = float(box_margin_m)
+        zlo, zhi = alt_range_m
+        lo: list[float] = []
+        hi: list[float] = []
+        for _ in range(self.n_s_max + self.n_g_max):
+            lo += [xmin + bm, ymin + bm, zlo, 0.0]
+            hi += [xmax - bm, ymax - bm, zhi, TWO_PI]
+        lo += [-0.5, -0.5]
+        hi += [self.n_s_max + 0.499, self.n_g_max + 0.499]
+        r = 0.0
+        if self.polygon is not None:
+            r = self.polygon.radius_m + self.polygon.lane_spacing_m
+        if xmax - xmin - 2 * (bm + r) <= 0 or ymax - ymin - 2 * (bm + r) <= 0:
+            raise GppError(f"measurement.radius_m: {self.polygon.radius_m if self.polygon else 0!r} "
+                           f"(+ lane spacing and box margin {bm} m) does not fit the map box")
+        lo += [xmin + bm + r, ymin + bm + r]
+        hi += [xmax - bm - r, ymax - bm - r]
+        self.bounds = Bounds(np.array(lo), np.array(hi))
+        self.i_ns = 4 * (self.n_s_max + self.n_g_max)
+        self._templates: list[np.ndarray] = []
+        if self.polygon is not None:
+            for v in range(4):
+                poses = self.polygon.lane_poses(v)
+                self._templates.append(dubins_path_through(poses, env, self.step))
+            self._entry = np.stack([self.polygon.lane_poses(v)[0] for v in range(4)])
+            self._exit = np.stack([self.polygon.lane_poses(v)[-1] for v in range(4)])
+
+    @property
+    def dim(self) -> int:
+        return self.bounds.dim
+
+    # ------------------------------------------------------------------ decision vector
+    def decode(self, X: np.ndarray) -> Decoded:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.shape[1] != self.dim:
+            raise GppError(f"decision vector: length {X.shape[1]} != {self.dim}")
+        P = X.shape[0]
+        w = X[:, :self.i_ns].reshape(P, self.n_s_max + self.n_g_max, 4).copy()
+        w[:, :, 3] = np.mod(w[:, :, 3], TWO_PI)
+        ns = np.clip(np.rint(X[:, self.i_ns]), 0, self.n_s_max).astype(int)
+        ng = np.clip(np.rint(X[:, self.i_ns + 1]), 0, self.n_g_max).astype(int)
+        return Decoded(w[:, :self.n_s_max], w[:, self.n_s_max:], ns, ng, X[:, self.i_ns + 2:].copy())
+
+    def encode(self, ws: np.ndarray, wg: np.ndarray, wm_xy: np.ndarray) -> np.ndarray:
+        """The vector with the given active waypoints (``(n_s, 4)``, ``(n_g, 4)``) and centre."""
+        ws = np.asarray(ws, dtype=float).reshape(-1, 4)
+        wg = np.asarray(wg, dtype=float).reshape(-1, 4)
+        if len(ws) > self.n_s_max or len(wg) > self.n_g_max:
+            raise GppError(f"encode: {len(ws)}/{len(wg)} waypoints exceed the maxima "
+                           f"{self.n_s_max}/{self.n_g_max}")
+        x = 0.5 * (self.bounds.lo + self.bounds.hi)
+        W = x[:self.i_ns].reshape(-1, 4)
+        W[:len(ws)] = ws
+        W[self.n_s_max:self.n_s_max + len(wg)] = wg
+        x[:self.i_ns] = W.reshape(-1)
+        x[self.i_ns], x[self.i_ns + 1] = len(ws), len(wg)
+        x[self.i_ns + 2:] = np.asarray(wm_xy, dtype=float)[:2]
+        return x
+
+    def _structure(self, d: Decoded) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                              np.ndarray, np.ndarray]:
+        """Legs and zigzag choice of decoded candidates:
+        (cand (L,), starts, goals, variant (P,), leg part (L,) 0 before / 2 after the zigzag)."""
+        P = d.ns.size
+        st = np.broadcast_to(self.start, (P, 1, 4))
+        gl = np.broadcast_to(self.goal, (P, 1, 4))
+        if self.polygon is None:
+            nodes = np.concatenate([st, d.ws, d.wg, gl], axis=1)
+            act = np.concatenate([np.ones((P, 1), bool),
+                                  np.arange(self.n_s_max)[None, :] < d.ns[:, None],
+                                  np.arange(self.n_g_max)[None, :] < d.ng[:, None],
+                                  np.ones((P, 1), bool)], axis=1)
+            c, s, g = _legs(nodes, act)
+            return c, s, g, np.zeros(P, int), np.zeros(c.size, int), np.zeros((P, 4))
+        # the waypoint before / after the measurement path
+        prev = np.where((d.ns > 0)[:, None], d.ws[np.arange(P), np.maximum(d.ns - 1, 0)], self.start)
+        nxt = np.where((d.ng > 0)[:, None], d.wg[:, 0], self.goal)
+        shift = np.zeros((P, 4))
+        shift[:, :2] = d.wm
+        ent = self._entry[None, :, :2] + d.wm[:, None, :]          # (P, 4, 2)
+        ext = self._exit[None, :, :2] + d.wm[:, None, :]
+        dist = (np.linalg.norm(ent - prev[:, None, :2], axis=2)
+                + np.linalg.norm(ext - nxt[:, None, :2], axis=2))
+        var = np.argmin(dist, axis=1)
+        entry = self._entry[var] + shift
+        exit_ = self._exit[var] + shift
+        ka = np.concatenate([st, d.ws, entry[:, None]], axis=1)
+        aa = np.concatenate([np.ones((P, 1), bool), np.arange(self.n_s_max)[None, :] < d.ns[:, None],
+                             np.ones((P, 1), bool)], axis=1)
+        kb = np.concatenate([exit_[:, None], d.wg, gl], axis=1)
+        ab = np.concatenate([np.ones((P, 1), bool), np.arange(self.n_g_max)[None, :] < d.ng[:, None],
+                             np.ones((P, 1), bool)], axis=1)
+        ca, sa, ga = _legs(ka, aa)
+        cb, sb, gb = _legs(kb, ab)
+        return (np.concatenate([ca, cb]), np.concatenate([sa, sb]), np.concatenate([ga, gb]),
+                var, np.concatenate([np.zeros(ca.size, int), np.full(cb.size, 2)]), shift)
+
+    # ------------------------------------------------------------------ cost
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return self.evaluate(X).total
+
+    def evaluate(self, X: np.ndarray) -> Criteria:
+        """Criteria and weighted cost of every row of ``X (P, D)`` in one vectorised pass."""
+        d = self.decode(X)
+        P = d.ns.size
+        cand, s, g, var, part, shift = self._structure(d)
+        pts, off = dubins_airplane_sample(s, g, self.env, self.step)
+        cnt = np.diff(off)
+        pc = np.repeat(cand, cnt)
+        pp = np.repeat(part, cnt)
+        if self.polygon is not None:
+            zp, zc = [], []
+            for v in range(4):
+                sel = np.flatnonzero(var == v)
+                if sel.size:
+                    t = self._templates[v]
+                    zp.append((t[None, :, :] + shift[sel, None, :]).reshape(-1, 4))
+                    zc.append(np.repeat(sel, t.shape[0]))
+            pts = np.concatenate([pts] + zp)
+            pc = np.concatenate([pc] + zc)
+            pp = np.concatenate([pp, np.ones(pts.shape[0] - pp.size, int)])
+        order = np.argsort(pc * 3 + pp, kind="stable")
+        pts, pc = pts[order], pc[order]
+        xyz = pts[:, :3]
+        dxyz = np.diff(xyz, axis=0)
+        dh = np.hypot(dxyz[:, 0], dxyz[:, 1])
+        ds = np.hypot(dh, dxyz[:, 2])
+        seg = (pc[1:] == pc[:-1]) & (ds > 1e-6)
+        length_m = np.bincount(pc[1:][seg], weights=ds[seg], minlength=P)
+        first = np.r_[True, pc[1:] != pc[:-1]]
+        uniq = first | np.r_[False, ds > 1e-6]
+        # c_o (4.8): terrain (and the box: outside the grid is not free) + airspace
+        bad = (~self.terrain.is_free(xyz, self.margin_v_m)).astype(float)
+        if self.airspace is not None and len(self.airspace):
+            bad += self.airspace.contains(xyz, self.margin_h_m, self.margin_v_m)
+        ncol = np.bincount(pc, weights=bad * uniq, minlength=P)
+        # segments
+        si = np.flatnonzero(seg)
+        sc = pc[si]
+        dsx, dhx, dzx = ds[si], dh[si], dxyz[si, 2]
+        mid = 0.5 * (xyz[si] + xyz[si + 1])
+        chi = np.arctan2(dxyz[si, 0], dxyz[si, 1])
+        gam = np.arctan2(dzx, dhx)
+        if self.wind is not None and (self.weights.get("wind", 0) > 0 or
+                                      (self.weights.get("energy", 0) > 0 and self.wind_aware)):
+            tseg = dsx / self.va
+            csum = np.cumsum(tseg)
+            start_of = np.r_[0, np.flatnonzero(sc[1:] != sc[:-1]) + 1]
+            base = np.repeat(csum[start_of] - tseg[start_of], np.diff(np.r_[start_of, sc.size]))
+            t = self.t0_s + csum - tseg - base
+            wv = np.asarray(self.wind.wind_enu_mps_at(mid, t), dtype=float)
+        else:
+            wv = np.zeros((si.size, 3))
+        # c_w (4.11)
+        c_w = np.zeros(P)
+        if self.weights.get("wind", 0) > 0:
+            wsp = np.hypot(wv[:, 0], wv[:, 1])
+            chi_from = np.arctan2(wv[:, 0], wv[:, 1]) + math.pi
+            rel = np.mod(chi - chi_from + math.pi, TWO_PI) - math.pi
+            slope = np.arctan2(np.abs(dzx), dhx)
+            cross = _gauss(rel, math.pi / 2) + _gauss(rel, -math.pi / 2)
+            head = _gauss(rel, 0.0) * (math.pi / 4 - slope)
+            tail = (_gauss(rel, -math.pi) + _gauss(rel, math.pi)) * (slope - math.pi / 4)
+            c_w = np.bincount(sc, weights=(cross + head + tail) * (wsp / self.va), minlength=P)
+        # c_e (4.13), wind-aware variant of 5.7.1
+        pw = power_required_w(self.va, mid[:, 2], gam, self.params)
+        if self.wind_aware and self.wind is not None:
+            vg = ground_speed_array(np.full(si.size, self.va), chi, gam, wv, VG_MIN_MPS)
+        else:
+            vg = np.full(si.size, self.va)
+        energy_wh = np.bincount(sc, weights=pw * dsx / vg, minlength=P) / 3600.0
+        # c_p (4.15)
+        c_p = np.zeros(P)
+        if self.polygon is not None:
+            q = np.column_stack([d.wm, np.full(P, self.polygon.alt_amsl_m)])
+            c_p = np.asarray(self.pollution(q), dtype=float).reshape(P)
+        sf, w = self.scaling, self.weights
+        c_o = sf["obstacle"] * ncol
+        c_m = sf["length"] * length_m
+        c_w = sf["wind"] * c_w
+        c_e = sf["energy"] * energy_wh
+        c_p = sf["pollution"] * c_p
+        total = (w["obstacle"] * c_o + w["length"] * c_m + w["wind"] * c_w + w["energy"] * c_e
+                 + w["pollution"] * c_p)
+        return Criteria(c_o, c_m, c_w, c_e, c_p, total, ncol.astype(int), length_m, energy_wh)
+
+    # ------------------------------------------------------------------ the plan
+    def control_poses(self, x: np.ndarray) -> np.ndarray:
+        """The active control poses of one candidate in path order, ``(K, 4)`` (the global
+        waypoints: start, W^S, the lane ends of the zigzag, W^G, goal)."""
+        d = self.decode(np.asarray(x, dtype=float)[None, :])
+        ws, wg = d.ws[0, :d.ns[0]], d.wg[0, :d.ng[0]]
+        mid: list[np.ndarray] = []
+        if self.polygon is not None:
+            cand, s, g, var, part, shift = self._structure(d)
+            lanes = self.polygon.lane_poses(int(var[0])) + shift[0]
+            mid = [lanes]
+        poses = np.concatenate([self.start[None], ws] + mid + [wg, self.goal[None]])
+        keep = np.r_[True, np.any(np.abs(np.diff(poses[:, :3], axis=0)) >= 1e-3, axis=1)]
+        return poses[keep]
+
+    def path(self, x: np.ndarray, step_m: float) -> np.ndarray:
+        """The planned path of one candidate sampled every <= ``step_m`` metres, ``(M, 4)``."""
+        return dubins_path_through(self.control_poses(x), self.env, step_m)

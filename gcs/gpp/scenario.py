@@ -1,0 +1,506 @@
+"""Mission scenarios: strict YAML schema -> frozen `Scenario` (4.4.1, Tabs. 5.6, 5.24, 5.27).
+
+A scenario names the map (a saved bundle, or how to build one: box, origin, terrain source,
+airspace, wind, pollution), the start and goal poses, the measurement polygon, the kinematic
+constraints, the safety margins, the criteria weights and scaling factors, the optimizer and its
+settings, and the success criteria. Every key is checked: unknown keys, missing fields, wrong
+types and out-of-range values raise `GppError` naming the dotted key and the value. Checks that
+need the map (start/goal inside terrain or an NFZ) happen when the problem is built
+(`gcs.gpp.problem.build_problem`).
+
+Poses: ``{lat_deg, lon_deg, alt_amsl_m, heading_deg}`` or, for the thesis's tables which give
+map-frame metres, ``{x_m, y_m, alt_amsl_m, heading_deg}`` (x east, y north of the map origin);
+headings in degrees clockwise from true north. A file may hold ``cases:`` (the 10 cases of
+AlgorithmsComparisonGPP): each case overrides ``start``, ``goal`` and ``pollution_center``;
+select one with ``NAME:K`` (1-based) or `load_scenario(..., case=K)`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from gcs.gpp.errors import GppError
+
+SCENARIO_VERSION = 1
+CRITERIA = ("obstacle", "length", "wind", "energy", "pollution")
+
+
+# ------------------------------------------------------------------------------ value checks
+def _obj(d: Any, where: str, required: set[str], optional: set[str] = frozenset()) -> dict[str, Any]:  # type: ignore[assignment]
+    if not isinstance(d, dict):
+        raise GppError(f"{where}: expected a mapping, got {d!r}")
+    unknown = sorted(set(d) - required - set(optional))
+    if unknown:
+        raise GppError(f"{where}.{unknown[0]}: unknown key (value {d[unknown[0]]!r}); "
+                       f"allowed: {', '.join(sorted(required | set(optional)))}")
+    missing = sorted(required - set(d))
+    if missing:
+        raise GppError(f"{where}.{missing[0]}: missing required key")
+    return d
+
+
+def _num(d: dict[str, Any], key: str, where: str, *, lo: float | None = None, hi: float | None = None,
+         default: float | None = None, lo_open: bool = False) -> float:
+    name = f"{where}.{key}"
+    if key not in d:
+        if default is None:
+            raise GppError(f"{name}: missing required key")
+        return float(default)
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise GppError(f"{name}: {v!r} is not a finite number")
+    v = float(v)
+    if lo is not None and (v < lo or (lo_open and v <= lo)):
+        raise GppError(f"{name}: {v!r} must be {'>' if lo_open else '>='} {lo}")
+    if hi is not None and v > hi:
+        raise GppError(f"{name}: {v!r} must be <= {hi}")
+    return v
+
+
+def _int(d: dict[str, Any], key: str, where: str, *, lo: int, hi: int | None = None,
+         default: int | None = None) -> int:
+    name = f"{where}.{key}"
+    if key not in d:
+        if default is None:
+            raise GppError(f"{name}: missing required key")
+        return default
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise GppError(f"{name}: {v!r} is not an integer")
+    if v < lo or (hi is not None and v > hi):
+        raise GppError(f"{name}: {v!r} must be in [{lo}, {hi if hi is not None else 'inf'}]")
+    return v
+
+
+def _str(d: dict[str, Any], key: str, where: str, default: str | None = None,
+         choices: tuple[str, ...] | None = None) -> str:
+    name = f"{where}.{key}"
+    if key not in d:
+        if default is None:
+            raise GppError(f"{name}: missing required key")
+        return default
+    v = d[key]
+    if not isinstance(v, str) or not v:
+        raise GppError(f"{name}: {v!r} is not a non-empty string")
+    if choices is not None and v not in choices:
+        raise GppError(f"{name}: {v!r} is not one of {', '.join(choices)}")
+    return v
+
+
+def _bool(d: dict[str, Any], key: str, where: str, default: bool) -> bool:
+    v = d.get(key, default)
+    if not isinstance(v, bool):
+        raise GppError(f"{where}.{key}: {v!r} is not true/false")
+    return v
+
+
+# ------------------------------------------------------------------------------ spec types
+@dataclass(frozen=True)
+class PoseSpec:
+    """A pose as written: geographic (lat/lon) or map-frame metres (x/y); altitude AMSL."""
+
+    alt_amsl_m: float
+    heading_deg: float
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    x_m: float | None = None
+    y_m: float | None = None
+
+    @classmethod
+    def parse(cls, d: Any, where: str) -> PoseSpec:
+        if not isinstance(d, dict):
+            raise GppError(f"{where}: expected a mapping, got {d!r}")
+        geo = "lat_deg" in d or "lon_deg" in d
+        if geo:
+            _obj(d, where, {"lat_deg", "lon_deg", "alt_amsl_m", "heading_deg"})
+            return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                       _num(d, "heading_deg", where, lo=-360, hi=360),
+                       lat_deg=_num(d, "lat_deg", where, lo=-90, hi=90),
+                       lon_deg=_num(d, "lon_deg", where, lo=-180, hi=180))
+        _obj(d, where, {"x_m", "y_m", "alt_amsl_m", "heading_deg"})
+        return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                   _num(d, "heading_deg", where, lo=-360, hi=360),
+                   x_m=_num(d, "x_m", where), y_m=_num(d, "y_m", where))
+
+
+@dataclass(frozen=True)
+class PointSpec:
+    """A point (no heading): geographic or map-frame metres."""
+
+    alt_amsl_m: float
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    x_m: float | None = None
+    y_m: float | None = None
+
+    @classmethod
+    def parse(cls, d: Any, where: str) -> PointSpec:
+        if not isinstance(d, dict):
+            raise GppError(f"{where}: expected a mapping, got {d!r}")
+        if "lat_deg" in d or "lon_deg" in d:
+            _obj(d, where, {"lat_deg", "lon_deg", "alt_amsl_m"})
+            return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                       lat_deg=_num(d, "lat_deg", where, lo=-90, hi=90),
+                       lon_deg=_num(d, "lon_deg", where, lo=-180, hi=180))
+        _obj(d, where, {"x_m", "y_m", "alt_amsl_m"})
+        return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                   x_m=_num(d, "x_m", where), y_m=_num(d, "y_m", where))
+
+
+@dataclass(frozen=True)
+class ZoneSpec:
+    id: str
+    name: str
+    polygon: tuple[tuple[float, float], ...]      # (lat_deg, lon_deg) or (x_m, y_m)
+    geographic: bool
+    floor_m: float
+    ceiling_m: float
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """How to get the map bundle: a saved bundle file, or the recipe to build one."""
+
+    bundle: str | None = None
+    box: tuple[float, float, float, float] | None = None        # S, W, N, E degrees
+    origin: tuple[float, float, float] | None = None            # lat, lon, alt AMSL
+    terrain_source: str = "synthetic"                           # "srtm" | "synthetic"
+    terrain_spacing_m: float = 90.0
+    terrain_seed: int = 1
+    airspace_geojson: str | None = None
+    zones: tuple[ZoneSpec, ...] = ()
+    wind_model: str = "none"                                    # none | constant | synthetic
+    wind_enu_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wind_speed_mps: float = 0.0
+    wind_seed: int = 1
+    wind_duration_s: float = 12 * 3600.0
+    base_dir: str = "."
+
+
+@dataclass(frozen=True)
+class PollutionSpec:
+    """Explicit linear pollution model (eq. 3.14): intensity falls by ``rate_per_m`` per metre."""
+
+    center: PointSpec
+    rate_per_m: float = 0.005
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    airspeed_mps: float = 22.0
+    roll_max_deg: float = 6.0              # pi/30
+    gamma_min_deg: float = -2.0            # -pi/90
+    gamma_max_deg: float = 15.0            # pi/12
+
+
+@dataclass(frozen=True)
+class Margins:
+    horizontal_m: float = 100.0
+    vertical_m: float = 100.0
+
+
+@dataclass(frozen=True)
+class MeasurementSpec:
+    radius_m: float
+    vertices: int
+    alt_amsl_m: float
+    lane_spacing_m: float
+    lane_heading_deg: float = 90.0
+
+
+@dataclass(frozen=True)
+class DecisionSpec:
+    """Bounds Omega of the decision vector (eq. 4.5)."""
+
+    max_waypoints_start: int = 3
+    max_waypoints_goal: int = 3
+    alt_min_m: float = 0.0
+    alt_max_m: float = 5000.0
+    box_margin_m: float = 500.0
+
+
+@dataclass(frozen=True)
+class CriteriaSpec:
+    weights: dict[str, float]
+    scaling: dict[str, float]
+    sample_step_m: float = 100.0
+    energy_wind_aware: bool = True
+    t0_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class OptimizerSpec:
+    algorithm: str = "aco_r"
+    seed: int = 1
+    max_cfe: int | None = None
+    timeout_s: float | None = None
+    settings: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SuccessSpec:
+    ft_safety_factor: float = 2.5          # s_m of eq. (5.11)
+    ft_max_s: float | None = None          # an explicit bound overrides eq. (5.11)
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    id: str
+    start: PoseSpec
+    goal: PoseSpec
+    pollution_center: PointSpec
+
+
+@dataclass(frozen=True)
+class Scenario:
+    id: str
+    description: str
+    map: MapSpec
+    start: PoseSpec
+    goal: PoseSpec
+    measurement: MeasurementSpec
+    pollution: PollutionSpec
+    kinematics: Kinematics
+    margins: Margins
+    decision: DecisionSpec
+    criteria: CriteriaSpec
+    optimizer: OptimizerSpec
+    success: SuccessSpec
+    cases: tuple[CaseSpec, ...] = ()
+    case: int | None = None
+    source: str = ""
+
+    def with_case(self, k: int) -> Scenario:
+        """The scenario with case ``k`` (1-based) applied."""
+        if not self.cases:
+            raise GppError(f"case: {k!r} given but scenario {self.id!r} has no cases")
+        if not 1 <= k <= len(self.cases):
+            raise GppError(f"case: {k!r} is not in [1, {len(self.cases)}]")
+        c = self.cases[k - 1]
+        return replace(self, start=c.start, goal=c.goal,
+                       pollution=replace(self.pollution, center=c.pollution_center), case=k)
+
+    @property
+    def full_id(self) -> str:
+        return self.id if self.case is None else f"{self.id}:{self.case}"
+
+
+# ------------------------------------------------------------------------------ parsing
+_TOP_REQ = {"version", "id", "map", "start", "goal", "measurement", "pollution", "criteria"}
+_TOP_OPT = {"description", "kinematics", "margins", "decision", "optimizer", "success", "cases"}
+
+
+def _parse_map(d: Any, base_dir: str) -> MapSpec:
+    w = "map"
+    if isinstance(d, dict) and "bundle" in d:
+        _obj(d, w, {"bundle"})
+        return MapSpec(bundle=_str(d, "bundle", w), base_dir=base_dir)
+    d = _obj(d, w, {"box", "origin", "terrain"}, {"airspace", "wind"})
+    b = _obj(d["box"], "map.box", {"south_deg", "west_deg", "north_deg", "east_deg"})
+    box = tuple(_num(b, k, "map.box", lo=-180, hi=180)
+                for k in ("south_deg", "west_deg", "north_deg", "east_deg"))
+    if not (box[0] < box[2]):
+        raise GppError(f"map.box.north_deg: {box[2]!r} must exceed south_deg {box[0]!r}")
+    if not (box[1] < box[3]):
+        raise GppError(f"map.box.east_deg: {box[3]!r} must exceed west_deg {box[1]!r}")
+    o = _obj(d["origin"], "map.origin", {"lat_deg", "lon_deg", "alt_m"})
+    origin = (_num(o, "lat_deg", "map.origin", lo=-90, hi=90),
+              _num(o, "lon_deg", "map.origin", lo=-180, hi=180),
+              _num(o, "alt_m", "map.origin", lo=-500, hi=9000))
+    t = _obj(d["terrain"], "map.terrain", {"source"}, {"spacing_m", "seed"})
+    src = _str(t, "source", "map.terrain", choices=("srtm", "synthetic"))
+    spacing = _num(t, "spacing_m", "map.terrain", lo=10, hi=5000, default=90.0)
+    tseed = _int(t, "seed", "map.terrain", lo=0, default=1)
+    geojson = None
+    zones: list[ZoneSpec] = []
+    if "airspace" in d:
+        a = _obj(d["airspace"], "map.airspace", set(), {"geojson", "zones"})
+        if "geojson" in a:
+            geojson = _str(a, "geojson", "map.airspace")
+        for i, z in enumerate(a.get("zones", []) or []):
+            zw = f"map.airspace.zones[{i}]"
+            geo = isinstance(z, dict) and "polygon_deg" in z
+            key = "polygon_deg" if geo else "polygon_m"
+            z = _obj(z, zw, {"id", key, "floor_m", "ceiling_m"}, {"name"})
+            poly = z[key]
+            if not isinstance(poly, list) or len(poly) < 3 or not all(
+                    isinstance(p, list) and len(p) == 2 and all(
+                        isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
+                    for p in poly):
+                raise GppError(f"{zw}.{key}: {poly!r} must be a list of >= 3 [a, b] number pairs")
+            floor = _num(z, "floor_m", zw, lo=-500, hi=30000)
+            ceiling = _num(z, "ceiling_m", zw, lo=-500, hi=30000)
+            if ceiling <= floor:
+                raise GppError(f"{zw}.ceiling_m: {ceiling!r} must exceed floor_m {floor!r}")
+            zid = _str(z, "id", zw)
+            zones.append(ZoneSpec(zid, str(z.get("name", zid)),
+                                  tuple((float(p[0]), float(p[1])) for p in poly), geo, floor, ceiling))
+    wind_model, vec, speed, wseed, wdur = "none", (0.0, 0.0, 0.0), 0.0, 1, 12 * 3600.0
+    if "wind" in d:
+        wd = d["wind"]
+        ww = "map.wind"
+        model = _str(wd if isinstance(wd, dict) else {}, "model", ww,
+                     choices=("none", "constant", "synthetic"))
+        if model == "constant":
+            wd = _obj(wd, ww, {"model"}, {"speed_mps", "from_deg", "enu_mps"})
+            if "enu_mps" in wd:
+                e = wd["enu_mps"]
+                if not (isinstance(e, list) and len(e) == 3 and all(
+                        isinstance(c, (int, float)) and not isinstance(c, bool) for c in e)):
+                    raise GppError(f"{ww}.enu_mps: {e!r} must be [east, north, up] m/s")
+                vec = (float(e[0]), float(e[1]), float(e[2]))
+            else:
+                sp = _num(wd, "speed_mps", ww, lo=0, hi=60)
+                fr = math.radians(_num(wd, "from_deg", ww, lo=-360, hi=360))
+                # meteorological "from" -> the vector the air moves towards
+                vec = (-sp * math.sin(fr), -sp * math.cos(fr), 0.0)
+        elif model == "synthetic":
+            wd = _obj(wd, ww, {"model", "speed_mps"}, {"seed", "duration_s"})
+            speed = _num(wd, "speed_mps", ww, lo=0, hi=60)
+            wseed = _int(wd, "seed", ww, lo=0, default=1)
+            wdur = _num(wd, "duration_s", ww, lo=60, hi=7 * 86400, default=12 * 3600.0)
+        else:
+            _obj(wd, ww, {"model"})
+        wind_model = model
+    return MapSpec(box=box, origin=origin, terrain_source=src, terrain_spacing_m=spacing,  # type: ignore[arg-type]
+                   terrain_seed=tseed, airspace_geojson=geojson, zones=tuple(zones),
+                   wind_model=wind_model, wind_enu_mps=vec, wind_speed_mps=speed, wind_seed=wseed,
+                   wind_duration_s=wdur, base_dir=base_dir)
+
+
+def _parse_criteria(d: Any) -> CriteriaSpec:
+    d = _obj(d, "criteria", {"weights", "scaling"}, {"sample_step_m", "energy_wind_aware", "t0_s"})
+    wts = _obj(d["weights"], "criteria.weights", set(), set(CRITERIA))
+    weights = {k: _num(wts, k, "criteria.weights", lo=0, default=0.0) for k in CRITERIA}
+    if "obstacle" not in wts:
+        raise GppError("criteria.weights.obstacle: missing required key (obstacle avoidance is "
+                       "required, Tab. 4.1)")
+    if weights["obstacle"] <= 0:
+        raise GppError(f"criteria.weights.obstacle: {weights['obstacle']!r} must be > 0 "
+                       "(obstacle avoidance is required, Tab. 4.1)")
+    if all(v == 0 for v in weights.values()):
+        raise GppError(f"criteria.weights: {weights!r} are all zero")
+    sc = _obj(d["scaling"], "criteria.scaling", set(), set(CRITERIA))
+    scaling = {k: _num(sc, k, "criteria.scaling", lo=0, lo_open=True, default=1.0) for k in CRITERIA}
+    return CriteriaSpec(weights=weights, scaling=scaling,
+                        sample_step_m=_num(d, "sample_step_m", "criteria", lo=5, hi=2000,
+                                           default=100.0),
+                        energy_wind_aware=_bool(d, "energy_wind_aware", "criteria", True),
+                        t0_s=_num(d, "t0_s", "criteria", lo=0, default=0.0))
+
+
+def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") -> Scenario:
+    """A `Scenario` from a parsed YAML document; strict (see the module doc)."""
+    d = _obj(doc, "scenario", _TOP_REQ, _TOP_OPT)
+    ver = _int(d, "version", "scenario", lo=1)
+    if ver != SCENARIO_VERSION:
+        raise GppError(f"scenario.version: {ver!r} is not supported (expected {SCENARIO_VERSION})")
+    sid = _str(d, "id", "scenario")
+    k = d.get("kinematics", {}) or {}
+    k = _obj(k, "kinematics", set(), {"airspeed_mps", "roll_max_deg", "gamma_min_deg", "gamma_max_deg"})
+    kin = Kinematics(_num(k, "airspeed_mps", "kinematics", lo=5, hi=100, default=22.0),
+                     _num(k, "roll_max_deg", "kinematics", lo=0.5, hi=60, default=6.0),
+                     _num(k, "gamma_min_deg", "kinematics", lo=-45, hi=-0.1, default=-2.0),
+                     _num(k, "gamma_max_deg", "kinematics", lo=0.1, hi=45, default=15.0))
+    m = _obj(d.get("margins", {}) or {}, "margins", set(), {"horizontal_m", "vertical_m"})
+    margins = Margins(_num(m, "horizontal_m", "margins", lo=0, hi=10000, default=100.0),
+                      _num(m, "vertical_m", "margins", lo=0, hi=10000, default=100.0))
+    ms = _obj(d["measurement"], "measurement",
+              {"radius_m", "vertices", "alt_amsl_m", "lane_spacing_m"}, {"lane_heading_deg"})
+    meas = MeasurementSpec(_num(ms, "radius_m", "measurement", lo=0, lo_open=True, hi=100000),
+                           _int(ms, "vertices", "measurement", lo=3, hi=64),
+                           _num(ms, "alt_amsl_m", "measurement", lo=-500, hi=30000),
+                           _num(ms, "lane_spacing_m", "measurement", lo=0, lo_open=True, hi=50000),
+                           _num(ms, "lane_heading_deg", "measurement", lo=-360, hi=360, default=90.0))
+    p = _obj(d["pollution"], "pollution", {"center"}, {"rate_per_m"})
+    poll = PollutionSpec(PointSpec.parse(p["center"], "pollution.center"),
+                         _num(p, "rate_per_m", "pollution", lo=0, lo_open=True, default=0.005))
+    dv = _obj(d.get("decision", {}) or {}, "decision", set(),
+              {"max_waypoints_start", "max_waypoints_goal", "alt_min_m", "alt_max_m", "box_margin_m"})
+    dec = DecisionSpec(_int(dv, "max_waypoints_start", "decision", lo=0, hi=10, default=3),
+                       _int(dv, "max_waypoints_goal", "decision", lo=0, hi=10, default=3),
+                       _num(dv, "alt_min_m", "decision", lo=-500, hi=30000, default=0.0),
+                       _num(dv, "alt_max_m", "decision", lo=-500, hi=30000, default=5000.0),
+                       _num(dv, "box_margin_m", "decision", lo=0, hi=50000, default=500.0))
+    if dec.alt_max_m <= dec.alt_min_m:
+        raise GppError(f"decision.alt_max_m: {dec.alt_max_m!r} must exceed alt_min_m {dec.alt_min_m!r}")
+    o = _obj(d.get("optimizer", {}) or {}, "optimizer", set(),
+             {"algorithm", "seed", "max_cfe", "timeout_s", "settings"})
+    settings = o.get("settings", {}) or {}
+    if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
+        raise GppError(f"optimizer.settings: {settings!r} must map algorithm names to mappings")
+    from gcs.gpp.optim import ALGORITHMS, make_optimizer
+    for name, over in settings.items():
+        make_optimizer(str(name), over)            # validates names and keys now
+    opt = OptimizerSpec(_str(o, "algorithm", "optimizer", default="aco_r", choices=ALGORITHMS),
+                        _int(o, "seed", "optimizer", lo=0, default=1),
+                        _int(o, "max_cfe", "optimizer", lo=1) if "max_cfe" in o else None,
+                        _num(o, "timeout_s", "optimizer", lo=0, lo_open=True) if "timeout_s" in o else None,
+                        {str(k): dict(v) for k, v in settings.items()})
+    s = _obj(d.get("success", {}) or {}, "success", set(), {"ft_safety_factor", "ft_max_s"})
+    succ = SuccessSpec(_num(s, "ft_safety_factor", "success", lo=1, hi=20, default=2.5),
+                       _num(s, "ft_max_s", "success", lo=0, lo_open=True) if "ft_max_s" in s else None)
+    cases = []
+    raw_cases = d.get("cases", []) or []
+    if not isinstance(raw_cases, list):
+        raise GppError(f"cases: {raw_cases!r} must be a list")
+    for i, c in enumerate(raw_cases):
+        cw = f"cases[{i}]"
+        c = _obj(c, cw, {"id", "start", "goal", "pollution_center"})
+        cases.append(CaseSpec(_str(c, "id", cw), PoseSpec.parse(c["start"], f"{cw}.start"),
+                              PoseSpec.parse(c["goal"], f"{cw}.goal"),
+                              PointSpec.parse(c["pollution_center"], f"{cw}.pollution_center")))
+    return Scenario(id=sid, description=str(d.get("description", "")),
+                    map=_parse_map(d["map"], base_dir), start=PoseSpec.parse(d["start"], "start"),
+                    goal=PoseSpec.parse(d["goal"], "goal"), measurement=meas, pollution=poll,
+                    kinematics=kin, margins=margins, decision=dec,
+                    criteria=_parse_criteria(d["criteria"]), optimizer=opt, success=succ,
+                    cases=tuple(cases), source=source)
+
+
+# ------------------------------------------------------------------------------ shipped files
+def _shipped_dir() -> Path:
+    return Path(str(resources.files("gcs.scenarios")))
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """Shipped scenario names -> YAML paths (package data of `gcs.scenarios`)."""
+    return {p.stem: p for p in sorted(_shipped_dir().glob("*.yaml"))}
+
+
+def resolve_scenario_path(name_or_path: str) -> tuple[Path, int | None]:
+    """``NAME[:K]`` (shipped) or ``PATH[:K]`` -> (path, case)."""
+    case: int | None = None
+    text = name_or_path
+    head, sep, tail = text.rpartition(":")
+    if sep and tail.isdigit() and head:
+        text, case = head, int(tail)
+    ships = shipped_scenarios()
+    if text in ships:
+        return ships[text], case
+    p = Path(text)
+    if p.is_file():
+        return p, case
+    raise GppError(f"scenario: {name_or_path!r} is neither a shipped scenario "
+                   f"({', '.join(ships)}) nor a file")
+
+
+def load_scenario(name_or_path: str, case: int | None = None) -> Scenario:
+    """Load and validate a shipped scenario (``zywiec``, ``algorithms_comparison:3``) or a file."""
+    path, c = resolve_scenario_path(name_or_path)
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise GppError(f"scenario {str(path)!r}: not valid YAML ({exc})") from None
+    sc = parse_scenario(doc, source=str(name_or_path if path.parent == _shipped_dir() else path),
+                        base_dir=str(path.parent))
+    k = case if case is not None else c
+    if k is None and sc.cases:
+        k = 1
+    return sc.with_case(k) if k is not None else sc

@@ -1,0 +1,1 @@
+"""Shipped mission scenarios (YAML package data); see `gcs.gpp.scenario`."""

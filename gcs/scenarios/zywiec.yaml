@@ -1,0 +1,71 @@
+# APPLowEmissionZywiec (Tab. 5.24, simplified static case of 5.7.2): smog profiling over Zywiec.
+# The UAV starts near the city, flies to the point of the highest predicted PM concentration,
+# covers the measurement polygon with a zigzag and flies to the goal (the landing approach).
+# Values the thesis gives are marked (Tab. ...); every other value is our choice, noted "choice".
+version: 1
+id: APPLowEmissionZywiec
+description: Smog profiling over Zywiec (Tab. 5.24), static case, real SRTM terrain
+map:
+  # Tab. 5.24: box 49.65-49.82 N, 19.13-19.28 E, origin 49.685 N 19.19 E.
+  box: {south_deg: 49.65, west_deg: 19.13, north_deg: 49.82, east_deg: 19.28}
+  # Tab. 5.24 puts the origin at 0 m "to keep the vertical scale relative to sea level"; our map
+  # frame is AMSL anyway, so the origin altitude only sets the tangent plane: 348 m (the city).
+  origin: {lat_deg: 49.685, lon_deg: 19.19, alt_m: 348.0}
+  # Real terrain: SRTM3 tile N49E019 resampled to 90 m. Without an SRTM folder the planner falls
+  # back to synthetic terrain; seed 4 (choice) keeps start and goal clear of it.
+  terrain: {source: srtm, spacing_m: 90.0, seed: 4}
+  airspace:
+    # "The volume just above the city is considered an NFZ ... counting from the highest ground
+    # elevation measured at the area of the city" (5.7.2, footnote 9). Choice: the city as an
+    # octagon of 1200 m radius about the origin, from 0 m up to 410 m AMSL (the highest ground
+    # within 1 km of the centre is 404 m on the tile); the 100 m vertical margin keeps the
+    # infrastructure clear. The thesis start (518 m) and goal (544 m) lie above it.
+    zones:
+      - id: EPZYW-CITY
+        name: Zywiec city (above the roofs, illustrative)
+        polygon_m: [[459, 1109], [1109, 459], [1109, -459], [459, -1109],
+                    [-459, -1109], [-1109, -459], [-1109, 459], [-459, 1109]]
+        floor_m: 0.0
+        ceiling_m: 410.0
+  # "wind forecast from t0 to t0 + 12 h" (Tab. 5.24); choice: the synthetic forecast-like field
+  # of shared.maps (6 m/s at 1000 m above the lowest ground, seed 5).
+  wind: {model: synthetic, speed_mps: 6.0, seed: 5, duration_s: 43200}
+# Tab. 5.24: start (-400, -200, 518, -3/4 pi), goal (100, 200, 544, pi/4), map-frame metres.
+# Choice: the thesis headings read as clockwise from north, so -3/4 pi = 225 deg (south-west).
+start: {x_m: -400.0, y_m: -200.0, alt_amsl_m: 518.0, heading_deg: 225.0}
+goal: {x_m: 100.0, y_m: 200.0, alt_amsl_m: 544.0, heading_deg: 45.0}
+# The thesis does not give the polygon. Choice: 8 vertices on a 3000 m circle, east-west lanes
+# 1000 m apart (>= 2 R_min = 939 m), flown at 750 m AMSL (the highest ground under the zigzag is
+# 597 m, so 150 m of clearance, and 340 m above the NFZ).
+measurement: {radius_m: 3000.0, vertices: 8, alt_amsl_m: 750.0, lane_spacing_m: 1000.0,
+              lane_heading_deg: 90.0}
+# Tab. 5.24: explicit linear model, growth 0.005 / m from the centre at 49.685 N 19.19 E 348 m.
+pollution:
+  center: {lat_deg: 49.685, lon_deg: 19.19, alt_amsl_m: 348.0}
+  rate_per_m: 0.005
+kinematics: {airspeed_mps: 22.0, roll_max_deg: 6.0, gamma_min_deg: -2.0, gamma_max_deg: 15.0}  # Tab. 5.5
+margins: {horizontal_m: 200.0, vertical_m: 100.0}                # Tab. 5.24
+decision:
+  max_waypoints_start: 3       # choice (the thesis: "a parameter of GPP")
+  max_waypoints_goal: 3        # choice
+  alt_min_m: 450.0             # choice: control waypoints between 450 and 1500 m AMSL
+  alt_max_m: 1500.0
+  box_margin_m: 200.0          # choice: = the horizontal margin
+criteria:
+  # 5.7.1: the wind heuristics are merged into the wind-aware energy criterion, so the wind
+  # weight is 0; the other four are balanced (choice, as Tab. 5.6's 0.2 each).
+  weights: {obstacle: 0.25, length: 0.25, wind: 0.0, energy: 0.25, pollution: 0.25}
+  # Scaling factors s_f (the thesis: "adjusted empirically"). Choice: 1000 per colliding sample,
+  # 0.01 per metre, 1 per wind term, 10 per Wh, 100 per unit of pollution cost (0.5 per metre of
+  # offset from the pollution centre): a collision dominates everything, 1 km of path ~ 10,
+  # 1 Wh ~ 10, 100 m of polygon offset ~ 50.
+  scaling: {obstacle: 1000.0, length: 0.01, wind: 1.0, energy: 10.0, pollution: 100.0}
+  sample_step_m: 100.0         # choice: the Dubins sampling density of c_o, c_w, c_e (= NPTS)
+  energy_wind_aware: true      # 5.7.1
+optimizer:
+  algorithm: aco_r             # Tab. 5.24 (and our benchmark, bench/gpp.py)
+  seed: 1
+success:
+  ft_safety_factor: 2.5        # 5.7.2: s_m = 2.0 + 0.5 per measurement site
+  # eq. (5.11) over our global waypoints gives the FT bound (the thesis's 2964 s is for its own
+  # polygon, which it does not publish).
