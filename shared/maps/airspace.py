@@ -47,6 +47,8 @@ _CHUNK = 65536
 _MAX_CELLS = 1 << 19
 # ... and needs no cell finer than the typical zone extent divided by this.
 _CELLS_PER_ZONE = 64
+# Grids kept (one per distinct horizontal margin queried).
+_MAX_GRIDS = 8
 
 
 class MapFrame(Protocol):
@@ -322,6 +324,8 @@ class Airspace:
         g = self._grids.get(mh)
         if g is None:
             g = _build_grid(self.zones, mh)
+            if len(self._grids) >= _MAX_GRIDS:  # bound memory if callers vary the margin
+                self._grids.clear()
             self._grids[mh] = g
         gx = (p[:, 0] - g.x0_m) * g.inv_cell
         gy = (p[:, 1] - g.y0_m) * g.inv_cell

@@ -69,9 +69,13 @@ def test_concave_polygon_notch_is_free() -> None:
 def test_accelerated_contains_matches_brute_force(mh: float, mv: float) -> None:
     rng = np.random.default_rng(7)
     a = _random_airspace(rng, 30)
-    n = 200_000
+    n = 30_000
     p = np.column_stack([rng.uniform(-3000, 23000, n), rng.uniform(-3000, 23000, n),
                          rng.uniform(0, 5500, n)])
+    # Plus points scattered around every vertex, where the boundary cells are.
+    verts = np.vstack([z.polygon_m for z in a.zones])
+    near = np.repeat(verts, 40, axis=0) + rng.normal(0, mh + 100.0, (40 * len(verts), 2))
+    p = np.vstack([p, np.column_stack([near, rng.uniform(0, 5500, len(near))])])
     # Include points exactly on vertices and on edges (closed boundary with zero margin).
     z0 = a.zones[0]
     on = np.column_stack([z0.polygon_m, np.full(len(z0.polygon_m), z0.floor_m)])
