@@ -1,0 +1,31 @@
+"""Local Path Planner (dissertation 4.5, 5.6): RRT-family planners from OMPL in Dubins-airplane
+space, bounded in time, cancellable, every returned path verified with our own Dubins sampling
+against the exact obstacle map. The only package that imports ompl (in `_ompl_backend`).
+
+Entry points: `plan_local` (synchronous, in-process, for the CLI and the bench) and `LocalPlanner`
+(asyncio front of the persistent `PlannerWorker` process, for the daemon).
+"""
+
+from onboard.lpp.config import PlannerConfig, PlannerName
+from onboard.lpp.errors import LppError
+from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
+
+__all__ = [
+    "LocalPlanResult", "LocalPlanner", "LocalProblem", "LppError", "PlanHandle", "PlanMetrics",
+    "PlanStatus", "PlannerConfig", "PlannerName", "PlannerWorker", "PlanningWorld", "Termination",
+    "plan_local",
+]
+
+
+def __getattr__(name: str) -> object:
+    # Lazy: importing the package must not import OMPL / numpy-heavy modules until needed.
+    if name == "plan_local":
+        from onboard.lpp.planner import plan_local
+        return plan_local
+    if name in ("LocalPlanner", "PlannerWorker", "PlanHandle"):
+        from onboard.lpp import worker
+        return getattr(worker, name)
+    if name == "PlanningWorld":
+        from onboard.lpp.world import PlanningWorld
+        return PlanningWorld
+    raise AttributeError(name)

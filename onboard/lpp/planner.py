@@ -124,14 +124,21 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     def _process(c: RawCandidate) -> VerifiedPath | None:
         nonlocal tried, rejected, last_reject
         tried += 1
-        poses = c.poses
+        poses = c.poses.copy()
+        poses[0] = problem.start               # exact poses, never OMPL's copies of them
+        if c.exact:
+            poses[-1] = problem.goal            # a tree node within goal_tolerance_m -> the goal
         if cfg.smooth_algorithm6:
             poses = smooth_algorithm6(poses, feasible, stop=term)
         vp, why_not = verify_through(poses, env, world.is_free, step)
         if vp is None and cfg.smooth_algorithm6:
             # Algorithm 6 keeps nodes whose own edge may be infeasible in the exact geometry; the
             # raw simplified vertices are the other candidate of the same tree path.
-            vp, why_not = verify_through(c.poses, env, world.is_free, step)
+            poses = c.poses.copy()
+            poses[0] = problem.start
+            if c.exact:
+                poses[-1] = problem.goal
+            vp, why_not = verify_through(poses, env, world.is_free, step)
         if vp is None:
             rejected += 1
             last_reject = why_not

@@ -43,11 +43,17 @@ class PlanningWorld:
         self.map_id = map_id
         x = np.asarray(terrain.x_m, dtype=np.float64)
         y = np.asarray(terrain.y_m, dtype=np.float64)
-        box = getattr(obstacle_map, "box_m", None)
+        box = getattr(obstacle_map, "bounds_m", None)      # the box clipped to the terrain grid
         if box is None:
             box = (float(x[0]), float(x[-1]), float(y[0]), float(y[-1]))
         self.bounds_m: tuple[float, float, float, float] = tuple(float(v) for v in box)  # type: ignore[assignment]
         self._grids: dict[tuple[float, float], FloorGrid] = {}
+        # build the obstacle map's lazy acceleration structures now, not in the first query
+        self.is_free(np.array([[x[0], y[0], 0.0]]))
+
+    @property
+    def zones(self) -> tuple[Any, ...]:
+        return tuple(getattr(self.airspace, "zones", ()) or ())
 
     @classmethod
     def from_bundle(cls, bundle: Any, envelope: Envelope = TWIN_STRATOS_ENVELOPE) -> PlanningWorld:
@@ -73,7 +79,7 @@ class PlanningWorld:
         g = self._grids.get(key)
         if g is None:
             zones = [ZonePrism(np.asarray(z.polygon_m, dtype=np.float64), float(z.floor_m),
-                               float(z.ceiling_m)) for z in self.airspace.zones]
+                               float(z.ceiling_m)) for z in self.zones]
             # Horizontal terrain margin: the grid's one-cell dilation covers up to one cell; grow
             # the terrain floor further if the obstacle map's horizontal margin is larger.
             g = FloorGrid(self.terrain.x_m, self.terrain.y_m, self.terrain.elev_m, zones,
@@ -102,7 +108,7 @@ class PlanningWorld:
         if z < elev + self.margin_v_m:
             return (f"z = {z:.0f} m AMSL is below terrain {elev:.0f} m + margin "
                     f"{self.margin_v_m:.0f} m")
-        for zone in self.airspace.zones:
+        for zone in self.zones:
             if bool(np.asarray(zone.contains(p, self.margin_h_m, self.margin_v_m))[0]):
                 name = getattr(zone, "name", "") or getattr(zone, "id", "")
                 return (f"({x:.0f}, {y:.0f}, {z:.0f}) m is inside no-fly zone {name!r} "
