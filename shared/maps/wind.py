@@ -37,6 +37,7 @@ The same arrays (without `format`/`version`) are what `to_npz_arrays` returns fo
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -102,14 +103,15 @@ class _AxisIndex:
     nodes: FloatArray
     uniform: bool
     step: float
+    nodes_list: tuple[float, ...] = ()
 
     @classmethod
     def of(cls, a: FloatArray) -> _AxisIndex:
         if a.size < 2:
-            return cls(a, True, 1.0)
+            return cls(a, True, 1.0, tuple(a.tolist()))
         step = float(a[-1] - a[0]) / (a.size - 1)
         uniform = bool(np.max(np.abs(np.diff(a) - step)) <= 1e-9 * max(abs(step), 1.0))
-        return cls(a, uniform, step)
+        return cls(a, uniform, step, tuple(a.tolist()))
 
     def locate(self, v: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         n = self.nodes.size
@@ -326,11 +328,35 @@ class WindMap:
         if t.ndim > 1 or (t.ndim == 1 and t.shape[0] != p.shape[0]):
             raise MapError(f"t_s must be a scalar or have shape ({p.shape[0]},), got {t.shape}")
         n = p.shape[0]
+        if n == 1:  # the simulator's per-step query: skip the batch machinery (~5x faster)
+            return self._interp_one(p[0], float(t) if t.ndim == 0 else float(t[0]))[None, :]
         out = np.empty((n, 3))
         for s in range(0, n, _CHUNK):
             ts = t if t.ndim == 0 else t[s:s + _CHUNK]
             out[s:s + _CHUNK] = self._interp(p[s:s + _CHUNK], ts)
         return out
+
+    def _interp_one(self, q: FloatArray, t: float) -> FloatArray:
+        """One point: the same clamped 4D linear interpolation on the 2x2x2x2 node block."""
+        if math.isnan(q[0] + q[1] + q[2] + t):
+            return np.full(3, np.nan)
+        lo, fr = [], []
+        for ax, v in zip(self._index, (float(q[0]), float(q[1]), float(q[2]), t)):
+            nodes = ax.nodes_list
+            n = len(nodes)
+            if n == 1:
+                lo.append(0)
+                fr.append(0.0)
+                continue
+            i = min(max(bisect.bisect_right(nodes, v) - 1, 0), n - 2)
+            a, b = nodes[i], nodes[i + 1]
+            lo.append(i)
+            fr.append(min(max((v - a) / (b - a), 0.0), 1.0))
+        sl = tuple(slice(i, i + 2) for i in lo)
+        g = self.wind_enu_mps[sl]            # (<=2, <=2, <=2, <=2, 3)
+        for f in fr:                          # lerp away the leading axis each time
+            g = g[0] + (g[-1] - g[0]) * f
+        return np.array(g, dtype=np.float64)
 
     def _interp(self, p: FloatArray, t: FloatArray) -> FloatArray:
         nt = self.shape[3]
