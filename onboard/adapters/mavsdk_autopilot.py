@@ -1,0 +1,238 @@
+"""`MavsdkAutopilot`: the autopilot role over MAVSDK 4 (native ctypes binding), see `autopilot.Autopilot`.
+
+Connection: one `Mavsdk` instance (component type COMPANION_COMPUTER) with ``add_any_connection``
+(e.g. ``udpin://0.0.0.0:14540``); ``first_autopilot`` is retried until a PX4-like system answers.
+MAVSDK marks the system disconnected 3 s after the last HEARTBEAT and reconnects the same
+`System` on the next one, so the telemetry subscriptions are made once and survive reconnection;
+``is_connected_state`` drives ``vehicle.connected``.
+
+Missions: MISSION_ITEM_INT NAV_WAYPOINT (16), frame MAV_FRAME_GLOBAL_INT (5, altitude AMSL — the
+SIL accepts it, `shared.sil.protocol.GLOBAL_FRAMES`), current=1 on the first item, autocontinue.
+``start_mission`` is PX4's DO_SET_MODE(AUTO, MISSION); ``hold`` is DO_SET_MODE(AUTO, LOITER),
+with an altitude it is ``goto_location`` (DO_REPOSITION) at the current position.
+
+Resource handling: ``run()`` owns the MAVSDK instance; cancelling it closes the subscriptions,
+destroys the plugins and the instance. ``close()`` is idempotent.
+Blocking: MAVSDK calls run in its executor threads (the asyncio wrapper); nothing blocks the loop.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+from collections.abc import AsyncIterator, Callable, Sequence
+from dataclasses import replace
+from typing import Any
+
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
+from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
+from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+from shared.plan import GeoPoint, Pose
+from onboard.adapters.autopilot import AutopilotError
+from onboard.core.model import VehicleState
+
+log = logging.getLogger(__name__)
+
+MAV_FRAME_GLOBAL_INT = 5
+MAV_CMD_NAV_WAYPOINT = 16
+_ERRORS = (ActionError, MissionRawError, MavsdkError)
+
+
+def mission_items(points: Sequence[GeoPoint]) -> list[Any]:
+    """MISSION_ITEM_INT list: NAV_WAYPOINT in GLOBAL_INT (AMSL), current=1 on item 0."""
+    return [MissionItem(seq=i, frame=MAV_FRAME_GLOBAL_INT, command=MAV_CMD_NAV_WAYPOINT, current=int(i == 0),
+                        autocontinue=1, param1=0.0, param2=0.0, param3=0.0, param4=float("nan"),
+                        x=int(round(p.lat_deg * 1e7)), y=int(round(p.lon_deg * 1e7)), z=float(p.alt_amsl_m),
+                        mission_type=0)
+            for i, p in enumerate(points)]
+
+
+def same_mission(items: Sequence[Any], points: Sequence[GeoPoint], alt_tol_m: float = 0.05) -> bool:
+    """True when downloaded items are exactly ``points`` as waypoints (degE7 positions, AMSL)."""
+    if len(items) != len(points):
+        return False
+    for it, p in zip(items, points):
+        if it.command != MAV_CMD_NAV_WAYPOINT or it.frame != MAV_FRAME_GLOBAL_INT:
+            return False
+        if it.x != int(round(p.lat_deg * 1e7)) or it.y != int(round(p.lon_deg * 1e7)):
+            return False
+        if abs(float(it.z) - p.alt_amsl_m) > alt_tol_m:
+            return False
+    return True
+
+
+_MODES = {"HOLD": "HOLD", "MISSION": "MISSION", "RETURN_TO_LAUNCH": "RETURN_TO_LAUNCH"}
+
+
+class MavsdkAutopilot:
+    def __init__(self, url: str, first_autopilot_timeout_s: float = 10.0) -> None:
+        self.url = url
+        self._timeout_s = first_autopilot_timeout_s
+        self.vehicle = VehicleState()
+        self.updated = asyncio.Event()
+        self._tel: TelemetryAsync | None = None
+        self._act: ActionAsync | None = None
+        self._mr: MissionRawAsync | None = None
+        self._system: Any = None
+        self._closed = False
+        self._heading_deg = 0.0
+        self._ground = (0.0, 0.0)
+
+    def _set(self, **kw: Any) -> None:
+        self.vehicle = replace(self.vehicle, **kw)
+        self.updated.set()
+
+    # ------------------------------------------------------------------------------------ run
+    async def run(self) -> None:
+        cfg = Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER)
+        async with Mavsdk(cfg) as mavsdk:
+            await mavsdk.add_any_connection(self.url)
+            log.info("mavsdk listening on %s", self.url, extra={"event": "mavsdk_connecting", "url": self.url})
+            system = None
+            while system is None and not self._closed:
+                system = await mavsdk.first_autopilot(timeout_s=self._timeout_s)
+                if system is None:
+                    log.info("no autopilot on %s yet", self.url, extra={"event": "autopilot_waiting"})
+            if system is None:
+                return
+            self._system = system
+            self._tel, self._act, self._mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
+            try:
+                async with asyncio.TaskGroup() as tg:
+                    tg.create_task(self._watch(system.is_connected_state(), self._on_connected))
+                    tg.create_task(self._watch(self._tel.subscribe_position(), self._on_position))
+                    tg.create_task(self._watch(self._tel.subscribe_heading(), self._on_heading))
+                    tg.create_task(self._watch(self._tel.subscribe_velocity_ned(), self._on_velocity))
+                    tg.create_task(self._watch(self._tel.subscribe_flight_mode(), self._on_mode))
+                    tg.create_task(self._watch(self._tel.subscribe_armed(), lambda a: self._set(armed=bool(a))))
+                    tg.create_task(self._watch(self._tel.subscribe_in_air(), lambda a: self._set(in_air=bool(a))))
+                    tg.create_task(self._watch(self._mr.subscribe_mission_progress(), self._on_progress))
+            finally:
+                for plugin in (self._tel, self._act, self._mr):
+                    try:
+                        plugin.destroy()  # type: ignore[union-attr]
+                    except Exception:
+                        pass
+                self._tel = self._act = self._mr = None
+                self._set(connected=False)
+
+    async def _watch(self, gen: AsyncIterator[Any], on: Callable[[Any], Any]) -> None:
+        try:
+            async for value in gen:
+                r = on(value)
+                if asyncio.iscoroutine(r):
+                    await r
+        finally:
+            await gen.aclose()  # type: ignore[attr-defined]
+
+    def _on_connected(self, connected: bool) -> None:
+        if connected != self.vehicle.connected:
+            log.info("autopilot %s", "connected" if connected else "disconnected",
+                     extra={"event": "autopilot_link", "connected": bool(connected)})
+        self._set(connected=bool(connected))
+
+    def _on_position(self, p: Any) -> None:
+        if not (math.isfinite(p.latitude_deg) and math.isfinite(p.longitude_deg) and math.isfinite(p.absolute_altitude_m)):
+            return
+        vn, vd = self._ground
+        self._set(connected=True, pose=Pose(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m,
+                                            self._heading_deg % 360.0, vn, vd))
+
+    def _on_heading(self, h: Any) -> None:
+        if math.isfinite(h.heading_deg):
+            self._heading_deg = float(h.heading_deg) % 360.0
+
+    def _on_velocity(self, v: Any) -> None:
+        if math.isfinite(v.north_m_s) and math.isfinite(v.east_m_s) and math.isfinite(v.down_m_s):
+            self._ground = (math.hypot(v.north_m_s, v.east_m_s), -v.down_m_s)
+
+    def _on_mode(self, mode: Any) -> None:
+        self._set(flight_mode=_MODES.get(mode.name, mode.name))
+
+    async def _on_progress(self, pr: Any) -> None:
+        finished = self.vehicle.mission_finished
+        if pr.total > 0 and pr.current >= pr.total - 1 and self._mr is not None:
+            try:
+                finished = bool(await self._mr.is_mission_finished())
+            except _ERRORS:
+                pass
+        elif pr.current < pr.total - 1:
+            finished = False
+        self._set(mission_current_seq=int(pr.current), mission_total=int(pr.total), mission_finished=finished)
+
+    # ------------------------------------------------------------------------------- commands
+    def _plugins(self, name: str) -> tuple[ActionAsync, MissionRawAsync]:
+        if self._closed:
+            raise AutopilotError(f"{name}: autopilot closed")
+        if self._act is None or self._mr is None or not self.vehicle.connected:
+            raise AutopilotError(f"{name}: autopilot not connected")
+        return self._act, self._mr
+
+    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None:
+        act, mr = self._plugins("upload_mission")
+        if not points:
+            raise AutopilotError("upload_mission: empty mission")
+        try:
+            await mr.upload_mission(mission_items(points))
+            self._set(mission_total=len(points), mission_current_seq=0, mission_finished=False)
+            if current_seq > 0:
+                await mr.set_current_mission_item(current_seq)
+            if start:
+                await mr.start_mission()
+        except _ERRORS as exc:
+            raise AutopilotError(f"upload_mission: {exc}") from None
+        log.info("mission uploaded: %d items%s", len(points), ", started" if start else "",
+                 extra={"event": "mission_uploaded", "n_items": len(points), "start": start,
+                        "current_seq": current_seq})
+
+    async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool:
+        act, mr = self._plugins("ensure_mission")
+        try:
+            items = await mr.download_mission()
+        except _ERRORS as exc:
+            log.warning("mission download failed (%s); uploading", exc, extra={"event": "mission_download_failed"})
+            items = []
+        if not same_mission(items, points):
+            await self.upload_mission(points, start, current_seq)
+            return False
+        try:
+            if self.vehicle.mission_current_seq < current_seq:
+                await mr.set_current_mission_item(current_seq)
+            if start and self.vehicle.flight_mode != "MISSION":
+                await mr.start_mission()
+        except _ERRORS as exc:
+            raise AutopilotError(f"ensure_mission: {exc}") from None
+        log.info("autopilot already has the mission (%d items)", len(points),
+                 extra={"event": "mission_kept", "n_items": len(points), "current_seq": current_seq})
+        return True
+
+    async def start_mission(self) -> None:
+        _, mr = self._plugins("start_mission")
+        try:
+            await mr.start_mission()
+        except _ERRORS as exc:
+            raise AutopilotError(f"start_mission: {exc}") from None
+
+    async def hold(self, alt_amsl_m: float | None) -> None:
+        act, _ = self._plugins("hold")
+        pose = self.vehicle.pose
+        try:
+            if alt_amsl_m is not None and pose is not None and abs(alt_amsl_m - pose.alt_amsl_m) > 5.0:
+                await act.goto_location(pose.lat_deg, pose.lon_deg, float(alt_amsl_m), float("nan"))
+            else:
+                await act.hold()
+        except _ERRORS as exc:
+            raise AutopilotError(f"hold: {exc}") from None
+
+    async def return_to_launch(self) -> None:
+        act, _ = self._plugins("return_to_launch")
+        try:
+            await act.return_to_launch()
+        except _ERRORS as exc:
+            raise AutopilotError(f"return_to_launch: {exc}") from None
+
+    async def close(self) -> None:
+        self._closed = True

@@ -1,0 +1,112 @@
+"""One contract suite over FakeAutopilot and MavsdkAutopilot (against the SIL autopilot on UDP)."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+
+import pytest
+
+from shared.plan import GeoPoint, Pose
+from onboard.adapters.autopilot import AutopilotError, FakeAutopilot
+
+LAT, LON, ALT = 49.7, 19.2, 900.0
+
+
+def route(n: int = 4, spacing_deg: float = 0.02) -> list[GeoPoint]:
+    return [GeoPoint(LAT, LON + (i + 1) * spacing_deg, ALT + 10 * i) for i in range(n)]   # straight ahead, items km apart (R_min 469 m)
+
+
+@contextlib.asynccontextmanager
+async def running(ap):
+    task = asyncio.ensure_future(ap.run())
+    try:
+        yield ap
+    finally:
+        await ap.close()
+        task.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await task
+
+
+async def until(pred, timeout_s: float = 20.0, what: str = "") -> None:
+    loop = asyncio.get_running_loop()
+    end = loop.time() + timeout_s
+    while not pred():
+        if loop.time() > end:
+            raise AssertionError(f"timed out waiting for {what}")
+        await asyncio.sleep(0.05)
+
+
+@pytest.fixture(params=["fake", "mavsdk"])
+async def autopilot(request, udp_port):
+    if request.param == "fake":
+        ap = FakeAutopilot(Pose(LAT, LON, ALT, 90.0, 22.0), time_scale=100.0)
+        async with running(ap):
+            yield ap, None
+        return
+    from shared.sil.config import SilConfig
+    from shared.sil.runner import SilAutopilot
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
+                                 home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
+                                 start_heading_deg=90, speed=50, heartbeat_hz=5)).start()
+    try:
+        ap = MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)
+        async with running(ap):
+            yield ap, sil
+    finally:
+        await asyncio.to_thread(sil.close)
+
+
+async def test_connects_with_pose(autopilot) -> None:
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection and pose")
+    p = ap.vehicle.pose
+    assert abs(p.lat_deg - LAT) < 0.01 and abs(p.alt_amsl_m - ALT) < 50
+
+
+async def test_upload_start_progress_and_ensure(autopilot) -> None:
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    pts = route()
+    await ap.upload_mission(pts, start=True)
+    await until(lambda: ap.vehicle.flight_mode == "MISSION" and ap.vehicle.mission_total == 4, what="mission mode")
+    await until(lambda: ap.vehicle.mission_current_seq >= 1, timeout_s=30, what="first item reached")
+    assert await ap.ensure_mission(pts, ap.vehicle.mission_current_seq, start=True) is True
+    other = route(3, 0.015)
+    assert await ap.ensure_mission(other, 0, start=True) is False
+    await until(lambda: ap.vehicle.mission_total == 3, what="replaced mission")
+
+
+async def test_hold_and_rtl(autopilot) -> None:
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    await ap.upload_mission(route(), start=True)
+    await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission")
+    await ap.hold(None)
+    await until(lambda: ap.vehicle.flight_mode == "HOLD", what="hold")
+    await ap.start_mission()
+    await until(lambda: ap.vehicle.flight_mode == "MISSION", what="resume")
+    await ap.return_to_launch()
+    await until(lambda: ap.vehicle.flight_mode == "RETURN_TO_LAUNCH", what="rtl")
+
+
+async def test_not_connected_raises() -> None:
+    ap = FakeAutopilot(Pose(LAT, LON, ALT, 0.0), connected=False)
+    with pytest.raises(AutopilotError, match="not connected"):
+        await ap.upload_mission(route(), start=True)
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    m = MavsdkAutopilot("udpin://127.0.0.1:9")
+    with pytest.raises(AutopilotError, match="upload_mission: autopilot not connected"):
+        await m.upload_mission(route(), start=True)
+    await m.close()
+    await m.close()
+
+
+def test_mission_items_frame_and_current() -> None:
+    from onboard.adapters.mavsdk_autopilot import mission_items, same_mission
+    items = mission_items(route(3))
+    assert [i.current for i in items] == [1, 0, 0] and {i.frame for i in items} == {5}
+    assert items[1].x == int(round(LAT * 1e7)) and items[2].z == ALT + 20
+    assert same_mission(items, route(3)) and not same_mission(items, route(2))
