@@ -6,8 +6,12 @@ Current steps (later issues append mission planning and simulation to this list)
 
 1. Build the Żywiec map bundle: the dissertation's own box 49.65-49.82 N, 19.13-19.28 E, origin
    49.685 N, 19.19 E (SPEC "Scenarios"); terrain from the SRTM tiles in ``--srtm-dir`` or the
-   embedded synthetic world (seed 1); the shipped illustrative NFZ above the city; a synthetic
-   wind (seed 1); margins 200 m horizontal / 100 m vertical as in the thesis's Żywiec scenario.
+   embedded synthetic world; the shipped illustrative NFZ above the city (0-1200 m AMSL); a
+   synthetic wind (seed 1); margins 200 m horizontal / 100 m vertical as in the thesis's Żywiec
+   scenario. The synthetic seed is 35, not the CLI default 1: of seeds 1-59 it is one whose ground
+   resembles the real place (a valley at 349 m under the origin like the Sola valley at 347 m,
+   hills to about 1370 m; the real box reaches 933 m), so the city NFZ stands above the ground rather
+   than buried in a synthetic mountain (seed 1 puts 1330 m of rock under the city).
 2. Save it to ``OUT/zywiec.stmap``, reload and verify it, print its summary and a point query.
 3. Plot ``OUT/zywiec_map.png`` (hillshade, NFZ outline, wind arrows).
 """
@@ -31,7 +35,8 @@ ZYWIEC_ORIGIN = LocalFrame(49.685, 19.19, 0.0)
 ZYWIEC_MARGIN_H_M = 200.0
 ZYWIEC_MARGIN_V_M = 100.0
 DEMO_SPACING_M = 60.0
-DEMO_SEED = 1
+DEMO_TERRAIN_SEED = 35
+DEMO_WIND_SEED = 1
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -41,11 +46,11 @@ def _run(args: argparse.Namespace) -> int:
     if args.srtm_dir is not None and not Path(args.srtm_dir).is_dir():
         raise CliError(f"--srtm-dir {args.srtm_dir} is not a folder")
     sources = MapSources(srtm_dir=args.srtm_dir,
-                         synthetic_seed=None if args.srtm_dir is not None else DEMO_SEED,
+                         synthetic_seed=None if args.srtm_dir is not None else DEMO_TERRAIN_SEED,
                          airspace_geojson=data_path("zywiec_airspace.geojson"),
-                         synthetic_wind_seed=DEMO_SEED)
+                         synthetic_wind_seed=DEMO_WIND_SEED)
     print("[1/3] building the Żywiec map bundle "
-          f"({'SRTM tiles in ' + str(args.srtm_dir) if args.srtm_dir else 'synthetic terrain, seed 1'})")
+          f"({'SRTM tiles in ' + str(args.srtm_dir) if args.srtm_dir else f'synthetic terrain, seed {DEMO_TERRAIN_SEED}'})")
     bundle = build_bundle(ZYWIEC_BOX, ZYWIEC_ORIGIN, sources, DEMO_SPACING_M,
                           ZYWIEC_MARGIN_H_M, ZYWIEC_MARGIN_V_M)
     path = bundle.save(out / "zywiec.stmap")
