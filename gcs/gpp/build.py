@@ -148,4 +148,5 @@ def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
         weights=sc.criteria.weights, scaling=sc.criteria.scaling,
         margin_h_m=sc.margins.horizontal_m, margin_v_m=sc.margins.vertical_m,
         sample_step_m=sc.criteria.sample_step_m, energy_wind_aware=sc.criteria.energy_wind_aware,
-        t0_s=sc.criteria.t0_s)
+        t0_s=sc.criteria.t0_s,
+        template_center_xy=point_to_map(sc.pollution.center, bundle.frame)[:2])

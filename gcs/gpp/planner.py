@@ -72,17 +72,24 @@ class GlobalPathPlanner:
     """Plans with one optimizer of `gcs.gpp.optim` (``aco_r`` by default, see bench/gpp.py)."""
 
     def __init__(self, algorithm: str = "aco_r", settings: dict[str, Any] | None = None,
-                 seed: int = 1, local_step_m: float = LOCAL_PATH_STEP_M) -> None:
+                 seed: int = 1, local_step_m: float = LOCAL_PATH_STEP_M,
+                 use_template: bool = True) -> None:
         self.optimizer = make_optimizer(algorithm, settings)
         self.algorithm = algorithm
         self.seed = int(seed)
         self.local_step_m = float(local_step_m)
+        self.use_template = bool(use_template)
 
     def solve(self, problem: GppProblem, termination: Termination | None = None,
               progress: Progress | None = None, x0: np.ndarray | None = None) -> GppResult:
-        """Optimise ``problem``; blocking, in the caller's thread; polls ``termination``."""
+        """Optimise ``problem``; blocking, in the caller's thread; polls ``termination``.
+
+        ``x0`` (default: ``problem.template()``, the expert template of 4.4.1, unless the planner
+        was built with ``use_template=False``) joins the first population."""
         term = termination or Termination()
         rng = np.random.default_rng(self.seed)
+        if x0 is None and self.use_template:
+            x0 = problem.template()
         t0 = time.perf_counter()
         res: OptimResult = self.optimizer.minimize(problem, problem.bounds, rng, term, progress, x0)
         crit = problem.evaluate(res.x[None, :]).row(0)

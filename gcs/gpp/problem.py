@@ -9,8 +9,8 @@ are joined by the shortest Dubins airplane path. With a zero pollution weight th
 is skipped (point-to-point planning, 4.4.3): start -> W^S -> W^G -> goal.
 
 Bounds Omega: waypoint x/y inside the map box shrunk by ``box_margin_m``, z inside
-``[alt_min_m, alt_max_m]``, headings in ``[0, 2 pi)``; w^M keeps the polygon and its turns
-(radius + lane spacing) inside the shrunk box.
+``[alt_min_m, alt_max_m]``, headings in ``[0, 2 pi)``; w^M keeps the whole sampled zigzag (lanes
+and turns, all four variants) inside the shrunk box.
 
 Cost of a whole population in one vectorised pass (`evaluate`): all legs of all candidates go to
 one `dubins_airplane_lengths` and one `dubins_airplane_sample` call; the zigzag is a precomputed
@@ -128,7 +128,8 @@ class GppProblem:
                  weights: dict[str, float], scaling: dict[str, float],
                  margin_h_m: float, margin_v_m: float, sample_step_m: float = 100.0,
                  energy_wind_aware: bool = True, t0_s: float = 0.0,
-                 params: AircraftParams = TWIN_STRATOS) -> None:
+                 params: AircraftParams = TWIN_STRATOS,
+                 template_center_xy: np.ndarray | None = None) -> None:
         self.scenario_id = scenario_id
         self.terrain, self.airspace, self.wind = terrain, airspace, wind
         self.pollution = pollution
@@ -156,21 +157,29 @@ class GppProblem:
             hi += [xmax - bm, ymax - bm, zhi, TWO_PI]
         lo += [-0.5, -0.5]
         hi += [self.n_s_max + 0.499, self.n_g_max + 0.499]
-        r = 0.0
-        if self.polygon is not None:
-            r = self.polygon.radius_m + self.polygon.lane_spacing_m
-        if xmax - xmin - 2 * (bm + r) <= 0 or ymax - ymin - 2 * (bm + r) <= 0:
-            raise GppError(f"measurement.radius_m: {self.polygon.radius_m if self.polygon else 0!r} "
-                           f"(+ lane spacing and box margin {bm} m) does not fit the map box")
-        lo += [xmin + bm + r, ymin + bm + r]
-        hi += [xmax - bm - r, ymax - bm - r]
-        self.bounds = Bounds(np.array(lo), np.array(hi))
-        self.i_ns = 4 * (self.n_s_max + self.n_g_max)
         self._templates: list[np.ndarray] = []
         if self.polygon is not None:
             for v in range(4):
-                poses = self.polygon.lane_poses(v)
-                self._templates.append(dubins_path_through(poses, env, self.step))
+                self._templates.append(dubins_path_through(self.polygon.lane_poses(v), env,
+                                                           self.step))
+            allt = np.concatenate(self._templates)
+            tx0, ty0 = allt[:, 0].min(), allt[:, 1].min()
+            tx1, ty1 = allt[:, 0].max(), allt[:, 1].max()
+        else:
+            tx0 = ty0 = tx1 = ty1 = 0.0
+        cx0, cx1 = xmin + bm - tx0, xmax - bm - tx1
+        cy0, cy1 = ymin + bm - ty0, ymax - bm - ty1
+        if cx1 <= cx0 or cy1 <= cy0:
+            raise GppError(f"measurement.radius_m: {self.polygon.radius_m if self.polygon else 0!r}"
+                           f" (+ the turns and the box margin {bm} m) does not fit the map box")
+        lo += [cx0, cy0]
+        hi += [cx1, cy1]
+        self.bounds = Bounds(np.array(lo), np.array(hi))
+        self.i_ns = 4 * (self.n_s_max + self.n_g_max)
+        c = (0.5 * (self.bounds.lo + self.bounds.hi))[-2:] if template_center_xy is None \
+            else np.asarray(template_center_xy, dtype=float)[:2]
+        self._template_center = np.clip(c, self.bounds.lo[-2:], self.bounds.hi[-2:])
+        if self.polygon is not None:
             self._entry = np.stack([self.polygon.lane_poses(v)[0] for v in range(4)])
             self._exit = np.stack([self.polygon.lane_poses(v)[-1] for v in range(4)])
 
@@ -205,6 +214,12 @@ class GppProblem:
         x[self.i_ns], x[self.i_ns + 1] = len(ws), len(wg)
         x[self.i_ns + 2:] = np.asarray(wm_xy, dtype=float)[:2]
         return x
+
+    def template(self) -> np.ndarray:
+        """The human-expert template of 4.4.1 as a decision vector: no intermediate waypoints and
+        the polygon centred on the pollution peak (clipped to Omega). Optimizers seed their first
+        population with it, so a run never returns worse than the template."""
+        return self.encode(np.zeros((0, 4)), np.zeros((0, 4)), self._template_center)
 
     def _structure(self, d: Decoded) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                               np.ndarray, np.ndarray]:

@@ -1,0 +1,45 @@
+"""``stratos-gcs scenario list`` / ``scenario show NAME``: the shipped mission scenarios."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import yaml
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("scenario", help="list or show the shipped GPP mission scenarios")
+    s = p.add_subparsers(dest="scenario_command", metavar="ACTION")
+    ls = s.add_parser("list", help="shipped scenario names")
+    ls.add_argument("--json", action="store_true")
+    ls.set_defaults(func=_list)
+    sh = s.add_parser("show", help="print a scenario (validated) as YAML")
+    sh.add_argument("name", help="shipped name (e.g. zywiec, algorithms_comparison:3) or a path")
+    sh.set_defaults(func=_show)
+    p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
+
+
+def _list(args: argparse.Namespace) -> int:
+    from gcs.gpp.scenario import load_scenario, shipped_scenarios
+    rows = []
+    for name in shipped_scenarios():
+        sc = load_scenario(name)
+        rows.append({"name": name, "id": sc.id, "cases": len(sc.cases),
+                     "description": sc.description})
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        for r in rows:
+            cases = f" ({r['cases']} cases: {r['name']}:1..{r['cases']})" if r["cases"] else ""
+            print(f"{r['name']:<24} {r['id']}{cases}\n{'':<24} {r['description']}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from gcs.gpp.scenario import load_scenario, resolve_scenario_path
+    sc = load_scenario(args.name)           # validates (and the case number)
+    path, _ = resolve_scenario_path(args.name)
+    print(f"# {sc.full_id} from {path}")
+    print(yaml.safe_dump(yaml.safe_load(path.read_text(encoding="utf-8")), sort_keys=False).rstrip())
+    return 0
