@@ -120,15 +120,34 @@ def ground_speed_array(va_mps: np.ndarray, chi_rad: np.ndarray, gamma_rad: np.nd
 def derivatives(s: StateTuple, h_cmd: float, chi_cmd: float, va_cmd: float,
                 we: float, wn: float, wu: float, pr: AircraftParams) -> StateTuple:
     """Right-hand side of eq. (5.9) in the map frame, commands and wind held."""
-    _, _, h, chi, gamma, va, phi, p = s
-    vg, psi = ground_speed(va, chi, gamma, we, wn, wu)               # eq. (2.2)
+    return _rhs(s[2], s[3], s[4], s[5], s[6], s[7], h_cmd, chi_cmd, va_cmd, we, wn, wu,
+                wu == 0.0 and wn == 0.0 and we == 0.0, pr)
+
+
+def _rhs(h: float, chi: float, gamma: float, va: float, phi: float, p: float,
+         h_cmd: float, chi_cmd: float, va_cmd: float, we: float, wn: float, wu: float,
+         calm: bool, pr: AircraftParams) -> StateTuple:
+    sc = math.sin(chi)
+    cc = math.cos(chi)
     cg = math.cos(gamma)
-    x_dot = vg * math.sin(chi) * cg                                  # eq. (5.9), east
-    y_dot = vg * math.cos(chi) * cg                                  # eq. (5.9), north
-    h_dot = vg * math.sin(gamma)                                     # eq. (5.9)
-    c = math.cos(chi - psi)
-    if c < 0.1:                                                      # crab beyond 84 deg
-        c = 0.1
+    sg = math.sin(gamma)
+    if calm:
+        vg = va
+        c = 1.0                                                      # psi = chi
+    else:                                                            # eq. (2.2), see ground_speed
+        dw = (sc * we + cc * wn) * cg + sg * wu
+        disc = dw * dw - (we * we + wn * wn + wu * wu) + va * va
+        vg = dw + math.sqrt(disc) if disc > 0.0 else VG_MIN_MPS
+        if vg < VG_MIN_MPS:
+            vg = VG_MIN_MPS
+        ae = vg * sc * cg - we
+        an = vg * cc * cg - wn
+        na = math.hypot(ae, an)
+        # cos(chi - psi) with psi = atan2(ae, an): (sin chi ae + cos chi an) / |a|
+        c = (sc * ae + cc * an) / na if na > 0.0 else 1.0
+        if c < 0.1:                                                  # crab beyond 84 deg
+            c = 0.1
+    vgc = vg * cg
     chi_dot = G_MPS2 * c / vg * math.tan(phi)                        # eq. (5.9)
     # eq. (5.9): v_g sin(gamma^c) = min(max(b_h (h^c - h), -v_g), v_g), then Tab. 5.3 limits
     s_gc = pr.b_h * (h_cmd - h) / vg
@@ -138,8 +157,6 @@ def derivatives(s: StateTuple, h_cmd: float, chi_cmd: float, va_cmd: float,
         gamma_c = pr.gamma_min_rad
     elif gamma_c > pr.gamma_max_rad:
         gamma_c = pr.gamma_max_rad
-    gamma_dot = pr.b_gamma * (gamma_c - gamma)                       # eq. (5.9)
-    va_dot = pr.b_va * (va_cmd - va)                                 # eq. (5.9)
     # eq. (5.9): g cos(chi - psi) / v_g tan(phi^c) = b_chi (chi^c - chi), roll limit Tab. 5.3
     e_chi = math.remainder(chi_cmd - chi, math.tau)
     phi_c = math.atan(pr.b_chi * e_chi * vg / (G_MPS2 * c))
@@ -147,23 +164,37 @@ def derivatives(s: StateTuple, h_cmd: float, chi_cmd: float, va_cmd: float,
         phi_c = pr.phi_max_rad
     elif phi_c < -pr.phi_max_rad:
         phi_c = -pr.phi_max_rad
-    p_dot = pr.b_p_phi * (phi_c - phi) - pr.b_d_phi * p              # eq. (5.9), roll PD
-    return (x_dot, y_dot, h_dot, chi_dot, gamma_dot, va_dot, p, p_dot)
+    return (vgc * sc,                                                # eq. (5.9), x east
+            vgc * cc,                                                # eq. (5.9), y north
+            vg * sg,                                                 # eq. (5.9), h
+            chi_dot,
+            pr.b_gamma * (gamma_c - gamma),                          # eq. (5.9)
+            pr.b_va * (va_cmd - va),                                 # eq. (5.9)
+            p,
+            pr.b_p_phi * (phi_c - phi) - pr.b_d_phi * p)             # eq. (5.9), roll PD
 
 
 def rk4_step(s: StateTuple, dt: float, h_cmd: float, chi_cmd: float, va_cmd: float,
              we: float, wn: float, wu: float, pr: AircraftParams) -> StateTuple:
-    """One classical Runge-Kutta step of `derivatives`; chi is wrapped to [0, 2 pi)."""
-    k1 = derivatives(s, h_cmd, chi_cmd, va_cmd, we, wn, wu, pr)
+    """One classical Runge-Kutta step of `derivatives`; chi is wrapped to [0, 2 pi).
+
+    x and y do not enter the right-hand side, so only the six other states are staged."""
+    calm = wu == 0.0 and wn == 0.0 and we == 0.0
+    x, y, h, chi, gam, va, phi, p = s
     hd = 0.5 * dt
-    s2 = tuple(a + hd * b for a, b in zip(s, k1))
-    k2 = derivatives(s2, h_cmd, chi_cmd, va_cmd, we, wn, wu, pr)    # type: ignore[arg-type]
-    s3 = tuple(a + hd * b for a, b in zip(s, k2))
-    k3 = derivatives(s3, h_cmd, chi_cmd, va_cmd, we, wn, wu, pr)    # type: ignore[arg-type]
-    s4 = tuple(a + dt * b for a, b in zip(s, k3))
-    k4 = derivatives(s4, h_cmd, chi_cmd, va_cmd, we, wn, wu, pr)    # type: ignore[arg-type]
-    d6 = dt / 6.0
-    out = [a + d6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-           for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
-    out[3] = out[3] % math.tau
-    return tuple(out)  # type: ignore[return-value]
+    a = _rhs(h, chi, gam, va, phi, p, h_cmd, chi_cmd, va_cmd, we, wn, wu, calm, pr)
+    b = _rhs(h + hd * a[2], chi + hd * a[3], gam + hd * a[4], va + hd * a[5], phi + hd * a[6],
+             p + hd * a[7], h_cmd, chi_cmd, va_cmd, we, wn, wu, calm, pr)
+    c = _rhs(h + hd * b[2], chi + hd * b[3], gam + hd * b[4], va + hd * b[5], phi + hd * b[6],
+             p + hd * b[7], h_cmd, chi_cmd, va_cmd, we, wn, wu, calm, pr)
+    d = _rhs(h + dt * c[2], chi + dt * c[3], gam + dt * c[4], va + dt * c[5], phi + dt * c[6],
+             p + dt * c[7], h_cmd, chi_cmd, va_cmd, we, wn, wu, calm, pr)
+    k = dt / 6.0
+    return (x + k * (a[0] + 2.0 * (b[0] + c[0]) + d[0]),
+            y + k * (a[1] + 2.0 * (b[1] + c[1]) + d[1]),
+            h + k * (a[2] + 2.0 * (b[2] + c[2]) + d[2]),
+            (chi + k * (a[3] + 2.0 * (b[3] + c[3]) + d[3])) % math.tau,
+            gam + k * (a[4] + 2.0 * (b[4] + c[4]) + d[4]),
+            va + k * (a[5] + 2.0 * (b[5] + c[5]) + d[5]),
+            phi + k * (a[6] + 2.0 * (b[6] + c[6]) + d[6]),
+            p + k * (a[7] + 2.0 * (b[7] + c[7]) + d[7]))

@@ -24,7 +24,8 @@ from shared.flight.energy import WindField, power_required_w
 from shared.flight.errors import FlightError
 from shared.flight.guidance import (PolylineTracker, l1_course_command, line_reference,
                                     orbit_reference, validate_waypoints)
-from shared.flight.model import AircraftState, StateTuple, as_point3, ground_speed, rk4_step
+from shared.flight.model import (AircraftState, StateTuple, as_point3, ground_speed,
+                                 ground_speed_array, rk4_step)
 from shared.flight.params import TWIN_STRATOS, AircraftParams
 
 # guidance(x, y, h, chi, ve, vn) -> (chi_cmd, h_cmd)
@@ -199,7 +200,8 @@ class FlightSim:
                   record: Optional[list[tuple[float, ...]]] = None, record_every: int = 1,
                   record_tag: Optional[Callable[[], int]] = None) -> int:
         """Integrate n steps under `guidance`; returns the number of steps taken. Low level:
-        `simulate` records every `record_every`-th state into `record` as (t, *state, tag)."""
+        `simulate` records every `record_every`-th state into `record` as
+        (t, *state, *wind_held, tag)."""
         pr, dt, s = self._pr, self._dt, self._s
         va_cmd = pr.va_cmd_mps
         wind = self._wind is not None
@@ -219,7 +221,7 @@ class FlightSim:
             self._steps += 1
             taken += 1
             if record is not None and self._steps % record_every == 0:
-                record.append((self.t_s,) + s + ((record_tag() if record_tag else 0),))
+                record.append((self.t_s,) + s + self._w + ((record_tag() if record_tag else 0),))
         self._s = s
         return taken
 
@@ -252,7 +254,8 @@ class Trajectory:
     @property
     def energy_wh(self) -> float:
         """Electrical energy over the flight (trapezoidal integral of power_w), Wh."""
-        return float(np.trapezoid(self.power_w, self.t_s) / 3600.0)
+        p, t = self.power_w, self.t_s
+        return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)) / 3600.0)
 
 
 def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: float = 0.0,
@@ -261,8 +264,9 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
              record_dt_s: Optional[float] = None, wind_update_s: float = 1.0) -> Trajectory:
     """Fly the polyline `waypoints_m` (N, 3) with the L1 follower and the eq. (5.9) plant.
 
-    Starts from `state0` or, by default, at waypoint 0 on the course to waypoint 1, level, at
-    params.va_cmd_mps and time t0_s. Stops when the last waypoint is reached (see
+    Starts from `state0` (its own t_s; t0_s is then ignored) or, by default, at waypoint 0 on the
+    course to waypoint 1, level, at params.va_cmd_mps and time t0_s (the wind map is sampled in
+    mission time). Stops when the last waypoint is reached (see
     `PolylineTracker`) or after t_max_s (default: 3 x the polyline length / airspeed + 600 s).
     Records every step, or every `record_dt_s` (rounded to whole steps). Blocking, pure.
     """
@@ -284,7 +288,7 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
     def tag() -> int:
         return tracker.active_waypoint_index
 
-    rows: list[tuple[float, ...]] = [(sim.t_s,) + sim._s + (tag(),)]
+    rows: list[tuple[float, ...]] = [(sim.t_s,) + sim._s + sim._w + (tag(),)]
 
     def guidance(x: float, y: float, h: float, chi: float, ve: float,
                  vn: float) -> Tuple[float, float]:
@@ -301,24 +305,12 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
         if taken == 0:
             break
     if rows[-1][0] != sim.t_s:                   # always keep the final state
-        rows.append((sim.t_s,) + sim._s + (tag(),))
+        rows.append((sim.t_s,) + sim._s + sim._w + (tag(),))
     a = np.array(rows)
     t, x, y, h, chi, gamma, va, phi = (a[:, k] for k in range(8))
-    vg = va.copy() if wind is None else _vg_rows(sim, wind, a)
+    # v_g from the wind the plant held at each recorded step: no extra wind-map queries
+    vg = va.copy() if wind is None else ground_speed_array(va, chi, gamma, a[:, 9:12])
     return Trajectory(t_s=t, pos_m=np.stack([x, y, h], axis=1), chi=chi, gamma=gamma, phi=phi,
                       va_mps=va, vg_mps=vg, power_w=power_required_w(va, h, gamma, params, phi),
-                      wp_index=a[:, 9].astype(int), reached_goal=tracker.done)
+                      wp_index=a[:, 12].astype(int), reached_goal=tracker.done)
 
-
-def _vg_rows(sim: FlightSim, wind: WindField, a: np.ndarray) -> np.ndarray:
-    """Ground speed of recorded rows, the wind sampled once per wind_update_s of record time."""
-    from shared.flight.model import ground_speed_array
-
-    t = a[:, 0]
-    bucket = np.floor((t - t[0]) / sim._wind_update_s + 1e-9).astype(int)
-    first = np.r_[0, np.flatnonzero(np.diff(bucket)) + 1]
-    wv = np.zeros((len(t), 3))
-    for lo, hi in zip(first, np.r_[first[1:], len(t)]):
-        wv[lo:hi] = np.asarray(wind.wind_enu_mps_at(a[lo:lo + 1, 1:4], float(t[lo])),
-                               dtype=float).reshape(-1)[:3]
-    return ground_speed_array(a[:, 6], a[:, 4], a[:, 5], wv)

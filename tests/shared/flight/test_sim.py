@@ -128,3 +128,23 @@ def test_bad_commands_raise_naming_the_field() -> None:
         FlightSim(TWIN_STRATOS, AircraftState.initial([0.0, 0.0, 500.0], 0.0), dt_s=0.0)
     with pytest.raises(FlightError, match="pos_m"):
         AircraftState.initial([0.0, 0.0], 0.0)
+
+
+def test_trajectory_energy_and_mission_time() -> None:
+    wp = np.array([[0.0, 0.0, 500.0], [22000.0, 0.0, 500.0]])
+    tr = simulate(wp, t0_s=100.0, record_dt_s=1.0)
+    assert tr.t_s[0] == 100.0
+    assert tr.ft_s == pytest.approx(1000.0, abs=0.1)
+    assert tr.energy_wh == pytest.approx(float(tr.power_w[0]) * tr.ft_s / 3600.0, rel=1e-6)
+
+
+def test_state0_and_step_waypoints_match_simulate() -> None:
+    from shared.flight import PolylineTracker
+
+    wp = np.array([[0.0, 0.0, 800.0], [3000.0, 1000.0, 850.0], [5000.0, -1000.0, 900.0]])
+    st0 = AircraftState.initial([-200.0, -300.0, 790.0], 1.0, t_s=5.0)
+    tr = simulate(wp, state0=st0)
+    sim = FlightSim(TWIN_STRATOS, st0)
+    sim.step_waypoints(PolylineTracker(wp, TWIN_STRATOS.l1_m, 25.0), 10_000.0)
+    np.testing.assert_allclose(sim.state.pos_m, tr.pos_m[-1], atol=1e-9)
+    assert tr.t_s[0] == 5.0 and tr.reached_goal
