@@ -204,3 +204,24 @@ def test_real_tile_western_tatras(srtm_tile_dir: Path) -> None:
     t = Terrain.from_srtm(srtm_tile_dir, frame, (49.15, 19.7, 49.3, 20.0), 90.0)
     assert 2400.0 <= float(t.elev_m.max()) <= 2500.0
     assert float(t.elev_m.min()) > 500.0
+
+
+def test_bilinear_matches_float64_textbook_formula_across_chunks() -> None:
+    t = Terrain.synthetic(ZYWIEC, ZYWIEC_BOX, 300.0, seed=9)
+    rng = np.random.default_rng(5)
+    x0, x1, y0, y1 = t.bounds_m
+    n = 40_000                                      # several internal chunks
+    x = rng.uniform(x0, x1, n)
+    y = rng.uniform(y0, y1, n)
+    dx, dy = t.spacing_m
+    fx, fy = (x - x0) / dx, (y - y0) / dy
+    i = np.minimum(fx.astype(int), t.x_m.size - 2)
+    j = np.minimum(fy.astype(int), t.y_m.size - 2)
+    tx, ty = fx - i, fy - j
+    z = t.elev_m.astype(np.float64)
+    ref = ((1 - tx) * (1 - ty) * z[j, i] + tx * (1 - ty) * z[j, i + 1]
+           + (1 - tx) * ty * z[j + 1, i] + tx * ty * z[j + 1, i + 1])
+    assert np.max(np.abs(t.elevation_m(x, y) - ref)) < 5e-4      # float32 coefficient rows
+    pts = np.stack([x, y, ref + 1.0], axis=1)
+    assert t.is_free(pts).all() and not t.is_free(pts, margin_m=2.0).any()
+    assert np.allclose(t.clearance_m(pts), 1.0, atol=5e-4)
