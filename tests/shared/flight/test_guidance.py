@@ -145,3 +145,33 @@ def test_sine_path_feasible_and_too_tight() -> None:
     assert 100.0 < d.max() < 250.0                       # bounded, but beyond the margin
     assert np.max(np.abs(tight.phi)) < 2.0 * TWIN_STRATOS.phi_max_rad
     assert np.max(np.abs(tight.pos_m[:, 2] - 1500.0)) < 0.5
+
+
+class _ConstantWind:
+    def __init__(self, v: tuple[float, float, float]) -> None:
+        self.v = np.asarray(v, dtype=float)
+
+    def wind_enu_mps_at(self, points: np.ndarray, t_s: float) -> np.ndarray:
+        return np.tile(self.v, (len(points), 1))
+
+
+def test_r_min_turns_in_wind_need_roll_margin() -> None:
+    """Dubins paths planned at R_min = 470 m (roll pi/30 at 22 m/s airspeed) flown in a 4 m/s
+    wind: downwind the ground speed is 26 m/s, the ground radius at pi/30 roll grows to ~650 m
+    and the aircraft drifts out of the turns by hundreds of metres. Calm air, or a follower
+    allowed pi/20 of roll, holds the same path within ~20 m. Planners must leave a margin."""
+    from shared.flight import AircraftParams
+
+    rng = np.random.default_rng(1)
+    poses = np.column_stack([rng.uniform(0, 5000, (8, 2)), rng.uniform(1000, 1300, 8),
+                             rng.uniform(0, 2 * math.pi, 8)])
+    ideal = cKDTree(dubins_path_through(poses, TWIN_STRATOS_ENVELOPE, 1.0)[:, :3])
+    wp = dubins_path_through(poses, TWIN_STRATOS_ENVELOPE, 100.0)[:, :3]
+    wind = _ConstantWind((2.4, 3.2, 0.0))
+    calm, _ = ideal.query(simulate(wp, record_dt_s=0.5).pos_m)
+    windy, _ = ideal.query(simulate(wp, wind=wind, record_dt_s=0.5).pos_m)
+    margin, _ = ideal.query(simulate(wp, wind=wind, record_dt_s=0.5,
+                                     params=AircraftParams(phi_max_rad=math.pi / 20)).pos_m)
+    assert calm.max() < 25.0
+    assert windy.max() > 100.0
+    assert margin.max() < 25.0
