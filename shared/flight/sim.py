@@ -95,7 +95,7 @@ class FlightSim:
         vg, psi = ground_speed(va, chi, gamma, *self._w)
         return AircraftState(t_s=self.t_s, pos_m=np.array([x, y, h]), chi_rad=chi,
                              gamma_rad=gamma, phi_rad=phi, p_rad_s=p, va_mps=va,
-                             psi_rad=psi, vg_mps=vg)
+                             psi_rad=psi % math.tau, vg_mps=vg)
 
     @property
     def ground_velocity_enu_mps(self) -> np.ndarray:
@@ -193,9 +193,9 @@ class FlightSim:
         total = self._carry_s + d
         n = int(math.floor(total / self._dt + 1e-9))
         self._carry_s = max(total - n * self._dt, 0.0)
-        self.run_steps(n, guidance, stop)
+        self._run_steps(n, guidance, stop)
 
-    def run_steps(self, n: int, guidance: _Guidance,
+    def _run_steps(self, n: int, guidance: _Guidance,
                   stop: Optional[Callable[[], bool]] = None,
                   record: Optional[list[tuple[float, ...]]] = None, record_every: int = 1,
                   record_tag: Optional[Callable[[], int]] = None) -> int:
@@ -206,7 +206,7 @@ class FlightSim:
         va_cmd = pr.va_cmd_mps
         wind = self._wind is not None
         taken = 0
-        for k in range(n):
+        for _ in range(n):
             if wind:
                 self._s = s
                 self._sample_wind()
@@ -285,6 +285,7 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
     every = 1 if record_dt_s is None else max(1, int(round(_positive("record_dt_s", record_dt_s)
                                                            / sim.dt_s)))
     b_chi = params.b_chi
+
     def tag() -> int:
         return tracker.active_waypoint_index
 
@@ -295,15 +296,8 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
         rx, ry, h_cmd = tracker.update(x, y)
         return l1_course_command(x, y, ve, vn, chi, rx, ry, b_chi), h_cmd
 
-    n_total = int(math.ceil(t_max / sim.dt_s))
-    chunk = max(every, int(round(10.0 / sim.dt_s)) // every * every)
-    done = 0
-    while done < n_total and not tracker.done:
-        taken = sim.run_steps(min(chunk, n_total - done), guidance, lambda: tracker.done,
-                              rows, every, tag)
-        done += taken
-        if taken == 0:
-            break
+    sim._run_steps(int(math.ceil(t_max / sim.dt_s - 1e-9)), guidance, lambda: tracker.done,
+                   rows, every, tag)
     if rows[-1][0] != sim.t_s:                   # always keep the final state
         rows.append((sim.t_s,) + sim._s + sim._w + (tag(),))
     a = np.array(rows)
