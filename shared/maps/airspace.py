@@ -148,17 +148,24 @@ def _number(value: Any, where: str, field_name: str) -> float:
 
 @dataclass(frozen=True)
 class _Grid:
-    """Acceleration grid for one horizontal margin (see the module docstring)."""
+    """Acceleration grid for one horizontal margin (see the module docstring).
+
+    Cells are indexed on a grid padded by one empty cell on every side, so that clamped
+    coordinates of outside (or NaN) points land in an empty border cell without masking:
+    cell = iy * nxp + ix with ix in [0, nx + 1], iy in [0, ny + 1].
+    """
 
     x0_m: float
     y0_m: float
     inv_cell: float
     nx: int
     ny: int
-    offsets: np.ndarray   # (nx*ny + 1,) int64, CSR row starts per cell (row-major, cell = iy*nx+ix)
-    counts: np.ndarray    # (nx*ny,) int32
-    zone: np.ndarray      # (pairs,) int32 zone index
-    full: np.ndarray      # (pairs,) bool: the whole cell is inside the grown polygon
+    offsets: np.ndarray     # (cells + 1,) int64 CSR row starts, padded cell order
+    counts: np.ndarray      # (cells,) int32 candidates per cell
+    zone: np.ndarray        # (pairs,) int32 zone index, per cell "full" candidates first
+    full: np.ndarray        # (pairs,) bool: the whole cell is inside the grown polygon
+    first_zone: np.ndarray  # (cells,) int32 first candidate, len(zones) (a sentinel) if none
+    first_full: np.ndarray  # (cells,) bool
 
 
 def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
@@ -171,6 +178,7 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
     extent = np.median(np.maximum(bb[:, 2] - bb[:, 0], bb[:, 3] - bb[:, 1]))
     cell = max(math.sqrt(w * h / _MAX_CELLS), float(extent) / _CELLS_PER_ZONE, 1e-3)
     nx, ny = int(math.ceil(w / cell)) + 1, int(math.ceil(h / cell)) + 1
+    nxp, ncells = nx + 2, (nx + 2) * (ny + 2)
     half_diag = cell * math.sqrt(0.5)
     cells_l, zone_l, full_l = [], [], []
     for k, (z, b) in enumerate(zip(zones, bb)):
@@ -185,16 +193,23 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
             sd[s:s + _CHUNK] = signed_distance_m(cx[s:s + _CHUNK], cy[s:s + _CHUNK], z.polygon_m)
         touch = sd - half_diag <= margin_h_m + BOUNDARY_TOL_M  # part of the cell may be inside
         full = sd + half_diag < margin_h_m    # every point of the cell is
-        cells_l.append((gy * nx + gx)[touch])
+        cells_l.append(((gy + 1) * nxp + gx + 1)[touch])
         zone_l.append(np.full(int(touch.sum()), k, dtype=np.int32))
         full_l.append(full[touch])
     cells = np.concatenate(cells_l)
-    order = np.argsort(cells, kind="stable")
-    counts = np.bincount(cells, minlength=nx * ny).astype(np.int32)
-    offsets = np.zeros(nx * ny + 1, dtype=np.int64)
+    zone = np.concatenate(zone_l)
+    full = np.concatenate(full_l)
+    order = np.lexsort((zone, ~full, cells))  # by cell, then full candidates first
+    cells, zone, full = cells[order], zone[order], full[order]
+    counts = np.bincount(cells, minlength=ncells).astype(np.int32)
+    offsets = np.zeros(ncells + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
-    return _Grid(x0, y0, 1.0 / cell, nx, ny, offsets, counts,
-                 np.concatenate(zone_l)[order], np.concatenate(full_l)[order])
+    first_zone = np.full(ncells, len(zones), dtype=np.int32)
+    first_full = np.zeros(ncells, dtype=bool)
+    has = counts > 0
+    first_zone[has] = zone[offsets[:-1][has]]
+    first_full[has] = full[offsets[:-1][has]]
+    return _Grid(x0, y0, 1.0 / cell, nx, ny, offsets, counts, zone, full, first_zone, first_full)
 
 
 @dataclass(frozen=True, eq=False)
@@ -327,29 +342,45 @@ class Airspace:
             if len(self._grids) >= _MAX_GRIDS:  # bound memory if callers vary the margin
                 self._grids.clear()
             self._grids[mh] = g
-        gx = (p[:, 0] - g.x0_m) * g.inv_cell
-        gy = (p[:, 1] - g.y0_m) * g.inv_cell
-        ing = (gx >= 0) & (gx < g.nx) & (gy >= 0) & (gy < g.ny)  # NaN -> False
-        sel = np.flatnonzero(ing)
-        cell = gy[sel].astype(np.int64) * g.nx + gx[sel].astype(np.int64)
-        cnt = g.counts[cell]
-        has = cnt > 0
-        sel, cell, cnt = sel[has], cell[has], cnt[has]
-        if len(sel) == 0:
-            return out
-        # CSR expansion: one row per (point, candidate zone) pair.
-        total = int(cnt.sum())
-        point = np.repeat(sel, cnt)
-        first = np.cumsum(cnt) - cnt
-        pair = np.arange(total, dtype=np.int64) + np.repeat(g.offsets[cell] - first, cnt)
-        zone = g.zone[pair]
-        z = p[point, 2]
-        vert = (z >= self._floor_m[zone] - mv) & (z <= self._ceiling_m[zone] + mv)
-        full = g.full[pair]
-        out[point[vert & full]] = True
-        edge = vert & ~full
-        edge[edge] = ~out[point[edge]]
-        point, zone = point[edge], zone[edge]
+        ix = _padded_index(p[:, 0], g.x0_m, g.inv_cell, g.nx)
+        iy = _padded_index(p[:, 1], g.y0_m, g.inv_cell, g.ny)
+        iy *= g.nx + 2
+        iy += ix
+        cell = iy
+        z = p[:, 2]
+        # Sentinel zone len(zones): floor +inf, ceiling -inf, never inside.
+        floor_v = np.append(self._floor_m - mv, np.inf)
+        ceil_v = np.append(self._ceiling_m + mv, -np.inf)
+        # First candidate of every point's cell (most cells have at most one).
+        zone0 = g.first_zone[cell]
+        vert = z >= floor_v[zone0]
+        vert &= z <= ceil_v[zone0]
+        full0 = g.first_full[cell]
+        out = vert & full0
+        vert &= ~full0
+        edge_pt = [np.flatnonzero(vert)]
+        edge_zone = [zone0[edge_pt[0]]]
+        # Further candidates: CSR expansion only for points in cells with several zones.
+        multi = np.flatnonzero(g.counts[cell] > 1)
+        if len(multi):
+            mcell = cell[multi]
+            cnt = g.counts[mcell] - 1
+            point = np.repeat(multi, cnt)
+            first = np.cumsum(cnt) - cnt
+            pair = np.arange(len(point), dtype=np.int64) + np.repeat(g.offsets[mcell] + 1 - first,
+                                                                     cnt)
+            zone = g.zone[pair]
+            zp = z[point]
+            v = (zp >= floor_v[zone]) & (zp <= ceil_v[zone])
+            f = g.full[pair]
+            out[point[v & f]] = True
+            v &= ~f
+            edge_pt.append(point[v])
+            edge_zone.append(zone[v])
+        point = np.concatenate(edge_pt)
+        zone = np.concatenate(edge_zone)
+        keep = ~out[point]
+        point, zone = point[keep], zone[keep]
         if len(point) == 0:
             return out
         order = np.argsort(zone, kind="stable")
@@ -404,6 +435,16 @@ class Airspace:
                            f"{len(verts)} vertices")
         return cls(tuple(NoFlyZone(str(ids[i]), str(names[i]), verts[off[i]:off[i + 1]],
                                    float(floors[i]), float(ceils[i])) for i in range(n)))
+
+
+def _padded_index(v: np.ndarray, v0: float, inv_cell: float, n: int) -> np.ndarray:
+    """Padded cell index in [0, n + 1] along one axis; outside, +-inf and NaN -> border cells."""
+    u = v - v0
+    u *= inv_cell
+    np.fmax(u, -1.0, out=u)   # NaN -> -1 (fmax ignores NaN)
+    np.fmin(u, float(n), out=u)
+    u += 1.0
+    return u.astype(np.int64)
 
 
 def _zone_from_feature(feat: Any, idx: int, frame: MapFrame, source: str) -> NoFlyZone:
