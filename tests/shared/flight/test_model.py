@@ -15,7 +15,7 @@ from shared.flight.model import derivatives, ground_speed, ground_speed_array, r
 G = 9.80665
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(va=st.floats(15.0, 30.0), chi=st.floats(0.0, 2 * math.pi), gamma=st.floats(-0.2, 0.2),
        we=st.floats(-12.0, 12.0), wn=st.floats(-12.0, 12.0), wu=st.floats(-1.0, 1.0))
 def test_wind_triangle_closes(va: float, chi: float, gamma: float, we: float, wn: float,
