@@ -79,7 +79,11 @@ _NSEG: Final[int] = 4
 #: Positions closer than this (m, in every coordinate) are coincident.
 COINCIDENT_TOL_M: Final[float] = 1e-6
 _GRID: Final[int] = 32  # medium case: grid cells over psi in [0, 2 pi]
-_BISECT: Final[int] = 52  # bisection steps (2 pi / 32 / 2^52 ~ 4e-17 rad)
+_ROUNDS: Final[int] = 2  # medium case: rounds of ...
+_BRACKETS: Final[int] = 6  # ... brackets refined together per pair before the grid fallback
+_REFINE: Final[int] = 24  # root refinement steps per bracket ...
+_BISECT_FIRST: Final[int] = 8  # ... of which the first are bisection, then Illinois
+_JUMP: Final[float] = 0.05  # |f| (units of R) at both ends of a refined bracket: a jump
 _ROOT_TOL: Final[float] = 1e-9  # accepted residual, in units of R
 
 
@@ -204,6 +208,24 @@ def _continuation(
     return dubins_words(np.hypot(dx, dy), th - bearing, gth - bearing)
 
 
+def _family_value(
+    th0: NDArray[np.float64], gx: NDArray[np.float64], gy: NDArray[np.float64],
+    gth: NDArray[np.float64], l_req: NDArray[np.float64], sigma: NDArray[np.float64],
+    fam: NDArray[np.intp], psi: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64],
+           NDArray[np.float64]]:
+    """``f(psi) - l_req`` of family ``fam`` (0-5 one word, 6 the shortest word) after a turn of
+    ``psi`` in direction ``sigma``, and the word and its (t, p, q). All arrays (n,)."""
+    z = np.zeros_like(psi)
+    xs, ys, ths = _state_after_arc(z, z, th0, sigma, psi)
+    t, p, q = _continuation(xs, ys, ths, gx, gy, gth)
+    tot = np.where(np.isnan(t), np.inf, t + p + q)
+    w = np.where(fam == 6, np.argmin(tot, axis=0), fam)[None]
+    sel = np.take_along_axis(tot, w, axis=0)[0]
+    return (psi + sel - l_req, w[0], np.take_along_axis(t, w, axis=0)[0],
+            np.take_along_axis(p, w, axis=0)[0], np.take_along_axis(q, w, axis=0)[0])
+
+
 def _solve_medium(
     gx: NDArray[np.float64], gy: NDArray[np.float64], th0: NDArray[np.float64],
     gth: NDArray[np.float64], l_req: NDArray[np.float64],
@@ -213,15 +235,19 @@ def _solve_medium(
 
     The start is at the origin with math heading ``th0``; the goal at ``(gx, gy, gth)``.
     Candidate families: a turn ``psi`` in direction sigma (+1 L, -1 R), then either one fixed
-    word w (6 choices) or the shortest word (family 6). For each pair we scan psi on a grid for
-    a sign change of ``f(psi) - l_req``, bisect, and accept the first family whose residual is
-    below ``_ROOT_TOL``.
+    word (6 choices) or the shortest word (family 6): f(psi) = psi + word length. Each pair's
+    grid over ``psi`` in [0, 2 pi] gives brackets with a sign change of ``f - l_req``; the first
+    bracket (in the order sigma, family, psi) is refined by bisection and Illinois regula falsi
+    and accepted when the residual is below ``_ROOT_TOL``, otherwise the next bracket is tried
+    (a bracket around a jump of the word length converges to the jump and is rejected).
 
-    Returns ``ok, sigma, psi, word, t, p, q`` (each (M,)).
+    Returns ``ok, sigma, psi, word, t, p, q`` (each (M,)); where ``ok`` is False the shortest
+    grid path at least ``l_req`` long is returned instead (always exists: psi = 2 pi and the
+    shortest word give the car length + 2 pi >= l_req).
     """
     m = gx.size
     ok = np.zeros(m, dtype=bool)
-    out_sigma = np.zeros(m)
+    out_sigma = np.ones(m)
     out_psi = np.zeros(m)
     out_w = np.zeros(m, dtype=np.intp)
     out_t = np.zeros(m)
@@ -229,98 +255,83 @@ def _solve_medium(
     out_q = np.zeros(m)
     if m == 0:
         return ok, out_sigma, out_psi, out_w, out_t, out_p, out_q
-    psi_grid = np.linspace(0.0, TWO_PI, _GRID + 1)
-
-    def family_value(
-        x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64],
-        idx: NDArray[np.intp], sigma: float, fam: int, psi: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64],
-               NDArray[np.float64]]:
-        xs, ys, ths = _state_after_arc(x, y, th, sigma, psi)
-        t, p, q = _continuation(xs, ys, ths, gx[idx], gy[idx], gth[idx])
-        tot = np.where(np.isnan(t), np.inf, t + p + q)
-        if fam == 6:
-            w = np.argmin(tot, axis=0)
-        else:
-            w = np.full(psi.shape, fam, dtype=np.intp)
-        sel = np.take_along_axis(tot, w[None], axis=0)[0]
-        tw = np.take_along_axis(t, w[None], axis=0)[0]
-        pw = np.take_along_axis(p, w[None], axis=0)[0]
-        qw = np.take_along_axis(q, w[None], axis=0)[0]
-        return psi + sel - l_req[idx], w, tw, pw, qw
-
-    zeros = np.zeros(m)
-    # best admissible grid point (f >= l_req) per pair: the fallback when no root exists
-    best_h = np.full(m, np.inf)
-    best_sigma = np.ones(m)
-    best_fam = np.full(m, 6, dtype=np.intp)
-    best_psi = np.full(m, TWO_PI)
-    for sigma in (1.0, -1.0):
-        # grid values for all families at once: (m, G+1)
-        psi2 = np.broadcast_to(psi_grid, (m, _GRID + 1))
-        idx2 = np.broadcast_to(np.arange(m)[:, None], psi2.shape)
-        xs, ys, ths = _state_after_arc(zeros[:, None], zeros[:, None], th0[:, None], sigma, psi2)
-        t, p, q = _continuation(xs, ys, ths, gx[idx2], gy[idx2], gth[idx2])
+    g1 = _GRID + 1
+    psi_grid = np.linspace(0.0, TWO_PI, g1)
+    psi2 = np.broadcast_to(psi_grid, (m, g1))
+    h_all = np.empty((m, 2, 7, g1))
+    for k, sigma in enumerate((1.0, -1.0)):
+        xs, ys, ths = _state_after_arc(np.zeros((m, g1)), np.zeros((m, g1)), th0[:, None], sigma, psi2)
+        t, p, q = _continuation(xs, ys, ths, gx[:, None], gy[:, None], gth[:, None])
         tot = np.where(np.isnan(t), np.inf, t + p + q)  # (6, m, G+1)
         fams = np.concatenate([tot, tot.min(axis=0)[None]], axis=0) + psi2 - l_req[:, None]
-        above = np.where(np.isfinite(fams) & (fams >= 0.0), fams, np.inf)  # (7, m, G+1)
-        flat = above.transpose(1, 0, 2).reshape(m, -1)
-        arg = np.argmin(flat, axis=1)
-        val = flat[np.arange(m), arg]
-        better = val < best_h
-        best_h = np.where(better, val, best_h)
-        best_sigma = np.where(better, sigma, best_sigma)
-        best_fam = np.where(better, arg // (_GRID + 1), best_fam)
-        best_psi = np.where(better, psi_grid[arg % (_GRID + 1)], best_psi)
-        for fam in range(7):
-            todo = np.flatnonzero(~ok)
-            if todo.size == 0:
+        h_all[:, k] = fams.transpose(1, 0, 2)
+    finite = np.isfinite(h_all[..., :-1]) & np.isfinite(h_all[..., 1:])
+    cand = (finite & (h_all[..., :-1] <= 0.0) & (h_all[..., 1:] >= 0.0)).reshape(m, -1)
+
+    for _ in range(_ROUNDS):
+        # the next _BRACKETS candidate brackets of every unresolved pair, refined all at once
+        live = cand & ~ok[:, None]
+        rank = np.cumsum(live, axis=1)
+        rows, c = np.nonzero(live & (rank <= _BRACKETS))
+        if rows.size == 0:
+            break
+        cand[rows, c] = False
+        ks, fam, j = c // (7 * _GRID), (c // _GRID) % 7, c % _GRID
+        sig = np.where(ks == 0, 1.0, -1.0)
+        args = (th0[rows], gx[rows], gy[rows], gth[rows], l_req[rows], sig, fam)
+        lo, hi = psi_grid[j].copy(), psi_grid[j + 1].copy()
+        flo = h_all[rows, ks, fam, j].copy()
+        fhi = h_all[rows, ks, fam, j + 1].copy()
+        side = np.zeros(rows.size)
+        jump = np.zeros(rows.size, dtype=bool)
+        for it in range(_REFINE):
+            if it < _BISECT_FIRST:
+                x = 0.5 * (lo + hi)
+            else:  # Illinois: regula falsi halving the stale end's value
+                den = fhi - flo
+                x = np.where(den > 0.0, hi - fhi * (hi - lo) / np.where(den > 0.0, den, 1.0),
+                             0.5 * (lo + hi))
+                x = np.clip(x, lo, hi)
+            fx = _family_value(*args, x)[0]
+            left = fx <= 0.0
+            lo, flo = np.where(left, x, lo), np.where(left, fx, flo)
+            hi, fhi = np.where(left, hi, x), np.where(left, fhi, fx)
+            if it >= _BISECT_FIRST:
+                fhi = np.where(left & (side == 1.0), 0.5 * fhi, fhi)
+                flo = np.where(~left & (side == -1.0), 0.5 * flo, flo)
+            side = np.where(left, 1.0, -1.0)
+            if it == _BISECT_FIRST - 1:
+                # after the bisections a bracket is ~8e-4 rad wide; if f is still far from 0 at
+                # both ends (a slope above ~60), it straddles a jump of the word length
+                jump = np.minimum(-flo, fhi) > _JUMP
+            # done when every bracket not around a jump has its root
+            elif it >= _BISECT_FIRST and np.all(
+                jump | (np.minimum(-flo, fhi) <= 1e-3 * _ROOT_TOL) | (hi - lo <= 1e-15)
+            ):
                 break
-            h = fams[fam][todo]  # (n, G+1)
-            finite = np.isfinite(h[:, :-1]) & np.isfinite(h[:, 1:])
-            change = finite & (h[:, :-1] <= 0.0) & (h[:, 1:] >= 0.0)
-            has = change.any(axis=1)
-            if not has.any():
-                continue
-            sel = todo[has]
-            j = np.argmax(change[has], axis=1)
-            lo = psi_grid[j].copy()
-            hi = psi_grid[j + 1].copy()
-            x0 = np.zeros(sel.size)
-            for _ in range(_BISECT):
-                mid = 0.5 * (lo + hi)
-                hm = family_value(x0, x0, th0[sel], sel, sigma, fam, mid)[0]
-                below = hm <= 0.0
-                lo = np.where(below, mid, lo)
-                hi = np.where(below, hi, mid)
-            psi = 0.5 * (lo + hi)
-            hm, w, tw, pw, qw = family_value(x0, x0, th0[sel], sel, sigma, fam, psi)
-            good = np.isfinite(hm) & (np.abs(hm) <= _ROOT_TOL)
-            g = sel[good]
-            ok[g] = True
-            out_sigma[g] = sigma
-            out_psi[g] = psi[good]
-            out_w[g] = w[good]
-            out_t[g] = tw[good]
-            out_p[g] = pw[good]
-            out_q[g] = qw[good]
-    # no exact root (close poses, where bounded-curvature path lengths can have gaps): the
-    # shortest admissible grid path that is at least l_req long. psi = 2 pi with the shortest
-    # word (a full circle then the car path) is always such a path, so this never fails.
-    for sigma in (1.0, -1.0):
-        for fam in range(7):
-            sel = np.flatnonzero(~ok & (best_sigma == sigma) & (best_fam == fam))
-            if sel.size == 0:
-                continue
-            x0 = np.zeros(sel.size)
-            psi = best_psi[sel]
-            _, w, tw, pw, qw = family_value(x0, x0, th0[sel], sel, sigma, fam, psi)
-            out_sigma[sel] = sigma
-            out_psi[sel] = psi
-            out_w[sel] = w
-            out_t[sel] = tw
-            out_p[sel] = pw
-            out_q[sel] = qw
+        x = np.where(np.abs(flo) <= np.abs(fhi), lo, hi)
+        fx, w, tw, pw, qw = _family_value(*args, x)
+        good = np.flatnonzero(np.isfinite(fx) & (np.abs(fx) <= _ROOT_TOL))
+        # first good bracket per pair (rows are ordered by pair, then by bracket)
+        upair, first = np.unique(rows[good], return_index=True)
+        k = good[first]
+        ok[upair] = True
+        out_sigma[upair], out_psi[upair], out_w[upair] = sig[k], x[k], w[k]
+        out_t[upair], out_p[upair], out_q[upair] = tw[k], pw[k], qw[k]
+
+    rest = np.flatnonzero(~ok)
+    if rest.size:
+        # no exact root (close poses, where bounded-curvature path lengths can have gaps): the
+        # shortest admissible grid path that is at least l_req long
+        above = np.where(np.isfinite(h_all[rest]) & (h_all[rest] >= 0.0), h_all[rest], np.inf)
+        c = np.argmin(above.reshape(rest.size, -1), axis=1)
+        ks, fam, j = c // (7 * g1), (c // g1) % 7, c % g1
+        sig = np.where(ks == 0, 1.0, -1.0)
+        x = psi_grid[j]
+        _, w, tw, pw, qw = _family_value(th0[rest], gx[rest], gy[rest], gth[rest], l_req[rest],
+                                         sig, fam, x)
+        out_sigma[rest], out_psi[rest], out_w[rest] = sig, x, w
+        out_t[rest], out_p[rest], out_q[rest] = tw, pw, qw
     return ok, out_sigma, out_psi, out_w, out_t, out_p, out_q
 
 

@@ -1,0 +1,305 @@
+"""Dubins airplane paths: known cases, admissibility of the sampled geometry, batch consistency.
+
+The geometry checks are independent of the path construction: they look only at the sampled
+poses (positions and headings) and test curvature (from the heading change per horizontal metre
+and from the circle through three consecutive points), flight-path angle per sample interval,
+continuity of position and heading, heading consistent with the direction of motion, exact end
+poses and the sampled arc length against ``length_m``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from shared.flight.dubins import (
+    DubinsAirplanePath,
+    dubins_airplane_lengths,
+    dubins_airplane_path,
+    dubins_airplane_sample,
+    dubins_path_through,
+)
+from shared.flight.envelope import TWIN_STRATOS_ENVELOPE, Envelope
+from shared.flight.errors import FlightError
+
+ENV = TWIN_STRATOS_ENVELOPE
+R = ENV.r_min_m
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def check_geometry(
+    pts: np.ndarray, off: np.ndarray, starts: np.ndarray, goals: np.ndarray, env: Envelope,
+    lengths: np.ndarray, step_m: float,
+) -> None:
+    """Assert that the sampled paths are admissible and consistent (see the module docstring)."""
+    n = len(starts)
+    assert off.shape == (n + 1,) and off[0] == 0 and off[-1] == len(pts)
+    assert (np.diff(off) >= 2).all()
+    first, last = off[:-1], off[1:] - 1
+    np.testing.assert_array_equal(pts[first, :3], starts[:, :3])
+    np.testing.assert_array_equal(pts[last, :3], goals[:, :3])
+    assert np.abs(_wrap(pts[first, 3] - starts[:, 3])).max() < 1e-12
+    assert np.abs(_wrap(pts[last, 3] - goals[:, 3])).max() < 1e-12
+    assert ((pts[:, 3] >= 0.0) & (pts[:, 3] < 2 * np.pi)).all()
+
+    inner = np.ones(len(pts) - 1, dtype=bool)
+    inner[last[:-1]] = False  # intervals that cross from one pair to the next
+    d = np.diff(pts, axis=0)[inner]
+    h0 = pts[:-1, 3][inner]
+    dh = np.hypot(d[:, 0], d[:, 1])
+    d3 = np.hypot(dh, d[:, 2])
+    dchi = _wrap(d[:, 3])
+    # continuity of position: uniform samples at most step_m apart (chords <= arcs)
+    assert d3.max() <= step_m * (1 + 1e-9)
+    assert dh.min() > 0.0
+    # on an arc of radius >= R the horizontal chord is shorter than the arc by at most
+    # (step / R)^2 / 24 relative: the tolerance of every chord-based check below
+    rtol = (step_m / env.r_min_m) ** 2 / 12 + 1e-9
+    # curvature from the heading: |dchi| <= arc / R
+    assert (np.abs(dchi) <= dh / env.r_min_m * (1 + rtol) + 1e-9).all()
+    # heading consistent with motion: the chord points along the mean heading of its ends
+    course = np.arctan2(d[:, 0], d[:, 1])
+    assert (np.abs(_wrap(course - (h0 + dchi / 2))) <= 0.5 * dh / env.r_min_m + 1e-7).all()
+    # flight-path angle per interval (asymmetric limits)
+    slope = d[:, 2] / dh
+    assert (slope <= env.tan_gamma_max * (1 + rtol) + 1e-9).all()
+    assert (slope >= -env.tan_gamma_min_abs * (1 + rtol) - 1e-9).all()
+    # curvature from positions: the circle through three consecutive points of one pair
+    idx = np.arange(len(pts) - 2)
+    same = np.searchsorted(off, idx, side="right") == np.searchsorted(off, idx + 2, side="right")
+    a, b, c = pts[idx[same], :2], pts[idx[same] + 1, :2], pts[idx[same] + 2, :2]
+    ab, bc, ca = (np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
+                  np.linalg.norm(a - c, axis=1))
+    cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+    kappa = 2.0 * np.abs(cross) / (ab * bc * ca)
+    big = ab > 1e-3 * step_m  # ignore degenerate (sub-millimetre) triples
+    assert (kappa[big] <= (1 + 1e-3) / env.r_min_m).all()
+    # sampled 3D arc length (sum of chords) equals length_m
+    pair = np.searchsorted(off, np.flatnonzero(inner), side="right") - 1
+    sampled = np.bincount(pair, weights=d3, minlength=n)
+    np.testing.assert_allclose(sampled, lengths, rtol=rtol, atol=1e-6)
+    assert (sampled <= lengths * (1 + 1e-12)).all()  # chords never exceed the arc
+
+
+def random_pairs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mixed pairs: spread out, close together (within ~2 R) and steep (helices)."""
+    rng = np.random.default_rng(seed)
+    s = np.c_[rng.uniform(0, 6000, (n, 2)), rng.uniform(500, 2500, n), rng.uniform(-7, 7, n)]
+    g = np.c_[rng.uniform(0, 6000, (n, 2)), rng.uniform(500, 2500, n), rng.uniform(-7, 7, n)]
+    k = n // 3
+    g[:k, :2] = s[:k, :2] + rng.normal(0.0, 900.0, (k, 2))
+    g[k : 2 * k, 2] = s[k : 2 * k, 2] + rng.uniform(-400, 400, k)
+    return s, g
+
+
+# ------------------------------------------------------------------------------------ cases
+
+
+def test_low_altitude_straight_climb() -> None:
+    p = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 1100, 0], ENV)
+    assert p.case == "low"
+    assert p.length_2d_m == pytest.approx(2000.0)
+    assert p.length_m == pytest.approx(math.hypot(2000.0, 100.0))
+    assert p.gamma_rad == pytest.approx(math.atan(100.0 / 2000.0))
+    assert [s.kind for s in p.segments] == ["line"]
+
+
+def test_descent_uses_the_shallow_limit() -> None:
+    # 100 m down over 2 km would be 2.9 deg: steeper than the 2 deg descent limit -> not low
+    p = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 900, 0], ENV)
+    assert p.case in ("medium", "high")
+    assert p.gamma_rad == pytest.approx(ENV.gamma_min_rad, abs=1e-9)
+    assert p.length_m == pytest.approx(100.0 / math.sin(math.pi / 90), rel=1e-9)
+    # the same climb is low altitude (15 deg allowed)
+    assert dubins_airplane_path([0, 0, 900, 0], [0, 2000, 1000, 0], ENV).case == "low"
+
+
+def test_high_altitude_climb_helix_first() -> None:
+    dz = 3000.0
+    p = dubins_airplane_path([0, 0, 0, 0], [3000, 3000, dz, 1.0], ENV)
+    assert p.case == "high"
+    assert p.word.startswith("H")
+    h = p.segments[0]
+    assert h.kind == "helix" and h.turns >= 1 and R <= h.radius_m < 2 * R
+    assert p.gamma_rad == pytest.approx(ENV.gamma_max_rad, abs=1e-12)
+    assert p.length_m == pytest.approx(dz / math.sin(ENV.gamma_max_rad), rel=1e-12)
+
+
+def test_high_altitude_descent_helix_last_and_pure_vertical() -> None:
+    p = dubins_airplane_path([0, 0, 3000, 0], [3000, 0, 1000, 2.0], ENV)
+    assert p.case == "high" and p.segments[-1].kind == "helix" and p.word[-2] == "H"
+    assert p.length_m == pytest.approx(2000.0 / math.sin(math.pi / 90), rel=1e-12)
+    # straight up over the same point: only helical turns
+    v = dubins_airplane_path([0, 0, 0, 1.0], [0, 0, 1000, 1.0], ENV)
+    assert v.case == "high" and [s.kind for s in v.segments] == ["helix"]
+    assert v.length_m == pytest.approx(1000.0 / math.sin(math.pi / 12), rel=1e-12)
+    assert v.segments[0].radius_m == pytest.approx(1000 / math.tan(math.pi / 12) / (2 * math.pi))
+
+
+def test_medium_altitude_climb_and_descent_reach_the_lower_bound() -> None:
+    # 2 km apart; 700 m climb needs 2612 m horizontal (< 2000 + 2 pi R): medium
+    up = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 1700, 0], ENV)
+    assert up.case == "medium" and len(up.word) == 4
+    assert up.length_m == pytest.approx(700.0 / math.sin(ENV.gamma_max_rad), rel=1e-9)
+    # descent of 150 m over 4 km: intermediate arc before the final turn (the reversed construction)
+    down = dubins_airplane_path([0, 0, 1000, 0], [0, 4000, 850, 0], ENV)
+    assert down.case == "medium" and len(down.word) == 4
+    assert down.length_m == pytest.approx(150.0 / math.sin(math.pi / 90), rel=1e-9)
+
+
+def test_segments_chain_and_word_letters() -> None:
+    s, g = random_pairs(60, 3)
+    for i in range(60):
+        p = dubins_airplane_path(s[i], g[i], ENV)
+        assert p.case in ("low", "medium", "high")
+        assert sum(x.length_2d_m for x in p.segments) == pytest.approx(p.length_2d_m)
+        assert sum(x.length_m for x in p.segments) == pytest.approx(p.length_m)
+        assert set(p.word) <= set("LRSH")
+        pose = np.array(p.segments[0].start_pose)
+        np.testing.assert_allclose(pose[:3], s[i, :3], atol=1e-9)
+        for a, b in zip(p.segments, p.segments[1:]):
+            e, st_ = np.array(a.end_pose), np.array(b.start_pose)
+            np.testing.assert_allclose(e[:3], st_[:3], atol=1e-6)
+            assert abs(_wrap(np.array([e[3] - st_[3]]))[0]) < 1e-9
+            if b.turn != "S":
+                cx, cy = b.center_m  # type: ignore[misc]
+                assert math.hypot(st_[0] - cx, st_[1] - cy) == pytest.approx(b.radius_m)
+        end = np.array(p.segments[-1].end_pose)
+        np.testing.assert_allclose(end[:3], g[i, :3], atol=1e-6)
+
+
+def test_half_turn_is_a_single_right_arc() -> None:
+    p = dubins_airplane_path([0, 0, 100, 0], [2 * R, 0, 100, math.pi], ENV)
+    assert [(s.kind, s.turn) for s in p.segments] == [("arc", "R")]
+    assert p.length_m == pytest.approx(math.pi * R)
+
+
+# ------------------------------------------------------------------------------ properties
+
+
+def test_batch_geometry_is_admissible() -> None:
+    s, g = random_pairs(1500, 42)
+    lengths = dubins_airplane_lengths(s, g, ENV)
+    pts, off = dubins_airplane_sample(s, g, ENV, 10.0)
+    check_geometry(pts, off, s, g, ENV, lengths, 10.0)
+
+
+def test_batch_equals_scalar() -> None:
+    s, g = random_pairs(300, 5)
+    batch = dubins_airplane_lengths(s, g, ENV)
+    paths = [dubins_airplane_path(s[i], g[i], ENV) for i in range(300)]
+    np.testing.assert_allclose(batch, [p.length_m for p in paths], rtol=1e-12)
+    pts, off = dubins_airplane_sample(s, g, ENV, 50.0)
+    for i in (0, 1, 150, 299):
+        np.testing.assert_allclose(pts[off[i] : off[i + 1]], paths[i].sample(50.0), atol=1e-9)
+    cases = {p.case for p in paths}
+    assert cases == {"low", "medium", "high"}
+
+
+def test_lengths_not_below_the_bounds() -> None:
+    """length_2d >= the car path; length >= |dz| / sin(gamma_lim) and >= the straight line."""
+    s, g = random_pairs(2000, 8)
+    lengths = dubins_airplane_lengths(s, g, ENV)
+    dz = g[:, 2] - s[:, 2]
+    lim = np.where(dz > 0, ENV.gamma_max_rad, -ENV.gamma_min_rad)
+    assert (lengths >= np.abs(dz) / np.sin(lim) * (1 - 1e-12)).all()
+    assert (lengths >= np.linalg.norm(g[:, :3] - s[:, :3], axis=1) * (1 - 1e-12)).all()
+
+
+_coord = st.floats(-4000, 4000, allow_nan=False)
+_pose = st.tuples(_coord, _coord, st.floats(0, 3000, allow_nan=False),
+                  st.floats(-10, 10, allow_nan=False))
+
+
+@settings(derandomize=True, max_examples=150, deadline=None)
+@given(_pose, _pose, st.sampled_from([ENV, Envelope(300.0, -0.3, 0.05)]))
+def test_hypothesis_single_paths_are_admissible(
+    a: tuple[float, ...], b: tuple[float, ...], env: Envelope
+) -> None:
+    s, g = np.array([a]), np.array([b])
+    if np.abs(g[0, :3] - s[0, :3]).max() <= 1e-6:
+        return
+    p = dubins_airplane_path(s[0], g[0], env)
+    assert isinstance(p, DubinsAirplanePath)
+    pts = p.sample(20.0)
+    check_geometry(pts, np.array([0, len(pts)]), s, g, env, np.array([p.length_m]), 20.0)
+
+
+# ------------------------------------------------------------------------------ chaining
+
+
+def test_path_through_has_no_duplicate_joints() -> None:
+    poses = np.array([[0, 0, 1000, 0], [0, 3000, 1200, 1.5], [3000, 3000, 1100, 3.0],
+                      [3000, 0, 1800, -1.0]])
+    out = dubins_path_through(poses, ENV, 100.0)
+    pts, off = dubins_airplane_sample(poses[:-1], poses[1:], ENV, 100.0)
+    assert len(out) == len(pts) - (len(poses) - 2)
+    seg = np.linalg.norm(np.diff(out[:, :3], axis=0), axis=1)
+    assert seg.min() > 1.0 and seg.max() <= 100.0 + 1e-9
+    for k in range(len(poses)):  # every control pose is on the path exactly once
+        hits = np.flatnonzero((out[:, :3] == poses[k, :3]).all(axis=1))
+        assert len(hits) == 1
+    np.testing.assert_array_equal(dubins_path_through(poses[:2], ENV, 100.0),
+                                  dubins_airplane_path(poses[0], poses[1], ENV).sample(100.0))
+
+
+# ------------------------------------------------------------------------------ bad input
+
+
+def test_bad_poses() -> None:
+    good = [0.0, 0.0, 100.0, 0.0]
+    for bad in ([math.nan, 0, 100, 0], [0, 0, math.inf, 0], [0, 0, 100, math.nan]):
+        with pytest.raises(FlightError, match="start") as ei:
+            dubins_airplane_path(bad, [1000, 0, 100, 0], ENV)
+        assert "nan" in str(ei.value) or "inf" in str(ei.value)
+        with pytest.raises(FlightError, match="goals"):
+            dubins_airplane_lengths([good], [bad], ENV)
+    with pytest.raises(FlightError, match=r"shape \(4,\)"):
+        dubins_airplane_path([0, 0, 0], [1, 1, 1, 1], ENV)
+    with pytest.raises(FlightError, match=r"\(N, 4\)"):
+        dubins_airplane_lengths(np.zeros((3, 3)), np.zeros((3, 3)), ENV)
+    with pytest.raises(FlightError, match=r"\(N, 4\)"):
+        dubins_airplane_lengths(np.zeros(4), np.ones(4), ENV)
+    with pytest.raises(FlightError, match="same shape"):
+        dubins_airplane_sample(np.zeros((2, 4)), np.ones((3, 4)), ENV, 10.0)
+    with pytest.raises(FlightError, match="start"):
+        dubins_airplane_path("north", good, ENV)
+
+
+def test_coincident_positions() -> None:
+    # same position and heading, and same position with another heading: both errors
+    with pytest.raises(FlightError, match="coincide"):
+        dubins_airplane_path([5, 6, 7, 0.5], [5, 6, 7, 0.5], ENV)
+    with pytest.raises(FlightError, match="coincide") as ei:
+        dubins_airplane_lengths([[0, 0, 0, 0], [5, 6, 7, 0.5]], [[900, 0, 0, 0], [5, 6, 7, 2.0]], ENV)
+    assert "pair 1" in str(ei.value) and "5.0" in str(ei.value)
+    with pytest.raises(FlightError, match="coincide"):
+        dubins_path_through([[0, 0, 0, 0], [0, 0, 0, 1.0]], ENV, 10.0)
+    # same horizontal position at another altitude is a valid (helical) path
+    assert dubins_airplane_path([5, 6, 7, 0.5], [5, 6, 207, 0.5], ENV).case == "medium"
+
+
+def test_bad_envelope_step_and_count() -> None:
+    with pytest.raises(FlightError, match="env"):
+        dubins_airplane_path([0, 0, 0, 0], [1000, 0, 0, 0], (469.0, -0.1, 0.1))  # type: ignore[arg-type]
+    p = dubins_airplane_path([0, 0, 0, 0], [1000, 0, 0, 0], ENV)
+    for step in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(FlightError, match="step_m"):
+            p.sample(step)
+    with pytest.raises(FlightError, match="step_m"):
+        dubins_airplane_sample([[0, 0, 0, 0]], [[1000, 0, 0, 0]], ENV, 0.0)
+    with pytest.raises(FlightError, match="at least 2"):
+        dubins_path_through([[0, 0, 0, 0]], ENV, 10.0)
+
+
+def test_empty_batch() -> None:
+    assert dubins_airplane_lengths(np.zeros((0, 4)), np.zeros((0, 4)), ENV).shape == (0,)
+    pts, off = dubins_airplane_sample(np.zeros((0, 4)), np.zeros((0, 4)), ENV, 10.0)
+    assert pts.shape == (0, 4) and off.tolist() == [0]
