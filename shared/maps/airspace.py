@@ -135,7 +135,7 @@ class NoFlyZone:
 
 
 def _number(value: Any, where: str, field_name: str) -> float:
-    if isinstance(value, bool) or value is None:
+    if isinstance(value, (bool, str, bytes)) or value is None:  # JSON "100" is not a number
         raise MapError(f"{where}: {field_name} must be a number, got {value!r}")
     try:
         v = float(value)

@@ -183,6 +183,7 @@ def test_geojson_reads_zones_in_the_map_frame(tmp_path: Path) -> None:
     (_feature(RING, id="nofloor", ceiling_m=500), r"'nofloor'.*missing property 'floor_m'"),
     (_feature(RING, id="str", floor_m="low", ceiling_m=500), r"'str'.*floor_m.*'low'"),
     (_feature(RING, id="bool", floor_m=0, ceiling_m=True), r"'bool'.*ceiling_m.*True"),
+    (_feature(RING, id="numstr", floor_m="100", ceiling_m=500), r"'numstr'.*floor_m.*'100'"),
     (_feature(RING, id="nan", floor_m=0, ceiling_m=float("nan")), r"'nan'.*ceiling_m.*nan"),
     ({"type": "Feature", "properties": {"id": "pt", "floor_m": 0, "ceiling_m": 1},
       "geometry": {"type": "Point", "coordinates": [19.2, 49.7]}},
