@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from shared.geo import LocalFrame
 from shared.maps.airspace import Airspace, NoFlyZone
@@ -232,3 +234,22 @@ def test_direct_construction_validates_too() -> None:
         Airspace((NoFlyZone("A", "A", SQUARE, 0, 1),)).contains(np.zeros((1, 3)), -1.0)
     with pytest.raises(MapError, match=r"shape \(N, 3\)"):
         Airspace().contains(np.zeros((4, 2)))
+
+
+# --------------------------------------------------------------------------------------------
+# Property: the accelerated query equals the exact per-zone test for any margins / layout.
+# --------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), n_zones=st.integers(1, 12),
+       mh=st.floats(0.0, 3000.0), mv=st.floats(0.0, 500.0))
+def test_property_accelerated_equals_exact(seed: int, n_zones: int, mh: float, mv: float) -> None:
+    rng = np.random.default_rng(seed)
+    a = _random_airspace(rng, n_zones)
+    verts = np.vstack([z.polygon_m for z in a.zones])
+    near = np.repeat(verts, 20, axis=0) + rng.normal(0, mh + 50.0, (20 * len(verts), 2))
+    far = rng.uniform(-8000, 28000, (2000, 2))
+    xy = np.vstack([near, far])
+    p = np.column_stack([xy, rng.uniform(-600, 5600, len(xy))])
+    assert np.array_equal(a.contains(p, mh, mv), _reference(a, p, mh, mv))
