@@ -120,6 +120,7 @@ class MapBundle:
     margin_h_m: float = 100.0
     margin_v_m: float = 100.0
     _payload_cache: dict[str, bytes] = field(init=False, repr=False, default_factory=dict)
+    _derived: dict[str, Any] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.frame, LocalFrame):
@@ -318,10 +319,15 @@ class MapBundle:
 
     # --- derived ------------------------------------------------------------------------------
     def obstacle_map(self) -> Any:
-        """The obstacle map (terrain + airspace with this bundle's margins; outside = not free)."""
-        from shared.maps.obstacle import ObstacleMap
-        return ObstacleMap(self.terrain, self.airspace, margin_h_m=self.margin_h_m,
-                           margin_v_m=self.margin_v_m)
+        """The obstacle map (terrain + airspace with this bundle's margins; outside the terrain
+        grid, which lies inside the box, = not free). Built once per bundle and shared (immutable)."""
+        om = self._derived.get("obstacle_map")
+        if om is None:
+            from shared.maps.obstacle import ObstacleMap
+            om = ObstacleMap(self.terrain, self.airspace, margin_h_m=self.margin_h_m,
+                             margin_v_m=self.margin_v_m)
+            self._derived["obstacle_map"] = om
+        return om
 
     def summary(self) -> dict[str, Any]:
         """A JSON-ready description: ids, origin, box, margins and per-layer sizes."""
