@@ -162,3 +162,18 @@ def test_bad_axes_shape_and_values() -> None:
         w.wind_enu_mps_at(np.zeros((3, 2)), 0.0)
     with pytest.raises(MapError, match=r"t_s must be a scalar or have shape \(3,\)"):
         w.wind_enu_mps_at(np.zeros((3, 3)), np.zeros(2))
+
+
+def test_large_grid_fallback_without_corner_stack_gives_the_same_values(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import shared.maps.wind as wind_mod
+    fast = _random_map(8, nonuniform=True)
+    rng = np.random.default_rng(9)
+    p = rng.uniform([-6000, -500, -200], [6000, 8500, 9500], (3000, 3))
+    t = rng.uniform(-100, 11000, 3000)
+    expect_t, expect_s = fast.wind_enu_mps_at(p, t), fast.wind_enu_mps_at(p, 1800.0)
+    monkeypatch.setattr(wind_mod, "_STACK_MAX_BYTES", 0)
+    slow = _random_map(8, nonuniform=True)   # fresh cache, stack refused
+    assert np.allclose(slow.wind_enu_mps_at(p, t), expect_t, atol=1e-12)
+    assert np.allclose(slow.wind_enu_mps_at(p, 1800.0), expect_s, atol=1e-12)
+    assert slow._cache["stack"] is None
