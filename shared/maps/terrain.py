@@ -488,8 +488,15 @@ def _sample_latlon(mosaic: NDArray[np.float32], lat_s: int, lon_w: int, m: int,
     r = (lat_deg - lat_s) * m
     c = (lon_deg - lon_w) * m
     nr, nc = mosaic.shape
-    if not (np.all(r >= 0) and np.all(r <= nr - 1) and np.all(c >= 0) and np.all(c <= nc - 1)):
-        raise MapError("grid node outside the SRTM mosaic (box edge rounding); shrink the box")
+    # Nodes are inside the box at the origin altitude; at their own elevation they can move a few
+    # metres, possibly past a box edge that is also the mosaic edge. Clamp up to half a sample.
+    tol = 0.5
+    if not (np.all(r >= -tol) and np.all(r <= nr - 1 + tol) and np.all(c >= -tol)
+            and np.all(c <= nc - 1 + tol)):
+        raise MapError(f"grid node outside the SRTM mosaic by more than {tol} sample "
+                       f"(lat {lat_deg.min()}..{lat_deg.max()}, lon {lon_deg.min()}..{lon_deg.max()})")
+    r = np.clip(r, 0.0, nr - 1)
+    c = np.clip(c, 0.0, nc - 1)
     r0 = np.minimum(r.astype(np.intp), nr - 2)
     c0 = np.minimum(c.astype(np.intp), nc - 2)
     tr, tc = r - r0, c - c0
@@ -497,4 +504,6 @@ def _sample_latlon(mosaic: NDArray[np.float32], lat_s: int, lon_w: int, m: int,
     z01 = mosaic[r0, c0 + 1]
     z10 = mosaic[r0 + 1, c0]
     z11 = mosaic[r0 + 1, c0 + 1]
-    return ((z00 * (1 - tc) + z01 * tc) * (1 - tr) + (z10 * (1 - tc) + z11 * tc) * tr).astype(np.float64)
+    out: FloatArray = ((z00 * (1 - tc) + z01 * tc) * (1 - tr)
+                       + (z10 * (1 - tc) + z11 * tc) * tr).astype(np.float64)
+    return out

@@ -225,3 +225,13 @@ def test_bilinear_matches_float64_textbook_formula_across_chunks() -> None:
     pts = np.stack([x, y, ref + 1.0], axis=1)
     assert t.is_free(pts).all() and not t.is_free(pts, margin_m=2.0).any()
     assert np.allclose(t.clearance_m(pts), 1.0, atol=5e-4)
+
+
+@pytest.mark.srtm
+def test_real_tile_whole_box_up_to_the_tile_edges(srtm_tile_dir: Path) -> None:
+    # Box edges = tile edges: nodes at their own (high) elevation may shift past the edge by
+    # metres; they are clamped, not rejected.
+    frame = LocalFrame(49.5, 19.5, 0.0)
+    t = Terrain.from_srtm(srtm_tile_dir, frame, (49.0, 19.0, 50.0, 20.0), 1000.0)
+    assert t.voids_filled == 27 and t.source == "srtm:N49E019.hgt"
+    assert 2000.0 < float(t.elev_m.max()) < 2500.0 and float(t.elev_m.min()) > 150.0
