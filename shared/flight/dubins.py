@@ -25,12 +25,14 @@ and ``l_req = |dz| / tan(gamma_lim)`` the horizontal length the climb or descent
   problem is solved and the path reversed, which puts the intermediate arc before the final turn
   (``LSRL``, ``RSLR``, ...), as in the thesis's eq. (2.7). The result again reaches the lower
   bound ``|dz| / sin(gamma_lim)``. For close poses (horizontal distance below about 4 R) the
-  lengths of bounded-curvature paths can have gaps, and about 4 % of medium pairs (0.5 % of random
-  pairs) have no root in these families; the path is then the shortest scanned candidate that is
-  at least ``l_req`` long (flown at a shallower angle ``atan(|dz| / length_2d_m)``); a turn of
-  ``psi = 2 pi`` followed by the car path (``L + 2 pi R``, one full circle) is always such a
-  candidate. These paths are admissible but may be slightly longer than optimal; OMPL returns no
-  path at all for them.
+  lengths of bounded-curvature paths can have gaps (Ayala & Rubinstein: the shortest path may lie
+  in an isolated homotopy class whose paths cannot be lengthened continuously), and about 4 % of
+  medium pairs (0.5 % of uniformly random pairs in a 5 km box) have no root in these families.
+  The path is then the shortest candidate at least ``l_req`` long on a fine grid (512 cells) of
+  all families, flown at the shallower angle ``atan(|dz| / length_2d_m)``; a turn of
+  ``psi = 2 pi`` followed by the car path (``L + 2 pi R``) is always such a candidate. Scanning
+  radius-enlarged words (the other classic lengthening) found nothing shorter for those pairs.
+  These paths are admissible but not proven shortest; OMPL returns no path at all for them.
 
 Outputs: ``length_m`` is the 3D arc length ``hypot(length_2d_m, dz)`` (the flight-path angle is
 constant along a path). Poses are ``(x east m, y north m, z AMSL m, heading_rad clockwise from
@@ -42,10 +44,13 @@ turn on the spot is not a Dubins path (the aircraft would have to fly a full loo
 should ask for explicitly with an intermediate pose).
 
 Where we differ from OMPL's ``OwenStateSpace`` (OMPL 2.0.1, measured in
-tests/shared/flight/test_dubins_ompl.py): OMPL takes one symmetric pitch limit; its low and high
-altitude lengths agree with ours to 1e-9 relative; it returns no path (``getPath`` is None,
-``distance`` = maximum extent) for a few per cent of pairs; and it reports wrong lengths for some
-medium-altitude paths while our sampled geometry re-measures to our ``length_m``.
+tests/shared/flight/test_dubins_ompl.py on 2 x 1000 seeded pairs): OMPL takes one symmetric pitch
+limit (we take the asymmetric range); wherever OMPL returns a path its length agrees with ours
+(low altitude to 1e-9, medium/high to 1e-6 relative, limited by OMPL's bisections) and its
+geometry is never shorter than ours; but ``getPath`` returns None for 6 % (pi/12) to 14 % (pi/90)
+of the pairs (a third of the medium pairs at pi/12), where we return an admissible path whose
+sampled geometry the tests check. High-altitude geometry differs (helix radius rule, above) at
+equal length.
 """
 
 from __future__ import annotations
@@ -83,6 +88,7 @@ _ROUNDS: Final[int] = 2  # medium case: rounds of ...
 _BRACKETS: Final[int] = 6  # ... brackets refined together per pair before the grid fallback
 _REFINE: Final[int] = 24  # root refinement steps per bracket ...
 _BISECT_FIRST: Final[int] = 8  # ... of which the first are bisection, then Illinois
+_FINE_GRID: Final[int] = 512  # grid cells of the no-root fallback
 _JUMP: Final[float] = 0.05  # |f| (units of R) at both ends of a refined bracket: a jump
 _ROOT_TOL: Final[float] = 1e-9  # accepted residual, in units of R
 
@@ -322,15 +328,31 @@ def _solve_medium(
     rest = np.flatnonzero(~ok)
     if rest.size:
         # no exact root (close poses, where bounded-curvature path lengths can have gaps): the
-        # shortest admissible grid path that is at least l_req long
-        above = np.where(np.isfinite(h_all[rest]) & (h_all[rest] >= 0.0), h_all[rest], np.inf)
-        c = np.argmin(above.reshape(rest.size, -1), axis=1)
-        ks, fam, j = c // (7 * g1), (c // g1) % 7, c % g1
-        sig = np.where(ks == 0, 1.0, -1.0)
-        x = psi_grid[j]
+        # shortest admissible path at least l_req long on a fine grid (psi = 2 pi with the
+        # shortest word, the car length + 2 pi >= l_req, is always on it)
+        nf = _FINE_GRID + 1
+        fine = np.linspace(0.0, TWO_PI, nf)
+        k_r = rest.size
+        best = np.full(k_r, np.inf)
+        b_sig, b_fam, b_psi = np.ones(k_r), np.full(k_r, 6, dtype=np.intp), np.full(k_r, TWO_PI)
+        for sigma in (1.0, -1.0):
+            psif = np.broadcast_to(fine, (k_r, nf))
+            xs, ys, ths = _state_after_arc(np.zeros((k_r, nf)), np.zeros((k_r, nf)),
+                                           th0[rest, None], sigma, psif)
+            t, p, q = _continuation(xs, ys, ths, gx[rest, None], gy[rest, None], gth[rest, None])
+            tot = np.where(np.isnan(t), np.inf, t + p + q) + psif - l_req[rest, None]
+            tot = np.where(tot >= 0.0, tot, np.inf)  # (6, k_r, nf)
+            flat = tot.transpose(1, 0, 2).reshape(k_r, -1)
+            c = np.argmin(flat, axis=1)
+            v = flat[np.arange(k_r), c]
+            better = v < best
+            best = np.where(better, v, best)
+            b_sig = np.where(better, sigma, b_sig)
+            b_fam = np.where(better, c // nf, b_fam)
+            b_psi = np.where(better, fine[c % nf], b_psi)
         _, w, tw, pw, qw = _family_value(th0[rest], gx[rest], gy[rest], gth[rest], l_req[rest],
-                                         sig, fam, x)
-        out_sigma[rest], out_psi[rest], out_w[rest] = sig, x, w
+                                         b_sig, b_fam, b_psi)
+        out_sigma[rest], out_psi[rest], out_w[rest] = b_sig, b_psi, w
         out_t[rest], out_p[rest], out_q[rest] = tw, pw, qw
     return ok, out_sigma, out_psi, out_w, out_t, out_p, out_q
 
