@@ -59,11 +59,12 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"{path}: reloaded checksum {loaded.checksum} != {bundle.checksum}")
     print(f"[2/3] saved and verified {path}")
     print(format_summary(loaded.summary()))
-    probe: dict[str, Any] = point_report(loaded, 49.685, 19.19, 1500.0)
-    wind = probe["wind_enu_mps"]
-    print(f"  probe      Żywiec centre at 1500 m AMSL: terrain {probe['elevation_m']:.0f} m, "
-          f"wind E {wind[0]:.1f} N {wind[1]:.1f} m/s, "
-          f"{'free' if probe['free'] else 'not free (inside the NFZ + margins or terrain)'}")
+    for alt_m in (800.0, 1500.0):          # inside the city NFZ (0-1200 m + 100 m), above it
+        probe: dict[str, Any] = point_report(loaded, 49.685, 19.19, alt_m)
+        wind = probe["wind_enu_mps"]
+        print(f"  probe      Żywiec centre at {alt_m:.0f} m AMSL: terrain {probe['elevation_m']:.0f} m, "
+              f"wind E {wind[0]:.1f} N {wind[1]:.1f} m/s, "
+              f"{'free' if probe['free'] else 'NOT free (terrain or NFZ + margins)'}")
     png = plot_map_png(loaded, out / "zywiec_map.png",
                        title=f"Żywiec map {loaded.bundle_id}")
     print(f"[3/3] wrote {png}")

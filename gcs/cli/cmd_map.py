@@ -125,10 +125,18 @@ def format_summary(summary: dict[str, Any]) -> str:
             zones = ", ".join(f"{z['id']} [{z['floor_m']:g}..{z['ceiling_m']:g} m]"
                               for z in info["zones"])
             lines.append(f"  {name:<10} {len(info['zones'])} zone(s): {zones or '-'}")
+        elif name == "wind" and "shape" in info:
+            nx, ny, nz, nt = info["shape"]
+            z0, z1 = info.get("z_m_range", [0.0, 0.0])
+            t0, t1 = info.get("t_s_range", [0.0, 0.0])
+            lines.append(f"  {name:<10} {info['class']} {nx}x{ny}x{nz}x{nt} nodes (x, y, z, t), "
+                         f"z {z0:.0f}..{z1:.0f} m AMSL, t {t0:.0f}..{t1:.0f} s "
+                         f"({info.get('source', '?')})")
         else:
             sizes = ", ".join(f"{k} {'x'.join(map(str, v)) or 'scalar'}"
                               for k, v in info["arrays"].items() if v)
-            lines.append(f"  {name:<10} {info['class']}: {sizes}")
+            lines.append(f"  {name:<10} {info['class']}: {sizes or 'scalars'}"
+                         + (f" ({info['source']})" if "source" in info else ""))
     return "\n".join(lines)
 
 

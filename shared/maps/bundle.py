@@ -355,6 +355,16 @@ class MapBundle:
             info: dict[str, Any] = {"class": type(layer).__name__}
             arrays = layer.to_npz_arrays()
             info["arrays"] = {k: list(np.shape(v)) for k, v in sorted(arrays.items())}
+            shape = getattr(layer, "shape", None)
+            if isinstance(shape, tuple):
+                info["shape"] = [int(v) for v in shape]
+            source = getattr(layer, "source", None)
+            if isinstance(source, str):
+                info["source"] = source
+            for axis in ("z_m", "t_s"):
+                values = getattr(layer, axis, None)
+                if isinstance(values, np.ndarray) and values.size:
+                    info[f"{axis}_range"] = [float(values.min()), float(values.max())]
             zones = getattr(layer, "zones", None)
             if zones is not None:
                 info["zones"] = [{"id": z.id, "name": z.name, "floor_m": z.floor_m,
