@@ -178,7 +178,8 @@ class _Plan:
 
     @property
     def length_2d_m(self) -> NDArray[np.float64]:
-        return self.len2d_m.sum(axis=1)
+        out: NDArray[np.float64] = self.len2d_m.sum(axis=1)
+        return out
 
 
 def _word_segments(
@@ -196,8 +197,8 @@ def _word_segments(
 
 
 def _state_after_arc(
-    x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64], sigma: float,
-    psi: NDArray[np.float64],
+    x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64],
+    sigma: float | NDArray[np.float64], psi: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Normalised (radius 1) math-frame state after turning ``psi`` rad (sigma +1 = left)."""
     th1 = th + sigma * psi
@@ -266,7 +267,8 @@ def _solve_medium(
     psi2 = np.broadcast_to(psi_grid, (m, g1))
     h_all = np.empty((m, 2, 7, g1))
     for k, sigma in enumerate((1.0, -1.0)):
-        xs, ys, ths = _state_after_arc(np.zeros((m, g1)), np.zeros((m, g1)), th0[:, None], sigma, psi2)
+        z = np.zeros((m, g1))
+        xs, ys, ths = _state_after_arc(z, z, th0[:, None], sigma, psi2)
         t, p, q = _continuation(xs, ys, ths, gx[:, None], gy[:, None], gth[:, None])
         tot = np.where(np.isnan(t), np.inf, t + p + q)  # (6, m, G+1)
         fams = np.concatenate([tot, tot.min(axis=0)[None]], axis=0) + psi2 - l_req[:, None]
@@ -320,10 +322,10 @@ def _solve_medium(
         good = np.flatnonzero(np.isfinite(fx) & (np.abs(fx) <= _ROOT_TOL))
         # first good bracket per pair (rows are ordered by pair, then by bracket)
         upair, first = np.unique(rows[good], return_index=True)
-        k = good[first]
+        kk = good[first]
         ok[upair] = True
-        out_sigma[upair], out_psi[upair], out_w[upair] = sig[k], x[k], w[k]
-        out_t[upair], out_p[upair], out_q[upair] = tw[k], pw[k], qw[k]
+        out_sigma[upair], out_psi[upair], out_w[upair] = sig[kk], x[kk], w[kk]
+        out_t[upair], out_p[upair], out_q[upair] = tw[kk], pw[kk], qw[kk]
 
     rest = np.flatnonzero(~ok)
     if rest.size:
@@ -657,7 +659,9 @@ def dubins_airplane_path(start: ArrayLike, goal: ArrayLike, env: Envelope) -> Du
     )
 
 
-def dubins_airplane_lengths(starts: ArrayLike, goals: ArrayLike, env: Envelope) -> NDArray[np.float64]:
+def dubins_airplane_lengths(
+    starts: ArrayLike, goals: ArrayLike, env: Envelope
+) -> NDArray[np.float64]:
     """3D lengths (m) of the shortest Dubins airplane paths for N pose pairs, ``(N,)``.
 
     ``starts``, ``goals``: ``(N, 4)`` map-frame poses. Equal to

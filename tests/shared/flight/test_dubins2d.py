@@ -20,9 +20,10 @@ def test_straight_ahead() -> None:
 
 def test_half_turn_right_and_left() -> None:
     # north-bound at the origin, south-bound 2R east: a right (clockwise) half circle
-    assert dubins_car_lengths([[0, 0, 0]], [[2 * R, 0, math.pi]], R)[0] == pytest.approx(math.pi * R)
+    half = math.pi * R
+    assert dubins_car_lengths([[0, 0, 0]], [[2 * R, 0, math.pi]], R)[0] == pytest.approx(half)
     # (the word is a tie between words with zero-length segments; the 3D tests check turns)
-    assert dubins_car_lengths([[0, 0, 0]], [[-2 * R, 0, math.pi]], R)[0] == pytest.approx(math.pi * R)
+    assert dubins_car_lengths([[0, 0, 0]], [[-2 * R, 0, math.pi]], R)[0] == pytest.approx(half)
     # quarter turn right: east-bound at (R, R)
     assert dubins_car_lengths([[0, 0, 0]], [[R, R, math.pi / 2]], R)[0] == pytest.approx(
         math.pi * R / 2
@@ -30,7 +31,8 @@ def test_half_turn_right_and_left() -> None:
 
 
 def test_identical_pose_is_zero_and_4_column_poses() -> None:
-    assert dubins_car_lengths([[5, 5, 1.0]], [[5, 5, 1.0 + 2 * math.pi]], R)[0] == pytest.approx(0.0)
+    same = dubins_car_lengths([[5, 5, 1.0]], [[5, 5, 1.0 + 2 * math.pi]], R)[0]
+    assert same == pytest.approx(0.0)
     a = dubins_car_lengths([[0, 0, 9.0, 0.3]], [[800, -300, 50.0, 2.0]], R)
     b = dubins_car_lengths([[0, 0, 0.3]], [[800, -300, 2.0]], R)
     assert a[0] == b[0]

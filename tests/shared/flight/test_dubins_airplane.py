@@ -278,7 +278,9 @@ def test_coincident_positions() -> None:
     with pytest.raises(FlightError, match="coincide"):
         dubins_airplane_path([5, 6, 7, 0.5], [5, 6, 7, 0.5], ENV)
     with pytest.raises(FlightError, match="coincide") as ei:
-        dubins_airplane_lengths([[0, 0, 0, 0], [5, 6, 7, 0.5]], [[900, 0, 0, 0], [5, 6, 7, 2.0]], ENV)
+        dubins_airplane_lengths(
+            [[0, 0, 0, 0], [5, 6, 7, 0.5]], [[900, 0, 0, 0], [5, 6, 7, 2.0]], ENV
+        )
     assert "pair 1" in str(ei.value) and "5.0" in str(ei.value)
     with pytest.raises(FlightError, match="coincide"):
         dubins_path_through([[0, 0, 0, 0], [0, 0, 0, 1.0]], ENV, 10.0)
@@ -288,7 +290,8 @@ def test_coincident_positions() -> None:
 
 def test_bad_envelope_step_and_count() -> None:
     with pytest.raises(FlightError, match="env"):
-        dubins_airplane_path([0, 0, 0, 0], [1000, 0, 0, 0], (469.0, -0.1, 0.1))  # type: ignore[arg-type]
+        bad_env = (469.0, -0.1, 0.1)
+        dubins_airplane_path([0, 0, 0, 0], [1000, 0, 0, 0], bad_env)  # type: ignore[arg-type]
     p = dubins_airplane_path([0, 0, 0, 0], [1000, 0, 0, 0], ENV)
     for step in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(FlightError, match="step_m"):

@@ -50,7 +50,9 @@ def _set(state, pose: np.ndarray) -> None:  # type: ignore[no-untyped-def]
     state.setYaw(math.pi / 2 - float(pose[3]))  # OMPL yaw is counter-clockwise from +x
 
 
-def _ompl_curve_length(sp, a, b, n: int = 1000) -> tuple[float, np.ndarray]:  # type: ignore[no-untyped-def]
+def _ompl_curve_length(  # type: ignore[no-untyped-def]
+    sp, a, b, n: int = 1000
+) -> tuple[float, np.ndarray]:
     c = sp.allocState()
     pts = np.empty((n + 1, 3))
     for j, t in enumerate(np.linspace(0.0, 1.0, n + 1)):
