@@ -48,6 +48,7 @@ _HGT_SIZES = {1201 * 1201 * 2: 1201, 3601 * 3601 * 2: 3601}
 _HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})\.hgt$", re.IGNORECASE)
 _MAX_NODES = 25_000_000
 _CHUNK = 16384                 # points per vectorised pass (see _chunks)
+_EDGE_TOL = 1e-9               # cells
 
 
 # --------------------------------------------------------------------------------------------
@@ -313,10 +314,12 @@ class Terrain:
         fx -= self.x_m[0] / self._dx
         fy = y * (1.0 / self._dy)
         fy -= self.y_m[0] / self._dy
-        valid = fx >= 0.0                          # comparisons with NaN are False
-        valid &= fx <= nx1
-        valid &= fy >= 0.0
-        valid &= fy <= ny1
+        # Closed grid with a 1e-9-cell tolerance, so nodes on the far edges stay inside despite
+        # rounding of x / dx; the index clamp below keeps such points in the last cell.
+        valid = fx >= -_EDGE_TOL                   # comparisons with NaN are False
+        valid &= fx <= nx1 + _EDGE_TOL
+        valid &= fy >= -_EDGE_TOL
+        valid &= fy <= ny1 + _EDGE_TOL
         if not valid.all():
             invalid = ~valid
             fx[invalid] = 0.0

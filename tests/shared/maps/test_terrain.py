@@ -235,3 +235,16 @@ def test_real_tile_whole_box_up_to_the_tile_edges(srtm_tile_dir: Path) -> None:
     t = Terrain.from_srtm(srtm_tile_dir, frame, (49.0, 19.0, 50.0, 20.0), 1000.0)
     assert t.voids_filled == 27 and t.source == "srtm:N49E019.hgt"
     assert 2000.0 < float(t.elev_m.max()) < 2500.0 and float(t.elev_m.min()) > 150.0
+
+
+def test_grid_edges_and_corners_are_inside() -> None:
+    t = Terrain.synthetic(ZYWIEC, ZYWIEC_BOX, 90.0, seed=2)
+    x0, x1, y0, y1 = t.bounds_m
+    xs = np.array([x0, x1, x0, x1, 0.5 * (x0 + x1), x1])
+    ys = np.array([y0, y0, y1, y1, y1, 0.5 * (y0 + y1)])
+    z = t.elevation_m(xs, ys)
+    assert np.isfinite(z).all()
+    assert np.allclose(z[:4], [t.elev_m[0, 0], t.elev_m[0, -1], t.elev_m[-1, 0], t.elev_m[-1, -1]],
+                       atol=1e-3)
+    assert np.isfinite(t.elevation_m(t.x_m, np.full(t.x_m.size, y1))).all()
+    assert np.isnan(t.elevation_m(np.array([x1 + 0.01, x0 - 0.01]), np.array([y0, y0]))).all()
