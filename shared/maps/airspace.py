@@ -13,7 +13,11 @@ Speed: queries over many points use a lazily built acceleration grid per horizon
 grid cell lists the zones whose grown polygon may touch it and whether the cell is entirely inside
 that grown polygon (classified with the 1-Lipschitz signed distance at the cell centre), so exact
 point-in-polygon / edge-distance tests run only for points in boundary cells. Results are exact.
-The grid cache is filled on first use; concurrent first queries from several threads at worst
+Cost: the exact test is O(K) per boundary point for a K-vertex zone, and cells get finer for
+zones with many vertices within a build budget, so 1e6 points take ~0.05-0.1 s CPU against 50
+zones of 6-12 vertices, ~0.1 s against one 100-gon, ~0.3 s against a 360-gon and seconds
+against a 3000-gon (validating a ring is O(K^2) too: ~2.5 s at K = 3000). Simplify very
+detailed boundaries before use. The grid cache is filled on first use; concurrent first queries from several threads at worst
 build the same grid twice (no locks, no shared mutable results).
 
 Maps are immutable: `with_zone` / `without` return new `Airspace` objects.
@@ -47,6 +51,8 @@ _CHUNK = 65536
 _MAX_CELLS = 1 << 19
 # ... and needs no cell finer than the typical zone extent divided by this.
 _CELLS_PER_ZONE = 64
+# Grid build budget: sum over zones of (cells in the zone's box x its vertices).
+_MAX_BUILD_WORK = 5e6
 # Grids kept (one per distinct horizontal margin queried).
 _MAX_GRIDS = 8
 
@@ -175,8 +181,16 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
     x0, y0 = float(bb[:, 0].min()), float(bb[:, 1].min())
     w = max(float(bb[:, 2].max()) - x0, 1e-6)
     h = max(float(bb[:, 3].max()) - y0, 1e-6)
-    extent = np.median(np.maximum(bb[:, 2] - bb[:, 0], bb[:, 3] - bb[:, 1]))
-    cell = max(math.sqrt(w * h / _MAX_CELLS), float(extent) / _CELLS_PER_ZONE, 1e-3)
+    # Exact tests cost O(K) per point in a boundary cell and boundary cells are a fraction
+    # ~1/cells-per-side of a zone, so zones with many vertices get finer cells (sqrt(K) more per
+    # side), limited by the cell budget and by the build work (cells in each bbox x K edges).
+    ext = np.maximum(bb[:, 2] - bb[:, 0], bb[:, 3] - bb[:, 1])
+    nvert = np.array([len(z.polygon_m) for z in zones], dtype=np.float64)
+    per_side = _CELLS_PER_ZONE * np.sqrt(np.maximum(nvert, 12.0) / 12.0)
+    cell = max(math.sqrt(w * h / _MAX_CELLS), float(np.median(ext / per_side)), 1e-3)
+    work = float(np.sum((bb[:, 2] - bb[:, 0]) * (bb[:, 3] - bb[:, 1]) * nvert)) / cell ** 2
+    if work > _MAX_BUILD_WORK:
+        cell *= math.sqrt(work / _MAX_BUILD_WORK)
     nx, ny = int(math.ceil(w / cell)) + 1, int(math.ceil(h / cell)) + 1
     nxp, ncells = nx + 2, (nx + 2) * (ny + 2)
     half_diag = cell * math.sqrt(0.5)

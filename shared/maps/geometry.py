@@ -81,7 +81,19 @@ def _first_self_intersection(v: np.ndarray, eps: float) -> tuple[int, int] | Non
     k = len(v)
     a = v
     b = np.roll(v, -1, axis=0)
-    i, j = np.triu_indices(k, 1)
+    rows = max(1, (1 << 18) // k)  # bound the (pairs,) temporaries for long rings
+    for r0 in range(0, k, rows):
+        ii, jj = np.meshgrid(np.arange(r0, min(r0 + rows, k)), np.arange(k), indexing="ij")
+        upper = jj > ii
+        hit = _pairs_hit(a, b, ii[upper], jj[upper], k, eps)
+        if hit is not None:
+            return hit
+    return None
+
+
+def _pairs_hit(a: np.ndarray, b: np.ndarray, i: np.ndarray, j: np.ndarray, k: int,
+               eps: float) -> tuple[int, int] | None:
+    """The first (i, j) of the given edge pairs that intersect improperly (see above)."""
     adjacent = (j == i + 1) | ((i == 0) & (j == k - 1))
 
     def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -115,35 +127,48 @@ def _first_self_intersection(v: np.ndarray, eps: float) -> tuple[int, int] | Non
     return int(i[idx[0]]), int(j[idx[0]])
 
 
+# (points x edges) temporaries are kept near this many elements (8 MB of float64 each).
+_BLOCK_ELEMENTS = 1 << 20
+
+
 def points_in_polygon(x_m: np.ndarray, y_m: np.ndarray, polygon_m: np.ndarray) -> np.ndarray:
     """Crossing-number test of `(N,)` coordinates against one `(K, 2)` polygon -> bool `(N,)`.
 
-    Vectorised as an `(N, K)` computation; callers chunk very large N. Points exactly on an edge
+    Vectorised over (points x edges) in blocks of about 1e6 elements. Points exactly on an edge
     may fall either way; use `points_within_margin` for a closed test.
     """
-    x = np.asarray(x_m, dtype=np.float64)[:, None]
-    y = np.asarray(y_m, dtype=np.float64)[:, None]
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
     x1, y1 = polygon_m[:, 0], polygon_m[:, 1]
     x2, y2 = np.roll(x1, -1), np.roll(y1, -1)
-    straddle = (y1 > y) != (y2 > y)
     dy = np.where(y2 == y1, 1.0, y2 - y1)
     slope = (x2 - x1) / dy
-    x_cross = x1 + (y - y1) * slope
-    crossings = straddle & (x < x_cross)
-    return (np.count_nonzero(crossings, axis=1) & 1).astype(bool)
+    out = np.empty(len(x), dtype=bool)
+    step = max(256, _BLOCK_ELEMENTS // max(len(x1), 1))
+    for s in range(0, len(x), step):
+        xb, yb = x[s:s + step, None], y[s:s + step, None]
+        straddle = (y1 > yb) != (y2 > yb)
+        x_cross = x1 + (yb - y1) * slope
+        crossings = straddle & (xb < x_cross)
+        out[s:s + step] = (np.count_nonzero(crossings, axis=1) & 1).astype(bool)
+    return out
 
 
 def edge_distance_sq(x_m: np.ndarray, y_m: np.ndarray, polygon_m: np.ndarray) -> np.ndarray:
     """Squared distance (m^2) from each of `(N,)` points to the nearest edge of the polygon."""
-    x = np.asarray(x_m, dtype=np.float64)[:, None]
-    y = np.asarray(y_m, dtype=np.float64)[:, None]
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
     ax, ay = polygon_m[:, 0], polygon_m[:, 1]
     ex, ey = np.roll(ax, -1) - ax, np.roll(ay, -1) - ay
-    len_sq = ex * ex + ey * ey  # > 0: clean_polygon removed duplicate neighbours
-    px, py = x - ax, y - ay
-    t = np.clip((px * ex + py * ey) / len_sq, 0.0, 1.0)
-    dx, dy = px - t * ex, py - t * ey
-    return np.min(dx * dx + dy * dy, axis=1)
+    inv_len_sq = 1.0 / (ex * ex + ey * ey)  # > 0: clean_polygon removed duplicate neighbours
+    out = np.empty(len(x))
+    step = max(256, _BLOCK_ELEMENTS // max(len(ax), 1))
+    for s in range(0, len(x), step):
+        px, py = x[s:s + step, None] - ax, y[s:s + step, None] - ay
+        t = np.clip((px * ex + py * ey) * inv_len_sq, 0.0, 1.0)
+        dx, dy = px - t * ex, py - t * ey
+        out[s:s + step] = np.min(dx * dx + dy * dy, axis=1)
+    return out
 
 
 def signed_distance_m(x_m: np.ndarray, y_m: np.ndarray, polygon_m: np.ndarray) -> np.ndarray:
