@@ -17,7 +17,9 @@ Cost: the exact test is O(K) per boundary point for a K-vertex zone, and cells g
 zones with many vertices within a build budget, so 1e6 points take ~0.05-0.1 s CPU against 50
 zones of 6-12 vertices, ~0.1 s against one 100-gon, ~0.3 s against a 360-gon and seconds
 against a 3000-gon (validating a ring is O(K^2) too: ~2.5 s at K = 3000). Simplify very
-detailed boundaries before use. The grid cache is filled on first use; concurrent first queries from several threads at worst
+detailed boundaries before use.
+
+The grid cache is filled on first use; concurrent first queries from several threads at worst
 build the same grid twice (no locks, no shared mutable results).
 
 Maps are immutable: `with_zone` / `without` return new `Airspace` objects.
