@@ -112,3 +112,16 @@ def test_entry_point_subprocess_and_demo(tmp_path: Path) -> None:
     b = MapBundle.load(tmp_path / "demo" / "zywiec.stmap")
     assert b.airspace is not None and b.wind is not None and b.margins_m == (200.0, 100.0)
     assert b.bundle_id in res.stdout and "EP-ZYWIEC-CITY" in res.stdout
+
+
+def test_build_with_wind_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from shared.maps.wind import WindMap
+    wind_path = tmp_path / "wind.npz"
+    WindMap.constant(np.array([4.0, 1.0, 0.0])).save(wind_path)
+    out = _build(tmp_path, "--wind", str(wind_path))
+    b = MapBundle.load(out)
+    assert np.allclose(b.wind.wind_enu_mps_at(np.array([[0.0, 0.0, 900.0]]), 0.0), [[4.0, 1.0, 0.0]])
+    with pytest.raises(SystemExit):
+        main(["map", "build", "--box", BOX, "--origin", ORIGIN, "--wind", str(wind_path),
+              "--synthetic-wind", "1", "-o", str(tmp_path / "w.stmap")])
+    assert "not allowed with" in capsys.readouterr().err
