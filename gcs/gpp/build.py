@@ -87,6 +87,14 @@ def build_map(sc: Scenario, srtm_dir: str | Path | None = None) -> BuiltMap:
     return BuiltMap(bundle, src, tuple(notes))
 
 
+def for_case(built: BuiltMap, sc: Scenario) -> BuiltMap:
+    """``built`` with the pollution layer of ``sc`` (cases of one scenario share the terrain,
+    airspace and wind; only the pollution centre differs)."""
+    b = built.bundle
+    pol = PollutionModel(point_to_map(sc.pollution.center, b.frame), sc.pollution.rate_per_m)
+    return BuiltMap(b.replace(pollution=pol), built.terrain_source, built.notes)
+
+
 def pose_to_map(p: PoseSpec, frame: LocalFrame) -> np.ndarray:
     """(x, y, z AMSL, heading rad clockwise from north in [0, 2 pi))."""
     if p.lat_deg is not None:
@@ -103,9 +111,36 @@ def point_to_map(p: PointSpec, frame: LocalFrame) -> np.ndarray:
 
 
 def envelope_of(sc: Scenario) -> Envelope:
+    """The still-air envelope of Tab. 5.5: R = v_a^2 / (g tan phi_max) (469 m)."""
     k = sc.kinematics
     return Envelope.from_airspeed(k.airspeed_mps, math.radians(k.roll_max_deg),
                                   math.radians(k.gamma_min_deg), math.radians(k.gamma_max_deg))
+
+
+def max_wind_mps(wind: WindMap | None, z_lo: float, z_hi: float) -> float:
+    """Largest horizontal wind speed of the map's nodes between z_lo and z_hi (and the nodes
+    bracketing them)."""
+    if wind is None:
+        return 0.0
+    z = np.asarray(wind.z_m)
+    lo = max(0, int(np.searchsorted(z, z_lo, side="right")) - 1)
+    hi = min(z.size, int(np.searchsorted(z, z_hi, side="left")) + 1)
+    v = np.asarray(wind.wind_enu_mps)[:, :, lo:hi]
+    return float(np.max(np.hypot(v[..., 0], v[..., 1]))) if v.size else 0.0
+
+
+def planning_envelope(sc: Scenario, wind: WindMap | None) -> Envelope:
+    """The envelope the GPP plans with. Choice (the thesis plans with the still-air 469 m and
+    saw its follower miss turns in wind, Fig. 5.28): the turn radius is the ground-track radius
+    the aircraft can hold downwind at full bank, ``(v_a + w_max)^2 / (g tan phi_max)``, with
+    ``w_max`` the strongest wind of the map at the planning altitudes. Still air gives 469 m."""
+    still = envelope_of(sc)
+    d = sc.decision
+    w = max_wind_mps(wind, min(d.alt_min_m, sc.measurement.alt_amsl_m),
+                     max(d.alt_max_m, sc.measurement.alt_amsl_m))
+    k = sc.kinematics
+    r = (k.airspeed_mps + w) ** 2 / (9.80665 * math.tan(math.radians(k.roll_max_deg)))
+    return Envelope(max(r, still.r_min_m), still.gamma_min_rad, still.gamma_max_rad)
 
 
 def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenario) -> None:
@@ -127,7 +162,7 @@ def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenari
 
 def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
     """The optimisation problem of a scenario on a map; raises GppError for an impossible one."""
-    env = envelope_of(sc)
+    env = planning_envelope(sc, bundle.wind)
     start = pose_to_map(sc.start, bundle.frame)
     goal = pose_to_map(sc.goal, bundle.frame)
     _check_pose_free("start", start, bundle, sc)
@@ -135,7 +170,7 @@ def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
     ms = sc.measurement
     poly = MeasurementPolygon(ms.radius_m, ms.vertices, ms.alt_amsl_m, ms.lane_spacing_m,
                               math.radians(ms.lane_heading_deg))
-    poly.check_fits(env.r_min_m)
+    poly.check_fits(envelope_of(sc).r_min_m)
     if bundle.pollution is None:
         raise GppError("pollution: the map bundle has no pollution layer")
     d = sc.decision
@@ -146,7 +181,8 @@ def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
         n_s_max=d.max_waypoints_start, n_g_max=d.max_waypoints_goal,
         alt_range_m=(d.alt_min_m, d.alt_max_m), box_margin_m=d.box_margin_m,
         weights=sc.criteria.weights, scaling=sc.criteria.scaling,
-        margin_h_m=sc.margins.horizontal_m, margin_v_m=sc.margins.vertical_m,
+        margin_h_m=sc.margins.horizontal_m + sc.margins.planning_buffer_m,
+        margin_v_m=sc.margins.vertical_m + sc.margins.planning_buffer_m,
         sample_step_m=sc.criteria.sample_step_m, energy_wind_aware=sc.criteria.energy_wind_aware,
         t0_s=sc.criteria.t0_s,
         template_center_xy=point_to_map(sc.pollution.center, bundle.frame)[:2])

@@ -28,16 +28,17 @@ map:
         floor_m: 0.0
         ceiling_m: 410.0
   # "wind forecast from t0 to t0 + 12 h" (Tab. 5.24); choice: the synthetic forecast-like field
-  # of shared.maps (6 m/s at 1000 m above the lowest ground, seed 5).
-  wind: {model: synthetic, speed_mps: 6.0, seed: 5, duration_s: 43200}
+  # of shared.maps (5 m/s at 1000 m above the lowest ground, seed 5; up to ~6 m/s at the
+  # planning altitudes, so the planner's wind-safe turn radius is ~750 m).
+  wind: {model: synthetic, speed_mps: 5.0, seed: 5, duration_s: 43200}
 # Tab. 5.24: start (-400, -200, 518, -3/4 pi), goal (100, 200, 544, pi/4), map-frame metres.
 # Choice: the thesis headings read as clockwise from north, so -3/4 pi = 225 deg (south-west).
 start: {x_m: -400.0, y_m: -200.0, alt_amsl_m: 518.0, heading_deg: 225.0}
 goal: {x_m: 100.0, y_m: 200.0, alt_amsl_m: 544.0, heading_deg: 45.0}
 # The thesis does not give the polygon. Choice: 8 vertices on a 3000 m circle, east-west lanes
-# 1000 m apart (>= 2 R_min = 939 m), flown at 750 m AMSL (the highest ground under the zigzag is
-# 597 m, so 150 m of clearance, and 340 m above the NFZ).
-measurement: {radius_m: 3000.0, vertices: 8, alt_amsl_m: 750.0, lane_spacing_m: 1000.0,
+# 1500 m apart (>= 2 x the wind-safe turn radius, > 2 R_min = 939 m), flown at 750 m AMSL (the
+# highest ground under the zigzag is 597 m, so 150 m of clearance, and 340 m above the NFZ).
+measurement: {radius_m: 3000.0, vertices: 8, alt_amsl_m: 750.0, lane_spacing_m: 1500.0,
               lane_heading_deg: 90.0}
 # Tab. 5.24: explicit linear model, growth 0.005 / m from the centre at 49.685 N 19.19 E 348 m.
 pollution:

@@ -1,0 +1,199 @@
+"""GPP benchmark: the optimizer comparison of 5.5.2 (Tabs. 5.10, 5.11) and the Zywiec comparison
+with a human reference path (Tab. 5.25).
+
+    .venv/bin/python bench/gpp.py [--cases 10 --seeds 5] [--zywiec-seeds 30] [--json]
+
+Per run: CT (wall s of the optimizer), CPU (process s), CFE, COST, LEN, SMOO, NPTS, EEE, FT and
+NCOL; LEN/SMOO/EEE/FT/NCOL come from the model-in-the-loop simulation of the plan (the thesis
+skipped it in 5.5.2 and computed EEE without wind). Statistics per algorithm as Tab. 5.10; the
+point grading of Tab. 5.11 (eq. 5.10) with the thesis's metric weights, generalised to five
+algorithms: the best of n gets n - 1 points, the worst 0.
+
+Targets checked: mean CPU cost per evaluated candidate <= 0.2 ms, the default algorithm's plan
+(optimizer + MIL) within 10 s wall, NCOL = 0 in >= 98 % of runs, the default algorithm's median
+COST within 2 % of the best COST any run found for each case, and on Zywiec the median EEE and
+FT of the GPP plans better than the reference path.
+
+The human reference for Zywiec (choice, documented): a mission planner would click the start,
+the ends of the same measurement lanes (8 vertices, 3000 m, 1000 m apart, 750 m AMSL) entered at
+the lane end nearest the start, and the goal: no intermediate turn points, the follower flies the
+corners (Fig. 5.31, top).
+
+Timings on the shared 2-core machine are pessimistic (other engineers' jobs run alongside).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from gcs.gpp.build import build_map, for_case  # noqa: E402
+from gcs.gpp.optim import ALGORITHMS  # noqa: E402
+from gcs.gpp.pipeline import plan_scenario  # noqa: E402
+from gcs.gpp.scenario import load_scenario  # noqa: E402
+from shared.flight import simulate  # noqa: E402
+from shared.flight.metrics import len_m, smoo  # noqa: E402
+from shared.paths import srtm_dir  # noqa: E402
+
+DEFAULT_ALGO = "aco_r"
+METRICS = ("ct_s", "cfe", "cost", "len_m", "smoo", "npts", "eee_wh", "ncol")
+# Tab. 5.11: (metric, weight, higher is better)
+GRADING = ((("median", "ct_s"), 7, False), (("median", "cfe"), 6, False),
+           (("median", "cost"), 10, False), (("median", "smoo"), 8, True),
+           (("median", "eee_wh"), 9, False), (("std", "ct_s"), 2, False),
+           (("std", "cfe"), 1, False), (("std", "cost"), 5, False), (("std", "smoo"), 3, False),
+           (("std", "eee_wh"), 4, False))
+
+
+def run_once(sc: Any, built: Any, algo: str, seed: int, max_cfe: int | None) -> dict[str, Any]:
+    c0 = time.process_time()
+    run = plan_scenario(sc, built=built, algorithm=algo, seed=seed, max_cfe=max_cfe)
+    cpu = time.process_time() - c0
+    r, m = run.result, run.mil
+    assert m is not None
+    return {"case": sc.case, "algo": algo, "seed": seed, "ct_s": r.ct_s, "cpu_s": cpu,
+            "wall_s": run.wall_s, "cfe": r.cfe, "cost": r.cost, "len_m": m.len_m,
+            "smoo": m.smoo, "npts": int(len(r.local_path)), "eee_wh": m.eee_wh, "ft_s": m.ft_s,
+            "ncol": m.ncol, "passed": m.passed, "status": r.status.value,
+            "opt_cpu_ms_per_cand": None}
+
+
+def stats(values: list[float]) -> dict[str, float]:
+    a = np.asarray(values, dtype=float)
+    return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if a.size > 1 else 0.0,
+            "min": float(a.min()), "max": float(a.max()), "q1": float(np.percentile(a, 25)),
+            "median": float(np.median(a)), "q3": float(np.percentile(a, 75))}
+
+
+def grade(table: dict[str, dict[str, dict[str, float]]]) -> dict[str, Any]:
+    algos = list(table)
+    n = len(algos)
+    rows, total = [], {a: 0 for a in algos}
+    for (stat, metric), weight, higher in GRADING:
+        vals = {a: table[a][metric][stat] for a in algos}
+        if stat == "std":
+            order = sorted(algos, key=lambda a: vals[a])
+        else:
+            order = sorted(algos, key=lambda a: -vals[a] if higher else vals[a])
+        pts = {a: n - 1 - i for i, a in enumerate(order)}
+        for a in algos:
+            total[a] += weight * pts[a]
+        rows.append({"stat": stat, "metric": metric, "weight": weight, "grades": pts})
+    max_pts = sum(w for _, w, _ in GRADING) * (n - 1)
+    return {"rows": rows, "weighted_sum": total, "max_points": max_pts,
+            "fitness_pct": {a: 100.0 * total[a] / max_pts for a in algos}}
+
+
+def zywiec_reference(sc: Any, built: Any) -> dict[str, Any]:
+    from gcs.gpp.build import build_problem
+    pr = build_problem(sc, built.bundle)
+    assert pr.polygon is not None
+    center = pr.template()[-2:]
+    best = None
+    for v in range(4):
+        lanes = pr.polygon.lane_poses(v)[:, :3].copy()
+        lanes[:, :2] += center
+        d = np.linalg.norm(lanes[0, :2] - pr.start[:2]) + np.linalg.norm(lanes[-1, :2] - pr.goal[:2])
+        if best is None or d < best[0]:
+            best = (d, lanes)
+    assert best is not None
+    wps = np.vstack([pr.start[None, :3], best[1], pr.goal[None, :3]])
+    traj = simulate(wps, wind=built.bundle.wind, t0_s=sc.criteria.t0_s)
+    pos = traj.pos_m
+    thin = np.vstack([pos[::500], pos[-1:]])
+    return {"waypoints_m": wps.round(1).tolist(), "ft_s": traj.ft_s, "len_m": len_m(pos),
+            "smoo": smoo(thin), "eee_wh": traj.energy_wh,
+            "ncol": int(built.bundle.obstacle_map().count_collisions(pos)),
+            "reached_goal": bool(traj.reached_goal)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cases", type=int, default=2, help="AlgorithmsComparisonGPP cases 1..N (10)")
+    ap.add_argument("--seeds", type=int, default=2, help="seeds per case and algorithm (5)")
+    ap.add_argument("--algos", default=",".join(ALGORITHMS))
+    ap.add_argument("--zywiec-seeds", type=int, default=3, help="GPP runs on Zywiec (30)")
+    ap.add_argument("--max-cfe", type=int, default=None)
+    ap.add_argument("--srtm-dir", default=None)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--out", default=None, help="also write the JSON report here")
+    args = ap.parse_args(argv)
+    d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
+    tile = d if (d / "N49E019.hgt").is_file() else None
+    algos = [a for a in args.algos.split(",") if a]
+    log = sys.stderr
+    report: dict[str, Any] = {"terrain": "srtm" if tile else "synthetic (no SRTM tile found)",
+                              "cases": args.cases, "seeds": args.seeds, "runs": []}
+    base = load_scenario("algorithms_comparison")
+    built0 = build_map(base, tile)
+    for k in range(1, args.cases + 1):
+        sc = base.with_case(k)
+        built = for_case(built0, sc)
+        for seed in range(1, args.seeds + 1):
+            for algo in algos:
+                row = run_once(sc, built, algo, seed, args.max_cfe)
+                report["runs"].append(row)
+                print(f"case {k:2d} seed {seed} {algo:6s} cost {row['cost']:10.2f} cfe "
+                      f"{row['cfe']:6d} ct {row['ct_s']:6.2f}s cpu {row['cpu_s']:6.2f}s "
+                      f"ncol {row['ncol']} eee {row['eee_wh']:.1f} Wh", file=log, flush=True)
+    runs = report["runs"]
+    table = {a: {m: stats([r[m] for r in runs if r["algo"] == a]) for m in METRICS + ("cpu_s",)}
+             for a in algos}
+    report["table_5_10"] = table
+    if len(algos) > 1:
+        report["table_5_11"] = grade(table)
+    best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in range(1, args.cases + 1)}
+    gaps = {}
+    for k in best_case:
+        med = statistics.median(r["cost"] for r in runs if r["case"] == k and r["algo"] == DEFAULT_ALGO) \
+            if DEFAULT_ALGO in algos else math.nan
+        gaps[k] = 100.0 * (med - best_case[k]) / abs(best_case[k])
+    # CPU per candidate: the optimizer's CPU (MIL excluded) over its CFE
+    ms_per = {a: 1e3 * sum(r["cpu_s"] * r["ct_s"] / max(r["wall_s"], 1e-9) for r in runs if r["algo"] == a)
+              / max(1, sum(r["cfe"] for r in runs if r["algo"] == a)) for a in algos}
+    default_wall = [r["wall_s"] for r in runs if r["algo"] == DEFAULT_ALGO]
+    report["targets"] = {
+        "cpu_ms_per_candidate": ms_per,
+        "cpu_ms_per_candidate_ok": all(v <= 0.2 for v in ms_per.values()),
+        "default_plan_wall_s_median": statistics.median(default_wall) if default_wall else None,
+        "default_plan_wall_s_max": max(default_wall) if default_wall else None,
+        "ncol0_fraction": sum(r["ncol"] == 0 for r in runs) / max(1, len(runs)),
+        "default_median_cost_gap_pct": gaps,
+        "default_within_2pct": all(g <= 2.0 for g in gaps.values()),
+    }
+    if args.zywiec_seeds > 0:
+        zs = load_scenario("zywiec")
+        zb = build_map(zs, tile)
+        ref = zywiec_reference(zs, zb)
+        zr = [run_once(zs, zb, DEFAULT_ALGO, s, args.max_cfe) for s in range(1, args.zywiec_seeds + 1)]
+        for r in zr:
+            print(f"zywiec seed {r['seed']} cost {r['cost']:.2f} ft {r['ft_s']:.0f} s eee "
+                  f"{r['eee_wh']:.2f} Wh len {r['len_m']:.0f} smoo {r['smoo']:.3f} ncol {r['ncol']}",
+                  file=log, flush=True)
+        med = {m: statistics.median(r[m] for r in zr) for m in ("ft_s", "len_m", "smoo", "eee_wh", "ct_s", "cfe", "cost")}
+        report["zywiec_table_5_25"] = {
+            "runs": zr, "median": med, "reference": ref,
+            "median_eee_better": med["eee_wh"] < ref["eee_wh"],
+            "median_ft_better": med["ft_s"] < ref["ft_s"],
+            "success_rate": sum(r["passed"] for r in zr) / len(zr)}
+    if args.out:
+        Path(args.out).write_text(json.dumps(report, indent=1))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(json.dumps({k: v for k, v in report.items() if k != "runs"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
