@@ -169,7 +169,9 @@ class PollutionGrid:
                            concentration: ArrayLike) -> PollutionGrid:
         """A cost grid from measured/estimated concentrations: cost = max(c) - c."""
         c = np.asarray(concentration, dtype=np.float64)
-        if c.size and not np.all(np.isfinite(c)):
+        if c.size == 0:
+            raise MapError("PollutionGrid.from_concentration: concentration is empty")
+        if not np.all(np.isfinite(c)):
             raise MapError("PollutionGrid.from_concentration: concentration has non-finite "
                            "values")
         return cls(np.asarray(x_m), np.asarray(y_m), np.asarray(z_m), np.max(c) - c)

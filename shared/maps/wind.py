@@ -1,4 +1,5 @@
-"""Wind map: a 4D grid (x, y, z AMSL, t) of wind velocity, 4D linear interpolation (3.3, 3.9, 3.10).
+"""Wind map: a 4D grid (x, y, z AMSL, t) of wind velocity with 4D linear interpolation
+(dissertation 3.3, eqs. 3.9, 3.10).
 
 Convention
 ----------
@@ -21,10 +22,14 @@ or below the terrain get a defined value and interpolation is uniform wherever t
 be. NaN coordinates give NaN wind. An axis may have a single node (the field is then constant
 along it); `WindMap.constant` has single nodes on all four.
 
-Speed: each cell's 8 spatial corner vectors are stored contiguously per time slice (built once,
-lazily; about 8x the grid's size), so a query does one gather per time slice (two for a scalar
-time between slices, blended first) and three vectorised lerps. Axes with uniform spacing use
-index arithmetic, others `np.searchsorted`. Thread-safe for readers (the lazy cache is set once).
+Speed: the 8 spatial corner vectors of every cell are precomputed per time slice as a
+(24, slices x cells) table (built once, lazily; about 8x the grid's size, skipped above 256 MB),
+so a query takes one column per point (`np.take`) and contracts it with the 8 trilinear weights
+in contiguous 1-D passes; a scalar time first blends the two bracketing slices (cached per time)
+and a per-point time does it per point. Uniform axes use index arithmetic, others
+`np.searchsorted`. A single point takes a scalar path on its 2x2x2x2 node block (the flight
+simulator's per-step query). Readers may share a map across threads (the lazy cache is only
+ever replaced whole).
 
 File format (`save` / `load`, ours): an uncompressed `.npz` (`numpy.savez`, no pickle) with
   `format`        = "stratos-wind" (unicode scalar),  `version` = 1 (int64 scalar),
