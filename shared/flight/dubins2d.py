@@ -39,8 +39,8 @@ _ZERO_EPS: Final[float] = 1e-9
 
 def _mod2pi(a: NDArray[np.float64]) -> NDArray[np.float64]:
     """Wrap to [0, 2 pi); values within _WRAP_EPS below 2 pi become 0."""
-    m = np.mod(a, TWO_PI)
-    return np.where(m > TWO_PI - _WRAP_EPS, 0.0, m)
+    m = a - TWO_PI * np.floor(a * (1.0 / TWO_PI))  # faster than np.mod; may round to 2 pi
+    return np.where((m > TWO_PI - _WRAP_EPS) | (m < 0.0), 0.0, m)
 
 
 def dubins_words(
