@@ -109,7 +109,7 @@ class SilConfig:
     acceptance_m: float = 50.0
     rtl_alt_m: float = 150.0
     max_items: int = 1000
-    retry_timeout_s: float = 0.25
+    retry_timeout_s: float = 0.1
     max_retries: int = 20
     dt_s: float = 0.05
 

@@ -24,7 +24,7 @@ Documented choices (simplifications of PX4's fixed-wing navigator):
 - After the last item the aircraft orbits the last positional item (mission stays AUTO.MISSION,
   reported finished).
 - AUTO.RTL: a straight line at a fixed altitude max(current, home + rtl_alt_m) to home, then an
-  orbit at home. Like a real autopilot's naive RTL it ignores terrain and no-fly zones.
+  orbit at home, entered when the aircraft reaches the loiter circle. Like a real autopilot's naive RTL it ignores terrain and no-fly zones.
 - AUTO.LOITER: orbit centred on the position where hold began (or the DO_REPOSITION point).
 
 Threading: not thread safe; one owner. Units: metres, seconds, radians.
@@ -211,8 +211,9 @@ class Navigator:
             return []
         if self.mode is FlightMode.RTL:
             assert self._rtl_target is not None and self._rtl_from is not None
+            # enter the home orbit on reaching its circle (not its centre: less overshoot)
             if not self._rtl_home and self._passed(pos, self._rtl_from, self._rtl_target,
-                                                   self.acceptance_m):
+                                                   max(self.acceptance_m, self._radius(0.0))):
                 self._rtl_home = True
                 return [NavEvent("rtl_home", text="RTL: home reached, loitering")]
             return []

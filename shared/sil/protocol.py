@@ -5,12 +5,23 @@ send and records `ProtocolEvent`s. It never touches a socket or reads a clock it
 deterministic and testable without a network. Behaviour follows https://mavlink.io/en/services/mission.html:
 
 - Upload: MISSION_COUNT -> MISSION_REQUEST_INT(seq) for each item -> MISSION_ITEM_INT(seq) ->
-  MISSION_ACK. The receiver (this side) owns the timeout: a request not answered within
-  `retry_timeout_s` is sent again; after `max_retries` re-requests of the same item the upload is
-  abandoned with MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED). The new list replaces the stored one
+  MISSION_ACK. The receiver (this side) owns the timeout: a request not answered within the
+  retry timeout is sent again; after `max_retries` re-requests of the same item the upload is
+  abandoned with MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED). The retry timeout is
+  max(`retry_timeout_s`, 4 x smoothed round-trip time), capped at 2 s, with the RTT measured on
+  items answered at the first request (Karn's rule), like TCP's RTO. Measured with MAVSDK 4.1 on
+  loopback at 20 % loss both ways: a 0.25 s fixed timeout failed about 1 upload in 3 (MAVSDK's
+  own transfer timer gives up when requests pause too long) while 0.1 s passed 8 of 8; a fixed
+  short timeout on a slow link would instead send duplicate requests, which MAVSDK also counts
+  as retries, hence the adaptive timeout with a 0.1 s floor by default. The new list replaces the stored one
   only when every item arrived and passed validation, so a rejected upload keeps the old mission.
-- A duplicate of the last item after the ACK (the ACK was lost and the sender retried) is answered
-  with the same ACK again.
+- The final MISSION_ACK of an upload is sent `ack_copies` times back to back (default 3).
+  Measured with MAVSDK 4.1: a lost final ACK is never recovered by the sender (it does not
+  re-send the last item, it just times out), so one lost packet would fail a whole upload; the
+  copies make that a 1-in-125 event at 20 % independent loss. The copies leave together, before
+  the sender can start another transfer, so they cannot be mistaken for the ACK of a later one.
+  A duplicate of the last item after the ACK (a sender that does retry) is answered with the
+  same ACK again.
 - Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT -> MISSION_ITEM_INT and the
   legacy MISSION_REQUEST -> MISSION_ITEM (float lat/lon). Serving is stateless.
 - Clear: MISSION_CLEAR_ALL(type or MAV_MISSION_TYPE_ALL) -> MISSION_ACK(ACCEPTED).
@@ -210,6 +221,7 @@ class _Upload:
     items: list[MissionItem]
     deadline_s: float
     retries: int = 0
+    sent_s: float = 0.0
 
 
 class MissionProtocol:
@@ -221,16 +233,25 @@ class MissionProtocol:
     """
 
     def __init__(self, store: MissionStore, *, max_items: int = 1000,
-                 retry_timeout_s: float = 0.25, max_retries: int = 20,
+                 retry_timeout_s: float = 0.1, max_retries: int = 20, ack_copies: int = 3,
                  validator: Callable[[MissionItem], int] = validate_item) -> None:
         self.store = store
         self.max_items = int(max_items)
         self.retry_timeout_s = float(retry_timeout_s)
         self.max_retries = int(max_retries)
+        self.ack_copies = max(1, int(ack_copies))
         self._validator = validator
         self._upload: _Upload | None = None
         self._last_ack: dict[tuple[tuple[int, int], int], tuple[int, int]] = {}
         self._events: list[ProtocolEvent] = []
+        self._srtt_s: float | None = None
+
+    @property
+    def timeout_s(self) -> float:
+        """The current re-request timeout (s)."""
+        if self._srtt_s is None:
+            return self.retry_timeout_s
+        return min(max(self.retry_timeout_s, 4.0 * self._srtt_s), max(2.0, self.retry_timeout_s))
 
     # -- queries -------------------------------------------------------------------------------
     @property
@@ -284,8 +305,7 @@ class MissionProtocol:
             self._events.append(ProtocolEvent("upload_timeout", up.mission_type, up.count,
                                               M.MAV_MISSION_OPERATION_CANCELLED, up.partner))
             return [self._ack(up.partner, M.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)]
-        up.deadline_s = now_s + self.retry_timeout_s
-        return [self._request(up)]
+        return [self._request(up, now_s)]
 
     # -- upload --------------------------------------------------------------------------------
     def _on_count(self, partner: tuple[int, int], count: int, mtype: int,
@@ -297,19 +317,18 @@ class MissionProtocol:
             return [self._ack(partner, M.MAV_MISSION_DENIED, mtype)]
         if up is not None and up.mission_type == mtype and up.count == count and not up.items:
             # The sender repeated MISSION_COUNT because our first request was lost.
-            up.deadline_s = now_s + self.retry_timeout_s
-            return [self._request(up)]
+            return [self._request(up, now_s)]
         self._upload = None
         if count > self.max_items:
             self._reject(partner, mtype, count, M.MAV_MISSION_NO_SPACE)
-            return [self._ack(partner, M.MAV_MISSION_NO_SPACE, mtype)]
+            return [self._ack(partner, M.MAV_MISSION_NO_SPACE, mtype)] * self.ack_copies
         if count == 0:
             self.store.replace(mtype, ())
             self._events.append(ProtocolEvent("uploaded", mtype, 0, partner=partner))
-            return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)]
+            return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)] * self.ack_copies
         self._last_ack.pop((partner, mtype), None)
-        self._upload = _Upload(partner, mtype, count, [], now_s + self.retry_timeout_s)
-        return [self._request(self._upload)]
+        self._upload = _Upload(partner, mtype, count, [], now_s + self.timeout_s)
+        return [self._request(self._upload, now_s)]
 
     def _on_item(self, partner: tuple[int, int], msg: Any, now_s: float) -> list[MAVLinkMessage]:
         mtype = getattr(msg, "mission_type", 0)
@@ -322,25 +341,26 @@ class MissionProtocol:
         expected = len(up.items)
         if msg.seq != expected:
             if msg.seq > expected:  # we missed one: ask for it again at once
-                up.deadline_s = now_s + self.retry_timeout_s
-                return [self._request(up)]
+                return [self._request(up, now_s)]
             return []  # a stale duplicate
         item = MissionItem.from_msg(msg)
         result = self._validator(item)
         if result != M.MAV_MISSION_ACCEPTED:
             self._upload = None
             self._reject(partner, mtype, up.count, result)
-            return [self._ack(partner, result, mtype)]
+            return [self._ack(partner, result, mtype)] * self.ack_copies
+        if up.retries == 0:
+            rtt = max(now_s - up.sent_s, 0.0)
+            self._srtt_s = rtt if self._srtt_s is None else 0.875 * self._srtt_s + 0.125 * rtt
         up.items.append(item)
         up.retries = 0
         if len(up.items) < up.count:
-            up.deadline_s = now_s + self.retry_timeout_s
-            return [self._request(up)]
+            return [self._request(up, now_s)]
         self._upload = None
         self.store.replace(mtype, up.items)
         self._last_ack[(partner, mtype)] = (up.count, M.MAV_MISSION_ACCEPTED)
         self._events.append(ProtocolEvent("uploaded", mtype, up.count, partner=partner))
-        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)]
+        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)] * self.ack_copies
 
     def _reject(self, partner: tuple[int, int], mtype: int, count: int, result: int) -> None:
         self._last_ack[(partner, mtype)] = (count, result)
@@ -370,14 +390,15 @@ class MissionProtocol:
         for t in types:
             self.store.replace(t, ())
             self._events.append(ProtocolEvent("cleared", int(t), partner=partner))
-        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)]
+        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)] * self.ack_copies
 
     # -- builders ------------------------------------------------------------------------------
     @staticmethod
     def _ack(partner: tuple[int, int], result: int, mtype: int) -> MAVLinkMessage:
         return M.MAVLink_mission_ack_message(partner[0], partner[1], result, mtype)
 
-    @staticmethod
-    def _request(up: _Upload) -> MAVLinkMessage:
+    def _request(self, up: _Upload, now_s: float) -> MAVLinkMessage:
+        up.sent_s = now_s
+        up.deadline_s = now_s + self.timeout_s
         return M.MAVLink_mission_request_int_message(up.partner[0], up.partner[1],
                                                      len(up.items), up.mission_type)
