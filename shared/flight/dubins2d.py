@@ -10,8 +10,9 @@ project (docs/interfaces.md). Internally the formulas use the mathematical angle
 ``theta = pi/2 - chi`` (counter-clockwise from +x) and lengths normalised by the turn radius.
 
 Numerical choices: an arc angle within 1e-9 rad of 2 pi is taken as 0 (a wrapped zero, which
-otherwise adds a spurious full circle), and a squared straight length within -1e-9 of zero is
-clamped to 0, so tangent configurations keep their CSC solution.
+otherwise adds a spurious full circle), and a squared straight length (normalised) within -1e-12 of zero is
+clamped to 0, so tangent configurations keep their CSC solution (OMPL clamps from -1e-7,
+which lets the end of the path miss the goal by up to ~1e-7 R; -1e-12 keeps it below 1e-9 m).
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ WORD_SIGNS: Final[NDArray[np.float64]] = np.array(
 
 TWO_PI: Final[float] = 2.0 * np.pi
 _WRAP_EPS: Final[float] = 1e-9
-_ZERO_EPS: Final[float] = 1e-9
+_ZERO_EPS: Final[float] = 1e-12
 
 
 def _mod2pi(a: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -85,7 +85,7 @@ def check_geometry(
     pair = np.searchsorted(off, np.flatnonzero(inner), side="right") - 1
     sampled = np.bincount(pair, weights=d3, minlength=n)
     np.testing.assert_allclose(sampled, lengths, rtol=rtol, atol=1e-6)
-    assert (sampled <= lengths * (1 + 1e-12)).all()  # chords never exceed the arc
+    assert (sampled <= lengths * (1 + 1e-12) + 1e-9).all()  # chords never exceed the arc
 
 
 def random_pairs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -230,6 +230,30 @@ def test_hypothesis_single_paths_are_admissible(
     assert isinstance(p, DubinsAirplanePath)
     pts = p.sample(20.0)
     check_geometry(pts, np.array([0, len(pts)]), s, g, env, np.array([p.length_m]), 20.0)
+
+
+@settings(derandomize=True, max_examples=120, deadline=None)
+@given(
+    st.floats(0.0, 3.5, allow_nan=False),  # horizontal distance / R: close poses
+    st.floats(-math.pi, math.pi, allow_nan=False),  # bearing of the goal
+    st.floats(-math.pi, math.pi, allow_nan=False),  # start heading
+    st.floats(-math.pi, math.pi, allow_nan=False),  # goal heading
+    st.floats(-900.0, 900.0, allow_nan=False),  # altitude change, m
+)
+def test_hypothesis_close_and_steep_pairs(
+    d: float, bearing: float, chi0: float, chi1: float, dz: float
+) -> None:
+    s = np.array([[100.0, -50.0, 1500.0, chi0]])
+    g = np.array([[100.0 + d * R * math.sin(bearing), -50.0 + d * R * math.cos(bearing),
+                   1500.0 + dz, chi1]])
+    if np.abs(g[0, :3] - s[0, :3]).max() <= 1e-6:
+        return
+    p = dubins_airplane_path(s[0], g[0], ENV)
+    pts = p.sample(25.0)
+    check_geometry(pts, np.array([0, len(pts)]), s, g, ENV, np.array([p.length_m]), 25.0)
+    lim = ENV.gamma_max_rad if dz > 0 else -ENV.gamma_min_rad
+    assert p.length_m >= abs(dz) / math.sin(lim) * (1 - 1e-12)
+    assert p.length_m == dubins_airplane_lengths(s, g, ENV)[0]
 
 
 # ------------------------------------------------------------------------------ chaining
