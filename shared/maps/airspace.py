@@ -13,11 +13,13 @@ Speed: queries over many points use a lazily built acceleration grid per horizon
 grid cell lists the zones whose grown polygon may touch it and whether the cell is entirely inside
 that grown polygon (classified with the 1-Lipschitz signed distance at the cell centre), so exact
 point-in-polygon / edge-distance tests run only for points in boundary cells. Results are exact.
-Cost: the exact test is O(K) per boundary point for a K-vertex zone, and cells get finer for
-zones with many vertices within a build budget, so 1e6 points take ~0.05-0.1 s CPU against 50
-zones of 6-12 vertices, ~0.1 s against one 100-gon, ~0.3 s against a 360-gon and seconds
-against a 3000-gon (validating a ring is O(K^2) too: ~2.5 s at K = 3000). Simplify very
-detailed boundaries before use.
+The exact test of a point in a boundary cell uses only the zone's edges whose y-range meets
+the point's cell row grown by the margin (the only edges that can straddle its y or lie within
+the margin), with the same arithmetic as the full test. Cells get finer for zones with many
+vertices, within a build budget (the build tests every cell of a zone's box against all K
+edges). Measured CPU for 1e6 points: ~0.06 s against 50 zones of 6-12 vertices, ~0.05 s
+against one 100-gon, ~0.07 s against a 360-gon, ~1.4 s against a 3000-gon; validating a ring
+is O(K^2) (~2.5 s at K = 3000). Simplify very detailed boundaries before use.
 
 The grid cache is filled on first use; concurrent first queries from several threads at worst
 build the same grid twice (no locks, no shared mutable results).
@@ -174,6 +176,12 @@ class _Grid:
     full: np.ndarray        # (pairs,) bool: the whole cell is inside the grown polygon
     first_zone: np.ndarray  # (cells,) int32 first candidate, len(zones) (a sentinel) if none
     first_full: np.ndarray  # (cells,) bool
+    # Per (zone, padded row) the edges whose y-range meets the row band grown by the margin:
+    # the only edges that can straddle a point's y (crossing number) or lie within the margin.
+    row_offsets: np.ndarray  # (zones * (ny + 2) + 1,) int64 CSR starts, key = zone * (ny+2) + row
+    row_edges: np.ndarray    # (entries,) int64 global edge ids
+    edges: np.ndarray        # (E, 7) float64: x1, y1, x2, y2, slope, ex, ey ... see _edge_table
+    inv_len_sq: np.ndarray   # (E,) float64
 
 
 def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
@@ -225,7 +233,38 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
     has = counts > 0
     first_zone[has] = zone[offsets[:-1][has]]
     first_full[has] = full[offsets[:-1][has]]
-    return _Grid(x0, y0, 1.0 / cell, nx, ny, offsets, counts, zone, full, first_zone, first_full)
+    edges, inv_len_sq, edge_zone = _edge_table(zones)
+    nyp = ny + 2
+    lo_y = np.minimum(edges[:, 1], edges[:, 3]) - margin_h_m - BOUNDARY_TOL_M
+    hi_y = np.maximum(edges[:, 1], edges[:, 3]) + margin_h_m + BOUNDARY_TOL_M
+    r0 = np.clip(np.floor((lo_y - y0) / cell) + 1, 0, nyp - 1).astype(np.int64)
+    r1 = np.clip(np.floor((hi_y - y0) / cell) + 1, 0, nyp - 1).astype(np.int64)
+    span = r1 - r0 + 1
+    edge_id = np.repeat(np.arange(len(edges)), span)
+    row = np.arange(len(edge_id)) - np.repeat(np.cumsum(span) - span, span) + np.repeat(r0, span)
+    key = edge_zone[edge_id] * nyp + row
+    order = np.argsort(key, kind="stable")
+    row_offsets = np.zeros(len(zones) * nyp + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=len(zones) * nyp), out=row_offsets[1:])
+    return _Grid(x0, y0, 1.0 / cell, nx, ny, offsets, counts, zone, full, first_zone, first_full,
+                 row_offsets, edge_id[order], edges, inv_len_sq)
+
+
+def _edge_table(zones: tuple[NoFlyZone, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All polygon edges: (E, 7) [x1, y1, x2, y2, slope, ex, ey], 1/|e|^2, and the zone of each.
+
+    The same quantities, in the same order of operations, as `geometry.points_in_polygon` and
+    `geometry.edge_distance_sq`, so the per-row test gives bit-identical answers."""
+    rows, inv, zid = [], [], []
+    for k, z in enumerate(zones):
+        x1, y1 = z.polygon_m[:, 0], z.polygon_m[:, 1]
+        x2, y2 = np.roll(x1, -1), np.roll(y1, -1)
+        dy = np.where(y2 == y1, 1.0, y2 - y1)
+        ex, ey = x2 - x1, y2 - y1
+        rows.append(np.column_stack([x1, y1, x2, y2, (x2 - x1) / dy, ex, ey]))
+        inv.append(1.0 / (ex * ex + ey * ey))
+        zid.append(np.full(len(x1), k, dtype=np.int64))
+    return np.vstack(rows), np.concatenate(inv), np.concatenate(zid)
 
 
 @dataclass(frozen=True, eq=False)
@@ -399,16 +438,10 @@ class Airspace:
         point, zone = point[keep], zone[keep]
         if len(point) == 0:
             return out
-        order = np.argsort(zone, kind="stable")
-        point, zone = point[order], zone[order]
-        bounds = np.flatnonzero(np.diff(zone)) + 1
-        for part in np.split(np.arange(len(zone)), bounds):
-            poly = self.zones[int(zone[part[0]])].polygon_m
-            pts = point[part]
-            for s in range(0, len(pts), _CHUNK):
-                sub = pts[s:s + _CHUNK]
-                hit = points_within_margin(p[sub, 0], p[sub, 1], poly, mh)
-                out[sub[hit]] = True
+        for s in range(0, len(point), _CHUNK):
+            pt, zn = point[s:s + _CHUNK], zone[s:s + _CHUNK]
+            hit = _exact_rows(g, p[pt, 0], p[pt, 1], zn, cell[pt] // (g.nx + 2), mh)
+            out[pt[hit]] = True
         return out
 
     # -- bundle serialisation -------------------------------------------------------------------
@@ -451,6 +484,33 @@ class Airspace:
                            f"{len(verts)} vertices")
         return cls(tuple(NoFlyZone(str(ids[i]), str(names[i]), verts[off[i]:off[i + 1]],
                                    float(floors[i]), float(ceils[i])) for i in range(n)))
+
+
+def _exact_rows(g: _Grid, x: np.ndarray, y: np.ndarray, zone: np.ndarray, row: np.ndarray,
+                margin_h_m: float) -> np.ndarray:
+    """Closed within-margin test of points against their zones using only the row's edges.
+
+    Crossing number over the edges whose y-range meets the point's row band (no other edge can
+    straddle the point's y) plus the distance to those edges (no other edge is within the
+    margin): identical to `geometry.points_within_margin` over all edges."""
+    key = zone.astype(np.int64) * (g.ny + 2) + row
+    start = g.row_offsets[key]
+    cnt = g.row_offsets[key + 1] - start
+    pair = np.repeat(np.arange(len(x)), cnt)
+    e = g.row_edges[np.arange(len(pair)) + np.repeat(start - (np.cumsum(cnt) - cnt), cnt)]
+    ed = g.edges[e]
+    px, py = x[pair], y[pair]
+    x1, y1, x2, y2 = ed[:, 0], ed[:, 1], ed[:, 2], ed[:, 3]
+    straddle = (y1 > py) != (y2 > py)
+    x_cross = x1 + (py - y1) * ed[:, 4]
+    crossings = np.bincount(pair, weights=straddle & (px < x_cross), minlength=len(x))
+    ex, ey = ed[:, 5], ed[:, 6]
+    qx, qy = px - x1, py - y1
+    t = np.clip((qx * ex + qy * ey) * g.inv_len_sq[e], 0.0, 1.0)
+    dx, dy = qx - t * ex, qy - t * ey
+    r = margin_h_m + BOUNDARY_TOL_M
+    near = np.bincount(pair, weights=(dx * dx + dy * dy) <= r * r, minlength=len(x))
+    return (crossings.astype(np.int64) & 1).astype(bool) | (near > 0)
 
 
 def _padded_index(v: np.ndarray, v0: float, inv_cell: float, n: int) -> np.ndarray:
