@@ -11,8 +11,8 @@ project (docs/interfaces.md). Internally the formulas use the mathematical angle
 
 Numerical choices: an arc angle within 1e-9 rad of 2 pi is taken as 0 (a wrapped zero, which
 otherwise adds a spurious full circle), and a squared straight length (normalised) within -1e-12 of zero is
-clamped to 0, so tangent configurations keep their CSC solution (OMPL clamps from -1e-7, which
-lets the integrated end of a path miss the goal by up to ~4e-8 m at R = 470 m; with -1e-12 the
+clamped to 0, so tangent configurations keep their CSC solution (a looser clamp, -1e-9, let the
+integrated end of a 5 mm path miss its goal by 3.5e-8 m; OMPL clamps from -1e-7; with -1e-12 the
 worst miss measured over 20,000 near-coincident, near-parallel pose pairs is 7e-7 m on loops of
 about 2 pi R, median 5e-11 m).
 """
