@@ -138,13 +138,23 @@ class RawGcs:
         while True:
             for i, m in enumerate(self.inbox):
                 if m.get_type() == kind and pred(m):
-                    del self.inbox[: i + 1]
+                    del self.inbox[i]
                     return m
             if time.monotonic() > deadline:
                 raise TimeoutError(f"no {kind} within {timeout_s} s")
             self._pump()
 
     def drain(self) -> None:
+        """Forget everything received so far, including datagrams still in the socket."""
+        self.sock.setblocking(False)
+        try:
+            while True:
+                try:
+                    self.sock.recvfrom(65535)
+                except (BlockingIOError, socket.timeout):
+                    break
+        finally:
+            self.sock.settimeout(0.05)
         self.inbox.clear()
 
     def upload(self, items: list[Any], mission_type: int = 0, timeout_s: float = 3.0) -> int:
@@ -160,6 +170,8 @@ class RawGcs:
                 if m.get_type() == "MISSION_REQUEST_INT" and m.mission_type == mission_type:
                     self.send(items[m.seq])
                 elif m.get_type() == "MISSION_ACK" and m.mission_type == mission_type:
+                    time.sleep(0.05)
+                    self.drain()    # the SIL repeats its final ACK
                     return int(m.type)
         raise TimeoutError("upload did not finish")
 
