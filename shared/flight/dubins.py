@@ -56,7 +56,7 @@ equal length.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Final, Literal
 
 import numpy as np
@@ -574,12 +574,13 @@ class DubinsSegment:
                 float(ce[0]))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DubinsAirplanePath:
     """The shortest admissible Dubins airplane path between two poses (eq. 2.7).
 
     Attributes:
-        start, goal: ``(4,)`` poses ``(x east m, y north m, z AMSL m, heading_rad)``.
+        start, goal: ``(4,)`` poses ``(x east m, y north m, z AMSL m, heading_rad)`` (read-only
+            copies of the input).
         env: the envelope the path respects.
         length_m: 3D arc length in metres.
         length_2d_m: horizontal length in metres.
@@ -598,7 +599,11 @@ class DubinsAirplanePath:
     case: Case
     gamma_rad: float
     segments: tuple[DubinsSegment, ...]
-    _plan: _Plan
+    _plan: _Plan = field(repr=False)
+
+    def __post_init__(self) -> None:
+        self.start.setflags(write=False)
+        self.goal.setflags(write=False)
 
     def sample(self, step_m: float) -> NDArray[np.float64]:
         """Poses every at most ``step_m`` metres of 3D arc length, evenly spaced, ``(M, 4)``.
