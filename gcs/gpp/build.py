@@ -152,7 +152,7 @@ def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenari
     mv, mh = sc.margins.vertical_m, sc.margins.horizontal_m
     if not bool(bundle.terrain.is_free(p, mv)[0]):
         ground = float(bundle.terrain.elevation_m(p[:, 0], p[:, 1])[0])
-        raise GppError(f"{name}.alt_amsl_m: {pose[2]!r} is inside terrain + vertical margin "
+        raise GppError(f"{name}.alt_amsl_m: {float(pose[2])!r} is inside terrain + vertical margin "
                        f"(ground {ground:.0f} m + {mv:.0f} m)")
     if bundle.airspace is not None and bool(bundle.airspace.contains(p, mh, mv)[0]):
         ids = [z.id for z in bundle.airspace.zones if bool(z.contains(p, mh, mv)[0])]

@@ -54,10 +54,10 @@ class MeasurementPolygon:
         if self.lane_spacing_m < 2.0 * r_min_m:
             raise GppError(f"{where}.lane_spacing_m: {self.lane_spacing_m!r} is below 2 x the "
                            f"minimum turn radius ({2.0 * r_min_m:.1f} m): the U-turns cannot be flown")
-        if 2.0 * self.apothem_m < 1.0 * self.lane_spacing_m * 1.0 + 1e-9:
+        if 2.0 * self.apothem_m < 2.0 * self.lane_spacing_m:
             raise GppError(f"{where}.radius_m: {self.radius_m!r} is too small for two lanes "
                            f"{self.lane_spacing_m} m apart with turn radius {r_min_m:.1f} m "
-                           f"(needs an inscribed radius >= {self.lane_spacing_m / 2.0:.1f} m)")
+                           f"(needs an inscribed radius >= {self.lane_spacing_m:.1f} m)")
 
     def lanes(self) -> np.ndarray:
         """Lane end points about the origin, ``(L, 2, 2)``: lane j from [j,0] to [j,1] (xy),

@@ -27,7 +27,9 @@ map:
   # (22 + 6)^2 / (g tan 6 deg) ~ 750 m, see gcs.gpp.build.planning_envelope).
   wind: {model: synthetic, speed_mps: 4.0, seed: 2, duration_s: 43200}
 # The thesis adjusted start, goal and pollution centre "manually"; the first case is also the
-# top-level one. All poses in map-frame metres, headings clockwise from north (choice).
+# top-level one. Choices that keep every case feasible: no pose flies towards a box edge closer
+# than 2 planning turn radii, and goals sit within a few hundred metres of the measurement
+# altitude where the ground is high (descending 800 m at the 2 deg limit takes 23 km). All poses in map-frame metres, headings clockwise from north (choice).
 start: {x_m: 1500.0, y_m: 12500.0, alt_amsl_m: 1800.0, heading_deg: 90.0}
 goal: {x_m: 15500.0, y_m: 12500.0, alt_amsl_m: 1700.0, heading_deg: 90.0}
 # choice: 200 m above the highest ridge; lanes 1500 m apart (~2 x the wind-safe turn radius)
@@ -68,19 +70,19 @@ cases:
     pollution_center: {x_m: 9000.0, y_m: 3500.0, alt_amsl_m: 2400.0}
   - id: "5"
     start: {x_m: 1000.0, y_m: 7000.0, alt_amsl_m: 1900.0, heading_deg: 90.0}
-    goal: {x_m: 16000.0, y_m: 7000.0, alt_amsl_m: 1900.0, heading_deg: 270.0}
+    goal: {x_m: 15000.0, y_m: 7000.0, alt_amsl_m: 2000.0, heading_deg: 0.0}
     pollution_center: {x_m: 12000.0, y_m: 9000.0, alt_amsl_m: 2400.0}
   - id: "6"
     start: {x_m: 12000.0, y_m: 12500.0, alt_amsl_m: 1400.0, heading_deg: 225.0}
-    goal: {x_m: 2000.0, y_m: 1000.0, alt_amsl_m: 1600.0, heading_deg: 180.0}
+    goal: {x_m: 2000.0, y_m: 1500.0, alt_amsl_m: 2100.0, heading_deg: 0.0}
     pollution_center: {x_m: 5000.0, y_m: 4000.0, alt_amsl_m: 2400.0}
   - id: "7"
     start: {x_m: 5000.0, y_m: 12800.0, alt_amsl_m: 1400.0, heading_deg: 180.0}
     goal: {x_m: 11000.0, y_m: 12800.0, alt_amsl_m: 1450.0, heading_deg: 0.0}
     pollution_center: {x_m: 13000.0, y_m: 6500.0, alt_amsl_m: 2400.0}
   - id: "8"
-    start: {x_m: 16000.0, y_m: 2000.0, alt_amsl_m: 1400.0, heading_deg: 315.0}
-    goal: {x_m: 16000.0, y_m: 3000.0, alt_amsl_m: 1400.0, heading_deg: 135.0}
+    start: {x_m: 15000.0, y_m: 2000.0, alt_amsl_m: 1800.0, heading_deg: 315.0}
+    goal: {x_m: 15000.0, y_m: 3500.0, alt_amsl_m: 1900.0, heading_deg: 315.0}
     pollution_center: {x_m: 4000.0, y_m: 9500.0, alt_amsl_m: 2400.0}
   - id: "9"
     start: {x_m: 3000.0, y_m: 11000.0, alt_amsl_m: 1700.0, heading_deg: 45.0}

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import cma
 import numpy as np
 
-from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Termination, Tracker
+from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination,
+                                Tracker)
 
 
 @dataclass(frozen=True)
@@ -47,16 +48,23 @@ class CmaEs:
             "seed": int(rng.integers(1, 2 ** 31 - 1)), "maxiter": s.max_iterations,
             "tolfun": 0.0, "tolfunhist": 0.0, "tolstagnation": 10 ** 9,
         })
+        tr.evaluate(u0[None, :])                       # the start point counts as one CFE
         while True:
             best_before = tr.best_cost
             m = tr.room(s.population_size)
-            if m < s.population_size:
+            if m == 0:
                 tr.end_iteration(best_before)
                 break
             U = np.asarray(es.ask())
-            c = tr.evaluate(U)
+            c = tr.evaluate(U[:m])
+            if m < s.population_size:                  # budget spent mid-generation
+                tr.end_iteration(best_before)
+                break
             es.tell(list(U), [float(v) if np.isfinite(v) else 1e300 for v in c])
-            if tr.end_iteration(best_before) or es.stop():
+            if tr.end_iteration(best_before):
+                break
+            if es.stop():                              # cma's own tolerances: a stall
+                tr.stop_reason = StopReason.STALLED
                 break
         res = tr.result()
         assert res.x is not None

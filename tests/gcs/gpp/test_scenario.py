@@ -1,0 +1,110 @@
+"""Scenario files: shipped ones load; bad input names the key and the value."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from gcs.gpp.build import build_map, build_problem
+from gcs.gpp.errors import GppError
+from gcs.gpp.scenario import load_scenario, parse_scenario, shipped_scenarios
+
+
+def test_shipped_scenarios_load() -> None:
+    names = set(shipped_scenarios())
+    assert {"zywiec", "kongsvegen", "algorithms_comparison"} <= names
+    z = load_scenario("zywiec")
+    assert z.id == "APPLowEmissionZywiec"
+    assert z.map.box == (49.65, 19.13, 49.82, 19.28)
+    assert z.margins.horizontal_m == 200.0 and z.margins.vertical_m == 100.0
+    ac = load_scenario("algorithms_comparison:4")
+    assert len(ac.cases) == 10 and ac.case == 4 and ac.full_id == "AlgorithmsComparisonGPP:4"
+    assert ac.criteria.weights == {k: 0.2 for k in ac.criteria.weights}
+
+
+def test_file_and_case_selection(tmp_path: Path, tiny_doc: dict[str, Any]) -> None:
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump(tiny_doc))
+    sc = load_scenario(str(p))
+    assert sc.id == "TinySynthetic" and sc.case is None
+    with pytest.raises(GppError, match=r"case: 2 given but scenario 'TinySynthetic' has no cases"):
+        load_scenario(f"{p}:2")
+    with pytest.raises(GppError, match=r"case: 11 is not in \[1, 10\]"):
+        load_scenario("algorithms_comparison:11")
+    with pytest.raises(GppError, match=r"scenario: 'nope' is neither"):
+        load_scenario("nope")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d.update(colour="red"), r"scenario.colour: unknown key \(value 'red'\)"),
+    (lambda d: d["measurement"].update(sides=6), r"measurement.sides: unknown key \(value 6\)"),
+    (lambda d: d.pop("goal"), r"scenario.goal: missing required key"),
+    (lambda d: d["measurement"].pop("radius_m"), r"measurement.radius_m: missing required key"),
+    (lambda d: d["start"].update(heading_deg="north"), r"start.heading_deg: 'north' is not a finite"),
+    (lambda d: d["criteria"].update(weights={"obstacle": 0.0, "length": 0.0}),
+     r"criteria.weights.obstacle: 0.0 must be > 0"),
+    (lambda d: d["criteria"].update(weights={k: 0 for k in d["criteria"]["weights"]}),
+     r"criteria.weights.obstacle: 0.0 must be > 0"),
+    (lambda d: d["criteria"]["scaling"].update(energy=0.0), r"criteria.scaling.energy: 0.0 must be >"),
+    (lambda d: d["optimizer"].update(algorithm="sa"), r"optimizer.algorithm: 'sa' is not one of"),
+    (lambda d: d["optimizer"].update(settings={"pso": {"swarm": 3}}),
+     r"optimizer.settings\[pso\].swarm: unknown setting"),
+    (lambda d: d["map"]["terrain"].update(source="lidar"), r"map.terrain.source: 'lidar' is not one of"),
+    (lambda d: d["map"]["box"].update(north_deg=49.0), r"map.box.north_deg: 49.0 must exceed"),
+    (lambda d: d.update(version=2), r"scenario.version: 2 is not supported"),
+])
+def test_bad_documents_name_key_and_value(tiny_doc: dict[str, Any], edit: Any, message: str) -> None:
+    edit(tiny_doc)
+    with pytest.raises(GppError, match=message):
+        parse_scenario(tiny_doc)
+
+
+def test_all_weights_zero_is_rejected(tiny_doc: dict[str, Any]) -> None:
+    tiny_doc["criteria"]["weights"] = {"obstacle": 0.0, "length": 0.0, "wind": 0.0,
+                                       "energy": 0.0, "pollution": 0.0}
+    with pytest.raises(GppError, match=r"criteria.weights.obstacle: 0.0"):
+        parse_scenario(tiny_doc)
+
+
+def _problem(doc: dict[str, Any]) -> Any:
+    sc = parse_scenario(doc)
+    return build_problem(sc, build_map(sc).bundle)
+
+
+def test_start_inside_terrain_is_rejected(tiny_doc: dict[str, Any]) -> None:
+    tiny_doc["start"]["alt_amsl_m"] = 320.0
+    with pytest.raises(GppError, match=r"start.alt_amsl_m: 320.0 is inside terrain \+ vertical margin"):
+        _problem(tiny_doc)
+
+
+def test_goal_inside_an_nfz_is_rejected(tiny_doc: dict[str, Any]) -> None:
+    tiny_doc["goal"].update(x_m=3700.0, y_m=3700.0, alt_amsl_m=1500.0)
+    with pytest.raises(GppError, match=r"goal: pose \(3700, 3700, 1500\) m is inside no-fly zone NFZ-T"):
+        _problem(tiny_doc)
+
+
+def test_start_outside_the_box_is_rejected(tiny_doc: dict[str, Any]) -> None:
+    tiny_doc["start"].update(x_m=-90000.0)
+    with pytest.raises(GppError, match=r"start: position \(-90000, -200\) m is outside the map box"):
+        _problem(tiny_doc)
+
+
+def test_polygon_that_cannot_fit_the_turn_radius(tiny_doc: dict[str, Any]) -> None:
+    tiny_doc["measurement"]["lane_spacing_m"] = 600.0
+    with pytest.raises(GppError, match=r"measurement.lane_spacing_m: 600.0 is below 2 x the minimum turn"):
+        _problem(tiny_doc)
+    tiny_doc["measurement"].update(lane_spacing_m=1000.0, radius_m=700.0)
+    with pytest.raises(GppError, match=r"measurement.radius_m: 700.0 is too small"):
+        _problem(tiny_doc)
+    tiny_doc["measurement"].update(radius_m=30000.0)
+    with pytest.raises(GppError, match=r"measurement.radius_m: 30000.0 .* does not fit the map box"):
+        _problem(tiny_doc)
+
+
+def test_srtm_scenario_without_tiles_falls_back_and_says_so() -> None:
+    built = build_map(load_scenario("zywiec"), None)
+    assert built.terrain_source == "synthetic"
+    assert "using synthetic terrain" in built.notes[0]
