@@ -70,7 +70,7 @@ cases:
     pollution_center: {x_m: 9000.0, y_m: 3500.0, alt_amsl_m: 2400.0}
   - id: "5"
     start: {x_m: 1000.0, y_m: 7000.0, alt_amsl_m: 1900.0, heading_deg: 90.0}
-    goal: {x_m: 15000.0, y_m: 7000.0, alt_amsl_m: 2000.0, heading_deg: 0.0}
+    goal: {x_m: 15000.0, y_m: 7000.0, alt_amsl_m: 2200.0, heading_deg: 0.0}
     pollution_center: {x_m: 12000.0, y_m: 9000.0, alt_amsl_m: 2400.0}
   - id: "6"
     start: {x_m: 12000.0, y_m: 12500.0, alt_amsl_m: 1400.0, heading_deg: 225.0}
