@@ -637,24 +637,40 @@ def dubins_airplane_path(start: ArrayLike, goal: ArrayLike, env: Envelope) -> Du
     plan = _plan(s2, g2, env)
     seg_starts = _segment_starts(s2, plan)[0]
     gamma = math.atan(float(plan.tan_gamma[0]))
-    segs: list[DubinsSegment] = []
-    letters: list[str] = []
+    # slots -> (kind, letter, 2D length, radius, start pose); an arc that continues the previous
+    # arc on the same circle (the intermediate turn of a medium path followed by a word that
+    # starts turning the same way) is merged into it, so words read like eq. (2.7)
+    kinds: list[int] = []
+    turns: list[Literal["L", "R", "S"]] = []
+    lens: list[float] = []
+    radii: list[float] = []
+    poses: list[tuple[float, float, float, float]] = []
     for j in range(_NSEG):
         kd = int(plan.kind[0, j])
-        ln = float(plan.len2d_m[0, j])
         if kd == _EMPTY:
             continue
         letter = _turn_letter(float(plan.turn[0, j]))
+        ln = float(plan.len2d_m[0, j])
+        rad = float(plan.radius_m[0, j])
+        if kinds and kd == _ARC and kinds[-1] == _ARC and turns[-1] == letter and radii[-1] == rad:
+            lens[-1] += ln
+            continue
+        kinds.append(kd)
+        turns.append(letter)
+        lens.append(ln)
+        radii.append(rad)
+        x, y, z, c = (float(v) for v in seg_starts[j])
+        poses.append((x, y, z, c))
+    segs: list[DubinsSegment] = []
+    letters: list[str] = []
+    for kd, letter, ln, rad, start_pose in zip(kinds, turns, lens, radii, poses):
         letters.append(("H" + letter) if kd == _HELIX else letter)
         if ln <= 0.0:
             continue  # zero-length segments keep their letter in the word only
-        seg = DubinsSegment(
-            kind=_KIND_NAME[kd], turn=letter,
-            start_pose=tuple(float(v) for v in seg_starts[j]),  # type: ignore[arg-type]
-            length_2d_m=ln, radius_m=float(plan.radius_m[0, j]), gamma_rad=gamma,
-            turns=int(plan.helix_turns[0]) if kd == _HELIX else 0,
-        )
-        segs.append(seg)
+        segs.append(DubinsSegment(
+            kind=_KIND_NAME[kd], turn=letter, start_pose=start_pose, length_2d_m=ln,
+            radius_m=rad, gamma_rad=gamma, turns=int(plan.helix_turns[0]) if kd == _HELIX else 0,
+        ))
     l2 = float(plan.length_2d_m[0])
     return DubinsAirplanePath(
         start=s.copy(), goal=g.copy(), env=env,

@@ -175,6 +175,27 @@ def test_segments_chain_and_word_letters() -> None:
         np.testing.assert_allclose(end[:3], g[i, :3], atol=1e-6)
 
 
+EQ_2_7 = {"LSL", "RSR", "RSL", "LSR", "RLR", "LRL", "HLLSL", "HLLSR", "HRRSL", "HRRSR",
+          "HRRLR", "HLLRL", "LSLHL", "LSRHR", "RSLHL", "RSRHR", "RLRHR", "LRLHL", "LRSL",
+          "LRSR", "LRLR", "RLSR", "RLRL", "RLSL", "LSRL", "RSRL", "LSLR", "RSLR"}
+
+
+def test_words_are_those_of_eq_2_7() -> None:
+    """Every word is one of the thesis's set (2.7) (its duplicate RLRL read as RLSL); no two
+    consecutive arcs turn the same way on the same circle."""
+    s, g = random_pairs(400, 21)
+    words = {}
+    for i in range(400):
+        p = dubins_airplane_path(s[i], g[i], ENV)
+        words[p.word] = p.case
+        for a, b in zip(p.segments, p.segments[1:]):
+            assert not (a.kind == b.kind == "arc" and a.turn == b.turn
+                        and a.radius_m == b.radius_m)
+    assert set(words) <= EQ_2_7
+    assert len(set(words)) >= 15
+    assert {c for w, c in words.items() if len(w) == 4 and "H" not in w} == {"medium"}
+
+
 def test_half_turn_is_a_single_right_arc() -> None:
     p = dubins_airplane_path([0, 0, 100, 0], [2 * R, 0, 100, math.pi], ENV)
     assert [(s.kind, s.turn) for s in p.segments] == [("arc", "R")]
