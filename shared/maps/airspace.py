@@ -13,13 +13,14 @@ Speed: queries over many points use a lazily built acceleration grid per horizon
 grid cell lists the zones whose grown polygon may touch it and whether the cell is entirely inside
 that grown polygon (classified with the 1-Lipschitz signed distance at the cell centre), so exact
 point-in-polygon / edge-distance tests run only for points in boundary cells. Results are exact.
-The exact test of a point in a boundary cell uses only the zone's edges whose y-range meets
-the point's cell row grown by the margin (the only edges that can straddle its y or lie within
-the margin), with the same arithmetic as the full test. Cells get finer for zones with many
-vertices, within a build budget (the build tests every cell of a zone's box against all K
-edges). Measured CPU for 1e6 points: ~0.06 s against 50 zones of 6-12 vertices, ~0.05 s
-against one 100-gon, ~0.07 s against a 360-gon, ~1.4 s against a 3000-gon; validating a ring
-is O(K^2) (~2.5 s at K = 3000). Simplify very detailed boundaries before use.
+The exact test of a point in a boundary cell, and the classification of the cells when the
+grid is built, use only the zone's edges whose y-range meets the cell's row band grown by the
+margin and half a cell diagonal (the only edges that can straddle the point's y or lie within
+reach), with the same arithmetic as the full test. Zones with many vertices get up to 4x finer
+cells. Measured CPU for 1e6 points: ~0.055 s against 50 zones of 6-12 vertices, ~0.035 s
+against one 100-gon, ~0.045 s against a 360-gon, ~0.13 s against a 3000-gon (grid build
+0.003 / 0.016 / 0.09 / 0.7 s). Validating a ring is O(K^2) (~2.5 s at K = 3000): simplify very
+detailed boundaries before use.
 
 The grid cache is filled on first use; concurrent first queries from several threads at worst
 build the same grid twice (no locks, no shared mutable results).
@@ -55,8 +56,6 @@ _CHUNK = 65536
 _MAX_CELLS = 1 << 19
 # ... and needs no cell finer than the typical zone extent divided by this.
 _CELLS_PER_ZONE = 64
-# Grid build budget: sum over zones of (cells in the zone's box x its vertices).
-_MAX_BUILD_WORK = 5e6
 # Grids kept (one per distinct horizontal margin queried).
 _MAX_GRIDS = 8
 
@@ -191,30 +190,54 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
     x0, y0 = float(bb[:, 0].min()), float(bb[:, 1].min())
     w = max(float(bb[:, 2].max()) - x0, 1e-6)
     h = max(float(bb[:, 3].max()) - y0, 1e-6)
-    # Exact tests cost O(K) per point in a boundary cell and boundary cells are a fraction
-    # ~1/cells-per-side of a zone, so zones with many vertices get finer cells (sqrt(K) more per
-    # side), limited by the cell budget and by the build work (cells in each bbox x K edges).
+    # Boundary cells are a fraction ~1/cells-per-side of a zone and their points are tested
+    # against the edges of their row, so zones with many vertices get finer cells (sqrt(K) more
+    # per side, at most 4x), within the cell budget.
     ext = np.maximum(bb[:, 2] - bb[:, 0], bb[:, 3] - bb[:, 1])
     nvert = np.array([len(z.polygon_m) for z in zones], dtype=np.float64)
-    per_side = _CELLS_PER_ZONE * np.sqrt(np.maximum(nvert, 12.0) / 12.0)
+    per_side = _CELLS_PER_ZONE * np.clip(np.sqrt(nvert / 12.0), 1.0, 4.0)
     cell = max(math.sqrt(w * h / _MAX_CELLS), float(np.median(ext / per_side)), 1e-3)
-    work = float(np.sum((bb[:, 2] - bb[:, 0]) * (bb[:, 3] - bb[:, 1]) * nvert)) / cell ** 2
-    if work > _MAX_BUILD_WORK:
-        cell *= math.sqrt(work / _MAX_BUILD_WORK)
     nx, ny = int(math.ceil(w / cell)) + 1, int(math.ceil(h / cell)) + 1
-    nxp, ncells = nx + 2, (nx + 2) * (ny + 2)
+    nxp, nyp, ncells = nx + 2, ny + 2, (nx + 2) * (ny + 2)
     half_diag = cell * math.sqrt(0.5)
+
+    # Row edge lists: an edge is listed for every padded row whose band, grown by
+    # margin + half-diagonal, its y-range meets. That covers the exact test of any point in the
+    # row (straddling edges, edges within the margin) and the classification of cell centres
+    # (whether the centre's distance is within margin + half-diagonal, and how much).
+    edges, inv_len_sq, edge_zone = _edge_table(zones)
+    grow = margin_h_m + half_diag + BOUNDARY_TOL_M
+    lo_y = np.minimum(edges[:, 1], edges[:, 3]) - grow
+    hi_y = np.maximum(edges[:, 1], edges[:, 3]) + grow
+    r0 = np.clip(np.floor((lo_y - y0) / cell) + 1, 0, nyp - 1).astype(np.int64)
+    r1 = np.clip(np.floor((hi_y - y0) / cell) + 1, 0, nyp - 1).astype(np.int64)
+    span = r1 - r0 + 1
+    edge_id = np.repeat(np.arange(len(edges)), span)
+    row = np.arange(len(edge_id)) - np.repeat(np.cumsum(span) - span, span) + np.repeat(r0, span)
+    key = edge_zone[edge_id] * nyp + row
+    order = np.argsort(key, kind="stable")
+    row_offsets = np.zeros(len(zones) * nyp + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=len(zones) * nyp), out=row_offsets[1:])
+    g = _Grid(x0, y0, 1.0 / cell, nx, ny, np.zeros(1, np.int64), np.zeros(0, np.int32),
+              np.zeros(0, np.int32), np.zeros(0, bool), np.zeros(0, np.int32), np.zeros(0, bool),
+              row_offsets, edge_id[order], edges, inv_len_sq)
+
     cells_l, zone_l, full_l = [], [], []
-    for k, (z, b) in enumerate(zip(zones, bb)):
+    for k, b in enumerate(bb):
         ix0, iy0 = int((b[0] - x0) // cell), int((b[1] - y0) // cell)
         ix1 = min(int((b[2] - x0) // cell), nx - 1)
         iy1 = min(int((b[3] - y0) // cell), ny - 1)
         gx, gy = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1))
         gx, gy = gx.ravel(), gy.ravel()
         cx, cy = x0 + (gx + 0.5) * cell, y0 + (gy + 0.5) * cell
-        sd = np.empty(len(gx))
+        inside = np.empty(len(gx), dtype=bool)
+        d2 = np.empty(len(gx))
         for s in range(0, len(gx), _CHUNK):
-            sd[s:s + _CHUNK] = signed_distance_m(cx[s:s + _CHUNK], cy[s:s + _CHUNK], z.polygon_m)
+            sl = slice(s, s + _CHUNK)
+            inside[sl], d2[sl] = _row_test(g, cx[sl], cy[sl], np.full(len(cx[sl]), k),
+                                           gy[sl] + 1)
+        d = np.sqrt(d2)  # exact where <= margin + half-diagonal, else only known to be larger
+        sd = np.where(inside, -d, d)
         touch = sd - half_diag <= margin_h_m + BOUNDARY_TOL_M  # part of the cell may be inside
         full = sd + half_diag < margin_h_m    # every point of the cell is
         cells_l.append(((gy + 1) * nxp + gx + 1)[touch])
@@ -233,21 +256,8 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
     has = counts > 0
     first_zone[has] = zone[offsets[:-1][has]]
     first_full[has] = full[offsets[:-1][has]]
-    edges, inv_len_sq, edge_zone = _edge_table(zones)
-    nyp = ny + 2
-    lo_y = np.minimum(edges[:, 1], edges[:, 3]) - margin_h_m - BOUNDARY_TOL_M
-    hi_y = np.maximum(edges[:, 1], edges[:, 3]) + margin_h_m + BOUNDARY_TOL_M
-    r0 = np.clip(np.floor((lo_y - y0) / cell) + 1, 0, nyp - 1).astype(np.int64)
-    r1 = np.clip(np.floor((hi_y - y0) / cell) + 1, 0, nyp - 1).astype(np.int64)
-    span = r1 - r0 + 1
-    edge_id = np.repeat(np.arange(len(edges)), span)
-    row = np.arange(len(edge_id)) - np.repeat(np.cumsum(span) - span, span) + np.repeat(r0, span)
-    key = edge_zone[edge_id] * nyp + row
-    order = np.argsort(key, kind="stable")
-    row_offsets = np.zeros(len(zones) * nyp + 1, dtype=np.int64)
-    np.cumsum(np.bincount(key, minlength=len(zones) * nyp), out=row_offsets[1:])
     return _Grid(x0, y0, 1.0 / cell, nx, ny, offsets, counts, zone, full, first_zone, first_full,
-                 row_offsets, edge_id[order], edges, inv_len_sq)
+                 row_offsets, g.row_edges, edges, inv_len_sq)
 
 
 def _edge_table(zones: tuple[NoFlyZone, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -486,18 +496,20 @@ class Airspace:
                                    float(floors[i]), float(ceils[i])) for i in range(n)))
 
 
-def _exact_rows(g: _Grid, x: np.ndarray, y: np.ndarray, zone: np.ndarray, row: np.ndarray,
-                margin_h_m: float) -> np.ndarray:
-    """Closed within-margin test of points against their zones using only the row's edges.
+def _row_test(g: _Grid, x: np.ndarray, y: np.ndarray, zone: np.ndarray,
+              row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(inside, squared distance) of points against their zones using only the row's edges.
 
-    Crossing number over the edges whose y-range meets the point's row band (no other edge can
-    straddle the point's y) plus the distance to those edges (no other edge is within the
-    margin): identical to `geometry.points_within_margin` over all edges."""
+    Crossing number over the edges listed for the point's padded row (every edge that can
+    straddle its y) and the minimum squared distance to them (+inf if none; exact whenever it
+    is within the row lists' growth, i.e. margin + half-diagonal), with the arithmetic of
+    `geometry.points_in_polygon` / `geometry.edge_distance_sq`."""
     key = zone.astype(np.int64) * (g.ny + 2) + row
     start = g.row_offsets[key]
     cnt = g.row_offsets[key + 1] - start
+    first = np.cumsum(cnt) - cnt
     pair = np.repeat(np.arange(len(x)), cnt)
-    e = g.row_edges[np.arange(len(pair)) + np.repeat(start - (np.cumsum(cnt) - cnt), cnt)]
+    e = g.row_edges[np.arange(len(pair)) + np.repeat(start - first, cnt)]
     ed = g.edges[e]
     px, py = x[pair], y[pair]
     x1, y1, x2, y2 = ed[:, 0], ed[:, 1], ed[:, 2], ed[:, 3]
@@ -508,9 +520,19 @@ def _exact_rows(g: _Grid, x: np.ndarray, y: np.ndarray, zone: np.ndarray, row: n
     qx, qy = px - x1, py - y1
     t = np.clip((qx * ex + qy * ey) * g.inv_len_sq[e], 0.0, 1.0)
     dx, dy = qx - t * ex, qy - t * ey
+    d2 = np.full(len(x), np.inf)
+    some = cnt > 0
+    if len(pair):
+        d2[some] = np.minimum.reduceat(dx * dx + dy * dy, first[some])
+    return (crossings.astype(np.int64) & 1).astype(bool), d2
+
+
+def _exact_rows(g: _Grid, x: np.ndarray, y: np.ndarray, zone: np.ndarray, row: np.ndarray,
+                margin_h_m: float) -> np.ndarray:
+    """Closed within-margin test (as `geometry.points_within_margin`) via `_row_test`."""
+    inside, d2 = _row_test(g, x, y, zone, row)
     r = margin_h_m + BOUNDARY_TOL_M
-    near = np.bincount(pair, weights=(dx * dx + dy * dy) <= r * r, minlength=len(x))
-    return (crossings.astype(np.int64) & 1).astype(bool) | (near > 0)
+    return inside | (d2 <= r * r)
 
 
 def _padded_index(v: np.ndarray, v0: float, inv_cell: float, n: int) -> np.ndarray:
