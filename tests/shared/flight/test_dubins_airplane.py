@@ -202,6 +202,20 @@ def test_half_turn_is_a_single_right_arc() -> None:
     assert p.length_m == pytest.approx(math.pi * R)
 
 
+def test_heading_convention_clockwise_from_north() -> None:
+    # east-bound (chi = pi/2) turning right ends south-bound R east and R south of the start
+    p = dubins_airplane_path([0, 0, 100, math.pi / 2], [R, -R, 100, math.pi], ENV)
+    assert [(s.kind, s.turn) for s in p.segments] == [("arc", "R")]
+    assert p.segments[0].center_m == pytest.approx((0.0, -R))
+    # north-bound turning left ends west-bound (chi = 3 pi / 2)
+    q = dubins_airplane_path([0, 0, 100, 0.0], [-R, R, 100, 1.5 * math.pi], ENV)
+    assert [(s.kind, s.turn) for s in q.segments] == [("arc", "L")]
+    assert q.length_m == pytest.approx(math.pi * R / 2)
+    mid = q.sample(q.length_m / 2)[1]  # halfway: north-west bound, on the circle about (-R, 0)
+    assert mid[3] == pytest.approx(1.75 * math.pi)
+    assert mid[:2] == pytest.approx([-R + R * math.cos(math.pi / 4), R * math.sin(math.pi / 4)])
+
+
 # ------------------------------------------------------------------------------ properties
 
 
