@@ -4,6 +4,7 @@
                           [--airspace FILE.geojson] [--wind FILE.npz | --synthetic-wind SEED]
                           [--spacing M] [--margin-h M] [--margin-v M] -o BUNDLE
     stratos-gcs map info BUNDLE [--at LAT,LON[,ALT_AMSL]] [--t-s S] [--json]
+    stratos-gcs map push BUNDLE --vehicle ID [--connect ENDPOINT] [--key FILE] [--timeout S]
 
 Without ``--srtm-dir`` or ``--synthetic`` the terrain is the synthetic world of seed 1 (the
 embedded default). ``--wind`` reads a `WindMap` ``.npz`` file (`shared.maps.wind`);
@@ -11,6 +12,10 @@ embedded default). ``--wind`` reads a `WindMap` ``.npz`` file (`shared.maps.wind
 12 h. ``info --at`` reports the terrain elevation, and with an altitude also the wind vector (ENU,
 blowing towards, at ``--t-s``), the clearance and whether the point is free in the obstacle map
 (terrain + airspace with the bundle's margins).
+``push`` verifies the bundle locally, then sends it to the vehicle over Zenoh in signed, resumable
+chunks (`gcs.adapters.uplink.ZenohUplink.push_map`) with a progress bar on stderr; the vehicle
+installs it and re-checks the path ahead. Exit 0 when installed, 1 when the vehicle rejects it,
+2 for a bad file, a missing key or an unreachable vehicle.
 """
 
 from __future__ import annotations
@@ -206,8 +211,54 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+class _PushProgress:
+    """``[#####     ]  42%  1.2/2.9 MB`` on stderr, redrawn in place (one line per call if no tty)."""
+
+    def __init__(self, stream: Any = None, width: int = 30) -> None:
+        import sys
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last_pct = -1
+
+    def __call__(self, sent: int, total: int) -> None:
+        frac = 1.0 if total <= 0 else min(1.0, sent / total)
+        pct = int(100 * frac)
+        if not self.tty and pct == self._last_pct:
+            return
+        self._last_pct = pct
+        bar = "#" * int(frac * self.width)
+        line = f"[{bar:<{self.width}}] {pct:3d}%  {sent / 1e6:.2f}/{total / 1e6:.2f} MB"
+        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty and self._last_pct >= 0:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _cmd_push(args: argparse.Namespace) -> int:
+    from gcs.adapters.uplink import UplinkError
+    from gcs.cli.cmd_vehicle import open_uplink, report
+    from shared.maps import MapError
+    try:
+        bundle = MapBundle.load(args.bundle)       # never send a file the vehicle would reject
+    except (MapError, OSError) as exc:
+        raise CliError(f"map bundle {args.bundle}: {exc}") from None
+    bar = _PushProgress()
+    with open_uplink(args) as uplink:
+        try:
+            reply = uplink.push_map(args.bundle, bundle_id=bundle.bundle_id, progress=bar)
+        except UplinkError as exc:
+            raise CliError(str(exc)) from None
+        finally:
+            bar.close()
+    return report(reply, f"map {bundle.bundle_id}", args.json)
+
+
 def register(subparsers: Any) -> None:
-    """Add ``map build`` and ``map info``."""
+    """Add ``map build``, ``map info`` and ``map push``."""
     p = subparsers.add_parser("map", help="build or inspect a map bundle",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="map_command", metavar="SUBCOMMAND")
@@ -244,6 +295,17 @@ def register(subparsers: Any) -> None:
                    help="mission time of the wind query (default 0)")
     i.add_argument("--json", action="store_true", help="print JSON")
     i.set_defaults(func=_cmd_info)
+
+    from gcs.cli.cmd_vehicle import add_vehicle_args
+    u = sub.add_parser("push", help="send a map bundle to the vehicle (resumable, signed)",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Send a map bundle to the vehicle in signed 1 MiB chunks; an "
+                                   "interrupted push resumes where the vehicle stopped.",
+                       epilog="example:\n  stratos-gcs map push zywiec.stmap --vehicle ts1 "
+                              "--connect tcp/127.0.0.1:7501")
+    u.add_argument("bundle", type=Path, metavar="BUNDLE")
+    add_vehicle_args(u)
+    u.set_defaults(func=_cmd_push)
 
 
 __all__ = ["MapSources", "build_bundle", "format_summary", "point_report", "register"]
