@@ -529,7 +529,7 @@ class MissionCore:
         # set_goal: the target replaces the remaining global waypoints (AdaptiveLPP1's goal change).
         if st in (S.IDLE, S.READY):
             return Reply.reject(f"command.kind: set_goal needs an airborne mission, state is {st.value}")
-        self.goals = [(cmd.target, 0)]
+        self.goals = [(cmd.target, len(self.mission.points) if self.mission else 0)]   # new end: keep no old points
         self._dirty = True
         self._request(PlanKind.REPLAN, cmd.target, 0, 0, "command")
         return Reply.ok("planning to the new goal")
