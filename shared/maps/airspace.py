@@ -45,8 +45,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from shared.maps.errors import MapError
-from shared.maps.geometry import (BOUNDARY_TOL_M, clean_polygon, points_within_margin,
-                                  signed_distance_m)
+from shared.maps.geometry import BOUNDARY_TOL_M, clean_polygon, points_within_margin
 
 __all__ = ["NoFlyZone", "Airspace", "MapFrame"]
 
@@ -227,8 +226,8 @@ def _build_grid(zones: tuple[NoFlyZone, ...], margin_h_m: float) -> _Grid:
         ix0, iy0 = int((b[0] - x0) // cell), int((b[1] - y0) // cell)
         ix1 = min(int((b[2] - x0) // cell), nx - 1)
         iy1 = min(int((b[3] - y0) // cell), ny - 1)
-        gx, gy = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1))
-        gx, gy = gx.ravel(), gy.ravel()
+        mx, my = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1))
+        gx, gy = mx.ravel(), my.ravel()
         cx, cy = x0 + (gx + 0.5) * cell, y0 + (gy + 0.5) * cell
         inside = np.empty(len(gx), dtype=bool)
         d2 = np.empty(len(gx))
@@ -398,9 +397,8 @@ class Airspace:
         p = _as_points(points)
         mh = _check_margin("margin_h_m", margin_h_m)
         mv = _check_margin("margin_v_m", margin_v_m)
-        out = np.zeros(len(p), dtype=bool)
         if not self.zones or len(p) == 0:
-            return out
+            return np.zeros(len(p), dtype=bool)
         g = self._grids.get(mh)
         if g is None:
             g = _build_grid(self.zones, mh)
@@ -421,7 +419,7 @@ class Airspace:
         vert = z >= floor_v[zone0]
         vert &= z <= ceil_v[zone0]
         full0 = g.first_full[cell]
-        out = vert & full0
+        out: np.ndarray = vert & full0
         vert &= ~full0
         edge_pt = [np.flatnonzero(vert)]
         edge_zone = [zone0[edge_pt[0]]]
@@ -558,7 +556,7 @@ def _zone_from_feature(feat: Any, idx: int, frame: MapFrame, source: str) -> NoF
     where = f"{source} feature {idx} (id {zid!r})"
     geom = feat.get("geometry")
     gtype = geom.get("type") if isinstance(geom, dict) else None
-    if gtype != "Polygon":
+    if gtype != "Polygon" or not isinstance(geom, dict):
         raise MapError(f"{where}: geometry type must be 'Polygon', got {gtype!r}")
     rings = geom.get("coordinates")
     if not isinstance(rings, list) or not rings:

@@ -103,10 +103,11 @@ def _pairs_hit(a: np.ndarray, b: np.ndarray, i: np.ndarray, j: np.ndarray, k: in
 
     def on_segment(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
         """r collinear with p-q lies within its bounding box."""
-        return ((np.minimum(p[..., 0], q[..., 0]) <= r[..., 0])
+        inside: np.ndarray = ((np.minimum(p[..., 0], q[..., 0]) <= r[..., 0])
                 & (r[..., 0] <= np.maximum(p[..., 0], q[..., 0]))
                 & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1])
-                & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1])))
+                               & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1])))
+        return inside
 
     p1, q1, p2, q2 = a[i], b[i], a[j], b[j]
     o1, o2 = orient(p1, q1, p2), orient(p1, q1, q2)
@@ -177,7 +178,8 @@ def signed_distance_m(x_m: np.ndarray, y_m: np.ndarray, polygon_m: np.ndarray) -
     1-Lipschitz in (x, y), which the airspace acceleration grid relies on to classify cells.
     """
     d = np.sqrt(edge_distance_sq(x_m, y_m, polygon_m))
-    return np.where(points_in_polygon(x_m, y_m, polygon_m), -d, d)
+    out: np.ndarray = np.where(points_in_polygon(x_m, y_m, polygon_m), -d, d)
+    return out
 
 
 def points_within_margin(x_m: np.ndarray, y_m: np.ndarray, polygon_m: np.ndarray,
@@ -185,4 +187,5 @@ def points_within_margin(x_m: np.ndarray, y_m: np.ndarray, polygon_m: np.ndarray
     """Closed test: inside the polygon or within `margin_m` (>= 0) of an edge -> bool `(N,)`."""
     r = margin_m + BOUNDARY_TOL_M
     near = edge_distance_sq(x_m, y_m, polygon_m) <= r * r
-    return near | points_in_polygon(x_m, y_m, polygon_m)
+    out: np.ndarray = near | points_in_polygon(x_m, y_m, polygon_m)
+    return out

@@ -82,7 +82,8 @@ class PollutionModel:
     def pollution(self, points: ArrayLike) -> FloatArray:
         """(N,) cost = growth_per_m * |w - center_m|, eqs. (3.14), (3.15)."""
         d = _points(points) - self.center_m
-        return self.growth_per_m * np.sqrt(np.einsum("ij,ij->i", d, d))
+        out: FloatArray = self.growth_per_m * np.sqrt(np.einsum("ij,ij->i", d, d))
+        return out
 
     def to_npz_arrays(self) -> dict[str, np.ndarray]:
         return {"kind": np.array("explicit-linear"), "center_m": self.center_m.copy(),
@@ -188,7 +189,7 @@ class PollutionGrid:
     def pollution(self, points: ArrayLike) -> FloatArray:
         """(N,) trilinearly interpolated cost at map-frame points, clamped; eq. (3.15)."""
         p = _points(points)
-        nan = np.isnan(p).any(axis=1)
+        nan: NDArray[np.bool_] = np.asarray(np.isnan(p).any(axis=1))
         q = np.where(nan[:, None], 0.0, p)
         x0, x1, fx = _locate(self.x_m, q[:, 0])
         y0, y1, fy = _locate(self.y_m, q[:, 1])

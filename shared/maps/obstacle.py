@@ -251,9 +251,10 @@ class ObstacleMap:
         ny = max(int(math.ceil((y1 - y0) / c)), 1)
         tx, ty = np.asarray(self.terrain.x_m, float), np.asarray(self.terrain.y_m, float)
         elev = np.asarray(self.terrain.elev_m, dtype=np.float64)
-        rows = _range_max(elev, ty, y0 + c * np.arange(ny), y0 + c * np.arange(1, ny + 1), axis=0)
-        cellmax = _range_max(rows, tx, x0 + c * np.arange(nx), x0 + c * np.arange(1, nx + 1),
-                             axis=1)
+        ky = np.arange(ny, dtype=np.float64)
+        kx = np.arange(nx, dtype=np.float64)
+        rows = _range_max(elev, ty, y0 + c * ky, y0 + c * (ky + 1.0), axis=0)
+        cellmax = _range_max(rows, tx, x0 + c * kx, x0 + c * (kx + 1.0), axis=1)
         floor = cellmax + self.margin_v_m
         zones = self.airspace.zones  # type: ignore[union-attr]
         mask = np.zeros((len(zones), ny, nx), dtype=bool)
@@ -294,7 +295,8 @@ def _range_max(a: FloatArray, nodes: FloatArray, lo: FloatArray, hi: FloatArray,
     g = np.take(a, idx.ravel(), axis=axis)
     shape = list(a.shape)
     shape[axis:axis + 1] = [len(lo), width]
-    return np.max(g.reshape(shape), axis=axis + 1)
+    out: FloatArray = np.max(g.reshape(shape), axis=axis + 1)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,7 +332,8 @@ class FloorGrid:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.floor_amsl_m.shape  # type: ignore[return-value]
+        ny, nx = self.floor_amsl_m.shape
+        return int(ny), int(nx)
 
     def cell_index(self, x_m: ArrayLike, y_m: ArrayLike) -> tuple[NDArray[np.intp],
                                                                   NDArray[np.intp], BoolArray]:

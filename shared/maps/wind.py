@@ -256,7 +256,8 @@ class WindMap:
     @property
     def shape(self) -> tuple[int, int, int, int]:
         """(nx, ny, nz, nt)."""
-        return self.wind_enu_mps.shape[:4]  # type: ignore[return-value]
+        nx, ny, nz, nt = self.wind_enu_mps.shape[:4]
+        return int(nx), int(ny), int(nz), int(nt)
 
     def _cells(self) -> tuple[int, int, int]:
         nx, ny, nz, _ = self.shape
@@ -275,11 +276,11 @@ class WindMap:
             return None
         ox, oy, oz = int(nx > 1), int(ny > 1), int(nz > 1)
         vt = np.moveaxis(self.wind_enu_mps, (3, 4), (0, 1))  # (nt, 3, nx, ny, nz)
-        s = np.empty((8, 3, nt, cx, cy, cz))
+        s6 = np.empty((8, 3, nt, cx, cy, cz))
         for corner, (dx, dy, dz) in enumerate(np.ndindex(2, 2, 2)):
-            s[corner] = np.moveaxis(vt[:, :, dx * ox:dx * ox + cx, dy * oy:dy * oy + cy,
-                                       dz * oz:dz * oz + cz], 0, 1)
-        s = s.reshape(24, nt * cx * cy * cz)
+            s6[corner] = np.moveaxis(vt[:, :, dx * ox:dx * ox + cx, dy * oy:dy * oy + cy,
+                                        dz * oz:dz * oz + cz], 0, 1)
+        s: FloatArray = s6.reshape(24, nt * cx * cy * cz)
         s.setflags(write=False)
         self._cache["stack"] = s
         return s
@@ -409,14 +410,17 @@ class WindMap:
         for k in _AXES + ("wind_enu_mps",):
             if k not in arrays:
                 raise MapError(f"wind arrays: missing {k!r}")
-        return cls(*(np.asarray(arrays[k]) for k in _AXES), np.asarray(arrays["wind_enu_mps"]),
+        x, y, z, t = (np.asarray(arrays[k]) for k in _AXES)
+        return cls(x, y, z, t, np.asarray(arrays["wind_enu_mps"]),
                    source=str(arrays["source"]) if "source" in arrays else "custom")
 
     def save(self, path: str | Path) -> None:
         """Write the `.npz` file format described in the module docstring."""
         with open(Path(path), "wb") as f:
-            np.savez(f, format=np.array(_FORMAT), version=np.array(_VERSION, dtype=np.int64),
-                     **self.to_npz_arrays())
+            arrays = self.to_npz_arrays()
+            arrays["format"] = np.array(_FORMAT)
+            arrays["version"] = np.array(_VERSION, dtype=np.int64)
+            np.savez(f, **arrays)  # type: ignore[arg-type]
 
     @classmethod
     def load(cls, path: str | Path) -> WindMap:
@@ -450,7 +454,7 @@ class WindMap:
 
 def _contract(w8: FloatArray, g: FloatArray) -> FloatArray:
     """(3, n) = sum over corners k of w8[k] * g[3k + c]  (contiguous 1-D passes only)."""
-    out = np.multiply(w8[0], g[0:3])
+    out: FloatArray = np.multiply(w8[0], g[0:3])
     tmp = np.empty_like(out)
     for k in range(1, 8):
         np.multiply(w8[k], g[3 * k:3 * k + 3], out=tmp)
