@@ -135,7 +135,8 @@ class LoopbackGcs:
             raise ValueError(f"kind: {kind!r} is not one of {', '.join(REQUEST_KINDS)}")
         fut: asyncio.Future[bytes] = asyncio.get_running_loop().create_future()
         self._link._inject(kind, payload, fut)
-        return await asyncio.wait_for(fut, timeout_s)
+        async with asyncio.timeout(timeout_s):
+            return await fut
 
     async def set_alive(self, alive: bool) -> None:
         if alive != self._link._gcs_alive:
@@ -145,7 +146,8 @@ class LoopbackGcs:
     async def next_status(self, timeout_s: float = 5.0) -> bytes:
         fut: asyncio.Future[bytes] = asyncio.get_running_loop().create_future()
         self._link._status_waiters.append(fut)
-        return await asyncio.wait_for(fut, timeout_s)
+        async with asyncio.timeout(timeout_s):
+            return await fut
 
     async def close(self) -> None:
         await self.set_alive(False)

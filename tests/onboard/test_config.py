@@ -84,6 +84,6 @@ def test_bad_key_file_and_yaml(tmp_path) -> None:
 
 def test_cli_exits_nonzero_naming_key(tmp_path) -> None:
     f, _ = write(tmp_path, zenoh__colour="red")
-    out = subprocess.run([sys.executable, "-m", "onboard.cli", "run", "--config", str(f)],
+    out = subprocess.run([sys.executable, "-m", "onboard", "run", "--config", str(f)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "zenoh.colour" in out.stderr and "Traceback" not in out.stderr

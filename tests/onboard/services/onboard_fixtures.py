@@ -16,14 +16,17 @@ CRUISE_M = 1000.0
 FRAME = LocalFrame(LAT0, LON0, 0.0)
 
 
-def flat_bundle(nfz_east_m: tuple[float, float] | None = None, ground_m: float = GROUND_M) -> MapBundle:
-    """20 x 20 km flat terrain at ``ground_m`` around the origin; optional NFZ band x in [a, b] m."""
+def flat_bundle(nfz_east_m: tuple[float, float] | None = None, ground_m: float = GROUND_M,
+                nfz_half_width_m: float = 9000.0) -> MapBundle:
+    """20 x 20 km flat terrain at ``ground_m`` around the origin; optional NFZ x in [a, b] m,
+    |y| <= ``nfz_half_width_m``."""
     x = np.arange(-10_000.0, 10_001.0, 500.0)
     terrain = Terrain(x, x.copy(), np.full((len(x), len(x)), ground_m, dtype=np.float32), source="test-flat")
     zones = ()
     if nfz_east_m is not None:
         a, b = nfz_east_m
-        zones = (NoFlyZone("nfz1", "band", np.array([[a, -9000.0], [b, -9000.0], [b, 9000.0], [a, 9000.0]]),
+        zones = (NoFlyZone("nfz1", "band", np.array([[a, -nfz_half_width_m], [b, -nfz_half_width_m],
+                                                            [b, nfz_half_width_m], [a, nfz_half_width_m]]),
                            0.0, 5000.0),)
     s, n = LAT0 - 0.085, LAT0 + 0.085
     w, e = LON0 - 0.13, LON0 + 0.13

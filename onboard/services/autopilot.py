@@ -1,0 +1,69 @@
+"""`AutopilotService`: executes the core's autopilot actions in order and feeds telemetry back.
+
+Actions are executed one at a time (a mission upload must finish before the mode change that
+follows it); each result goes back to the core as `ActionDone`. Telemetry: whenever the adapter
+signals ``updated`` the latest `VehicleState` is posted, at most ``max_rate_hz`` (conflating).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Callable
+
+from onboard.adapters.autopilot import Autopilot, AutopilotError
+from onboard.core import (Action, ActionDone, EnsureMission, HoldPosition, NaiveRtl, StartMission, Telemetry,
+                          UploadMission)
+from onboard.core.model import Event
+
+log = logging.getLogger(__name__)
+
+
+class AutopilotService:
+    def __init__(self, autopilot: Autopilot, post: Callable[[Event], None], max_rate_hz: float = 10.0) -> None:
+        self.autopilot = autopilot
+        self._post = post
+        self._period_s = 1.0 / max_rate_hz
+        self._actions: asyncio.Queue[Action] = asyncio.Queue()
+        self.executed: list[str] = []
+
+    def submit(self, action: Action) -> None:
+        self._actions.put_nowait(action)
+
+    async def run_actions(self) -> None:
+        while True:
+            action = await self._actions.get()
+            ok, reason = True, ""
+            try:
+                await self._execute(action)
+            except AutopilotError as exc:
+                ok, reason = False, str(exc)
+            name = type(action).__name__
+            self.executed.append(name)
+            log.info("autopilot %s %s%s", name, "done" if ok else "failed", f": {reason}" if reason else "",
+                     extra={"event": "autopilot_action", "action": name, "ok": ok, "reason": reason})
+            self._post(ActionDone(action.action_id, ok, reason))  # type: ignore[union-attr]
+
+    async def _execute(self, a: Action) -> None:
+        ap = self.autopilot
+        if isinstance(a, UploadMission):
+            await ap.upload_mission(a.mission.points, a.start, a.current_seq)
+        elif isinstance(a, EnsureMission):
+            await ap.ensure_mission(a.mission.points, a.current_seq, a.start)
+        elif isinstance(a, StartMission):
+            await ap.start_mission()
+        elif isinstance(a, HoldPosition):
+            await ap.hold(a.alt_amsl_m)
+        elif isinstance(a, NaiveRtl):
+            await ap.return_to_launch()
+        else:
+            raise AutopilotError(f"action: {type(a).__name__} is not an autopilot action")
+
+    async def run_telemetry(self) -> None:
+        ev = self.autopilot.updated
+        self._post(Telemetry(self.autopilot.vehicle))      # the initial state, even if nothing changes
+        while True:
+            await ev.wait()
+            ev.clear()
+            self._post(Telemetry(self.autopilot.vehicle))
+            await asyncio.sleep(self._period_s)

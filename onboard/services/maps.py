@@ -1,0 +1,71 @@
+"""`MapService`: makes a map bundle current: load + verify, install in the cache, give it to the
+planner, build the obstacle checker and tell the mission core (`MapUpdated`).
+
+Loading (zip + numpy, seconds for tens of MB) runs in a worker thread. At start the latest valid
+bundle in the cache is used, else the configured fallback file; a bad file is logged and skipped.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from shared.flight import TWIN_STRATOS_ENVELOPE, Envelope
+from shared.maps import MapBundle, MapError
+from onboard.adapters.planner import Planner
+from onboard.adapters.store import FileMapStore
+from onboard.core import MapUpdated
+from onboard.core.checker import ObstacleChecker
+from onboard.core.model import Event
+
+log = logging.getLogger(__name__)
+
+
+class MapService:
+    def __init__(self, store: FileMapStore, planner: Planner, post: Callable[[Event], None],
+                 envelope: Envelope = TWIN_STRATOS_ENVELOPE) -> None:
+        self.store = store
+        self.planner = planner
+        self._post = post
+        self.envelope = envelope
+        self.bundle: Any = None
+        self._lock = asyncio.Lock()
+
+    async def activate(self, path: Path, expect_bundle_id: str | None = None, install: bool = True) -> MapBundle:
+        """Load ``path``, check it, install it (moving it into the cache) and make it current."""
+        async with self._lock:
+            bundle = await asyncio.to_thread(MapBundle.load, path)
+            if expect_bundle_id is not None and bundle.bundle_id != expect_bundle_id:
+                raise MapError(f"map_begin.bundle_id: {expect_bundle_id!r} announced, but the file is "
+                               f"bundle {bundle.bundle_id!r}")
+            if install and Path(path).resolve() != self.store.bundle_path(bundle.bundle_id).resolve():
+                if Path(path).parent.resolve() == self.store.transfers_dir.resolve():
+                    final = await asyncio.to_thread(self.store.install_bundle_file, bundle.bundle_id, Path(path))
+                else:
+                    data = await asyncio.to_thread(Path(path).read_bytes)
+                    final = await asyncio.to_thread(self.store.install_bundle_bytes, bundle.bundle_id, data)
+            else:
+                final = self.store.bundle_path(bundle.bundle_id) if install else Path(path)
+            checker = await asyncio.to_thread(ObstacleChecker.from_bundle, bundle, self.envelope)
+            await self.planner.update_map(final, bundle)
+            if install:
+                await asyncio.to_thread(self.store.set_current_bundle, bundle.bundle_id, bundle.checksum)
+            self.bundle = bundle
+            log.info("map %s active (%s)", bundle.bundle_id, final,
+                     extra={"event": "map_active", "bundle_id": bundle.bundle_id, "path": str(final)})
+            self._post(MapUpdated(bundle.bundle_id, bundle.checksum, checker))
+            return bundle
+
+    async def load_initial(self, fallback: Path | None) -> MapBundle | None:
+        cur = await asyncio.to_thread(self.store.current_bundle)
+        for path, install in ([(cur[0], False)] if cur else []) + ([(fallback, True)] if fallback else []):
+            try:
+                return await self.activate(path, install=install)
+            except (MapError, OSError) as exc:
+                log.error("map %s unusable: %s", path, exc, extra={"event": "map_unusable", "path": str(path),
+                                                                 "error": str(exc)})
+        log.warning("no map bundle: plans are refused until one is uploaded", extra={"event": "no_map"})
+        return None

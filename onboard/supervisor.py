@@ -1,0 +1,213 @@
+"""The onboard daemon: one `asyncio.TaskGroup` owns every service.
+
+```
+ GCS --Zenoh--> GroundService --verify--> MissionService (MissionCore + LinkMonitor, sans-I/O)
+                  | map chunks -> FileMapStore -> MapService -> planner map + ObstacleChecker
+ MissionService --actions--> AutopilotService -> MavsdkAutopilot (MAVSDK) -> SIL / PX4
+                          --> PlannerService  -> LppPlanner (OMPL worker process)
+                          --> PersistService  -> FileMapStore (state.json, atomic)
+ TelemetryService -> Status on Zenoh at rate_hz + systemd STATUS=;  watchdog -> WATCHDOG=1
+```
+
+Start-up: the persisted snapshot (plan, mission, progress, map) is restored first, the link and the
+services start, READY=1 is sent as soon as they run (the autopilot may still be absent: the status
+says "waiting for the autopilot"); the LPP worker and the map load in the background. On the first
+autopilot connection after a restart the persisted mission is *ensured* (kept when the autopilot
+already has it), never replaced by another one.
+
+Shutdown (``stop`` event, SIGTERM in the CLI): STOPPING=1, cancel the task group, flush the state,
+close link/planner/autopilot concurrently, bounded by ``shutdown_timeout_s`` (< 5 s).
+Error handling: an unexpected exception in a service ends the task group and `run` raises it
+(systemd restarts the unit: Restart=on-failure); the state on disk stays consistent.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PublicKey
+
+from shared.plan import Verifier
+from onboard.adapters.autopilot import Autopilot
+from onboard.adapters.ground import GroundLink
+from onboard.adapters.planner import Planner
+from onboard.adapters.sdnotify import SdNotifier
+from onboard.adapters.store import FileMapStore
+from onboard.config import OnboardConfig
+from onboard.core import CoreConfig, LinkMonitor, MissionCore
+from onboard.services.autopilot import AutopilotService
+from onboard.services.ground import GroundService
+from onboard.services.maps import MapService
+from onboard.services.mission import MissionService
+from onboard.services.persist import PersistService
+from onboard.services.planner import PlannerService
+from onboard.services.telemetry import TelemetryService
+
+log = logging.getLogger(__name__)
+
+
+class _Stop(Exception):
+    """Raised inside the task group to end it on request."""
+
+
+def core_config(cfg: OnboardConfig) -> CoreConfig:
+    p = cfg.planner
+    return CoreConfig(home=cfg.home, lookahead_s=p.lookahead_s, planner_budget_s=p.budget_s,
+                      max_plan_attempts=p.max_attempts, retry_s=p.retry_s, goal_tolerance_m=p.goal_tolerance_m,
+                      deviation_m=p.deviation_m, replan_period_s=p.replan_period_s,
+                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m)
+
+
+@dataclass
+class Adapters:
+    autopilot: Autopilot
+    link: GroundLink
+    planner: Planner
+    notifier: SdNotifier
+
+
+def real_adapters(cfg: OnboardConfig) -> Adapters:
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    from onboard.adapters.planner import LppPlanner
+    from onboard.adapters.zenoh_link import ZenohGroundLink
+    return Adapters(MavsdkAutopilot(cfg.mavlink.url, cfg.mavlink.connect_timeout_s),
+                    ZenohGroundLink(cfg.vehicle_id, cfg.zenoh), LppPlanner(), SdNotifier())
+
+
+class Supervisor:
+    def __init__(self, cfg: OnboardConfig, adapters: Adapters, *, clock_ns: Callable[[], int] = time.monotonic_ns,
+                 shutdown_timeout_s: float = 4.0) -> None:
+        self.cfg = cfg
+        self.ad = adapters
+        self._clock = clock_ns
+        self.shutdown_timeout_s = shutdown_timeout_s
+        self.store = FileMapStore(cfg.cache_dir)
+        now = clock_ns()
+        snap = self.store.load_state()
+        ccfg = core_config(cfg)
+        self.core = MissionCore(ccfg, now)
+        if snap is not None:
+            try:
+                self.core = MissionCore.restore(ccfg, now, snap)
+            except (KeyError, ValueError, TypeError) as exc:
+                log.error("persisted state unusable (%s); starting idle", exc,
+                          extra={"event": "restore_failed", "error": str(exc)})
+        self.monitor = LinkMonitor(now, lease_s=max(cfg.zenoh.lease_ms / 1000.0, 1.0), grace_s=cfg.grace_s)
+        trusted = {k.key_id: Ed25519PublicKey.from_public_bytes(k.raw) for k in cfg.security.trusted_keys}
+        self.verifier = Verifier(trusted, cfg.vehicle_id, cfg.security.replay_window_s,
+                                 last_seq=self.store.load_replay())
+        self.persist = PersistService(self.store)
+        self.ap_service = AutopilotService(adapters.autopilot, self._post)
+        self.planner_service = PlannerService(adapters.planner, self._post)
+        self.mission = MissionService(self.core, self.monitor, on_autopilot=self.ap_service.submit,
+                                      on_planning=self.planner_service.submit,
+                                      on_cancel_planning=self.planner_service.cancel,
+                                      on_persist=self.persist.save_state, clock_ns=clock_ns)
+        self.maps = MapService(self.store, adapters.planner, self._post)
+        self.ground = GroundService(adapters.link, self.verifier, self.store, self.maps,
+                                    post_link=self.mission.post, ask=self.mission.ask,
+                                    save_replay=self.persist.save_replay)
+        self.telemetry = TelemetryService(cfg.vehicle_id, self.core, self.monitor, adapters.link, adapters.notifier,
+                                          cfg.telemetry_rate_hz)
+        self.ready = asyncio.Event()
+        self.map_ready = asyncio.Event()
+
+    def _post(self, event: Any) -> None:
+        self.mission.post(event)
+
+    async def _startup_planner_and_map(self) -> None:
+        try:
+            await self.ad.planner.start()
+            await self.maps.load_initial(self.cfg.map_bundle)
+        finally:
+            self.map_ready.set()
+
+    async def _watchdog(self) -> None:
+        n = self.ad.notifier
+        interval = n.watchdog_interval_s
+        if interval is None:
+            return
+        while True:
+            n.watchdog()
+            await asyncio.sleep(interval)
+
+    async def _stop_when(self, stop: asyncio.Event) -> None:
+        await stop.wait()
+        raise _Stop()
+
+    async def run(self, stop: asyncio.Event) -> None:
+        log.info("onboard daemon starting for %s", self.cfg.vehicle_id,
+                 extra={"event": "starting", "vehicle_id": self.cfg.vehicle_id, "state": self.core.state.value,
+                        "cache_dir": str(self.cfg.cache_dir)})
+        try:
+            await self.ad.link.open()
+            async with asyncio.TaskGroup() as tg:
+                tg.create_task(self.mission.run(), name="mission")
+                tg.create_task(self.ad.autopilot.run(), name="autopilot")
+                tg.create_task(self.ap_service.run_actions(), name="autopilot-actions")
+                tg.create_task(self.ap_service.run_telemetry(), name="autopilot-telemetry")
+                tg.create_task(self.planner_service.run(), name="planner")
+                tg.create_task(self.ground.run(), name="ground")
+                tg.create_task(self.telemetry.run(), name="telemetry")
+                tg.create_task(self.persist.run(), name="persist")
+                tg.create_task(self._watchdog(), name="watchdog")
+                tg.create_task(self._startup_planner_and_map(), name="startup")
+                tg.create_task(self._stop_when(stop), name="stop")
+                await asyncio.sleep(0)
+                self.ad.notifier.ready(f"{self.core.state.value}, services running, waiting for the autopilot")
+                self.ready.set()
+                log.info("onboard daemon ready", extra={"event": "ready", "state": self.core.state.value})
+        except* _Stop:
+            pass
+        finally:
+            await self._shutdown()
+
+    async def _shutdown(self) -> None:
+        t0 = time.monotonic()
+        self.ad.notifier.stopping("shutting down")
+        try:
+            async with asyncio.timeout(self.shutdown_timeout_s):
+                await self.persist.flush()
+                results = await asyncio.gather(self.ad.link.close(), self.ad.planner.close(),
+                                               self.ad.autopilot.close(), return_exceptions=True)
+                for r in results:
+                    if isinstance(r, BaseException):
+                        log.warning("close failed: %s", r, extra={"event": "close_failed", "error": repr(r)})
+        except TimeoutError:
+            log.error("shutdown exceeded %.1f s", self.shutdown_timeout_s, extra={"event": "shutdown_timeout"})
+        self.ad.notifier.close()
+        log.info("onboard daemon stopped in %.2f s", time.monotonic() - t0,
+                 extra={"event": "stopped", "shutdown_s": time.monotonic() - t0})
+
+
+# ------------------------------------------------------------------------------------ logging
+_STD = set(vars(logging.LogRecord("", 0, "", 0, "", (), None))) | {"message", "asctime", "taskName"}
+
+
+class JsonLogFormatter(logging.Formatter):
+    """One JSON object per line: t, level, logger, msg and every ``extra=`` field."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        out: dict[str, Any] = {"t": round(record.created, 3), "level": record.levelname, "logger": record.name,
+                               "msg": record.getMessage()}
+        for k, v in record.__dict__.items():
+            if k not in _STD and not k.startswith("_"):
+                out[k] = v
+        if record.exc_info:
+            out["exc"] = self.formatException(record.exc_info)
+        return json.dumps(out, default=str)
+
+
+def setup_logging(level: str) -> None:
+    handler = logging.StreamHandler()
+    handler.setFormatter(JsonLogFormatter())
+    root = logging.getLogger()
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+

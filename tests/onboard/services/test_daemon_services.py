@@ -1,0 +1,166 @@
+"""The services wired by the Supervisor, with fakes: map upload, plan, start, replan, RTH, restart."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from shared.plan import Pose, Signer, generate_private_key
+from onboard.adapters.planner import FakePlanner
+
+from daemon_harness import Daemon, make_gcs, until, write_config
+from onboard_fixtures import CRUISE_M, east_plan, flat_bundle, lla
+
+
+@pytest.fixture
+def setup(tmp_path):
+    key = generate_private_key()
+    cfg = write_config(tmp_path, key)
+    bundle = flat_bundle()
+    bpath = bundle.save(tmp_path / "free.bundle")
+    start = lla(-6000, 0, CRUISE_M)
+    pose = Pose(start.lat_deg, start.lon_deg, CRUISE_M, 90.0, 22.0)
+    return tmp_path, key, cfg, bundle, bpath, pose
+
+
+async def fly_plan(d: Daemon, gcs, bundle, bpath):
+    r = await gcs.push_map(bpath)
+    assert r.accepted and r.detail["complete"], r
+    await until(lambda: d.sup.core.map_bundle_id == bundle.bundle_id, what="map active")
+    plan = east_plan(bundle)
+    r = await gcs.plan(plan)
+    assert r.accepted, r.reason
+    await until(lambda: d.autopilot.mission and d.autopilot.vehicle.mission_total == len(plan.local_path),
+                what="mission uploaded")
+    assert d.autopilot.vehicle.flight_mode != "MISSION"          # waits for "start"
+    r = await gcs.cmd("start")
+    assert r.accepted, r.reason
+    await until(lambda: d.autopilot.vehicle.flight_mode == "MISSION", what="mission started")
+    return plan
+
+
+async def test_map_plan_start_and_status(setup) -> None:
+    tmp, key, cfg, bundle, bpath, pose = setup
+    async with Daemon(cfg, pose) as d:
+        gcs = make_gcs(d, key)
+        await until(lambda: d.link.statuses and d.status()["autopilot_connected"], what="status")
+        s = d.status()
+        assert s["state"] == "IDLE" and s["autopilot_connected"] is True
+        r = await gcs.plan(east_plan(bundle))
+        assert not r.accepted and "no map" in r.reason
+        plan = await fly_plan(d, gcs, bundle, bpath)
+        await until(lambda: d.sup.core.current_seq >= 3, what="progress")
+        await until(lambda: d.status().get("plan_id") == plan.plan_id and d.status()["state"] == "MISSION",
+                    what="status shows the mission")
+    # Persisted: map in the cache, state on disk.
+    state = json.loads((tmp / "cache" / "state.json").read_text())["snapshot"]
+    assert state["plan"]["plan_id"] == plan.plan_id and state["current_seq"] >= 3
+    assert (tmp / "cache" / "maps" / f"{bundle.bundle_id}.bundle").is_file()
+
+
+async def test_rejects_bad_signature_and_replay(setup) -> None:
+    tmp, key, cfg, bundle, bpath, pose = setup
+    async with Daemon(cfg, pose) as d:
+        stranger = make_gcs(d, generate_private_key())
+        r = await stranger.cmd("hold")
+        assert not r.accepted and r.reason.startswith("unknown_key")
+        gcs = make_gcs(d, key)
+        wire = gcs.signer.sign(__import__("shared.plan", fromlist=["Command"]).Command("hold"))
+        first = json.loads(await gcs.side.request("cmd", wire))
+        again = json.loads(await gcs.side.request("cmd", wire))
+        assert "IDLE" in first["reason"] and again["reason"].startswith("replayed_seq")
+        r = await gcs.send("plan", __import__("shared.plan", fromlist=["Command"]).Command("hold"))
+        assert not r.accepted and r.reason.startswith("wrong_kind")
+
+
+class DetourPlanner(FakePlanner):
+    """Straight lines start -> (2000, 2500) -> (3600, 2500) -> goal: around the NFZ x 2500-3000, |y| <= 1500 m."""
+
+    async def plan(self, start, goal, budget_s):
+        self.requests.append((start, goal, budget_s))
+        from onboard.adapters.planner import PlanOutcome
+        from onboard_fixtures import FRAME
+        a = FRAME.map_from_lla(start.lat_deg, start.lon_deg, start.alt_amsl_m)[0]
+        b = FRAME.map_from_lla(goal.lat_deg, goal.lon_deg, goal.alt_amsl_m)[0]
+        corners = [a[:2], (2000.0, 2500.0), (3600.0, 2500.0), b[:2]]
+        pts = []
+        for (x0, y0), (x1, y1) in zip(corners, corners[1:]):
+            pts += [lla(x0 + (x1 - x0) * k / 20, y0 + (y1 - y0) * k / 20, CRUISE_M) for k in range(20)]
+        pts.append(goal.point)
+        pts[-1] = goal.point
+        return PlanOutcome("EXACT", tuple(pts))
+
+
+async def test_map_update_replans_around_new_nfz(setup) -> None:
+    tmp, key, cfg, bundle, bpath, pose = setup
+    async with Daemon(cfg, pose, planner=DetourPlanner()) as d:
+        gcs = make_gcs(d, key)
+        await fly_plan(d, gcs, bundle, bpath)
+        # The new map has a no-fly band across x in [2500, 3000] m.
+        nfz = flat_bundle(nfz_east_m=(2500.0, 3000.0), nfz_half_width_m=1500.0)
+        npath = nfz.save(tmp / "nfz.bundle")
+        n_before = len(d.planner.requests)
+        r = await gcs.push_map(npath)
+        assert r.accepted and r.detail["complete"]
+        await until(lambda: len(d.planner.requests) > n_before, what="replan request")
+        start, goal, _ = d.planner.requests[-1]
+        # The goal is the first global waypoint beyond the band (x = 4000 m), not the one inside it.
+        g = lla(4000, 0, CRUISE_M)
+        assert abs(goal.lon_deg - g.lon_deg) < 1e-6
+        await until(lambda: d.sup.core.state.value == "MISSION" and d.sup.core.mission.kind.value == "REPLAN",
+                    what="mission swapped")
+        assert d.autopilot.vehicle.flight_mode == "MISSION"
+
+
+async def test_link_loss_flies_planned_rth(setup) -> None:
+    tmp, key, cfg, bundle, bpath, pose = setup
+    async with Daemon(cfg, pose) as d:
+        gcs = make_gcs(d, key)
+        await gcs.side.set_alive(True)
+        await fly_plan(d, gcs, bundle, bpath)
+        await gcs.side.set_alive(False)
+        await until(lambda: d.sup.core.state.value == "RTH", timeout_s=5, what="RTH")
+        goal = d.planner.requests[-1][1]
+        assert goal == d.cfg.home
+        assert d.autopilot.vehicle.flight_mode == "MISSION"
+        assert d.status()["gcs_link"] == "lost"
+
+
+async def test_planner_failure_holds_then_naive_rtl(setup) -> None:
+    tmp, key, cfg, bundle, bpath, pose = setup
+    planner = FakePlanner(script=["TIMEOUT"] * 10)
+    async with Daemon(cfg, pose, planner=planner) as d:
+        gcs = make_gcs(d, key)
+        await fly_plan(d, gcs, bundle, bpath)
+        r = await gcs.cmd("rth")
+        assert r.accepted
+        await until(lambda: ("hold", pytest.approx(CRUISE_M, abs=5)) in d.autopilot.calls or
+                    any(c[0] == "hold" for c in d.autopilot.calls), what="hold")
+        await until(lambda: d.autopilot.vehicle.flight_mode == "RETURN_TO_LAUNCH", timeout_s=5, what="naive RTL")
+        assert d.sup.core.state.value == "NAIVE_RTL"
+
+
+async def test_restart_resumes_same_mission(setup) -> None:
+    tmp, key, cfg, bundle, bpath, pose = setup
+    async with Daemon(cfg, pose) as d:
+        gcs = make_gcs(d, key)
+        plan = await fly_plan(d, gcs, bundle, bpath)
+        await until(lambda: d.sup.core.current_seq >= 3, what="progress")
+        ap_mission = list(d.autopilot.mission)
+        pose2 = d.autopilot.vehicle.pose
+        seq = d.sup.core.current_seq
+    # Restart with an autopilot that still flies the same mission.
+    d2 = Daemon(cfg, pose2)
+    d2.autopilot.mission = ap_mission
+    d2.autopilot.vehicle = d2.autopilot.vehicle.__class__(
+        connected=True, pose=pose2, flight_mode="MISSION", armed=True, in_air=True,
+        mission_current_seq=seq + 1, mission_total=len(ap_mission))
+    async with d2:
+        assert d2.sup.core.state.value == "MISSION" and d2.sup.core.plan.plan_id == plan.plan_id
+        await until(lambda: any(c[0] == "ensure_mission" for c in d2.autopilot.calls), what="ensure")
+        (call,) = [c for c in d2.autopilot.calls if c[0] == "ensure_mission"]
+        assert call[1][3] is True                        # same mission kept
+        assert not any(c[0] == "upload_mission" for c in d2.autopilot.calls)
+        assert d2.sup.core.map_bundle_id == bundle.bundle_id
+        await until(lambda: d2.sup.core.checker is not None, what="cached map reloaded")
