@@ -88,6 +88,7 @@ _ROUNDS: Final[int] = 2  # medium case: rounds of ...
 _BRACKETS: Final[int] = 6  # ... brackets refined together per pair before the grid fallback
 _REFINE: Final[int] = 24  # root refinement steps per bracket ...
 _BISECT_FIRST: Final[int] = 8  # ... of which the first are bisection, then Illinois
+_CHUNK: Final[int] = 4096  # medium pairs solved per batch (bounds the scan's memory)
 _FINE_GRID: Final[int] = 512  # grid cells of the no-root fallback
 _JUMP: Final[float] = 0.05  # |f| (units of R) at both ends of a refined bracket: a jump
 _ROOT_TOL: Final[float] = 1e-9  # accepted residual, in units of R
@@ -297,10 +298,12 @@ def _solve_medium(
                 x = 0.5 * (lo + hi)
             else:  # Illinois: regula falsi halving the stale end's value
                 den = fhi - flo
-                x = np.where(den > 0.0, hi - fhi * (hi - lo) / np.where(den > 0.0, den, 1.0),
-                             0.5 * (lo + hi))
+                use = np.isfinite(den) & (den > 0.0)  # else bisect (infeasible word inside)
+                x = np.where(use, hi - np.where(use, fhi, 0.0) * (hi - lo)
+                             / np.where(use, den, 1.0), 0.5 * (lo + hi))
                 x = np.clip(x, lo, hi)
             fx = _family_value(*args, x)[0]
+            fx = np.where(np.isnan(fx), np.inf, fx)  # an infeasible word counts as too long
             left = fx <= 0.0
             lo, flo = np.where(left, x, lo), np.where(left, fx, flo)
             hi, fhi = np.where(left, hi, x), np.where(left, fhi, fx)
@@ -422,7 +425,11 @@ def _plan(starts: NDArray[np.float64], goals: NDArray[np.float64], env: Envelope
         fy = np.where(mc, dyn[me], -dyn[me])
         fth0 = np.where(mc, th0[me], th1[me] + np.pi)
         fth1 = np.where(mc, th1[me], th0[me] + np.pi)
-        ok, sigma, psi, w, t, p, q = _solve_medium(fx, fy, fth0, fth1, l_req[me] / r)
+        # in chunks: the grid scan holds ~(chunk x 33 x 6) floats per temporary
+        parts = [_solve_medium(fx[c:c + _CHUNK], fy[c:c + _CHUNK], fth0[c:c + _CHUNK],
+                               fth1[c:c + _CHUNK], l_req[me][c:c + _CHUNK] / r)
+                 for c in range(0, me.size, _CHUNK)]
+        ok, sigma, psi, w, t, p, q = (np.concatenate(x) for x in zip(*parts))
         mk, mt, mr, ml = _word_segments(w, t, p, q, r)
         f_kind = np.concatenate([np.full((me.size, 1), _ARC, np.int8), mk], axis=1)
         f_turn = np.concatenate([-sigma[:, None], mt], axis=1)

@@ -219,6 +219,7 @@ def test_heading_convention_clockwise_from_north() -> None:
 # ------------------------------------------------------------------------------ properties
 
 
+@pytest.mark.filterwarnings("error")  # no invalid-value warnings from the vectorised core
 def test_batch_geometry_is_admissible() -> None:
     s, g = random_pairs(1500, 42)
     lengths = dubins_airplane_lengths(s, g, ENV)
