@@ -13,6 +13,7 @@ import json
 import os
 import sys
 import time
+from typing import Any
 
 from shared.cli import CliError
 
@@ -20,7 +21,8 @@ from shared.cli import CliError
 class ProgressBar:
     """A one-line stderr progress bar (CFE against the budget, or iterations)."""
 
-    def __init__(self, total_cfe: int | None, stream=sys.stderr, width: int = 30) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, total_cfe: int | None, stream: Any = None, width: int = 30) -> None:
+        stream = sys.stderr if stream is None else stream
         self.total, self.stream, self.width = total_cfe, stream, width
         self.t0 = time.monotonic()
         self.enabled = stream.isatty() or os.environ.get("STRATOS_PROGRESS") == "1"

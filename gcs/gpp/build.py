@@ -181,8 +181,8 @@ def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
         n_s_max=d.max_waypoints_start, n_g_max=d.max_waypoints_goal,
         alt_range_m=(d.alt_min_m, d.alt_max_m), box_margin_m=d.box_margin_m,
         weights=sc.criteria.weights, scaling=sc.criteria.scaling,
-        margin_h_m=sc.margins.horizontal_m + sc.margins.planning_buffer_m,
-        margin_v_m=sc.margins.vertical_m + sc.margins.planning_buffer_m,
+        margin_h_m=sc.margins.horizontal_m + sc.margins.planning_buffer_h_m,
+        margin_v_m=sc.margins.vertical_m + sc.margins.planning_buffer_v_m,
         sample_step_m=sc.criteria.sample_step_m, energy_wind_aware=sc.criteria.energy_wind_aware,
         t0_s=sc.criteria.t0_s,
         template_center_xy=point_to_map(sc.pollution.center, bundle.frame)[:2])

@@ -203,10 +203,13 @@ class Kinematics:
 class Margins:
     horizontal_m: float = 100.0
     vertical_m: float = 100.0
-    # Added to both margins while planning (not in the MIL check): the simulated L1 follower
+    # Added to the margins while planning (not in the MIL check): the simulated L1 follower
     # stays within ~50 m of the planned path with the wind-safe turn radius, so a plan that
-    # keeps this much more away from obstacles validates with NCOL = 0 (choice).
-    planning_buffer_m: float = 60.0
+    # keeps this much more away from obstacles validates with NCOL = 0 (choice: 60 m
+    # horizontal, 20 m vertical; a start or goal inside the buffer would make every plan collide,
+    # so scenarios whose poses sit just above an NFZ set the vertical buffer to 0).
+    planning_buffer_h_m: float = 60.0
+    planning_buffer_v_m: float = 20.0
 
 
 @dataclass(frozen=True)
@@ -413,10 +416,11 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
                      _num(k, "gamma_min_deg", "kinematics", lo=-45, hi=-0.1, default=-2.0),
                      _num(k, "gamma_max_deg", "kinematics", lo=0.1, hi=45, default=15.0))
     m = _obj(d.get("margins", {}) or {}, "margins", set(),
-             {"horizontal_m", "vertical_m", "planning_buffer_m"})
+             {"horizontal_m", "vertical_m", "planning_buffer_h_m", "planning_buffer_v_m"})
     margins = Margins(_num(m, "horizontal_m", "margins", lo=0, hi=10000, default=100.0),
                       _num(m, "vertical_m", "margins", lo=0, hi=10000, default=100.0),
-                      _num(m, "planning_buffer_m", "margins", lo=0, hi=5000, default=60.0))
+                      _num(m, "planning_buffer_h_m", "margins", lo=0, hi=5000, default=60.0),
+                      _num(m, "planning_buffer_v_m", "margins", lo=0, hi=5000, default=20.0))
     ms = _obj(d["measurement"], "measurement",
               {"radius_m", "vertices", "alt_amsl_m", "lane_spacing_m"}, {"lane_heading_deg"})
     meas = MeasurementSpec(_num(ms, "radius_m", "measurement", lo=0, lo_open=True, hi=100000),

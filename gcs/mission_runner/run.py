@@ -1,0 +1,392 @@
+"""Fly one mission end to end with the real processes: SIL autopilot, onboard daemon, GCS.
+
+```
+ MissionRunner.run(spec)                    run folder (everything the run wrote)
+   keys + onboard.yaml  ------------------> keys/, onboard.yaml, cache/ (daemon state)
+   stratos-sil --connect udpout:P  -------> sil.out/err, sil_events.jsonl, trajectory.csv
+   stratos-onboard run --config    -------> daemon.out/err (JSON log lines)
+   stratos-gcs link (liveliness token) ---> link.out/err       <- SIGSTOP = silent link loss
+   stratos-gcs map push / upload --start -> push*.out, upload.out
+   timed actions (set_goal, replan, map push, link loss) by mission time of the SIL
+```
+
+Timing: actions are due at *flight time* (SIL simulation seconds since the mission started,
+read from the SIL's ``status`` control line), so a run at x50 does what a real one does at x1.
+Timed commands go through an in-process `ZenohUplink` (a ``stratos-gcs command`` subprocess
+would add ~1-2 s of Python start-up, 50-100 s of flight at x50); set-up steps (map push, upload,
+start) run the operator's CLI as subprocesses. The daemon's planning budget and look-ahead are in
+wall seconds and simulation seconds respectively; `MissionSpec.lookahead_s` scales with the speed
+so the LPP starts from a pose still ahead of the aircraft when its path arrives.
+
+Observation: the daemon's persisted state (``cache/state.json``: state, mission, progress) is
+polled like a flight recorder, its JSON log gives planner outcomes (CT) and link transitions,
+the SIL's event file and trajectory log give the flown track. Works after the ground link is
+silenced (the GCS side is deaf then, as in a real loss).
+
+Resource handling: every child is stopped in ``finally`` (`ProcessSet`), also on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import socket
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from gcs.mission_runner.procs import Child, ProcessSet, RunError, python_cli
+from shared.plan import Command, Plan, Waypoint
+
+END_STATES = frozenset({"COMPLETE", "HOME", "NAIVE_RTL"})
+
+
+def free_port(kind: int = socket.SOCK_DGRAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _script(name: str) -> list[str]:
+    """The console script of this venv (``stratos-gcs``), or the module run by this interpreter."""
+    p = Path(sys.executable).parent / name
+    if p.is_file() and os.access(p, os.X_OK):
+        return [str(p)]
+    module = {"stratos-gcs": "gcs.cli", "stratos-onboard": "onboard.cli", "stratos-sil": "shared.sil"}[name]
+    if name == "stratos-sil":
+        return python_cli(module)
+    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())"]
+
+
+@dataclass(frozen=True)
+class TimedAction:
+    """Something the ground does at ``t_s`` of flight: ``set_goal`` / ``goto`` (target),
+    ``replan``, ``rth``, ``push_map`` (bundle path) or ``link_loss`` (SIGSTOP the link holder)."""
+
+    t_s: float
+    kind: str
+    target: Waypoint | None = None
+    path: Path | None = None
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    name: str
+    bundle_path: Path                        # the map pushed before the plan
+    plan_path: Path                          # uploaded and started
+    start: tuple[float, float, float, float]  # SIL airborne start: lat, lon, alt AMSL, heading deg
+    home: Waypoint                           # the daemon's RTH goal (landing approach pose)
+    actions: tuple[TimedAction, ...] = ()
+    end_states: frozenset[str] = END_STATES
+    max_flight_s: float = 6000.0
+    speed: float = 50.0
+    budget_s: float = 0.8                    # LPP budget per request (wall s)
+    lookahead_s: float | None = None         # sim s; default: covers the budget at this speed
+    grace_s: float = 1.0                     # link LOST after this much silence (wall s)
+    lease_ms: int = 500
+    retry_s: float = 1.0
+    max_attempts: int = 3
+    vehicle_id: str = "ts1"
+    seed: int = 1
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def effective_lookahead_s(self) -> float:
+        if self.lookahead_s is not None:
+            return self.lookahead_s
+        # The aircraft flies budget x speed simulated seconds while the LPP plans, plus the upload.
+        return max(5.0, 1.5 * self.budget_s * self.speed + 5.0)
+
+
+@dataclass
+class RunRecord:
+    """What a run observed; `gcs.mission_runner.analysis` turns it into the thesis metrics."""
+
+    spec: MissionSpec
+    run_dir: Path
+    ok: bool = False
+    error: str = ""
+    end_state: str = ""
+    t_start_sim_s: float = math.nan          # SIL sim time when the mission started
+    t_end_sim_s: float = math.nan
+    wall_s: float = 0.0
+    missions: list[dict[str, Any]] = field(default_factory=list)   # distinct missions seen
+    actions_done: list[dict[str, Any]] = field(default_factory=list)
+    states: list[tuple[float, str, str]] = field(default_factory=list)  # flight t, state, reason
+    link_loss_wall: float | None = None       # unix time of the silence
+    link_loss_sim_s: float | None = None
+    crashed: bool = False
+
+    def paths(self) -> dict[str, Path]:
+        d = self.run_dir
+        return {"events": d / "sil_events.jsonl", "trajectory": d / "trajectory.csv",
+                "daemon_log": d / "daemon.err", "state": d / "cache" / "state.json"}
+
+
+class MissionRunner:
+    """Runs `MissionSpec`s; ``progress(line)`` receives human-readable progress lines."""
+
+    def __init__(self, progress: Callable[[str], None] | None = None, env: dict[str, str] | None = None) -> None:
+        self.progress = progress or (lambda line: None)
+        self.env = env
+
+    # ------------------------------------------------------------------ set-up files
+    @staticmethod
+    def make_keys(run_dir: Path) -> tuple[Path, Path]:
+        from shared.plan import generate_private_key, save_private_key, save_public_key
+        kd = run_dir / "keys"
+        kd.mkdir(parents=True, exist_ok=True)
+        priv, pub = kd / "gcs_key.pem", kd / "gcs_key.pub.pem"
+        if not priv.exists():
+            key = generate_private_key()
+            save_private_key(key, priv)
+            save_public_key(key, pub)
+        return priv, pub
+
+    @staticmethod
+    def write_daemon_config(spec: MissionSpec, run_dir: Path, pub: Path, mav_port: int,
+                            zenoh_port: int) -> Path:
+        h = spec.home
+        doc = {"vehicle_id": spec.vehicle_id,
+               "mavlink": {"url": f"udpin://127.0.0.1:{mav_port}", "connect_timeout_s": 10},
+               "zenoh": {"listen": [f"tcp/127.0.0.1:{zenoh_port}"], "lease_ms": spec.lease_ms},
+               "link": {"grace_s": spec.grace_s},
+               "security": {"trusted_keys": [{"path": str(pub)}], "replay_window_s": 30},
+               "cache_dir": str(run_dir / "cache"),
+               "home": {"lat_deg": h.lat_deg, "lon_deg": h.lon_deg, "alt_amsl_m": h.alt_amsl_m,
+                        "heading_deg": h.heading_deg},
+               "planner": {"budget_s": spec.budget_s, "lookahead_s": spec.effective_lookahead_s(),
+                           "retry_s": spec.retry_s, "max_attempts": spec.max_attempts,
+                           "goal_tolerance_m": 60.0},
+               "telemetry": {"rate_hz": 5}, "log": {"level": "INFO"}}
+        p = run_dir / "onboard.yaml"
+        p.write_text(yaml.safe_dump(doc, sort_keys=False))
+        return p
+
+    # ------------------------------------------------------------------ the run
+    def run(self, spec: MissionSpec, run_dir: Path) -> RunRecord:
+        run_dir = Path(run_dir).resolve()
+        run_dir.mkdir(parents=True, exist_ok=True)
+        rec = RunRecord(spec, run_dir)
+        t0 = time.monotonic()
+        procs = ProcessSet()
+        uplink = None
+        try:
+            uplink = self._run(spec, run_dir, rec, procs)
+            rec.ok = rec.end_state in spec.end_states and not rec.crashed
+            if not rec.ok and not rec.error:
+                rec.error = f"ended in {rec.end_state or '?'} after {self._flight_t(rec):.0f} s of flight"
+        except RunError as exc:
+            rec.error = str(exc)
+        finally:
+            if uplink is not None:
+                uplink.close()
+            procs.stop_all()
+            rec.wall_s = time.monotonic() - t0
+            if not rec.ok:
+                tails = "\n".join(c.tail(12) for c in procs.children)
+                rec.error = f"{rec.error}\n{tails}" if tails else rec.error
+        return rec
+
+    def _flight_t(self, rec: RunRecord) -> float:
+        return (rec.t_end_sim_s - rec.t_start_sim_s) if math.isfinite(rec.t_end_sim_s) else math.nan
+
+    def _cli(self, procs: ProcessSet, run_dir: Path, name: str, argv: Sequence[str],
+             timeout_s: float = 60.0) -> Child:
+        c = procs.start(Child(name, [*_script("stratos-gcs"), *argv], run_dir, env=self.env))
+        assert c.proc is not None
+        try:
+            c.proc.wait(timeout_s)
+        except Exception:
+            c.stop()
+            raise RunError(f"`stratos-gcs {' '.join(argv[:2])}` did not finish in {timeout_s:g} s") from None
+        if c.proc.returncode != 0:
+            raise RunError(f"`stratos-gcs {' '.join(map(str, argv))}` exited {c.proc.returncode}:\n{c.tail()}")
+        return c
+
+    def _run(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, procs: ProcessSet) -> Any:
+        from gcs.adapters.uplink import UplinkConfig, ZenohUplink
+        from shared.plan import Signer, load_private_key
+
+        priv, pub = self.make_keys(run_dir)
+        mav_port, zenoh_port = free_port(), free_port(socket.SOCK_STREAM)
+        cfg_path = self.write_daemon_config(spec, run_dir, pub, mav_port, zenoh_port)
+        endpoint = f"tcp/127.0.0.1:{zenoh_port}"
+        vehicle = ["--vehicle", spec.vehicle_id, "--connect", endpoint, "--key", str(priv), "--timeout", "20"]
+        h = spec.home
+        lat, lon, alt, hdg = spec.start
+
+        self.progress(f"starting stratos-sil (x{spec.speed:g}), stratos-onboard and the ground link "
+                      f"on 127.0.0.1 (MAVLink udp {mav_port}, Zenoh tcp {zenoh_port})")
+        sil = procs.start(Child("sil", [*_script("stratos-sil"), "--connect", f"udpout:127.0.0.1:{mav_port}",
+                                        "--home", f"{h.lat_deg},{h.lon_deg},{h.alt_amsl_m}",
+                                        "--start", f"{lat},{lon},{alt},{hdg}",
+                                        "--map", str(spec.bundle_path), "--speed", str(spec.speed),
+                                        "--events", str(run_dir / "sil_events.jsonl"),
+                                        "--log", str(run_dir / "trajectory.csv"), "--log-rate", "1",
+                                        "--seed", str(spec.seed)],
+                                run_dir, env=self.env, stdin_pipe=True))
+        sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
+        daemon = procs.start(Child("daemon", [*_script("stratos-onboard"), "run", "--config", str(cfg_path)],
+                                   run_dir, env=self.env))
+        daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
+        link = procs.start(Child("link", [*_script("stratos-gcs"), "link", "--vehicle", spec.vehicle_id,
+                                          "--connect", endpoint, "--timeout", "20"], run_dir, env=self.env))
+        link.wait_for(lambda ln: ln.startswith("holding the ground link"), 60, "the link holder", which="err")
+        daemon.wait_for(lambda ln: '"event": "autopilot_connected"' in ln, 60, "autopilot connection", which="err")
+
+        self.progress(f"map push {spec.bundle_path.name}")
+        self._cli(procs, run_dir, "push_map", ["map", "push", str(spec.bundle_path), *vehicle])
+        self.progress(f"upload {spec.plan_path.name} --start")
+        self._cli(procs, run_dir, "upload", ["upload", str(spec.plan_path), "--start", *vehicle])
+
+        uplink = ZenohUplink(UplinkConfig(spec.vehicle_id, (endpoint,), timeout_s=20.0),
+                             Signer(load_private_key(priv), spec.vehicle_id))
+        if not uplink.wait_connected(10.0):
+            raise RunError("in-process uplink: no Zenoh peer")
+        self._fly(spec, run_dir, rec, sil, daemon, link, uplink)
+        return uplink
+
+    # ------------------------------------------------------------------ flying
+    def _sil_status(self, sil: Child, seen: list[int]) -> dict[str, Any]:
+        sil.send_line("status")
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            lines = [ln for ln in sil.read("out").splitlines() if ln.startswith("STATUS ")]
+            if len(lines) > seen[0]:
+                seen[0] = len(lines)
+                return dict(json.loads(lines[-1][len("STATUS "):]))
+            if not sil.alive():
+                raise RunError(f"stratos-sil exited with {sil.returncode()}:\n{sil.tail()}")
+            time.sleep(0.02)
+        raise RunError("stratos-sil did not answer `status` in 10 s")
+
+    def _fly(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, sil: Child, daemon: Child,
+             link: Child, uplink: Any) -> None:
+        from shared.maps import MapBundle
+
+        events_path = run_dir / "sil_events.jsonl"
+        state_path = run_dir / "cache" / "state.json"
+        seen = [0]
+        # Flight time 0 = the autopilot starting the uploaded mission.
+        deadline = time.monotonic() + 60.0
+        while not math.isfinite(rec.t_start_sim_s):
+            for e in _read_jsonl(events_path):
+                if e.get("event") == "mission_started":
+                    rec.t_start_sim_s = float(e["t_sim_s"])
+                    break
+            if time.monotonic() > deadline:
+                raise RunError("the SIL never started the mission (no mission_started event)")
+            time.sleep(0.05)
+        self.progress(f"mission started at t_sim {rec.t_start_sim_s:.0f} s; flying at x{spec.speed:g}")
+        pending = sorted(spec.actions, key=lambda a: a.t_s)
+        last_state, last_mid, last_print = "", "", -1e9
+        wall_limit = time.monotonic() + spec.max_flight_s / max(spec.speed * 0.5, 1.0) + 120.0
+        while True:
+            st = self._sil_status(sil, seen)
+            t_flight = float(st["t_sim_s"]) - rec.t_start_sim_s
+            if st.get("crashed"):
+                rec.crashed = True
+                rec.end_state = "CRASHED"
+                rec.t_end_sim_s = float(st["t_sim_s"])
+                raise RunError(f"the SIL aircraft crashed at {t_flight:.0f} s of flight")
+            while pending and pending[0].t_s <= t_flight:
+                a = pending.pop(0)
+                self._do(a, spec, run_dir, rec, link, uplink, t_flight, st)
+            snap = _read_state(state_path)
+            if snap is not None:
+                state, reason = snap.get("state", ""), snap.get("reason", "")
+                mission = snap.get("mission") or {}
+                mid = mission.get("mission_id", "")
+                if mid and mid != last_mid:
+                    last_mid = mid
+                    rec.missions.append({"t_s": t_flight, "mission_id": mid, "kind": mission.get("kind"),
+                                         "map_bundle_id": snap.get("map_bundle_id", ""),
+                                         "points": [[p["lat_deg"], p["lon_deg"], p["alt_amsl_m"]]
+                                                    for p in mission.get("points", [])]})
+                if state != last_state:
+                    rec.states.append((t_flight, state, reason))
+                    self.progress(f"t {t_flight:7.0f} s  {state:<12} {reason}")
+                    last_state = state
+                if state in spec.end_states and t_flight > 1.0:
+                    rec.end_state = state
+                    rec.t_end_sim_s = float(st["t_sim_s"])
+                    break
+            if not daemon.alive():
+                raise RunError(f"stratos-onboard exited with {daemon.returncode()}")
+            if t_flight > spec.max_flight_s or time.monotonic() > wall_limit:
+                rec.end_state = last_state
+                rec.t_end_sim_s = float(st["t_sim_s"])
+                rec.error = f"no end state after {t_flight:.0f} s of flight (state {last_state})"
+                break
+            if t_flight - last_print >= 300.0:
+                last_print = t_flight
+                alt_txt = f"alt {st['alt_amsl_m']:.0f} m" if st.get("alt_amsl_m") is not None else ""
+                self.progress(f"t {t_flight:7.0f} s  {last_state:<12} {st.get('mode', '')} {alt_txt} "
+                              f"(x{st.get('realtime_factor', 0):.0f} real time)")
+            time.sleep(0.1)
+        del MapBundle
+
+    def _do(self, a: TimedAction, spec: MissionSpec, run_dir: Path, rec: RunRecord, link: Child,
+            uplink: Any, t_flight: float, st: dict[str, Any]) -> None:
+        from gcs.adapters.uplink import UplinkError
+        from shared.maps import MapBundle
+        t_wall = time.time()
+        entry: dict[str, Any] = {"t_s": t_flight, "kind": a.kind, "label": a.label, "t_wall": t_wall}
+        if a.kind == "link_loss":
+            link.pause()
+            rec.link_loss_wall = t_wall
+            rec.link_loss_sim_s = float(st["t_sim_s"])
+            entry["reply"] = "link holder SIGSTOPped (silent loss: sockets stay open)"
+        else:
+            try:
+                if a.kind == "push_map":
+                    assert a.path is not None
+                    b = MapBundle.load(a.path)
+                    reply = uplink.push_map(a.path, bundle_id=b.bundle_id)
+                else:
+                    text = a.kind
+                    cmd = Command(a.kind, a.target) if a.target is not None else Command.parse(text)
+                    reply = uplink.send_command(cmd)
+            except UplinkError as exc:
+                raise RunError(f"{a.kind} at {t_flight:.0f} s: {exc}") from None
+            entry["accepted"] = reply.accepted
+            entry["reply"] = reply.reason
+            if not reply.accepted:
+                raise RunError(f"{a.kind} at {t_flight:.0f} s rejected by the vehicle: {reply.reason}")
+        rec.actions_done.append(entry)
+        self.progress(f"t {t_flight:7.0f} s  ground: {a.label or a.kind}: {entry['reply']}")
+
+
+def _read_jsonl(path: Path) -> list[dict[str, Any]]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError:
+        return []
+    out = []
+    for line in text.splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue                      # a line being written
+    return out
+
+
+def _read_state(path: Path) -> dict[str, Any] | None:
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    snap = d.get("snapshot") if isinstance(d, dict) else None
+    return snap if isinstance(snap, dict) else None
+
+
+def plan_from(path: Path) -> Plan:
+    from gcs.adapters.plan_file import read_plan
+    return read_plan(path)

@@ -1,0 +1,201 @@
+"""The end-to-end scenarios (5.6.5, 5.7): map + plan files and the timeline of ground actions.
+
+GPP missions (``zywiec``, ``zywiec_linkloss``, ``kongsvegen``): the GCS plans the scenario of
+`gcs/scenarios` with the GPP (in-process, as ``stratos-gcs plan`` does), saves the scenario's map
+bundle and the plan file, and the daemon gets both over Zenoh. Home (the RTH goal) is the mission's
+goal pose, the landing approach of Tabs. 5.24 / 5.27.
+
+LPP missions (``adaptive_lpp1/2/3``, SPEC placements shipped in `onboard.lpp.scenarios`, real SRTM
+terrain): the thesis's LPP plans from the start pose to the goal. Our vehicle only flies plans it
+accepted, so the GCS uploads a short *lead-in* plan (the start pose and a straight, checked
+segment along its heading) and at flight time 0 sends ``set_goal GOAL``: the daemon's LPP plans
+the path to the goal from the pose ahead, as in the thesis. Then the scenario's events follow:
+LPP1 ``set_goal`` the second goal at 300 s; LPP2 ``replan`` every 900 s; LPP3 a new map bundle with
+the storm-cell NFZ pushed at 150 s (the daemon re-plans because the path ahead is blocked).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcs.mission_runner.run import MissionSpec, TimedAction
+from shared.plan import Waypoint
+
+GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen"}
+LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
+ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen")
+GPP_ATTEMPTS = 4                # seeds tried until a plan passes its MIL validation
+LINK_LOSS_T_S = 1800.0          # 5.7.2: the ground link is lost after 30 min of flight
+THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2",
+                "adaptive_lpp3": "AdaptiveLPP3", "zywiec": "APPLowEmissionZywiec",
+                "zywiec_linkloss": "APPLowEmissionZywiec+link loss",
+                "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss"}
+
+
+@dataclass
+class Prepared:
+    """One scenario ready to fly, plus what the analysis needs."""
+
+    name: str
+    spec: MissionSpec
+    frame: Any
+    bundles: dict[str, Path]                    # bundle_id -> file (every map the run uses)
+    ft_bound_s: float | None                    # None: computed after the run (link loss)
+    s_m: float
+    gpp: dict[str, Any] = field(default_factory=dict)     # GPP figures (CT, LEN, ...)
+    planned_m: np.ndarray | None = None          # the uploaded plan's local path, map frame
+    goal_m: np.ndarray | None = None
+    ct_max_s: float = 4.55                       # thesis criterion (100 m / 22 m/s)
+    after_run: Callable[..., Any] | None = None
+
+
+def _wp(frame: Any, pose_m: Any) -> Waypoint:
+    p = np.asarray(pose_m, dtype=float)
+    lat, lon, alt = frame.lla_from_map(p[None, :3])
+    return Waypoint(float(lat[0]), float(lon[0]), float(alt[0]), math.degrees(float(p[3])) % 360.0)
+
+
+def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int | None = None,
+                speed: float = 50.0, progress: Callable[[str], None] | None = None,
+                max_cfe: int | None = None) -> Prepared:
+    """Plan a GPP scenario and write ``<out>/<name>.stmap`` and ``<out>/<name>.plan.json``."""
+    from gcs.adapters.plan_file import write_plan
+    from gcs.gpp.build import build_map
+    from gcs.gpp.pipeline import plan_document, plan_scenario
+    from gcs.gpp.scenario import load_scenario
+
+    say = progress or (lambda s: None)
+    sc = load_scenario(GPP_SCENARIOS[name])
+    out.mkdir(parents=True, exist_ok=True)
+    built = build_map(sc, srtm_dir)
+    for note in built.notes:
+        say(f"note: {note}")
+    bundle_path = built.bundle.save(out / f"{name}.stmap")
+    seed0 = sc.optimizer.seed if seed is None else seed
+    tried = []
+    for k in range(GPP_ATTEMPTS):
+        # The operator's loop: a plan that fails its model-in-the-loop validation is never sent;
+        # plan again with the next seed.
+        s = seed0 + k
+        say(f"GPP: planning {sc.id} with {sc.optimizer.algorithm} (seed {s}, {built.terrain_source} terrain)")
+        run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe)
+        if run.mil is not None and run.mil.passed:
+            break
+        tried.append(f"seed {s}: {run.mil}")
+        say(f"GPP: seed {s} failed the MIL validation (NCOL {run.mil.ncol if run.mil else '?'}); re-planning")
+    else:
+        raise RuntimeError(f"GPP plans of {sc.id} failed their MIL validation: {'; '.join(tried)}")
+    plan = plan_document(run)
+    plan_path = write_plan(out / f"{name}.plan.json", plan)
+    r, m = run.result, run.mil
+    say(f"GPP: {r.status.value}, CT {r.ct_s:.1f} s, LEN {m.len_m / 1e3:.1f} km, MIL FT {m.ft_s:.0f} s "
+        f"(bound {m.ft_bound_s:.0f} s), NCOL {m.ncol}")
+    frame = built.bundle.frame
+    start = plan.global_waypoints[0]
+    goal = plan.global_waypoints[-1]
+    actions: list[TimedAction] = []
+    if name in ("zywiec_linkloss", "kongsvegen"):
+        actions.append(TimedAction(LINK_LOSS_T_S, "link_loss", label="ground link silenced (5.7.2)"))
+    spec = MissionSpec(name=name, bundle_path=bundle_path, plan_path=plan_path,
+                       start=(start.lat_deg, start.lon_deg, start.alt_amsl_m, start.heading_deg),
+                       home=goal, actions=tuple(actions),
+                       end_states=frozenset({"COMPLETE"}) if not actions else frozenset({"HOME"}),
+                       max_flight_s=3.0 * m.ft_bound_s, speed=speed, seed=seed or 1)
+    gpp = {"ct_s": r.ct_s, "len_m": m.len_m, "smoo": m.smoo, "eee_wh": m.eee_wh, "ft_s": m.ft_s,
+           "ncol": m.ncol, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed,
+           "ft_bound_s": m.ft_bound_s}
+    return Prepared(name, spec, frame, {built.bundle.bundle_id: bundle_path},
+                    None if actions else m.ft_bound_s, sc.success.ft_safety_factor, gpp,
+                    np.asarray(r.local_path, dtype=float)[:, :3],
+                    np.asarray(r.control_poses, dtype=float)[-1])
+
+
+def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, out: Path) -> Path:
+    """A straight segment from the start pose along its heading, 100 m spacing, checked free."""
+    from gcs.adapters.plan_file import make_plan, write_plan
+    chi = float(start_m[3])
+    n = int(math.ceil(length_m / 100.0))
+    s = np.linspace(0.0, length_m, n + 1)
+    pts = np.column_stack([start_m[0] + s * math.sin(chi), start_m[1] + s * math.cos(chi),
+                           np.full_like(s, start_m[2])])
+    om = bundle.obstacle_map()
+    hit = om.first_collision(pts, step_m=10.0)
+    if hit is not None:
+        raise RuntimeError(f"{sc.name}: the {length_m:.0f} m lead-in from the start is not free at "
+                           f"{hit.point_m}")
+    end = np.array([pts[-1, 0], pts[-1, 1], pts[-1, 2], chi])
+    plan = make_plan(scenario_id=f"{sc.name}-lead-in", bundle_id=bundle.bundle_id, checksum=bundle.checksum,
+                     frame=bundle.frame, control_poses_m=np.stack([start_m, end]), local_path_m=pts,
+                     criteria={}, mil_metrics={}, gpp={"algorithm": "lead-in"},
+                     scenario={"source": f"onboard.lpp.scenarios:{sc.name}", "case": None,
+                               "terrain_source": "srtm"})
+    return write_plan(out / f"{sc.name}.plan.json", plan)
+
+
+def prepare_lpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
+                speed: float = 30.0, budget_s: float = 0.8) -> Prepared:
+    from onboard.lpp.scenarios import load as load_lpp
+    from shared.flight.metrics import ft_bound_s
+
+    sc = load_lpp(name)
+    out.mkdir(parents=True, exist_ok=True)
+    bundle = sc.build_bundle(srtm_dir)
+    bundle_path = bundle.save(out / f"{name}.stmap")
+    frame = bundle.frame
+    start_m, goal_m = sc.pairs[0]
+    spec0 = MissionSpec(name=name, bundle_path=bundle_path, plan_path=out / "x", start=(0, 0, 0, 0),
+                        home=_wp(frame, goal_m), speed=speed, budget_s=budget_s, seed=seed)
+    # Long enough that the LPP's start (the pose `lookahead` ahead) is still on the lead-in.
+    lead = 22.0 * (spec0.effective_lookahead_s() + budget_s * speed) + 800.0
+    plan_path = _lead_in_plan(sc, bundle, start_m, lead, out)
+    actions = [TimedAction(0.0, "set_goal", _wp(frame, goal_m), label="set_goal to the goal (LPP plans)")]
+    bundles = {bundle.bundle_id: bundle_path}
+    final_goal = goal_m
+    for ev in sc.events:
+        if ev["kind"] == "goal_change":
+            final_goal = ev["goal"]
+            actions.append(TimedAction(float(ev["t_s"]), "set_goal", _wp(frame, ev["goal"]),
+                                       label="goal changes (Tab. 5.18)"))
+        elif ev["kind"] == "replan":
+            for k in range(1, 10):
+                actions.append(TimedAction(k * float(ev["period_s"]), "replan",
+                                           label=f"cyclic re-plan #{k} (Tab. 5.20)"))
+        elif ev["kind"] == "nfz_appears":
+            b2 = sc.build_bundle(srtm_dir, include_events=True)
+            p2 = b2.save(out / f"{name}_nfz.stmap")
+            bundles[b2.bundle_id] = p2
+            actions.append(TimedAction(float(ev["t_s"]), "push_map", path=p2,
+                                       label=f"map with NFZ {ev['nfz']['id']} pushed (Tab. 5.22)"))
+    crit = sc.extra.get("criteria", {})
+    ft_max = float(crit.get("ft_max_s", 0.0)) or None
+    s_m = {"adaptive_lpp1": 2.0, "adaptive_lpp2": 6.0, "adaptive_lpp3": 3.0}[name]
+    if ft_max is None:
+        ft_max = ft_bound_s(start_m, final_goal, s_m)
+    spec = replace(spec0, plan_path=plan_path, start=tuple(_wp_tuple(frame, start_m)),
+                   actions=tuple(actions), end_states=frozenset({"COMPLETE"}),
+                   max_flight_s=2.0 * ft_max)
+    return Prepared(name, spec, frame, bundles, ft_max, s_m, {}, None, np.asarray(final_goal, float),
+                    float(crit.get("ct_max_s", 4.55)))
+
+
+def _wp_tuple(frame: Any, pose_m: Any) -> tuple[float, float, float, float]:
+    w = _wp(frame, pose_m)
+    return (w.lat_deg, w.lon_deg, w.alt_amsl_m, w.heading_deg)
+
+
+def prepare(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
+            speed: float | None = None, progress: Callable[[str], None] | None = None) -> Prepared:
+    if name in LPP_SCENARIOS:
+        if srtm_dir is None:
+            from shared.paths import srtm_dir as default_srtm
+            srtm_dir = default_srtm()
+        return prepare_lpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or 30.0)
+    if name in GPP_SCENARIOS:
+        return prepare_gpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or 50.0, progress=progress)
+    raise ValueError(f"scenario: unknown name {name!r} (known: {', '.join(ALL)})")
