@@ -223,7 +223,9 @@ class ObstacleMap:
         for s in range(0, len(seg), _CHUNK):
             sg, fr = seg[s:s + _CHUNK], frac[s:s + _CHUNK]
             q = p[sg] + fr[:, None] * d[sg]
-            q[fr == 1.0] = p[sg[fr == 1.0] + 1]  # exact vertices
+            at_start, at_end = fr == 0.0, fr == 1.0   # exact vertices (and no 0 * NaN)
+            q[at_start] = p[sg[at_start]]
+            q[at_end] = p[sg[at_end] + 1]
             bad = np.flatnonzero(~self.is_free(q))
             if len(bad):
                 i = int(bad[0])

@@ -94,6 +94,9 @@ def test_first_collision_finds_the_first_bad_segment() -> None:
     end = np.array([[1000, 1000, 400], [1000, 1100, 400], [1000, 1150, 200]], float)
     hit = om.first_collision(end, step_m=1000.0)
     assert hit is not None and hit.segment_index == 1 and hit.fraction == 1.0
+    # A NaN vertex: the free start is not blamed, the NaN end is.
+    nan_end = om.first_collision(np.array([[1000, 1000, 400], [np.nan, 1000, 400]], float))
+    assert nan_end is not None and (nan_end.segment_index, nan_end.fraction) == (0, 1.0)
     with pytest.raises(MapError, match="step_m"):
         om.first_collision(line, step_m=0.0)
 
