@@ -77,18 +77,43 @@ def _area2(v: np.ndarray) -> float:
 
 
 def _first_self_intersection(v: np.ndarray, eps: float) -> tuple[int, int] | None:
-    """The first pair (i, j), i < j, of edges that intersect improperly, or None. O(K^2), vectorised."""
+    """The first pair (i, j), i < j (lexicographic), of edges that intersect improperly, or None.
+
+    Only pairs whose bounding boxes overlap can intersect: a sweep over the edges sorted by
+    x_min finds the x-overlapping pairs (searchsorted), a y test keeps the box-overlapping ones,
+    and the exact orientation tests run on those (in blocks, vectorised)."""
     k = len(v)
     a = v
     b = np.roll(v, -1, axis=0)
-    rows = max(1, (1 << 18) // k)  # bound the (pairs,) temporaries for long rings
-    for r0 in range(0, k, rows):
-        ii, jj = np.meshgrid(np.arange(r0, min(r0 + rows, k)), np.arange(k), indexing="ij")
-        upper = jj > ii
-        hit = _pairs_hit(a, b, ii[upper], jj[upper], k, eps)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.argsort(lo[:, 0], kind="stable")
+    xs = lo[order, 0]
+    end = np.searchsorted(xs, hi[order, 0], side="right")   # sorted edges with x_min <= x_max
+    cnt = np.maximum(end - np.arange(k) - 1, 0)
+    first = np.cumsum(cnt) - cnt
+    cand_i, cand_j = [], []
+    block = 1 << 18
+    total = int(cnt.sum())
+    for s0 in range(0, total, block):
+        idx = np.arange(s0, min(s0 + block, total))
+        row = np.searchsorted(first, idx, side="right") - 1
+        col = row + 1 + (idx - first[row])
+        ei, ej = order[row], order[col]
+        keep = (lo[ei, 1] <= hi[ej, 1]) & (lo[ej, 1] <= hi[ei, 1])
+        cand_i.append(np.minimum(ei, ej)[keep])
+        cand_j.append(np.maximum(ei, ej)[keep])
+    if not cand_i:
+        return None
+    ci, cj = np.concatenate(cand_i), np.concatenate(cand_j)
+    srt = np.lexsort((cj, ci))
+    ci, cj = ci[srt], cj[srt]
+    best: tuple[int, int] | None = None
+    for s0 in range(0, len(ci), block):
+        hit = _pairs_hit(a, b, ci[s0:s0 + block], cj[s0:s0 + block], k, eps)
         if hit is not None:
-            return hit
-    return None
+            best = hit
+            break
+    return best
 
 
 def _pairs_hit(a: np.ndarray, b: np.ndarray, i: np.ndarray, j: np.ndarray, k: int,

@@ -253,3 +253,19 @@ def test_property_accelerated_equals_exact(seed: int, n_zones: int, mh: float, m
     xy = np.vstack([near, far])
     p = np.column_stack([xy, rng.uniform(-600, 5600, len(xy))])
     assert np.array_equal(a.contains(p, mh, mv), _reference(a, p, mh, mv))
+
+
+def test_self_intersection_sweep_matches_all_pairs_and_scales() -> None:
+    from shared.maps.geometry import _first_self_intersection, _pairs_hit
+    rng = np.random.default_rng(4)
+    for trial in range(600):
+        k = int(rng.integers(3, 14))
+        v = rng.uniform(0, 10, (k, 2))
+        if trial % 2:
+            v = np.round(v)  # integer grids create touching and collinear edges
+        i, j = np.triu_indices(k, 1)
+        brute = _pairs_hit(v, np.roll(v, -1, axis=0), i, j, k, 1e-9)
+        assert _first_self_intersection(v, 1e-9) == brute
+    a = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    big = clean_polygon(np.column_stack([5000 * np.cos(a), 5000 * np.sin(a)]), "3000-gon")
+    assert len(big) == 3000
