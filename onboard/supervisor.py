@@ -123,7 +123,7 @@ class Supervisor:
 
     async def _startup_planner_and_map(self) -> None:
         try:
-            await self.ad.planner.start()
+            await self.maps.start_planner()
             await self.maps.load_initial(self.cfg.map_bundle)
         finally:
             self.map_ready.set()

@@ -77,6 +77,9 @@ class GroundService:
                 reply = Reply.reject(f"body.kind: {msg.kind!r} is not accepted on {req.kind}")
         except (StoreError, MapError) as exc:
             reply = Reply.reject(str(exc))
+        except Exception as exc:     # never let one request end the daemon; report it
+            log.exception("handling %s failed", msg.kind, extra={"event": "request_failed", "kind": msg.kind})
+            reply = Reply.reject(f"internal error handling {msg.kind}: {type(exc).__name__}: {exc}")
         log.info("%s %s: %s", msg.kind, "accepted" if reply.accepted else "rejected", reply.reason,
                  extra={"event": "request", "kind": msg.kind, "accepted": reply.accepted, "reason": reply.reason,
                         "key_id": msg.key_id, "seq": msg.seq})
@@ -102,7 +105,7 @@ class GroundService:
         part = await asyncio.to_thread(self.store.finish_transfer, b.transfer_id)
         try:
             bundle = await self.maps.activate(part, expect_bundle_id=b.bundle_id)
-        except (MapError, OSError) as exc:
+        except (MapError, OSError, ValueError, RuntimeError) as exc:   # incl. LppError from the planner
             await asyncio.to_thread(self.store.abort_transfer, b.transfer_id)
             return Reply.reject(f"map bundle {b.bundle_id!r} unusable: {exc}")
         await asyncio.to_thread(self.store.abort_transfer, b.transfer_id)   # drop the bookkeeping

@@ -33,9 +33,16 @@ class MapService:
         self.envelope = envelope
         self.bundle: Any = None
         self._lock = asyncio.Lock()
+        self._planner_started = asyncio.Event()
+
+    async def start_planner(self) -> None:
+        """Start the planner (the LPP worker process); maps are activated only after this."""
+        await self.planner.start()
+        self._planner_started.set()
 
     async def activate(self, path: Path, expect_bundle_id: str | None = None, install: bool = True) -> MapBundle:
         """Load ``path``, check it, install it (moving it into the cache) and make it current."""
+        await self._planner_started.wait()
         async with self._lock:
             bundle = await asyncio.to_thread(MapBundle.load, path)
             if expect_bundle_id is not None and bundle.bundle_id != expect_bundle_id:
@@ -64,7 +71,7 @@ class MapService:
         for path, install in ([(cur[0], False)] if cur else []) + ([(fallback, True)] if fallback else []):
             try:
                 return await self.activate(path, install=install)
-            except (MapError, OSError) as exc:
+            except (MapError, OSError, ValueError, RuntimeError) as exc:   # incl. LppError from the planner
                 log.error("map %s unusable: %s", path, exc, extra={"event": "map_unusable", "path": str(path),
                                                                  "error": str(exc)})
         log.warning("no map bundle: plans are refused until one is uploaded", extra={"event": "no_map"})
