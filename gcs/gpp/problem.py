@@ -31,7 +31,8 @@ for all sampled points. Criteria (Tab. 4.1):
   `shared.flight.energy.power_required_w` (includes P_ctrl) and ``dt = ds / v_g``, ``v_g`` from
   the wind triangle (`shared.flight.model.ground_speed_array`, clamped to >= 1 m/s) when
   ``energy_wind_aware`` else ``ds / v_a``. The time of each segment for the 4D wind lookup is
-  estimated at airspeed from ``t0_s``.
+  estimated at airspeed from ``t0_s``; the wind is looked up every ~500 m of path and held in
+  between (choice: the forecast grids are km-scale and smooth; 5x fewer 4D interpolations).
 * c_p, eq. (4.15): ``s_fp x pollution(w^M)`` at the polygon altitude; `shared.maps.measurement`
   returns a pollution-induced *cost* (0 at the highest concentration, growing 0.005 / m for the
   explicit linear model of eq. 3.14), so s_fp > 0 (footnote 3 of 4.4).
@@ -59,6 +60,7 @@ TWO_PI = 2.0 * math.pi
 _SIG = math.pi / 6.0                    # sigma of the wind Gaussians (4.4.2, "chosen empirically")
 _NORM = 1.0 / (_SIG * math.sqrt(2.0 * math.pi))
 VG_MIN_MPS = 1.0
+WIND_SPACING_M = 500.0          # choice: wind lookups along the path every ~500 m
 
 
 class WindSource(Protocol):
@@ -312,7 +314,14 @@ class GppProblem:
             start_of = np.r_[0, np.flatnonzero(sc[1:] != sc[:-1]) + 1]
             base = np.repeat(csum[start_of] - tseg[start_of], np.diff(np.r_[start_of, sc.size]))
             t = self.t0_s + csum - tseg - base
-            wv = np.asarray(self.wind.wind_enu_mps_at(mid, t), dtype=float)
+            # the wind is sampled every ~WIND_SPACING_M of path and held in between (the wind
+            # grids are km-scale and smooth); anchors never cross a candidate boundary
+            k = max(1, int(round(WIND_SPACING_M / self.step)))
+            j = np.arange(sc.size)
+            first_seg = np.repeat(start_of, np.diff(np.r_[start_of, sc.size]))
+            anchor = j - (j - first_seg) % k
+            ua, inv = np.unique(anchor, return_inverse=True)
+            wv = np.asarray(self.wind.wind_enu_mps_at(mid[ua], t[ua]), dtype=float)[inv]
         else:
             wv = np.zeros((si.size, 3))
         # c_w (4.11)
