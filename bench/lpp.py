@@ -124,20 +124,25 @@ def reference(world: PlanningWorld, pairs: list[tuple[np.ndarray, np.ndarray]], 
     return lens
 
 
-def targets(runs: list[dict[str, Any]], ref: list[float], budget: float) -> dict[str, Any]:
+def targets(runs: list[dict[str, Any]], ref: list[float], best_seen: list[float],
+            budget: float) -> dict[str, Any]:
+    """``ratio``: per-pair median LEN / the reference run's LEN (the target's definition);
+    ``ratio_best_seen``: / the shortest verified path of any run (reference or bench)."""
     per_pair = []
-    for i, best in enumerate(ref):
+    for i, r30 in enumerate(ref):
         lens = [r["len_m"] for r in runs if r["pair"] == i and r["status"] == "EXACT"]
-        seen = min(lens + [best]) if lens else best
         med = statistics.median(lens) if lens else math.inf
-        per_pair.append({"pair": i, "median_len_m": med, "best_len_m": seen,
-                         "ratio": med / seen if math.isfinite(seen) and seen > 0 else math.inf})
+        per_pair.append({"pair": i, "median_len_m": med, "reference_len_m": r30,
+                         "best_seen_len_m": best_seen[i],
+                         "ratio": med / r30 if math.isfinite(r30) and r30 > 0 else math.inf,
+                         "ratio_best_seen": med / best_seen[i] if best_seen[i] > 0 else math.inf})
     ok = [r for r in runs if r["status"] == "EXACT"]
     res = {
         "success_rate": len(ok) / len(runs),
         "worst_ct_s": max(r["wall_s"] for r in runs),
         "ncol_total": sum(int(r["ncol"]) for r in ok),
         "median_len_ratio_max": max(p["ratio"] for p in per_pair),
+        "median_len_ratio_best_seen_max": max(p["ratio_best_seen"] for p in per_pair),
         "per_pair": per_pair,
     }
     res["met"] = {
@@ -167,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="read/write the reference lengths here (skip the 30 s runs when present)")
     ap.add_argument("--no-reference", action="store_true")
     ap.add_argument("--scenario", default="tatra_pairs")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="override a PlannerConfig field for every planner (repeatable)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.seeds < 1 or not args.budget > 0:
@@ -179,7 +186,12 @@ def main(argv: list[str] | None = None) -> int:
     sc = scenarios.load(args.scenario)
     world = PlanningWorld.from_bundle(sc.build_bundle())
     pairs = list(sc.pairs)
-    default = PlannerConfig()
+    overrides: dict[str, Any] = {}
+    for item in args.set:
+        key, _, val = item.partition("=")
+        overrides[key.strip()] = (val.strip().lower() == "true") if val.strip().lower() in (
+            "true", "false") else (int(val) if val.strip().lstrip("-").isdigit() else float(val))
+    default = PlannerConfig.from_mapping({**PlannerConfig().to_dict(), **overrides})
     world.grid(default.grid_cell_m, default.grid_extra_margin_m)
     log(f"{sc.name}: {len(pairs)} pairs, {args.seeds} seeds, budget {args.budget} s, "
         f"planners {[n.value for n in names]}")
@@ -190,14 +202,16 @@ def main(argv: list[str] | None = None) -> int:
         all_runs[n.value] = runs
         results[n.value] = summarise(runs)
     out: dict[str, Any] = {"scenario": sc.name, "pairs": len(pairs), "seeds": args.seeds,
+                           "overrides": overrides,
                            "budget_s": args.budget, "default_planner": default.planner.value,
                            "planners": results, "grading_tab_5_16": grade(results)}
     if not args.no_reference:
         ref = reference(world, pairs, default, args.reference_budget, args.reference_json, log)
         best = [min([r["len_m"] for runs in all_runs.values() for r in runs
                      if r["pair"] == i and r["status"] == "EXACT"] + [ref[i]]) for i in range(len(pairs))]
-        out["reference_len_m"] = best
-        out["targets"] = {n: targets(all_runs[n], best, args.budget) for n in all_runs}
+        out["reference_len_m"] = ref
+        out["best_seen_len_m"] = best
+        out["targets"] = {n: targets(all_runs[n], ref, best, args.budget) for n in all_runs}
     if args.json:
         print(json.dumps(out, indent=1, default=lambda v: None if isinstance(v, float) else str(v)))
         return 0
@@ -213,10 +227,11 @@ def main(argv: list[str] | None = None) -> int:
     for n, g in out["grading_tab_5_16"].items():
         print(f"  {n:>20}: {g['weighted_sum']:.0f} / {g['max_points']:.0f} = {100 * g['fitness']:.1f} %")
     if "targets" in out:
-        print("\ntargets (success 100 %, worst CT <= budget, NCOL 0, median LEN <= 1.10 x best):")
+        print("\ntargets (success 100 %, worst CT <= budget, NCOL 0, median LEN <= 1.10 x reference):")
         for n, t in out["targets"].items():
             print(f"  {n:>20}: success {100 * t['success_rate']:.1f} %, worst CT {t['worst_ct_s']:.3f} s, "
-                  f"NCOL {t['ncol_total']}, max median/best LEN {t['median_len_ratio_max']:.3f} "
+                  f"NCOL {t['ncol_total']}, max median/reference LEN {t['median_len_ratio_max']:.3f} "
+                  f"(/best seen {t['median_len_ratio_best_seen_max']:.3f}) "
                   f"-> {'ALL MET' if all(t['met'].values()) else t['met']}")
     return 0
 

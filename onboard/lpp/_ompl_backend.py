@@ -81,6 +81,7 @@ class RawCandidate:
     ntree: int
     nrrt: int
     t_found_s: float
+    triage_m: float = math.inf      # our own length estimate, set by the planner
 
 
 class _OwenLength(ob.OptimizationObjective):

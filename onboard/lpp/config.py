@@ -92,6 +92,8 @@ class PlannerConfig:
         1, 1000, "distinct raw paths kept for post-processing, shortest first"))
     simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)
     smooth_algorithm6: bool = True   # Algorithm 6 with exact Dubins checks
+    refine_headings: bool = True     # re-choose intermediate headings (postprocess.refine_headings)
+    refine_positions: bool = True    # local descent on vertex positions in the remaining reserve
     seed: int = field(default=1, metadata=_rng(0, 2**31 - 1, "seed of OMPL's RNG and of restarts"))
 
     def __post_init__(self) -> None:

@@ -2,9 +2,10 @@
 
 Per grid cell (``cell_m`` square) it stores
 
-- ``floor_m``: the highest terrain node in the cell and its 8 neighbours, plus the vertical margin
-  and an extra margin. The bilinear terrain (eq. 3.3) never exceeds its corner nodes, so a point
-  above ``floor_m`` is above terrain + margin anywhere in the cell (terrain spacing <= cell).
+- ``floor_m``: the highest terrain node of the cell, plus the vertical margin and an extra margin.
+  Cells are blocks of k x k terrain cells aligned with the terrain nodes (k = round(cell_m /
+  spacing) >= 1); the bilinear terrain (eq. 3.3) never exceeds the corner nodes of its cells, so
+  a point above ``floor_m`` is above terrain + margin anywhere in the block.
 - ``[nfz_lo_m, nfz_hi_m]``: the altitude band blocked by the no-fly-zone prisms (eq. 3.11-3.13)
   whose polygon, grown by the horizontal margin and half a cell diagonal, covers the cell centre;
   several zones in one cell are merged into one band (conservative).
@@ -94,31 +95,41 @@ class FloorGrid:
                         ("extra_margin_m", extra_margin_m)):
             if not math.isfinite(v) or v < 0:
                 raise LppError(f"{name}: must be finite and >= 0, got {v!r}")
-        spacing = max(float(np.max(np.diff(x_m))), float(np.max(np.diff(y_m))))
-        cell = max(float(cell_m), spacing)        # the corner-node bound needs spacing <= cell
+        dx = float(x_m[1] - x_m[0])
+        dy = float(y_m[1] - y_m[0])
+        # Grid cells are blocks of k x k terrain cells aligned with the terrain nodes, so the
+        # floor of a block is the max of its (k+1) x (k+1) nodes: the exact bound of the bilinear
+        # surface over the block (eq. 3.3), no dilation needed.
+        k = max(1, int(round(float(cell_m) / max(dx, dy))))
+        cell = k * max(dx, dy)
         if bounds_m is None:
             bounds_m = (float(x_m[0]), float(x_m[-1]), float(y_m[0]), float(y_m[-1]))
         x_lo, x_hi, y_lo, y_hi = (float(v) for v in bounds_m)
         if not (x_hi > x_lo and y_hi > y_lo):
             raise LppError(f"bounds_m: empty box {bounds_m!r}")
-        nx = max(1, int(math.ceil((x_hi - x_lo) / cell)))
-        ny = max(1, int(math.ceil((y_hi - y_lo) / cell)))
-        # Highest terrain node per cell (nodes outside the box land in the edge cells).
-        jx = np.clip(((x_m - x_lo) // cell).astype(int), 0, nx - 1)
-        iy = np.clip(((y_m - y_lo) // cell).astype(int), 0, ny - 1)
-        node_max = np.full((ny, nx), -np.inf)
-        np.maximum.at(node_max, (iy[:, None], jx[None, :]), elev)
-        empty = ~np.isfinite(node_max)
-        if np.any(empty):   # cells without a node (never with spacing <= cell): use the max
-            node_max[empty] = float(np.max(elev))
-        floor = _max_filter3(node_max) + margin_v_m + extra_margin_m
+        x_lo, y_lo = max(x_lo, float(x_m[0])), max(y_lo, float(y_m[0]))
+        x_hi, y_hi = min(x_hi, float(x_m[-1])), min(y_hi, float(y_m[-1]))
+        tx = x_m.size - 1                     # terrain cells along x / y
+        ty = y_m.size - 1
+        nbx = -(-tx // k)
+        nby = -(-ty // k)
+        # pad the node array with its edge so every block has (k+1) x (k+1) nodes
+        pad = np.pad(elev, ((0, nby * k + 1 - y_m.size), (0, nbx * k + 1 - x_m.size)), mode="edge")
+        node_max = np.full((nby, nbx), -np.inf)
+        for di in range(k + 1):
+            for dj in range(k + 1):
+                node_max = np.maximum(node_max, pad[di:di + nby * k:k, dj:dj + nbx * k:k])
+        floor = node_max + margin_v_m + extra_margin_m
+        nx, ny = nbx, nby
+        self._ox, self._oy = float(x_m[0]), float(y_m[0])       # grid origin = first node
+        self._sx, self._sy = k * dx, k * dy
         # No-fly-zone bands at the cell centres.
-        cx = x_lo + (np.arange(nx) + 0.5) * cell
-        cy = y_lo + (np.arange(ny) + 0.5) * cell
+        cx = self._ox + (np.arange(nx) + 0.5) * self._sx
+        cy = self._oy + (np.arange(ny) + 0.5) * self._sy
         gx, gy = np.meshgrid(cx, cy)
         lo = np.full((ny, nx), np.inf)
         hi = np.full((ny, nx), -np.inf)
-        grow = margin_h_m + cell * math.sqrt(0.5)
+        grow = margin_h_m + 0.5 * math.hypot(self._sx, self._sy)
         for z in zones:
             poly = np.asarray(z.polygon_m, dtype=np.float64)
             if poly.ndim != 2 or poly.shape[1] != 2 or poly.shape[0] < 3:
@@ -138,7 +149,8 @@ class FloorGrid:
         self._floor = floor.ravel().tolist()
         self._lo = lo.ravel().tolist()
         self._hi = hi.ravel().tolist()
-        self._inv = 1.0 / cell
+        self._ix = 1.0 / self._sx
+        self._iy = 1.0 / self._sy
         self._nx = nx
         self._ny = ny
 
@@ -147,8 +159,8 @@ class FloorGrid:
         x_lo, x_hi, y_lo, y_hi = self.bounds_m
         if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):   # False for NaN too
             return False
-        j = int((x - x_lo) * self._inv)
-        i = int((y - y_lo) * self._inv)
+        j = int((x - self._ox) * self._ix)
+        i = int((y - self._oy) * self._iy)
         if j >= self._nx:
             j = self._nx - 1
         if i >= self._ny:
@@ -164,8 +176,8 @@ class FloorGrid:
         x, y, z = p[:, 0], p[:, 1], p[:, 2]
         x_lo, x_hi, y_lo, y_hi = self.bounds_m
         inside = (x >= x_lo) & (x <= x_hi) & (y >= y_lo) & (y <= y_hi) & np.isfinite(z)
-        j = np.clip(np.nan_to_num((x - x_lo) * self._inv).astype(int), 0, self._nx - 1)
-        i = np.clip(np.nan_to_num((y - y_lo) * self._inv).astype(int), 0, self._ny - 1)
+        j = np.clip(np.nan_to_num((x - self._ox) * self._ix).astype(int), 0, self._nx - 1)
+        i = np.clip(np.nan_to_num((y - self._oy) * self._iy).astype(int), 0, self._ny - 1)
         above = z >= self.floor_m[i, j]
         in_nfz = (z >= self.nfz_lo_m[i, j]) & (z <= self.nfz_hi_m[i, j])
         return inside & above & ~in_nfz

@@ -33,10 +33,12 @@ from numpy.typing import NDArray
 from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, run_portfolio, seed_process
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
-from onboard.lpp.postprocess import VerifiedPath, segment_free, smooth_algorithm6, verify_through
+from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
+                                     smooth_algorithm6, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
 from onboard.lpp.world import PlanningWorld
-from shared.flight.dubins import dubins_path_through
+from shared.flight import FlightError
+from shared.flight.dubins import dubins_airplane_lengths, dubins_path_through
 from shared.flight.metrics import len_m as _len_m
 from shared.flight.metrics import smoo as _smoo
 
@@ -44,6 +46,9 @@ log = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
 AIRSPEED_MPS = 22.0          # Tab. 5.13 #1, for FT = LEN / v_a
 SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.6.5)
+#: a candidate is post-processed only if its Dubins chain (before smoothing) is shorter than
+#: this factor times the best verified length (smoothing + heading refinement shorten it, 5-30 %)
+TRIAGE_SLACK = 1.15
 
 DEFAULT_RATIONALE = """\
 (filled from bench/lpp.py; see the report)"""
@@ -112,6 +117,17 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     first_s = math.nan
 
     proc_max_s = 0.0
+    # keep the last few per cent of the budget for building the waypoints and the metrics
+    finish_s = min(0.08, 0.1 * problem.budget_s)
+
+    def _chain_length(poses: FloatArray) -> float:
+        p = poses.copy()
+        p[0], p[-1] = problem.start, problem.goal
+        try:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                return float(np.sum(dubins_airplane_lengths(p[:-1], p[1:], env)))
+        except FlightError:
+            return math.inf
 
     def process(c: RawCandidate) -> VerifiedPath | None:
         nonlocal proc_max_s
@@ -130,6 +146,10 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             poses[-1] = problem.goal            # a tree node within goal_tolerance_m -> the goal
         if cfg.smooth_algorithm6:
             poses = smooth_algorithm6(poses, feasible, stop=term)
+        if cfg.refine_headings and len(poses) > 2:
+            poses = refine_headings(poses, env, feasible, stop=term)
+            if cfg.smooth_algorithm6:
+                poses = smooth_algorithm6(poses, feasible, stop=term)
         vp, why_not = verify_through(poses, env, world.is_free, step)
         if vp is None and cfg.smooth_algorithm6:
             # Algorithm 6 keeps nodes whose own edge may be infeasible in the exact geometry; the
@@ -156,15 +176,18 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
                 if vp is not None:
                     best_approx = (d, vp, c)
             return
-        # Verify at once while nothing is verified or it may beat the best (triage by OMPL's cost;
-        # the decision uses our own length).
-        if best is None or c.ompl_cost_m < best.path.length_m:
-            if best is None and not term():
-                vp = process(c)
-                if vp is not None:
-                    best = _Best(vp, c)
-                return
+        # Triage by our own Dubins length through the simplified vertices (OMPL's lengths are not
+        # trusted, and post-processing changes them a lot); verify at once when it may beat the
+        # best and the slowest verification so far still fits before the hard deadline.
+        c.triage_m = _chain_length(c.poses)
+        if best is not None and c.triage_m >= best.path.length_m * TRIAGE_SLACK:
+            return
+        if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s:
             pending.append(c)
+            return
+        vp = process(c)
+        if vp is not None and (best is None or vp.length_m < best.path.length_m):
+            best = _Best(vp, c)
 
     if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
         ntree, ompl_status = run_portfolio([query(False), query(True)], plan_stop, on_candidate, t0)
@@ -172,16 +195,35 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
     # Post-processing reserve: the most promising pending candidates, best first, until the hard
     # deadline (each exact check is short, so the overrun is bounded by one verification).
-    pending.sort(key=lambda c: c.ompl_cost_m)
+    pending.sort(key=lambda c: c.triage_m)
     for c in pending[: cfg.max_candidates]:
         # start another verification only if the slowest one so far still fits the budget
-        if term() or term.remaining_s() < 1.5 * proc_max_s:
+        if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s:
             break
-        if best is not None and c.ompl_cost_m >= best.path.length_m * 1.5:
+        if best is not None and c.triage_m >= best.path.length_m * TRIAGE_SLACK:
             continue
         vp = process(c)
         if vp is not None and (best is None or vp.length_m < best.path.length_m):
             best = _Best(vp, c)
+
+    if best is not None and cfg.refine_positions:
+        # Remaining reserve: local descent on the best path's vertex positions (exact checks).
+        check_max = [0.02]
+
+        def timed_feasible(a: FloatArray, b: FloatArray) -> bool:
+            t = time.monotonic()
+            ok = feasible(a, b)
+            check_max[0] = max(check_max[0], time.monotonic() - t)
+            return ok
+
+        def refine_stop() -> bool:
+            return term() or term.remaining_s() < 2.0 * check_max[0] + finish_s
+
+        poses = refine_positions(best.path.vertices, env, timed_feasible, refine_stop)
+        if not np.array_equal(poses, best.path.vertices):
+            vp, _ = verify_through(poses, env, world.is_free, step)
+            if vp is not None and vp.length_m < best.path.length_m:
+                best = _Best(vp, best.cand)
 
     if best is not None:
         chosen, cand, status, gdist, reason = best.path, best.cand, PlanStatus.EXACT, 0.0, ""

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.flight import Envelope, FlightError
-from shared.flight.dubins import dubins_airplane_path, dubins_path_through
+from shared.flight.dubins import dubins_airplane_lengths, dubins_airplane_path, dubins_path_through
 
 FloatArray = NDArray[np.float64]
 FreeFn = Callable[[FloatArray], NDArray[np.bool_]]
@@ -25,7 +25,8 @@ def segment_free(a: FloatArray, b: FloatArray, env: Envelope, is_free: FreeFn, s
     """PATHFEASIBLE of Algorithms 5-7: the shortest admissible Dubins airplane path a -> b sampled
     every ``step_m`` lies entirely in free space."""
     try:
-        pts = dubins_airplane_path(a, b, env).sample(step_m)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            pts = dubins_airplane_path(a, b, env).sample(step_m)
     except FlightError:
         return False
     return bool(np.all(is_free(pts[:, :3])))
@@ -53,6 +54,107 @@ def smooth_algorithm6(poses: FloatArray, feasible: Callable[[FloatArray, FloatAr
         j += 1
     kept.append(poses[-1])
     return np.asarray(kept, dtype=np.float64)
+
+
+def refine_headings(poses: FloatArray, env: Envelope,
+                    feasible: Callable[[FloatArray, FloatArray], bool],
+                    stop: Callable[[], bool] | None = None, n_headings: int = 16,
+                    passes: int = 2, tries: int = 3) -> FloatArray:
+    """Re-choose the heading of every intermediate vertex to shorten the Dubins chain.
+
+    The tree's vertices carry the random headings they were sampled with, which makes the joined
+    Dubins paths wind (Algorithm 6 removes vertices but does not move them, 5.6.2). For vertex k we
+    evaluate ``n_headings`` uniform headings plus the bisector of its neighbours (vectorised
+    lengths of the two adjacent legs) and take the shortest whose two legs pass the exact check
+    (at most ``tries`` checks per vertex). Positions, start and goal never change, so the result is
+    never longer and every changed leg has been verified. Our addition, not in the thesis.
+    """
+    out = np.array(poses, dtype=np.float64)
+    k_max = len(out) - 1
+    if k_max < 2:
+        return out
+    grid = np.linspace(0.0, 2.0 * np.pi, n_headings, endpoint=False)
+    for _ in range(passes):
+        improved = False
+        for k in range(1, k_max):
+            if stop is not None and stop():
+                return out
+            a, v, b = out[k - 1], out[k], out[k + 1]
+            d = b[:2] - a[:2]
+            bis = float(np.arctan2(d[0], d[1]))          # heading clockwise from north
+            heads = np.concatenate([[v[3], bis], grid])
+            cand = np.repeat(v[None, :], len(heads), axis=0)
+            cand[:, 3] = heads
+            try:
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    cost = (dubins_airplane_lengths(np.repeat(a[None], len(heads), 0), cand, env)
+                            + dubins_airplane_lengths(cand, np.repeat(b[None], len(heads), 0), env))
+            except FlightError:
+                continue
+            current = cost[0]
+            for j in np.argsort(cost)[:tries]:
+                if cost[j] >= current - 1.0:
+                    break
+                if feasible(a, cand[j]) and feasible(cand[j], b):
+                    out[k] = cand[j]
+                    improved = True
+                    break
+        if not improved:
+            break
+    return out
+
+
+def refine_positions(poses: FloatArray, env: Envelope,
+                     feasible: Callable[[FloatArray, FloatArray], bool],
+                     stop: Callable[[], bool], steps_m: tuple[float, ...] = (800.0, 400.0, 200.0, 100.0),
+                     n_headings: int = 8, tries: int = 2) -> FloatArray:
+    """Local descent on the positions (and headings) of the intermediate vertices.
+
+    For each step size and vertex k: the 8 compass moves of ``step`` metres (and none), at the
+    current altitude and ``step / 4`` below and above it, each with the current
+    heading, the bisector of the neighbours and ``n_headings`` uniform headings; the lengths of the
+    two adjacent legs are evaluated at once (vectorised) and the best improving move whose two legs
+    pass the exact check is taken (at most ``tries`` checks). Start and goal never change; the chain never gets longer; every changed leg is verified. Runs until ``stop()``.
+    Our addition (the thesis's Algorithm 6 removes vertices but never moves them).
+    """
+    out = np.array(poses, dtype=np.float64)
+    if len(out) < 3:
+        return out
+    ang = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+    moves = np.column_stack([np.sin(ang), np.cos(ang)])
+    grid = np.linspace(0.0, 2.0 * np.pi, n_headings, endpoint=False)
+    for step in steps_m:
+        for k in range(1, len(out) - 1):
+            if stop():
+                return out
+            a, v, b = out[k - 1], out[k], out[k + 1]
+            xy = np.vstack([v[:2][None], v[:2] + step * moves])                 # (9, 2)
+            d = b[:2] - a[:2]
+            heads = np.concatenate([[v[3], float(np.arctan2(d[0], d[1]))], grid])
+            cands = []
+            for z in (v[2], v[2] - 0.25 * step, v[2] + 0.25 * step):   # altitude moves too:
+                for p in xy:                                           # at -2 deg, lost height
+                    c = np.empty((len(heads), 4))                      # costs 29 m of path per m
+                    c[:, 0], c[:, 1], c[:, 2], c[:, 3] = p[0], p[1], z, heads
+                    cands.append(c)
+            cand = np.vstack(cands)
+            n = len(cand)
+            try:
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    cost = (dubins_airplane_lengths(np.repeat(a[None], n, 0), cand, env)
+                            + dubins_airplane_lengths(cand, np.repeat(b[None], n, 0), env))
+            except FlightError:
+                continue
+            current = cost[0]
+            for j in np.argsort(cost)[:tries]:
+                if not cost[j] < current - 1.0:
+                    break
+                if stop():
+                    return out
+                if feasible(a, cand[j]) and feasible(cand[j], b):
+                    out[k] = cand[j]
+                    break
+    return out
 
 
 @dataclass(frozen=True)
