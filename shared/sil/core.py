@@ -104,6 +104,7 @@ class AutopilotCore:
         self.scheduler = tm.TelemetryScheduler(tm.default_rates_hz(config.telemetry_rate_hz),
                                                config.max_wall_rate_hz)
         self.t_s = 0.0
+        self.heartbeat_due = False
         self.armed = True
         self.mission_started = False
         self.frozen: tm.Snapshot | None = None
@@ -207,6 +208,7 @@ class AutopilotCore:
                 self.record("landed", seq=ev.seq)
 
     def _announce_mode(self) -> None:
+        self.heartbeat_due = True    # tell the client at once, not at the next 1 Hz beat
         self.statustext(M.MAV_SEVERITY_INFO, f"mode {self.nav.mode.value}")
         self.record("mode_changed", mode=self.nav.mode.value)
 
@@ -475,6 +477,7 @@ class AutopilotCore:
     def _set_armed(self, armed: bool) -> None:
         if armed != self.armed:
             self.armed = armed
+            self.heartbeat_due = True
             self.record("armed" if armed else "disarmed")
             self.statustext(M.MAV_SEVERITY_INFO, "armed" if armed else "disarmed")
 

@@ -20,7 +20,8 @@ the thread (at most one loop iteration, <= 50 ms); `wait_for_event` blocks up to
 Pacing: simulation time advances at `speed` x wall time in guidance steps of
 clamp(speed x 10 ms, dt_s, 0.25 s); if the CPU cannot keep up, the simulation runs flat out and
 `realtime_factor` reports what was achieved. HEARTBEAT is sent at `heartbeat_hz` of *wall* time
-so a MAVSDK client (3 s disconnect rule) stays connected at any speed.
+so a MAVSDK client (3 s disconnect rule) stays connected at any speed, and at once on a mode or
+arming change.
 
 Resource handling: `close()` is idempotent; it stops the thread, closes the socket and writes
 the logs (NPZ trajectories are written only then). A crash stops the plant, not the thread.
@@ -288,6 +289,9 @@ class SilAutopilot:
             now = time.monotonic()
             out = core.take_outbox()
             out += core.telemetry(now)
+            if core.heartbeat_due:
+                core.heartbeat_due = False
+                out.append(core.heartbeat())
             if now >= next_hb:
                 out.append(core.heartbeat())
                 next_hb += hb_period
