@@ -423,22 +423,22 @@ class AutopilotCore:
         if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
             if p[0] >= 0.5:
                 if self.crashed:
-                    return M.MAV_RESULT_DENIED
+                    return int(M.MAV_RESULT_DENIED)
                 self._set_armed(True)
-                return M.MAV_RESULT_ACCEPTED
+                return int(M.MAV_RESULT_ACCEPTED)
             if not self.vehicle.stopped:
                 self.statustext(M.MAV_SEVERITY_WARNING, "disarm denied: in air")
-                return M.MAV_RESULT_DENIED
+                return int(M.MAV_RESULT_DENIED)
             self._set_armed(False)
-            return M.MAV_RESULT_ACCEPTED
+            return int(M.MAV_RESULT_ACCEPTED)
         if cmd == M.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return M.MAV_RESULT_UNSUPPORTED
+                return int(M.MAV_RESULT_UNSUPPORTED)
             mode = FlightMode.from_px4(int(p[1]), int(p[2]))
             if mode is None:
                 self.statustext(M.MAV_SEVERITY_WARNING,
                                 f"mode {int(p[1])}/{int(p[2])} not supported")
-                return M.MAV_RESULT_UNSUPPORTED
+                return int(M.MAV_RESULT_UNSUPPORTED)
             return self._try_mode(mode)
         if cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             return self._try_mode(FlightMode.RTL)
@@ -448,31 +448,31 @@ class AutopilotCore:
                 self.nav.set_current(first, self.vehicle.pos_m)
             return self._try_mode(FlightMode.MISSION)
         if cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:
-            return M.MAV_RESULT_ACCEPTED if self._set_current(int(p[0])) else M.MAV_RESULT_DENIED
+            return int(M.MAV_RESULT_ACCEPTED if self._set_current(int(p[0])) else M.MAV_RESULT_DENIED)
         if cmd == M.MAV_CMD_DO_REPOSITION:
             return self._reposition(msg)
         if cmd == M.MAV_CMD_REQUEST_MESSAGE:
             reply = self._requested_message(int(p[0]))
             if reply is None:
-                return M.MAV_RESULT_UNSUPPORTED
+                return int(M.MAV_RESULT_UNSUPPORTED)
             self._outbox.append(reply)
-            return M.MAV_RESULT_ACCEPTED
+            return int(M.MAV_RESULT_ACCEPTED)
         if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
             ok = self.scheduler.set_interval_us(int(p[0]), p[1])
-            return M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_UNSUPPORTED
+            return int(M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_UNSUPPORTED)
         if cmd == M.MAV_CMD_GET_MESSAGE_INTERVAL:
             if int(p[0]) not in tm.STREAM_NAMES:
-                return M.MAV_RESULT_UNSUPPORTED
+                return int(M.MAV_RESULT_UNSUPPORTED)
             self._outbox.append(M.MAVLink_message_interval_message(
                 int(p[0]), self.scheduler.interval_us(int(p[0]))))
-            return M.MAV_RESULT_ACCEPTED
+            return int(M.MAV_RESULT_ACCEPTED)
         if cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             self._outbox.append(self.autopilot_version())
-            return M.MAV_RESULT_ACCEPTED
+            return int(M.MAV_RESULT_ACCEPTED)
         if cmd == M.MAV_CMD_GET_HOME_POSITION:
             self._outbox.append(self._home_position())
-            return M.MAV_RESULT_ACCEPTED
-        return M.MAV_RESULT_UNSUPPORTED
+            return int(M.MAV_RESULT_ACCEPTED)
+        return int(M.MAV_RESULT_UNSUPPORTED)
 
     def _set_armed(self, armed: bool) -> None:
         if armed != self.armed:
@@ -483,17 +483,17 @@ class AutopilotCore:
 
     def _try_mode(self, mode: FlightMode) -> int:
         if self.vehicle.stopped:
-            return M.MAV_RESULT_TEMPORARILY_REJECTED
+            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
         try:
             self.set_mode(mode)
         except SilError as exc:
             self.statustext(M.MAV_SEVERITY_WARNING, f"mode denied: {exc}")
-            return M.MAV_RESULT_DENIED
-        return M.MAV_RESULT_ACCEPTED
+            return int(M.MAV_RESULT_DENIED)
+        return int(M.MAV_RESULT_ACCEPTED)
 
     def _reposition(self, msg: Any) -> int:
         if self.vehicle.stopped:
-            return M.MAV_RESULT_TEMPORARILY_REJECTED
+            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
         cur = self._snapshot
         if msg.get_type() == "COMMAND_INT":
             frame = msg.frame
@@ -507,9 +507,9 @@ class AutopilotCore:
             z = msg.param7
         if frame not in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT,
                          M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-            return M.MAV_RESULT_UNSUPPORTED
+            return int(M.MAV_RESULT_UNSUPPORTED)
         if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-            return M.MAV_RESULT_DENIED
+            return int(M.MAV_RESULT_DENIED)
         if not math.isfinite(z):
             alt = cur.alt_amsl_m
         elif frame in (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
@@ -520,7 +520,7 @@ class AutopilotCore:
         self.set_mode(FlightMode.LOITER, hold_center_m=self._to_map(lat, lon, alt),
                       hold_radius_m=radius)
         self.record("reposition", lat_deg=lat, lon_deg=lon, alt_amsl_m=alt)
-        return M.MAV_RESULT_ACCEPTED
+        return int(M.MAV_RESULT_ACCEPTED)
 
     def _requested_message(self, msg_id: int) -> MAVLinkMessage | None:
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:

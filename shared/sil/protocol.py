@@ -165,24 +165,24 @@ def validate_item(item: MissionItem) -> int:
                MissionType.FENCE: FENCE_COMMANDS,
                MissionType.RALLY: RALLY_COMMANDS}.get(MissionType(item.mission_type))
     if allowed is None or item.command not in allowed:
-        return M.MAV_MISSION_UNSUPPORTED
+        return int(M.MAV_MISSION_UNSUPPORTED)
     positional = item.command not in MARKER_COMMANDS
     if positional:
         if item.frame not in GLOBAL_FRAMES:
-            return M.MAV_MISSION_UNSUPPORTED_FRAME
+            return int(M.MAV_MISSION_UNSUPPORTED_FRAME)
     elif item.frame not in GLOBAL_FRAMES | {M.MAV_FRAME_MISSION}:
-        return M.MAV_MISSION_UNSUPPORTED_FRAME
+        return int(M.MAV_MISSION_UNSUPPORTED_FRAME)
     if positional:
         if not -90.0 <= item.lat_deg <= 90.0:
-            return M.MAV_MISSION_INVALID_PARAM5_X
+            return int(M.MAV_MISSION_INVALID_PARAM5_X)
         if not -180.0 <= item.lon_deg <= 180.0:
-            return M.MAV_MISSION_INVALID_PARAM6_Y
+            return int(M.MAV_MISSION_INVALID_PARAM6_Y)
         if not math.isfinite(item.z):
-            return M.MAV_MISSION_INVALID_PARAM7
+            return int(M.MAV_MISSION_INVALID_PARAM7)
     if item.command in (M.MAV_CMD_NAV_LOITER_TIME, M.MAV_CMD_NAV_LOITER_TURNS) and not (
             math.isfinite(item.param1) and item.param1 >= 0.0):
-        return M.MAV_MISSION_INVALID_PARAM1
-    return M.MAV_MISSION_ACCEPTED
+        return int(M.MAV_MISSION_INVALID_PARAM1)
+    return int(M.MAV_MISSION_ACCEPTED)
 
 
 class MissionStore:

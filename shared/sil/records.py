@@ -103,4 +103,4 @@ class TrajectoryLog:
             arrays = {name: np.asarray(col, dtype=float)
                       for name, col in zip(TRAJECTORY_COLUMNS[:-1], cols[:-1])}
             arrays["mode"] = np.asarray(cols[-1], dtype=str)
-            np.savez(self.path, **arrays)
+            np.savez(self.path, **arrays)  # type: ignore[arg-type]  # numpy stub quirk

@@ -133,7 +133,8 @@ class SilAutopilot:
         """(host, port) of the SIL's UDP socket."""
         if self._link is None:
             raise SilError("SilAutopilot not started")
-        return self._pub.get("local", self._link.local_address)
+        local: tuple[str, int] = self._pub.get("local") or self._link.local_address
+        return local
 
     @property
     def error(self) -> BaseException | None:
