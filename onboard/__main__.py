@@ -4,4 +4,5 @@ import sys
 
 from onboard.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":      # spawned LPP worker processes re-import the main module
+    sys.exit(main())

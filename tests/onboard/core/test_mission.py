@@ -219,6 +219,10 @@ def test_hold_resume_goto_set_goal(core, clock) -> None:
     st = core.step(clock(), CommandReceived(Command("set_goal", goal)))
     req = of(st, RequestPlanning)[0]
     assert req.kind is PlanKind.REPLAN and req.goal == goal and st.reply.accepted
+    path = path_to(goal, req.start.lon_deg)
+    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path))
+    assert of(st, UploadMission)[0].mission.points == path        # nothing of the old mission appended
+    assert core.state is S.MISSION
     blocked = BoxChecker([(LON0 + 39 * DLON, LON0 + 41 * DLON)])
     core.checker = blocked
     r = core.step(clock(), CommandReceived(Command("set_goal", goal))).reply

@@ -24,13 +24,14 @@ from onboard.supervisor import Adapters, Supervisor
 from onboard_fixtures import CRUISE_M, lla
 
 
-def write_config(tmp: Path, key, **planner) -> Path:
+def write_config(tmp: Path, key, home_xy_m: tuple[float, float] = (-8000.0, 0.0), home_heading_deg: float = 270.0,
+                 **planner) -> Path:
     save_public_key(key, tmp / "gcs.pub")
-    home = lla(-8000, 0, CRUISE_M)
+    home = lla(home_xy_m[0], home_xy_m[1], CRUISE_M)
     d = {"vehicle_id": "ts1", "mavlink": {"url": "udpin://127.0.0.1:14540"},
          "zenoh": {"listen": ["tcp/127.0.0.1:7501"], "lease_ms": 500}, "link": {"grace_s": 1.0},
          "security": {"trusted_keys": [{"path": "gcs.pub"}]}, "cache_dir": "cache",
-         "home": {**home.to_dict(), "heading_deg": 270.0},
+         "home": {**home.to_dict(), "heading_deg": home_heading_deg},
          "planner": {"budget_s": 2, "lookahead_s": 3, "retry_s": 0.5, "max_attempts": 2, **planner},
          "telemetry": {"rate_hz": 10}}
     f = tmp / "onboard.yaml"

@@ -24,11 +24,11 @@ def setup(tmp_path):
     return tmp_path, key, cfg, bundle, bpath, pose
 
 
-async def fly_plan(d: Daemon, gcs, bundle, bpath):
+async def fly_plan(d: Daemon, gcs, bundle, bpath, plan=None):
     r = await gcs.push_map(bpath)
     assert r.accepted and r.detail["complete"], r
     await until(lambda: d.sup.core.map_bundle_id == bundle.bundle_id, what="map active")
-    plan = east_plan(bundle)
+    plan = plan or east_plan(bundle)
     r = await gcs.plan(plan)
     assert r.accepted, r.reason
     await until(lambda: d.autopilot.mission and d.autopilot.vehicle.mission_total == len(plan.local_path),
@@ -164,3 +164,29 @@ async def test_restart_resumes_same_mission(setup) -> None:
         assert not any(c[0] == "upload_mission" for c in d2.autopilot.calls)
         assert d2.sup.core.map_bundle_id == bundle.bundle_id
         await until(lambda: d2.sup.core.checker is not None, what="cached map reloaded")
+
+
+async def test_link_loss_rth_with_real_lpp(tmp_path) -> None:
+    """The real LPP worker (OMPL) plans the return home around an NFZ between the aircraft and home
+    (home lies ahead, east, beyond a no-fly band across the straight line)."""
+    from onboard.adapters.planner import LppPlanner
+    from onboard.core.checker import ObstacleChecker
+    from onboard.core.geometry import distance_m
+    from shared.flight import TWIN_STRATOS_ENVELOPE
+    key = generate_private_key()
+    cfg = write_config(tmp_path, key, home_xy_m=(4000.0, 0.0), home_heading_deg=90.0, budget_s=4, max_attempts=3)
+    bundle = flat_bundle(nfz_east_m=(0.0, 500.0), nfz_half_width_m=1500.0)
+    bpath = bundle.save(tmp_path / "nfz.bundle")
+    start = lla(-6000, 0, CRUISE_M)
+    async with Daemon(cfg, Pose(start.lat_deg, start.lon_deg, CRUISE_M, 90.0, 22.0), planner=LppPlanner(),
+                      time_scale=5.0) as d:
+        gcs = make_gcs(d, key)
+        await gcs.side.set_alive(True)
+        await fly_plan(d, gcs, bundle, bpath, plan=east_plan(bundle, x1=-1500.0))
+        await gcs.side.set_alive(False)
+        await until(lambda: d.sup.core.state.value == "RTH", timeout_s=25, what="RTH planned by the LPP")
+        path = d.sup.core.mission.points
+        checker = ObstacleChecker.from_bundle(bundle, TWIN_STRATOS_ENVELOPE)
+        assert checker.first_collision(list(path)) is None
+        assert distance_m(path[-1], d.cfg.home) < 50.0
+        assert d.autopilot.mission == list(path) and d.autopilot.vehicle.flight_mode == "MISSION"
