@@ -69,9 +69,10 @@ class Gcs:
 
 
 class Daemon:
-    def __init__(self, cfg_path: Path, pose: Pose, planner: FakePlanner | None = None, time_scale: float = 20.0):
+    def __init__(self, cfg_path: Path, pose: Pose, planner: FakePlanner | None = None, time_scale: float = 20.0,
+                 link=None):
         self.cfg = load_config(cfg_path)
-        self.link = LoopbackGroundLink()
+        self.link = link if link is not None else LoopbackGroundLink()
         self.autopilot = FakeAutopilot(pose, time_scale=time_scale)
         self.planner = planner or FakePlanner()
         self.sup = Supervisor(self.cfg, Adapters(self.autopilot, self.link, self.planner, SdNotifier({})))
