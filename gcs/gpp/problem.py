@@ -181,6 +181,19 @@ class GppProblem:
         c = (0.5 * (self.bounds.lo + self.bounds.hi))[-2:] if template_center_xy is None \
             else np.asarray(template_center_xy, dtype=float)[:2]
         self._template_center = np.clip(c, self.bounds.lo[-2:], self.bounds.hi[-2:])
+        self._tmpl_seg: list[dict[str, Any]] = []
+        k = max(1, int(round(WIND_SPACING_M / self.step)))
+        for t in self._templates:
+            dx = np.diff(t[:, :3], axis=0)
+            dh = np.hypot(dx[:, 0], dx[:, 1])
+            ds = np.hypot(dh, dx[:, 2])
+            cum = np.cumsum(ds) - ds
+            n = ds.size
+            self._tmpl_seg.append({
+                "ds": ds, "dh": dh, "dz": dx[:, 2], "chi": np.arctan2(dx[:, 0], dx[:, 1]),
+                "gam": np.arctan2(dx[:, 2], dh), "mid": t[:-1, :3] + 0.5 * dx,
+                "t": cum / self.va, "t_total": float(ds.sum()) / self.va, "len": float(ds.sum()),
+                "anchor": np.zeros(n, dtype=int)})
         if self.polygon is not None:
             self._entry = np.stack([self.polygon.lane_poses(v)[0] for v in range(4)])
             self._exit = np.stack([self.polygon.lane_poses(v)[-1] for v in range(4)])
@@ -273,75 +286,126 @@ class GppProblem:
         pts, off = dubins_airplane_sample(s, g, self.env, self.step)
         cnt = np.diff(off)
         pc = np.repeat(cand, cnt)
-        pp = np.repeat(part, cnt)
-        if self.polygon is not None:
-            zp, zc = [], []
-            for v in range(4):
-                sel = np.flatnonzero(var == v)
-                if sel.size:
-                    t = self._templates[v]
-                    zp.append((t[None, :, :] + shift[sel, None, :]).reshape(-1, 4))
-                    zc.append(np.repeat(sel, t.shape[0]))
-            pts = np.concatenate([pts] + zp)
-            pc = np.concatenate([pc] + zc)
-            pp = np.concatenate([pp, np.ones(pts.shape[0] - pp.size, int)])
-        order = np.argsort(pc * 3 + pp, kind="stable")
-        pts, pc = pts[order], pc[order]
         xyz = pts[:, :3]
+        # segments inside each leg (consecutive samples of one Dubins path)
         dxyz = np.diff(xyz, axis=0)
-        dh = np.hypot(dxyz[:, 0], dxyz[:, 1])
-        ds = np.hypot(dh, dxyz[:, 2])
-        seg = (pc[1:] == pc[:-1]) & (ds > 1e-6)
-        length_m = np.bincount(pc[1:][seg], weights=ds[seg], minlength=P)
-        first = np.r_[True, pc[1:] != pc[:-1]]
-        uniq = first | np.r_[False, ds > 1e-6]
-        # c_o (4.8): terrain (and the box: outside the grid is not free) + airspace
+        inleg = np.ones(max(pts.shape[0] - 1, 0), dtype=bool)
+        inleg[off[1:-1] - 1] = False
+        si = np.flatnonzero(inleg)
+        dx = dxyz[si]
+        dh = np.hypot(dx[:, 0], dx[:, 1])
+        ds = np.hypot(dh, dx[:, 2])
+        sc = pc[si]
+        leg_of = np.repeat(np.arange(cand.size), cnt)[si]
+        leg_len = np.bincount(leg_of, weights=ds, minlength=cand.size)
+        length_m = np.bincount(cand, weights=leg_len, minlength=P)
+        # c_o (4.8) on every sampled point: terrain (outside the grid is not free) + airspace;
+        # the first point of a later leg repeats the last of the previous one and is skipped
+        uniq = np.ones(pts.shape[0], dtype=bool)
+        rep = off[1:-1][cand[1:] == cand[:-1]]
+        uniq[rep] = False
         bad = (~self.terrain.is_free(xyz, self.margin_v_m)).astype(float)
         if self.airspace is not None and len(self.airspace):
             bad += self.airspace.contains(xyz, self.margin_h_m, self.margin_v_m)
         ncol = np.bincount(pc, weights=bad * uniq, minlength=P)
-        # segments
-        si = np.flatnonzero(seg)
-        sc = pc[si]
-        dsx, dhx, dzx = ds[si], dh[si], dxyz[si, 2]
-        mid = 0.5 * (xyz[si] + xyz[si + 1])
-        chi = np.arctan2(dxyz[si, 0], dxyz[si, 1])
-        gam = np.arctan2(dzx, dhx)
-        if self.wind is not None and (self.weights.get("wind", 0) > 0 or
-                                      (self.weights.get("energy", 0) > 0 and self.wind_aware)):
-            tseg = dsx / self.va
-            csum = np.cumsum(tseg)
-            start_of = np.r_[0, np.flatnonzero(sc[1:] != sc[:-1]) + 1]
-            base = np.repeat(csum[start_of] - tseg[start_of], np.diff(np.r_[start_of, sc.size]))
-            t = self.t0_s + csum - tseg - base
-            # the wind is sampled every ~WIND_SPACING_M of path and held in between (the wind
-            # grids are km-scale and smooth); anchors never cross a candidate boundary
+        # time at the start of each leg (airspeed estimate): legs are candidate-major per part
+        t_leg = np.zeros(cand.size)
+        zig_t0 = np.zeros(P)
+        need_wind = self.wind is not None and (self.weights.get("wind", 0) > 0 or
+                                               (self.weights.get("energy", 0) > 0 and self.wind_aware))
+        tz = None
+        if self.polygon is not None:
+            tz = [self._tmpl_seg[v] for v in range(4)]
+        if need_wind:
+            lt = leg_len / self.va
+            a_tot = np.bincount(cand[part == 0], weights=lt[part == 0], minlength=P)
+            zig_t0 = self.t0_s + a_tot
+            z_tot = np.zeros(P) if tz is None else np.array([tz[v]["t_total"] for v in range(4)])[var]
+            base = np.where(part == 0, self.t0_s, zig_t0[cand] + z_tot[cand])
+            csum = np.cumsum(lt)
+            key = cand * 3 + part
+            first = np.r_[True, key[1:] != key[:-1]]
+            grp_start = np.maximum.accumulate(np.where(first, np.arange(cand.size), 0))
+            t_leg = base + (csum - lt) - (csum[grp_start] - lt[grp_start])
+        # per-segment arrays of the Dubins legs
+        chi = np.arctan2(dx[:, 0], dx[:, 1])
+        gam = np.arctan2(dx[:, 2], dh)
+        mid = xyz[si] + 0.5 * dx
+        seg_parts = {"sc": [sc], "ds": [ds], "dh": [dh], "dz": [dx[:, 2]], "chi": [chi],
+                     "gam": [gam], "mid": [mid], "p": [None]}
+        t_seg = None
+        if need_wind:
+            cum_in_leg = np.cumsum(ds)
+            leg_first = np.r_[0, np.flatnonzero(leg_of[1:] != leg_of[:-1]) + 1]
+            starts_rep = np.repeat(leg_first, np.diff(np.r_[leg_first, leg_of.size]))
+            t_seg = t_leg[leg_of] + (cum_in_leg - ds - (cum_in_leg[starts_rep] - ds[starts_rep])) / self.va
+            seg_parts["t"] = [t_seg]
+            seg_parts["first"] = [starts_rep]
+        # the zigzag: a template per variant, shifted per candidate
+        if tz is not None:
+            for v in range(4):
+                sel = np.flatnonzero(var == v)
+                if not sel.size:
+                    continue
+                tv = tz[v]
+                n = tv["ds"].size
+                zp = (self._templates[v][None, :, :3] + shift[sel, None, :3]).reshape(-1, 3)
+                zc = np.repeat(sel, self._templates[v].shape[0])
+                zbad = (~self.terrain.is_free(zp, self.margin_v_m)).astype(float)
+                if self.airspace is not None and len(self.airspace):
+                    zbad += self.airspace.contains(zp, self.margin_h_m, self.margin_v_m)
+                m_ = self._templates[v].shape[0]
+                zbad[::m_] = 0.0                   # entry and exit poses are counted by the legs
+                zbad[m_ - 1::m_] = 0.0
+                ncol += np.bincount(zc, weights=zbad, minlength=P)
+                length_m[sel] += tv["len"]
+                rep_c = np.repeat(sel, n)
+                seg_parts["sc"].append(rep_c)
+                for key_ in ("ds", "dh", "dz", "chi", "gam"):
+                    seg_parts[key_].append(np.tile(tv[key_], sel.size))
+                seg_parts["mid"].append((tv["mid"][None] + shift[sel, None, :3]).reshape(-1, 3))
+                if need_wind:
+                    seg_parts["t"].append((zig_t0[sel, None] + tv["t"][None]).reshape(-1))
+                    fst = (np.arange(sel.size) * n)[:, None] + tv["anchor"][None]
+                    seg_parts["first"].append(fst.reshape(-1))
+        SC = np.concatenate(seg_parts["sc"])
+        DS = np.concatenate(seg_parts["ds"])
+        DH = np.concatenate(seg_parts["dh"])
+        DZ = np.concatenate(seg_parts["dz"])
+        CHI = np.concatenate(seg_parts["chi"])
+        GAM = np.concatenate(seg_parts["gam"])
+        MID = np.concatenate(seg_parts["mid"])
+        if need_wind:
+            assert self.wind is not None
             k = max(1, int(round(WIND_SPACING_M / self.step)))
-            j = np.arange(sc.size)
-            first_seg = np.repeat(start_of, np.diff(np.r_[start_of, sc.size]))
-            anchor = j - (j - first_seg) % k
+            T = np.concatenate(seg_parts["t"])
+            # anchors every k-th segment, never across a leg / template boundary
+            offs = np.cumsum([0] + [a.size for a in seg_parts["sc"][:-1]])
+            firsts = np.concatenate([f + o for f, o in zip(seg_parts["first"], offs)])
+            j = np.arange(SC.size)
+            anchor = j - (j - firsts) % k
             ua, inv = np.unique(anchor, return_inverse=True)
-            wv = np.asarray(self.wind.wind_enu_mps_at(mid[ua], t[ua]), dtype=float)[inv]
+            wv = np.asarray(self.wind.wind_enu_mps_at(MID[ua], T[ua]), dtype=float)[inv]
         else:
-            wv = np.zeros((si.size, 3))
+            wv = np.zeros((SC.size, 3))
         # c_w (4.11)
         c_w = np.zeros(P)
         if self.weights.get("wind", 0) > 0:
             wsp = np.hypot(wv[:, 0], wv[:, 1])
             chi_from = np.arctan2(wv[:, 0], wv[:, 1]) + math.pi
-            rel = np.mod(chi - chi_from + math.pi, TWO_PI) - math.pi
-            slope = np.arctan2(np.abs(dzx), dhx)
+            rel = np.mod(CHI - chi_from + math.pi, TWO_PI) - math.pi
+            slope = np.arctan2(np.abs(DZ), DH)
             cross = _gauss(rel, math.pi / 2) + _gauss(rel, -math.pi / 2)
             head = _gauss(rel, 0.0) * (math.pi / 4 - slope)
             tail = (_gauss(rel, -math.pi) + _gauss(rel, math.pi)) * (slope - math.pi / 4)
-            c_w = np.bincount(sc, weights=(cross + head + tail) * (wsp / self.va), minlength=P)
+            c_w = np.bincount(SC, weights=(cross + head + tail) * (wsp / self.va), minlength=P)
         # c_e (4.13), wind-aware variant of 5.7.1
-        pw = power_required_w(self.va, mid[:, 2], gam, self.params)
+        pw = power_required_w(self.va, MID[:, 2], GAM, self.params)
         if self.wind_aware and self.wind is not None:
-            vg = ground_speed_array(np.full(si.size, self.va), chi, gam, wv, VG_MIN_MPS)
+            vg = ground_speed_array(np.full(SC.size, self.va), CHI, GAM, wv, VG_MIN_MPS)
         else:
-            vg = np.full(si.size, self.va)
-        energy_wh = np.bincount(sc, weights=pw * dsx / vg, minlength=P) / 3600.0
+            vg = np.full(SC.size, self.va)
+        energy_wh = np.bincount(SC, weights=pw * DS / vg, minlength=P) / 3600.0
         # c_p (4.15)
         c_p = np.zeros(P)
         if self.polygon is not None:
