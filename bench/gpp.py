@@ -122,12 +122,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", type=int, default=2, help="AlgorithmsComparisonGPP cases 1..N (10)")
     ap.add_argument("--seeds", type=int, default=2, help="seeds per case and algorithm (5)")
     ap.add_argument("--algos", default=",".join(ALGORITHMS))
+    ap.add_argument("--default-algo", default=DEFAULT_ALGO,
+                    help="the algorithm whose targets are checked and flown on Zywiec")
     ap.add_argument("--zywiec-seeds", type=int, default=3, help="GPP runs on Zywiec (30)")
     ap.add_argument("--max-cfe", type=int, default=None)
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")
     args = ap.parse_args(argv)
+    global DEFAULT_ALGO
+    DEFAULT_ALGO = args.default_algo
     d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
     tile = d if (d / "N49E019.hgt").is_file() else None
     algos = [a for a in args.algos.split(",") if a]
@@ -147,11 +151,12 @@ def main(argv: list[str] | None = None) -> int:
                       f"{row['cfe']:6d} ct {row['ct_s']:6.2f}s cpu {row['cpu_s']:6.2f}s "
                       f"ncol {row['ncol']} eee {row['eee_wh']:.1f} Wh", file=log, flush=True)
     runs = report["runs"]
-    table = {a: {m: stats([r[m] for r in runs if r["algo"] == a]) for m in METRICS + ("cpu_s",)}
-             for a in algos}
-    report["table_5_10"] = table
-    if len(algos) > 1:
-        report["table_5_11"] = grade(table)
+    if runs:
+        table = {a: {m: stats([r[m] for r in runs if r["algo"] == a]) for m in METRICS + ("cpu_s",)}
+                 for a in algos}
+        report["table_5_10"] = table
+        if len(algos) > 1:
+            report["table_5_11"] = grade(table)
     best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in range(1, args.cases + 1)}
     gaps = {}
     for k in best_case:
@@ -161,15 +166,20 @@ def main(argv: list[str] | None = None) -> int:
     # CPU per candidate: the optimizer's CPU (MIL excluded) over its CFE
     ms_per = {a: 1e3 * sum(r["cpu_s"] * r["ct_s"] / max(r["wall_s"], 1e-9) for r in runs if r["algo"] == a)
               / max(1, sum(r["cfe"] for r in runs if r["algo"] == a)) for a in algos}
-    default_wall = [r["wall_s"] for r in runs if r["algo"] == DEFAULT_ALGO]
+    default_wall = [r["wall_s"] for r in runs if r["algo"] == DEFAULT_ALGO] or [0.0]
     report["targets"] = {
         "cpu_ms_per_candidate": ms_per,
         "cpu_ms_per_candidate_ok": all(v <= 0.2 for v in ms_per.values()),
         "default_plan_wall_s_median": statistics.median(default_wall) if default_wall else None,
         "default_plan_wall_s_max": max(default_wall) if default_wall else None,
         "ncol0_fraction": sum(r["ncol"] == 0 for r in runs) / max(1, len(runs)),
+        "ncol0_fraction_by_algo": {a: sum(r["ncol"] == 0 for r in runs if r["algo"] == a)
+                                   / max(1, sum(r["algo"] == a for r in runs)) for a in algos},
         "default_median_cost_gap_pct": gaps,
         "default_within_2pct": all(g <= 2.0 for g in gaps.values()),
+        "gap_pct_by_algo": {a: {k: 100.0 * (statistics.median(
+            r["cost"] for r in runs if r["case"] == k and r["algo"] == a) - best_case[k])
+            / abs(best_case[k]) for k in best_case} for a in algos},
     }
     if args.zywiec_seeds > 0:
         zs = load_scenario("zywiec")
