@@ -113,7 +113,7 @@ class MavsdkAutopilot:
             finally:
                 for plugin in (self._tel, self._act, self._mr):
                     try:
-                        plugin.destroy()  # type: ignore[union-attr]
+                        plugin.destroy()
                     except Exception:
                         pass
                 self._tel = self._act = self._mr = None

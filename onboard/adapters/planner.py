@@ -54,9 +54,9 @@ class LppPlanner:
         await self._lpp.update_map(path)
         self._frame = bundle.frame
 
-    def _pose(self, w: Waypoint) -> list[float]:
+    def _pose(self, w: Waypoint) -> np.ndarray:
         p = self._frame.map_from_lla(w.lat_deg, w.lon_deg, w.alt_amsl_m)[0]
-        return [float(p[0]), float(p[1]), float(p[2]), math.radians(w.heading_deg)]
+        return np.array([p[0], p[1], p[2], math.radians(w.heading_deg)], dtype=np.float64)
 
     async def plan(self, start: Waypoint, goal: Waypoint, budget_s: float) -> PlanOutcome:
         from onboard.lpp.errors import LppError

@@ -45,7 +45,7 @@ class SdNotifier:
         try:
             if self._sock is None:
                 self._sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC)
-            self._sock.sendto(msg, socket.MSG_DONTWAIT, self._addr)  # type: ignore[arg-type]
+            self._sock.sendto(msg, socket.MSG_DONTWAIT, self._addr)
             return True
         except OSError as exc:
             if not self._warned:

@@ -108,7 +108,8 @@ class FileMapStore:
         d = self._read_json(self.root / "state.json")
         if not isinstance(d, dict) or d.get("format") != "stratos-onboard-state" or "snapshot" not in d:
             return None
-        return d["snapshot"]
+        snap: dict[str, Any] = d["snapshot"]
+        return snap
 
     def save_replay(self, table: dict[str, int]) -> None:
         self._write_json(self.root / "replay.json", table)

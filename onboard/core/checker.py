@@ -48,7 +48,7 @@ class ObstacleChecker:
         return cls(bundle.obstacle_map(), bundle.frame, envelope)
 
     def to_map(self, points: Sequence[GeoPoint | Waypoint | Pose]) -> np.ndarray:
-        return self.frame.map_from_lla(*_lla(points))
+        return np.asarray(self.frame.map_from_lla(*_lla(points)), dtype=np.float64)
 
     def first_collision(self, points: Sequence[GeoPoint]) -> int | None:
         if not points:

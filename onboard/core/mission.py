@@ -181,7 +181,8 @@ class MissionCore:
         core.map_checksum = snap.get("map_checksum", "")
         if state is S.REPLANNING:
             state = S.MISSION
-            core._retry = (PlanKind.REPLAN, *core._next_goal(), 0) if core._next_goal() else None
+            nxt = core._next_goal()
+            core._retry = (PlanKind.REPLAN, nxt[0], nxt[1], 0) if nxt is not None else None
         elif state is S.RTH_PLANNING:
             state = S.HOLD
             core._retry = (PlanKind.RTH, config.home, None, 0)
@@ -365,7 +366,7 @@ class MissionCore:
         ahead = list(self.mission.points[first:])
         pose = self._pose()
         with_pose = pose is not None and self.state is not S.READY
-        if with_pose:
+        if pose is not None and with_pose:
             ahead.insert(0, GeoPoint(pose.lat_deg, pose.lon_deg, pose.alt_amsl_m))
         hit = ev.checker.first_collision(ahead) if len(ahead) >= 2 else None
         if hit is None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from typing import Any
 
 from shared.maps import MapError
@@ -30,7 +30,7 @@ _KINDS = {"plan": ("plan",), "cmd": ("command",), "map": ("map_begin", "map_chun
 
 class GroundService:
     def __init__(self, link: GroundLink, verifier: Verifier, store: FileMapStore, maps: MapService, *,
-                 post_link: Callable[[LinkEvent], None], ask: Callable[[Any], Any],
+                 post_link: Callable[[LinkEvent], None], ask: Callable[[Any], Awaitable[Reply]],
                  save_replay: Callable[[dict[str, int]], None]) -> None:
         self.link = link
         self.verifier = verifier

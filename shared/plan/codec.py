@@ -33,7 +33,8 @@ def load_plan_file(path: str | Path) -> Plan:
     """Read a GCS plan file (JSON); errors name the file and the field."""
     p = Path(path)
     try:
-        return decode("plan", p.read_bytes())
+        plan: Plan = decode("plan", p.read_bytes())
+        return plan
     except PlanError as exc:
         raise PlanError(f"{p}: {exc}") from None
 
