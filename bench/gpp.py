@@ -118,6 +118,7 @@ def zywiec_reference(sc: Any, built: Any) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global DEFAULT_ALGO
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", type=int, default=2, help="AlgorithmsComparisonGPP cases 1..N (10)")
     ap.add_argument("--seeds", type=int, default=2, help="seeds per case and algorithm (5)")
@@ -130,7 +131,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")
     args = ap.parse_args(argv)
-    global DEFAULT_ALGO
     DEFAULT_ALGO = args.default_algo
     d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
     tile = d if (d / "N49E019.hgt").is_file() else None
