@@ -87,3 +87,10 @@ def test_cli_exits_nonzero_naming_key(tmp_path) -> None:
     out = subprocess.run([sys.executable, "-m", "onboard", "run", "--config", str(f)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "zenoh.colour" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_deploy_sil_config_loads() -> None:
+    from pathlib import Path
+    c = load_config(Path(__file__).resolve().parents[2] / "deploy" / "onboard.sil.yaml")
+    assert c.mavlink.url == "udpin://127.0.0.1:14540" and c.security.trusted_keys
+    assert c.zenoh.listen == ("tcp/127.0.0.1:7501",)

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from shared.plan import Pose, Signer, generate_private_key
+from shared.plan import Command, Pose, generate_private_key
 from onboard.adapters.planner import FakePlanner
 
 from daemon_harness import Daemon, make_gcs, until, write_config
@@ -66,11 +66,11 @@ async def test_rejects_bad_signature_and_replay(setup) -> None:
         r = await stranger.cmd("hold")
         assert not r.accepted and r.reason.startswith("unknown_key")
         gcs = make_gcs(d, key)
-        wire = gcs.signer.sign(__import__("shared.plan", fromlist=["Command"]).Command("hold"))
+        wire = gcs.signer.sign(Command("hold"))
         first = json.loads(await gcs.side.request("cmd", wire))
         again = json.loads(await gcs.side.request("cmd", wire))
         assert "IDLE" in first["reason"] and again["reason"].startswith("replayed_seq")
-        r = await gcs.send("plan", __import__("shared.plan", fromlist=["Command"]).Command("hold"))
+        r = await gcs.send("plan", Command("hold"))
         assert not r.accepted and r.reason.startswith("wrong_kind")
 
 
@@ -146,6 +146,8 @@ async def test_restart_resumes_same_mission(setup) -> None:
     async with Daemon(cfg, pose) as d:
         gcs = make_gcs(d, key)
         plan = await fly_plan(d, gcs, bundle, bpath)
+        old_wire = gcs.signer.sign(Command("hold"))
+        await gcs.side.request("cmd", gcs.signer.sign(Command("resume")))
         await until(lambda: d.sup.core.current_seq >= 3, what="progress")
         ap_mission = list(d.autopilot.mission)
         pose2 = d.autopilot.vehicle.pose
@@ -164,6 +166,9 @@ async def test_restart_resumes_same_mission(setup) -> None:
         assert not any(c[0] == "upload_mission" for c in d2.autopilot.calls)
         assert d2.sup.core.map_bundle_id == bundle.bundle_id
         await until(lambda: d2.sup.core.checker is not None, what="cached map reloaded")
+        # The replay table survived the restart: an older signed message is refused.
+        r = json.loads(await d2.link.gcs_side().request("cmd", old_wire))
+        assert not r["accepted"] and r["reason"].startswith("replayed_seq")
 
 
 async def test_link_loss_rth_with_real_lpp(tmp_path) -> None:
