@@ -1,83 +1,118 @@
 """``stratos-gcs demo``: the end-to-end demonstration behind ``make demo``.
 
-    stratos-gcs demo [--srtm-dir DIR] --out DIR
+    stratos-gcs demo [--srtm-dir DIR] --out DIR [--speed X] [--link-loss-s S] [--seed N]
 
-Current steps (later issues append mission planning and simulation to this list):
+Everything runs on this machine, on loopback, as separate processes (no hardware, no network, no
+data beyond the package):
 
-1. Build the Żywiec map bundle: the dissertation's own box 49.65-49.82 N, 19.13-19.28 E, origin
-   49.685 N, 19.19 E (SPEC "Scenarios"); terrain from the SRTM tiles in ``--srtm-dir`` or the
-   embedded synthetic world; the shipped illustrative NFZ above the city (0-1200 m AMSL); a
-   synthetic wind (seed 1); margins 200 m horizontal / 100 m vertical as in the thesis's Żywiec
-   scenario. The synthetic seed is 35, not the CLI default 1: of seeds 1-59 it is one whose ground
-   resembles the real place (a valley at 349 m under the origin like the Sola valley at 347 m,
-   hills to about 1370 m; the real box reaches 933 m), so the city NFZ stands above the ground rather
-   than buried in a synthetic mountain (seed 1 puts 1330 m of rock under the city).
-2. Save it to ``OUT/zywiec.stmap``, reload and verify it, print its summary and a point query.
-3. Plot ``OUT/zywiec_map.png`` (hillshade, NFZ outline, wind arrows).
+1. Map: the Żywiec scenario of the GPP (`gcs/scenarios/zywiec.yaml`, Tab. 5.24: the thesis's box
+   and origin, the city NFZ, a 12 h synthetic wind, margins 200 m / 100 m); terrain from the SRTM
+   tiles in ``--srtm-dir`` or the scenario's deterministic synthetic terrain. Saved as
+   ``OUT/zywiec.stmap``; ``OUT/zywiec_map.png`` shows it (hillshade, NFZ, wind).
+2. Plan: the GPP (ACO_R) plans APPLowEmissionZywiec and validates it in the model-in-the-loop
+   simulation; a plan that fails is re-planned with the next seed. ``OUT/zywiec.plan.json``.
+3. Vehicle: a throwaway ground-station key pair and a daemon config trusting it
+   (``OUT/run/keys``, ``OUT/run/onboard.yaml``); ``stratos-sil`` at x``--speed`` (default 50),
+   ``stratos-onboard run`` and ``stratos-gcs link`` (the GCS liveliness token) are started.
+4. ``stratos-gcs map push`` and ``stratos-gcs upload --start``; the mission flies.
+5. At ``--link-loss-s`` (default 1800 s, 5.7.2) of flight the link holder is SIGSTOPped (a silent
+   loss: its socket stays open, only the Zenoh lease reveals it); the daemon declares the link
+   LOST after its grace time, plans the terrain/NFZ-safe return home with its LPP and flies it.
+6. Summary table (FT, LEN, SMOO, EEE, NCOL, CT of GPP and LPP, link-loss reaction time) and
+   ``OUT/zywiec_tracks.png`` (planned vs flown tracks over the terrain, altitude profile).
+
+Logs of every process, the SIL's events and trajectory, and the daemon's state are in
+``OUT/run``. Exit 0 on success, 1 if the mission failed a criterion, 2 for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
+import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from gcs.adapters.plots import plot_map_png
-from gcs.cli.cmd_map import MapSources, build_bundle, format_summary, point_report
 from shared.cli import CliError
-from shared.geo import LocalFrame
-from shared.maps.bundle import MapBundle
-from shared.maps.data import data_path
 
-ZYWIEC_BOX = (49.65, 19.13, 49.82, 19.28)
-ZYWIEC_ORIGIN = LocalFrame(49.685, 19.19, 0.0)
-ZYWIEC_MARGIN_H_M = 200.0
-ZYWIEC_MARGIN_V_M = 100.0
-DEMO_SPACING_M = 60.0
-DEMO_TERRAIN_SEED = 35
-DEMO_WIND_SEED = 1
+DEFAULT_SPEED = 50.0
 
 
 def _run(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
+    from gcs.adapters.plots import plot_map_png
+    from gcs.mission_runner.analysis import analyse
+    from gcs.mission_runner.report import plot_tracks_png, summary_table
+    from gcs.mission_runner.run import MissionRunner, TimedAction
+    from gcs.mission_runner.scenarios import prepare_gpp
+    from shared.maps import MapBundle
+
     if args.srtm_dir is not None and not Path(args.srtm_dir).is_dir():
         raise CliError(f"--srtm-dir {args.srtm_dir} is not a folder")
-    sources = MapSources(srtm_dir=args.srtm_dir,
-                         synthetic_seed=None if args.srtm_dir is not None else DEMO_TERRAIN_SEED,
-                         airspace_geojson=data_path("zywiec_airspace.geojson"),
-                         synthetic_wind_seed=DEMO_WIND_SEED)
-    print("[1/3] building the Żywiec map bundle "
-          f"({'SRTM tiles in ' + str(args.srtm_dir) if args.srtm_dir else f'synthetic terrain, seed {DEMO_TERRAIN_SEED}'})")
-    bundle = build_bundle(ZYWIEC_BOX, ZYWIEC_ORIGIN, sources, DEMO_SPACING_M,
-                          ZYWIEC_MARGIN_H_M, ZYWIEC_MARGIN_V_M)
-    path = bundle.save(out / "zywiec.stmap")
-    loaded = MapBundle.load(path)
-    if loaded.checksum != bundle.checksum:
-        raise CliError(f"{path}: reloaded checksum {loaded.checksum} != {bundle.checksum}")
-    print(f"[2/3] saved and verified {path}")
-    print(format_summary(loaded.summary()))
-    for alt_m in (800.0, 1500.0):          # inside the city NFZ (0-1200 m + 100 m), above it
-        probe: dict[str, Any] = point_report(loaded, 49.685, 19.19, alt_m)
-        wind = probe["wind_enu_mps"]
-        print(f"  probe      Żywiec centre at {alt_m:.0f} m AMSL: terrain {probe['elevation_m']:.0f} m, "
-              f"wind E {wind[0]:.1f} N {wind[1]:.1f} m/s, "
-              f"{'free' if probe['free'] else 'NOT free (terrain or NFZ + margins)'}")
-    png = plot_map_png(loaded, out / "zywiec_map.png",
-                       title=f"Żywiec map {loaded.bundle_id}")
-    print(f"[3/3] wrote {png}")
-    print(f"demo done in {time.perf_counter() - t0:.1f} s; outputs in {out}")
-    return 0
+    if not 1.0 <= args.speed <= 100.0:
+        raise CliError(f"--speed: must be in [1, 100], got {args.speed:g}")
+    if args.link_loss_s <= 0:
+        raise CliError(f"--link-loss-s: must be > 0, got {args.link_loss_s:g}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    run_dir = out / "run"
+    if run_dir.exists():
+        shutil.rmtree(run_dir)            # a fresh daemon cache and fresh logs for every demo
+    t0 = time.monotonic()
+
+    def say(line: str) -> None:
+        print(f"[{time.monotonic() - t0:6.1f} s] {line}", flush=True)
+
+    say("[1/6] map + [2/6] GPP plan of APPLowEmissionZywiec "
+        f"({'SRTM tiles in ' + str(args.srtm_dir) if args.srtm_dir else 'synthetic terrain'})")
+    try:
+        prep = prepare_gpp("zywiec_linkloss", out / "plan", srtm_dir=args.srtm_dir, seed=args.seed,
+                           speed=args.speed, progress=say)
+    except RuntimeError as exc:
+        raise CliError(str(exc)) from None
+    # Friendly names for the operator's files.
+    bundle_path = shutil.copyfile(prep.spec.bundle_path, out / "zywiec.stmap")
+    plan_path = shutil.copyfile(prep.spec.plan_path, out / "zywiec.plan.json")
+    bundle = MapBundle.load(bundle_path)
+    png_map = plot_map_png(bundle, out / "zywiec_map.png", title=f"Żywiec map {bundle.bundle_id}")
+    say(f"map {bundle.bundle_id} saved to {bundle_path}, plotted to {png_map}; plan {plan_path}")
+    actions = tuple(replace(a, t_s=args.link_loss_s) if a.kind == "link_loss" else a
+                    for a in prep.spec.actions) or (TimedAction(args.link_loss_s, "link_loss"),)
+    spec = replace(prep.spec, bundle_path=Path(bundle_path), plan_path=Path(plan_path), actions=actions)
+    prep = replace(prep, spec=spec, bundles={bundle.bundle_id: Path(bundle_path)})
+
+    say("[3/6] starting the SIL autopilot, the onboard daemon and the ground link; "
+        "[4/6] map push + upload --start; [5/6] flying")
+    rec = MissionRunner(progress=say).run(spec, run_dir)
+    say(f"[6/6] flight ended in {rec.end_state or '?'}; analysing the records in {run_dir}")
+    metrics = analyse(prep, rec)
+    png = plot_tracks_png(prep, rec, metrics, out / "zywiec_tracks.png",
+                          title="APPLowEmissionZywiec, link lost at "
+                                f"{args.link_loss_s:.0f} s")
+    (out / "summary.json").write_text(json.dumps(metrics.to_dict(), indent=1, default=str))
+    print()
+    print(summary_table(metrics))
+    print()
+    if not rec.ok:
+        print(f"run error: {rec.error}", file=sys.stderr)
+    print(f"wrote {png}, {out / 'summary.json'}; process logs in {run_dir}")
+    print(f"demo done in {time.monotonic() - t0:.1f} s: {'SUCCESS' if metrics.success else 'FAILED'}")
+    return 0 if metrics.success else 1
 
 
 def register(subparsers: Any) -> None:
     """Add ``demo``."""
-    p = subparsers.add_parser("demo", help="run the end-to-end demonstration (Żywiec)",
+    p = subparsers.add_parser("demo", help="fly the Żywiec mission end to end with link loss (SIL)",
                               description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--srtm-dir", type=Path, metavar="DIR",
                    help="folder of SRTM .hgt tiles (default: synthetic terrain)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--speed", type=float, default=DEFAULT_SPEED, metavar="X",
+                   help=f"SIL simulation speed factor, 1-100 (default {DEFAULT_SPEED:g})")
+    p.add_argument("--link-loss-s", type=float, default=1800.0, metavar="S",
+                   help="flight time at which the ground link goes silent (default 1800 s, 5.7.2)")
+    p.add_argument("--seed", type=int, default=None, metavar="N", help="GPP seed (default: the scenario's)")
     p.set_defaults(func=_run)

@@ -176,17 +176,18 @@ class MissionRunner:
         rec = RunRecord(spec, run_dir)
         t0 = time.monotonic()
         procs = ProcessSet()
-        uplink = None
+        self._uplink: Any = None
         try:
-            uplink = self._run(spec, run_dir, rec, procs)
+            self._run(spec, run_dir, rec, procs)
             rec.ok = rec.end_state in spec.end_states and not rec.crashed
             if not rec.ok and not rec.error:
                 rec.error = f"ended in {rec.end_state or '?'} after {self._flight_t(rec):.0f} s of flight"
         except RunError as exc:
             rec.error = str(exc)
         finally:
-            if uplink is not None:
-                uplink.close()
+            if self._uplink is not None:
+                self._uplink.close()
+                self._uplink = None
             procs.stop_all()
             rec.wall_s = time.monotonic() - t0
             if not rec.ok:
@@ -197,61 +198,15 @@ class MissionRunner:
     def _flight_t(self, rec: RunRecord) -> float:
         return (rec.t_end_sim_s - rec.t_start_sim_s) if math.isfinite(rec.t_end_sim_s) else math.nan
 
-    def _cli(self, procs: ProcessSet, run_dir: Path, name: str, argv: Sequence[str],
-             timeout_s: float = 60.0) -> Child:
-        c = procs.start(Child(name, [*_script("stratos-gcs"), *argv], run_dir, env=self.env))
-        assert c.proc is not None
-        try:
-            c.proc.wait(timeout_s)
-        except Exception:
-            c.stop()
-            raise RunError(f"`stratos-gcs {' '.join(argv[:2])}` did not finish in {timeout_s:g} s") from None
-        if c.proc.returncode != 0:
-            raise RunError(f"`stratos-gcs {' '.join(map(str, argv))}` exited {c.proc.returncode}:\n{c.tail()}")
-        return c
-
-    def _run(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, procs: ProcessSet) -> Any:
-        from gcs.adapters.uplink import UplinkConfig, ZenohUplink
-        from shared.plan import Signer, load_private_key
-
-        priv, pub = self.make_keys(run_dir)
-        mav_port, zenoh_port = free_port(), free_port(socket.SOCK_STREAM)
-        cfg_path = self.write_daemon_config(spec, run_dir, pub, mav_port, zenoh_port)
-        endpoint = f"tcp/127.0.0.1:{zenoh_port}"
-        vehicle = ["--vehicle", spec.vehicle_id, "--connect", endpoint, "--key", str(priv), "--timeout", "20"]
-        h = spec.home
-        lat, lon, alt, hdg = spec.start
-
-        self.progress(f"starting stratos-sil (x{spec.speed:g}), stratos-onboard and the ground link "
-                      f"on 127.0.0.1 (MAVLink udp {mav_port}, Zenoh tcp {zenoh_port})")
-        sil = procs.start(Child("sil", [*_script("stratos-sil"), "--connect", f"udpout:127.0.0.1:{mav_port}",
-                                        "--home", f"{h.lat_deg},{h.lon_deg},{h.alt_amsl_m}",
-                                        "--start", f"{lat},{lon},{alt},{hdg}",
-                                        "--map", str(spec.bundle_path), "--speed", str(spec.speed),
-                                        "--events", str(run_dir / "sil_events.jsonl"),
-                                        "--log", str(run_dir / "trajectory.csv"), "--log-rate", "1",
-                                        "--seed", str(spec.seed)],
-                                run_dir, env=self.env, stdin_pipe=True))
-        sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
-        daemon = procs.start(Child("daemon", [*_script("stratos-onboard"), "run", "--config", str(cfg_path)],
-                                   run_dir, env=self.env))
-        daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
-        link = procs.start(Child("link", [*_script("stratos-gcs"), "link", "--vehicle", spec.vehicle_id,
-                                          "--connect", endpoint, "--timeout", "20"], run_dir, env=self.env))
-        link.wait_for(lambda ln: ln.startswith("holding the ground link"), 60, "the link holder", which="err")
-        daemon.wait_for(lambda ln: '"event": "autopilot_connected"' in ln, 60, "autopilot connection", which="err")
-
+    def _run(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, procs: ProcessSet) -> None:
+        v = Vehicle(spec, run_dir, procs, env=self.env, progress=self.progress).start()
         self.progress(f"map push {spec.bundle_path.name}")
-        self._cli(procs, run_dir, "push_map", ["map", "push", str(spec.bundle_path), *vehicle])
+        v.cli("push_map", ["map", "push", str(spec.bundle_path), *v.vehicle_args()])
+        # The session for timed commands is opened first so the first one (at 0 s) is not late.
+        self._uplink = v.open_uplink()
         self.progress(f"upload {spec.plan_path.name} --start")
-        self._cli(procs, run_dir, "upload", ["upload", str(spec.plan_path), "--start", *vehicle])
-
-        uplink = ZenohUplink(UplinkConfig(spec.vehicle_id, (endpoint,), timeout_s=20.0),
-                             Signer(load_private_key(priv), spec.vehicle_id))
-        if not uplink.wait_connected(10.0):
-            raise RunError("in-process uplink: no Zenoh peer")
-        self._fly(spec, run_dir, rec, sil, daemon, link, uplink)
-        return uplink
+        v.cli("upload", ["upload", str(spec.plan_path), "--start", *v.vehicle_args()])
+        self._fly(spec, run_dir, rec, v.sil, v.daemon, v.link, self._uplink)
 
     # ------------------------------------------------------------------ flying
     def _sil_status(self, sil: Child, seen: list[int]) -> dict[str, Any]:
@@ -350,6 +305,7 @@ class MissionRunner:
                     assert a.path is not None
                     b = MapBundle.load(a.path)
                     reply = uplink.push_map(a.path, bundle_id=b.bundle_id)
+                    entry["bundle_id"] = b.bundle_id
                 else:
                     text = a.kind
                     cmd = Command(a.kind, a.target) if a.target is not None else Command.parse(text)
@@ -390,3 +346,88 @@ def _read_state(path: Path) -> dict[str, Any] | None:
 def plan_from(path: Path) -> Plan:
     from gcs.adapters.plan_file import read_plan
     return read_plan(path)
+
+
+class Vehicle:
+    """The vehicle side of a run, started: SIL, daemon (trusting a fresh GCS key) and the link
+    holder (``stratos-gcs link``). `cli` runs a ``stratos-gcs`` command against it; `open_uplink`
+    an in-process signed session. Children belong to ``procs`` (stopped by its owner)."""
+
+    def __init__(self, spec: MissionSpec, run_dir: Path, procs: ProcessSet, *,
+                 env: dict[str, str] | None = None, progress: Callable[[str], None] | None = None,
+                 hold_link: bool = True) -> None:
+        self.spec = spec
+        self.run_dir = Path(run_dir)
+        self.procs = procs
+        self.env = env
+        self.progress = progress or (lambda line: None)
+        self.hold_link = hold_link
+        self.endpoint = ""
+        self.key = Path()
+        self._n = 0
+
+    def vehicle_args(self, vehicle_id: str | None = None, timeout_s: float = 20.0) -> list[str]:
+        return ["--vehicle", vehicle_id or self.spec.vehicle_id, "--connect", self.endpoint,
+                "--key", str(self.key), "--timeout", f"{timeout_s:g}"]
+
+    def start(self) -> Vehicle:
+        spec, run_dir = self.spec, self.run_dir
+        run_dir.mkdir(parents=True, exist_ok=True)
+        priv, pub = MissionRunner.make_keys(run_dir)
+        self.key = priv
+        mav_port, zenoh_port = free_port(), free_port(socket.SOCK_STREAM)
+        cfg_path = MissionRunner.write_daemon_config(spec, run_dir, pub, mav_port, zenoh_port)
+        self.endpoint = f"tcp/127.0.0.1:{zenoh_port}"
+        h = spec.home
+        lat, lon, alt, hdg = spec.start
+        self.progress(f"starting stratos-sil (x{spec.speed:g}), stratos-onboard and the ground link "
+                      f"on 127.0.0.1 (MAVLink udp {mav_port}, Zenoh tcp {zenoh_port})")
+        self.sil = self.procs.start(Child(
+            "sil", [*_script("stratos-sil"), "--connect", f"udpout:127.0.0.1:{mav_port}",
+                    "--home", f"{h.lat_deg},{h.lon_deg},{h.alt_amsl_m}", "--start", f"{lat},{lon},{alt},{hdg}",
+                    "--map", str(spec.bundle_path), "--speed", str(spec.speed),
+                    "--events", str(run_dir / "sil_events.jsonl"), "--log", str(run_dir / "trajectory.csv"),
+                    "--log-rate", "1", "--seed", str(spec.seed)], run_dir, env=self.env, stdin_pipe=True))
+        self.sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
+        self.daemon = self.procs.start(Child("daemon", [*_script("stratos-onboard"), "run", "--config",
+                                                        str(cfg_path)], run_dir, env=self.env))
+        self.daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
+        if self.hold_link:
+            self.link = self.procs.start(Child("link", [*_script("stratos-gcs"), "link", "--vehicle", spec.vehicle_id,
+                                                        "--connect", self.endpoint, "--timeout", "20"],
+                                               run_dir, env=self.env))
+            self.link.wait_for(lambda ln: ln.startswith("holding the ground link"), 60, "the link holder",
+                               which="err")
+        self.daemon.wait_for(lambda ln: '"event": "autopilot_connected"' in ln, 60, "autopilot connection",
+                             which="err")
+        return self
+
+    def cli(self, name: str, argv: Sequence[str], timeout_s: float = 60.0, check: bool = True) -> Child:
+        """Run ``stratos-gcs ARGV`` to completion; RunError on a non-zero exit when ``check``."""
+        self._n += 1
+        c = self.procs.start(Child(f"{name}-{self._n}", [*_script("stratos-gcs"), *argv], self.run_dir,
+                                   env=self.env))
+        assert c.proc is not None
+        try:
+            c.proc.wait(timeout_s)
+        except Exception:
+            c.stop()
+            raise RunError(f"`stratos-gcs {' '.join(argv[:2])}` did not finish in {timeout_s:g} s") from None
+        c.stop()
+        if check and c.proc.returncode != 0:
+            raise RunError(f"`stratos-gcs {' '.join(map(str, argv))}` exited {c.proc.returncode}:\n{c.tail()}")
+        return c
+
+    def open_uplink(self) -> Any:
+        from gcs.adapters.uplink import UplinkConfig, ZenohUplink
+        from shared.plan import Signer, load_private_key
+        uplink = ZenohUplink(UplinkConfig(self.spec.vehicle_id, (self.endpoint,), timeout_s=20.0),
+                             Signer(load_private_key(self.key), self.spec.vehicle_id))
+        if not uplink.wait_connected(10.0):
+            uplink.close()
+            raise RunError(f"in-process uplink: no Zenoh peer at {self.endpoint}")
+        return uplink
+
+    def state(self) -> dict[str, Any] | None:
+        """The daemon's persisted state snapshot (None before it wrote one)."""
+        return _read_state(self.run_dir / "cache" / "state.json")

@@ -46,7 +46,7 @@ class Prepared:
     spec: MissionSpec
     frame: Any
     bundles: dict[str, Path]                    # bundle_id -> file (every map the run uses)
-    ft_bound_s: float | None                    # None: computed after the run (link loss)
+    ft_bound_s: float | None                    # the scenario's FT bound (Tabs. 5.18-5.22, eq. 5.11)
     s_m: float
     gpp: dict[str, Any] = field(default_factory=dict)     # GPP figures (CT, LEN, ...)
     planned_m: np.ndarray | None = None          # the uploaded plan's local path, map frame
@@ -111,7 +111,7 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
            "ncol": m.ncol, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed,
            "ft_bound_s": m.ft_bound_s}
     return Prepared(name, spec, frame, {built.bundle.bundle_id: bundle_path},
-                    None if actions else m.ft_bound_s, sc.success.ft_safety_factor, gpp,
+                    m.ft_bound_s, sc.success.ft_safety_factor, gpp,
                     np.asarray(r.local_path, dtype=float)[:, :3],
                     np.asarray(r.control_poses, dtype=float)[-1])
 
@@ -199,3 +199,29 @@ def prepare(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: i
     if name in GPP_SCENARIOS:
         return prepare_gpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or 50.0, progress=progress)
     raise ValueError(f"scenario: unknown name {name!r} (known: {', '.join(ALL)})")
+
+
+def prepare_synthetic_lead_in(out: Path, *, terrain_seed: int = 1, speed: float = 20.0,
+                              name: str = "synthetic_lead_in") -> Prepared:
+    """A small synthetic map (no data needed) and a straight 5 km lead-in plan 500 m above its
+    highest point: the vehicle set-up of the bad-input tests and of quick smoke runs."""
+    from types import SimpleNamespace
+
+    from shared.geo import LocalFrame
+    from shared.maps import MapBundle, Terrain
+
+    out.mkdir(parents=True, exist_ok=True)
+    frame = LocalFrame(49.70, 19.20, 0.0)
+    box = (49.65, 19.10, 49.75, 19.30)
+    terrain = Terrain.synthetic(frame, box, 120.0, terrain_seed)
+    bundle = MapBundle(frame=frame, box=box, terrain=terrain, spacing_m=120.0, margin_h_m=100.0,
+                       margin_v_m=100.0)
+    bundle_path = bundle.save(out / f"{name}.stmap")
+    z = float(terrain.elev_m.max()) + 500.0
+    start_m = np.array([-3000.0, 0.0, z, math.pi / 2])
+    plan_path = _lead_in_plan(SimpleNamespace(name=name), bundle, start_m, 5000.0, out)
+    home = _wp(frame, [0.0, 0.0, z, 0.0])
+    spec = MissionSpec(name=name, bundle_path=bundle_path, plan_path=plan_path,
+                       start=_wp_tuple(frame, start_m), home=home, speed=speed,
+                       end_states=frozenset({"COMPLETE"}), max_flight_s=600.0)
+    return Prepared(name, spec, frame, {bundle.bundle_id: bundle_path}, None, 2.0)

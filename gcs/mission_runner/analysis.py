@@ -1,0 +1,259 @@
+"""The dissertation's metrics (5.2) and success criteria (5.6.5, 5.7) of one flown run.
+
+Inputs are the run's records only: the SIL trajectory (1 row per simulated second) and events,
+the daemon's JSON log (planner outcomes with their CT, link transitions) and the missions seen in
+its persisted state. Choices (written down here, tested in tests/sil):
+
+- FT: simulated seconds from the autopilot starting the uploaded mission to the end of the last
+  mission item (the goal, or home after a link loss).
+- LEN / SMOO / EEE of the flown track: the trajectory resampled every 100 m of path (the LPP's
+  local waypoint spacing), so SMOO (eq. 5.2) compares like with like; EEE (eqs. 5.5, 5.6) with the
+  bundle's wind.
+- NCOL (eq. 5.4): planned = waypoints of every mission the daemon uploaded (the GPP's path and each
+  LPP path) plus the densely sampled segments between them, against the obstacle map (terrain +
+  NFZ with margins) that was active when it was planned; flown = every trajectory sample against
+  the map active at that time. ``ncol_flown_no_margin`` counts real contact with terrain / NFZ.
+- FT bound: the scenario's (Tabs. 5.18-5.22, or eq. 5.11 over the GPP plan's waypoints), for the
+  whole flight, also with a link loss. The return leg after a loss is judged on its own like an LPP
+  leg: from the pose where the autopilot got the return path, FT_rth <= s_m |p - home| / v_a.
+- Link-loss reaction: wall and simulated seconds from the silence (SIGSTOP of the link holder) to
+  the daemon declaring the link LOST, and to the autopilot receiving the planned return path.
+- Success: the end state reached, no crash, FT <= bound, NCOL = 0 planned and flown, every LPP CT
+  <= the thesis's 4.55 s and <= our own 1.0 s.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcs.mission_runner.run import RunRecord, _read_jsonl
+from gcs.mission_runner.scenarios import Prepared
+
+OWN_CT_MAX_S = 1.0
+VA_MPS = 22.0
+
+
+@dataclass
+class RunMetrics:
+    scenario: str
+    seed: int
+    success: bool
+    failures: list[str]
+    end_state: str
+    ft_s: float
+    ft_bound_s: float
+    len_m: float
+    smoo: float
+    eee_wh: float
+    ncol_planned: int
+    ncol_flown: int
+    ncol_flown_no_margin: int
+    lpp_ct_s: list[float]
+    lpp_statuses: list[str]
+    gpp: dict[str, Any]
+    rth_detect_s: float | None = None
+    rth_reaction_s: float | None = None       # wall seconds: silence -> return path on the autopilot
+    rth_reaction_sim_s: float | None = None
+    wall_s: float = 0.0
+    n_missions: int = 0
+    error: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def lpp_ct_max_s(self) -> float:
+        return max(self.lpp_ct_s) if self.lpp_ct_s else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["lpp_ct_max_s"] = self.lpp_ct_max_s
+        return d
+
+
+def read_trajectory(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(t_s (N,), lat/lon/alt (N, 3)) of the SIL's CSV trajectory log."""
+    t, lla = [], []
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            for row in csv.DictReader(f):
+                try:
+                    t.append(float(row["t_s"]))
+                    lla.append((float(row["lat_deg"]), float(row["lon_deg"]), float(row["alt_amsl_m"])))
+                except (KeyError, TypeError, ValueError):
+                    continue
+    except OSError:
+        pass
+    return np.asarray(t, dtype=float), np.asarray(lla, dtype=float).reshape(-1, 3)
+
+
+def resample_by_length(pos_m: np.ndarray, step_m: float = 100.0) -> np.ndarray:
+    if len(pos_m) < 2:
+        return pos_m
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos_m, axis=0), axis=1))])
+    if s[-1] <= step_m:
+        return pos_m[[0, -1]]
+    q = np.append(np.arange(0.0, s[-1], step_m), s[-1])
+    return np.column_stack([np.interp(q, s, pos_m[:, k]) for k in range(3)])
+
+
+def daemon_log(path: Path) -> list[dict[str, Any]]:
+    out = []
+    try:
+        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return out
+    for line in lines:
+        if line.startswith("{"):
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return out
+
+
+def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
+    from shared.flight.metrics import eee_path_wh, len_m, smoo
+    from shared.maps import MapBundle
+
+    paths = rec.paths()
+    bundles = {bid: MapBundle.load(p) for bid, p in prep.bundles.items()}
+    maps = {bid: b.obstacle_map() for bid, b in bundles.items()}
+    first_bid = next(iter(bundles))
+    frame = prep.frame
+    events = _read_jsonl(paths["events"])
+    log = daemon_log(paths["daemon_log"])
+    failures: list[str] = []
+    if rec.error and not rec.ok:
+        failures.append(rec.error.splitlines()[0])
+
+    # ---- FT: mission start -> the last mission item reached (mission_finished) before the end
+    t0 = rec.t_start_sim_s
+    t_end = rec.t_end_sim_s
+    fin = [float(e["t_sim_s"]) for e in events if e.get("event") == "mission_finished"
+           and math.isfinite(t_end) and float(e["t_sim_s"]) <= t_end + 1.0]
+    if fin:
+        t_end = max(fin)
+    ft = (t_end - t0) if math.isfinite(t_end) and math.isfinite(t0) else math.nan
+
+    # ---- flown track in the map frame
+    t, lla = read_trajectory(paths["trajectory"])
+    sel = (t >= t0) & (t <= t_end) if math.isfinite(ft) else np.zeros(len(t), bool)
+    pos = frame.map_from_lla(lla[sel, 0], lla[sel, 1], lla[sel, 2]) if sel.any() else np.zeros((0, 3))
+    tf = t[sel] - t0
+    # the map active along the flight: switches at each accepted map push
+    pushes = [(a["t_s"], a.get("bundle_id")) for a in rec.actions_done if a["kind"] == "push_map"]
+    ncol_flown = ncol_free = 0
+    bare_maps: dict[str, Any] = {}
+    wind = bundles[first_bid].wind
+    if len(pos) >= 2:
+        seg_bid = np.full(len(pos), first_bid, dtype=object)
+        for tp, bid in pushes:
+            if bid in maps:
+                seg_bid[tf >= tp] = bid
+        for bid in set(seg_bid):
+            m = seg_bid == bid
+            om = maps[bid]
+            ncol_flown += int(om.count_collisions(pos[m]))
+            bare = bare_maps.setdefault(bid, dataclasses.replace(om, margin_h_m=0.0, margin_v_m=0.0))
+            ncol_free += int(np.count_nonzero(~bare.is_free(pos[m])))
+        rs = resample_by_length(pos)
+        flown_len, flown_smoo = len_m(rs), smoo(rs)
+        flown_eee = eee_path_wh(rs, wind=wind)
+    else:
+        flown_len = flown_smoo = flown_eee = math.nan
+        failures.append("no flown track")
+
+    # ---- planned tracks: every mission the daemon uploaded, on the map it was planned on
+    ncol_planned = 0
+    for m in rec.missions:
+        om = maps.get(m.get("map_bundle_id") or first_bid, maps[first_bid])
+        pts = np.asarray(m["points"], dtype=float)
+        if len(pts) == 0:
+            continue
+        pm = frame.map_from_lla(pts[:, 0], pts[:, 1], pts[:, 2])
+        ncol_planned += int(om.count_collisions(pm))
+        if len(pm) >= 2 and om.first_collision(pm, step_m=10.0) is not None:
+            ncol_planned += 0 if int(om.count_collisions(pm)) else 1   # a segment crosses an obstacle
+
+    # ---- LPP computation times (the daemon's planner outcomes)
+    outcomes = [r for r in log if r.get("event") == "planner_outcome"]
+    cts = [float(r["ct_s"]) for r in outcomes if isinstance(r.get("ct_s"), (int, float))
+           and math.isfinite(float(r["ct_s"]))]
+    statuses = [str(r.get("status")) for r in outcomes]
+
+    # ---- link loss: detection and reaction
+    detect = react = react_sim = None
+    extra: dict[str, Any] = {}
+    bound = prep.ft_bound_s
+    if rec.link_loss_wall is not None:
+        lost = [r["t"] for r in log if r.get("event") == "link_state" and r.get("to") == "lost"
+                and r.get("t", 0) >= rec.link_loss_wall]
+        if lost:
+            detect = float(lost[0]) - rec.link_loss_wall
+        up = [e for e in events if e.get("event") == "mission_uploaded"
+              and float(e.get("t_wall_s", 0)) >= rec.link_loss_wall]
+        if up:
+            react = float(up[0]["t_wall_s"]) - rec.link_loss_wall
+            react_sim = float(up[0]["t_sim_s"]) - float(rec.link_loss_sim_s or 0.0)
+        else:
+            failures.append("no return path reached the autopilot after the link loss")
+        # The return leg on its own, judged like an LPP leg: from the pose where the autopilot got
+        # the return path to the end, FT <= s_m |p - home| / v_a.
+        if up and len(pos) and math.isfinite(t_end):
+            tr = float(up[0]["t_sim_s"]) - t0
+            k = int(np.clip(np.searchsorted(tf, tr), 0, len(pos) - 1))
+            h = prep.spec.home
+            home_m = frame.map_from_lla(h.lat_deg, h.lon_deg, h.alt_amsl_m)[0]
+            rth_leg = (t_end - t0) - tr
+            rth_bound = prep.s_m * float(np.linalg.norm(pos[k] - home_m)) / VA_MPS
+            extra["rth_leg_s"], extra["rth_leg_bound_s"] = rth_leg, rth_bound
+            if rth_leg > rth_bound:
+                failures.append(f"return leg {rth_leg:.0f} s > bound {rth_bound:.0f} s")
+    bound_v = float(bound) if bound is not None else math.nan
+
+    # ---- success criteria
+    if rec.crashed:
+        failures.append("crashed")
+    if not (math.isfinite(ft) and ft <= bound_v):
+        failures.append(f"FT {ft:.0f} s > bound {bound_v:.0f} s")
+    if ncol_planned:
+        failures.append(f"NCOL planned {ncol_planned}")
+    if ncol_flown:
+        failures.append(f"NCOL flown {ncol_flown}")
+    if cts and max(cts) > prep.ct_max_s:
+        failures.append(f"LPP CT {max(cts):.2f} s > {prep.ct_max_s:g} s")
+    if cts and max(cts) > OWN_CT_MAX_S:
+        failures.append(f"LPP CT {max(cts):.2f} s > our {OWN_CT_MAX_S:g} s")
+    bad = [s for s in statuses if s not in ("EXACT", "APPROXIMATE", "CANCELLED")]
+    if bad:
+        failures.append(f"LPP statuses {bad}")
+    failures = list(dict.fromkeys(failures))
+    return RunMetrics(prep.name, prep.spec.seed, not failures, failures, rec.end_state, ft, bound_v,
+                      flown_len, flown_smoo, flown_eee, ncol_planned, ncol_flown, ncol_free, cts, statuses,
+                      dict(prep.gpp), detect, react, react_sim, rec.wall_s, len(rec.missions),
+                      rec.error if not rec.ok else "", extra)
+
+
+def flown_track_m(prep: Prepared, rec: RunRecord) -> np.ndarray:
+    t, lla = read_trajectory(rec.paths()["trajectory"])
+    if not len(t):
+        return np.zeros((0, 3))
+    sel = t >= (rec.t_start_sim_s if math.isfinite(rec.t_start_sim_s) else 0.0)
+    return prep.frame.map_from_lla(lla[sel, 0], lla[sel, 1], lla[sel, 2])
+
+
+def mission_tracks_m(prep: Prepared, rec: RunRecord) -> list[tuple[str, np.ndarray]]:
+    out = []
+    for m in rec.missions:
+        pts = np.asarray(m["points"], dtype=float)
+        if len(pts):
+            out.append((f"{m['kind']} @ {m['t_s']:.0f} s",
+                        prep.frame.map_from_lla(pts[:, 0], pts[:, 1], pts[:, 2])))
+    return out

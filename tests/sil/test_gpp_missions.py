@@ -1,0 +1,32 @@
+"""APPLowEmissionZywiec (5.7.2) and the Kongsvegen-like mission (5.7.3) flown end to end: the GPP
+plan uploaded and flown on the SIL; with the ground link silenced at 1800 s the daemon plans and
+flies the return home by itself."""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import explain
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(420)]
+
+
+@pytest.mark.srtm
+def test_zywiec_static(fly, srtm_tile_dir) -> None:
+    prep, rec, m = fly("zywiec", srtm_dir=srtm_tile_dir)
+    assert m.success, explain(m, rec)
+    assert m.end_state == "COMPLETE" and m.ncol_planned == 0 and m.ncol_flown == 0
+    assert m.ft_s <= m.ft_bound_s
+    assert m.lpp_ct_s == []                      # nothing changed: the daemon never re-planned
+    assert m.gpp["ncol"] == 0
+
+
+@pytest.mark.srtm
+def test_zywiec_link_loss_rth(fly, srtm_tile_dir) -> None:
+    prep, rec, m = fly("zywiec_linkloss", srtm_dir=srtm_tile_dir)
+    assert m.success, explain(m, rec)
+    assert m.end_state == "HOME"
+    assert [x["kind"] for x in rec.missions][-1] == "RTH"
+    assert m.rth_detect_s is not None and m.rth_detect_s < 5.0
+    assert m.rth_reaction_s is not None and m.rth_reaction_s < 10.0
+    assert len(m.lpp_ct_s) >= 1 and max(m.lpp_ct_s) <= 1.0
