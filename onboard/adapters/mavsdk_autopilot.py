@@ -35,6 +35,17 @@ from onboard.adapters.autopilot import AutopilotError
 from onboard.core.model import VehicleState
 
 log = logging.getLogger(__name__)
+_mavsdk_log = logging.getLogger("mavsdk")
+_LEVELS = {0: logging.DEBUG, 1: logging.INFO, 2: logging.WARNING, 3: logging.ERROR}
+
+
+def _route_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> bool:
+    """MAVSDK's own log lines into Python logging (JSON), instead of coloured text on stdout.
+
+    Called on MAVSDK's thread; logging is thread safe and this only formats one record."""
+    _mavsdk_log.log(_LEVELS.get(int(level), logging.INFO), "%s", message,
+                    extra={"event": "mavsdk_log", "src": f"{file}:{line}" if file else None})
+    return True
 
 MAV_FRAME_GLOBAL_INT = 5
 MAV_CMD_NAV_WAYPOINT = 16
@@ -87,6 +98,14 @@ class MavsdkAutopilot:
 
     # ------------------------------------------------------------------------------------ run
     async def run(self) -> None:
+        from mavsdk.logging import log_subscribe, log_unsubscribe
+        log_subscribe(_route_mavsdk_log)
+        try:
+            await self._run()
+        finally:
+            log_unsubscribe()
+
+    async def _run(self) -> None:
         cfg = Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER)
         async with Mavsdk(cfg) as mavsdk:
             await mavsdk.add_any_connection(self.url)
