@@ -18,11 +18,6 @@ from gcs.mission_runner.run import MissionRunner, RunRecord
 from gcs.mission_runner.scenarios import Prepared, prepare
 
 
-def explain(m: RunMetrics, rec: RunRecord) -> str:
-    return (f"{m.scenario} seed {m.seed}: failures {m.failures}\nrun folder {rec.run_dir}\n"
-            f"{rec.error}\nstates {rec.states}\nactions {rec.actions_done}")
-
-
 @pytest.fixture
 def fly(tmp_path: Path) -> Callable[..., tuple[Prepared, RunRecord, RunMetrics]]:
     def _fly(name: str, seed: int = 1, srtm_dir: Path | None = None,

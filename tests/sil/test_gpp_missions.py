@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import explain
+from e2e_helpers import explain
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(420)]
 

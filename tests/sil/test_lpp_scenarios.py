@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import explain
+from e2e_helpers import explain
 
 pytestmark = [pytest.mark.srtm, pytest.mark.slow, pytest.mark.timeout(420)]
 
