@@ -22,7 +22,7 @@ home:                                  # RTH goal: landing approach pose at Zywi
   alt_amsl_m: 1100
   heading_deg: 270
 planner:
-  name: rrtstar
+  # name: rrtstar                      # onboard.lpp planner; default: the LPP's anytime RRTConnect portfolio
   budget_s: 10
   lookahead_s: 5
   max_attempts: 3

@@ -18,7 +18,8 @@ security:
   replay_window_s: 30
 cache_dir: /var/lib/stratos-onboard
 home: {lat_deg: 49.685, lon_deg: 19.19, alt_amsl_m: 900, heading_deg: 270}
-planner: {name: rrtstar, budget_s: 10, lookahead_s: 5, max_attempts: 3, retry_s: 5}
+planner: {name: rrtstar, budget_s: 10, lookahead_s: 5, max_attempts: 3, retry_s: 5,
+          lpp: {goal_bias: 0.3}}      # name/lpp: onboard.lpp PlannerConfig (omit: the LPP defaults)
 telemetry: {rate_hz: 2}
 map_bundle: maps/zywiec.bundle         # optional fallback when the cache has none
 log: {level: INFO}
@@ -79,7 +80,7 @@ class SecurityConfig:
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    name: str = "rrtstar"
+    name: str | None = None            # LPP planner (onboard.lpp.config.PlannerName); None: the LPP default
     budget_s: float = 10.0
     lookahead_s: float = 5.0
     max_attempts: int = 3
@@ -88,6 +89,15 @@ class PlannerConfig:
     deviation_m: float = 0.0
     replan_period_s: float = 0.0
     hold_min_alt_amsl_m: float = 0.0
+    lpp: Mapping[str, Any] = field(default_factory=dict)   # extra onboard.lpp PlannerConfig parameters
+
+    def lpp_config(self) -> Any:
+        """The `onboard.lpp.config.PlannerConfig` of these settings (validated there)."""
+        from onboard.lpp.config import PlannerConfig as LppPlannerConfig, PlannerName
+        d = dict(self.lpp)
+        if self.name is not None:
+            d["planner"] = PlannerName.parse(self.name)
+        return LppPlannerConfig.from_mapping(d)
 
 
 @dataclass(frozen=True)
@@ -244,13 +254,21 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
 
     pl = r.section(top.get("planner", {}), "planner",
                    {"name", "budget_s", "lookahead_s", "max_attempts", "retry_s", "goal_tolerance_m", "deviation_m",
-                    "replan_period_s", "hold_min_alt_amsl_m"})
+                    "replan_period_s", "hold_min_alt_amsl_m", "lpp"})
+    lpp = pl.get("lpp", {}) or {}
+    if not isinstance(lpp, Mapping):
+        raise ConfigError(f"planner.lpp: expected a mapping of LPP parameters, got {lpp!r}")
     planner = PlannerConfig(
-        r.str_(pl, "name", "planner", "rrtstar"), r.num(pl, "budget_s", "planner", 10.0, gt=0, hi=600),
+        r.str_(pl, "name", "planner") if "name" in pl else None, r.num(pl, "budget_s", "planner", 10.0, gt=0, hi=600),
         r.num(pl, "lookahead_s", "planner", 5.0, gt=0, hi=120), r.int_(pl, "max_attempts", "planner", 3, lo=1),
         r.num(pl, "retry_s", "planner", 5.0, gt=0), r.num(pl, "goal_tolerance_m", "planner", 50.0, gt=0),
         r.num(pl, "deviation_m", "planner", 0.0, lo=0), r.num(pl, "replan_period_s", "planner", 0.0, lo=0),
-        r.num(pl, "hold_min_alt_amsl_m", "planner", 0.0, lo=-500))
+        r.num(pl, "hold_min_alt_amsl_m", "planner", 0.0, lo=-500), dict(lpp))
+    try:
+        planner.lpp_config()
+    except ValueError as exc:      # LppError names the parameter
+        where = "planner.name" if "planner:" in str(exc) else "planner.lpp"
+        raise ConfigError(f"{where}: {exc}") from None
 
     tel = r.section(top.get("telemetry", {}), "telemetry", {"rate_hz"})
     rate = r.num(tel, "rate_hz", "telemetry", 2.0, gt=0, hi=50)

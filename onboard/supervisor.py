@@ -77,7 +77,8 @@ def real_adapters(cfg: OnboardConfig) -> Adapters:
     from onboard.adapters.planner import LppPlanner
     from onboard.adapters.zenoh_link import ZenohGroundLink
     return Adapters(MavsdkAutopilot(cfg.mavlink.url, cfg.mavlink.connect_timeout_s),
-                    ZenohGroundLink(cfg.vehicle_id, cfg.zenoh), LppPlanner(), SdNotifier())
+                    ZenohGroundLink(cfg.vehicle_id, cfg.zenoh), LppPlanner(config=cfg.planner.lpp_config()),
+                    SdNotifier())
 
 
 class Supervisor:

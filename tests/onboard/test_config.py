@@ -41,6 +41,7 @@ def test_valid_config(tmp_path) -> None:
     assert c.security.trusted_keys[0].key_id == key_id_of(key) and c.security.replay_window_s == 20
     assert c.cache_dir == tmp_path / "cache" and c.planner.budget_s == 8 and c.planner.lookahead_s == 5
     assert c.home.heading_deg == 270 and c.telemetry_rate_hz == 5 and c.map_bundle is None
+    assert c.planner.name is None and c.planner.lpp_config().planner.value == "rrtconnect_anytime"
     with pytest.raises(AttributeError):
         c.vehicle_id = "x"  # type: ignore[misc]
 
@@ -61,6 +62,9 @@ def test_valid_config(tmp_path) -> None:
     ({"home__heading_deg": ...}, "home.heading_deg"),
     ({"planner__budget_s": "fast"}, "planner.budget_s"),
     ({"planner__max_attempts": 0}, "planner.max_attempts"),
+    ({"planner__name": "astar"}, "planner.name"),
+    ({"planner__lpp": {"goal_bias": 7}}, "planner.lpp"),
+    ({"planner__lpp": {"colour": 1}}, "planner.lpp"),
     ({"telemetry__rate_hz": 0}, "telemetry.rate_hz"),
     ({"map_bundle": "nope.bundle"}, "map_bundle"),
     ({"log": {"level": "LOUD"}}, "log.level"),
