@@ -110,3 +110,28 @@ def test_mission_items_frame_and_current() -> None:
     assert [i.current for i in items] == [1, 0, 0] and {i.frame for i in items} == {5}
     assert items[1].x == int(round(LAT * 1e7)) and items[2].z == ALT + 20
     assert same_mission(items, route(3)) and not same_mission(items, route(2))
+
+
+async def test_mavsdk_reconnects_after_link_cut(udp_port) -> None:
+    """MAVSDK flags the SIL disconnected 3 s after the last HEARTBEAT and reconnects the same
+    System on the next one; the adapter's subscriptions survive and commands work again."""
+    from shared.sil.config import SilConfig
+    from shared.sil.runner import SilAutopilot
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
+                                 home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
+                                 start_heading_deg=90, speed=20, heartbeat_hz=5)).start()
+    try:
+        ap = MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)
+        async with running(ap):
+            await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+            sil.apply_fault("cut")
+            await until(lambda: not ap.vehicle.connected, timeout_s=6, what="disconnect")
+            with pytest.raises(AutopilotError, match="not connected"):
+                await ap.hold(None)
+            sil.apply_fault("restore")
+            await until(lambda: ap.vehicle.connected, timeout_s=5, what="reconnect")
+            await ap.upload_mission(route(), start=True)
+            await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission after reconnect")
+    finally:
+        await asyncio.to_thread(sil.close)
