@@ -30,6 +30,9 @@ from gcs.gpp.problem import GppProblem
 
 log = logging.getLogger(__name__)
 
+#: The default optimizer: PSO won our reproduction of 5.5.2 (bench/gpp.py, Tabs. 5.10/5.11);
+#: the thesis chose ACO_R on its MATLAB implementations.
+DEFAULT_ALGORITHM = "pso"
 LOCAL_PATH_STEP_M = 100.0      # local waypoint spacing of 5.6.4 (500 m was too sparse)
 
 
@@ -69,9 +72,9 @@ class GppResult:
 
 
 class GlobalPathPlanner:
-    """Plans with one optimizer of `gcs.gpp.optim` (``aco_r`` by default, see bench/gpp.py)."""
+    """Plans with one optimizer of `gcs.gpp.optim` (``pso`` by default, see bench/gpp.py)."""
 
-    def __init__(self, algorithm: str = "aco_r", settings: dict[str, Any] | None = None,
+    def __init__(self, algorithm: str = DEFAULT_ALGORITHM, settings: dict[str, Any] | None = None,
                  seed: int = 1, local_step_m: float = LOCAL_PATH_STEP_M,
                  use_template: bool = True) -> None:
         self.optimizer = make_optimizer(algorithm, settings)
