@@ -508,7 +508,8 @@ def load_scenario(name_or_path: str, case: int | None = None) -> Scenario:
         doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         raise GppError(f"scenario {str(path)!r}: not valid YAML ({exc})") from None
-    sc = parse_scenario(doc, source=str(name_or_path if path.parent == _shipped_dir() else path),
+    shipped = path.parent == _shipped_dir()
+    sc = parse_scenario(doc, source=path.stem if shipped else str(path.resolve()),
                         base_dir=str(path.parent))
     k = case if case is not None else c
     if k is None and sc.cases:
