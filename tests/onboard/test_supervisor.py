@@ -14,6 +14,10 @@ import pytest
 from shared.plan import Command, MapChunk, MapTransferBegin, Signer, generate_private_key
 from shared.plan.codec import decode
 
+import sys  # noqa: E402
+from pathlib import Path as _Path  # noqa: E402
+
+sys.path.insert(0, str(_Path(__file__).resolve().parent / "services"))
 from daemon_proc import start_daemon, wait_log, write_config, log_events
 from onboard_fixtures import CRUISE_M, east_plan, flat_bundle, lla
 from zenoh_gcs_client import ZenohGcs

@@ -11,6 +11,10 @@ from pathlib import Path
 
 from shared.plan import generate_private_key
 
+import sys  # noqa: E402
+from pathlib import Path as _Path  # noqa: E402
+
+sys.path.insert(0, str(_Path(__file__).resolve().parent / "services"))
 from daemon_proc import start_daemon, write_config
 
 UNIT = Path(__file__).resolve().parents[2] / "deploy" / "systemd" / "stratos-onboard.service"

@@ -14,8 +14,8 @@ import yaml
 from shared.plan import save_public_key
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE / "adapters"))
-sys.path.insert(0, str(HERE / "services"))
+sys.path.insert(0, str(HERE.parent / "adapters"))
+sys.path.insert(0, str(HERE))
 
 
 def write_config(tmp: Path, key, zenoh_port: int, mav_port: int, home: dict, **extra) -> Path:
