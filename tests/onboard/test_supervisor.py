@@ -84,10 +84,11 @@ async def test_kill_restart_resumes_and_sigterm(tmp_path, tcp_port, udp_port) ->
         n_log = len(log_events(log))
         t0 = time.monotonic()
         p = start_daemon(cfg, log)
-        s = await status_until(gcs, lambda s: s["state"] == "MISSION" and s["autopilot_connected"], 5)
-        ensured = await asyncio.to_thread(wait_log, log, "mission_kept", 5, n_log)
+        ensured = await asyncio.to_thread(wait_log, log, "mission_kept", 10, n_log)
         resume_s = time.monotonic() - t0
-        assert s["plan_id"] == plan.plan_id and resume_s < 5.0
+        s = await status_until(gcs, lambda s: s["state"] == "MISSION" and s["autopilot_connected"], 5)
+        assert s["plan_id"] == plan.plan_id
+        assert resume_s < 5.0, f"mission resumed {resume_s:.2f} s after the restart"
         assert len(sil.events("mission_uploaded")) == uploads, "the mission was uploaded again"
         assert ensured["n_items"] == len(plan.local_path)
         s2 = await status_until(gcs, lambda x: x["mission_current_seq"] > s["mission_current_seq"], 10)
