@@ -137,9 +137,11 @@ class OwenQuery:
 
     def __init__(self, grid: FloorGrid, r_min_m: float, gamma_min_rad: float, gamma_max_rad: float,
                  start: FloatArray, goal: FloatArray, config: PlannerConfig,
-                 stop: Callable[[], bool], descent_space: bool = False) -> None:
+                 stop: Callable[[], bool], descent_space: bool = False,
+                 range_m: float | None = None) -> None:
         quiet_ompl()
         self.descent_space = descent_space
+        self.range_m = float(range_m if range_m is not None else config.max_connection_distance_m)
         self.grid = grid
         self.config = config
         self._stop = stop
@@ -210,14 +212,14 @@ class OwenQuery:
         name = c.planner
         if name == PlannerName.RRT:
             p = og.RRT(self.si)
-            p.setRange(c.max_connection_distance_m)
+            p.setRange(self.range_m)
             p.setGoalBias(c.goal_bias)
         elif name in (PlannerName.RRTCONNECT, PlannerName.RRTCONNECT_ANYTIME):
             p = og.RRTConnect(self.si)
-            p.setRange(c.max_connection_distance_m)
+            p.setRange(self.range_m)
         elif name in (PlannerName.RRTSTAR, PlannerName.INFORMED_RRTSTAR):
             p = og.RRTstar(self.si) if name == PlannerName.RRTSTAR else og.InformedRRTstar(self.si)
-            p.setRange(c.max_connection_distance_m)
+            p.setRange(self.range_m)
             p.setGoalBias(c.goal_bias)
             p.setKNearest(False)
             p.setRewireFactor(self._rewire_factor())
@@ -315,11 +317,15 @@ def run_portfolio(queries: list[OwenQuery], plan_stop: Callable[[], bool],
     that met < 1 s worst case, with the two pitch variants in one process instead of two)."""
     planners = [q.make_planner() for q in queries]
     ntree, status, k = 0, "no solve", 0
+    cap = queries[0].config.restart_s
     while not plan_stop():
         i = k % len(queries)
         k += 1
         q, planner = queries[i], planners[i]
-        st = planner.solve(ob.PlannerTerminationCondition(plan_stop))
+        # a tree stuck in a bad region is abandoned after restart_s (restart strategy)
+        t_end = time.monotonic() + cap
+        st = planner.solve(ob.PlannerTerminationCondition(
+            lambda: plan_stop() or time.monotonic() >= t_end))
         status = st.asString()
         if st.getStatus() in (ob.PlannerStatus.INVALID_START, ob.PlannerStatus.INVALID_GOAL,
                               ob.PlannerStatus.CRASH, ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE):

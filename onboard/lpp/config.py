@@ -84,10 +84,14 @@ class PlannerConfig:
         0.0, 500.0, "extra vertical margin of the floor grid over the obstacle-map margins"))
     z_headroom_m: float = field(default=600.0, metadata=_rng(
         10.0, 10000.0, "samples span min(start, goal) - this .. max(start, goal) + this (m)"))
-    post_reserve_s: float = field(default=0.2, metadata=_rng(
+    post_reserve_s: float = field(default=0.25, metadata=_rng(
         0.0, 60.0, "part of the budget kept for smoothing + verification (at most 40 %)"))
     chunk_s: float = field(default=0.05, metadata=_rng(
         0.001, 10.0, "anytime slice: a candidate path is collected after each slice"))
+    long_range_m: float = field(default=10000.0, metadata=_rng(
+        1000.0, 50000.0, "rrtconnect_anytime: range of every third restart (Tab. 5.17's MCD)"))
+    restart_s: float = field(default=0.3, metadata=_rng(
+        0.005, 60.0, "rrtconnect_anytime: a restart without a solution is abandoned after this"))
     max_candidates: int = field(default=8, metadata=_rng(
         1, 1000, "distinct raw paths kept for post-processing, shortest first"))
     simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)

@@ -74,6 +74,10 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     cfg = config if config is not None else PlannerConfig()
     if not isinstance(cfg, PlannerConfig):
         raise LppError(f"config: expected a PlannerConfig, got {type(cfg).__name__}")
+    if not isinstance(world, PlanningWorld):
+        raise LppError(f"world: expected a PlanningWorld, got {type(world).__name__}")
+    if termination is not None and not isinstance(termination, Termination):
+        raise LppError(f"termination: expected a Termination, got {type(termination).__name__}")
     term = Termination(t0 + problem.budget_s)
     if termination is not None:
         term = termination.sooner(term.deadline_s)
@@ -93,9 +97,10 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
 
     seed_process(cfg.seed)
     grid = world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)
-    def query(descent_space: bool) -> OwenQuery:
+    def query(descent_space: bool, range_m: float | None = None) -> OwenQuery:
         return OwenQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
-                         problem.start, problem.goal, cfg, stop=term, descent_space=descent_space)
+                         problem.start, problem.goal, cfg, stop=term, descent_space=descent_space,
+                         range_m=range_m)
 
     # Single-space planners take the space the start-goal pair needs: the descent space when the
     # goal is lower than a -2 deg straight glide reaches, else the climb space.
@@ -118,7 +123,19 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
 
     proc_max_s = 0.0
     # keep the last few per cent of the budget for building the waypoints and the metrics
-    finish_s = min(0.08, 0.1 * problem.budget_s)
+    # (adaptive: 3 x the slowest exact chain verification seen, which is what the final steps
+    # cost: one more verification + the waypoints + NCOL; under CPU contention it grows)
+    verify_max_s = [0.01]
+
+    def finish_s() -> float:
+        return min(max(0.04, 3.0 * verify_max_s[0]), 0.25 * problem.budget_s)
+
+    def verify(poses: FloatArray) -> tuple[VerifiedPath | None, str]:
+        t = time.monotonic()
+        try:
+            return verify_through(poses, env, world.is_free, step)
+        finally:
+            verify_max_s[0] = max(verify_max_s[0], time.monotonic() - t)
 
     def _chain_length(poses: FloatArray) -> float:
         p = poses.copy()
@@ -146,11 +163,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             poses[-1] = problem.goal            # a tree node within goal_tolerance_m -> the goal
         if cfg.smooth_algorithm6:
             poses = smooth_algorithm6(poses, feasible, stop=term)
-        if cfg.refine_headings and len(poses) > 2:
-            poses = refine_headings(poses, env, feasible, stop=term)
-            if cfg.smooth_algorithm6:
-                poses = smooth_algorithm6(poses, feasible, stop=term)
-        vp, why_not = verify_through(poses, env, world.is_free, step)
+        vp, why_not = verify(poses)
         if vp is None and cfg.smooth_algorithm6:
             # Algorithm 6 keeps nodes whose own edge may be infeasible in the exact geometry; the
             # raw simplified vertices are the other candidate of the same tree path.
@@ -158,7 +171,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             poses[0] = problem.start
             if c.exact:
                 poses[-1] = problem.goal
-            vp, why_not = verify_through(poses, env, world.is_free, step)
+            vp, why_not = verify(poses)
         if vp is None:
             rejected += 1
             last_reject = why_not
@@ -182,7 +195,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         c.triage_m = _chain_length(c.poses)
         if best is not None and c.triage_m >= best.path.length_m * TRIAGE_SLACK:
             return
-        if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s:
+        if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s():
             pending.append(c)
             return
         vp = process(c)
@@ -190,7 +203,12 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             best = _Best(vp, c)
 
     if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
-        ntree, ompl_status = run_portfolio([query(False), query(True)], plan_stop, on_candidate, t0)
+        # restarts cycle: climb space, descent space, climb space with the long range (a direct
+        # start-goal connection becomes possible; short edges find detours, long ones shortcuts)
+        qs = [query(False), query(True)]
+        if cfg.long_range_m > cfg.max_connection_distance_m:
+            qs.append(query(False, cfg.long_range_m))
+        ntree, ompl_status = run_portfolio(qs, plan_stop, on_candidate, t0)
     else:
         ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
     # Post-processing reserve: the most promising pending candidates, best first, until the hard
@@ -198,7 +216,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     pending.sort(key=lambda c: c.triage_m)
     for c in pending[: cfg.max_candidates]:
         # start another verification only if the slowest one so far still fits the budget
-        if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s:
+        if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s():
             break
         if best is not None and c.triage_m >= best.path.length_m * TRIAGE_SLACK:
             continue
@@ -206,8 +224,10 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         if vp is not None and (best is None or vp.length_m < best.path.length_m):
             best = _Best(vp, c)
 
-    if best is not None and cfg.refine_positions:
-        # Remaining reserve: local descent on the best path's vertex positions (exact checks).
+    if best is not None and (cfg.refine_headings or cfg.refine_positions):
+        # Remaining reserve: refine the best path only (every candidate would cost restarts):
+        # headings of its vertices, then a local descent on their positions, then Algorithm 6
+        # again (a moved vertex may have become redundant); exact checks throughout.
         check_max = [0.02]
 
         def timed_feasible(a: FloatArray, b: FloatArray) -> bool:
@@ -217,11 +237,17 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             return ok
 
         def refine_stop() -> bool:
-            return term() or term.remaining_s() < 2.0 * check_max[0] + finish_s
+            return term() or term.remaining_s() < 2.0 * check_max[0] + finish_s()
 
-        poses = refine_positions(best.path.vertices, env, timed_feasible, refine_stop)
+        poses = best.path.vertices
+        if cfg.refine_headings:
+            poses = refine_headings(poses, env, timed_feasible, stop=refine_stop)
+        if cfg.refine_positions:
+            poses = refine_positions(poses, env, timed_feasible, refine_stop)
+        if cfg.smooth_algorithm6 and len(poses) > 2 and not refine_stop():
+            poses = smooth_algorithm6(poses, timed_feasible, stop=refine_stop)
         if not np.array_equal(poses, best.path.vertices):
-            vp, _ = verify_through(poses, env, world.is_free, step)
+            vp, _ = verify(poses)
             if vp is not None and vp.length_m < best.path.length_m:
                 best = _Best(vp, best.cand)
 

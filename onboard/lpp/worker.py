@@ -199,6 +199,7 @@ class LocalPlanner:
         self._map_msg: tuple[Any, ...] | None = None
         self._closed = False
         self._watchdog: asyncio.TimerHandle | None = None
+        self._respawn_task: asyncio.Task[None] | None = None
         self.restarts = 0
 
     # -- lifecycle ------------------------------------------------------------------------------
@@ -233,6 +234,11 @@ class LocalPlanner:
         for j in jobs:
             if not j.future.done():
                 j.future.set_exception(err)
+        if self._respawn_task is not None and not self._respawn_task.done():
+            try:
+                await self._respawn_task          # it stops the new worker itself when closed
+            except Exception:  # noqa: BLE001 - logged by _respawn
+                pass
         w, self._worker = self._worker, None
         if w is not None and self._loop is not None:
             self._loop.remove_reader(w.fileno())
@@ -383,7 +389,7 @@ class LocalPlanner:
             else:
                 job.future.set_exception(LppError(why))
         self.restarts += 1
-        self._loop.create_task(self._respawn())
+        self._respawn_task = self._loop.create_task(self._respawn())   # owned: awaited on close
 
     async def _respawn(self) -> None:
         assert self._loop is not None
