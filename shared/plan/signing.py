@@ -157,11 +157,14 @@ class Signer:
         self.key_id = key_id or key_id_of(key)
         self._clock_ns = clock_ns
         self._seq = (clock_ns() // 1000) if first_seq is None else first_seq - 1
+        self._clock_seq = first_seq is None
 
     def sign(self, payload: Any) -> bytes:
         """The wire bytes of a signed envelope carrying ``payload`` (a schema object)."""
         kind, body_payload = _encode_payload(payload)
-        self._seq += 1
+        # Clock-based seq: never behind the clock, so several GCS processes signing with the same
+        # key (a link holder, a CLI upload, a script) stay above each other's last accepted seq.
+        self._seq = max(self._seq + 1, self._clock_ns() // 1000) if self._clock_seq else self._seq + 1
         body = canonical_json({"vehicle_id": self.vehicle_id, "key_id": self.key_id, "seq": self._seq,
                                "t_unix_ns": int(self._clock_ns()), "kind": kind, "payload": body_payload})
         sig = self._key.sign(body)
