@@ -86,6 +86,8 @@ class PlannerConfig:
         10.0, 10000.0, "samples span min(start, goal) - this .. max(start, goal) + this (m)"))
     post_reserve_s: float = field(default=0.25, metadata=_rng(
         0.0, 60.0, "part of the budget kept for smoothing + verification (at most 40 %)"))
+    safety_margin_s: float = field(default=0.07, metadata=_rng(
+        0.0, 10.0, "internal deadline = budget - this (at most 10 %): slack for preemption"))
     chunk_s: float = field(default=0.05, metadata=_rng(
         0.001, 10.0, "anytime slice: a candidate path is collected after each slice"))
     long_range_m: float = field(default=10000.0, metadata=_rng(

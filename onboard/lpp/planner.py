@@ -1,14 +1,17 @@
 """Local Path Planner: `plan_local(problem, config, termination, world=...)` (4.5, eq. 4.16, 5.6).
 
 Pipeline (Fig. 4.6, 5.6.2): validate the input; check start and goal against the exact obstacle map
-(INVALID_START / INVALID_GOAL with the reason); grow the tree in OMPL's Owen Dubins-airplane space
-until the planning deadline (the budget minus a post-processing reserve) or the cancel event;
-every new raw path is simplified (OMPL reduceVertices + collapseCloseVertices), smoothed with
-Algorithm 6 using exact Dubins checks, joined by the Dubins airplane path through the remaining
-vertices and verified by sampling it every ``verify_step_m`` against the exact obstacle map. The
-shortest *verified* path (by our own length) is returned; a path failing verification is never
-returned, the next candidate is tried. Anytime: the first verified path exists as soon as the
-first raw path is found; the rest of the budget only improves it.
+(INVALID_START / INVALID_GOAL with the reason); grow trees in OMPL's Owen Dubins-airplane space
+until the planning deadline (the budget minus a post-processing reserve) or the cancel event.
+Every new raw path is simplified (OMPL reduceVertices + collapseCloseVertices), triaged by our own
+Dubins length, smoothed with Algorithm 6 using exact Dubins checks, joined by the Dubins airplane
+path through the remaining vertices (shared.flight, asymmetric envelope) and verified by sampling
+it every ``verify_step_m`` against the exact obstacle map. In the reserve the best verified path
+gets its vertex headings and positions refined (exact checks) and is verified again. The shortest
+*verified* path (our own length) is returned; a path failing verification is never returned, the
+next candidate is tried. Anytime: a verified path exists as soon as the first raw path is found
+(median a few ms); the rest of the budget only improves it. Local waypoints every
+``waypoint_spacing_m`` (100 m, 5.6.5) are sampled from that Dubins path.
 
 Statuses: EXACT (verified to the goal), APPROXIMATE (verified to the closest reachable pose),
 TIMEOUT / CANCELLED (nothing verified), INVALID_START / INVALID_GOAL. Misuse raises `LppError`.
@@ -16,8 +19,23 @@ TIMEOUT / CANCELLED (nothing verified), INVALID_START / INVALID_GOAL. Misuse rai
 Blocking: runs on the calling thread and holds the GIL inside OMPL's solve for up to the budget;
 the daemon uses `onboard.lpp.worker` (a persistent process) instead.
 
-Default configuration (``PlannerConfig()``): see `DEFAULT_RATIONALE` below, written from the
-`bench/lpp.py` figures.
+Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 pairs, 1 s budget,
+2 cores shared with other jobs (load average 4-7, so every time below is pessimistic):
+
+* ``rrtconnect_anytime``: RRTConnect restarted for the whole budget, cycling three trees -- the
+  climb space (+pi/12 with the -2 deg descent validator), the descent space (symmetric pi/90,
+  whose helices lose height) and the climb space with Tab. 5.17's 10 km range -- each restart
+  capped at 0.3 s, every solution a candidate (ompl.md's racing recipe folded into one process).
+  It was the only planner with 100 % verified EXACT paths in every run (300/300 at 30 seeds),
+  NCOL 0, with the shortest mean LEN; see DEFAULT_RATIONALE for the figures.
+* RRT* (the thesis's choice, Tab. 5.16) stays selectable as ``rrtstar``. In this space it reaches
+  the goal *pose* (10 m in Owen distance, heading included) unreliably within 0.8 s: 80 % EXACT at
+  3 seeds, the rest APPROXIMATE, because a goal-biased extension must land exactly on a pose that
+  the -2 deg descent limit makes unreachable from most tree nodes. BIT* and Informed RRT* run with
+  rejection sampling only (OMPL's informed sampler rejects the Owen space) and did not beat it.
+* MCD 4 km for the short trees (5.6.4: >= 2 full turns = 3 km; 3 / 4 / 6 / 10 km measured within
+  noise of each other for this planner), goal bias 0.3 and ball radius 1000 m (Tabs. 5.13 / 5.17,
+  used by the RRT* family), goal tolerance 10 m, waypoints every 100 m.
 """
 
 from __future__ import annotations
@@ -78,7 +96,9 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         raise LppError(f"world: expected a PlanningWorld, got {type(world).__name__}")
     if termination is not None and not isinstance(termination, Termination):
         raise LppError(f"termination: expected a Termination, got {type(termination).__name__}")
-    term = Termination(t0 + problem.budget_s)
+    # Internal deadline: the budget minus a small margin for preemption and the return path, so
+    # the caller sees CT <= budget even when the process loses the CPU for tens of ms.
+    term = Termination(t0 + problem.budget_s - min(cfg.safety_margin_s, 0.1 * problem.budget_s))
     if termination is not None:
         term = termination.sooner(term.deadline_s)
     env = world.envelope

@@ -25,6 +25,7 @@ import asyncio
 import itertools
 import logging
 import multiprocessing as mp
+import os
 import time
 import traceback
 from collections import deque
@@ -63,7 +64,10 @@ def _serve(conn: Connection, cancel: Any, seed: int) -> None:  # pragma: no cove
         try:
             if kind == "close":
                 conn.send(("closed", rid, None))
-                return
+                conn.close()
+                # skip interpreter finalisation: nanobind would print OMPL "leak" reports for
+                # objects alive in module caches at shutdown, noise in the daemon's log
+                os._exit(0)
             if kind == "map":
                 src = msg[2]
                 t = time.monotonic()
