@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import HOME, first, mavsdk_client, waypoint_items
+from sil_testkit import HOME, first, mavsdk_client, waypoint_items
 
 from shared.geo import LocalFrame
 

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import HOME, START, item_int, mavsdk_client, first
+from sil_testkit import HOME, START, item_int, mavsdk_client, first
 
 from shared.geo import LocalFrame
 from shared.maps.terrain import Terrain
@@ -184,7 +184,7 @@ async def test_crash_into_terrain_detected(make_sil, udp_port):
 
 
 def test_start_below_terrain_rejected(udp_port):
-    from conftest import sil_config
+    from sil_testkit import sil_config
     from shared.sil.runner import SilAutopilot
     cfg = sil_config(udp_port, terrain=_ridge_terrain(), start_alt_amsl_m=250.0)
     with pytest.raises(SilError, match="start altitude"):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import math
 
-from conftest import HOME, START, first, mavsdk_client
+from sil_testkit import HOME, START, first, mavsdk_client
 
 
 async def test_discovery_and_every_stream(make_sil, udp_port):

@@ -6,7 +6,7 @@ import asyncio
 
 import pytest
 
-from conftest import mavsdk_client
+from sil_testkit import mavsdk_client
 
 from shared.sil import SilError
 from shared.sil.mavlink import mavlink2 as M

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import HOME, first, mavsdk_client, waypoint_items
+from sil_testkit import HOME, first, mavsdk_client, waypoint_items
 
 from shared.geo import LocalFrame
 from shared.maps.bundle import MapBundle
