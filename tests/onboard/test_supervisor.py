@@ -39,14 +39,16 @@ async def push_map(gcs, signer, path, bundle_id, chunk=4096):
 
 async def status_until(gcs, pred, timeout_s: float):
     end = time.monotonic() + timeout_s
+    last = None
     while time.monotonic() < end:
         try:
             s = json.loads(await gcs.next_status(timeout_s=max(0.1, end - time.monotonic())))
         except TimeoutError:
             break
+        last = s
         if pred(s):
             return s
-    raise AssertionError("status condition not met")
+    raise AssertionError(f"status condition not met within {timeout_s} s; last status: {last}")
 
 
 @pytest.mark.timeout(90)

@@ -124,7 +124,7 @@ async def test_link_loss_flies_planned_rth(setup) -> None:
         goal = d.planner.requests[-1][1]
         assert goal == d.cfg.home
         assert d.autopilot.vehicle.flight_mode == "MISSION"
-        assert d.status()["gcs_link"] == "lost"
+        await until(lambda: d.status()["gcs_link"] == "lost", timeout_s=2, what="status shows the link lost")
 
 
 async def test_planner_failure_holds_then_naive_rtl(setup) -> None:
