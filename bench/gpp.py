@@ -20,6 +20,22 @@ the lane end nearest the start, and the goal: no intermediate turn points, the f
 corners (Fig. 5.31, top).
 
 Timings on the shared 2-core machine are pessimistic (other engineers' jobs run alongside).
+
+Measured 2026-12-13 (``--cases 10 --seeds 1``, real tile, loaded machine), medians:
+
+    algo   COST   CFE    CT s  SMOO   EEE Wh  NCOL=0  cases within 2 % of the best COST
+    aco_r  672    8000   6.3   0.928  60.2    9/10    3/10
+    pso    383    23600  20.9  0.918  61.5    10/10   6/10 (median gap 0.3 %)
+    ga     378    51375  63.0  0.932  62.0    10/10   5/10
+    igwo   408    10600  11.4  0.919  63.5    10/10   1/10
+    cmaes  570    2901   8.5   0.924  70.7    9/10    0/10
+
+Tab. 5.11 grading: ACO_R 66 %, GA 51 %, I-GWO 47 %, PSO 45 %, CMA-ES 41 % (the CT and CFE
+weights favour the fast-stalling ACO_R, as in the thesis). We choose PSO as the default: COST is
+the metric the thesis weights most, and ACO_R with the Tab. 5.7 settings (q = 0.001: it samples
+around the best solution only) stalls in a local optimum in 6 of 10 cases (COST > 2x the best).
+Zywiec, 5 PSO seeds: median FT 1820 s, EEE 52.4 Wh, LEN 38.4 km, SMOO 0.919, all NCOL = 0;
+reference path FT 1947 s, EEE 59.3 Wh, LEN 41.1 km, SMOO 0.840.
 """
 
 from __future__ import annotations

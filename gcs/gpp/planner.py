@@ -30,8 +30,9 @@ from gcs.gpp.problem import GppProblem
 
 log = logging.getLogger(__name__)
 
-#: The default optimizer: PSO won our reproduction of 5.5.2 (bench/gpp.py, Tabs. 5.10/5.11);
-#: the thesis chose ACO_R on its MATLAB implementations.
+#: The default optimizer: PSO has the best median COST in our reproduction of 5.5.2 and NCOL = 0
+#: in every run (bench/gpp.py); ACO_R (the thesis's choice, and first in the Tab. 5.11 grading
+#: thanks to its CT/CFE) stalls in local optima with the Tab. 5.7 settings.
 DEFAULT_ALGORITHM = "pso"
 LOCAL_PATH_STEP_M = 100.0      # local waypoint spacing of 5.6.4 (500 m was too sparse)
 
