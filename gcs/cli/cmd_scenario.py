@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import yaml
-
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("scenario", help="list or show the shipped GPP mission scenarios")
@@ -14,7 +12,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     ls = s.add_parser("list", help="shipped scenario names")
     ls.add_argument("--json", action="store_true")
     ls.set_defaults(func=_list)
-    sh = s.add_parser("show", help="print a scenario (validated) as YAML")
+    sh = s.add_parser("show", help="validate a scenario and print its YAML with the comments")
     sh.add_argument("name", help="shipped name (e.g. zywiec, algorithms_comparison:3) or a path")
     sh.set_defaults(func=_show)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
@@ -40,6 +38,6 @@ def _show(args: argparse.Namespace) -> int:
     from gcs.gpp.scenario import load_scenario, resolve_scenario_path
     sc = load_scenario(args.name)           # validates (and the case number)
     path, _ = resolve_scenario_path(args.name)
-    print(f"# {sc.full_id} from {path}")
-    print(yaml.safe_dump(yaml.safe_load(path.read_text(encoding="utf-8")), sort_keys=False).rstrip())
+    print(f"# {sc.full_id} from {path} (validated; the comments document every chosen value)")
+    print(path.read_text(encoding="utf-8").rstrip())
     return 0
