@@ -69,15 +69,18 @@ async def test_kill_restart_resumes_and_sigterm(tmp_path, tcp_port, udp_port) ->
     p = start_daemon(cfg, log)
     gcs = await asyncio.to_thread(ZenohGcs, "ts1", f"tcp/127.0.0.1:{tcp_port}")
     try:
+        t_start = time.monotonic()
         await asyncio.to_thread(wait_log, log, "ready", 15)
+        print(f"ready after {time.monotonic() - t_start:.1f} s")
         r = await push_map(gcs, signer, bpath, bundle.bundle_id)
         assert r.accepted and r.detail["complete"], r
-        plan = east_plan(bundle, x0=-5000.0)
+        plan = east_plan(bundle, x0=-5000.0)          # first item 1 km ahead of the SIL start
         r = await send(gcs, signer, "plan", plan)
         assert r.accepted, r.reason
         r = await send(gcs, signer, "cmd", Command("start"))
         assert r.accepted, r.reason
         s = await status_until(gcs, lambda s: s["state"] == "MISSION" and s["mission_current_seq"] >= 2, 30)
+        print(f"progress seen after {time.monotonic() - t_start:.1f} s")
         uploads = len(sil.events("mission_uploaded"))
         assert uploads == 1
         # Crash: SIGKILL, restart, resumed within 5 s with the same plan and no new upload.
