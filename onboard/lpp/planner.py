@@ -117,9 +117,11 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
 
     seed_process(cfg.seed)
     grid = world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)
+    # The motion validator's guard fires at the planning deadline, so no inner OMPL loop (nor a
+    # simplification after it) runs into the post-processing reserve.
     def query(descent_space: bool, range_m: float | None = None) -> OwenQuery:
         return OwenQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
-                         problem.start, problem.goal, cfg, stop=term, descent_space=descent_space,
+                         problem.start, problem.goal, cfg, stop=plan_stop, descent_space=descent_space,
                          range_m=range_m)
 
     # Single-space planners take the space the start-goal pair needs: the descent space when the
