@@ -35,7 +35,7 @@ import socket
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -66,14 +66,20 @@ def _script(name: str) -> list[str]:
 
 @dataclass(frozen=True)
 class TimedAction:
-    """Something the ground does at ``t_s`` of flight: ``set_goal`` / ``goto`` (target),
-    ``replan``, ``rth``, ``push_map`` (bundle path) or ``link_loss`` (SIGSTOP the link holder)."""
+    """Something the ground does at ``t_s`` of flight (or when the mission reaches item ``at_seq``
+    of plan ``plan_id``): ``set_goal`` / ``goto`` (target), ``replan``, ``rth``, ``push_map``
+    (bundle path), ``link_loss`` (SIGSTOP the link holder) or ``gpp_replan`` (hold, re-plan with
+    the GPP from the held pose via ``callback``, upload the new plan: it is flown at once)."""
 
     t_s: float
     kind: str
     target: Waypoint | None = None
     path: Path | None = None
     label: str = ""
+    at_seq: int | None = None                # also due once the mission reached this item ...
+    plan_id: str | None = None               # ... of this plan (None: any)
+    callback: Callable[[dict[str, Any]], tuple[Path, list[TimedAction], dict[str, Any]]] | None = \
+        field(default=None, compare=False)   # gpp_replan: pose -> (plan file, follow-ups, figures)
 
 
 @dataclass(frozen=True)
@@ -87,7 +93,7 @@ class MissionSpec:
     end_states: frozenset[str] = END_STATES
     max_flight_s: float = 6000.0
     speed: float = 50.0
-    budget_s: float = 0.8                    # LPP budget per request (wall s)
+    budget_s: float = 0.95                   # LPP budget per request (wall s); our CT target 1.0 s
     lookahead_s: float | None = None         # sim s; default: covers the budget at this speed
     grace_s: float = 1.0                     # link LOST after this much silence (wall s)
     lease_ms: int = 500
@@ -101,7 +107,7 @@ class MissionSpec:
         if self.lookahead_s is not None:
             return self.lookahead_s
         # The aircraft flies budget x speed simulated seconds while the LPP plans, plus the upload.
-        return max(5.0, 1.5 * self.budget_s * self.speed + 5.0)
+        return min(120.0, max(5.0, 1.5 * self.budget_s * self.speed + 5.0))   # config allows <= 120 s
 
 
 @dataclass
@@ -205,15 +211,19 @@ class MissionRunner:
         # The session for timed commands is opened first so the first one (at 0 s) is not late.
         self._uplink = v.open_uplink()
         self.progress(f"upload {spec.plan_path.name} --start")
-        v.cli("upload", ["upload", str(spec.plan_path), "--start", *v.vehicle_args()])
-        self._fly(spec, run_dir, rec, v.sil, v.daemon, v.link, self._uplink)
+        # Not waited for here: the CLI's own exit (Zenoh teardown) can take a second, which is a
+        # minute of flight at x50; the flight loop starts at once and checks its exit code.
+        upload = v.cli("upload", ["upload", str(spec.plan_path), "--start", *v.vehicle_args()], wait=False)
+        self._fly(spec, run_dir, rec, v.sil, v.daemon, v.link, self._uplink, upload)
 
     # ------------------------------------------------------------------ flying
     def _sil_status(self, sil: Child, seen: list[int]) -> dict[str, Any]:
         sil.send_line("status")
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline:
-            lines = [ln for ln in sil.read("out").splitlines() if ln.startswith("STATUS ")]
+            text = sil.read("out")
+            complete = text[:text.rfind("\n") + 1]          # the last line may be half written
+            lines = [ln for ln in complete.splitlines() if ln.startswith("STATUS ")]
             if len(lines) > seen[0]:
                 seen[0] = len(lines)
                 return dict(json.loads(lines[-1][len("STATUS "):]))
@@ -223,7 +233,7 @@ class MissionRunner:
         raise RunError("stratos-sil did not answer `status` in 10 s")
 
     def _fly(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, sil: Child, daemon: Child,
-             link: Child, uplink: Any) -> None:
+             link: Child, uplink: Any, upload: Child | None = None) -> None:
         from shared.maps import MapBundle
 
         events_path = run_dir / "sil_events.jsonl"
@@ -236,12 +246,16 @@ class MissionRunner:
                 if e.get("event") == "mission_started":
                     rec.t_start_sim_s = float(e["t_sim_s"])
                     break
+            if upload is not None and upload.returncode() not in (None, 0):
+                raise RunError(f"`stratos-gcs upload --start` exited {upload.returncode()}:\n{upload.tail()}")
             if time.monotonic() > deadline:
                 raise RunError("the SIL never started the mission (no mission_started event)")
             time.sleep(0.05)
         self.progress(f"mission started at t_sim {rec.t_start_sim_s:.0f} s; flying at x{spec.speed:g}")
         pending = sorted(spec.actions, key=lambda a: a.t_s)
+        uplink.on_status()                     # the pose for a GCS re-plan (while the link is up)
         last_state, last_mid, last_print = "", "", -1e9
+        finished_wall: float | None = None
         wall_limit = time.monotonic() + spec.max_flight_s / max(spec.speed * 0.5, 1.0) + 120.0
         while True:
             st = self._sil_status(sil, seen)
@@ -251,10 +265,12 @@ class MissionRunner:
                 rec.end_state = "CRASHED"
                 rec.t_end_sim_s = float(st["t_sim_s"])
                 raise RunError(f"the SIL aircraft crashed at {t_flight:.0f} s of flight")
-            while pending and pending[0].t_s <= t_flight:
-                a = pending.pop(0)
-                self._do(a, spec, run_dir, rec, link, uplink, t_flight, st)
             snap = _read_state(state_path)
+            due = [a for a in pending if a.t_s <= t_flight or self._seq_due(a, snap)]
+            for a in due:
+                pending.remove(a)
+                pending.extend(self._do(a, spec, run_dir, rec, link, uplink, t_flight, st))
+                snap = _read_state(state_path)
             if snap is not None:
                 state, reason = snap.get("state", ""), snap.get("reason", "")
                 mission = snap.get("mission") or {}
@@ -275,6 +291,22 @@ class MissionRunner:
                     break
             if not daemon.alive():
                 raise RunError(f"stratos-onboard exited with {daemon.returncode()}")
+            # The autopilot finished the latest mission but the daemon's state did not follow.
+            ev = _read_jsonl(events_path)
+            ups = [i for i, e in enumerate(ev) if e.get("event") == "mission_uploaded"]
+            fin = [e for e in ev[ups[-1]:] if e.get("event") == "mission_finished"] if ups else []
+            if fin and last_state in ("MISSION", "RTH", "GOTO") and last_state not in spec.end_states:
+                if finished_wall is None:
+                    finished_wall = time.monotonic()
+                elif time.monotonic() - finished_wall > 10.0:
+                    rec.end_state = last_state
+                    rec.t_end_sim_s = float(st["t_sim_s"])
+                    rec.error = (f"the autopilot finished its mission at {float(fin[0]['t_sim_s']) - rec.t_start_sim_s:.0f} s "
+                                 f"of flight but the daemon still reports {last_state} 10 s later "
+                                 "(missed mission-finished progress)")
+                    break
+            else:
+                finished_wall = None
             if t_flight > spec.max_flight_s or time.monotonic() > wall_limit:
                 rec.end_state = last_state
                 rec.t_end_sim_s = float(st["t_sim_s"])
@@ -288,13 +320,49 @@ class MissionRunner:
             time.sleep(0.1)
         del MapBundle
 
+    @staticmethod
+    def _seq_due(a: TimedAction, snap: dict[str, Any] | None) -> bool:
+        if a.at_seq is None or snap is None:
+            return False
+        plan = snap.get("plan") or {}
+        mission = snap.get("mission") or {}
+        if a.plan_id is not None and (plan.get("plan_id") != a.plan_id or mission.get("kind") != "PLAN"):
+            return False
+        return int(snap.get("current_seq", -1)) >= a.at_seq
+
+    def _gpp_replan(self, a: TimedAction, uplink: Any, entry: dict[str, Any], t_flight: float) -> list[TimedAction]:
+        from shared.plan import load_plan_file
+        assert a.callback is not None
+        r = uplink.send_command(Command("hold"))
+        if not r.accepted:
+            raise RunError(f"gpp_replan at {t_flight:.0f} s: hold rejected: {r.reason}")
+        time.sleep(0.5)                        # a status with the held pose
+        s = uplink.latest_status
+        if s is None or s.pose is None:
+            raise RunError("gpp_replan: no vehicle status with a pose")
+        pose = {"lat_deg": s.pose.lat_deg, "lon_deg": s.pose.lon_deg, "alt_amsl_m": s.pose.alt_amsl_m,
+                "heading_deg": s.pose.heading_deg}
+        self.progress(f"t {t_flight:7.0f} s  ground: holding; GPP re-plans from "
+                      f"{pose['lat_deg']:.5f},{pose['lon_deg']:.5f} {pose['alt_amsl_m']:.0f} m")
+        plan_path, follow, figures = a.callback(pose)
+        plan = load_plan_file(plan_path)
+        reply = uplink.send_plan(plan)
+        entry.update(figures, plan_id=plan.plan_id, accepted=reply.accepted, reply=reply.reason)
+        if not reply.accepted:
+            raise RunError(f"re-planned plan rejected by the vehicle: {reply.reason}")
+        return [replace(f, plan_id=plan.plan_id) if f.at_seq is not None and f.plan_id is None else f
+                for f in follow]
+
     def _do(self, a: TimedAction, spec: MissionSpec, run_dir: Path, rec: RunRecord, link: Child,
-            uplink: Any, t_flight: float, st: dict[str, Any]) -> None:
+            uplink: Any, t_flight: float, st: dict[str, Any]) -> list[TimedAction]:
         from gcs.adapters.uplink import UplinkError
         from shared.maps import MapBundle
         t_wall = time.time()
         entry: dict[str, Any] = {"t_s": t_flight, "kind": a.kind, "label": a.label, "t_wall": t_wall}
-        if a.kind == "link_loss":
+        follow: list[TimedAction] = []
+        if a.kind == "gpp_replan":
+            follow = self._gpp_replan(a, uplink, entry, t_flight)
+        elif a.kind == "link_loss":
             link.pause()
             rec.link_loss_wall = t_wall
             rec.link_loss_sim_s = float(st["t_sim_s"])
@@ -318,6 +386,7 @@ class MissionRunner:
                 raise RunError(f"{a.kind} at {t_flight:.0f} s rejected by the vehicle: {reply.reason}")
         rec.actions_done.append(entry)
         self.progress(f"t {t_flight:7.0f} s  ground: {a.label or a.kind}: {entry['reply']}")
+        return follow
 
 
 def _read_jsonl(path: Path) -> list[dict[str, Any]]:
@@ -402,12 +471,16 @@ class Vehicle:
                              which="err")
         return self
 
-    def cli(self, name: str, argv: Sequence[str], timeout_s: float = 60.0, check: bool = True) -> Child:
-        """Run ``stratos-gcs ARGV`` to completion; RunError on a non-zero exit when ``check``."""
+    def cli(self, name: str, argv: Sequence[str], timeout_s: float = 60.0, check: bool = True,
+            wait: bool = True) -> Child:
+        """Run ``stratos-gcs ARGV`` to completion (or only start it); RunError on a non-zero exit
+        when ``check``."""
         self._n += 1
         c = self.procs.start(Child(f"{name}-{self._n}", [*_script("stratos-gcs"), *argv], self.run_dir,
                                    env=self.env))
         assert c.proc is not None
+        if not wait:
+            return c
         try:
             c.proc.wait(timeout_s)
         except Exception:

@@ -30,6 +30,7 @@ from shared.plan import Waypoint
 GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen"}
 LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
 ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen")
+KONGSVEGEN_SITE2_M = (21000.0, -12000.0)   # choice: the second measurement site, 4 km SE of the first
 GPP_ATTEMPTS = 4                # seeds tried until a plan passes its MIL validation
 LINK_LOSS_T_S = 1800.0          # 5.7.2: the ground link is lost after 30 min of flight
 THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2",
@@ -100,8 +101,10 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     start = plan.global_waypoints[0]
     goal = plan.global_waypoints[-1]
     actions: list[TimedAction] = []
-    if name in ("zywiec_linkloss", "kongsvegen"):
+    if name == "zywiec_linkloss":
         actions.append(TimedAction(LINK_LOSS_T_S, "link_loss", label="ground link silenced (5.7.2)"))
+    elif name == "kongsvegen":
+        actions.append(_kongsvegen_replan(sc, built, run, out, say, max_cfe))
     spec = MissionSpec(name=name, bundle_path=bundle_path, plan_path=plan_path,
                        start=(start.lat_deg, start.lon_deg, start.alt_amsl_m, start.heading_deg),
                        home=goal, actions=tuple(actions),
@@ -110,6 +113,10 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     gpp = {"ct_s": r.ct_s, "len_m": m.len_m, "smoo": m.smoo, "eee_wh": m.eee_wh, "ft_s": m.ft_s,
            "ncol": m.ncol, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed,
            "ft_bound_s": m.ft_bound_s}
+    if name == "kongsvegen":
+        # the whole mission with the second site: s_m 3.0 (5.7.3) over both plans' waypoints is
+        # only known after the re-plan; eq. (5.11) of the first plan x 3.0 / 2.5 until then
+        spec = replace(spec, max_flight_s=6.0 * m.ft_bound_s, speed=max(speed, 80.0))
     return Prepared(name, spec, frame, {built.bundle.bundle_id: bundle_path},
                     m.ft_bound_s, sc.success.ft_safety_factor, gpp,
                     np.asarray(r.local_path, dtype=float)[:, :3],
@@ -139,7 +146,7 @@ def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, ou
 
 
 def prepare_lpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
-                speed: float = 30.0, budget_s: float = 0.8) -> Prepared:
+                speed: float = 30.0, budget_s: float = 0.95) -> Prepared:
     from onboard.lpp.scenarios import load as load_lpp
     from shared.flight.metrics import ft_bound_s
 
@@ -225,3 +232,55 @@ def prepare_synthetic_lead_in(out: Path, *, terrain_seed: int = 1, speed: float 
                        start=_wp_tuple(frame, start_m), home=home, speed=speed,
                        end_states=frozenset({"COMPLETE"}), max_flight_s=600.0)
     return Prepared(name, spec, frame, {bundle.bundle_id: bundle_path}, None, 2.0)
+
+
+def measurement_end_index(local_path_m: np.ndarray, center_xy: np.ndarray, radius_m: float) -> int:
+    """Index of the last point of the longest run of local-path points inside the measurement
+    circle: where the zigzag ends (the legs to and from it only cross the circle)."""
+    inside = np.linalg.norm(np.asarray(local_path_m)[:, :2] - np.asarray(center_xy)[:2], axis=1) <= radius_m + 1.0
+    best_len, best_end, run_len = 0, len(inside) - 1, 0
+    for i, v in enumerate(inside):
+        run_len = run_len + 1 if v else 0
+        if run_len > best_len:
+            best_len, best_end = run_len, i
+    return int(best_end)
+
+
+def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[str], None],
+                       max_cfe: int | None) -> TimedAction:
+    """5.7.3 complete case: after the first measurement the GCS holds the aircraft, plans again with
+    the GPP from the held pose to a second site and the goal, uploads it (flown at once); after the
+    second measurement the ground link is lost and the daemon flies home by itself."""
+    from gcs.adapters.plan_file import write_plan
+    from gcs.gpp.pipeline import plan_document, plan_scenario
+    from gcs.gpp.scenario import PointSpec, PoseSpec
+
+    frame = built.bundle.frame
+    radius = float(sc.measurement.radius_m)
+    end1 = measurement_end_index(run.result.local_path, run.result.x[-2:], radius)
+
+    def replan(pose: dict[str, Any]) -> tuple[Path, list[TimedAction], dict[str, Any]]:
+        p = frame.map_from_lla(pose["lat_deg"], pose["lon_deg"], pose["alt_amsl_m"])[0]
+        start = PoseSpec(float(pose["alt_amsl_m"]), float(pose["heading_deg"]) % 360.0,
+                         x_m=float(p[0]), y_m=float(p[1]))
+        sx, sy = KONGSVEGEN_SITE2_M
+        pol = replace(sc.pollution, center=PointSpec(sc.pollution.center.alt_amsl_m, x_m=sx, y_m=sy))
+        sc2 = replace(sc, start=start, pollution=pol, id=sc.id)
+        for k in range(GPP_ATTEMPTS):
+            run2 = plan_scenario(sc2, seed=run.result.seed + 100 + k, built=built, max_cfe=max_cfe)
+            if run2.mil is not None and run2.mil.passed:
+                break
+            say(f"GPP re-plan seed {run.result.seed + 100 + k} failed its MIL validation; again")
+        else:
+            raise RuntimeError("the GPP re-plan of the second measurement never passed its MIL validation")
+        path = write_plan(out / "kongsvegen_replan.plan.json", plan_document(run2))
+        m2 = run2.mil
+        say(f"GPP re-plan: CT {run2.result.ct_s:.1f} s, LEN {m2.len_m / 1e3:.1f} km, MIL FT {m2.ft_s:.0f} s")
+        end2 = measurement_end_index(run2.result.local_path, run2.result.x[-2:], radius)
+        follow = [TimedAction(math.inf, "link_loss", at_seq=end2 + 1,
+                              label="ground link lost after the second measurement")]
+        return path, follow, {"gpp_ct_s": run2.result.ct_s, "gpp_len_m": m2.len_m,
+                              "gpp_ft_bound_s": m2.ft_bound_s, "gpp_mil_ft_s": m2.ft_s}
+
+    return TimedAction(math.inf, "gpp_replan", at_seq=end1 + 1, callback=replan,
+                       label="global re-plan after the first measurement (5.7.3)")

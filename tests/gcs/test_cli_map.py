@@ -101,17 +101,17 @@ def test_build_from_real_srtm(srtm_tile_dir: Path, tmp_path: Path,
     assert abs(json.loads(capsys.readouterr().out)["elevation_m"] - 347.0) < 25.0
 
 
-def test_entry_point_subprocess_and_demo(tmp_path: Path) -> None:
-    pytest.importorskip("shared.maps.obstacle")
+def test_entry_point_subprocess(tmp_path: Path) -> None:
+    """The installed entry point builds and describes a bundle (the full ``demo`` flies a mission
+    with the SIL and the daemon: tests/sil/test_demo.py)."""
     exe = Path(sys.executable).parent / "stratos-gcs"
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "gcs.cli"]
-    res = subprocess.run([*cmd, "demo", "--out", str(tmp_path / "demo")], capture_output=True,
-                         text=True, timeout=60)
+    out = tmp_path / "m.stmap"
+    res = subprocess.run([*cmd, "map", "build", "--box", BOX, "--origin", ORIGIN, "--synthetic", "3",
+                          "-o", str(out)], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
-    assert (tmp_path / "demo" / "zywiec_map.png").stat().st_size > 10_000
-    b = MapBundle.load(tmp_path / "demo" / "zywiec.stmap")
-    assert b.airspace is not None and b.wind is not None and b.margins_m == (200.0, 100.0)
-    assert b.bundle_id in res.stdout and "EP-ZYWIEC-CITY" in res.stdout
+    b = MapBundle.load(out)
+    assert b.bundle_id in res.stdout
 
 
 def test_build_with_wind_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

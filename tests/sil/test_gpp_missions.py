@@ -30,3 +30,19 @@ def test_zywiec_link_loss_rth(fly, srtm_tile_dir) -> None:
     assert m.rth_detect_s is not None and m.rth_detect_s < 5.0
     assert m.rth_reaction_s is not None and m.rth_reaction_s < 10.0
     assert len(m.lpp_ct_s) >= 1 and max(m.lpp_ct_s) <= 1.0
+
+
+def test_kongsvegen_replan_then_link_loss(fly) -> None:
+    """5.7.3 complete case on the synthetic Svalbard terrain: GPP plan, the GCS holds the aircraft
+    after the first measurement and re-plans with the GPP (second site), the new plan is flown at
+    once, the link is lost after the second measurement and the daemon flies home."""
+    prep, rec, m = fly("kongsvegen")
+    assert m.success, explain(m, rec)
+    assert m.end_state == "HOME"
+    kinds = [a["kind"] for a in rec.actions_done]
+    assert kinds == ["gpp_replan", "link_loss"], kinds
+    assert [x["kind"] for x in rec.missions] == ["PLAN", "PLAN", "RTH"]
+    assert rec.missions[1]["t_s"] >= rec.actions_done[0]["t_s"]
+    assert m.extra["replan_gpp_ct_s"] > 0 and m.extra["replan_hold_s"] > 0
+    assert m.ncol_planned == 0 and m.ncol_flown == 0
+    assert m.rth_reaction_s is not None and m.rth_reaction_s < 10.0

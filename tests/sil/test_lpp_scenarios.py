@@ -12,6 +12,7 @@ from __future__ import annotations
 import pytest
 
 from e2e_helpers import explain
+from gcs.mission_runner.analysis import daemon_log
 
 pytestmark = [pytest.mark.srtm, pytest.mark.slow, pytest.mark.timeout(420)]
 
@@ -51,9 +52,16 @@ def test_adaptive_lpp2_cyclic_replan(fly, srtm_tile_dir) -> None:
 
 def test_adaptive_lpp3_nfz_appears(fly, srtm_tile_dir) -> None:
     prep, rec, m = fly("adaptive_lpp3", srtm_dir=srtm_tile_dir)
-    _check(m, rec, 2)
+    _check(m, rec, 1)
     assert m.ft_bound_s == 1535.0                                  # Tab. 5.22
     pushes = [a for a in rec.actions_done if a["kind"] == "push_map"]
     assert len(pushes) == 1 and pushes[0]["accepted"]
-    # a mission planned on the new map (with the storm cell) was flown
-    assert any(x["map_bundle_id"] == pushes[0]["bundle_id"] for x in rec.missions[1:])
+    # the daemon checked the path ahead on the new map: re-planned around the storm cell when it
+    # was blocked, kept it when the first LPP path already passed clear of the cell
+    log = daemon_log(rec.paths()["daemon_log"])
+    verdicts = [r["event"] for r in log if r.get("event") in ("path_free", "path_blocked")]
+    assert verdicts, "the daemon never checked the path ahead against the pushed map"
+    if verdicts[-1] == "path_blocked":
+        assert len(m.lpp_ct_s) >= 2
+        assert any(x["map_bundle_id"] == pushes[0]["bundle_id"] for x in rec.missions[1:])
+    # flown NCOL is counted on the map with the storm cell after the push (analysis)

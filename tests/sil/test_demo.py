@@ -1,0 +1,38 @@
+"""``stratos-gcs demo`` (``make demo``) as the operator runs it: a subprocess, default synthetic
+terrain, no data, everything on loopback, under 4 minutes; prints progress, the summary table and
+writes the map and planned-vs-flown PNGs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
+
+
+def test_demo_end_to_end(tmp_path: Path) -> None:
+    exe = Path(sys.executable).parent / "stratos-gcs"
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-c", "import sys; from gcs.cli import main; sys.exit(main())"]
+    out = tmp_path / "demo-out"
+    t0 = time.monotonic()
+    res = subprocess.run([*cmd, "demo", "--out", str(out)], capture_output=True, text=True, timeout=290)
+    wall = time.monotonic() - t0
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
+    assert wall < 240.0
+    text = res.stdout
+    for needle in ("[1/6]", "[5/6]", "ground link silenced", "RTH", "HOME", "FT (flight time)", "LEN",
+                   "SMOO", "EEE", "NCOL planned / flown", "CT GPP", "CT LPP max", "link-loss reaction",
+                   "SUCCESS"):
+        assert needle in text, needle
+    assert (out / "zywiec_map.png").stat().st_size > 10_000
+    assert (out / "zywiec_tracks.png").stat().st_size > 20_000
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] and summary["ncol_flown"] == 0 and summary["ncol_planned"] == 0
+    assert summary["rth_reaction_s"] < 10.0 and summary["lpp_ct_max_s"] <= 1.0
+    for log in ("sil.err", "daemon.err", "link.err", "trajectory.csv", "sil_events.jsonl"):
+        assert (out / "run" / log).is_file(), log
