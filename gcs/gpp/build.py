@@ -185,4 +185,5 @@ def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
         margin_v_m=sc.margins.vertical_m + sc.margins.planning_buffer_v_m,
         sample_step_m=sc.criteria.sample_step_m, energy_wind_aware=sc.criteria.energy_wind_aware,
         t0_s=sc.criteria.t0_s,
-        template_center_xy=point_to_map(sc.pollution.center, bundle.frame)[:2])
+        template_center_xy=point_to_map(sc.pollution.center, bundle.frame)[:2],
+        edge_buffer_m=sc.margins.planning_buffer_h_m)

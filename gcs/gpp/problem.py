@@ -18,7 +18,8 @@ template shifted per candidate; terrain, airspace, wind, power and pollution are
 for all sampled points. Criteria (Tab. 4.1):
 
 * c_o, eqs. (4.6)-(4.8): ``s_fo`` x number of sampled points below terrain + vertical margin or
-  outside the map, plus the number inside an NFZ grown by the margins (not normalised, 4.4.2).
+  outside the map (or within ``edge_buffer_m`` of its edge: the follower must not be blown out
+  of the map), plus the number inside an NFZ grown by the margins (not normalised, 4.4.2).
 * c_m, eq. (4.10): ``s_fm`` x total 3D length of the Dubins paths, summed over the sampled
   segments (chords: on a 469 m turn sampled every 100 m the chord is 0.2 % short of the arc;
   measuring the samples spares a second Dubins solve per leg).
@@ -131,7 +132,8 @@ class GppProblem:
                  margin_h_m: float, margin_v_m: float, sample_step_m: float = 100.0,
                  energy_wind_aware: bool = True, t0_s: float = 0.0,
                  params: AircraftParams = TWIN_STRATOS,
-                 template_center_xy: np.ndarray | None = None) -> None:
+                 template_center_xy: np.ndarray | None = None,
+                 edge_buffer_m: float = 0.0) -> None:
         self.scenario_id = scenario_id
         self.terrain, self.airspace, self.wind = terrain, airspace, wind
         self.pollution = pollution
@@ -150,6 +152,8 @@ class GppProblem:
         self.params = params
         xmin, xmax, ymin, ymax = terrain.bounds_m
         self.box_m = (xmin, xmax, ymin, ymax)
+        eb = float(edge_buffer_m)           # sampled points this close to the box edge collide
+        self._edge = (xmin + eb, xmax - eb, ymin + eb, ymax - eb)
         bm = float(box_margin_m)
         zlo, zhi = alt_range_m
         lo: list[float] = []
@@ -275,6 +279,10 @@ class GppProblem:
                 var, np.concatenate([np.zeros(ca.size, int), np.full(cb.size, 2)]), shift)
 
     # ------------------------------------------------------------------ cost
+    def _off_edge(self, xyz: np.ndarray) -> np.ndarray:
+        x0, x1, y0, y1 = self._edge
+        return (xyz[:, 0] < x0) | (xyz[:, 0] > x1) | (xyz[:, 1] < y0) | (xyz[:, 1] > y1)
+
     def __call__(self, X: np.ndarray) -> np.ndarray:
         return self.evaluate(X).total
 
@@ -304,7 +312,7 @@ class GppProblem:
         uniq = np.ones(pts.shape[0], dtype=bool)
         rep = off[1:-1][cand[1:] == cand[:-1]]
         uniq[rep] = False
-        bad = (~self.terrain.is_free(xyz, self.margin_v_m)).astype(float)
+        bad = (~self.terrain.is_free(xyz, self.margin_v_m) | self._off_edge(xyz)).astype(float)
         if self.airspace is not None and len(self.airspace):
             bad += self.airspace.contains(xyz, self.margin_h_m, self.margin_v_m)
         ncol = np.bincount(pc, weights=bad * uniq, minlength=P)
@@ -351,7 +359,7 @@ class GppProblem:
                 n = tv["ds"].size
                 zp = (self._templates[v][None, :, :3] + shift[sel, None, :3]).reshape(-1, 3)
                 zc = np.repeat(sel, self._templates[v].shape[0])
-                zbad = (~self.terrain.is_free(zp, self.margin_v_m)).astype(float)
+                zbad = (~self.terrain.is_free(zp, self.margin_v_m) | self._off_edge(zp)).astype(float)
                 if self.airspace is not None and len(self.airspace):
                     zbad += self.airspace.contains(zp, self.margin_h_m, self.margin_v_m)
                 m_ = self._templates[v].shape[0]
