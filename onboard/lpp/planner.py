@@ -29,8 +29,8 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   300/300 verified EXACT paths at 30 seeds, NCOL 0, worst CT 0.97 s, the shortest mean LEN and
   the best Tab. 5.16 fitness; see DEFAULT_RATIONALE for the figures.
 * RRT* (the thesis's choice, Tab. 5.16) stays selectable as ``rrtstar``. In this space it reaches
-  the goal *pose* (10 m in Owen distance, heading included) unreliably within 0.7 s: 80-93 % EXACT
-  in three 3-seed runs, the rest APPROXIMATE, because a goal-biased extension must land exactly on a pose that
+  the goal *pose* (10 m in Owen distance, heading included) unreliably within 0.7 s: 80-97 % EXACT
+  in 3-seed runs, the rest APPROXIMATE, because a goal-biased extension must land exactly on a pose that
   the -2 deg descent limit makes unreachable from most tree nodes. BIT* and Informed RRT* run with
   rejection sampling only (OMPL's informed sampler rejects the Owen space) and did not beat it.
 * MCD 4 km for the short trees (5.6.4: >= 2 full turns = 3 km; 3 / 4 / 6 / 10 km measured within
@@ -74,10 +74,11 @@ bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 4-5 on 2 share
 CT mean 0.778 s / max 0.973 s, first verified solution mean 25 ms / max 0.31 s, LEN mean 13262 m,
 SMOO 0.938, NTREE 38, NRRT 7.4, NPTS 135; per-pair median LEN / 30 s run: 1.000-1.033 for 9 pairs,
 1.126 for pair 4 (a route choice over a ridge followed by a 350 m descent at -2 deg).
-3 seeds, all planners (same load): EXACT rate rrtconnect_anytime 100 %, bitstar 100 %,
-rrtconnect 97 %, rrtstar 93 %, rrt 93 %, informed_rrtstar 90 %; mean LEN 13374 m (anytime) vs
-15146-16574 m (others); Tab. 5.16 fitness: rrtconnect_anytime 73 %, rrtconnect 72 %, rrt 60 %,
-informed_rrtstar 41 %, rrtstar 37 %, bitstar 16 %."""
+3 seeds, all planners, final code (same load): EXACT rate rrtconnect_anytime, rrtconnect,
+informed_rrtstar, bitstar 100 %, rrtstar 97 %, rrt 93 % (an earlier run: rrtstar 80-93 %);
+mean LEN 13145 m (anytime) vs 14865-15565 m (others), SMOO 0.931-0.939 for all; Tab. 5.16 fitness:
+rrtconnect_anytime 84 %, bitstar 52 %, rrt 48 %, rrtconnect 44 %, informed_rrtstar 37 %,
+rrtstar 35 %."""
 
 
 @dataclass
