@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import GOAL, POCKET_GOAL, START
+from lpp_testkit import GOAL, POCKET_GOAL, START
 
 from onboard.lpp import LppError, PlannerConfig, PlannerName, PlanStatus, plan_local
 from onboard.lpp.problem import LocalProblem, Termination

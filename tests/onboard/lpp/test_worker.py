@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import GOAL, POCKET_GOAL, START
+from lpp_testkit import GOAL, POCKET_GOAL, START
 
 from onboard.lpp import LocalPlanner, LppError, PlannerConfig, PlanStatus
 from onboard.lpp.problem import LocalProblem
