@@ -12,7 +12,6 @@ from typing import Any
 
 from shared.sil import SilConfig
 from shared.sil.mavlink import mavlink2, new_codec
-from shared.sil.runner import SilAutopilot
 
 HOME = (49.70, 19.20, 400.0)
 START = (49.70, 19.20, 900.0, 90.0)

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from sil_testkit import HOME, START, item_int, mavsdk_client, first
+from sil_testkit import HOME, item_int, mavsdk_client, first
 
 from shared.geo import LocalFrame
 from shared.maps.terrain import Terrain
