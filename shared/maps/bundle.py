@@ -35,8 +35,6 @@ import importlib
 import io
 import json
 import math
-import os
-import tempfile
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -46,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from shared.geo import LocalFrame
+from shared.files import atomic_write
 from shared.maps.errors import MapError
 from shared.maps.terrain import Box, Terrain, validate_box
 
@@ -202,38 +201,8 @@ class MapBundle:
 
     def save(self, path: str | Path) -> Path:
         """Write the bundle atomically to ``path`` (temp file + fsync + rename); returns the path."""
-        target = Path(path)
         data = self.to_bytes()                     # every layer serialised before touching disk
-        folder = target.parent if str(target.parent) else Path(".")
-        try:
-            mode = target.stat().st_mode & 0o777    # keep the previous file's permissions
-        except OSError:
-            mode = 0o644
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-        try:
-            os.fchmod(fd, mode)
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp_name, target)
-        except BaseException:
-            try:
-                os.unlink(tmp_name)
-            except FileNotFoundError:
-                pass
-            raise
-        try:
-            dir_fd = os.open(folder, os.O_RDONLY)
-        except OSError:
-            return target
-        try:
-            os.fsync(dir_fd)
-        except OSError:
-            pass
-        finally:
-            os.close(dir_fd)
-        return target
+        return atomic_write(path, data)
 
     @classmethod
     def load(cls, path: str | Path) -> MapBundle:
