@@ -116,7 +116,7 @@ def test_failed_save_keeps_the_previous_file(bundle: MapBundle, tmp_path: Path,
     def boom(src: str, dst: str) -> None:
         raise OSError("disk full (simulated)")
 
-    monkeypatch.setattr("shared.maps.bundle.os.replace", boom)
+    monkeypatch.setattr("shared.files.os.replace", boom)
     with pytest.raises(OSError, match="simulated"):
         changed.save(path)
     monkeypatch.undo()
