@@ -36,10 +36,11 @@ map:
 start: {x_m: -400.0, y_m: -200.0, alt_amsl_m: 518.0, heading_deg: 225.0}
 goal: {x_m: 100.0, y_m: 200.0, alt_amsl_m: 544.0, heading_deg: 45.0}
 # The thesis does not give the polygon. Choice: 8 vertices on a 3000 m circle, east-west lanes
-# 1500 m apart (>= 2 x the wind-safe turn radius, > 2 R_min = 939 m), flown at 800 m AMSL (the
-# highest ground under the zigzag is 597 m on the tile, 650 m on the synthetic fallback terrain:
-# at 750 m the MIL-flown zigzag touched its 100 m margin there, NCOL 21; 390 m above the NFZ).
-measurement: {radius_m: 3000.0, vertices: 8, alt_amsl_m: 800.0, lane_spacing_m: 1500.0,
+# 1500 m apart (>= 2 x the wind-safe turn radius, > 2 R_min = 939 m), flown at 900 m AMSL: the
+# lane turns reach ~3.7 km from the centre in the SIL, where the highest ground is 597 m on the
+# tile and 740 m on the synthetic fallback terrain (seed 4); at 750 m the MIL flight touched the
+# 100 m margin there (NCOL 21), at 800 m the SIL flight did (NCOL 4). 490 m above the NFZ.
+measurement: {radius_m: 3000.0, vertices: 8, alt_amsl_m: 900.0, lane_spacing_m: 1500.0,
               lane_heading_deg: 90.0}
 # Tab. 5.24: explicit linear model, growth 0.005 / m from the centre at 49.685 N 19.19 E 348 m.
 pollution:
