@@ -77,6 +77,8 @@ def _run(args: argparse.Namespace) -> int:
     plan_path = shutil.copyfile(prep.spec.plan_path, out / "zywiec.plan.json")
     bundle = MapBundle.load(bundle_path)
     png_map = plot_map_png(bundle, out / "zywiec_map.png", title=f"Żywiec map {bundle.bundle_id}")
+    from gcs.cli.cmd_map import format_summary
+    print(format_summary(bundle.summary()), flush=True)
     say(f"map {bundle.bundle_id} saved to {bundle_path}, plotted to {png_map}; plan {plan_path}")
     actions = tuple(replace(a, t_s=args.link_loss_s) if a.kind == "link_loss" else a
                     for a in prep.spec.actions) or (TimedAction(args.link_loss_s, "link_loss"),)

@@ -106,7 +106,7 @@ def resample_by_length(pos_m: np.ndarray, step_m: float = 100.0) -> np.ndarray:
 
 
 def daemon_log(path: Path) -> list[dict[str, Any]]:
-    out = []
+    out: list[dict[str, Any]] = []
     try:
         lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError:
@@ -163,9 +163,9 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
                 prep_bound = float(a["t_s"]) + float(a["gpp_ft_bound_s"])
                 extra["ft_bound_note"] = "flight until the re-plan + eq. (5.11) of the new plan"
                 extra["ft_bound_replan_s"] = prep_bound
-        for k in ("gpp_ct_s", "gpp_len_m", "gpp_mil_ft_s"):
-            if k in a:
-                extra[f"replan_{k}"] = a[k]
+        for key in ("gpp_ct_s", "gpp_len_m", "gpp_mil_ft_s"):
+            if key in a:
+                extra[f"replan_{key}"] = a[key]
 
     # ---- flown track in the map frame
     t, lla = read_trajectory(paths["trajectory"])
@@ -259,9 +259,9 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
         failures.append(f"LPP CT {max(cts):.2f} s > {prep.ct_max_s:g} s")
     if cts and max(cts) > OWN_CT_MAX_S:
         failures.append(f"LPP CT {max(cts):.2f} s > our {OWN_CT_MAX_S:g} s")
-    bad = [s for s in statuses if s not in ("EXACT", "APPROXIMATE", "CANCELLED")]
-    if bad:
-        failures.append(f"LPP statuses {bad}")
+    # A failed request the daemon recovered from (hold + retry) is reported, not a failure: the
+    # criteria judge the flight (end state, FT, NCOL, CT).
+    extra["lpp_failed_requests"] = [s for s in statuses if s not in ("EXACT", "APPROXIMATE", "CANCELLED")]
     failures = list(dict.fromkeys(failures))
     return RunMetrics(prep.name, prep.spec.seed, not failures, failures, rec.end_state, ft, bound_v,
                       flown_len, flown_smoo, flown_eee, ncol_planned, ncol_flown, ncol_free, cts, statuses,

@@ -234,8 +234,6 @@ class MissionRunner:
 
     def _fly(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, sil: Child, daemon: Child,
              link: Child, uplink: Any, upload: Child | None = None) -> None:
-        from shared.maps import MapBundle
-
         events_path = run_dir / "sil_events.jsonl"
         state_path = run_dir / "cache" / "state.json"
         seen = [0]
@@ -318,7 +316,6 @@ class MissionRunner:
                 self.progress(f"t {t_flight:7.0f} s  {last_state:<12} {st.get('mode', '')} {alt_txt} "
                               f"(x{st.get('realtime_factor', 0):.0f} real time)")
             time.sleep(0.1)
-        del MapBundle
 
     @staticmethod
     def _seq_due(a: TimedAction, snap: dict[str, Any] | None) -> bool:
