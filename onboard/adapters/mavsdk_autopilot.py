@@ -173,7 +173,9 @@ class MavsdkAutopilot:
 
     async def _on_progress(self, pr: Any) -> None:
         finished = self.vehicle.mission_finished
-        if pr.total > 0 and pr.current >= pr.total - 1 and self._mr is not None:
+        if pr.total > 0 and pr.current >= pr.total:
+            finished = True   # progress current == total: the last item was reached (is_mission_finished raced)
+        elif pr.total > 0 and pr.current >= pr.total - 1 and self._mr is not None:
             try:
                 finished = bool(await self._mr.is_mission_finished())
             except _ERRORS:
