@@ -21,7 +21,8 @@ corners (Fig. 5.31, top).
 
 Timings on the shared 2-core machine are pessimistic (other engineers' jobs run alongside).
 
-Measured 2026-12-13 (``--cases 10 --seeds 1``, real tile, loaded machine), medians:
+Measured 2026-12-13 on the real tile, loaded machine. All five, ``--cases 10 --seeds 1``
+(medians; before the map-edge buffer fix):
 
     algo   COST   CFE    CT s  SMOO   EEE Wh  NCOL=0  cases within 2 % of the best COST
     aco_r  672    8000   6.3   0.928  60.2    9/10    3/10
@@ -33,9 +34,13 @@ Measured 2026-12-13 (``--cases 10 --seeds 1``, real tile, loaded machine), media
 Tab. 5.11 grading: ACO_R 66 %, GA 51 %, I-GWO 47 %, PSO 45 %, CMA-ES 41 % (the CT and CFE
 weights favour the fast-stalling ACO_R, as in the thesis). We choose PSO as the default: COST is
 the metric the thesis weights most, and ACO_R with the Tab. 5.7 settings (q = 0.001: it samples
-around the best solution only) stalls in a local optimum in 6 of 10 cases (COST > 2x the best).
-Zywiec, 5 PSO seeds: median FT 1820 s, EEE 52.4 Wh, LEN 38.4 km, SMOO 0.919, all NCOL = 0;
-reference path FT 1947 s, EEE 59.3 Wh, LEN 41.1 km, SMOO 0.840.
+around the best solution only) stalls in a local optimum in most cases (COST > 2x the best).
+PSO alone, ``--cases 10 --seeds 2`` after the fix: COST median 491, CFE 20200, CT 9.6 s, CPU 8.0 s
+per plan, SMOO 0.920, EEE 60.0 Wh, NCOL = 0 and MIL passed in 20/20 runs; 0.37 ms CPU per
+evaluated candidate; median COST within 2 % of the best of any run in 4/10 cases.
+Zywiec (lanes at 900 m), 5 PSO seeds: median FT 2037 s, EEE 58.2 Wh, LEN 42.7 km, SMOO 0.907,
+all passed; reference path FT 2087 s, EEE 67.8 Wh, LEN 43.7 km, SMOO 0.853 and NCOL 2634 (the
+follower's corner loops leave the margins).
 """
 
 from __future__ import annotations
