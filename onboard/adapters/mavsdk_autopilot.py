@@ -173,8 +173,12 @@ class MavsdkAutopilot:
 
     async def _on_progress(self, pr: Any) -> None:
         finished = self.vehicle.mission_finished
+        v = self.vehicle
         if pr.total > 0 and pr.current >= pr.total:
-            finished = True   # progress current == total: the last item was reached (is_mission_finished raced)
+            # current == total: the last item was reached (is_mission_finished() can answer false
+            # then). Trusted only once the last item of this same mission was current: right after
+            # an upload MAVSDK may report the old mission's state against the new total.
+            finished = v.mission_total == pr.total and (finished or v.mission_current_seq >= pr.total - 1)
         elif pr.total > 0 and pr.current >= pr.total - 1 and self._mr is not None:
             try:
                 finished = bool(await self._mr.is_mission_finished())
