@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -81,6 +82,7 @@ class TrajectoryLog:
         except OSError as exc:
             raise SilError(f"log file {str(path)!r} cannot be opened: {exc}") from None
         self._closed = False
+        self._flushed = 0.0
 
     def append(self, t_s: float, lat_deg: float, lon_deg: float, alt_amsl_m: float,
                airspeed_mps: float, groundspeed_mps: float, mode: str) -> None:
@@ -89,6 +91,12 @@ class TrajectoryLog:
             self._writer.writerow([f"{t_s:.3f}", f"{lat_deg:.8f}", f"{lon_deg:.8f}",
                                    f"{alt_amsl_m:.2f}", f"{airspeed_mps:.2f}",
                                    f"{groundspeed_mps:.2f}", mode])
+            # Streamed: flushed at least every 0.2 s of wall time so a test or the mission runner
+            # can read the track while the SIL flies (at most 5 writes a second at any speed).
+            now = time.monotonic()
+            if self._fh is not None and now - self._flushed >= 0.2:
+                self._fh.flush()
+                self._flushed = now
         else:
             self._rows.append(row)
 
