@@ -23,17 +23,23 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from gcs.mission_runner.analysis import RunMetrics, analyse
-from gcs.mission_runner.report import aggregate, per_run_table, plot_tracks_png
-from gcs.mission_runner.run import MissionRunner
-from gcs.mission_runner.scenarios import ALL, LPP_SCENARIOS, prepare
-from shared.paths import srtm_dir as default_srtm_dir
+# `python bench/e2e.py` puts bench/ first on sys.path, where bench/onboard.py would shadow the
+# onboard package: import the project's packages, not the sibling scripts.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
+
+from gcs.mission_runner.analysis import RunMetrics, analyse  # noqa: E402
+from gcs.mission_runner.report import aggregate, per_run_table, plot_tracks_png  # noqa: E402
+from gcs.mission_runner.run import MissionRunner  # noqa: E402
+from gcs.mission_runner.scenarios import ALL, LPP_SCENARIOS, prepare  # noqa: E402
+from shared.paths import srtm_dir as default_srtm_dir  # noqa: E402
 
 NEEDS_SRTM = set(LPP_SCENARIOS) | {"zywiec", "zywiec_linkloss"}
 
