@@ -20,6 +20,11 @@ Each run:
    already elapsed) to the RTH mission running on the autopilot (same SIL criterion);
 4. SIGCONT, wait for the daemon's ``link_up``.
 
+A replan or RTH the daemon could not plan (LPP timeouts until it holds, flies the remaining
+plan's RTH or falls back to the autopilot's naive RTL) is listed under ``failures`` with the
+daemon's reason; the percentiles are over the planned ones (``replan_ok`` / ``rth_ok`` of
+``runs``), so read them together.
+
 Timestamps: the daemon's JSON log ``t`` and the SIL's ``t_wall_s`` are both the unix clock of
 this machine (ms resolution; the SIL writes events once per loop iteration, <= 50 ms late).
 Idle CPU: utime + stime from /proc of the daemon's main process (and separately of its children:
@@ -213,6 +218,7 @@ def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: A
     rth: list[float] = []
     replan: list[float] = []
     detect: list[float] = []
+    failures: list[dict[str, Any]] = []      # runs without a replanned / planned-RTH mission
     extra: dict[str, Any] = {}
     procs = ProcessSet()
     uplink = None
@@ -272,28 +278,49 @@ def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: A
             t_map = time.time()
             if not r.accepted:
                 raise RunError(f"run {k}: NFZ map rejected: {r.reason}")
-            wait_record(v, lambda x: x.get("event") in ("path_blocked", "path_free"), t_push - 0.01, 10,
-                        f"run {k}: path check on the NFZ map")
-            t_run = mission_running_after(v, t_map - 0.01, 20, f"run {k}: the replanned mission")
-            replan.append(t_run - t_map)
+            verdict = wait_record(v, lambda x: x.get("event") in ("path_blocked", "path_free"), t_push - 0.01, 10,
+                                  f"run {k}: path check on the NFZ map")
             extra.setdefault("map_push_s", []).append(round(t_map - t_push, 3))
-            # --- RTH: silent loss of the ground link
+            if verdict["event"] == "path_free":
+                failures.append({"run": k, "what": "replan", "outcome": "path ahead not blocked (skipped)"})
+            else:
+                end = wait_record(v, lambda x: x.get("event") == "transition" and (
+                    (x.get("from") == "REPLANNING" and x.get("to") == "MISSION")
+                    or x.get("to") in ("RTH_PLANNING", "RTH", "NAIVE_RTL")), t_map - 0.01, 30,
+                    f"run {k}: the replan outcome")
+                if end.get("to") == "MISSION":
+                    replan.append(mission_running_after(v, t_map - 0.01, 20, f"run {k}: the replanned mission") - t_map)
+                else:
+                    failures.append({"run": k, "what": "replan", "outcome": f"{end.get('from')} -> {end.get('to')} ({end.get('cause')}): {end.get('reason')}"})
+                    progress(f"run {k + 1}/{runs}: replan failed: {end.get('to')} ({end.get('reason')})")
+            # --- RTH: silent loss of the ground link (only a mission in flight is returned home)
             time.sleep(0.3)
+            last = [x for x in daemon_records(v) if x.get("event") == "transition"][-1:]
+            if not last or last[0].get("to") != "MISSION":
+                failures.append({"run": k, "what": "rth", "outcome": f"skipped: state {last[0].get('to') if last else '?'}"})
+                continue
             t_stop = time.time()
             v.link.pause()
             try:
                 lost = wait_record(v, lambda x: x.get("event") == "link_state" and x.get("to") == "lost",
                                    t_stop, 15, f"run {k}: link lost")
                 t_lost = float(lost["t"])
-                t_rth = mission_running_after(v, t_lost - 0.01, 20, f"run {k}: the RTH mission")
+                end = wait_record(v, lambda x: x.get("event") == "transition" and x.get("to") in ("RTH", "NAIVE_RTL"),
+                                  t_lost - 0.01, 30, f"run {k}: the RTH outcome")
+                t_rth = (mission_running_after(v, t_lost - 0.01, 20, f"run {k}: the RTH mission")
+                         if end.get("to") == "RTH" else math.nan)
             finally:
                 v.link.resume()
-            rth.append(t_rth - t_lost)
             detect.append(t_lost - t_stop)
+            if math.isfinite(t_rth):
+                rth.append(t_rth - t_lost)
+            else:
+                failures.append({"run": k, "what": "rth", "outcome": f"{end.get('to')}: {end.get('reason')}"})
             t_resume = time.time()
             wait_record(v, lambda x: x.get("event") == "link_up", t_resume - 0.01, 20, f"run {k}: link up again")
-            progress(f"run {k + 1}/{runs}: replan {replan[-1]:.2f} s (map push {t_map - t_push:.2f} s), "
-                     f"RTH {rth[-1]:.2f} s (loss detected after {detect[-1]:.2f} s)")
+            progress(f"run {k + 1}/{runs}: replan {replan[-1] if replan else math.nan:.2f} s (map push "
+                     f"{t_map - t_push:.2f} s), RTH {rth[-1] if rth else math.nan:.2f} s (loss detected after "
+                     f"{detect[-1]:.2f} s); failures so far {len(failures)}")
         pid = v.daemon.pid
         kids = [(k, peak_rss_mb(k), cmdline(k)) for k in children(pid)]
         rss = peak_rss_mb(pid)
@@ -308,16 +335,17 @@ def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: A
     stops = [e for e in _read_jsonl(out_dir / "run" / "sil_events.jsonl") if e.get("event") == "stopped"]
     rtf = (float(stops[-1]["t_sim_s"]) / float(stops[-1]["t_wall_run_s"])) if stops else math.nan
     return {"runs": runs, "speed": speed, "sil_realtime_factor": rtf,
-            "rth_reaction_p50_s": pct(rth, 50), "rth_reaction_p95_s": pct(rth, 95), "rth_reaction_max_s": max(rth),
+            "rth_reaction_p50_s": pct(rth, 50), "rth_reaction_p95_s": pct(rth, 95), "rth_reaction_max_s": pct(rth, 100),
             "replan_reaction_p50_s": pct(replan, 50), "replan_reaction_p95_s": pct(replan, 95),
-            "replan_reaction_max_s": max(replan),
+            "replan_reaction_max_s": pct(replan, 100),
             "link_loss_detect_p50_s": pct(detect, 50), "link_loss_detect_p95_s": pct(detect, 95),
-            "link_loss_detect_max_s": max(detect),
-            "map_push_p95_s": pct(extra.pop("map_push_s"), 95),
+            "link_loss_detect_max_s": pct(detect, 100),
+            "map_push_p95_s": pct(extra.pop("map_push_s", []), 95),
             "idle_cpu_pct": idle_cpu, "idle_cpu_children_pct": idle_cpu_children, "idle_s": idle_s,
-            "rss_mb": rss, "worker_rss_mb": worker[1], "worker_cmd": worker[2][:120],
+            "rss_mb": rss, "worker_rss_mb": worker[1], "rss_total_mb": rss + sum(m for _, m, _ in kids), "worker_cmd": worker[2][:120],
             "children": [{"pid": k, "peak_rss_mb": round(m, 1), "cmd": c[:80]} for k, m, c in kids],
             "samples": {"rth_s": [round(x, 3) for x in rth], "replan_s": [round(x, 3) for x in replan]},
+            "replan_ok": len(replan), "rth_ok": len(rth), "failures": failures,
             "targets": TARGETS, "load_avg_1m": os.getloadavg()[0], **extra}
 
 
@@ -332,21 +360,26 @@ def table(res: dict[str, Any]) -> str:
              f"{'idle CPU, % of one core (its children)':<50} {res['idle_cpu_children_pct']:7.2f}",
              f"{'peak RSS, MB (daemon main process)':<50} {res['rss_mb']:7.1f} {'':>7} {'':>7}  <= 250",
              f"{'peak RSS, MB (LPP worker process)':<50} {res['worker_rss_mb']:7.1f}",
-             f"runs {res['runs']}, SIL x{res['speed']:g} (achieved x{res['sil_realtime_factor']:.1f}), load average {res['load_avg_1m']:.1f}, "
-             f"LPP statuses {res.get('planner_statuses')}, LPP CT max {res.get('lpp_ct_max_s', math.nan):.2f} s"]
+             f"{'peak RSS, MB (daemon + all its children)':<50} {res['rss_total_mb']:7.1f}",
+             (f"planned replans {res['replan_ok']}/{res['runs']}, planned RTHs {res['rth_ok']}/{res['runs']} "
+              f"(percentiles over these; failures: {res['failures']})"),
+             (f"runs {res['runs']}, SIL x{res['speed']:g} (achieved x{res['sil_realtime_factor']:.1f}), "
+              f"load average {res['load_avg_1m']:.1f}, LPP statuses {res.get('planner_statuses')}, "
+              f"LPP CT max {res.get('lpp_ct_max_s', math.nan):.2f} s")]
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--runs", type=int, default=30, help="replan + RTH cycles (default 30)")
+    ap.add_argument("--runs", type=int, default=30, help="replan + RTH cycles (default 30; 0: idle CPU and "
+                                                           "memory only, e.g. with --speed 1)")
     ap.add_argument("--speed", type=float, default=10.0, help="SIL speed factor (default 10)")
     ap.add_argument("--idle-s", type=float, default=10.0, help="idle CPU window, wall s (default 10)")
     ap.add_argument("--out", type=Path, help="keep the run folder here (default: temporary, deleted)")
     ap.add_argument("--json", action="store_true", help="only the JSON result on stdout")
     a = ap.parse_args(argv)
-    if a.runs < 1:
-        ap.error("--runs must be >= 1")
+    if a.runs < 0:
+        ap.error("--runs must be >= 0 (0: only idle CPU and memory)")
     out = a.out or Path(tempfile.mkdtemp(prefix="bench-onboard-"))
     try:
         res = run_bench(a.runs, a.speed, a.idle_s, out, lambda s: print(s, file=sys.stderr, flush=True))

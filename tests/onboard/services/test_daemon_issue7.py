@@ -21,22 +21,26 @@ import asyncio
 import base64
 import json
 import math
-
 from pathlib import Path
 
 import numpy as np
 import pytest
+from onboard_fixtures import CRUISE_M, FRAME, east_plan, flat_bundle, lla
+from zenoh_gcs_client import ZenohGcs
 
 from gcs.mission_runner.procs import ProcessSet
 from gcs.mission_runner.run import MissionSpec, Vehicle, _read_jsonl
 from shared.maps import MapBundle, ObstacleMap
-from shared.plan import Command, Signer, Waypoint, generate_private_key, load_private_key
+from shared.plan import (
+    Command,
+    Signer,
+    Waypoint,
+    generate_private_key,
+    load_private_key,
+)
 from shared.plan.codec import save_plan_file
 from shared.plan.schemas import canonical_json
 from shared.plan.signing import ENVELOPE_VERSION
-
-from onboard_fixtures import CRUISE_M, FRAME, east_plan, flat_bundle, lla
-from zenoh_gcs_client import ZenohGcs
 
 pytestmark = [pytest.mark.timeout(150)]
 
