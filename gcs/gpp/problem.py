@@ -55,6 +55,8 @@ from gcs.gpp.errors import GppError
 from gcs.gpp.optim import Bounds
 from shared.flight import TWIN_STRATOS, AircraftParams, Envelope, power_required_w
 from shared.flight.dubins import dubins_airplane_sample, dubins_path_through
+from shared.flight.energy import isa_density_kg_m3
+from shared.flight.params import G_MPS2
 from shared.flight.model import ground_speed_array
 
 TWO_PI = 2.0 * math.pi
@@ -62,6 +64,7 @@ _SIG = math.pi / 6.0                    # sigma of the wind Gaussians (4.4.2, "c
 _NORM = 1.0 / (_SIG * math.sqrt(2.0 * math.pi))
 VG_MIN_MPS = 1.0
 WIND_SPACING_M = 500.0          # choice: wind lookups along the path every ~500 m
+_BLOCK = 8                      # terrain cells per block of the fast free-point test
 
 
 class WindSource(Protocol):
@@ -70,6 +73,21 @@ class WindSource(Protocol):
 
 def _gauss(x: np.ndarray, mu: float) -> np.ndarray:
     return _NORM * np.exp(-0.5 * ((x - mu) / _SIG) ** 2)
+
+
+def _power_w(va: float, alt_amsl_m: np.ndarray, cos_gamma: np.ndarray, sin_gamma: np.ndarray,
+             params: AircraftParams) -> np.ndarray:
+    """`shared.flight.energy.power_required_w` at zero bank for a scalar airspeed, given the cosine
+    and sine of gamma (from the segment's dh / ds and dz / ds: no trigonometry), eqs. (4.12),
+    (4.13); the same formula without the input checks of the public function."""
+    qs = (0.5 * va * va * params.wing_area_m2) * isa_density_kg_m3(alt_amsl_m)
+    weight = params.mass_kg * G_MPS2
+    cl = (weight * cos_gamma) / qs
+    cd = params.cd0 + cl * cl / (math.pi * params.oswald_e * params.aspect_ratio)
+    p_shaft = qs * cd * va + (weight * va) * sin_gamma
+    p_elec = np.where(p_shaft >= 0.0, p_shaft / params.eta_prop,
+                      params.regen_fraction * params.eta_prop * p_shaft)
+    return p_elec + params.p_ctrl_w
 
 
 @dataclass(frozen=True)
@@ -201,6 +219,7 @@ class GppProblem:
         if self.polygon is not None:
             self._entry = np.stack([self.polygon.lane_poses(v)[0] for v in range(4)])
             self._exit = np.stack([self.polygon.lane_poses(v)[-1] for v in range(4)])
+        self._init_fast_tables()
 
     @property
     def dim(self) -> int:
@@ -283,137 +302,225 @@ class GppProblem:
         x0, x1, y0, y1 = self._edge
         return (xyz[:, 0] < x0) | (xyz[:, 0] > x1) | (xyz[:, 1] < y0) | (xyz[:, 1] > y1)
 
+    def _init_fast_tables(self) -> None:
+        """Tables of the fast cost pass (`evaluate`): terrain block maxima and the zigzag's
+        wind runs. Pure functions of the maps and the templates, built once."""
+        # Terrain: the highest node of each block of _BLOCK x _BLOCK cells (one node wider on
+        # every side), + 1 m for the float32 rounding of the bilinear coefficients. A point
+        # above it + the margin is free without the bilinear test (bilinear <= corner max).
+        t = self.terrain
+        e = np.asarray(t.elev_m, dtype=float)
+        ny, nx = e.shape
+        x0, _, y0, _ = t.bounds_m
+        dx, dy = (float(v) for v in t.spacing_m)
+        nbx, nby = max(1, -(-(nx - 1) // _BLOCK)), max(1, -(-(ny - 1) // _BLOCK))
+        hmax = np.empty((nby, nbx))
+        for j in range(nby):
+            rows = e[max(0, j * _BLOCK - 1):min(ny, (j + 1) * _BLOCK + 2)]
+            for i in range(nbx):
+                hmax[j, i] = rows[:, max(0, i * _BLOCK - 1):min(nx, (i + 1) * _BLOCK + 2)].max()
+        self._blk = (x0, y0, 1.0 / (_BLOCK * dx), 1.0 / (_BLOCK * dy), nbx, nby,
+                     (hmax + 1.0 + self.margin_v_m).reshape(-1))
+        # the shortcut needs "not off the edge" => "inside the grid"
+        self._fast_terrain = bool(np.all(np.isfinite(e))) and self._edge[0] >= x0 - 1e-9
+        # Zigzag: anchors of the wind lookups (every k-th segment) and runs of consecutive
+        # segments of one anchor with the same course and flight-path angle (the lanes): their
+        # c_w terms and ground speeds are equal, so each run is evaluated once.
+        k = max(1, int(round(WIND_SPACING_M / self.step)))
+        self._zig: list[dict[str, Any]] = []
+        for tv, tmpl in zip(self._tmpl_seg, self._templates):
+            n = tv["ds"].size
+            j = np.arange(n)
+            grp = j // k
+            chi, gam = tv["chi"], tv["gam"]
+            new = np.r_[True, (grp[1:] != grp[:-1]) | (np.abs(np.diff(chi)) > 1e-10)
+                        | (np.abs(np.diff(gam)) > 1e-12)]
+            rs = np.flatnonzero(new)
+            run_of = np.cumsum(new) - 1
+            pwds = _power_w(self.va, tv["mid"][:, 2], tv["dh"] / tv["ds"], tv["dz"] / tv["ds"],
+                            self.params) * tv["ds"]
+            a_idx = j[j % k == 0]
+            self._zig.append({
+                "a_mid": tv["mid"][a_idx], "a_t": tv["t"][a_idx], "n_anchor": a_idx.size,
+                "r_anchor": grp[rs], "r_mult": np.bincount(run_of).astype(float),
+                "r_chi": chi[rs], "r_gam": gam[rs], "r_slope": np.abs(gam[rs]),
+                "r_pwds": np.bincount(run_of, weights=pwds), "e_calm": float(pwds.sum()) / self.va,
+                "pts": tmpl[:, :3].copy()})
+
+    def _bad_points(self, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """float (N,): 1 where a point collides with the terrain (+ margin) or is off the edge."""
+        x0e, x1e, y0e, y1e = self._edge
+        bad = x < x0e
+        bad |= x > x1e
+        bad |= y < y0e
+        bad |= y > y1e
+        if self._fast_terrain:
+            bx0, by0, ibx, iby, nbx, nby, hfree = self._blk
+            bx = np.clip(((x - bx0) * ibx).astype(np.intp), 0, nbx - 1)
+            by = np.clip(((y - by0) * iby).astype(np.intp), 0, nby - 1)
+            by *= nbx
+            by += bx
+            need = z <= np.take(hfree, by)
+            need &= ~bad
+            idx = np.flatnonzero(need)
+        else:
+            idx = np.flatnonzero(~bad)
+        if idx.size:
+            q = np.empty((idx.size, 3))
+            q[:, 0], q[:, 1], q[:, 2] = x[idx], y[idx], z[idx]
+            bad[idx] = ~self.terrain.is_free(q, self.margin_v_m)
+        return bad.astype(float)
+
+    def _c_w_terms(self, chi: np.ndarray, slope: np.ndarray, chi_from: np.ndarray) -> np.ndarray:
+        """The three Gaussian terms of eq. (4.11) (before the wind-speed weighting)."""
+        rel = np.mod(chi - chi_from + math.pi, TWO_PI) - math.pi
+        cross = _gauss(rel, math.pi / 2) + _gauss(rel, -math.pi / 2)
+        head = _gauss(rel, 0.0) * (math.pi / 4 - slope)
+        tail = (_gauss(rel, -math.pi) + _gauss(rel, math.pi)) * (slope - math.pi / 4)
+        return cross + head + tail
+
     def __call__(self, X: np.ndarray) -> np.ndarray:
         return self.evaluate(X).total
 
     def evaluate(self, X: np.ndarray) -> Criteria:
-        """Criteria and weighted cost of every row of ``X (P, D)`` in one vectorised pass."""
+        """Criteria and weighted cost of every row of ``X (P, D)`` in one vectorised pass.
+
+        The Dubins legs are sampled per candidate; the zigzag is a template shifted per
+        candidate, whose constant parts (length, calm-air energy, the runs of equal course) are
+        precomputed (`_init_fast_tables`)."""
         d = self.decode(X)
         P = d.ns.size
         cand, s, g, var, part, shift = self._structure(d)
+        L = cand.size
         pts, off = dubins_airplane_sample(s, g, self.env, self.step)
+        x, y, z = (np.ascontiguousarray(pts[:, i]) for i in range(3))
         cnt = np.diff(off)
         pc = np.repeat(cand, cnt)
-        xyz = pts[:, :3]
         # segments inside each leg (consecutive samples of one Dubins path)
-        dxyz = np.diff(xyz, axis=0)
-        inleg = np.ones(max(pts.shape[0] - 1, 0), dtype=bool)
-        inleg[off[1:-1] - 1] = False
-        si = np.flatnonzero(inleg)
-        dx = dxyz[si]
-        dh = np.hypot(dx[:, 0], dx[:, 1])
-        ds = np.hypot(dh, dx[:, 2])
-        sc = pc[si]
-        leg_of = np.repeat(np.arange(cand.size), cnt)[si]
-        leg_len = np.bincount(leg_of, weights=ds, minlength=cand.size)
+        valid = np.ones(max(x.size - 1, 0), dtype=bool)
+        valid[off[1:-1] - 1] = False
+        dx = np.diff(x)[valid]
+        dy = np.diff(y)[valid]
+        dz = np.diff(z)[valid]
+        dh = np.hypot(dx, dy)
+        ds = np.hypot(dh, dz)
+        nseg = cnt - 1                                  # segments per leg
+        seg_off = np.zeros(L + 1, dtype=np.int64)
+        np.cumsum(nseg, out=seg_off[1:])
+        leg_of = np.repeat(np.arange(L), nseg)
+        sc = cand[leg_of]
+        leg_len = np.bincount(leg_of, weights=ds, minlength=L)
         length_m = np.bincount(cand, weights=leg_len, minlength=P)
         # c_o (4.8) on every sampled point: terrain (outside the grid is not free) + airspace;
         # the first point of a later leg repeats the last of the previous one and is skipped
-        uniq = np.ones(pts.shape[0], dtype=bool)
-        rep = off[1:-1][cand[1:] == cand[:-1]]
-        uniq[rep] = False
-        bad = (~self.terrain.is_free(xyz, self.margin_v_m) | self._off_edge(xyz)).astype(float)
+        bad = self._bad_points(x, y, z)
         if self.airspace is not None and len(self.airspace):
-            bad += self.airspace.contains(xyz, self.margin_h_m, self.margin_v_m)
-        ncol = np.bincount(pc, weights=bad * uniq, minlength=P)
-        # time at the start of each leg (airspeed estimate): legs are candidate-major per part
-        t_leg = np.zeros(cand.size)
-        zig_t0 = np.zeros(P)
+            bad += self.airspace.contains(pts[:, :3], self.margin_h_m, self.margin_v_m)
+        rep = off[1:-1][cand[1:] == cand[:-1]]
+        bad[rep] = 0.0
+        ncol = np.bincount(pc, weights=bad, minlength=P)
         need_wind = self.wind is not None and (self.weights.get("wind", 0) > 0 or
                                                (self.weights.get("energy", 0) > 0 and self.wind_aware))
-        tz = None
-        if self.polygon is not None:
-            tz = [self._tmpl_seg[v] for v in range(4)]
+        tz = self._zig if self.polygon is not None else None
+        gam = np.arctan2(dz, dh)
+        midz = z[:-1][valid] + 0.5 * dz
+        pw_ds = _power_w(self.va, midz, dh / np.where(ds > 0, ds, 1.0),
+                         dz / np.where(ds > 0, ds, 1.0), self.params) * ds
+        c_w = np.zeros(P)
         if need_wind:
+            assert self.wind is not None
+            k = max(1, int(round(WIND_SPACING_M / self.step)))
+            # time at the start of each leg (airspeed estimate): legs are candidate-major per part
             lt = leg_len / self.va
             a_tot = np.bincount(cand[part == 0], weights=lt[part == 0], minlength=P)
             zig_t0 = self.t0_s + a_tot
-            z_tot = np.zeros(P) if tz is None else np.array([tz[v]["t_total"] for v in range(4)])[var]
+            z_tot = np.zeros(P) if tz is None else np.array([tv["t_total"] for tv in self._tmpl_seg])[var]
             base = np.where(part == 0, self.t0_s, zig_t0[cand] + z_tot[cand])
             csum = np.cumsum(lt)
             key = cand * 3 + part
             first = np.r_[True, key[1:] != key[:-1]]
-            grp_start = np.maximum.accumulate(np.where(first, np.arange(cand.size), 0))
+            grp_start = np.maximum.accumulate(np.where(first, np.arange(L), 0))
             t_leg = base + (csum - lt) - (csum[grp_start] - lt[grp_start])
-        # per-segment arrays of the Dubins legs
-        chi = np.arctan2(dx[:, 0], dx[:, 1])
-        gam = np.arctan2(dx[:, 2], dh)
-        mid = xyz[si] + 0.5 * dx
-        seg_parts = {"sc": [sc], "ds": [ds], "dh": [dh], "dz": [dx[:, 2]], "chi": [chi],
-                     "gam": [gam], "mid": [mid], "p": [None]}
-        t_seg = None
-        if need_wind:
-            cum_in_leg = np.cumsum(ds)
-            leg_first = np.r_[0, np.flatnonzero(leg_of[1:] != leg_of[:-1]) + 1]
-            starts_rep = np.repeat(leg_first, np.diff(np.r_[leg_first, leg_of.size]))
-            t_seg = t_leg[leg_of] + (cum_in_leg - ds - (cum_in_leg[starts_rep] - ds[starts_rep])) / self.va
-            seg_parts["t"] = [t_seg]
-            seg_parts["first"] = [starts_rep]
+            # wind looked up at every k-th segment of a leg and held until the next
+            local = np.arange(ds.size) - seg_off[leg_of]
+            is_a = local % k == 0
+            ai = np.flatnonzero(is_a)
+            cum = np.cumsum(ds)
+            la = leg_of[ai]
+            f0 = seg_off[la]
+            t_a = t_leg[la] + (cum[ai] - ds[ai] - (cum[f0] - ds[f0])) / self.va
+            mid_a = np.empty((ai.size, 3))
+            mid_a[:, 0] = x[:-1][valid][ai] + 0.5 * dx[ai]
+            mid_a[:, 1] = y[:-1][valid][ai] + 0.5 * dy[ai]
+            mid_a[:, 2] = midz[ai]
+            inv = np.cumsum(is_a) - 1
+            # zigzag anchors of every candidate, looked up in the same call
+            z_mid, z_t, z_sel = [], [], []
+            if tz is not None:
+                for v in range(4):
+                    sel = np.flatnonzero(var == v)
+                    if not sel.size:
+                        continue
+                    zv = tz[v]
+                    z_mid.append((zv["a_mid"][None] + shift[sel, None, :3]).reshape(-1, 3))
+                    z_t.append((zig_t0[sel, None] + zv["a_t"][None]).reshape(-1))
+                    z_sel.append((v, sel))
+            wv_all = np.asarray(self.wind.wind_enu_mps_at(
+                np.concatenate([mid_a] + z_mid), np.concatenate([t_a] + z_t)), dtype=float)
+            wa = wv_all[:ai.size]
+            wsp_a = np.hypot(wa[:, 0], wa[:, 1])
+            from_a = np.arctan2(wa[:, 0], wa[:, 1]) + math.pi
+            chi = np.arctan2(dx, dy)
+            if self.weights.get("wind", 0) > 0:
+                terms = self._c_w_terms(chi, np.abs(gam), from_a[inv])
+                c_w = np.bincount(sc, weights=terms * (wsp_a / self.va)[inv], minlength=P)
+            if self.wind_aware:
+                vg = ground_speed_array(np.full(ds.size, self.va), chi, gam, wa[inv], VG_MIN_MPS)
+                energy_wh = np.bincount(sc, weights=pw_ds / vg, minlength=P)
+            else:
+                energy_wh = np.bincount(sc, weights=pw_ds, minlength=P) / self.va
+            pos = ai.size
+            for v, sel in z_sel:
+                zv = tz[v]          # type: ignore[index]
+                na = zv["n_anchor"]
+                wz = wv_all[pos:pos + sel.size * na].reshape(sel.size, na, 3)
+                pos += sel.size * na
+                wr = wz[:, zv["r_anchor"]]                         # (n, runs, 3)
+                if self.weights.get("wind", 0) > 0:
+                    wsp = np.hypot(wr[..., 0], wr[..., 1])
+                    frm = np.arctan2(wr[..., 0], wr[..., 1]) + math.pi
+                    terms = self._c_w_terms(zv["r_chi"][None], zv["r_slope"][None], frm)
+                    c_w[sel] += (terms * wsp * zv["r_mult"][None]).sum(axis=1) / self.va
+                if self.wind_aware:
+                    nr = zv["r_chi"].size
+                    vg = ground_speed_array(np.full(sel.size * nr, self.va),
+                                            np.tile(zv["r_chi"], sel.size),
+                                            np.tile(zv["r_gam"], sel.size), wr.reshape(-1, 3),
+                                            VG_MIN_MPS).reshape(sel.size, nr)
+                    energy_wh[sel] += (zv["r_pwds"][None] / vg).sum(axis=1)
+                else:
+                    energy_wh[sel] += zv["e_calm"]
+        else:
+            energy_wh = np.bincount(sc, weights=pw_ds, minlength=P) / self.va
+            if tz is not None:
+                energy_wh += np.array([tv["e_calm"] for tv in tz])[var]
+        energy_wh = energy_wh / 3600.0
         # the zigzag: a template per variant, shifted per candidate
         if tz is not None:
             for v in range(4):
                 sel = np.flatnonzero(var == v)
                 if not sel.size:
                     continue
-                tv = tz[v]
-                n = tv["ds"].size
-                zp = (self._templates[v][None, :, :3] + shift[sel, None, :3]).reshape(-1, 3)
-                zc = np.repeat(sel, self._templates[v].shape[0])
-                zbad = (~self.terrain.is_free(zp, self.margin_v_m) | self._off_edge(zp)).astype(float)
+                tp = tz[v]["pts"]
+                m_ = tp.shape[0]
+                zp = (tp[None] + shift[sel, None, :3]).reshape(-1, 3)
+                zbad = self._bad_points(np.ascontiguousarray(zp[:, 0]),
+                                        np.ascontiguousarray(zp[:, 1]), np.ascontiguousarray(zp[:, 2]))
                 if self.airspace is not None and len(self.airspace):
                     zbad += self.airspace.contains(zp, self.margin_h_m, self.margin_v_m)
-                m_ = self._templates[v].shape[0]
-                zbad[::m_] = 0.0                   # entry and exit poses are counted by the legs
-                zbad[m_ - 1::m_] = 0.0
-                ncol += np.bincount(zc, weights=zbad, minlength=P)
-                length_m[sel] += tv["len"]
-                rep_c = np.repeat(sel, n)
-                seg_parts["sc"].append(rep_c)
-                for key_ in ("ds", "dh", "dz", "chi", "gam"):
-                    seg_parts[key_].append(np.tile(tv[key_], sel.size))
-                seg_parts["mid"].append((tv["mid"][None] + shift[sel, None, :3]).reshape(-1, 3))
-                if need_wind:
-                    seg_parts["t"].append((zig_t0[sel, None] + tv["t"][None]).reshape(-1))
-                    fst = (np.arange(sel.size) * n)[:, None] + tv["anchor"][None]
-                    seg_parts["first"].append(fst.reshape(-1))
-        SC = np.concatenate(seg_parts["sc"])
-        DS = np.concatenate(seg_parts["ds"])
-        DH = np.concatenate(seg_parts["dh"])
-        DZ = np.concatenate(seg_parts["dz"])
-        CHI = np.concatenate(seg_parts["chi"])
-        GAM = np.concatenate(seg_parts["gam"])
-        MID = np.concatenate(seg_parts["mid"])
-        if need_wind:
-            assert self.wind is not None
-            k = max(1, int(round(WIND_SPACING_M / self.step)))
-            T = np.concatenate(seg_parts["t"])
-            # anchors every k-th segment, never across a leg / template boundary
-            offs = np.cumsum([0] + [a.size for a in seg_parts["sc"][:-1]])
-            firsts = np.concatenate([f + o for f, o in zip(seg_parts["first"], offs)])
-            j = np.arange(SC.size)
-            anchor = j - (j - firsts) % k
-            ua, inv = np.unique(anchor, return_inverse=True)
-            wv = np.asarray(self.wind.wind_enu_mps_at(MID[ua], T[ua]), dtype=float)[inv]
-        else:
-            wv = np.zeros((SC.size, 3))
-        # c_w (4.11)
-        c_w = np.zeros(P)
-        if self.weights.get("wind", 0) > 0:
-            wsp = np.hypot(wv[:, 0], wv[:, 1])
-            chi_from = np.arctan2(wv[:, 0], wv[:, 1]) + math.pi
-            rel = np.mod(CHI - chi_from + math.pi, TWO_PI) - math.pi
-            slope = np.arctan2(np.abs(DZ), DH)
-            cross = _gauss(rel, math.pi / 2) + _gauss(rel, -math.pi / 2)
-            head = _gauss(rel, 0.0) * (math.pi / 4 - slope)
-            tail = (_gauss(rel, -math.pi) + _gauss(rel, math.pi)) * (slope - math.pi / 4)
-            c_w = np.bincount(SC, weights=(cross + head + tail) * (wsp / self.va), minlength=P)
-        # c_e (4.13), wind-aware variant of 5.7.1
-        pw = power_required_w(self.va, MID[:, 2], GAM, self.params)
-        if self.wind_aware and self.wind is not None:
-            vg = ground_speed_array(np.full(SC.size, self.va), CHI, GAM, wv, VG_MIN_MPS)
-        else:
-            vg = np.full(SC.size, self.va)
-        energy_wh = np.bincount(SC, weights=pw * DS / vg, minlength=P) / 3600.0
+                zb = zbad.reshape(sel.size, m_)
+                ncol[sel] += zb[:, 1:-1].sum(axis=1)   # entry and exit are counted by the legs
+                length_m[sel] += self._tmpl_seg[v]["len"]
         # c_p (4.15)
         c_p = np.zeros(P)
         if self.polygon is not None:

@@ -493,6 +493,15 @@ def _segment_starts(starts: NDArray[np.float64], plan: _Plan) -> NDArray[np.floa
 def _sample_plan(
     starts: NDArray[np.float64], goals: NDArray[np.float64], plan: _Plan, step_m: float
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Evenly spaced samples of every path (the hot path of the GPP cost function).
+
+    Per segment the constants of its closed form are tabulated once, so a sample costs one
+    gather and one sin/cos pair: on an arc of turn ``c`` and radius rho about the centre
+    ``(x0 + c rho cos chi0, y0 - c rho sin chi0)``, ``x = cx - c rho cos chi``,
+    ``y = cy + c rho sin chi`` (the closed form of `_advance`); on a line
+    ``x = x0 + s sin chi0``, ``y = y0 + s cos chi0``. The segment of each sample comes from
+    counting, per path, the samples at or before each segment end (no per-sample search).
+    """
     n = starts.shape[0]
     l2 = plan.length_2d_m
     dz = goals[:, 2] - starts[:, 2]
@@ -508,22 +517,67 @@ def _sample_plan(
     s2 = frac * l2[pair]  # horizontal distance along the path
     seg_starts = _segment_starts(starts, plan)
     cum = np.cumsum(plan.len2d_m, axis=1)  # (N, 4) end of each segment
-    seg = (s2[:, None] > cum[pair]).sum(axis=1)
-    seg = np.minimum(seg, _NSEG - 1)
-    base = np.where(seg > 0, cum[pair, np.maximum(seg - 1, 0)], 0.0)
-    ds = np.clip(s2 - base, 0.0, None)
-    st = seg_starts[pair, seg]
-    x, y, chi = _advance(st[:, 0], st[:, 1], st[:, 3], plan.turn[pair, seg],
-                         plan.radius_m[pair, seg], ds)
-    z = starts[pair, 2] + s2 * plan.tan_gamma[pair]
-    pts = np.stack([x, y, z, np.mod(chi, TWO_PI)], axis=1)
+    # samples j with s2_j <= cum[:, k] (s2_j = j / nseg * l2, as above): segment k holds the
+    # samples after the end of k - 1 up to its own end; the last segment takes the rest
+    nf = nseg.astype(np.float64)[:, None]
+    l2c = l2[:, None]
+    safe = np.where(l2c > 0.0, l2c, 1.0)
+    je = np.floor(cum / safe * nf)
+    je = np.clip(je, -1.0, nf)
+    # correct the estimate by the exact comparison used for s2 (rounding at segment ends)
+    for _ in range(2):
+        up = (je + 1.0 <= nf) & ((je + 1.0) / nf * l2c <= cum)
+        je = np.where(up, je + 1.0, je)
+        down = (je >= 0.0) & (je / nf * l2c > cum)
+        je = np.where(down, je - 1.0, je)
+    le = np.where(l2c > 0.0, je + 1.0, np.where(cum >= 0.0, nf + 1.0, 0.0))  # (N, 4) at or before
+    le[:, _NSEG - 1] = nf[:, 0] + 1.0
+    le = np.maximum.accumulate(le, axis=1)
+    per = np.diff(le, axis=1, prepend=0.0).astype(np.int64)  # samples per (path, segment)
+    seg_flat = np.repeat(np.arange(n * _NSEG), per.ravel())  # path * 4 + segment, per sample
+    # per-segment table: x = ax + bx cos(chi) + s sx, y = ay + by sin(chi) + s sy,
+    # chi = chi0 + k s, base = horizontal distance at the segment start
+    st = seg_starts[:, :_NSEG].reshape(-1, 4)
+    turn = plan.turn.reshape(-1)
+    arc = turn != 0.0
+    rho = np.where(arc, plan.radius_m.reshape(-1), 1.0)
+    c0, s0 = np.cos(st[:, 3]), np.sin(st[:, 3])
+    tab = np.empty((n * _NSEG, 8))
+    tab[:, 0] = np.where(arc, st[:, 0] + turn * rho * c0, st[:, 0])
+    tab[:, 1] = np.where(arc, -turn * rho, 0.0)
+    tab[:, 2] = np.where(arc, 0.0, s0)
+    tab[:, 3] = np.where(arc, st[:, 1] - turn * rho * s0, st[:, 1])
+    tab[:, 4] = np.where(arc, turn * rho, 0.0)
+    tab[:, 5] = np.where(arc, 0.0, c0)
+    tab[:, 6] = st[:, 3]
+    tab[:, 7] = np.where(arc, turn / rho, 0.0)
+    base = np.concatenate([np.zeros((n, 1)), cum[:, :-1]], axis=1).reshape(-1)
+    row = np.take(tab, seg_flat, axis=0)
+    ds = s2 - base[seg_flat]
+    np.maximum(ds, 0.0, out=ds)
+    chi = row[:, 7] * ds
+    chi += row[:, 6]
+    pts = np.empty((total, 4))
+    x = pts[:, 0]
+    np.cos(chi, out=x)
+    x *= row[:, 1]
+    x += row[:, 0]
+    x += ds * row[:, 2]
+    y = pts[:, 1]
+    np.sin(chi, out=y)
+    y *= row[:, 4]
+    y += row[:, 3]
+    y += ds * row[:, 5]
+    np.multiply(s2, plan.tan_gamma[pair], out=pts[:, 2])
+    pts[:, 2] += starts[pair, 2]
+    pts[:, 3] = chi - TWO_PI * np.floor(chi * (1.0 / TWO_PI))
     first = offsets[:-1]
     last = offsets[1:] - 1
     pts[first, :3] = starts[:, :3]
     pts[first, 3] = np.mod(starts[:, 3], TWO_PI)
     pts[last, :3] = goals[:, :3]
     pts[last, 3] = np.mod(goals[:, 3], TWO_PI)
-    pts[:, 3] = np.where(pts[:, 3] >= TWO_PI, 0.0, pts[:, 3])
+    pts[:, 3] = np.where((pts[:, 3] >= TWO_PI) | (pts[:, 3] < 0.0), 0.0, pts[:, 3])
     return pts, offsets
 
 
