@@ -52,7 +52,9 @@ def srtm_dir_from(args: argparse.Namespace) -> str | None:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     from gcs.gpp.optim import ALGORITHMS
-    p = sub.add_parser("plan", help="plan a mission with the GPP and validate it (MIL)")
+    p = sub.add_parser("plan", help="plan a mission with the GPP and validate it (MIL)", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="examples:\n  stratos-gcs plan zywiec --srtm-dir ../shared/data/srtm -o zywiec.plan.json --plot zywiec.png\n"
+                              "  stratos-gcs plan algorithms_comparison:3 --algo aco_r --seed 2 -o p.json --qgc p.plan --json")
     p.add_argument("scenario", help="shipped scenario name (zywiec, kongsvegen, "
                                     "algorithms_comparison:K) or a YAML path")
     p.add_argument("--algo", choices=ALGORITHMS, help="optimizer (default: the scenario's)")
@@ -62,6 +64,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--srtm-dir", help="folder with SRTM .hgt tiles (else $STRATOS_SRTM_DIR)")
     p.add_argument("-o", "--output", required=True, help="plan file to write (JSON)")
     p.add_argument("--plot", help="also write a PNG: top view and altitude profile")
+    p.add_argument("--qgc", metavar="FILE.plan",
+                   help="also write the local path as a QGroundControl plan (AMSL waypoints)")
+    p.add_argument("--kml", metavar="FILE.kml", help="also write the local path as KML (Google Earth)")
     p.add_argument("--no-mil", action="store_true", help="skip the model-in-the-loop validation")
     p.add_argument("--json", action="store_true", help="print the figures as JSON on stdout")
     p.set_defaults(func=run)
@@ -86,7 +91,15 @@ def run(args: argparse.Namespace) -> int:
                              run_mil=not args.no_mil)
     finally:
         bar.close()
-    write_plan(args.output, plan_document(run_))
+    plan = plan_document(run_)
+    write_plan(args.output, plan)
+    if args.qgc or args.kml:
+        from gcs.adapters.mission_export import write_kml, write_qgc_plan
+        local_path = [p.to_dict() for p in plan.local_path]
+        if args.qgc:
+            write_qgc_plan(args.qgc, local_path)
+        if args.kml:
+            write_kml(args.kml, local_path, name=f"{sc.full_id} {plan.plan_id}")
     if args.plot:
         from gcs.adapters.plan_plot import plot_plan
         plot_plan(args.plot, run_.built.bundle, run_.result.local_path,

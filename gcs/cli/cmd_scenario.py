@@ -7,12 +7,15 @@ import json
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("scenario", help="list or show the shipped GPP mission scenarios")
+    p = sub.add_parser("scenario", help="list or show the shipped GPP mission scenarios", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="examples:\n  stratos-gcs scenario list\n  stratos-gcs scenario show algorithms_comparison:3")
     s = p.add_subparsers(dest="scenario_command", metavar="ACTION")
-    ls = s.add_parser("list", help="shipped scenario names")
+    ls = s.add_parser("list", help="shipped scenario names", formatter_class=argparse.RawDescriptionHelpFormatter,
+                      epilog="example:\n  stratos-gcs scenario list --json")
     ls.add_argument("--json", action="store_true")
     ls.set_defaults(func=_list)
-    sh = s.add_parser("show", help="validate a scenario and print its YAML with the comments")
+    sh = s.add_parser("show", help="validate a scenario and print its YAML with the comments", formatter_class=argparse.RawDescriptionHelpFormatter,
+                      epilog="example:\n  stratos-gcs scenario show zywiec")
     sh.add_argument("name", help="shipped name (e.g. zywiec, algorithms_comparison:3) or a path")
     sh.set_defaults(func=_show)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])

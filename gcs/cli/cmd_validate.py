@@ -16,7 +16,8 @@ from shared.cli import CliError
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("validate", help="fly a plan file in the simulator (MIL) and check it")
+    p = sub.add_parser("validate", help="fly a plan file in the simulator (MIL) and check it", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="example:\n  stratos-gcs validate zywiec.plan.json --json")
     p.add_argument("plan", help="plan file (JSON) written by `stratos-gcs plan`")
     p.add_argument("--srtm-dir", help="folder with SRTM .hgt tiles (else $STRATOS_SRTM_DIR)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")

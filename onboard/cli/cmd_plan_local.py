@@ -91,7 +91,9 @@ def _run(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "plan-local", help="plan a local path (RRT* family, Dubins airplane) on a map bundle",
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="example:\n  stratos-onboard plan-local --map tatra.stmap --from 12000,2500,2100,180 "
+               "--to 770,3300,1900,45 --budget 1 --json")
     p.add_argument("--map", required=True, metavar="BUNDLE", help="map bundle file")
     p.add_argument("--from", dest="from_", required=True, metavar="E,N,U,HDG_DEG",
                    help="start pose (see --frame)")

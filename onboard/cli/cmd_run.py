@@ -17,7 +17,9 @@ from onboard.config import load_config
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = subparsers.add_parser("run", help="run the onboard daemon",
                               description="Run the onboard daemon: Zenoh ground link, MAVSDK autopilot, "
-                                          "local path planner, mission state machine.")
+                                          "local path planner, mission state machine.",
+                              formatter_class=argparse.RawDescriptionHelpFormatter,
+                              epilog="example:\n  stratos-onboard run --config deploy/onboard.sil.yaml")
     p.add_argument("--config", required=True, help="the YAML configuration file")
     p.set_defaults(func=_run)
 

@@ -53,8 +53,9 @@ def test_scenario_list_and_show(capsys: pytest.CaptureFixture[str]) -> None:
 def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     plan = tmp_path / "plan.json"
     png = tmp_path / "plan.png"
+    qgc, kml = tmp_path / "plan.plan", tmp_path / "plan.kml"
     rc = main(["plan", str(tiny_path), "--seed", "2", "--max-cfe", "1200", "-o", str(plan),
-               "--plot", str(png), "--json"])
+               "--plot", str(png), "--qgc", str(qgc), "--kml", str(kml), "--json"])
     out = capsys.readouterr().out
     assert rc == 0, out
     fig = json.loads(out.strip().splitlines()[-1])
@@ -75,6 +76,9 @@ def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.Capt
     assert {"ft_s", "len_m", "smoo", "eee_wh", "ncol", "ft_bound_s"} <= set(doc["mil_metrics"])
     assert doc["gpp"]["algorithm"] == "aco_r" and doc["gpp"]["seed"] == 2
     assert png.stat().st_size > 10_000
+    items = json.loads(qgc.read_text())["mission"]["items"]
+    assert [it["params"][4:] for it in items] == [[p["lat_deg"], p["lon_deg"], p["alt_amsl_m"]] for p in lp]
+    assert kml.read_text().count(",") == 2 * len(lp)
 
     assert main(["validate", str(plan), "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
