@@ -317,15 +317,22 @@ class MissionRunner:
                               f"(x{st.get('realtime_factor', 0):.0f} real time)")
             time.sleep(0.1)
 
-    @staticmethod
-    def _seq_due(a: TimedAction, snap: dict[str, Any] | None) -> bool:
+    def _seq_due(self, a: TimedAction, snap: dict[str, Any] | None) -> bool:
+        """Due on the rising edge: the mission of the plan was seen *before* item ``at_seq`` first
+        (a snapshot written around a plan swap can still carry the old mission's progress)."""
         if a.at_seq is None or snap is None:
             return False
         plan = snap.get("plan") or {}
         mission = snap.get("mission") or {}
         if a.plan_id is not None and (plan.get("plan_id") != a.plan_id or mission.get("kind") != "PLAN"):
             return False
-        return int(snap.get("current_seq", -1)) >= a.at_seq
+        seq = int(snap.get("current_seq", -1))
+        armed = getattr(self, "_armed", set())
+        self._armed = armed
+        if seq < a.at_seq:
+            armed.add(id(a))
+            return False
+        return id(a) in armed
 
     def _gpp_replan(self, a: TimedAction, uplink: Any, entry: dict[str, Any], t_flight: float) -> list[TimedAction]:
         from shared.plan import load_plan_file
