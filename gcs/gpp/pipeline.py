@@ -22,6 +22,12 @@ from gcs.gpp.scenario import Scenario
 from gcs.gpp.validation import MilReport, validate
 
 
+#: Optimizer deadline (wall s) when neither the caller nor the scenario sets one: with the MIL
+#: validation a plan takes <= 10 s (issue 6); unloaded, PSO's own budget (24,000 evaluations)
+#: ends it first.
+DEFAULT_TIMEOUT_S = 8.0
+
+
 @dataclass(frozen=True)
 class PlanRun:
     scenario: Scenario
@@ -44,6 +50,8 @@ def termination_for(sc: Scenario, max_cfe: int | None = None,
                     timeout_s: float | None = None) -> Termination:
     cfe = max_cfe if max_cfe is not None else sc.optimizer.max_cfe
     tmo = timeout_s if timeout_s is not None else sc.optimizer.timeout_s
+    if tmo is None:
+        tmo = DEFAULT_TIMEOUT_S
     return Termination(max_cfe=cfe, deadline_s=None if tmo is None else time.monotonic() + tmo)
 
 

@@ -93,7 +93,9 @@ class GlobalPathPlanner:
         term = termination or Termination()
         rng = np.random.default_rng(self.seed)
         if x0 is None and self.use_template:
-            x0 = problem.template()
+            n = getattr(self.optimizer, "starting_points", 1)
+            x0 = problem.template() if n <= 1 else problem.starting_points(
+                n, np.random.default_rng([self.seed, 1]))
         t0 = time.perf_counter()
         res: OptimResult = self.optimizer.minimize(problem, problem.bounds, rng, term, progress, x0)
         crit = problem.evaluate(res.x[None, :]).row(0)

@@ -259,6 +259,19 @@ class GppProblem:
         population with it, so a run never returns worse than the template."""
         return self.encode(np.zeros((0, 4)), np.zeros((0, 4)), self._template_center)
 
+    def starting_points(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``(n, D)`` starting points: the template (row 0) and candidates with uniformly random
+        waypoints and counts whose polygon centre lies near the template's (normal, sigma 3 %
+        and 15 % of its range, alternating, clipped to Omega): the cost is dominated by c_p, so
+        an optimizer seeded there searches the routings around the pollution peak first."""
+        X = self.bounds.uniform(rng, max(1, n))
+        span = self.bounds.span[-2:]
+        sig = np.where(np.arange(len(X)) % 2 == 0, 0.03, 0.15)[:, None]
+        X[:, -2:] = self._template_center + rng.normal(0.0, 1.0, (len(X), 2)) * sig * span
+        X = self.bounds.clip(X)
+        X[0] = self.template()
+        return X
+
     def _structure(self, d: Decoded) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                               np.ndarray, np.ndarray]:
         """Legs and zigzag choice of decoded candidates:

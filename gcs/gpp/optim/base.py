@@ -139,10 +139,13 @@ class Tracker:
     """Best-so-far, CFE counting, stall rule and termination polling of one run."""
 
     def __init__(self, f: Objective, termination: Termination, max_iterations: int,
-                 max_stall: int, function_tolerance: float, progress: Progress | None) -> None:
+                 max_stall: int, function_tolerance: float, progress: Progress | None,
+                 max_evaluations: int | None = None) -> None:
         self._f = f
+        self.max_evaluations = max_evaluations   # the optimizer's own CFE limit (a stop rule)
         self.termination = termination
         self.max_iterations = max_iterations
+        self._max_iterations0 = max_iterations
         self.max_stall = max_stall
         self.tol = function_tolerance
         self.progress = progress
@@ -172,7 +175,17 @@ class Tracker:
     def room(self, n: int) -> int:
         """How many of ``n`` planned evaluations the budget still allows."""
         b = self.termination.budget(self.cfe)
+        if self.max_evaluations is not None:
+            own = max(0, self.max_evaluations - self.cfe)
+            b = own if b is None else min(b, own)
         return n if b is None else min(n, b)
+
+    def restart(self) -> None:
+        """A new population after a stall: the stall count and the iteration limit start again
+        (CFE, best-so-far and history carry on)."""
+        self._stall = 0
+        self.max_iterations = self.iteration + self._max_iterations0
+        self.stop_reason = None
 
     def end_iteration(self, best_before: float) -> bool:
         """Record one iteration; True when the run must stop (sets ``stop_reason``)."""
@@ -185,7 +198,8 @@ class Tracker:
         reason = self.termination.reason(self.cfe)
         if reason is None and self._stall >= self.max_stall:
             reason = StopReason.STALLED
-        if reason is None and self.iteration >= self.max_iterations:
+        if reason is None and (self.iteration >= self.max_iterations or (
+                self.max_evaluations is not None and self.cfe >= self.max_evaluations)):
             reason = StopReason.MAX_ITERATIONS
         self.stop_reason = reason
         return reason is not None

@@ -13,6 +13,15 @@ are drawn with replacement (one vectorised draw); velocities are clamped to
 with the inertia held at 1.1 between improvements the unclamped swarm diverges and stalls; for
 the same reason the inertia is also halved after more than 5 consecutive non-improving
 iterations (MATLAB halves it only at the next improvement).
+
+Restarts and seeding (issue 6, bench/gpp.py): one swarm of 400 converged to a poor basin in half
+of the AlgorithmsComparisonGPP cases (median COST within 2 % of the best run in only 5/10), e.g.
+a measurement polygon 5-8 km from the pollution peak whose c_p dominates the cost. So a run is
+up to ``swarms`` independent swarms of ``swarm_size`` (300), a new one after each stall of
+``max_stall`` (15) iterations, in ``max_evaluations`` (24,000, about 6 s CPU) in all; each swarm
+starts with its own block of the planner's starting points (``seeded_fraction`` of the swarm:
+`gcs.gpp.problem.GppProblem.starting_points`, random routings with the polygon near the
+pollution peak) and the template. The best of all swarms is returned.
 """
 
 from __future__ import annotations
@@ -21,21 +30,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Termination, Tracker
+from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination,
+                                Tracker)
 
 
 @dataclass(frozen=True)
 class PsoSettings:
     max_iterations: int = 150
-    swarm_size: int = 400
+    swarm_size: int = 300
     social_weight: float = 1.49
     self_weight: float = 1.49
     min_neighbors_fraction: float = 0.5
     inertia_min: float = 0.1
     inertia_max: float = 1.1
     max_velocity_fraction: float = 0.2
-    max_stall: int = 25
+    max_stall: int = 15
     function_tolerance: float = 1.0
+    swarms: int = 4
+    seeded_fraction: float = 0.25
+    max_evaluations: int = 24_000
 
 
 class Pso:
@@ -43,18 +56,47 @@ class Pso:
 
     def __init__(self, settings: PsoSettings = PsoSettings()) -> None:
         self.settings = settings
+        #: how many starting points the planner should pass as ``x0``
+        self.starting_points = settings.swarms * max(1, int(round(settings.swarm_size
+                                                                  * settings.seeded_fraction)))
 
     def minimize(self, f: Objective, bounds: Bounds, rng: np.random.Generator,
                  termination: Termination, progress: Progress | None = None,
                  x0: np.ndarray | None = None) -> OptimResult:
+        """``x0``: ``(D,)`` or ``(K, D)`` starting points (`starting_points` of them: a block per
+        swarm). After a stall a new swarm starts (up to ``swarms`` in all) from ``x0[0]``, its
+        block and uniform points: independent swarms, so one stuck in a poor basin is not the
+        end; the best of all is returned."""
+        s = self.settings
+        tr = Tracker(f, termination, s.max_iterations, s.max_stall, s.function_tolerance, progress,
+                     s.max_evaluations)
+        seeds = None if x0 is None else bounds.clip(np.atleast_2d(np.asarray(x0, dtype=float)))
+        per = self.starting_points // s.swarms
+        for k in range(s.swarms):
+            start = None
+            if seeds is not None:   # swarm k: x0[0] and its own block of the starting points
+                block = seeds[max(1, k * per):(k + 1) * per]
+                start = np.vstack([seeds[:1], block]) if k else seeds[:per]
+            if k:
+                tr.restart()
+            if not self._swarm(tr, bounds, rng, start) or tr.stop_reason is not StopReason.STALLED:
+                break
+        return tr.result()
+
+    def _swarm(self, tr: Tracker, bounds: Bounds, rng: np.random.Generator,
+               start: np.ndarray | None) -> bool:
+        """One swarm until ``tr`` says stop; False when the budget left no room for it."""
         s = self.settings
         S, D = s.swarm_size, bounds.dim
-        tr = Tracker(f, termination, s.max_iterations, s.max_stall, s.function_tolerance, progress)
+        if tr.room(S) == 0:
+            return False
         x = bounds.uniform(rng, S)
-        if x0 is not None:
-            x[0] = bounds.clip(np.asarray(x0, dtype=float))
+        if start is not None:
+            x[:min(S, len(start))] = start[:S]
         v = (rng.random((S, D)) * 2.0 - 1.0) * bounds.span
-        fx = tr.evaluate(x)
+        m0 = tr.room(S)
+        fx = np.full(S, np.inf)
+        fx[:m0] = tr.evaluate(x[:m0])
         p, fp = x.copy(), fx.copy()
         n_min = max(2, int(np.floor(S * s.min_neighbors_fraction)))
         n = n_min
@@ -95,4 +137,4 @@ class Pso:
                     w = max(s.inertia_min, w / 2.0)
             if tr.end_iteration(best_before):
                 break
-        return tr.result()
+        return True

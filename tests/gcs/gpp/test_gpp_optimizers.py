@@ -12,7 +12,8 @@ from gcs.gpp.optim import ALGORITHMS, Bounds, StopReason, Termination, make_opti
 
 D = 6
 BOUNDS = Bounds(np.full(D, -5.0), np.full(D, 5.0))
-FAST = {"aco_r": {}, "pso": {"swarm_size": 100}, "ga": {"population_size": 200},
+# PSO with one swarm: the stall rule of Tab. 5.7 as such (restarts are tested on their own)
+FAST = {"aco_r": {}, "pso": {"swarm_size": 100, "swarms": 1}, "ga": {"population_size": 200},
         "igwo": {"search_agents": 50}, "cmaes": {}}
 
 
@@ -49,6 +50,20 @@ def test_stalls_on_a_flat_function(algo: str) -> None:
     assert r.stop_reason is StopReason.STALLED
     if algo != "cmaes":                    # cma's own flat-fitness rule stops it sooner
         assert r.iterations == opt.settings.max_stall  # type: ignore[attr-defined]
+
+
+def test_pso_restarts_after_each_stall_and_keeps_the_best() -> None:
+    opt = make_optimizer("pso", {"swarm_size": 50, "swarms": 3, "max_stall": 5})
+    r = opt.minimize(lambda X: np.zeros(len(X)), BOUNDS, np.random.default_rng(1), Termination())
+    assert r.stop_reason is StopReason.STALLED and r.iterations == 3 * 5
+    assert r.cfe == 3 * 50 * 6                    # each swarm: initial population + 5 iterations
+    # the own evaluation budget ends the run as a stop rule, and the seeds start the swarms
+    opt = make_optimizer("pso", {"swarm_size": 50, "swarms": 4, "max_evaluations": 1000,
+                                 "seeded_fraction": 0.1})
+    x0 = np.tile(np.full(D, 1.3), (opt.starting_points, 1))  # type: ignore[attr-defined]
+    r = opt.minimize(sphere, BOUNDS, np.random.default_rng(2), Termination(), x0=x0)
+    assert r.cfe <= 1000 and r.stop_reason in (StopReason.MAX_ITERATIONS, StopReason.STALLED)
+    assert r.cost == 0.0
 
 
 @pytest.mark.parametrize("algo", ALGORITHMS)
