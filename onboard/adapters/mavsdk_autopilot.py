@@ -172,6 +172,8 @@ class MavsdkAutopilot:
         self._set(flight_mode=_MODES.get(mode.name, mode.name))
 
     async def _on_progress(self, pr: Any) -> None:
+        if getattr(self, "_uploading", False):
+            return   # MAVSDK reports the replaced mission's progress against the new total meanwhile
         finished = self.vehicle.mission_finished
         v = self.vehicle
         if pr.total > 0 and pr.current >= pr.total:
@@ -201,7 +203,11 @@ class MavsdkAutopilot:
         if not points:
             raise AutopilotError("upload_mission: empty mission")
         try:
-            await mr.upload_mission(mission_items(points))
+            self._uploading = True
+            try:
+                await mr.upload_mission(mission_items(points))
+            finally:
+                self._uploading = False
             self._set(mission_total=len(points), mission_current_seq=0, mission_finished=False)
             if current_seq > 0:
                 await mr.set_current_mission_item(current_seq)
