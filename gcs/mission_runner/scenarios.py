@@ -30,7 +30,7 @@ from shared.plan import Waypoint
 GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen"}
 LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
 ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen")
-KONGSVEGEN_SITE2_M = (21000.0, -12000.0)   # choice: the second measurement site, 4 km SE of the first
+KONGSVEGEN_SITE2_M = (13000.0, -11000.0)   # choice: the second site, 4.5 km W of the first (at 21 km E the SIL flight was blown out of the box)
 GPP_ATTEMPTS = 4                # seeds tried until a plan passes its MIL validation
 LINK_LOSS_T_S = 1800.0          # 5.7.2: the ground link is lost after 30 min of flight
 THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2",
