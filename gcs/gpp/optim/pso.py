@@ -17,11 +17,14 @@ iterations (MATLAB halves it only at the next improvement).
 Restarts and seeding (issue 6, bench/gpp.py): one swarm of 400 converged to a poor basin in half
 of the AlgorithmsComparisonGPP cases (median COST within 2 % of the best run in only 5/10), e.g.
 a measurement polygon 5-8 km from the pollution peak whose c_p dominates the cost. So a run is
-up to ``swarms`` independent swarms of ``swarm_size`` (300), a new one after each stall of
-``max_stall`` (15) iterations, in ``max_evaluations`` (24,000, about 6 s CPU) in all; each swarm
-starts with its own block of the planner's starting points (``seeded_fraction`` of the swarm:
+up to ``swarms`` (3) independent swarms of ``swarm_size`` (300), a new one after each stall of
+``max_stall`` (15) iterations, in ``max_evaluations`` (24,000, about 6 s CPU) in all. The first
+swarm starts as before (uniform + the template); from swarm ``first_seeded_swarm`` (2) on, each
+also gets its own block of the planner's starting points (``seeded_fraction`` of the swarm:
 `gcs.gpp.problem.GppProblem.starting_points`, random routings with the polygon near the
-pollution peak) and the template. The best of all swarms is returned.
+pollution peak). Seeding every swarm was worse in case 1 (COST 345-356 against 216: the peak's
+basin is not always the best), seeding none left cases 4, 8, 10 in far basins. The best of all
+swarms is returned.
 """
 
 from __future__ import annotations
@@ -46,8 +49,9 @@ class PsoSettings:
     max_velocity_fraction: float = 0.2
     max_stall: int = 15
     function_tolerance: float = 1.0
-    swarms: int = 4
+    swarms: int = 3
     seeded_fraction: float = 0.25
+    first_seeded_swarm: int = 2
     max_evaluations: int = 24_000
 
 
@@ -76,7 +80,9 @@ class Pso:
             start = None
             if seeds is not None:   # swarm k: x0[0] and its own block of the starting points
                 block = seeds[max(1, k * per):(k + 1) * per]
-                start = np.vstack([seeds[:1], block]) if k else seeds[:per]
+                if k + 1 < s.first_seeded_swarm:
+                    block = block[:0]
+                start = np.vstack([seeds[:1], block])
             if k:
                 tr.restart()
             if not self._swarm(tr, bounds, rng, start) or tr.stop_reason is not StopReason.STALLED:
