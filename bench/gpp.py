@@ -76,9 +76,11 @@ GRADING = ((("median", "ct_s"), 7, False), (("median", "cfe"), 6, False),
            (("std", "eee_wh"), 4, False))
 
 
-def run_once(sc: Any, built: Any, algo: str, seed: int, max_cfe: int | None) -> dict[str, Any]:
+def run_once(sc: Any, built: Any, algo: str, seed: int, max_cfe: int | None,
+             timeout_s: float | None = None) -> dict[str, Any]:
     c0 = time.process_time()
-    run = plan_scenario(sc, built=built, algorithm=algo, seed=seed, max_cfe=max_cfe)
+    run = plan_scenario(sc, built=built, algorithm=algo, seed=seed, max_cfe=max_cfe,
+                        timeout_s=timeout_s)
     cpu = time.process_time() - c0
     r, m = run.result, run.mil
     assert m is not None
@@ -148,6 +150,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="the algorithm whose targets are checked and flown on Zywiec")
     ap.add_argument("--zywiec-seeds", type=int, default=3, help="GPP runs on Zywiec (30)")
     ap.add_argument("--max-cfe", type=int, default=None)
+    ap.add_argument("--timeout-s", type=float, default=None,
+                    help="optimizer deadline (default: gcs.gpp.pipeline.DEFAULT_TIMEOUT_S, 8 s); "
+                         "a large value measures the optimizer's own budget, independent of load")
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")
@@ -166,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         built = for_case(built0, sc)
         for seed in range(1, args.seeds + 1):
             for algo in algos:
-                row = run_once(sc, built, algo, seed, args.max_cfe)
+                row = run_once(sc, built, algo, seed, args.max_cfe, args.timeout_s)
                 report["runs"].append(row)
                 print(f"case {k:2d} seed {seed} {algo:6s} cost {row['cost']:10.2f} cfe "
                       f"{row['cfe']:6d} ct {row['ct_s']:6.2f}s cpu {row['cpu_s']:6.2f}s "
@@ -206,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
         zs = load_scenario("zywiec")
         zb = build_map(zs, tile)
         ref = zywiec_reference(zs, zb)
-        zr = [run_once(zs, zb, DEFAULT_ALGO, s, args.max_cfe) for s in range(1, args.zywiec_seeds + 1)]
+        zr = [run_once(zs, zb, DEFAULT_ALGO, s, args.max_cfe, args.timeout_s)
+              for s in range(1, args.zywiec_seeds + 1)]
         for r in zr:
             print(f"zywiec seed {r['seed']} cost {r['cost']:.2f} ft {r['ft_s']:.0f} s eee "
                   f"{r['eee_wh']:.2f} Wh len {r['len_m']:.0f} smoo {r['smoo']:.3f} ncol {r['ncol']}",

@@ -89,7 +89,9 @@ class GlobalPathPlanner:
         """Optimise ``problem``; blocking, in the caller's thread; polls ``termination``.
 
         ``x0`` (default: ``problem.template()``, the expert template of 4.4.1, unless the planner
-        was built with ``use_template=False``) joins the first population."""
+        was built with ``use_template=False``) joins the first population; an optimizer with a
+        ``starting_points`` count above 1 (PSO) gets ``problem.starting_points`` (the template
+        first) instead."""
         term = termination or Termination()
         rng = np.random.default_rng(self.seed)
         if x0 is None and self.use_template:
