@@ -23,17 +23,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-# `python bench/e2e.py` puts bench/ first on sys.path, where bench/onboard.py would shadow the
-# onboard package: import the project's packages, not the sibling scripts.
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
+import _no_shadow  # noqa: F401,E402  (first: bench/onboard.py must not shadow the package)
 
 from gcs.mission_runner.analysis import RunMetrics, analyse  # noqa: E402
 from gcs.mission_runner.report import aggregate, per_run_table, plot_tracks_png  # noqa: E402

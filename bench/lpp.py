@@ -21,6 +21,8 @@ Needs the SRTM tile N49E019 (``shared.paths.srtm_dir()``). Takes about
 
 from __future__ import annotations
 
+import _no_shadow  # noqa: F401  (first: bench/onboard.py must not shadow the onboard package)
+
 import argparse
 import json
 import math

@@ -38,6 +38,8 @@ Targets: rth_reaction_p95_s <= 1.5, replan_reaction_p95_s <= 1.5, idle_cpu_pct <
 
 from __future__ import annotations
 
+import _no_shadow  # noqa: F401  (first: bench/onboard.py must not shadow the onboard package)
+
 import argparse
 import json
 import math
