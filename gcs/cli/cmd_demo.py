@@ -108,7 +108,9 @@ def register(subparsers: Any) -> None:
     """Add ``demo``."""
     p = subparsers.add_parser("demo", help="fly the Żywiec mission end to end with link loss (SIL)",
                               description=__doc__,
-                              formatter_class=argparse.RawDescriptionHelpFormatter)
+                              formatter_class=argparse.RawDescriptionHelpFormatter,
+                              epilog="examples:\n  stratos-gcs demo --out demo-out\n"
+                                     "  stratos-gcs demo --srtm-dir ../shared/data/srtm --out demo-out --speed 80")
     p.add_argument("--srtm-dir", type=Path, metavar="DIR",
                    help="folder of SRTM .hgt tiles (default: synthetic terrain)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")

@@ -264,7 +264,11 @@ def register(subparsers: Any) -> None:
     sub = p.add_subparsers(dest="map_command", metavar="SUBCOMMAND")
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
-    b = sub.add_parser("build", help="build a map bundle file")
+    b = sub.add_parser("build", help="build a map bundle file", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="examples:\n  stratos-gcs map build --box 49.65,19.13,49.82,19.28 --origin 49.685,19.19,0 "
+                              "--synthetic 35 --synthetic-wind 3 -o zywiec.stmap\n"
+                              "  stratos-gcs map build --box 49.65,19.13,49.82,19.28 --origin 49.685,19.19,0 "
+                              "--srtm-dir ../shared/data/srtm --airspace zones.geojson --spacing 60 -o zywiec.stmap")
     b.add_argument("--box", type=_box_arg, required=True, metavar="S,W,N,E",
                    help="lat/lon box in degrees")
     b.add_argument("--origin", type=_origin_arg, required=True, metavar="LAT,LON,ALT",
@@ -287,7 +291,8 @@ def register(subparsers: Any) -> None:
                    help="output bundle file")
     b.set_defaults(func=_cmd_build)
 
-    i = sub.add_parser("info", help="describe a bundle, optionally query a point")
+    i = sub.add_parser("info", help="describe a bundle, optionally query a point", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="example:\n  stratos-gcs map info zywiec.stmap --at 49.685,19.19,1500 --json")
     i.add_argument("bundle", type=Path, metavar="BUNDLE")
     i.add_argument("--at", type=_at_arg, metavar="LAT,LON[,ALT_AMSL]",
                    help="report terrain elevation (and with ALT: wind and free) at this point")
