@@ -41,6 +41,19 @@ evaluated candidate; median COST within 2 % of the best of any run in 4/10 cases
 Zywiec (lanes at 900 m), 5 PSO seeds: median FT 2037 s, EEE 58.2 Wh, LEN 42.7 km, SMOO 0.907,
 all passed; reference path FT 2087 s, EEE 67.8 Wh, LEN 43.7 km, SMOO 0.853 and NCOL 2634 (the
 follower's corner loops leave the margins).
+
+Issue 6 speed-ups and PSO restarts (2026-12-13, loaded machine, PSO ``--cases 10 --seeds 2``):
+
+    run                         ms/cand  wall med/max s  CFE med  COST med  NCOL=0  within 2 %
+    before (1 swarm of 400)     0.40     10.8 / 26.3     20200    491       20/20   5/10
+    after, 8 s deadline         0.34     9.1 / 12.9      18900    400       20/20   4/10
+    after, --timeout-s 1000     0.29     7.3 / 10.0      24000    387       20/20   6/10
+
+The cost function itself, timed on the same 36,000 candidates of PSO populations (cases 1, 4,
+8): 0.47 -> 0.32 ms CPU each, criteria equal to 1e-14; the Dubins medium-altitude solver is
+now about half of it. The deadline run was under heavier load (fewer CFE: case 1 at 6-9k
+evaluations gave COST 266-401 against 216). Still outside 2 %: cases 3, 4, 8 (one seed of two in
+another basin), 6 (5 %).
 """
 
 from __future__ import annotations
