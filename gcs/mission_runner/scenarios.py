@@ -196,13 +196,20 @@ def _wp_tuple(frame: Any, pose_m: Any) -> tuple[float, float, float, float]:
     return (w.lat_deg, w.lon_deg, w.alt_amsl_m, w.heading_deg)
 
 
+#: SIL speed factor per LPP scenario. The daemon plans from the pose `lookahead` ahead, and at xN
+#: the aircraft flies N times farther while the LPP plans in wall time than it would at x1. A goal
+#: change (AdaptiveLPP1) pays that commitment twice (out and back), which at x30 alone added about
+#: 100 s to an FT bound of 1024 s; x10 keeps it near the real-time figure.
+LPP_SPEED = {"adaptive_lpp1": 10.0, "adaptive_lpp2": 30.0, "adaptive_lpp3": 30.0}
+
+
 def prepare(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
             speed: float | None = None, progress: Callable[[str], None] | None = None) -> Prepared:
     if name in LPP_SCENARIOS:
         if srtm_dir is None:
             from shared.paths import srtm_dir as default_srtm
             srtm_dir = default_srtm()
-        return prepare_lpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or 30.0)
+        return prepare_lpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or LPP_SPEED[name])
     if name in GPP_SCENARIOS:
         return prepare_gpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or 50.0, progress=progress)
     raise ValueError(f"scenario: unknown name {name!r} (known: {', '.join(ALL)})")
