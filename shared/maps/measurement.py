@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.maps.errors import MapError
+from shared.maps.grid import checked_axis, checked_values
 
 __all__ = ["PollutionModel", "PollutionGrid", "MeasurementMap", "pollution_from_npz_arrays",
            "TAB_5_6_GROWTH_PER_M"]
@@ -106,23 +107,6 @@ class PollutionModel:
     __hash__ = None  # type: ignore[assignment]
 
 
-def _axis(values: ArrayLike, name: str) -> FloatArray:
-    a = np.array(values, dtype=np.float64)
-    if a.ndim != 1 or a.size < 1:
-        raise MapError(f"PollutionGrid {name} must be a 1-D axis with at least 1 node, got "
-                       f"shape {a.shape}")
-    bad = np.flatnonzero(~np.isfinite(a))
-    if bad.size:
-        raise MapError(f"PollutionGrid {name}[{bad[0]}] = {a[bad[0]]} is not finite")
-    bad = np.flatnonzero(np.diff(a) <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        raise MapError(f"PollutionGrid {name} must be strictly increasing: {name}[{i}] = {a[i]} "
-                       f"<= {name}[{i - 1}] = {a[i - 1]}")
-    a.setflags(write=False)
-    return a
-
-
 def _locate(nodes: FloatArray, v: FloatArray) -> tuple[NDArray[np.intp], NDArray[np.intp],
                                                         FloatArray]:
     """Lower/upper node index and fraction along one axis, clamped to the ends."""
@@ -149,18 +133,9 @@ class PollutionGrid:
     values: FloatArray
 
     def __post_init__(self) -> None:
-        axes = [_axis(getattr(self, k), k) for k in ("x_m", "y_m", "z_m")]
-        v = np.array(self.values, dtype=np.float64)
+        axes = [checked_axis(getattr(self, k), "PollutionGrid", k) for k in ("x_m", "y_m", "z_m")]
         expected = tuple(a.size for a in axes)
-        if v.shape != expected:
-            raise MapError(f"PollutionGrid values must have shape (nx, ny, nz) = {expected}, "
-                           f"got {v.shape}")
-        bad = ~np.isfinite(v)
-        if bad.any():
-            first = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise MapError(f"PollutionGrid values has {int(bad.sum())} non-finite values, first "
-                           f"at index {first}")
-        v.setflags(write=False)
+        v = checked_values(self.values, expected, "PollutionGrid", "values", "(nx, ny, nz)")
         for k, a in zip(("x_m", "y_m", "z_m"), axes):
             object.__setattr__(self, k, a)
         object.__setattr__(self, "values", v)

@@ -52,6 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.maps.errors import MapError
+from shared.maps.grid import checked_axis, checked_values
 
 __all__ = ["WindMap", "wind_enu_from_meteorological", "meteorological_from_wind_enu"]
 
@@ -81,24 +82,6 @@ def meteorological_from_wind_enu(wind_enu_mps: ArrayLike) -> tuple[FloatArray, F
     speed = np.hypot(v[:, 0], v[:, 1])
     from_deg = np.mod(np.degrees(np.arctan2(-v[:, 0], -v[:, 1])), 360.0)
     return speed, from_deg
-
-
-def _axis(values: ArrayLike, name: str) -> FloatArray:
-    a = np.array(values, dtype=np.float64)
-    if a.ndim != 1 or a.size < 1:
-        raise MapError(f"WindMap {name} must be a 1-D axis with at least 1 node, got shape "
-                       f"{a.shape}")
-    bad = np.flatnonzero(~np.isfinite(a))
-    if bad.size:
-        raise MapError(f"WindMap {name}[{bad[0]}] = {a[bad[0]]} is not finite")
-    d = np.diff(a)
-    bad = np.flatnonzero(d <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        raise MapError(f"WindMap {name} must be strictly increasing: {name}[{i}] = {a[i]} <= "
-                       f"{name}[{i - 1}] = {a[i - 1]}")
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -156,23 +139,11 @@ class WindMap:
     _cache: dict[str, object] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
-        axes = [_axis(getattr(self, n), n) for n in _AXES]
+        axes = [checked_axis(getattr(self, n), "WindMap", n) for n in _AXES]
         for n, a in zip(_AXES, axes):
             object.__setattr__(self, n, a)
         expected = tuple(a.size for a in axes) + (3,)
-        try:
-            v = np.array(self.wind_enu_mps, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise MapError(f"WindMap wind_enu_mps is not numeric: {exc}") from exc
-        if v.shape != expected:
-            raise MapError(f"WindMap wind_enu_mps must have shape (nx, ny, nz, nt, 3) = "
-                           f"{expected}, got {v.shape}")
-        bad = ~np.isfinite(v)
-        if bad.any():
-            first = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise MapError(f"WindMap wind_enu_mps has {int(bad.sum())} non-finite values, first "
-                           f"at index {first}: {v[first]}")
-        v.setflags(write=False)
+        v = checked_values(self.wind_enu_mps, expected, "WindMap", "wind_enu_mps", "(nx, ny, nz, nt, 3)")
         object.__setattr__(self, "wind_enu_mps", v)
         object.__setattr__(self, "source", str(self.source))
         object.__setattr__(self, "_index", tuple(_AxisIndex.of(a) for a in axes))
