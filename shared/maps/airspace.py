@@ -45,6 +45,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from shared.maps.errors import MapError
+from shared.maps.grid import as_points, checked_margin
 from shared.maps.geometry import BOUNDARY_TOL_M, clean_polygon, points_within_margin
 
 __all__ = ["NoFlyZone", "Airspace", "MapFrame"]
@@ -65,22 +66,6 @@ class MapFrame(Protocol):
     def map_from_lla(self, lat_deg: Any, lon_deg: Any, alt_amsl_m: Any) -> np.ndarray: ...
 
     def lla_from_map(self, pos_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
-
-
-def _as_points(points: np.ndarray) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim == 1 and p.shape == (3,):
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise MapError(f"points must have shape (N, 3), got {p.shape}")
-    return p
-
-
-def _check_margin(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v) or v < 0:
-        raise MapError(f"{name} must be finite and >= 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,9 +105,9 @@ class NoFlyZone:
     def contains(self, points: np.ndarray, margin_h_m: float = 0.0,
                  margin_v_m: float = 0.0) -> np.ndarray:
         """bool `(N,)`: inside this prism grown by the margins (closed; exact, unaccelerated)."""
-        p = _as_points(points)
-        mh = _check_margin("margin_h_m", margin_h_m)
-        mv = _check_margin("margin_v_m", margin_v_m)
+        p = as_points(points)
+        mh = checked_margin("margin_h_m", margin_h_m)
+        mv = checked_margin("margin_v_m", margin_v_m)
         out = (p[:, 2] >= self.floor_m - mv) & (p[:, 2] <= self.ceiling_m + mv)
         idx = np.flatnonzero(out)
         for s in range(0, len(idx), _CHUNK):
@@ -394,9 +379,9 @@ class Airspace:
 
         `points`: `(N, 3)` map frame, z AMSL metres. Margins in metres, >= 0.
         """
-        p = _as_points(points)
-        mh = _check_margin("margin_h_m", margin_h_m)
-        mv = _check_margin("margin_v_m", margin_v_m)
+        p = as_points(points)
+        mh = checked_margin("margin_h_m", margin_h_m)
+        mv = checked_margin("margin_v_m", margin_v_m)
         if not self.zones or len(p) == 0:
             return np.zeros(len(p), dtype=bool)
         g = self._grids.get(mh)

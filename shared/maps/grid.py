@@ -1,9 +1,12 @@
-"""Validation shared by the gridded layers (`WindMap`, `PollutionGrid`): axes and node values.
+"""Validation shared by the map layers: grid axes and node values (`WindMap`, `PollutionGrid`),
+query points and safety margins (`Airspace`, `ObstacleMap`).
 
-Both raise `MapError` naming the layer, the field and the first offending index and value.
+All raise `MapError` naming the field and the offending value.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,4 +48,22 @@ def checked_values(values: ArrayLike, expected_shape: tuple[int, ...], layer: st
         raise MapError(f"{layer} {name} has {int(bad.sum())} non-finite values, first at index {first}: "
                        f"{v[first]}")
     v.setflags(write=False)
+    return v
+
+
+def as_points(points: ArrayLike) -> FloatArray:
+    """Map-frame points as an `(N, 3)` float64 array (a single `(3,)` point becomes `(1, 3)`)."""
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim == 1 and p.shape == (3,):
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise MapError(f"points must have shape (N, 3) (map frame, z AMSL), got {p.shape}")
+    return p
+
+
+def checked_margin(name: str, value: float) -> float:
+    """A safety margin in metres: finite and >= 0 (the message names the field and value)."""
+    v = float(value)
+    if not math.isfinite(v) or v < 0:
+        raise MapError(f"{name} must be finite and >= 0, got {value!r}")
     return v

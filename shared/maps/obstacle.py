@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from shared.maps.airspace import Airspace
 from shared.maps.errors import MapError
+from shared.maps.grid import as_points, checked_margin
 from shared.maps.geometry import BOUNDARY_TOL_M, signed_distance_m
 
 __all__ = ["ObstacleMap", "Collision", "CollisionCounts", "FloorGrid", "TerrainLike"]
@@ -50,22 +51,6 @@ class TerrainLike(Protocol):
     def is_free(self, points: ArrayLike, margin_m: float = 0.0) -> BoolArray: ...
 
     def clearance_m(self, points: ArrayLike) -> FloatArray: ...
-
-
-def _points(points: ArrayLike) -> FloatArray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim == 1 and p.shape == (3,):
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise MapError(f"points must have shape (N, 3) (map frame, z AMSL), got {p.shape}")
-    return p
-
-
-def _margin(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v) or v < 0:
-        raise MapError(f"ObstacleMap {name} must be finite and >= 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -114,8 +99,8 @@ class ObstacleMap:
     _box: tuple[float, float, float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "margin_h_m", _margin("margin_h_m", self.margin_h_m))
-        object.__setattr__(self, "margin_v_m", _margin("margin_v_m", self.margin_v_m))
+        object.__setattr__(self, "margin_h_m", checked_margin("margin_h_m", self.margin_h_m))
+        object.__setattr__(self, "margin_v_m", checked_margin("margin_v_m", self.margin_v_m))
         if self.airspace is None:
             object.__setattr__(self, "airspace", Airspace())
         elif not isinstance(self.airspace, Airspace):
@@ -153,7 +138,7 @@ class ObstacleMap:
 
     def is_free(self, points: ArrayLike) -> BoolArray:
         """bool `(N,)`: free w.r.t. terrain (3.8) and airspace (3.13) with margins, in the box."""
-        p = _points(points)
+        p = as_points(points)
         free = self._in_box(p)
         free &= self.terrain.is_free(p, self.margin_v_m)
         idx = np.flatnonzero(free)
@@ -173,7 +158,7 @@ class ObstacleMap:
 
     def collision_counts(self, points: ArrayLike) -> CollisionCounts:
         """Per-layer counts (see `CollisionCounts`)."""
-        p = _points(points)
+        p = as_points(points)
         inside = self._in_box(p)
         clearance = self.terrain.clearance_m(p)
         inside &= ~np.isnan(clearance)
@@ -191,7 +176,7 @@ class ObstacleMap:
     def clearance_m(self, points: ArrayLike) -> FloatArray:
         """`(N,)` height above the terrain, z - elevation(x, y) [m] (no margin subtracted; NaN
         outside the terrain grid or for NaN input)."""
-        return np.asarray(self.terrain.clearance_m(_points(points)), dtype=np.float64)
+        return np.asarray(self.terrain.clearance_m(as_points(points)), dtype=np.float64)
 
     # -- polylines ------------------------------------------------------------------------------
 
@@ -202,7 +187,7 @@ class ObstacleMap:
         length); the polyline's last vertex is sampled too. Samples are tested in order and the
         search stops at the first chunk containing a collision.
         """
-        p = _points(polyline)
+        p = as_points(polyline)
         step = float(step_m)
         if not (math.isfinite(step) and step > 0):
             raise MapError(f"first_collision step_m must be finite and > 0, got {step_m!r}")
@@ -355,7 +340,7 @@ class FloorGrid:
 
     def is_free(self, points: ArrayLike) -> BoolArray:
         """Conservative free test: True implies the obstacle map says free."""
-        p = _points(points)
+        p = as_points(points)
         iy, ix, valid = self.cell_index(p[:, 0], p[:, 1])
         free = valid & (p[:, 2] > self.floor_amsl_m[iy, ix])
         sel = np.flatnonzero(free)
