@@ -24,9 +24,12 @@ along it); `WindMap.constant` has single nodes on all four.
 
 Speed: the 8 spatial corner vectors of every cell are precomputed per time slice as a
 (24, slices x cells) table (built once, lazily; about 8x the grid's size, skipped above 256 MB),
-so a query takes one column per point (`np.take`) and contracts it with the 8 trilinear weights
-in contiguous 1-D passes; a scalar time first blends the two bracketing slices (cached per time)
-and a per-point time does it per point. Uniform axes use index arithmetic, others
+so a scalar-time query first blends the two bracketing slices (cached per time), takes one
+column per point (`np.take`) and contracts it with the 8 trilinear weights in contiguous 1-D
+passes. A per-point time uses a second table, cell-major with both bracketing slices in one row
+((slice pairs x cells, 48): component, then time, then corner), so each point gathers 384
+contiguous bytes once and contracts them with its 16 quadrilinear weights (`np.einsum`): a
+third faster than two column gathers of the first table. Uniform axes use index arithmetic, others
 `np.searchsorted`. A single point takes a scalar path on its 2x2x2x2 node block (the flight
 simulator's per-step query). Readers may share a map across threads (the lazy cache is only
 ever replaced whole).
@@ -60,6 +63,7 @@ FloatArray = NDArray[np.float64]
 _FORMAT = "stratos-wind"
 _VERSION = 1
 _CHUNK = 16384
+_PAIR_CHUNK = 4096   # per-point-time chunk: its scratch (~1 MB) stays in L2
 # Above this many bytes the per-cell corner stack is not built; corners are gathered directly.
 _STACK_MAX_BYTES = 256 * 1024 * 1024
 _AXES = ("x_m", "y_m", "z_m", "t_s")
@@ -100,6 +104,22 @@ class _AxisIndex:
         step = float(a[-1] - a[0]) / (a.size - 1)
         uniform = bool(np.max(np.abs(np.diff(a) - step)) <= 1e-9 * max(abs(step), 1.0))
         return cls(a, uniform, step, tuple(a.tolist()))
+
+    def locate_into(self, v: FloatArray, i: NDArray[np.intp], f: FloatArray) -> None:
+        """`locate` writing into preallocated `i` and `f` (no temporaries on uniform axes)."""
+        n = self.nodes.size
+        if n < 2:
+            i.fill(0)
+            f.fill(0.0)
+        elif self.uniform:
+            np.subtract(v, self.nodes[0], out=f)
+            f *= 1.0 / self.step
+            np.clip(f, 0.0, n - 1, out=f)
+            np.copyto(i, f, casting="unsafe")
+            np.minimum(i, n - 2, out=i)
+            f -= i
+        else:
+            i[...], f[...] = self.locate(v)
 
     def locate(self, v: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         n = self.nodes.size
@@ -256,6 +276,31 @@ class WindMap:
         self._cache["stack"] = s
         return s
 
+    def _pair_stack(self) -> FloatArray | None:
+        """(pairs * cells, 48): row ``pair * cells + cell`` holds, for time slices ``pair`` and
+        ``pair + 1`` (the same slice twice on a single-node time axis), the 8 spatial corners of
+        the cell; column ``16 * component + 8 * dt + corner``, corners as in `_stack`. None (not
+        built) when it would exceed `_STACK_MAX_BYTES`."""
+        if "pairs" in self._cache:
+            return self._cache["pairs"]  # type: ignore[return-value]
+        nx, ny, nz, nt = self.shape
+        cx, cy, cz = self._cells()
+        pairs = max(nt - 1, 1)
+        if 48 * pairs * cx * cy * cz * 8 > _STACK_MAX_BYTES:
+            self._cache["pairs"] = None
+            return None
+        ox, oy, oz, ot = int(nx > 1), int(ny > 1), int(nz > 1), int(nt > 1)
+        s = np.empty((pairs, cx, cy, cz, 3, 2, 8))
+        for corner, (dx, dy, dz) in enumerate(np.ndindex(2, 2, 2)):
+            for dt in (0, 1):
+                block = self.wind_enu_mps[dx * ox:dx * ox + cx, dy * oy:dy * oy + cy,
+                                          dz * oz:dz * oz + cz, dt * ot:dt * ot + pairs]
+                s[..., dt, corner] = np.moveaxis(block, 3, 0)   # (pairs, cx, cy, cz, 3)
+        table: FloatArray = s.reshape(pairs * cx * cy * cz, 48)
+        table.setflags(write=False)
+        self._cache["pairs"] = table
+        return table
+
     def _corners(self, tslice: NDArray[np.intp] | int, cell: NDArray[np.intp]) -> FloatArray:
         """(24, n) corner components (rows as in `_stack`) of spatial `cell` at `tslice`."""
         cx, cy, cz = self._cells()
@@ -308,6 +353,10 @@ class WindMap:
         if n == 1:  # the simulator's per-step query: skip the batch machinery (~5x faster)
             return self._interp_one(p[0], float(t) if t.ndim == 0 else float(t[0]))[None, :]
         out = np.empty((n, 3))
+        table = self._pair_stack() if t.ndim == 1 else None
+        if table is not None:
+            self._interp_pairs(table, p, t, out)
+            return out
         for s in range(0, n, _CHUNK):
             ts = t if t.ndim == 0 else t[s:s + _CHUNK]
             out[s:s + _CHUNK] = self._interp(p[s:s + _CHUNK], ts)
@@ -334,6 +383,54 @@ class WindMap:
         for f in fr:                          # lerp away the leading axis each time
             g = g[0] + (g[-1] - g[0]) * f
         return np.array(g, dtype=np.float64)
+
+    def _interp_pairs(self, table: FloatArray, p: FloatArray, t: FloatArray, out: FloatArray) -> None:
+        """Per-point times, eq. (3.9): gather each point's 16 corners (one `_pair_stack` row) and
+        contract them with the quadrilinear weights, in chunks with reused scratch buffers (fresh
+        multi-megabyte temporaries per chunk cost more in page faults than the arithmetic)."""
+        _, cy, cz = self._cells()
+        m = cy * cz * self._cells()[0]
+        ch = min(_PAIR_CHUNK, len(p))
+        idx = np.empty((4, ch), dtype=np.intp)
+        frac = np.empty((4, ch))
+        comp = np.empty((4, ch))
+        wxy = np.empty((ch, 4))
+        w8 = np.empty((ch, 8))
+        w16 = np.empty((ch, 2, 8))
+        rows = np.empty((ch, 48))
+        row = np.empty(ch, dtype=np.intp)
+        for s in range(0, len(p), ch):
+            q, ts, res = p[s:s + ch], t[s:s + ch], out[s:s + ch]
+            k = len(q)
+            if k < ch:
+                idx, frac, comp, wxy, w8, w16, rows, row = (
+                    idx[:, :k], frac[:, :k], comp[:, :k], wxy[:k], w8[:k], w16[:k], rows[:k], row[:k])
+            nan = np.isnan(q[:, 0] + q[:, 1] + q[:, 2] + ts)  # any NaN coordinate (+-inf clamps)
+            has_nan = bool(nan.any())
+            if has_nan:
+                q = np.where(nan[:, None], 0.0, q)
+                ts = np.where(nan, 0.0, ts)
+            for a in range(3):
+                self._index[a].locate_into(q[:, a], idx[a], frac[a])
+            self._index[3].locate_into(ts, idx[3], frac[3])
+            np.subtract(1.0, frac, out=comp)
+            (fx, fy, fz, ft), (gx, gy, gz, gt) = frac, comp
+            np.multiply(idx[0], cy, out=row)
+            row += idx[1]
+            row *= cz
+            row += idx[2]
+            row += idx[3] * m
+            # weights in corner order (dx, dy, dz) row-major, then times (1 - ft, ft)
+            for c, (a, b) in enumerate(((gx, gy), (gx, fy), (fx, gy), (fx, fy))):
+                np.multiply(a, b, out=wxy[:, c])
+            np.multiply(wxy, gz[:, None], out=w8[:, 0::2])
+            np.multiply(wxy, fz[:, None], out=w8[:, 1::2])
+            np.multiply(w8, gt[:, None], out=w16[:, 0])
+            np.multiply(w8, ft[:, None], out=w16[:, 1])
+            np.take(table, row, axis=0, out=rows, mode="clip")
+            np.einsum("nck,nk->nc", rows.reshape(k, 3, 16), w16.reshape(k, 16), out=res)
+            if has_nan:
+                res[nan] = np.nan
 
     def _interp(self, p: FloatArray, t: FloatArray) -> FloatArray:
         nt = self.shape[3]

@@ -73,6 +73,25 @@ def test_nan_coordinates_give_nan_and_others_are_unaffected() -> None:
     assert np.isnan(got_t[0]).all() and np.allclose(got_t[2], got[2], rtol=0, atol=1e-12)
 
 
+def test_per_point_times_across_chunks_with_scattered_nans() -> None:
+    """The per-point-time path works in chunks with reused buffers: values in later and partial
+    chunks, and NaNs there, must not leak between chunks."""
+    import shared.maps.wind as wind_mod
+    w = _random_map(6, nonuniform=True)
+    rng = np.random.default_rng(7)
+    n = 2 * wind_mod._PAIR_CHUNK + 17
+    p = rng.uniform([-6000, -500, -200], [6000, 8500, 9500], (n, 3))
+    t = rng.uniform(-100, 11000, n)
+    bad = rng.choice(n, 40, replace=False)
+    p[bad[:20], rng.integers(0, 3, 20)] = np.nan
+    t[bad[20:]] = np.nan
+    got = w.wind_enu_mps_at(p, t)
+    ok = np.ones(n, bool)
+    ok[bad] = False
+    assert np.isnan(got[~ok]).all()
+    assert np.allclose(got[ok], _reference(w, p[ok], t[ok]), rtol=0, atol=1e-12)
+
+
 def test_constant_map_everywhere_and_always() -> None:
     w = WindMap.constant([3.0, -4.0])
     p = np.random.default_rng(0).uniform(-1e5, 1e5, (100, 3))
@@ -176,4 +195,4 @@ def test_large_grid_fallback_without_corner_stack_gives_the_same_values(
     slow = _random_map(8, nonuniform=True)   # fresh cache, stack refused
     assert np.allclose(slow.wind_enu_mps_at(p, t), expect_t, atol=1e-12)
     assert np.allclose(slow.wind_enu_mps_at(p, 1800.0), expect_s, atol=1e-12)
-    assert slow._cache["stack"] is None
+    assert slow._cache["stack"] is None and slow._cache["pairs"] is None
