@@ -32,6 +32,7 @@ from pathlib import Path
 import _no_shadow  # noqa: F401,E402  (first: bench/onboard.py must not shadow the package)
 
 from gcs.mission_runner.analysis import RunMetrics, analyse  # noqa: E402
+from gcs.mission_runner.procs import exit_on_sigterm  # noqa: E402
 from gcs.mission_runner.report import aggregate, per_run_table, plot_tracks_png  # noqa: E402
 from gcs.mission_runner.run import MissionRunner  # noqa: E402
 from gcs.mission_runner.scenarios import ALL, LPP_SCENARIOS, prepare  # noqa: E402
@@ -51,6 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="keep every run folder and PNG here (default: temporary)")
     ap.add_argument("--json", action="store_true", help="only the aggregate JSON on stdout")
     args = ap.parse_args(argv)
+    exit_on_sigterm()   # a `kill` of the bench stops the current run's processes too
     if args.seeds < 1:
         ap.error("--seeds must be >= 1")
     log = sys.stderr if args.json else sys.stdout

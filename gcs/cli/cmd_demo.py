@@ -44,6 +44,7 @@ DEFAULT_SPEED = 50.0
 def _run(args: argparse.Namespace) -> int:
     from gcs.adapters.plots import plot_map_png
     from gcs.mission_runner.analysis import analyse
+    from gcs.mission_runner.procs import exit_on_sigterm
     from gcs.mission_runner.report import plot_tracks_png, summary_table
     from gcs.mission_runner.run import MissionRunner, TimedAction
     from gcs.mission_runner.scenarios import prepare_gpp
@@ -55,6 +56,7 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--speed: must be in [1, 100], got {args.speed:g}")
     if args.link_loss_s <= 0:
         raise CliError(f"--link-loss-s: must be > 0, got {args.link_loss_s:g}")
+    exit_on_sigterm()   # `kill` of the demo stops the SIL, daemon and link processes too
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     run_dir = out / "run"

@@ -5,7 +5,10 @@ terminal reaches only the orchestrator, which then stops the children in order).
 stderr go to ``<run>/<name>.out`` / ``<name>.err``; `Child.wait_for` tails those files for a
 line. `Child.stop` is idempotent: SIGCONT (a silenced link process may be stopped), SIGTERM to
 the child's process group, wait, SIGKILL to the group. `ProcessSet` stops every child it started
-in reverse order, in ``finally`` / ``__exit__``, so no run leaves orphans behind.
+in reverse order, in ``finally`` / ``__exit__``, so no run leaves orphans behind. Because the
+children have their own sessions, a SIGTERM to the orchestrator alone (``kill``, systemd, a CI
+timeout) would skip those ``finally`` blocks; orchestrators call `exit_on_sigterm` first, which
+turns it into ``SystemExit`` so the children are stopped as on Ctrl-C.
 
 Blocking: every method blocks the calling thread for at most its timeout.
 """
@@ -20,6 +23,14 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, Any
+
+
+def exit_on_sigterm() -> None:
+    """Make SIGTERM raise ``SystemExit(143)`` in the main thread (``finally`` blocks then run)."""
+    def _raise(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, _raise)
 
 
 class RunError(RuntimeError):
