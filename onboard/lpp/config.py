@@ -96,6 +96,13 @@ class PlannerConfig:
         0.005, 60.0, "rrtconnect_anytime: a restart without a solution is abandoned after this"))
     max_candidates: int = field(default=8, metadata=_rng(
         1, 1000, "distinct raw paths kept for post-processing, shortest first"))
+    goal_lift_max_turns: int = field(default=8, metadata=_rng(
+        0, 64, "goal_lift: highest lifted goal, in helix turns (~103 m each) above the goal"))
+    goal_lift_trees: int = field(default=2, metadata=_rng(
+        0, 8, "goal_lift: rrtconnect_anytime trees rooted at lifted goals (goal in a hole)"))
+    goal_lift_direct: int = field(default=4, metadata=_rng(
+        0, 64, "goal_lift: start -> lifted goal -> goal chains tried before the trees"))
+    goal_lift: bool = True           # plan to a lifted goal + helix descent (onboard.lpp.goal_lift)
     simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)
     smooth_algorithm6: bool = True   # Algorithm 6 with exact Dubins checks
     refine_headings: bool = True     # re-choose intermediate headings (postprocess.refine_headings)

@@ -33,6 +33,12 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   in 3-seed runs, the rest APPROXIMATE, because a goal-biased extension must land exactly on a pose that
   the -2 deg descent limit makes unreachable from most tree nodes. BIT* and Informed RRT* run with
   rejection sampling only (OMPL's informed sampler rejects the Owen space) and did not beat it.
+* ``goal_lift`` (onboard.lpp.goal_lift): when the straight start-goal line crosses floor higher
+  than the goal (a ridge before a goal in a valley), start -> lifted goal -> goal chains are
+  tried first (a Dubins leg to a pose k helix turns above the goal, then the helix descent at
+  -2 deg, like a loiter to altitude) and two trees to lifted goals join the restart cycle.
+  AdaptiveLPP1's first leg (scenario ``adaptive_lpp1_leg``, 14 lead-in poses, 0.95 s): 14/70
+  EXACT without, 140/140 with it (load average 13-17); the Tatra pairs are unchanged (50/50).
 * MCD 4 km for the short trees (5.6.4: >= 2 full turns = 3 km; 3 / 4 / 6 / 10 km measured within
   noise of each other for this planner), goal bias 0.3 and ball radius 1000 m (Tabs. 5.13 / 5.17,
   used by the RRT* family), goal tolerance 10 m, waypoints every 100 m.
@@ -43,6 +49,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +58,8 @@ from numpy.typing import NDArray
 from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, run_portfolio, seed_process
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
+from onboard.lpp.floor_grid import FloorGrid
+from onboard.lpp.goal_lift import GoalLifts, LiftedQuery
 from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
                                      smooth_algorithm6, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
@@ -79,6 +88,37 @@ informed_rrtstar, bitstar 100 %, rrtstar 97 %, rrt 93 % (an earlier run: rrtstar
 mean LEN 13145 m (anytime) vs 14865-15565 m (others), SMOO 0.931-0.939 for all; Tab. 5.16 fitness:
 rrtconnect_anytime 84 %, bitstar 52 %, rrt 48 %, rrtconnect 44 %, informed_rrtstar 37 %,
 rrtstar 35 %."""
+
+
+def _goal_lift(problem: LocalProblem, cfg: PlannerConfig, world: PlanningWorld, grid: FloorGrid,
+               plan_stop: Termination, on_candidate: Callable[[RawCandidate], None],
+               t0: float) -> list[OwenQuery]:
+    """Goal-side altitude relaxation (onboard.lpp.goal_lift) when the goal lies in a hole: the
+    deterministic start -> lifted goal -> goal chains go to ``on_candidate`` at once (they are
+    smoothed and verified like any tree path); returns the OMPL queries to lifted goals."""
+    if not cfg.goal_lift:
+        return []
+    env = world.envelope
+    terrain = world.terrain
+
+    def floor_m(xy: FloatArray) -> FloatArray:
+        e = np.asarray(terrain.elevation_m(xy[:, 0], xy[:, 1]), dtype=np.float64)
+        return e + world.margin_v_m
+
+    z_max = max(problem.start[2], problem.goal[2]) + cfg.z_headroom_m
+    lifts = GoalLifts(problem.start, problem.goal, env, world.is_free, grid, floor_m, z_max,
+                      cfg.verify_step_m, cfg.goal_lift_max_turns, stop=plan_stop)
+    if not lifts.goal_in_hole:
+        return []
+    for poses in lifts.direct_paths()[: cfg.goal_lift_direct]:
+        if plan_stop():
+            break
+        on_candidate(RawCandidate(poses, math.nan, True, 0, len(poses), time.monotonic() - t0))
+    if cfg.planner != PlannerName.RRTCONNECT_ANYTIME:
+        return []                          # single-tree planners: the direct chains only
+    return [LiftedQuery(g, problem.goal, grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                        problem.start, cfg, plan_stop)
+            for g in lifts.for_trees(cfg.goal_lift_trees)]
 
 
 @dataclass
@@ -233,12 +273,17 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         if vp is not None and (best is None or vp.length_m < best.path.length_m):
             best = _Best(vp, c)
 
+    lifted = _goal_lift(problem, cfg, world, grid, plan_stop, on_candidate, t0)
     if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
         # restarts cycle: climb space, descent space, climb space with the long range (a direct
-        # start-goal connection becomes possible; short edges find detours, long ones shortcuts)
+        # start-goal connection becomes possible; short edges find detours, long ones shortcuts);
+        # with a goal in a hole, trees to lifted goals (onboard.lpp.goal_lift) lead the cycle
+        # unless a lifted chain is verified already; then the trees to the goal itself come
+        # first (they find the shorter ways around the ridge, when there are any)
         qs = [query(False), query(True)]
         if cfg.long_range_m > cfg.max_connection_distance_m:
             qs.append(query(False, cfg.long_range_m))
+        qs = qs + lifted if best is not None else lifted[:1] + qs[:1] + lifted[1:] + qs[1:]
         ntree, ompl_status = run_portfolio(qs, plan_stop, on_candidate, t0)
     else:
         ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
