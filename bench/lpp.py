@@ -2,7 +2,11 @@
 Tatras (onboard/lpp/scenarios/tatra_pairs.yaml), every planner, N seeds per pair.
 
     .venv/bin/python bench/lpp.py [--seeds 30] [--planners rrtstar,rrtconnect_anytime,...]
-        [--budget 1.0] [--reference-budget 30] [--reference-json PATH] [--json]
+        [--budget 1.0] [--reference-budget 30] [--reference-json PATH] [--scenario NAME] [--json]
+
+``--scenario adaptive_lpp1_leg``: AdaptiveLPP1's first leg from the 14 lead-in poses the daemon
+asked for in the end-to-end benchmark (a goal in a valley behind a ridge; 0.95 s budget, the
+scenario's ``budget_s``), the case `onboard.lpp.goal_lift` exists for.
 
 Per planner: mean / stdev / min / max of CT, LEN, SMOO, NTREE, NRRT, NPTS, NCOL (Tab. 5.15; path
 metrics over the successful runs, CT over all runs) and the success rate (a verified EXACT path);
@@ -168,7 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=30)
     ap.add_argument("--planners", default=",".join(p.value for p in PlannerName))
-    ap.add_argument("--budget", type=float, default=1.0)
+    ap.add_argument("--budget", type=float, default=None,
+                    help="seconds per query (default: the scenario's budget_s, else 1.0)")
     ap.add_argument("--reference-budget", type=float, default=30.0)
     ap.add_argument("--reference-json", type=Path, default=None,
                     help="read/write the reference lengths here (skip the 30 s runs when present)")
@@ -178,6 +183,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a PlannerConfig field for every planner (repeatable)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    sc = scenarios.load(args.scenario)
+    if args.budget is None:
+        args.budget = float(sc.extra.get("budget_s", 1.0))
     if args.seeds < 1 or not args.budget > 0:
         ap.error("--seeds must be >= 1 and --budget > 0")
     names = [PlannerName.parse(n) for n in args.planners.split(",") if n.strip()]
@@ -185,7 +193,6 @@ def main(argv: list[str] | None = None) -> int:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
-    sc = scenarios.load(args.scenario)
     world = PlanningWorld.from_bundle(sc.build_bundle())
     pairs = list(sc.pairs)
     overrides: dict[str, Any] = {}
