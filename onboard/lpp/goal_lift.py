@@ -22,7 +22,10 @@ Two uses, both through the planner's normal candidate pipeline:
 * `GoalLifts.direct_paths`: the cheap deterministic constructor tried first: ``[start, goal]``
   and ``[start, G', goal]`` for every usable lift (one Dubins leg + the helix leg).
 * `LiftedQuery`: an `OwenQuery` in the climb space whose OMPL goal is G' (a level or climbing
-  problem the trees solve quickly); every raw path it returns gets the goal appended.
+  problem the trees solve quickly); every raw path it returns gets the goal appended. When a
+  direct chain is verified, a tree to the *lowest* lift leads rrtconnect_anytime's cycle (it finds
+  the ways around the ridge's high part); otherwise trees to the lift just above the ridge and to
+  the next lower one do (`GoalLifts.for_trees`).
 
 Pure numpy except `LiftedQuery` (a thin subclass of the OMPL query). Not thread safe; blocking,
 microseconds to a few milliseconds per call.
@@ -159,6 +162,13 @@ class GoalLifts:
             if len(out) == n:
                 break
         return out
+
+    def lowest(self) -> list[GoalLift]:
+        """The lowest usable lift (one helix turn when its side is clear), as a list: a tree to it
+        routes around the high part of the ridge and is the shortest lifted path when a direct
+        chain over the ridge already exists (AdaptiveLPP1's first leg: median LEN 18.0 km
+        instead of 22.6 km over the ridge)."""
+        return [min(self.lifts, key=lambda g: g.dz_m)] if self.lifts else []
 
     def direct_paths(self) -> list[FloatArray]:
         """Vertex chains for the deterministic constructor: ``[start, G', goal]`` per lift, the

@@ -36,7 +36,7 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
 * ``goal_lift`` (onboard.lpp.goal_lift): when the straight start-goal line crosses floor higher
   than the goal (a ridge before a goal in a valley), start -> lifted goal -> goal chains are
   tried first (a Dubins leg to a pose k helix turns above the goal, then the helix descent at
-  -2 deg, like a loiter to altitude) and two trees to lifted goals join the restart cycle.
+  -2 deg, like a loiter to altitude) and trees to lifted goals lead the restart cycle.
   AdaptiveLPP1's first leg (scenario ``adaptive_lpp1_leg``, 14 lead-in poses, 0.95 s): 14/70
   EXACT without, 140/140 with it (load average 13-17); the Tatra pairs are unchanged (50/50).
 * MCD 4 km for the short trees (5.6.4: >= 2 full turns = 3 km; 3 / 4 / 6 / 10 km measured within
@@ -92,10 +92,12 @@ rrtstar 35 %."""
 
 def _goal_lift(problem: LocalProblem, cfg: PlannerConfig, world: PlanningWorld, grid: FloorGrid,
                plan_stop: Termination, on_candidate: Callable[[RawCandidate], None],
-               t0: float) -> list[OwenQuery]:
+               t0: float, have_path: Callable[[], bool]) -> list[OwenQuery]:
     """Goal-side altitude relaxation (onboard.lpp.goal_lift) when the goal lies in a hole: the
     deterministic start -> lifted goal -> goal chains go to ``on_candidate`` at once (they are
-    smoothed and verified like any tree path); returns the OMPL queries to lifted goals."""
+    smoothed and verified like any tree path); returns the OMPL queries to lifted goals that lead
+    rrtconnect_anytime's cycle: to the lowest lift once a chain is verified (``have_path()``),
+    else to the lifts just above the ridge."""
     if not cfg.goal_lift:
         return []
     env = world.envelope
@@ -116,9 +118,10 @@ def _goal_lift(problem: LocalProblem, cfg: PlannerConfig, world: PlanningWorld, 
         on_candidate(RawCandidate(poses, math.nan, True, 0, len(poses), time.monotonic() - t0))
     if cfg.planner != PlannerName.RRTCONNECT_ANYTIME:
         return []                          # single-tree planners: the direct chains only
+    chosen = lifts.lowest() if have_path() else lifts.for_trees(cfg.goal_lift_trees)
     return [LiftedQuery(g, problem.goal, grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
                         problem.start, cfg, plan_stop)
-            for g in lifts.for_trees(cfg.goal_lift_trees)]
+            for g in chosen[: cfg.goal_lift_trees]]
 
 
 @dataclass
@@ -273,17 +276,16 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         if vp is not None and (best is None or vp.length_m < best.path.length_m):
             best = _Best(vp, c)
 
-    lifted = _goal_lift(problem, cfg, world, grid, plan_stop, on_candidate, t0)
+    lifted = _goal_lift(problem, cfg, world, grid, plan_stop, on_candidate, t0,
+                        lambda: best is not None)
     if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
         # restarts cycle: climb space, descent space, climb space with the long range (a direct
         # start-goal connection becomes possible; short edges find detours, long ones shortcuts);
         # with a goal in a hole, trees to lifted goals (onboard.lpp.goal_lift) lead the cycle
-        # unless a lifted chain is verified already; then the trees to the goal itself come
-        # first (they find the shorter ways around the ridge, when there are any)
         qs = [query(False), query(True)]
         if cfg.long_range_m > cfg.max_connection_distance_m:
             qs.append(query(False, cfg.long_range_m))
-        qs = qs + lifted if best is not None else lifted[:1] + qs[:1] + lifted[1:] + qs[1:]
+        qs = lifted[:1] + qs[:1] + lifted[1:] + qs[1:]
         ntree, ompl_status = run_portfolio(qs, plan_stop, on_candidate, t0)
     else:
         ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
