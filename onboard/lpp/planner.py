@@ -37,8 +37,12 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   than the goal (a ridge before a goal in a valley), start -> lifted goal -> goal chains are
   tried first (a Dubins leg to a pose k helix turns above the goal, then the helix descent at
   -2 deg, like a loiter to altitude) and trees to lifted goals lead the restart cycle.
-  AdaptiveLPP1's first leg (scenario ``adaptive_lpp1_leg``, 14 lead-in poses, 0.95 s): 14/70
-  EXACT without, 140/140 with it (load average 13-17); the Tatra pairs are unchanged (50/50).
+  AdaptiveLPP1's first leg (scenario ``adaptive_lpp1_leg``, 14 lead-in poses, 0.95 s, load
+  average 10-17 on 2 cores): a fresh process per query (as ``plan-local``) 26/70 EXACT without,
+  199/200 with it; in one process 14/70 without, 70/70 with it (CT max 0.986 s, median LEN
+  17.1-19.7 km per start, 23.2 km for the start heading away from the goal). Tatra pairs x 3
+  seeds: 100 % both, CT mean 0.801 s / max 0.934 s (0.821 / 1.009 without), LEN mean 13565 m
+  (13646 m without).
 * MCD 4 km for the short trees (5.6.4: >= 2 full turns = 3 km; 3 / 4 / 6 / 10 km measured within
   noise of each other for this planner), goal bias 0.3 and ball radius 1000 m (Tabs. 5.13 / 5.17,
   used by the RRT* family), goal tolerance 10 m, waypoints every 100 m.
@@ -309,6 +313,10 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         check_max = [0.02]
 
         def timed_feasible(a: FloatArray, b: FloatArray) -> bool:
+            # a refinement step makes up to 2 x tries checks between two polls of refine_stop;
+            # a check that might not fit any more says "infeasible" (the vertex stays as it was)
+            if term() or term.remaining_s() < 1.5 * check_max[0] + finish_s():
+                return False
             t = time.monotonic()
             ok = feasible(a, b)
             check_max[0] = max(check_max[0], time.monotonic() - t)

@@ -78,8 +78,9 @@ def test_lifts_stop_below_the_first_blocked_altitude_and_order_from_the_needed_o
 
 @pytest.mark.srtm
 def test_adaptive_lpp1_first_leg_is_solved_within_the_budget(srtm_tile_dir) -> None:  # type: ignore[no-untyped-def]
-    """Issue 8: before goal_lift, 14/70 of these 0.95 s queries were EXACT (in-process, load ~14
-    on 2 cores); with it 70/70. Fixed seeds, 10 of the 14 lead-in poses; >= 9/10 EXACT."""
+    """Issue 8: 10 of the 14 lead-in poses, fixed seeds, the daemon's 0.95 s budget; >= 9/10
+    EXACT. Measured (in-process, load average ~14 on 2 cores): these 10 queries 2/10 EXACT with
+    ``goal_lift=False``, 10/10 with it; the whole scenario x 5 seeds 14/70 before, 70/70 after."""
     sc = scenarios.load("adaptive_lpp1_leg")
     world = PlanningWorld.from_bundle(sc.build_bundle(srtm_tile_dir))
     budget = float(sc.extra["budget_s"])
