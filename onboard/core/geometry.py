@@ -43,6 +43,35 @@ def dead_reckon(pose: Pose, ahead_s: float, min_speed_mps: float = 15.0) -> Wayp
     return Waypoint(max(-90.0, min(90.0, lat)), ((lon + 180.0) % 360.0) - 180.0, alt, pose.heading_deg % 360.0)
 
 
+def pose_along_path(pose: Pose, points: Sequence[GeoPoint], next_index: int, ahead_s: float,
+                    min_speed_mps: float = 15.0) -> Waypoint:
+    """The pose ``ahead_s`` seconds ahead for an aircraft flying the polyline ``points`` towards
+    ``points[next_index]``: the distance ``v * ahead_s`` is walked from the pose to that point
+    and on along the polyline (altitude linear along each segment, heading the segment's
+    course). Past the last point it dead-reckons along the last segment. Unlike `dead_reckon`,
+    this stays right in turns and at the lane ends of a measurement pattern, where the autopilot
+    keeps flying its mission while a new plan is made (at a SIL speed-up the look-ahead covers
+    kilometres: a straight extrapolation of a turning aircraft ended up 5 km off its path)."""
+    if not 0 <= next_index < len(points):
+        raise ValueError(f"next_index: {next_index} is outside the path of {len(points)} points")
+    left = max(pose.groundspeed_mps, min_speed_mps) * ahead_s
+    a: GeoPoint | Pose = pose
+    heading = pose.heading_deg
+    for b in points[next_index:]:
+        de, dn = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
+        seg = math.hypot(de, dn)
+        if seg > 1e-6:
+            heading = math.degrees(math.atan2(de, dn)) % 360.0
+        if seg >= left and seg > 1e-6:
+            f = left / seg
+            return Waypoint(a.lat_deg + f * (b.lat_deg - a.lat_deg), a.lon_deg + f * (b.lon_deg - a.lon_deg),
+                            a.alt_amsl_m + f * (b.alt_amsl_m - a.alt_amsl_m), heading)
+        left -= seg
+        a = b
+    end = Pose(a.lat_deg, a.lon_deg, a.alt_amsl_m, heading, groundspeed_mps=left, climb_rate_mps=0.0)
+    return dead_reckon(end, 1.0, min_speed_mps=0.0)
+
+
 def cross_track_m(p: GeoPoint | Pose, a: GeoPoint, b: GeoPoint) -> float:
     """Horizontal distance from ``p`` to the segment ``a``-``b`` in metres."""
     pe, pn = _en(a.lat_deg, a.lon_deg, p.lat_deg, p.lon_deg)

@@ -249,9 +249,17 @@ class MissionCore:
         return self.vehicle.pose
 
     def _start_pose(self) -> Waypoint | None:
+        """Where the aircraft will be when a plan asked for now can be flown: ``lookahead_s``
+        along the mission the autopilot is flying (it keeps flying it meanwhile), else straight
+        ahead along the current heading and climb rate."""
         pose = self._pose()
         if pose is None:
             return None
+        v = self.vehicle
+        if (self.mission is not None and v.flight_mode == "MISSION"
+                and v.mission_total == len(self.mission.points)
+                and 0 <= self.current_seq < len(self.mission.points)):
+            return geo.pose_along_path(pose, self.mission.points, self.current_seq, self.cfg.lookahead_s)
         return geo.dead_reckon(pose, self.cfg.lookahead_s)
 
     def _hold_alt(self) -> float | None:

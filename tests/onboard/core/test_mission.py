@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import logging
 
+import pytest
+
 from shared.plan import Command, GeoPoint, Waypoint
 from onboard.core import (ActionDone, CancelPlanning, CommandReceived, EnsureMission, HoldPosition, LinkChanged,
                           LinkState, MapUpdated, MissionCore, MissionKind, MissionState as S, NaiveRtl, Persist,
@@ -298,3 +300,39 @@ def test_restore_during_rth_planning_replans_home(core, cfg, clock) -> None:
     r.step(clock(), Telemetry(vehicle(seq=6)))
     st = r.step(clock(), Tick())
     assert of(st, RequestPlanning)[0].kind is PlanKind.RTH
+
+
+def test_rth_start_follows_the_mission_round_a_lane_end(cfg, clock) -> None:
+    """At a lane end the autopilot keeps flying the mission while the return is planned: the
+    start of the RTH request is on the mission ahead, not straight on (a 120 s look-ahead, as
+    at a x80 SIL speed-up, put it 5 km off the path in an e2e run)."""
+    from dataclasses import replace as dc_replace
+
+    from shared.plan import Plan
+    dlat = 100.0 / 111_195.0
+    east = [GeoPoint(LAT, LON0 + i * DLON, 2000.0) for i in range(50)]
+    back = [GeoPoint(LAT + 5 * dlat, LON0 + (49 - i) * DLON, 2000.0) for i in range(50)]
+    pts = east + back
+    gws = [Waypoint(LAT, LON0, 2000.0, 90.0), Waypoint(LAT + 5 * dlat, LON0, 2000.0, 270.0)]
+    plan = Plan.from_dict({"version": 1, "scenario_id": "test", "map_bundle_id": "m1", "map_checksum": "aa" * 32,
+                           "global_waypoints": [w.to_dict() for w in gws], "local_path": [p.to_dict() for p in pts]})
+    core = MissionCore(dc_replace(cfg, lookahead_s=120.0), clock())
+    core.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
+    core.step(clock(), PlanReceived(plan))
+    core.step(clock(), CommandReceived(Command("start")))
+    v = vehicle(seq=47, total=len(pts))                 # 250 m before the end of the east lane
+    core.step(clock(1), Telemetry(v))
+    st = core.step(clock(), LinkChanged(LinkState.LOST))
+    (req,) = of(st, RequestPlanning)
+    # 120 s x 22 m/s = 2640 m: 250 m to the lane end, 500 m across, ~1900 m back west
+    assert min(horizontal_distance_m(req.start, p) for p in back) < 60.0
+    assert abs((req.start.heading_deg - 270.0 + 180.0) % 360.0 - 180.0) < 5.0
+    # with the autopilot not flying the mission (e.g. holding), the straight dead reckoning
+    core2 = MissionCore(dc_replace(cfg, lookahead_s=120.0), clock())
+    core2.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
+    core2.step(clock(), PlanReceived(plan))
+    core2.step(clock(), CommandReceived(Command("start")))
+    core2.step(clock(1), Telemetry(dc_replace(v, flight_mode="HOLD")))
+    st = core2.step(clock(), LinkChanged(LinkState.LOST))
+    (req2,) = of(st, RequestPlanning)
+    assert req2.start.heading_deg == pytest.approx(90.0)
