@@ -46,6 +46,85 @@ def _mod2pi(a: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.where((m > TWO_PI - _WRAP_EPS) | (m < 0.0), 0.0, m)
 
 
+_Terms = tuple[NDArray[np.float64], ...]
+_Word = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+def _terms(d: ArrayLike, alpha: ArrayLike, beta: ArrayLike) -> _Terms:
+    """The terms every word shares: ``(d, a, b, sin a, sin b, cos a, cos b, cos(a - b), d^2)``."""
+    d = np.asarray(d, dtype=np.float64)
+    a = _mod2pi(np.asarray(alpha, dtype=np.float64))
+    b = _mod2pi(np.asarray(beta, dtype=np.float64))
+    return d, a, b, np.sin(a), np.sin(b), np.cos(a), np.cos(b), np.cos(a - b), d * d
+
+
+def _lsl(c: _Terms) -> _Word:
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
+    ok = p2 >= -_ZERO_EPS
+    th = np.arctan2(cb - ca, d + sa - sb)
+    pp = np.sqrt(np.maximum(p2, 0.0))
+    return (np.where(ok, _mod2pi(th - a), np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(b - th), np.nan))
+
+
+def _lsr(c: _Terms) -> _Word:
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    p2 = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
+    ok = p2 >= -_ZERO_EPS
+    pp = np.sqrt(np.maximum(p2, 0.0))
+    th = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, pp)
+    return (np.where(ok, _mod2pi(th - a), np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(th - b), np.nan))
+
+
+def _rsl(c: _Terms) -> _Word:
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    p2 = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
+    ok = p2 >= -_ZERO_EPS
+    pp = np.sqrt(np.maximum(p2, 0.0))
+    th = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, pp)
+    return (np.where(ok, _mod2pi(a - th), np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(b - th), np.nan))
+
+
+def _rsr(c: _Terms) -> _Word:
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
+    ok = p2 >= -_ZERO_EPS
+    th = np.arctan2(ca - cb, d - sa + sb)
+    pp = np.sqrt(np.maximum(p2, 0.0))
+    return (np.where(ok, _mod2pi(a - th), np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(th - b), np.nan))
+
+
+def _rlr(c: _Terms) -> _Word:
+    """RLR (middle arc longer than pi: the shorter CCC solution)."""
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    cc = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    ok = np.abs(cc) <= 1.0
+    pp = _mod2pi(TWO_PI - np.arccos(np.clip(cc, -1.0, 1.0)))
+    th = np.arctan2(ca - cb, d - sa + sb)
+    tt = _mod2pi(a - th + pp / 2.0)
+    return (np.where(ok, tt, np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(a - b - tt + pp), np.nan))
+
+
+def _lrl(c: _Terms) -> _Word:
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    cc = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    ok = np.abs(cc) <= 1.0
+    pp = _mod2pi(TWO_PI - np.arccos(np.clip(cc, -1.0, 1.0)))
+    th = np.arctan2(cb - ca, d + sa - sb)
+    tt = _mod2pi(-a + th + pp / 2.0)
+    return (np.where(ok, tt, np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(b - a - tt + pp), np.nan))
+
+
+#: Closed form of each word, in the order of :data:`WORDS`.
+_WORD_FORMS: Final = (_lsl, _lsr, _rsl, _rsr, _rlr, _lrl)
+
+
 def dubins_words(
     d: ArrayLike, alpha: ArrayLike, beta: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -60,65 +139,21 @@ def dubins_words(
         first and last arc angles (rad), ``p`` the middle straight length / radius (CSC) or the
         middle arc angle (CCC). Infeasible words are NaN.
     """
-    d = np.asarray(d, dtype=np.float64)
-    a = _mod2pi(np.asarray(alpha, dtype=np.float64))
-    b = _mod2pi(np.asarray(beta, dtype=np.float64))
-    sa, sb, ca, cb = np.sin(a), np.sin(b), np.cos(a), np.cos(b)
-    cab = np.cos(a - b)
-    dd = d * d
-    t = np.full((6,) + d.shape, np.nan)
-    p = np.full_like(t, np.nan)
-    q = np.full_like(t, np.nan)
-
-    # LSL
-    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
-    ok = p2 >= -_ZERO_EPS
-    th = np.arctan2(cb - ca, d + sa - sb)
-    t[0] = np.where(ok, _mod2pi(th - a), np.nan)
-    p[0] = np.where(ok, np.sqrt(np.maximum(p2, 0.0)), np.nan)
-    q[0] = np.where(ok, _mod2pi(b - th), np.nan)
-    # LSR
-    p2 = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
-    ok = p2 >= -_ZERO_EPS
-    pp = np.sqrt(np.maximum(p2, 0.0))
-    th = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, pp)
-    t[1] = np.where(ok, _mod2pi(th - a), np.nan)
-    p[1] = np.where(ok, pp, np.nan)
-    q[1] = np.where(ok, _mod2pi(th - b), np.nan)
-    # RSL
-    p2 = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
-    ok = p2 >= -_ZERO_EPS
-    pp = np.sqrt(np.maximum(p2, 0.0))
-    th = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, pp)
-    t[2] = np.where(ok, _mod2pi(a - th), np.nan)
-    p[2] = np.where(ok, pp, np.nan)
-    q[2] = np.where(ok, _mod2pi(b - th), np.nan)
-    # RSR
-    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
-    ok = p2 >= -_ZERO_EPS
-    th = np.arctan2(ca - cb, d - sa + sb)
-    t[3] = np.where(ok, _mod2pi(a - th), np.nan)
-    p[3] = np.where(ok, np.sqrt(np.maximum(p2, 0.0)), np.nan)
-    q[3] = np.where(ok, _mod2pi(th - b), np.nan)
-    # RLR (middle arc longer than pi: the shorter CCC solution)
-    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-    ok = np.abs(c) <= 1.0
-    pp = _mod2pi(TWO_PI - np.arccos(np.clip(c, -1.0, 1.0)))
-    th = np.arctan2(ca - cb, d - sa + sb)
-    tt = _mod2pi(a - th + pp / 2.0)
-    t[4] = np.where(ok, tt, np.nan)
-    p[4] = np.where(ok, pp, np.nan)
-    q[4] = np.where(ok, _mod2pi(a - b - tt + pp), np.nan)
-    # LRL
-    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-    ok = np.abs(c) <= 1.0
-    pp = _mod2pi(TWO_PI - np.arccos(np.clip(c, -1.0, 1.0)))
-    th = np.arctan2(cb - ca, d + sa - sb)
-    tt = _mod2pi(-a + th + pp / 2.0)
-    t[5] = np.where(ok, tt, np.nan)
-    p[5] = np.where(ok, pp, np.nan)
-    q[5] = np.where(ok, _mod2pi(b - a - tt + pp), np.nan)
+    c = _terms(d, alpha, beta)
+    t = np.empty((6,) + c[0].shape)
+    p = np.empty_like(t)
+    q = np.empty_like(t)
+    for k, form in enumerate(_WORD_FORMS):
+        t[k], p[k], q[k] = form(c)
     return t, p, q
+
+
+def dubins_word(
+    k: int, d: ArrayLike, alpha: ArrayLike, beta: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(t, p, q)`` of the single word ``WORDS[k]``, each (N,): row ``k`` of
+    :func:`dubins_words`, bit for bit (the same closed form), at a sixth of the cost."""
+    return _WORD_FORMS[k](_terms(d, alpha, beta))
 
 
 def normalised_problem(
