@@ -1,0 +1,159 @@
+"""GPP cost function alone: process CPU ms per evaluated candidate on identical PSO populations
+(issue 6 target <= 0.2 ms), optionally A/B against the Dubins solver of another git revision.
+
+    .venv/bin/python bench/gpp_cost.py [--pops FILE.npz] [--reps N] [--against REV] [--json]
+
+The populations are the ones PSO evaluates on AlgorithmsComparisonGPP cases 1, 4 and 8 (seed 1,
+12,000 candidates each, 300 per call); they are recorded once into ``--pops`` (when the file is
+missing) so every revision is timed on the same candidates. ``--against REV`` loads
+``shared/flight/dubins.py`` and ``dubins2d.py`` of REV (``git show``) as separate modules and
+alternates them with the working tree's per population (the order flips every population), so
+both see the same machine load; it prints both figures, their ratio and the largest relative
+difference of the costs. Only the Dubins solver is swapped; the rest of the cost function is the
+working tree's.
+
+Measured 2026-12-13 on the loaded shared machine (load ~11 on 2 cores), ``--against 1cd8dcd``
+(2 reps): 0.370 -> 0.345 ms per candidate (ratio 0.93), costs equal to 3e-16. Profile of the
+cost function after the change (process CPU per candidate, total 0.326 ms): Dubins sampling
+0.157 (medium-altitude solver 0.090, sampling the plan 0.061, car words 0.003), wind lookups
+0.029, airspace 0.025, c_w terms 0.023, terrain 0.013, power 0.010, the rest of ``evaluate``
+(segment arithmetic, bincounts) ~0.07.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import gcs.gpp.problem as gpp_problem  # noqa: E402
+import shared.flight.dubins as dubins_now  # noqa: E402
+from gcs.gpp.build import build_map, build_problem, for_case  # noqa: E402
+from gcs.gpp.pipeline import plan_scenario  # noqa: E402
+from gcs.gpp.problem import GppProblem  # noqa: E402
+from gcs.gpp.scenario import load_scenario  # noqa: E402
+from shared.paths import srtm_dir  # noqa: E402
+
+CASES = (1, 4, 8)
+CFE = 12000
+
+
+def _scenarios() -> tuple[Any, Any]:
+    base = load_scenario("algorithms_comparison")
+    d = srtm_dir()
+    return base, build_map(base, d if (d / "N49E019.hgt").is_file() else None)
+
+
+def record(path: Path) -> None:
+    """Run PSO on the cases and save every population it evaluates."""
+    base, built = _scenarios()
+    pops: list[np.ndarray] = []
+    real = GppProblem.evaluate
+
+    def spy(self: GppProblem, X: np.ndarray) -> Any:
+        if np.ndim(X) == 2 and len(X) > 1:
+            pops.append(np.array(X, copy=True))
+        return real(self, X)
+
+    out: dict[str, np.ndarray] = {}
+    GppProblem.evaluate = spy  # type: ignore[method-assign]
+    try:
+        for k in CASES:
+            pops.clear()
+            sc = base.with_case(k)
+            plan_scenario(sc, built=for_case(built, sc), algorithm="pso", seed=1, max_cfe=CFE,
+                          timeout_s=1e4, run_mil=False)
+            out[f"c{k}"] = np.concatenate(pops)
+            out[f"c{k}_sizes"] = np.array([len(x) for x in pops])
+    finally:
+        GppProblem.evaluate = real  # type: ignore[method-assign]
+    np.savez(path, **out)
+
+
+def solver_of(rev: str, tmp: Path) -> ModuleType:
+    """``shared.flight.dubins`` of git revision ``rev``, importing that revision's dubins2d."""
+    def show(p: str) -> str:
+        return subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{p}"], check=True,
+                              capture_output=True, text=True).stdout
+
+    mods = {}
+    for name, p in (("_rev_dubins2d", "shared/flight/dubins2d.py"),
+                    ("_rev_dubins", "shared/flight/dubins.py")):
+        src = show(p).replace("from shared.flight.dubins2d import", "from _rev_dubins2d import")
+        f = tmp / f"{name}.py"
+        f.write_text(src)
+        spec = importlib.util.spec_from_file_location(name, f)
+        assert spec is not None and spec.loader is not None
+        mods[name] = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mods[name]
+        spec.loader.exec_module(mods[name])
+    return mods["_rev_dubins"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--pops", default=None, help="recorded populations (.npz; made if missing)")
+    ap.add_argument("--reps", type=int, default=1)
+    ap.add_argument("--against", default=None, help="git revision whose Dubins solver to A/B")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as td:
+        tmp = Path(td)
+        pops = Path(args.pops) if args.pops else tmp / "pops.npz"
+        if not pops.is_file():
+            record(pops)
+        data = np.load(pops)
+        variants = {"now": dubins_now.dubins_airplane_sample}
+        if args.against:
+            variants["against"] = solver_of(args.against, tmp).dubins_airplane_sample
+        base, built = _scenarios()
+        probs = {k: build_problem(base.with_case(k), for_case(built, base.with_case(k)).bundle)
+                 for k in CASES}
+        cpu = dict.fromkeys(variants, 0.0)
+        n, diff, flip = 0, 0.0, 0
+        try:
+            for _ in range(args.reps):
+                for k, p in probs.items():
+                    X, i = data[f"c{k}"], 0
+                    for s in data[f"c{k}_sizes"]:
+                        order = list(variants)[::-1] if flip % 2 else list(variants)
+                        flip += 1
+                        tot = {}
+                        for v in order:
+                            gpp_problem.dubins_airplane_sample = variants[v]  # type: ignore
+                            c0 = time.process_time()
+                            tot[v] = p.evaluate(X[i:i + s]).total
+                            cpu[v] += time.process_time() - c0
+                        if "against" in tot:
+                            a = tot["against"]
+                            diff = max(diff, float(np.max(np.abs(tot["now"] - a)
+                                                          / np.maximum(1.0, np.abs(a)))))
+                        i += int(s)
+                        n += int(s)
+        finally:
+            gpp_problem.dubins_airplane_sample = dubins_now.dubins_airplane_sample
+    ms = {v: 1e3 * c / n for v, c in cpu.items()}
+    rep: dict[str, Any] = {"candidates": n // args.reps, "reps": args.reps,
+                           "cpu_ms_per_candidate": ms["now"], "target_ok": ms["now"] <= 0.2}
+    if args.against:
+        rep.update({"against": args.against, "against_cpu_ms_per_candidate": ms["against"],
+                    "ratio_now_over_against": ms["now"] / ms["against"],
+                    "max_rel_cost_diff": diff})
+    print(json.dumps(rep) if args.json else json.dumps(rep, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
