@@ -398,12 +398,27 @@ def _solve_medium(
         return np.zeros(0, dtype=bool), e, e, np.zeros(0, dtype=np.intp), e, e, e
     psi_grid = np.linspace(0.0, TWO_PI, _GRID + 1)
     a = (gx, gy, th0, gth, l_req)
-    h = np.stack([_scan(*a, sigma, psi_grid) for sigma in (1.0, -1.0)], axis=1)
+    h = np.full((m, 2, 7, _GRID + 1), np.nan)  # NaN: no bracket (right turns not scanned yet)
+    h[:, 0] = _scan(*a, 1.0, psi_grid)
+    # the right-turn brackets rank after the left-turn ones: they are needed only by pairs with
+    # fewer left-turn brackets than a pass takes (most pairs have their root after a left turn)
+    h0 = h[:, 0]
+    n_left = (np.isfinite(h0[..., :-1]) & np.isfinite(h0[..., 1:]) & (h0[..., :-1] <= 0.0)
+              & (h0[..., 1:] >= 0.0)).sum(axis=(1, 2))
+    scanned = n_left < _BRACKETS
+
+    def scan_right(need: NDArray[np.bool_]) -> None:
+        i = np.flatnonzero(need)
+        if i.size:
+            h[i, 1] = _scan(*(v[i] for v in a), -1.0, psi_grid)
+
+    scan_right(scanned)
     # the first _BRACKETS brackets of every pair, then the rest of the budget where none held
     # a root (99.9 % of the GPP's pairs have it in the first three)
     ok, (out_sigma, out_psi, out_w, out_t, out_p, out_q) = _refine(
         *a, psi_grid, h, 0, _BRACKETS, np.ones(m, dtype=bool))
     if not ok.all():
+        scan_right(~ok & ~scanned & (n_left < _ROUNDS * _BRACKETS))
         ok2, more = _refine(*a, psi_grid, h, _BRACKETS, _ROUNDS * _BRACKETS, ~ok)
         for o, v in zip((out_sigma, out_psi, out_w, out_t, out_p, out_q), more):
             o[ok2] = v[ok2]
