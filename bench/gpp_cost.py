@@ -12,12 +12,14 @@ both see the same machine load; it prints both figures, their ratio and the larg
 difference of the costs. Only the Dubins solver is swapped; the rest of the cost function is the
 working tree's.
 
-Measured 2026-12-13 on the loaded shared machine (load ~11 on 2 cores), ``--against 1cd8dcd``
-(2 reps): 0.370 -> 0.345 ms per candidate (ratio 0.93), costs equal to 3e-16. Profile of the
-cost function after the change (process CPU per candidate, total 0.326 ms): Dubins sampling
-0.157 (medium-altitude solver 0.090, sampling the plan 0.061, car words 0.003), wind lookups
-0.029, airspace 0.025, c_w terms 0.023, terrain 0.013, power 0.010, the rest of ``evaluate``
-(segment arithmetic, bincounts) ~0.07.
+Measured 2026-12-13 on the loaded shared machine (load ~11 on 2 cores), ``--against 1cd8dcd
+--reps 2``: 0.339 -> 0.321 ms per candidate (ratio 0.95), costs equal to 3e-16. Process CPU per
+candidate by part, before -> after (two runs in sequence, so noisier than the A/B): total 0.357
+-> 0.356; Dubins sampling 0.181 -> 0.170, of which the medium-altitude solver 0.112 -> 0.097
+and sampling the plan 0.063 -> 0.066; wind lookups 0.031, airspace 0.026, c_w terms 0.024,
+terrain 0.014, power 0.011, car words 0.003, the rest of ``evaluate`` (segment arithmetic,
+bincounts) ~0.1. The GPP solves ~150 medium pairs per call, where the solver is bound by the
+number of numpy calls (two refinement passes of ~10 steps), not by the rows.
 """
 
 from __future__ import annotations

@@ -25,8 +25,9 @@ and ``l_req = |dz| / tan(gamma_lim)`` the horizontal length the climb or descent
   against the intermediate arc can have a root (one that continues it stays on the same circle,
   so ``psi`` + its length is constant but for 2 pi jumps) and are refined; brackets found to
   straddle a jump are dropped after the bisections, and the first three brackets of every pair
-  are refined in one pass (the rest only where none held a root): the same roots, bit for bit,
-  as the round-by-round refinement before, at 0.8x its CPU. For descents the reversed
+  are refined in one pass (the rest only where none held a root); the right-turn grid is
+  scanned only for the pairs whose left-turn brackets do not fill the pass. The same roots, bit
+  for bit, as the eager round-by-round refinement before, at 0.7-0.85x its CPU. For descents the reversed
   problem is solved and the path reversed, which puts the intermediate arc before the final turn
   (``LSRL``, ``RSLR``, ...), as in the thesis's eq. (2.7). The result again reaches the lower
   bound ``|dz| / sin(gamma_lim)``. For close poses (horizontal distance below about 4 R) the
