@@ -88,6 +88,12 @@ class PlanningWorld:
             self._grids[key] = g
         return g
 
+    def terrain_floor_m(self, x_m: FloatArray, y_m: FloatArray) -> FloatArray:
+        """Lowest free altitude over the terrain at map-frame (x, y): elevation + vertical margin
+        (m AMSL; NaN outside the terrain grid). No-fly zones are not included (their floors and
+        ceilings make free space non-monotonic in z); the exact check `is_free` covers them."""
+        return np.asarray(self.terrain.elevation_m(x_m, y_m), dtype=np.float64) + self.margin_v_m
+
     def is_free(self, points: NDArray[np.floating]) -> NDArray[np.bool_]:
         return np.asarray(self.obstacle_map.is_free(np.asarray(points, dtype=np.float64).reshape(-1, 3)),
                           dtype=bool)
