@@ -82,6 +82,7 @@ class RawCandidate:
     nrrt: int
     t_found_s: float
     triage_m: float = math.inf      # our own length estimate, set by the planner
+    route_only: bool = False        # a RouteQuery path: (x, y, heading) only, altitudes to fit
 
 
 class _OwenLength(ob.OptimizationObjective):
@@ -128,7 +129,30 @@ class _GuardedMotionValidator(ob.MotionValidator):
         return bool(self._inner.checkMotion(s1, s2))
 
 
-class OwenQuery:
+class _Query:
+    """What `run_portfolio` needs of a query besides its planner: the simplifier and the tree size
+    (subclasses set ``si`` and ``config``)."""
+
+    si: ob.SpaceInformation
+    config: PlannerConfig
+
+    def simplify(self, path: og.PathGeometric) -> og.PathGeometric:
+        """OMPL's safe simplifiers only (ompl.md: partialShortcutPath, smoothBSpline and
+        ropeShortcutPath produced collisions, broken paths or hangs)."""
+        p = og.PathGeometric(path)
+        if self.config.simplify_ompl and p.getStateCount() > 2:
+            ps = og.PathSimplifier(self.si)
+            ps.reduceVertices(p)
+            ps.collapseCloseVertices(p)
+        return p
+
+    def tree_size(self, planner: ob.Planner) -> int:
+        data = ob.PlannerData(self.si)
+        planner.getPlannerData(data)
+        return int(data.numVertices())
+
+
+class OwenQuery(_Query):
     """One query's OMPL objects: space, SpaceInformation, ProblemDefinition, planner factory.
 
     Cheap to build (microseconds); the expensive per-map part is the `FloorGrid`, built once.
@@ -249,21 +273,6 @@ class OwenQuery:
             out[k] = (s[0], s[1], s[2], chi_from_yaw(s.getYaw()))
         return out
 
-    def simplify(self, path: og.PathGeometric) -> og.PathGeometric:
-        """OMPL's safe simplifiers only (ompl.md: partialShortcutPath, smoothBSpline and
-        ropeShortcutPath produced collisions, broken paths or hangs)."""
-        p = og.PathGeometric(path)
-        if self.config.simplify_ompl and p.getStateCount() > 2:
-            ps = og.PathSimplifier(self.si)
-            ps.reduceVertices(p)
-            ps.collapseCloseVertices(p)
-        return p
-
-    def tree_size(self, planner: ob.Planner) -> int:
-        data = ob.PlannerData(self.si)
-        planner.getPlannerData(data)
-        return int(data.numVertices())
-
     def run(self, plan_stop: Callable[[], bool], on_candidate: Callable[[RawCandidate], None],
             t0: float) -> tuple[int, str]:
         """Plan until ``plan_stop()``; call ``on_candidate`` with every new raw path.
@@ -310,32 +319,170 @@ class OwenQuery:
         return ntree, status
 
 
-def run_portfolio(queries: list[OwenQuery], plan_stop: Callable[[], bool],
+class RouteQuery(_Query):
+    """A horizontal route query (2.5D): RRTConnect in OMPL's planar `DubinsStateSpace(R_min)`.
+
+    Why: in the Owen space every tree vertex carries a random altitude, and the -2 deg descent
+    limit then makes most shortcuts between vertices infeasible or long (medium/high-altitude
+    Dubins legs); but what the aircraft needs from the tree is a horizontal route whose altitude
+    profile can be flown. A planar state (x, y, heading) is valid when some admissible altitude
+    exists there: the floor of its `FloorGrid` cell (terrain + margins) is at most what the
+    aircraft can reach from the start (climbing at gamma_max over the straight distance) and
+    still lose before the goal (descending at |gamma_min| over the straight distance), and that
+    altitude is not inside a no-fly band (else above the band, if reachable). These are
+    necessary conditions for a flyable 3D path through the point, so routes over terrain too high
+    to reach, or too high to descend from in time (a hill near a low goal), are pruned in the
+    tree. Candidates carry only (x, y, heading); the planner gives them altitudes with
+    `postprocess.fit_altitudes` and verifies them exactly like every other candidate.
+
+    Same interface as `OwenQuery` for `run_portfolio` (``route_only`` marks its candidates).
+    """
+
+    route_only = True
+    descent_space = False
+    #: a turn without a route is abandoned after this (s); a connected planar space gives
+    #: RRTConnect its route in a few ms
+    restart_cap_s = 0.1
+
+    def __init__(self, grid: FloorGrid, r_min_m: float, gamma_min_rad: float, gamma_max_rad: float,
+                 start: FloatArray, goal: FloatArray, config: PlannerConfig,
+                 stop: Callable[[], bool], range_m: float | None = None) -> None:
+        quiet_ompl()
+        self.range_m = float(range_m if range_m is not None else config.max_connection_distance_m)
+        self.grid = grid
+        self.config = config
+        x_lo, x_hi, y_lo, y_hi = grid.bounds_m
+        self.space = ob.DubinsStateSpace(r_min_m, False)
+        b = ob.RealVectorBounds(2)
+        b.setLow(0, x_lo); b.setHigh(0, x_hi)      # noqa: E702
+        b.setLow(1, y_lo); b.setHigh(1, y_hi)      # noqa: E702
+        self.space.setBounds(b)
+        self.si = ob.SpaceInformation(self.space)
+        sx, sy, sz = float(start[0]), float(start[1]), float(start[2])
+        gx, gy, gz = float(goal[0]), float(goal[1]), float(goal[2])
+        up, down = math.tan(gamma_max_rad), math.tan(-gamma_min_rad)
+        column = grid.column
+        hypot = math.hypot
+
+        def valid(s: ob.State) -> bool:
+            x, y = s.getX(), s.getY()
+            if (abs(x - sx) < 1e-3 and abs(y - sy) < 1e-3) or (abs(x - gx) < 1e-3 and abs(y - gy) < 1e-3):
+                return True                    # verified against the exact map before planning
+            col = column(x, y)
+            if col is None:
+                return False
+            floor, lo, hi = col
+            top = min(sz + up * hypot(x - sx, y - sy), gz + down * hypot(x - gx, y - gy))
+            if floor > top:
+                return False
+            return floor < lo or floor > hi or hi < top      # at the floor, or above the band
+
+        self._valid = valid
+        self._column = column
+        self._top = lambda x, y: min(sz + up * hypot(x - sx, y - sy),
+                                     gz + down * hypot(x - gx, y - gy))
+        self.si.setStateValidityChecker(valid)
+        self.si.setStateValidityCheckingResolution(
+            min(1.0, grid.cell_m / self.space.getMaximumExtent()))
+        self.si.setup()
+        self.motion_validator = _StopMotionValidator(self.si, self.si.getMotionValidator(), stop)
+        self.si.setMotionValidator(self.motion_validator)
+        self.start_pose = np.asarray(start, dtype=np.float64)
+        self.goal_pose = np.asarray(goal, dtype=np.float64)
+        self.start_state = self._state(start)
+        self.goal_state = self._state(goal)
+        self.pdef = ob.ProblemDefinition(self.si)
+        self.pdef.setStartAndGoalStates(self.start_state, self.goal_state, config.goal_tolerance_m)
+        self.pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(self.si))
+
+    def _state(self, pose: FloatArray) -> ob.State:
+        s = self.space.allocState()
+        s.setX(float(pose[0])); s.setY(float(pose[1]))           # noqa: E702
+        s.setYaw(yaw_from_chi(float(pose[3])))
+        return s
+
+    def make_planner(self) -> ob.Planner:
+        p = og.RRTConnect(self.si)
+        p.setRange(self.range_m)
+        p.setProblemDefinition(self.pdef)
+        p.setup()
+        return p
+
+    def poses_of(self, path: og.PathGeometric) -> FloatArray:
+        """(x, y, z, heading); z is the lowest admissible altitude of the cell (a placeholder:
+        `fit_altitudes` replaces every intermediate altitude), start and goal exact."""
+        states = path.getStates()
+        out = np.empty((len(states), 4))
+        for k, s in enumerate(states):
+            x, y = s.getX(), s.getY()
+            col = self._column(x, y)
+            z = min(col[0], self._top(x, y)) if col is not None else self.start_pose[2]
+            out[k] = (x, y, z, chi_from_yaw(s.getYaw()))
+        out[0] = self.start_pose
+        out[-1, 2] = self.goal_pose[2]
+        return out
+
+
+class _StopMotionValidator(ob.MotionValidator):
+    """OMPL's own motion validator + the termination guard of `_GuardedMotionValidator`."""
+
+    def __init__(self, si: ob.SpaceInformation, inner: ob.MotionValidator,
+                 stop: Callable[[], bool]) -> None:
+        super().__init__(si)
+        self._inner = inner
+        self._stop = stop
+        self.stopped = 0
+
+    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL API)
+        if self._stop():
+            self.stopped += 1
+            return False
+        return bool(self._inner.checkMotion(s1, s2))
+
+
+def run_portfolio(queries: list[OwenQuery | RouteQuery], plan_stop: Callable[[], bool],
                   on_candidate: Callable[[RawCandidate], None], t0: float) -> tuple[int, str]:
-    """``rrtconnect_anytime``: RRTConnect restarted until ``plan_stop()``, alternating between the
-    given queries (climb and descent spaces); every solution is a candidate (ompl.md's recipe
-    that met < 1 s worst case, with the two pitch variants in one process instead of two)."""
-    planners = [q.make_planner() for q in queries]
+    """``rrtconnect_anytime``: RRTConnect restarted until ``plan_stop()``, cycling through the
+    given queries (climb and descent spaces, planar routes); every solution is a candidate
+    (ompl.md's recipe that met < 1 s worst case, with the pitch variants in one process instead of
+    two). A turn ends at its solution or after ``restart_s`` (a `RouteQuery`: its own shorter
+    ``restart_cap_s``); a route query whose planar space showed no route in two consecutive turns
+    (its reach cones are a heuristic, they may cut every route) leaves the cycle."""
+    queries = list(queries)
+    planners = {id(q): q.make_planner() for q in queries}   # one per query, however often it turns
+    misses = {id(q): 0 for q in queries}     # consecutive turns without a solution, per query
     ntree, status, k = 0, "no solve", 0
     cap = queries[0].config.restart_s
-    while not plan_stop():
+    while queries and not plan_stop():
         i = k % len(queries)
         k += 1
-        q, planner = queries[i], planners[i]
+        q = queries[i]
+        planner = planners[id(q)]
+        route = getattr(q, "route_only", False)
         # a tree stuck in a bad region is abandoned after restart_s (restart strategy)
-        t_end = time.monotonic() + cap
+        t_end = time.monotonic() + (min(cap, q.restart_cap_s) if route else cap)  # type: ignore[union-attr]
         st = planner.solve(ob.PlannerTerminationCondition(
             lambda: plan_stop() or time.monotonic() >= t_end))
         status = st.asString()
-        if st.getStatus() in (ob.PlannerStatus.INVALID_START, ob.PlannerStatus.INVALID_GOAL,
-                              ob.PlannerStatus.CRASH, ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE):
+        bad = st.getStatus() in (ob.PlannerStatus.INVALID_START, ob.PlannerStatus.INVALID_GOAL,
+                                 ob.PlannerStatus.CRASH, ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        if bad and not route:
             break
-        if q.pdef.hasExactSolution():
+        if not bad and q.pdef.hasExactSolution():
+            misses[id(q)] = 0
             ntree = q.tree_size(planner)
             raw = q.pdef.getSolutionPath()
             simp = q.simplify(raw)
             on_candidate(RawCandidate(q.poses_of(simp), float(simp.length()), True, ntree,
-                                      raw.getStateCount(), time.monotonic() - t0))
+                                      raw.getStateCount(), time.monotonic() - t0,
+                                      route_only=route))
+        else:
+            misses[id(q)] += 1
         planner.clear()
         q.pdef.clearSolutionPaths()
+        if route and (bad or misses[id(q)] >= 2) and not plan_stop():
+            # every turn of this query leaves the cycle (it may hold several); k points at the
+            # query after this turn's in the remaining cycle
+            k = sum(1 for other in queries[:i] if other is not q)
+            queries = [other for other in queries if other is not q]
     return ntree, status

@@ -94,12 +94,16 @@ class PlannerConfig:
         1000.0, 50000.0, "rrtconnect_anytime: range of every third restart (Tab. 5.17's MCD)"))
     restart_s: float = field(default=0.3, metadata=_rng(
         0.005, 60.0, "rrtconnect_anytime: a restart without a solution is abandoned after this"))
+    altitude_clearance_m: float = field(default=10.0, metadata=_rng(
+        0.0, 500.0, "fit_altitudes: clearance over terrain + margin the fitted profile keeps (m)"))
     max_candidates: int = field(default=8, metadata=_rng(
         1, 1000, "distinct raw paths kept for post-processing, shortest first"))
     simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)
     smooth_algorithm6: bool = True   # Algorithm 6 with exact Dubins checks
     refine_headings: bool = True     # re-choose intermediate headings (postprocess.refine_headings)
     refine_positions: bool = True    # local descent on vertex positions in the remaining reserve
+    fit_altitudes: bool = True       # re-profile altitudes over the route (postprocess.fit_altitudes)
+    route_queries: bool = True       # rrtconnect_anytime: planar route trees too (_ompl_backend.RouteQuery)
     seed: int = field(default=1, metadata=_rng(0, 2**31 - 1, "seed of OMPL's RNG and of restarts"))
 
     def __post_init__(self) -> None:

@@ -170,6 +170,17 @@ class FloorGrid:
             return False
         return not (self._lo[k] <= z <= self._hi[k])
 
+    def column(self, x: float, y: float) -> tuple[float, float, float] | None:
+        """Scalar lookup of the cell under (x, y): ``(floor_m, nfz_lo_m, nfz_hi_m)`` (the free
+        altitudes are ``z >= floor`` outside ``[nfz_lo, nfz_hi]``), None outside the box."""
+        x_lo, x_hi, y_lo, y_hi = self.bounds_m
+        if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):   # False for NaN too
+            return None
+        j = min(int((x - self._ox) * self._ix), self._nx - 1)
+        i = min(int((y - self._oy) * self._iy), self._ny - 1)
+        k = i * self._nx + j
+        return self._floor[k], self._lo[k], self._hi[k]
+
     def is_valid_many(self, points: NDArray[np.floating]) -> NDArray[np.bool_]:
         """Vectorised `is_valid` over ``(N, 3)`` points."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)

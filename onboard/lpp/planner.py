@@ -2,16 +2,21 @@
 
 Pipeline (Fig. 4.6, 5.6.2): validate the input; check start and goal against the exact obstacle map
 (INVALID_START / INVALID_GOAL with the reason); grow trees in OMPL's Owen Dubins-airplane space
-until the planning deadline (the budget minus a post-processing reserve) or the cancel event.
+(and, for ``rrtconnect_anytime``, planar route trees, `_ompl_backend.RouteQuery`) until the
+planning deadline (the budget minus a post-processing reserve) or the cancel event.
 Every new raw path is simplified (OMPL reduceVertices + collapseCloseVertices), triaged by our own
 Dubins length, smoothed with Algorithm 6 using exact Dubins checks, joined by the Dubins airplane
 path through the remaining vertices (shared.flight, asymmetric envelope) and verified by sampling
-it every ``verify_step_m`` against the exact obstacle map. In the reserve the best verified path
-gets its vertex headings and positions refined (exact checks) and is verified again. The shortest
-*verified* path (our own length) is returned; a path failing verification is never returned, the
-next candidate is tried. Anytime: a verified path exists as soon as the first raw path is found
-(median a few ms); the rest of the budget only improves it. Local waypoints every
-``waypoint_spacing_m`` (100 m, 5.6.5) are sampled from that Dubins path.
+it every ``verify_step_m`` against the exact obstacle map. Its altitudes are then fitted over its
+horizontal route (`postprocess.fit_altitudes`: the lowest profile over terrain + margin within
+the climb / descent limits, so no leg needs the loops a too-high tree vertex costs at -2 deg)
+and the fitted chain is verified the same way; the shorter verified one is kept. A planar route
+gets its altitudes from the fit only. In the reserve the best verified path gets its vertex
+headings and positions refined (exact checks), its altitudes fitted again if time is left, and is
+verified again. The shortest *verified* path (our own length) is returned; a path failing
+verification is never returned, the next candidate is tried. Anytime: a verified path exists as
+soon as the first raw path is found (median a few ms); the rest of the budget only improves it.
+Local waypoints every ``waypoint_spacing_m`` (100 m, 5.6.5) are sampled from that Dubins path.
 
 Statuses: EXACT (verified to the goal), APPROXIMATE (verified to the closest reachable pose),
 TIMEOUT / CANCELLED (nothing verified), INVALID_START / INVALID_GOAL. Misuse raises `LppError`.
@@ -26,6 +31,10 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   climb space (+pi/12 with the -2 deg descent validator), the descent space (symmetric pi/90,
   whose helices lose height) and the climb space with Tab. 5.17's 10 km range -- each restart
   capped at 0.3 s, every solution a candidate (ompl.md's racing recipe folded into one process).
+  Unless the goal needs loops to lose or gain height, a planar route tree takes a turn before
+  each of them (capped at 0.1 s): on Tatra pair 4 (a ridge, then 250-350 m down at -2 deg) the
+  Owen trees' random vertex altitudes cost 1.8-2.2 km of descent loops and their routes stayed
+  long after fitting; route trees give 20-130 routes per second that fit and verify.
   300/300 verified EXACT paths at 30 seeds, NCOL 0, worst CT 0.97 s, the shortest mean LEN and
   the best Tab. 5.16 fitness; see DEFAULT_RATIONALE for the figures.
 * RRT* (the thesis's choice, Tab. 5.16) stays selectable as ``rrtstar``. In this space it reaches
@@ -43,16 +52,17 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, run_portfolio, seed_process
+from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, RouteQuery, run_portfolio, seed_process
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
-from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
-                                     smooth_algorithm6, verify_through)
+from onboard.lpp.postprocess import (VerifiedPath, fit_altitudes, refine_headings, refine_positions,
+                                     segment_free, smooth_algorithm6, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
 from onboard.lpp.world import PlanningWorld
 from shared.flight import FlightError
@@ -137,6 +147,11 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     # goal is lower than a -2 deg straight glide reaches, else the climb space.
     horiz = float(np.hypot(*(problem.goal[:2] - problem.start[:2])))
     steep_descent = problem.start[2] - problem.goal[2] > horiz * math.tan(-env.gamma_min_rad)
+    steep_climb = problem.goal[2] - problem.start[2] > horiz * math.tan(env.gamma_max_rad)
+    # Altitude fitting (postprocess.fit_altitudes) removes the loops a tree vertex's random
+    # altitude costs; when the goal itself needs loops to lose or gain height they stay anyway
+    # (Tatra pairs 1 and 9: the same lengths with and without it), and the fit only costs time.
+    fit_on = cfg.fit_altitudes and not (steep_descent or steep_climb)
     reserve = min(cfg.post_reserve_s, 0.4 * problem.budget_s)
     plan_stop = term.sooner(term.deadline_s - reserve)
     step = cfg.verify_step_m
@@ -157,6 +172,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     # (adaptive: 3 x the slowest exact chain verification seen, which is what the final steps
     # cost: one more verification + the waypoints + NCOL; under CPU contention it grows)
     verify_max_s = [0.01]
+    fit_max_s = [0.005]      # slowest fit_altitudes so far (numpy only, no exact checks)
 
     def finish_s() -> float:
         return min(max(0.04, 3.0 * verify_max_s[0]), 0.25 * problem.budget_s)
@@ -168,9 +184,11 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         finally:
             verify_max_s[0] = max(verify_max_s[0], time.monotonic() - t)
 
-    def _chain_length(poses: FloatArray) -> float:
+    def _chain_length(poses: FloatArray, flat: bool = False) -> float:
         p = poses.copy()
         p[0], p[-1] = problem.start, problem.goal
+        if flat:      # the horizontal route only: what fit_altitudes reaches when it fits
+            p[:, 2] = p[0, 2]
         try:
             with np.errstate(invalid="ignore", divide="ignore"):
                 return float(np.sum(dubins_airplane_lengths(p[:-1], p[1:], env)))
@@ -192,6 +210,13 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         poses[0] = problem.start               # exact poses, never OMPL's copies of them
         if c.exact:
             poses[-1] = problem.goal            # a tree node within goal_tolerance_m -> the goal
+        if c.route_only:
+            # a horizontal route (RouteQuery): its altitudes are fitted, then verified
+            vp = refit(poses, None)
+            if vp is None:
+                rejected += 1
+                last_reject = "no fitted altitude profile of the route passed verification"
+            return vp
         if cfg.smooth_algorithm6:
             poses = smooth_algorithm6(poses, feasible, stop=term)
         vp, why_not = verify(poses)
@@ -203,10 +228,31 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             if c.exact:
                 poses[-1] = problem.goal
             vp, why_not = verify(poses)
+        if c.exact:
+            vp = refit(poses, vp)
         if vp is None:
             rejected += 1
             last_reject = why_not
             log.debug("candidate rejected: %s", why_not)
+        return vp
+
+    def refit(poses: FloatArray, vp: VerifiedPath | None,
+              stop: Callable[[], bool] = term) -> VerifiedPath | None:
+        """The altitude profile fitted over the route of ``poses`` (postprocess.fit_altitudes),
+        verified; returned instead of ``vp`` only when it passes and is shorter."""
+        if not fit_on or stop():
+            return vp
+        t = time.monotonic()
+        fits = fit_altitudes(poses, env, world.terrain_floor_m, step, cfg.altitude_clearance_m)
+        fit_max_s[0] = max(fit_max_s[0], time.monotonic() - t)
+        for w in fits:
+            if stop():
+                break
+            if vp is not None and _chain_length(w) >= vp.length_m - 1.0:
+                continue
+            wp, _ = verify(w)
+            if wp is not None and (vp is None or wp.length_m < vp.length_m):
+                return wp
         return vp
 
     def on_candidate(c: RawCandidate) -> None:
@@ -223,7 +269,8 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         # Triage by our own Dubins length through the simplified vertices (OMPL's lengths are not
         # trusted, and post-processing changes them a lot); verify at once when it may beat the
         # best and the slowest verification so far still fits before the hard deadline.
-        c.triage_m = _chain_length(c.poses)
+        # (with fitted altitudes a route is about as long as its horizontal chain)
+        c.triage_m = _chain_length(c.poses, flat=fit_on)
         if best is not None and c.triage_m >= best.path.length_m * TRIAGE_SLACK:
             return
         if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s():
@@ -236,9 +283,16 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
         # restarts cycle: climb space, descent space, climb space with the long range (a direct
         # start-goal connection becomes possible; short edges find detours, long ones shortcuts)
-        qs = [query(False), query(True)]
+        qs: list[OwenQuery | RouteQuery] = [query(False), query(True)]
         if cfg.long_range_m > cfg.max_connection_distance_m:
             qs.append(query(False, cfg.long_range_m))
+        if cfg.route_queries and fit_on:
+            # a planar route tree before every Owen tree: its routes get fitted altitude
+            # profiles (postprocess.fit_altitudes, so not without it). Left out when the goal
+            # needs loops to lose or gain height, which its straight-distance reach cones exclude.
+            rq = RouteQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                            problem.start, problem.goal, cfg, stop=plan_stop)
+            qs = [x for q in qs for x in (rq, q)]
         ntree, ompl_status = run_portfolio(qs, plan_stop, on_candidate, t0)
     else:
         ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
@@ -281,6 +335,16 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             vp, _ = verify(poses)
             if vp is not None and vp.length_m < best.path.length_m:
                 best = _Best(vp, best.cand)
+
+    if best is not None and fit_on:
+        # the refined vertices moved: fit the altitude profile over their route once more, if
+        # the refinement left the time for it
+        def fit_stop() -> bool:
+            return term() or term.remaining_s() < 1.5 * (fit_max_s[0] + verify_max_s[0]) + finish_s()
+
+        vp = refit(best.path.vertices, best.path, fit_stop)
+        if vp is not None and vp is not best.path:
+            best = _Best(vp, best.cand)
 
     if best is not None:
         chosen, cand, status, gdist, reason = best.path, best.cand, PlanStatus.EXACT, 0.0, ""

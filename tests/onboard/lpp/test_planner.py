@@ -143,3 +143,50 @@ def test_anytime_first_solution_fast_and_budget_used(world) -> None:  # type: ig
     assert r.status is PlanStatus.EXACT
     assert r.metrics.first_solution_s < 0.2 and r.metrics.candidates >= 2
     assert 0.5 <= r.metrics.ct_s <= 1.0 + SLACK_S
+
+
+def test_route_query_validity_is_the_reachable_altitude_band(world) -> None:  # type: ignore[no-untyped-def]
+    """RouteQuery (planar Dubins, 2.5D): a point is valid only when its floor can be reached from
+    the start at +15 deg and left for the goal at -2 deg over the straight distances."""
+    from onboard.lpp._ompl_backend import RouteQuery
+
+    env = TWIN_STRATOS_ENVELOPE
+    q = RouteQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                   START, GOAL, PlannerConfig(), stop=lambda: False)
+
+    def valid(x: float, y: float) -> bool:
+        s = q.space.allocState()
+        s.setX(x); s.setY(y); s.setYaw(0.0)       # noqa: E702
+        return bool(q.si.isValid(s))
+
+    assert valid(START[0], START[1]) and valid(GOAL[0], GOAL[1])
+    # the hill top: floor 2000 + 120 m, but at most 1300 + 8 km x tan 2 deg = 1579 m is reachable
+    assert not valid(10000.0, 7500.0)
+    # the valley floor south of the hill (about 670 m) is below both reach cones
+    assert valid(10000.0, 1000.0)
+    # inside the full-height NFZ box
+    assert not valid(5500.0, 10500.0)
+
+
+def test_route_candidates_are_fitted_and_verified(world) -> None:  # type: ignore[no-untyped-def]
+    """Planar route candidates get a fitted altitude profile and pass the exact verification."""
+    from onboard.lpp._ompl_backend import RouteQuery, run_portfolio
+    from onboard.lpp.postprocess import fit_altitudes, verify_through
+
+    env = TWIN_STRATOS_ENVELOPE
+    stop = Termination.after(0.5)
+    q = RouteQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                   START, GOAL, PlannerConfig(), stop=stop)
+    cands: list = []
+    run_portfolio([q], stop, cands.append, time.monotonic())
+    assert cands and all(c.route_only and c.exact for c in cands)
+    verified = 0
+    for c in cands[:10]:
+        np.testing.assert_array_equal(c.poses[0], START)
+        for w in fit_altitudes(c.poses, env, world.terrain_floor_m, 15.0):
+            vp, _ = verify_through(w, env, world.is_free, 15.0)
+            if vp is not None:
+                verified += 1
+                assert vp.length_m >= float(np.hypot(*(GOAL[:2] - START[:2])))
+                break
+    assert verified >= 1

@@ -82,6 +82,23 @@ def test_default_planner_solves_scenarios(worlds, name: str, pair: int, budget: 
     assert r.metrics.ncol == 0 and r.metrics.ct_s <= budget + 0.5
 
 
+def test_default_planner_pair_4_is_not_lengthened_by_descent_loops(worlds) -> None:  # type: ignore[no-untyped-def]
+    """Tatra pair 4 climbs over a ridge and then loses 250-350 m at -2 deg. Before the altitude
+    fit and the planar route trees, 1 s paths had a median 1.12-1.13 x the 30 s reference
+    (13.2-13.7 km then, 14.0-15.4 km at 1 s): vertices too high for the descent limit cost
+    1.8-2.2 km of medium/high-altitude loops. Now the 30 s reference is 12.4 km and 1 s paths
+    12.5-13.1 km even on a loaded machine (median of 5)."""
+    sc, w, _ = worlds["tatra_pairs"]
+    s, g = sc.pairs[4]
+    lens = []
+    for seed in range(1, 6):
+        r = plan_local(LocalProblem(s, g, 1.0), PlannerConfig(seed=seed), world=w)
+        assert r.status is PlanStatus.EXACT, r.reason
+        assert r.metrics.ncol == 0 and r.metrics.ct_s <= 1.0 + 0.5
+        lens.append(r.metrics.len_m)
+    assert float(np.median(lens)) <= 13400.0, lens
+
+
 def test_adaptive_lpp3_replans_around_the_new_zone(worlds) -> None:  # type: ignore[no-untyped-def]
     sc, _, w_after = worlds["adaptive_lpp3"]
     _, g = sc.pairs[0]
