@@ -321,8 +321,18 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             check_max[0] = max(check_max[0], time.monotonic() - t)
             return ok
 
+        # the work between two polls of refine_stop (a vectorised length evaluation of every
+        # move of a vertex, or exact checks) grows with the vertex count and the CPU contention:
+        # the largest gap seen so far is kept in reserve too
+        last_poll = [time.monotonic()]
+        gap_max = [0.0]
+
         def refine_stop() -> bool:
-            return term() or term.remaining_s() < 2.0 * check_max[0] + finish_s()
+            now = time.monotonic()
+            gap_max[0] = max(gap_max[0], now - last_poll[0])
+            last_poll[0] = now
+            return term() or term.remaining_s() < (max(2.0 * check_max[0], 1.5 * gap_max[0])
+                                                   + finish_s())
 
         poses = best.path.vertices
         if cfg.refine_headings:
