@@ -35,8 +35,10 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   each of them (capped at 0.1 s): on Tatra pair 4 (a ridge, then 250-350 m down at -2 deg) the
   Owen trees' random vertex altitudes cost 1.8-2.2 km of descent loops and their routes stayed
   long after fitting; route trees give 20-130 routes per second that fit and verify.
-  300/300 verified EXACT paths at 30 seeds, NCOL 0, worst CT 0.97 s, the shortest mean LEN and
-  the best Tab. 5.16 fitness; see DEFAULT_RATIONALE for the figures.
+  300/300 verified EXACT paths at 30 seeds, NCOL 0, every pair's median LEN within 1.061 x its
+  30 s run (worst CT 1.014 s at load average 13-16; 0.97 s at load 4-5 before the route trees),
+  and (measured before the altitude fit) the shortest mean LEN and the best Tab. 5.16 fitness;
+  see DEFAULT_RATIONALE for the figures.
 * RRT* (the thesis's choice, Tab. 5.16) stays selectable as ``rrtstar``. In this space it reaches
   the goal *pose* (10 m in Owen distance, heading included) unreliably within 0.7 s: 80-97 % EXACT
   in 3-seed runs, the rest APPROXIMATE, because a goal-biased extension must land exactly on a pose that
@@ -79,12 +81,16 @@ SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.
 TRIAGE_SLACK = 1.15
 
 DEFAULT_RATIONALE = """\
-bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 4-5 on 2 shared cores
-(2026-12-13, commit after 975f9a3): rrtconnect_anytime 300/300 EXACT (verified), NCOL 0,
-CT mean 0.778 s / max 0.973 s, first verified solution mean 25 ms / max 0.31 s, LEN mean 13262 m,
-SMOO 0.938, NTREE 38, NRRT 7.4, NPTS 135; per-pair median LEN / 30 s run: 1.000-1.033 for 9 pairs,
-1.126 for pair 4 (a route choice over a ridge followed by a 350 m descent at -2 deg).
-3 seeds, all planners, final code (same load): EXACT rate rrtconnect_anytime, rrtconnect,
+bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 13-16 on 2 shared cores, the bench
+at nice 19 (2026-12-13, branch lpp-len, fitted altitudes + planar route trees): 300/300
+EXACT (verified), NCOL 0, CT mean 0.810 s / max 1.014 s (14 ms over under that load: traced
+overruns end in a preempted refinement step), first verified solution mean 48 ms / max 0.44 s, LEN mean 13403 m,
+SMOO 0.938, NTREE 24, NRRT 6.7, NPTS 136; per-pair median LEN / 30 s run of the same code:
+1.000-1.061, pair 4 1.040 (12860 / 12369 m). The previous code on the same machine and load:
+CT max 1.076 s, LEN mean 13788 m, median / its own 30 s run 1.000-1.160 (pair 4 1.120 = 14789 /
+13209 m, pair 8 1.160); at load 4-5 it had measured CT max 0.973 s and pair 4 at 1.126.
+Before the altitude fit (the other planners, which now get it too, were not re-measured):
+3 seeds, all planners, load 4-5: EXACT rate rrtconnect_anytime, rrtconnect,
 informed_rrtstar, bitstar 100 %, rrtstar 97 %, rrt 93 % (an earlier run: rrtstar 80-93 %);
 mean LEN 13145 m (anytime) vs 14865-15565 m (others), SMOO 0.931-0.939 for all; Tab. 5.16 fitness:
 rrtconnect_anytime 84 %, bitstar 52 %, rrt 48 %, rrtconnect 44 %, informed_rrtstar 37 %,
