@@ -366,7 +366,8 @@ class RouteQuery(_Query):
 
         def valid(s: ob.State) -> bool:
             x, y = s.getX(), s.getY()
-            if (abs(x - sx) < 1e-3 and abs(y - sy) < 1e-3) or (abs(x - gx) < 1e-3 and abs(y - gy) < 1e-3):
+            if ((abs(x - sx) < 1e-3 and abs(y - sy) < 1e-3)
+                    or (abs(x - gx) < 1e-3 and abs(y - gy) < 1e-3)):
                 return True                    # verified against the exact map before planning
             col = column(x, y)
             if col is None:

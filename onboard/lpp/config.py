@@ -103,7 +103,7 @@ class PlannerConfig:
     refine_headings: bool = True     # re-choose intermediate headings (postprocess.refine_headings)
     refine_positions: bool = True    # local descent on vertex positions in the remaining reserve
     fit_altitudes: bool = True       # re-profile altitudes over the route (postprocess.fit_altitudes)
-    route_queries: bool = True       # rrtconnect_anytime: planar route trees too (_ompl_backend.RouteQuery)
+    route_queries: bool = True       # rrtconnect_anytime: planar route trees (RouteQuery) too
     seed: int = field(default=1, metadata=_rng(0, 2**31 - 1, "seed of OMPL's RNG and of restarts"))
 
     def __post_init__(self) -> None:

@@ -81,14 +81,14 @@ SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.
 TRIAGE_SLACK = 1.15
 
 DEFAULT_RATIONALE = """\
-bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 13-16 on 2 shared cores, the bench
-at nice 19 (2026-12-13, branch lpp-len, fitted altitudes + planar route trees): 300/300
-EXACT (verified), NCOL 0, CT mean 0.810 s / max 1.014 s (14 ms over under that load: traced
-overruns end in a preempted refinement step), first verified solution mean 48 ms / max 0.44 s, LEN mean 13403 m,
+bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 13-16 on 2 shared cores, the
+bench at nice 19 (2026-12-13, branch lpp-len, fitted altitudes + planar route trees): 300/300 EXACT
+(verified), NCOL 0, CT mean 0.810 s / max 1.014 s (14 ms over under that load: traced overruns end
+in a preempted refinement step), first verified solution mean 48 ms / max 0.44 s, LEN mean 13403 m,
 SMOO 0.938, NTREE 24, NRRT 6.7, NPTS 136; per-pair median LEN / 30 s run of the same code:
-1.000-1.061, pair 4 1.040 (12860 / 12369 m). The previous code on the same machine and load:
-CT max 1.076 s, LEN mean 13788 m, median / its own 30 s run 1.000-1.160 (pair 4 1.120 = 14789 /
-13209 m, pair 8 1.160); at load 4-5 it had measured CT max 0.973 s and pair 4 at 1.126.
+1.000-1.061, pair 4 1.040 (12860 / 12369 m). The previous code on the same machine and load: CT max
+1.076 s, LEN mean 13788 m, median / its own 30 s run 1.000-1.160 (pair 4 1.120 = 14789 / 13209 m,
+pair 8 1.160); at load 4-5 it had measured CT max 0.973 s and pair 4 at 1.126.
 Before the altitude fit (the other planners, which now get it too, were not re-measured):
 3 seeds, all planners, load 4-5: EXACT rate rrtconnect_anytime, rrtconnect,
 informed_rrtstar, bitstar 100 %, rrtstar 97 %, rrt 93 % (an earlier run: rrtstar 80-93 %);
