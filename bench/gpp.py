@@ -157,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     global DEFAULT_ALGO
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", type=int, default=2, help="AlgorithmsComparisonGPP cases 1..N (10)")
+    ap.add_argument("--case-ids", default=None,
+                    help="comma-separated case numbers instead of 1..--cases (e.g. 3,4,8)")
     ap.add_argument("--seeds", type=int, default=2, help="seeds per case and algorithm (5)")
     ap.add_argument("--algos", default=",".join(ALGORITHMS))
     ap.add_argument("--default-algo", default=DEFAULT_ALGO,
@@ -169,6 +171,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")
+    ap.add_argument("--ref-best", action="append", default=[],
+                    help="a JSON report of an earlier run (e.g. the five thesis algorithms): its "
+                         "per-case best COSTs join this run's in 'best of any run' (repeatable)")
     args = ap.parse_args(argv)
     DEFAULT_ALGO = args.default_algo
     d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
@@ -177,9 +182,12 @@ def main(argv: list[str] | None = None) -> int:
     log = sys.stderr
     report: dict[str, Any] = {"terrain": "srtm" if tile else "synthetic (no SRTM tile found)",
                               "cases": args.cases, "seeds": args.seeds, "runs": []}
+    case_ids = ([int(c) for c in args.case_ids.split(",") if c] if args.case_ids
+                else list(range(1, args.cases + 1)))
+    report["case_ids"] = case_ids
     base = load_scenario("algorithms_comparison")
     built0 = build_map(base, tile)
-    for k in range(1, args.cases + 1):
+    for k in case_ids:
         sc = base.with_case(k)
         built = for_case(built0, sc)
         for seed in range(1, args.seeds + 1):
@@ -196,7 +204,14 @@ def main(argv: list[str] | None = None) -> int:
         report["table_5_10"] = table
         if len(algos) > 1:
             report["table_5_11"] = grade(table)
-    best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in range(1, args.cases + 1)}
+    best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in case_ids}
+    ref_runs = [r for f in args.ref_best for r in json.loads(Path(f).read_text())["runs"]]
+    for k in best_case:
+        ref = [r["cost"] for r in ref_runs if r["case"] == k]
+        if ref:
+            best_case[k] = min(best_case[k], min(ref))
+    report["best_cost_by_case"] = best_case
+    report["ref_best_files"] = args.ref_best
     gaps = {}
     for k in best_case:
         med = statistics.median(r["cost"] for r in runs if r["case"] == k and r["algo"] == DEFAULT_ALGO) \
