@@ -1,7 +1,9 @@
 """The GPP's single-objective optimizers (Tab. 5.7) behind one `Optimizer` protocol.
 
-``make_optimizer(name, overrides)`` builds one by name: ``aco_r``, ``pso``, ``ga``, ``igwo``,
-``cmaes``. All are seeded through the ``rng`` passed to ``minimize``.
+``make_optimizer(name, overrides)`` builds one by name: the thesis's ``aco_r``, ``pso``, ``ga``,
+``igwo`` (Tab. 5.7 settings), the ``cmaes`` baseline, and ``pso_cma`` (PSO swarms then CMA-ES
+refinement, built for issue 6's quality target: `gcs.gpp.optim.pso_cma`). All are seeded
+through the ``rng`` passed to ``minimize``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from gcs.gpp.optim.cmaes import CmaEs, CmaEsSettings
 from gcs.gpp.optim.ga import Ga, GaSettings
 from gcs.gpp.optim.igwo import IGwo, IGwoSettings
 from gcs.gpp.optim.pso import Pso, PsoSettings
+from gcs.gpp.optim.pso_cma import PsoCma, PsoCmaSettings
 
 _REGISTRY: dict[str, tuple[type, Any]] = {
     "aco_r": (AcoR, AcoRSettings()),
@@ -23,6 +26,7 @@ _REGISTRY: dict[str, tuple[type, Any]] = {
     "ga": (Ga, GaSettings()),
     "igwo": (IGwo, IGwoSettings()),
     "cmaes": (CmaEs, CmaEsSettings()),
+    "pso_cma": (PsoCma, PsoCmaSettings()),
 }
 ALGORITHMS: tuple[str, ...] = tuple(_REGISTRY)
 
@@ -37,4 +41,4 @@ def make_optimizer(name: str, overrides: dict[str, Any] | None = None) -> Optimi
 
 __all__ = ["ALGORITHMS", "Bounds", "Objective", "OptimResult", "Optimizer", "StopReason",
            "Termination", "make_optimizer", "AcoRSettings", "PsoSettings", "GaSettings",
-           "IGwoSettings", "CmaEsSettings"]
+           "IGwoSettings", "CmaEsSettings", "PsoCmaSettings"]

@@ -14,7 +14,8 @@ D = 6
 BOUNDS = Bounds(np.full(D, -5.0), np.full(D, 5.0))
 # PSO with one swarm: the stall rule of Tab. 5.7 as such (restarts are tested on their own)
 FAST = {"aco_r": {}, "pso": {"swarm_size": 100, "swarms": 1}, "ga": {"population_size": 200},
-        "igwo": {"search_agents": 50}, "cmaes": {}}
+        "igwo": {"search_agents": 50}, "cmaes": {},
+        "pso_cma": {"max_evaluations": 6000, "swarm_size": 50, "swarms": 4}}
 
 
 def sphere(X: np.ndarray) -> np.ndarray:
@@ -47,6 +48,9 @@ def test_same_seed_same_run(algo: str) -> None:
 def test_stalls_on_a_flat_function(algo: str) -> None:
     opt = make_optimizer(algo, FAST[algo])
     r = opt.minimize(lambda X: np.zeros(len(X)), BOUNDS, np.random.default_rng(1), Termination())
+    if algo == "pso_cma":                  # stalled swarms restart until its own budget is spent
+        assert r.stop_reason is StopReason.MAX_ITERATIONS and r.cfe == 6000
+        return
     assert r.stop_reason is StopReason.STALLED
     if algo != "cmaes":                    # cma's own flat-fitness rule stops it sooner
         assert r.iterations == opt.settings.max_stall  # type: ignore[attr-defined]

@@ -1,0 +1,207 @@
+"""A PSO global phase of several short swarms, then CMA-ES refinement (``pso_cma``).
+
+Not one of the thesis's algorithms (those keep their Tab. 5.7 settings, `gcs.gpp.optim`): a
+portfolio built for issue 6's quality target, the default's median COST within 2 % of the best
+COST any run found, at a fixed evaluation budget (bench/gpp.py has the figures).
+
+Why: the AlgorithmsComparisonGPP landscape has a few basins (which side of a ridge or a
+no-fly zone the transit takes, how far the polygon must sit from the pollution peak) that differ
+by 30-200 % in COST, and inside a basin a slow last few percent. The stand-alone PSO (3 swarms of
+300) spends its 24,000 evaluations polishing whichever basin its swarms fall into and still
+ends 2-6 % above the basin's floor. Here the global phase is ``swarms`` independent swarms of
+`gcs.gpp.optim.pso.Pso` (the same update and adaptation, smaller and quicker to stall), each
+given an equal share of ``global_fraction`` of the budget: more swarms see more basins. The
+local phase then runs `gcs.gpp.optim.cmaes.CmaEs` with a small step (``local_sigma`` of the
+box) from the best swarm result, then from the next-best *distinct* one (more than
+``distinct_fraction`` of the box away, normalised), while budget remains; each refinement ends on
+its own stall rule (``local_max_stall`` generations without a gain above
+``local_tolerance``). The best point of all phases is returned.
+
+Evaluation budget: ``max_evaluations`` (24,000 by default, about 7 s CPU at 0.3 ms per
+candidate, so the plan with its MIL validation fits 10 s; raise it when the cost gets cheaper).
+The caller's `Termination` (deadline, CFE budget, cancel) is polled by every phase.
+
+Seeding: ``x0`` as for PSO (``starting_points`` rows: the template first, then a block per
+swarm; the planner passes `gcs.gpp.problem.GppProblem.starting_points`, random routings with
+the polygon near the pollution peak). Every swarm starts from the template; swarms from
+``first_seeded_swarm`` on also from ``seeded_fraction`` of their size in starting points, and the
+last one (``last_swarm_seeded_only``) from starting points only: a portfolio of unseeded, partly and
+fully seeded swarms, since the peak's basin is the best in some cases and not in others.
+Deterministic for a seed: every phase draws from the one ``rng`` in a fixed order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import time
+
+import numpy as np
+
+from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination)
+from gcs.gpp.optim.cmaes import CmaEs, CmaEsSettings
+from gcs.gpp.optim.pso import Pso, PsoSettings
+
+
+@dataclass(frozen=True)
+class PsoCmaSettings:
+    max_evaluations: int = 24_000       # the whole run's own budget (a stop rule)
+    global_fraction: float = 0.6        # share of it for the PSO swarms
+    swarms: int = 6
+    swarm_size: int = 150
+    max_stall: int = 10                 # PSO stall rule per swarm (iterations)
+    function_tolerance: float = 1.0     # PSO stall tolerance (COST units, as Tab. 5.7)
+    max_iterations: int = 150           # per swarm
+    seeded_fraction: float = 0.25
+    first_seeded_swarm: int = 2
+    last_swarm_seeded_only: bool = True   # the last swarm starts from starting points only
+    local_sigma: float = 0.02           # CMA-ES step, fraction of each bound's span
+    local_population: int = 16
+    local_max_stall: int = 15
+    local_tolerance: float = 0.05
+    local_starts: int = 3               # at most this many distinct swarm results refined
+    refine_within: float = 0.25         # ... and only those within 25 % of the best COST
+    distinct_fraction: float = 0.05     # normalised distance below which two results are one
+
+
+@dataclass
+class _Run:
+    """Best-so-far and the joined history of the phases."""
+
+    x: np.ndarray | None = None
+    cost: float = np.inf
+    cfe: int = 0
+    iterations: int = 0
+
+    def __post_init__(self) -> None:
+        self.rows: list[tuple[int, int, float]] = []
+
+    def add(self, r: OptimResult) -> None:
+        h = r.history.copy()
+        if len(h):
+            h[:, 0] += self.iterations
+            h[:, 1] += self.cfe
+            h[:, 2] = np.minimum(h[:, 2], self.cost)
+            self.rows.extend((int(a), int(b), float(c)) for a, b, c in h)
+        self.iterations += r.iterations
+        self.cfe += r.cfe
+        if r.cost < self.cost:
+            self.cost, self.x = float(r.cost), r.x.copy()
+
+
+class PsoCma:
+    name = "pso_cma"
+
+    def __init__(self, settings: PsoCmaSettings = PsoCmaSettings()) -> None:
+        self.settings = settings
+        s = settings
+        self._pso = Pso(PsoSettings(
+            max_iterations=s.max_iterations, swarm_size=s.swarm_size, max_stall=s.max_stall,
+            function_tolerance=s.function_tolerance, swarms=s.swarms,
+            seeded_fraction=s.seeded_fraction, first_seeded_swarm=s.first_seeded_swarm,
+            max_evaluations=max(1, int(s.max_evaluations * s.global_fraction))))
+        n = max(1, int(round(s.swarm_size * s.seeded_fraction)))
+        sizes = [0 if k + 1 < s.first_seeded_swarm else
+                 s.swarm_size - 1 if s.last_swarm_seeded_only and k == s.swarms - 1 else n
+                 for k in range(s.swarms)]
+        self._blocks = np.concatenate([[1], 1 + np.cumsum(sizes)]).astype(int)
+        #: how many starting points the planner should pass as ``x0``: the template, then a
+        #: block per swarm
+        self.starting_points = int(self._blocks[-1])
+
+    def _child(self, term: Termination, used: int, own: int) -> Termination:
+        """The caller's termination for a phase that has ``own`` evaluations of its own left."""
+        b = term.budget(used)
+        cap = own if b is None else min(own, b)
+        return Termination(deadline_s=term.deadline_s, max_cfe=max(1, cap), event=term.event,
+                           clock=term.clock)
+
+    def minimize(self, f: Objective, bounds: Bounds, rng: np.random.Generator,
+                 termination: Termination, progress: Progress | None = None,
+                 x0: np.ndarray | None = None) -> OptimResult:
+        """``x0``: as `gcs.gpp.optim.pso.Pso.minimize`. Blocking; polls ``termination``."""
+        t0 = time.perf_counter()
+        s = self.settings
+        run = _Run()
+
+        def prog_for(off_it: int, off_cfe: int) -> Progress | None:
+            if progress is None:
+                return None
+            return lambda it, cfe, best: progress(off_it + it, off_cfe + cfe, min(best, run.cost))
+
+        seeds = None if x0 is None else bounds.clip(np.atleast_2d(np.asarray(x0, dtype=float)))
+        per_swarm = max(1, int(s.max_evaluations * s.global_fraction) // s.swarms)
+        one = replace(self._pso.settings, swarms=1, first_seeded_swarm=1,
+                      max_evaluations=per_swarm)
+        local = CmaEs(CmaEsSettings(max_iterations=10_000, population_size=s.local_population,
+                                    sigma0=s.local_sigma, max_stall=s.local_max_stall,
+                                    function_tolerance=s.local_tolerance))
+        ends: list[tuple[float, np.ndarray]] = []
+        refined: list[np.ndarray] = []
+        stop: StopReason | None = None
+
+        def over() -> bool:
+            return stop in (StopReason.CANCELLED, StopReason.DEADLINE) or \
+                run.cfe >= s.max_evaluations or termination.reason(run.cfe) is not None
+
+        def swarm(k: int) -> None:
+            nonlocal stop
+            start = None
+            if seeds is not None:   # swarm k: x0[0] and its block (extra swarms: again)
+                b = k % s.swarms
+                start = np.vstack([seeds[:1], seeds[self._blocks[b]:self._blocks[b + 1]]])
+            r = Pso(one).minimize(f, bounds, rng, self._child(termination, run.cfe,
+                                                               s.max_evaluations - run.cfe),
+                                  prog_for(run.iterations, run.cfe), start)
+            run.add(r)
+            ends.append((r.cost, r.x))
+            stop = r.stop_reason
+
+        def refine(limit: int) -> None:
+            """CMA-ES from the best swarm results not refined yet (distinct, within
+            ``refine_within`` of the best), at most ``limit`` of them."""
+            nonlocal stop
+            for cost, x in sorted(ends, key=lambda e: e[0]):
+                if limit <= 0 or over() or cost > run.cost * (1.0 + s.refine_within):
+                    break
+                u = (x - bounds.lo) / bounds.span
+                if any(np.linalg.norm(u - (p - bounds.lo) / bounds.span) / np.sqrt(bounds.dim)
+                       < s.distinct_fraction for p in refined):
+                    continue
+                refined.append(x)
+                limit -= 1
+                r = local.minimize(f, bounds, rng, self._child(termination, run.cfe,
+                                                               s.max_evaluations - run.cfe),
+                                   prog_for(run.iterations, run.cfe), x)
+                run.add(r)
+                stop = r.stop_reason
+
+        swarm(0)                              # always one swarm: a result even when cancelled
+        for k in range(1, s.swarms):
+            if over():
+                break
+            swarm(k)
+        refine(s.local_starts)
+        k = s.swarms
+        while not over():                     # budget left: another swarm, refined if promising
+            swarm(k)
+            k += 1
+            refine(1)
+        reason = self._reason(termination, run.cfe, s.max_evaluations, stop)
+        assert run.x is not None
+        return OptimResult(x=run.x, cost=run.cost, cfe=run.cfe, iterations=run.iterations,
+                           ct_s=time.perf_counter() - t0, stop_reason=reason,
+                           history=np.asarray(run.rows, dtype=float).reshape(-1, 3))
+
+    @staticmethod
+    def _reason(term: Termination, cfe: int, own: int, last: StopReason | None) -> StopReason:
+        """Why the whole run ended: the caller's condition first, then the own budget, else
+        the local phase stalled."""
+        r = term.reason(cfe)
+        if r is not None:
+            return r
+        if last in (StopReason.CANCELLED, StopReason.DEADLINE):
+            return last
+        if cfe >= own or last is StopReason.MAX_CFE:   # the own budget (the caller's is None)
+            return StopReason.MAX_ITERATIONS
+        return StopReason.STALLED
