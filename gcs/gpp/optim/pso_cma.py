@@ -1,40 +1,51 @@
-"""A PSO global phase of several short swarms, then CMA-ES refinement (``pso_cma``).
+"""PSO swarms, then CMA-ES refinement, then more swarms while budget remains (``pso_cma``).
 
 Not one of the thesis's algorithms (those keep their Tab. 5.7 settings, `gcs.gpp.optim`): a
 portfolio built for issue 6's quality target, the default's median COST within 2 % of the best
-COST any run found, at a fixed evaluation budget (bench/gpp.py has the figures).
+COST any run found, at a declared evaluation budget (bench/gpp.py has the figures).
 
 Why: the AlgorithmsComparisonGPP landscape has a few basins (which side of a ridge or a
-no-fly zone the transit takes, how far the polygon must sit from the pollution peak) that differ
-by 30-200 % in COST, and inside a basin a slow last few percent. The stand-alone PSO (3 swarms of
-300) spends its 24,000 evaluations polishing whichever basin its swarms fall into and still
-ends 2-6 % above the basin's floor. Here the global phase is ``swarms`` independent swarms of
-`gcs.gpp.optim.pso.Pso` (the same update and adaptation, smaller and quicker to stall), each
-given an equal share of ``global_fraction`` of the budget: more swarms see more basins. The
-local phase then runs `gcs.gpp.optim.cmaes.CmaEs` with a small step (``local_sigma`` of the
-box) from the best swarm result, then from the next-best *distinct* one (more than
-``distinct_fraction`` of the box away, normalised), while budget remains; each refinement ends on
-its own stall rule (``local_max_stall`` generations without a gain above
-``local_tolerance``). The best point of all phases is returned.
+no-fly zone the transit takes, how far the polygon must sit from the pollution peak, behind a
+wall of c_o = 1000 per colliding sample) that differ by 30-200 % in COST, and inside a basin a
+slow last few percent. The stand-alone PSO stops when its swarms stall: it leaves part of its
+budget unspent in most cases and ends a few percent above the floor of the basin it found.
 
-Evaluation budget: ``max_evaluations`` (24,000 by default, about 7 s CPU at 0.3 ms per
-candidate, so the plan with its MIL validation fits 10 s; raise it when the cost gets cheaper).
-The caller's `Termination` (deadline, CFE budget, cancel) is polled by every phase.
+Phases, all on one evaluation budget ``max_evaluations``:
+
+1. ``swarms`` (3) independent swarms of `gcs.gpp.optim.pso.Pso` (the same update and
+   adaptation; ``swarm_size`` 300, stall after ``max_stall`` 15 iterations without a gain
+   above ``function_tolerance``), each capped at an equal share of ``global_fraction`` (75 %)
+   of the budget.
+2. `gcs.gpp.optim.cmaes.CmaEs` with a small step (``local_sigma``, 2 % of each bound's span,
+   population ``local_population``) from the best swarm result, then from the next-best
+   *distinct* ones (normalised distance above ``distinct_fraction``) within ``refine_within``
+   (25 %) of the best COST, at most ``local_starts``; each ends on its own stall rule
+   (``local_max_stall`` generations without a gain above ``local_tolerance``).
+3. While budget remains: one more swarm (seeded as swarm ``k mod swarms``), and its result is
+   refined as in 2 when it is distinct and within ``refine_within`` of the best.
+
+The best point of all phases is returned; CFE, iterations and the history run on across the
+phases (history rows ``(iteration, cfe, best so far)``, as every optimizer's).
+
+Evaluation budget: ``max_evaluations`` 24,000 by default (0.3 ms per candidate in batches of
+300; the local phase's batches of 16 cost about twice that per candidate, see bench/gpp.py), so
+the default plan with its MIL validation fits the 10 s of issue 6 under the 8 s optimizer
+deadline. Raise it when the cost function gets cheaper. The caller's `Termination` (deadline,
+CFE budget, cancel event) is polled after every batch of every phase.
 
 Seeding: ``x0`` as for PSO (``starting_points`` rows: the template first, then a block per
 swarm; the planner passes `gcs.gpp.problem.GppProblem.starting_points`, random routings with
-the polygon near the pollution peak). Every swarm starts from the template; swarms from
-``first_seeded_swarm`` on also from ``seeded_fraction`` of their size in starting points, and the
-last one (``last_swarm_seeded_only``) from starting points only: a portfolio of unseeded, partly and
-fully seeded swarms, since the peak's basin is the best in some cases and not in others.
-Deterministic for a seed: every phase draws from the one ``rng`` in a fixed order.
+the polygon near the pollution peak). Every swarm starts with the template; swarms from
+``first_seeded_swarm`` on also with ``seeded_fraction`` of their size in starting points, and,
+with ``last_swarm_seeded_only``, the last one with starting points only (off: in case 8 it
+found a poorer basin than the plain portfolio). Deterministic for a seed whenever a budget,
+not the deadline, ends the run: every phase draws from the one ``rng`` in a fixed order.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-
 import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -46,15 +57,15 @@ from gcs.gpp.optim.pso import Pso, PsoSettings
 @dataclass(frozen=True)
 class PsoCmaSettings:
     max_evaluations: int = 24_000       # the whole run's own budget (a stop rule)
-    global_fraction: float = 0.6        # share of it for the PSO swarms
-    swarms: int = 6
-    swarm_size: int = 150
-    max_stall: int = 10                 # PSO stall rule per swarm (iterations)
+    global_fraction: float = 0.75       # share of it for the first ``swarms`` PSO swarms
+    swarms: int = 3
+    swarm_size: int = 300
+    max_stall: int = 15                 # PSO stall rule per swarm (iterations)
     function_tolerance: float = 1.0     # PSO stall tolerance (COST units, as Tab. 5.7)
     max_iterations: int = 150           # per swarm
     seeded_fraction: float = 0.25
     first_seeded_swarm: int = 2
-    last_swarm_seeded_only: bool = True   # the last swarm starts from starting points only
+    last_swarm_seeded_only: bool = False  # the last swarm starts from starting points only
     local_sigma: float = 0.02           # CMA-ES step, fraction of each bound's span
     local_population: int = 16
     local_max_stall: int = 15

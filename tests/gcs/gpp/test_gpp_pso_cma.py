@@ -105,7 +105,7 @@ def test_cancel_from_another_thread_mid_run() -> None:
 @pytest.mark.parametrize("deadline", [5.0, 40.0, 100.0])
 def test_deadline_with_an_injected_clock(deadline: float) -> None:
     """One clock tick per objective call: the run stops at the first poll past the deadline,
-    in the swarms (5, 40) or in the local phase (100: the 4 swarms make ~80 calls)."""
+    in the swarms (5, 40) or in the local phase (100: the 4 swarms make ~90 calls)."""
     now = [0.0]
     term = Termination(deadline_s=deadline, clock=lambda: now[0])
 
