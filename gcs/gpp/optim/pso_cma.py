@@ -27,10 +27,11 @@ Phases, all on one evaluation budget ``max_evaluations``:
 The best point of all phases is returned; CFE, iterations and the history run on across the
 phases (history rows ``(iteration, cfe, best so far)``, as every optimizer's).
 
-Evaluation budget: ``max_evaluations`` 24,000 by default (0.3 ms per candidate in batches of
-300; the local phase's batches of 16 cost about twice that per candidate, see bench/gpp.py), so
-the default plan with its MIL validation fits the 10 s of issue 6 under the 8 s optimizer
-deadline. Raise it when the cost function gets cheaper. The caller's `Termination` (deadline,
+Evaluation budget: ``max_evaluations`` 24,000 by default, PSO's. At 0.3 ms per candidate in
+batches of 300, and about twice that in the local phase's batches of 16 (bench/gpp.py), that
+is about 8.7 s of CPU: the 8 s default deadline would cut the local phase on an idle machine
+today; at 0.2 ms per candidate it fits. Refining in larger or joined batches would cut that
+overhead (not done). Raise the budget when the cost function gets cheaper. The caller's `Termination` (deadline,
 CFE budget, cancel event) is polled after every batch of every phase.
 
 Seeding: ``x0`` as for PSO (``starting_points`` rows: the template first, then a block per
