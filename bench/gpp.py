@@ -60,27 +60,29 @@ PSO + CMA-ES portfolio ``pso_cma`` (gcs/gpp/optim/pso_cma.py: 3 PSO swarms of 30
 2026-12-13, machine busy with the real-time e2e benchmark (all runs at nice 19), so bound by
 evaluations: ``--timeout-s 1000``. "Best" = the best COST of any run: the five thesis algorithms
 ``--seeds 1`` (``--ref-best``) plus every ``pso_cma`` run (and, for case 4, an earlier pso_cma
-draft's run in the same bench). ``pso_cma`` ``--seeds 3`` where finished, else 2:
+draft's run in the same bench). ``pso_cma`` ``--seeds 3`` (case 9: 1, case 10 not finished):
 
     case  best (found by)   pso_cma COSTs by seed      median  gap    PSO seed 1 gap
     1     214.8 (GA)        217.6  254.6  330.5        254.6   18.6 %   0.7 %
     2     624.5 (ACO_R)     626.3  626.9  626.6        626.6    0.3 %   0.0 %
     3     398.2 (ACO_R)     399.8  456.7  403.7        403.7    1.4 %   0.0 %
     4     284.0 (draft)     289.8  284.4  721.4        289.8    2.1 %  20.6 %
-    5     209.3 (GA)        212.4  210.5               211.5    1.1 %   0.1 %
-    6     247.8 (PSO)       274.9  274.6               274.7   10.9 %   0.0 %
-    7     376.3 (ACO_R)     376.9  378.0               377.4    0.3 %   0.1 %
-    8     261.0 (pso_cma)   261.0  331.8               296.4   13.6 %  52.1 %
-    9, 10 not run (time)
+    5     209.3 (GA)        212.4  210.5  211.2        211.2    0.9 %   0.1 %
+    6     247.8 (PSO)       274.9  274.6  274.3        274.6   10.8 %   0.0 %
+    7     376.3 (ACO_R)     376.9  378.0  377.0        377.0    0.2 %   0.1 %
+    8     261.0 (pso_cma)   261.0  331.8  301.8        301.8   15.6 %  52.1 %  (GA 317.0)
+    9     326.7 (pso_cma)   326.7                      326.7    0.0 %   101 %  (GA 612.1)
 
-Within 2 %: 4 of the 8 cases run (2, 3, 5, 7). Every run used its 24,000 evaluations and flew
-NCOL = 0 (20/20); of the 45 thesis-algorithm runs, CMA-ES case 2 (NCOL 777) and ACO_R case 9
-(331) did not (70/72 = 97 % of all runs, under the 98 % target). Inside a basin the refinement works (cases 2, 3, 5, 7 within
+Within 2 %: 4 of the 8 cases with three seeds (2, 3, 5, 7), and case 9 on one seed. Every run
+used its 24,000 evaluations and flew NCOL = 0 (25/25); of the 45 thesis-algorithm runs, CMA-ES
+case 2 (NCOL 777) and ACO_R case 9 (331) did not (78/80 = 97.5 % of all runs, under 98 %).
+It finds basins the five did not (cases 4, 8, 9: its median beats every thesis run there), yet
+is 11-19 % above in cases 1 and 6 where PSO's single swarm run found the best basin. Inside a basin the refinement works (cases 2, 3, 5, 7 within
 0.3-1.4 %), but the gaps that remain are the choice of basin: seed 3 of case 4 and seed 2 of
 case 3 end in another basin, case 1's seeds in three, case 6's in one 11 % above PSO's. So the
 default stays PSO (its single seed-1 runs are no proof either: 0.0-0.7 % in 7 of 9 cases, but
 earlier seeds left it outside 2 % in 4-6). CPU per plan (optimizer + MIL) under this load:
-median 12.4 s (10.3-14.5) for pso_cma against 8.9 s (6.8-11.7, 18,900-24,000 CFE) for PSO: the local phase's batches of 16 cost about
+median 12.7 s (9.8-15.8) for pso_cma against 8.9 s (6.8-11.7, 18,900-24,000 CFE) for PSO: the local phase's batches of 16 cost about
 twice the CPU per candidate of batches of 300 (case 1, 1200 candidates: 1.17 against 0.58 ms
 loaded), so on the idle machine (PSO: 7.3 s wall) ``pso_cma`` would need about 8.7 s of
 optimizer CPU and the 8 s deadline would cut its local phase; at 0.2 ms per candidate it fits.
