@@ -54,6 +54,38 @@ The cost function itself, timed on the same 36,000 candidates of PSO populations
 now about half of it. The deadline run was under heavier load (fewer CFE: case 1 at 6-9k
 evaluations gave COST 266-401 against 216). Still outside 2 %: cases 3, 4, 8 (one seed of two in
 another basin), 6 (5 %).
+
+PSO + CMA-ES portfolio ``pso_cma`` (gcs/gpp/optim/pso_cma.py: 3 PSO swarms of 300 on 75 % of
+24,000 evaluations, CMA-ES sigma 2 % from the best distinct results, more swarms with the rest),
+2026-12-13, machine busy with the real-time e2e benchmark (all runs at nice 19), so bound by
+evaluations: ``--timeout-s 1000``. "Best" = the best COST of any run: the five thesis algorithms
+``--seeds 1`` (``--ref-best``) plus every ``pso_cma`` run (and, for case 4, an earlier pso_cma
+draft's run in the same bench). ``pso_cma`` ``--seeds 3`` (case 9: 1, case 10 not finished):
+
+    case  best (found by)   pso_cma COSTs by seed      median  gap    PSO seed 1 gap
+    1     214.8 (GA)        217.6  254.6  330.5        254.6   18.6 %   0.7 %
+    2     624.5 (ACO_R)     626.3  626.9  626.6        626.6    0.3 %   0.0 %
+    3     398.2 (ACO_R)     399.8  456.7  403.7        403.7    1.4 %   0.0 %
+    4     284.0 (draft)     289.8  284.4  721.4        289.8    2.1 %  20.6 %
+    5     209.3 (GA)        212.4  210.5  211.2        211.2    0.9 %   0.1 %
+    6     247.8 (PSO)       274.9  274.6  274.3        274.6   10.8 %   0.0 %
+    7     376.3 (ACO_R)     376.9  378.0  377.0        377.0    0.2 %   0.1 %
+    8     261.0 (pso_cma)   261.0  331.8  301.8        301.8   15.6 %  52.1 %  (GA 317.0)
+    9     326.7 (pso_cma)   326.7                      326.7    0.0 %   101 %  (GA 612.1)
+
+Within 2 %: 4 of the 8 cases with three seeds (2, 3, 5, 7), and case 9 on one seed. Every run
+used its 24,000 evaluations and flew NCOL = 0 (25/25); of the 45 thesis-algorithm runs, CMA-ES
+case 2 (NCOL 777) and ACO_R case 9 (331) did not (78/80 = 97.5 % of all runs, under 98 %).
+It finds basins the five did not (cases 4, 8, 9: its median beats every thesis run there), yet
+is 11-19 % above in cases 1 and 6 where PSO's single swarm run found the best basin. Inside a basin the refinement works (cases 2, 3, 5, 7 within
+0.3-1.4 %), but the gaps that remain are the choice of basin: seed 3 of case 4 and seed 2 of
+case 3 end in another basin, case 1's seeds in three, case 6's in one 11 % above PSO's. So the
+default stays PSO (its single seed-1 runs are no proof either: 0.0-0.7 % in 7 of 9 cases, but
+earlier seeds left it outside 2 % in 4-6). CPU per plan (optimizer + MIL) under this load:
+median 12.7 s (9.8-15.8) for pso_cma against 8.9 s (6.8-11.7, 18,900-24,000 CFE) for PSO: the local phase's batches of 16 cost about
+twice the CPU per candidate of batches of 300 (case 1, 1200 candidates: 1.17 against 0.58 ms
+loaded), so on the idle machine (PSO: 7.3 s wall) ``pso_cma`` would need about 8.7 s of
+optimizer CPU and the 8 s deadline would cut its local phase; at 0.2 ms per candidate it fits.
 """
 
 from __future__ import annotations
@@ -157,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     global DEFAULT_ALGO
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", type=int, default=2, help="AlgorithmsComparisonGPP cases 1..N (10)")
+    ap.add_argument("--case-ids", default=None,
+                    help="comma-separated case numbers instead of 1..--cases (e.g. 3,4,8)")
     ap.add_argument("--seeds", type=int, default=2, help="seeds per case and algorithm (5)")
     ap.add_argument("--algos", default=",".join(ALGORITHMS))
     ap.add_argument("--default-algo", default=DEFAULT_ALGO,
@@ -169,6 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")
+    ap.add_argument("--ref-best", action="append", default=[],
+                    help="a JSON report of an earlier run (e.g. the five thesis algorithms): its "
+                         "per-case best COSTs join this run's in 'best of any run' (repeatable)")
     args = ap.parse_args(argv)
     DEFAULT_ALGO = args.default_algo
     d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
@@ -177,9 +214,12 @@ def main(argv: list[str] | None = None) -> int:
     log = sys.stderr
     report: dict[str, Any] = {"terrain": "srtm" if tile else "synthetic (no SRTM tile found)",
                               "cases": args.cases, "seeds": args.seeds, "runs": []}
+    case_ids = ([int(c) for c in args.case_ids.split(",") if c] if args.case_ids
+                else list(range(1, args.cases + 1)))
+    report["case_ids"] = case_ids
     base = load_scenario("algorithms_comparison")
     built0 = build_map(base, tile)
-    for k in range(1, args.cases + 1):
+    for k in case_ids:
         sc = base.with_case(k)
         built = for_case(built0, sc)
         for seed in range(1, args.seeds + 1):
@@ -196,7 +236,14 @@ def main(argv: list[str] | None = None) -> int:
         report["table_5_10"] = table
         if len(algos) > 1:
             report["table_5_11"] = grade(table)
-    best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in range(1, args.cases + 1)}
+    best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in case_ids}
+    ref_runs = [r for f in args.ref_best for r in json.loads(Path(f).read_text())["runs"]]
+    for k in best_case:
+        ref = [r["cost"] for r in ref_runs if r["case"] == k]
+        if ref:
+            best_case[k] = min(best_case[k], min(ref))
+    report["best_cost_by_case"] = best_case
+    report["ref_best_files"] = args.ref_best
     gaps = {}
     for k in best_case:
         med = statistics.median(r["cost"] for r in runs if r["case"] == k and r["algo"] == DEFAULT_ALGO) \
