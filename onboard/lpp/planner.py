@@ -2,16 +2,21 @@
 
 Pipeline (Fig. 4.6, 5.6.2): validate the input; check start and goal against the exact obstacle map
 (INVALID_START / INVALID_GOAL with the reason); grow trees in OMPL's Owen Dubins-airplane space
-until the planning deadline (the budget minus a post-processing reserve) or the cancel event.
+(and, for ``rrtconnect_anytime``, planar route trees, `_ompl_backend.RouteQuery`) until the
+planning deadline (the budget minus a post-processing reserve) or the cancel event.
 Every new raw path is simplified (OMPL reduceVertices + collapseCloseVertices), triaged by our own
 Dubins length, smoothed with Algorithm 6 using exact Dubins checks, joined by the Dubins airplane
 path through the remaining vertices (shared.flight, asymmetric envelope) and verified by sampling
-it every ``verify_step_m`` against the exact obstacle map. In the reserve the best verified path
-gets its vertex headings and positions refined (exact checks) and is verified again. The shortest
-*verified* path (our own length) is returned; a path failing verification is never returned, the
-next candidate is tried. Anytime: a verified path exists as soon as the first raw path is found
-(median a few ms); the rest of the budget only improves it. Local waypoints every
-``waypoint_spacing_m`` (100 m, 5.6.5) are sampled from that Dubins path.
+it every ``verify_step_m`` against the exact obstacle map. Its altitudes are then fitted over its
+horizontal route (`postprocess.fit_altitudes`: the lowest profile over terrain + margin within
+the climb / descent limits, so no leg needs the loops a too-high tree vertex costs at -2 deg)
+and the fitted chain is verified the same way; the shorter verified one is kept. A planar route
+gets its altitudes from the fit only. In the reserve the best verified path gets its vertex
+headings and positions refined (exact checks), its altitudes fitted again if time is left, and is
+verified again. The shortest *verified* path (our own length) is returned; a path failing
+verification is never returned, the next candidate is tried. Anytime: a verified path exists as
+soon as the first raw path is found (median a few ms); the rest of the budget only improves it.
+Local waypoints every ``waypoint_spacing_m`` (100 m, 5.6.5) are sampled from that Dubins path.
 
 Statuses: EXACT (verified to the goal), APPROXIMATE (verified to the closest reachable pose),
 TIMEOUT / CANCELLED (nothing verified), INVALID_START / INVALID_GOAL. Misuse raises `LppError`.
@@ -26,8 +31,14 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   climb space (+pi/12 with the -2 deg descent validator), the descent space (symmetric pi/90,
   whose helices lose height) and the climb space with Tab. 5.17's 10 km range -- each restart
   capped at 0.3 s, every solution a candidate (ompl.md's racing recipe folded into one process).
-  300/300 verified EXACT paths at 30 seeds, NCOL 0, worst CT 0.97 s, the shortest mean LEN and
-  the best Tab. 5.16 fitness; see DEFAULT_RATIONALE for the figures.
+  Unless the goal needs loops to lose or gain height, a planar route tree takes a turn before
+  each of them (capped at 0.1 s): on Tatra pair 4 (a ridge, then 250-350 m down at -2 deg) the
+  Owen trees' random vertex altitudes cost 1.8-2.2 km of descent loops and their routes stayed
+  long after fitting; route trees give 20-130 routes per second that fit and verify.
+  300/300 verified EXACT paths at 30 seeds, NCOL 0, every pair's median LEN within 1.061 x its
+  30 s run (worst CT 1.014 s at load average 13-16; 0.97 s at load 4-5 before the route trees),
+  and (measured before the altitude fit) the shortest mean LEN and the best Tab. 5.16 fitness;
+  see DEFAULT_RATIONALE for the figures.
 * RRT* (the thesis's choice, Tab. 5.16) stays selectable as ``rrtstar``. In this space it reaches
   the goal *pose* (10 m in Owen distance, heading included) unreliably within 0.7 s: 80-97 % EXACT
   in 3-seed runs, the rest APPROXIMATE, because a goal-biased extension must land exactly on a pose that
@@ -59,13 +70,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, run_portfolio, seed_process
+from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, RouteQuery, run_portfolio, seed_process
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid
 from onboard.lpp.goal_lift import GoalLifts, LiftedQuery
-from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
-                                     smooth_algorithm6, verify_through)
+from onboard.lpp.postprocess import (VerifiedPath, fit_altitudes, refine_headings, refine_positions,
+                                     segment_free, smooth_algorithm6, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
 from onboard.lpp.world import PlanningWorld
 from shared.flight import FlightError
@@ -82,12 +93,16 @@ SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.
 TRIAGE_SLACK = 1.15
 
 DEFAULT_RATIONALE = """\
-bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 4-5 on 2 shared cores
-(2026-12-13, commit after 975f9a3): rrtconnect_anytime 300/300 EXACT (verified), NCOL 0,
-CT mean 0.778 s / max 0.973 s, first verified solution mean 25 ms / max 0.31 s, LEN mean 13262 m,
-SMOO 0.938, NTREE 38, NRRT 7.4, NPTS 135; per-pair median LEN / 30 s run: 1.000-1.033 for 9 pairs,
-1.126 for pair 4 (a route choice over a ridge followed by a 350 m descent at -2 deg).
-3 seeds, all planners, final code (same load): EXACT rate rrtconnect_anytime, rrtconnect,
+bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 13-16 on 2 shared cores, the
+bench at nice 19 (2026-12-13, branch lpp-len, fitted altitudes + planar route trees): 300/300 EXACT
+(verified), NCOL 0, CT mean 0.810 s / max 1.014 s (14 ms over under that load: traced overruns end
+in a preempted refinement step), first verified solution mean 48 ms / max 0.44 s, LEN mean 13403 m,
+SMOO 0.938, NTREE 24, NRRT 6.7, NPTS 136; per-pair median LEN / 30 s run of the same code:
+1.000-1.061, pair 4 1.040 (12860 / 12369 m). The previous code on the same machine and load: CT max
+1.076 s, LEN mean 13788 m, median / its own 30 s run 1.000-1.160 (pair 4 1.120 = 14789 / 13209 m,
+pair 8 1.160); at load 4-5 it had measured CT max 0.973 s and pair 4 at 1.126.
+Before the altitude fit (the other planners, which now get it too, were not re-measured):
+3 seeds, all planners, load 4-5: EXACT rate rrtconnect_anytime, rrtconnect,
 informed_rrtstar, bitstar 100 %, rrtstar 97 %, rrt 93 % (an earlier run: rrtstar 80-93 %);
 mean LEN 13145 m (anytime) vs 14865-15565 m (others), SMOO 0.931-0.939 for all; Tab. 5.16 fitness:
 rrtconnect_anytime 84 %, bitstar 52 %, rrt 48 %, rrtconnect 44 %, informed_rrtstar 37 %,
@@ -184,6 +199,11 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     # goal is lower than a -2 deg straight glide reaches, else the climb space.
     horiz = float(np.hypot(*(problem.goal[:2] - problem.start[:2])))
     steep_descent = problem.start[2] - problem.goal[2] > horiz * math.tan(-env.gamma_min_rad)
+    steep_climb = problem.goal[2] - problem.start[2] > horiz * math.tan(env.gamma_max_rad)
+    # Altitude fitting (postprocess.fit_altitudes) removes the loops a tree vertex's random
+    # altitude costs; when the goal itself needs loops to lose or gain height they stay anyway
+    # (Tatra pairs 1 and 9: the same lengths with and without it), and the fit only costs time.
+    fit_on = cfg.fit_altitudes and not (steep_descent or steep_climb)
     reserve = min(cfg.post_reserve_s, 0.4 * problem.budget_s)
     plan_stop = term.sooner(term.deadline_s - reserve)
     step = cfg.verify_step_m
@@ -204,6 +224,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     # (adaptive: 3 x the slowest exact chain verification seen, which is what the final steps
     # cost: one more verification + the waypoints + NCOL; under CPU contention it grows)
     verify_max_s = [0.01]
+    fit_max_s = [0.005]      # slowest fit_altitudes so far (numpy only, no exact checks)
 
     def finish_s() -> float:
         return min(max(0.04, 3.0 * verify_max_s[0]), 0.25 * problem.budget_s)
@@ -215,9 +236,11 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         finally:
             verify_max_s[0] = max(verify_max_s[0], time.monotonic() - t)
 
-    def _chain_length(poses: FloatArray) -> float:
+    def _chain_length(poses: FloatArray, flat: bool = False) -> float:
         p = poses.copy()
         p[0], p[-1] = problem.start, problem.goal
+        if flat:      # the horizontal route only: what fit_altitudes reaches when it fits
+            p[:, 2] = p[0, 2]
         try:
             with np.errstate(invalid="ignore", divide="ignore"):
                 return float(np.sum(dubins_airplane_lengths(p[:-1], p[1:], env)))
@@ -239,6 +262,13 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         poses[0] = problem.start               # exact poses, never OMPL's copies of them
         if c.exact:
             poses[-1] = problem.goal            # a tree node within goal_tolerance_m -> the goal
+        if c.route_only:
+            # a horizontal route (RouteQuery): its altitudes are fitted, then verified
+            vp = refit(poses, None)
+            if vp is None:
+                rejected += 1
+                last_reject = "no fitted altitude profile of the route passed verification"
+            return vp
         if cfg.smooth_algorithm6:
             poses = smooth_algorithm6(poses, feasible, stop=term)
         vp, why_not = verify(poses)
@@ -250,10 +280,31 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             if c.exact:
                 poses[-1] = problem.goal
             vp, why_not = verify(poses)
+        if c.exact:
+            vp = refit(poses, vp)
         if vp is None:
             rejected += 1
             last_reject = why_not
             log.debug("candidate rejected: %s", why_not)
+        return vp
+
+    def refit(poses: FloatArray, vp: VerifiedPath | None,
+              stop: Callable[[], bool] = term) -> VerifiedPath | None:
+        """The altitude profile fitted over the route of ``poses`` (postprocess.fit_altitudes),
+        verified; returned instead of ``vp`` only when it passes and is shorter."""
+        if not fit_on or stop():
+            return vp
+        t = time.monotonic()
+        fits = fit_altitudes(poses, env, world.terrain_floor_m, step, cfg.altitude_clearance_m)
+        fit_max_s[0] = max(fit_max_s[0], time.monotonic() - t)
+        for w in fits:
+            if stop():
+                break
+            if vp is not None and _chain_length(w) >= vp.length_m - 1.0:
+                continue
+            wp, _ = verify(w)
+            if wp is not None and (vp is None or wp.length_m < vp.length_m):
+                return wp
         return vp
 
     def on_candidate(c: RawCandidate) -> None:
@@ -270,7 +321,8 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         # Triage by our own Dubins length through the simplified vertices (OMPL's lengths are not
         # trusted, and post-processing changes them a lot); verify at once when it may beat the
         # best and the slowest verification so far still fits before the hard deadline.
-        c.triage_m = _chain_length(c.poses)
+        # (with fitted altitudes a route is about as long as its horizontal chain)
+        c.triage_m = _chain_length(c.poses, flat=fit_on)
         if best is not None and c.triage_m >= best.path.length_m * TRIAGE_SLACK:
             return
         if term() or term.remaining_s() < 1.5 * proc_max_s + finish_s():
@@ -286,10 +338,17 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         # restarts cycle: climb space, descent space, climb space with the long range (a direct
         # start-goal connection becomes possible; short edges find detours, long ones shortcuts);
         # with a goal in a hole, trees to lifted goals (onboard.lpp.goal_lift) lead the cycle
-        qs = [query(False), query(True)]
+        qs: list[OwenQuery | RouteQuery] = [query(False), query(True)]
         if cfg.long_range_m > cfg.max_connection_distance_m:
             qs.append(query(False, cfg.long_range_m))
-        qs = lifted[:1] + qs[:1] + lifted[1:] + qs[1:]
+        if cfg.route_queries and fit_on:
+            # a planar route tree before every Owen tree: its routes get fitted altitude
+            # profiles (postprocess.fit_altitudes, so not without it). Left out when the goal
+            # needs loops to lose or gain height, which its straight-distance reach cones exclude.
+            rq = RouteQuery(grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                            problem.start, problem.goal, cfg, stop=plan_stop)
+            qs = [x for q in qs for x in (rq, q)]
+        qs = list(lifted[:1]) + qs[:1] + list(lifted[1:]) + qs[1:]
         ntree, ompl_status = run_portfolio(qs, plan_stop, on_candidate, t0)
     else:
         ntree, ompl_status = query(steep_descent).run(plan_stop, on_candidate, t0)
@@ -322,8 +381,18 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             check_max[0] = max(check_max[0], time.monotonic() - t)
             return ok
 
+        # the work between two polls of refine_stop (a vectorised length evaluation of every
+        # move of a vertex, or exact checks) grows with the vertex count and the CPU contention:
+        # the largest gap seen so far is kept in reserve too
+        last_poll = [time.monotonic()]
+        gap_max = [0.0]
+
         def refine_stop() -> bool:
-            return term() or term.remaining_s() < 2.0 * check_max[0] + finish_s()
+            now = time.monotonic()
+            gap_max[0] = max(gap_max[0], now - last_poll[0])
+            last_poll[0] = now
+            return term() or term.remaining_s() < (max(2.0 * check_max[0], 1.5 * gap_max[0])
+                                                   + finish_s())
 
         poses = best.path.vertices
         if cfg.refine_headings:
@@ -336,6 +405,16 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             vp, _ = verify(poses)
             if vp is not None and vp.length_m < best.path.length_m:
                 best = _Best(vp, best.cand)
+
+    if best is not None and fit_on:
+        # the refined vertices moved: fit the altitude profile over their route once more, if
+        # the refinement left the time for it
+        def fit_stop() -> bool:
+            return term() or term.remaining_s() < 1.5 * (fit_max_s[0] + verify_max_s[0]) + finish_s()
+
+        vp = refit(best.path.vertices, best.path, fit_stop)
+        if vp is not None and vp is not best.path:
+            best = _Best(vp, best.cand)
 
     if best is not None:
         chosen, cand, status, gdist, reason = best.path, best.cand, PlanStatus.EXACT, 0.0, ""
