@@ -17,6 +17,13 @@ Runs are sequential (each one already uses both cores: SIL, daemon, LPP worker).
 scenarios: all six; the LPP ones and Żywiec need the SRTM tile (``--srtm-dir``,
 ``$STRATOS_SRTM_DIR`` or ../shared/data/srtm) and are skipped with a note when it is absent.
 Wall time per run: ~45-60 s (LPP, x30), ~60-75 s (Żywiec, x50), ~3 min (Kongsvegen, x100).
+
+Measured 2026-12-13 (30 seeds, parallel lanes on the loaded 2-core machine, load 5-16), at
+1cd8dcd: Żywiec 30/30, Żywiec + link loss 30/30, Kongsvegen 15/17 (2 flights left the map box
+after a straight dead-reckoned RTH start, fixed in 028efee), AdaptiveLPP1 20/30 (first-leg LPP
+timeouts, fixed by the goal lift), AdaptiveLPP2 7/7; at 10db3bd: Kongsvegen 15/15 (seeds
+16-30), AdaptiveLPP1 26/30 (FT 1052-1072 s > 1024 s three times, NCOL within the margin once),
+AdaptiveLPP3 30/30. LPP CT max 0.93 s on the final code.
 """
 
 from __future__ import annotations

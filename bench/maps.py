@@ -12,6 +12,10 @@
 
 Points are seeded uniform over the map (x, y), 0-3000 m AMSL and 0-12 h. Times are wall-clock
 best of ``--repeat`` runs (the machine is shared; the best run is the least disturbed one).
+
+Measured 2026-12-13 on the idle 2-core machine, two runs: terrain 0.021-0.030 s, airspace
+0.060-0.076 s, wind 0.175-0.180 s (0.21 s before the cell-major pair table of 3e68b5f),
+obstacle 0.060-0.075 s.
 """
 
 from __future__ import annotations

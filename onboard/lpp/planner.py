@@ -93,6 +93,14 @@ SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.
 TRIAGE_SLACK = 1.15
 
 DEFAULT_RATIONALE = """\
+bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, IDLE 2-core machine (2026-12-13, main after
+the lpp-len and lpp-leg merges: fitted altitudes, planar route trees, goal lift): 300/300 EXACT
+(verified), NCOL 0, CT mean 0.769 s / max 0.911 s, first verified solution mean 20 ms / max 77 ms,
+LEN mean 12967 m, SMOO 0.941; per-pair median LEN / the best of two earlier 30 s runs (and of
+every path seen): 1.000-1.012, pair 4 1.012 (12512 / 12369 m). AdaptiveLPP1's first leg
+(`--scenario adaptive_lpp1_leg`, 14 lead-in poses x 5 seeds, 0.95 s): 70/70 EXACT, CT max
+0.851 s, LEN mean 15653 m (26/70 EXACT before the goal lift, at load 13-15).
+Earlier, loaded figures:
 bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, load average 13-16 on 2 shared cores, the
 bench at nice 19 (2026-12-13, branch lpp-len, fitted altitudes + planar route trees): 300/300 EXACT
 (verified), NCOL 0, CT mean 0.810 s / max 1.014 s (14 ms over under that load: traced overruns end
