@@ -23,7 +23,7 @@ Measured 2026-12-13 (30 seeds, parallel lanes on the loaded 2-core machine, load
 after a straight dead-reckoned RTH start, fixed in 028efee), AdaptiveLPP1 20/30 (first-leg LPP
 timeouts, fixed by the goal lift), AdaptiveLPP2 7/7; at 10db3bd: Kongsvegen 15/15 (seeds
 16-30), AdaptiveLPP1 26/30 (FT 1052-1072 s > 1024 s three times, NCOL within the margin once),
-AdaptiveLPP3 30/30. LPP CT max 0.93 s on the final code.
+AdaptiveLPP3 30/30, AdaptiveLPP2 30/30, Żywiec + link loss 10/10. LPP CT max 0.93 s on the final code.
 """
 
 from __future__ import annotations
