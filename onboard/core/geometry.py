@@ -33,14 +33,17 @@ def horizontal_distance_m(a: GeoPoint | Waypoint | Pose, b: GeoPoint | Waypoint 
 
 def dead_reckon(pose: Pose, ahead_s: float, min_speed_mps: float = 15.0) -> Waypoint:
     """The pose ``ahead_s`` seconds ahead along the current heading and climb rate."""
-    v = max(pose.groundspeed_mps, min_speed_mps)
-    d = v * ahead_s
-    h = math.radians(pose.heading_deg)
-    de, dn = d * math.sin(h), d * math.cos(h)
-    lat = pose.lat_deg + math.degrees(dn / R_EARTH_M)
-    lon = pose.lon_deg + math.degrees(de / (R_EARTH_M * math.cos(math.radians(pose.lat_deg))))
-    alt = pose.alt_amsl_m + pose.climb_rate_mps * ahead_s
-    return Waypoint(max(-90.0, min(90.0, lat)), ((lon + 180.0) % 360.0) - 180.0, alt, pose.heading_deg % 360.0)
+    d = max(pose.groundspeed_mps, min_speed_mps) * ahead_s
+    return _moved(pose, d, pose.alt_amsl_m + pose.climb_rate_mps * ahead_s, pose.heading_deg)
+
+
+def _moved(p: GeoPoint | Pose, d_m: float, alt_amsl_m: float, heading_deg: float) -> Waypoint:
+    """The waypoint ``d_m`` metres from ``p`` along ``heading_deg`` (equirectangular)."""
+    h = math.radians(heading_deg)
+    de, dn = d_m * math.sin(h), d_m * math.cos(h)
+    lat = p.lat_deg + math.degrees(dn / R_EARTH_M)
+    lon = p.lon_deg + math.degrees(de / (R_EARTH_M * math.cos(math.radians(p.lat_deg))))
+    return Waypoint(max(-90.0, min(90.0, lat)), ((lon + 180.0) % 360.0) - 180.0, alt_amsl_m, heading_deg % 360.0)
 
 
 def pose_along_path(pose: Pose, points: Sequence[GeoPoint], next_index: int, ahead_s: float,
@@ -62,14 +65,13 @@ def pose_along_path(pose: Pose, points: Sequence[GeoPoint], next_index: int, ahe
         seg = math.hypot(de, dn)
         if seg > 1e-6:
             heading = math.degrees(math.atan2(de, dn)) % 360.0
-        if seg >= left and seg > 1e-6:
-            f = left / seg
-            return Waypoint(a.lat_deg + f * (b.lat_deg - a.lat_deg), a.lon_deg + f * (b.lon_deg - a.lon_deg),
-                            a.alt_amsl_m + f * (b.alt_amsl_m - a.alt_amsl_m), heading)
+            if seg >= left:
+                f = left / seg
+                return Waypoint(a.lat_deg + f * (b.lat_deg - a.lat_deg), a.lon_deg + f * (b.lon_deg - a.lon_deg),
+                                a.alt_amsl_m + f * (b.alt_amsl_m - a.alt_amsl_m), heading)
         left -= seg
         a = b
-    end = Pose(a.lat_deg, a.lon_deg, a.alt_amsl_m, heading, groundspeed_mps=left, climb_rate_mps=0.0)
-    return dead_reckon(end, 1.0, min_speed_mps=0.0)
+    return _moved(a, left, a.alt_amsl_m, heading)
 
 
 def cross_track_m(p: GeoPoint | Pose, a: GeoPoint, b: GeoPoint) -> float:

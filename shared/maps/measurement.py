@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.maps.errors import MapError
-from shared.maps.grid import checked_axis, checked_values
+from shared.maps.grid import as_points, checked_axis, checked_values
 
 __all__ = ["PollutionModel", "PollutionGrid", "MeasurementMap", "pollution_from_npz_arrays",
            "TAB_5_6_GROWTH_PER_M"]
@@ -45,15 +45,6 @@ class MeasurementMap(Protocol):
     """What GPP needs: the pollution(w, M_m) operator of eq. (3.15)."""
 
     def pollution(self, points: ArrayLike) -> FloatArray: ...
-
-
-def _points(points: ArrayLike) -> FloatArray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim == 1 and p.shape == (3,):
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise MapError(f"points must have shape (N, 3) (map frame, z AMSL), got {p.shape}")
-    return p
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +73,7 @@ class PollutionModel:
 
     def pollution(self, points: ArrayLike) -> FloatArray:
         """(N,) cost = growth_per_m * |w - center_m|, eqs. (3.14), (3.15)."""
-        d = _points(points) - self.center_m
+        d = as_points(points) - self.center_m
         out: FloatArray = self.growth_per_m * np.sqrt(np.einsum("ij,ij->i", d, d))
         return out
 
@@ -163,7 +154,7 @@ class PollutionGrid:
 
     def pollution(self, points: ArrayLike) -> FloatArray:
         """(N,) trilinearly interpolated cost at map-frame points, clamped; eq. (3.15)."""
-        p = _points(points)
+        p = as_points(points)
         nan: NDArray[np.bool_] = np.asarray(np.isnan(p).any(axis=1))
         q = np.where(nan[:, None], 0.0, p)
         x0, x1, fx = _locate(self.x_m, q[:, 0])

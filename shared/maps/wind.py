@@ -28,8 +28,9 @@ so a scalar-time query first blends the two bracketing slices (cached per time),
 column per point (`np.take`) and contracts it with the 8 trilinear weights in contiguous 1-D
 passes. A per-point time uses a second table, cell-major with both bracketing slices in one row
 ((slice pairs x cells, 48): component, then time, then corner), so each point gathers 384
-contiguous bytes once and contracts them with its 16 quadrilinear weights (`np.einsum`): a
-third faster than two column gathers of the first table. Uniform axes use index arithmetic, others
+contiguous bytes once and contracts them with its 16 quadrilinear weights (`np.einsum`), in
+chunks that reuse their scratch buffers (bench/maps.py, 10^6 points: 0.175-0.180 s against
+0.21 s for two column gathers of the first table). Uniform axes use index arithmetic, others
 `np.searchsorted`. A single point takes a scalar path on its 2x2x2x2 node block (the flight
 simulator's per-step query). Readers may share a map across threads (the lazy cache is only
 ever replaced whole).
@@ -55,7 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.maps.errors import MapError
-from shared.maps.grid import checked_axis, checked_values
+from shared.maps.grid import as_points, checked_axis, checked_values
 
 __all__ = ["WindMap", "wind_enu_from_meteorological", "meteorological_from_wind_enu"]
 
@@ -63,7 +64,7 @@ FloatArray = NDArray[np.float64]
 _FORMAT = "stratos-wind"
 _VERSION = 1
 _CHUNK = 16384
-_PAIR_CHUNK = 4096   # per-point-time chunk: its scratch (~1 MB) stays in L2
+_PAIR_CHUNK = 4096   # per-point-time chunk (~2.5 MB scratch); 4096 and 8192 measured alike, 16384 slower
 # Above this many bytes the per-cell corner stack is not built; corners are gathered directly.
 _STACK_MAX_BYTES = 256 * 1024 * 1024
 _AXES = ("x_m", "y_m", "z_m", "t_s")
@@ -341,11 +342,7 @@ class WindMap:
     def wind_enu_mps_at(self, points: ArrayLike, t_s: ArrayLike) -> FloatArray:
         """Wind `(N, 3)` [m/s, ENU, towards] at map-frame points `(N, 3)` (z AMSL) and time(s)
         `t_s` (scalar or `(N,)` mission seconds): eqs. (3.9), (3.10), 4D linear, clamped."""
-        p = np.asarray(points, dtype=np.float64)
-        if p.ndim == 1 and p.shape == (3,):
-            p = p[None, :]
-        if p.ndim != 2 or p.shape[1] != 3:
-            raise MapError(f"points must have shape (N, 3) (map frame, z AMSL), got {p.shape}")
+        p = as_points(points)
         t = np.asarray(t_s, dtype=np.float64)
         if t.ndim > 1 or (t.ndim == 1 and t.shape[0] != p.shape[0]):
             raise MapError(f"t_s must be a scalar or have shape ({p.shape[0]},), got {t.shape}")
@@ -388,8 +385,8 @@ class WindMap:
         """Per-point times, eq. (3.9): gather each point's 16 corners (one `_pair_stack` row) and
         contract them with the quadrilinear weights, in chunks with reused scratch buffers (fresh
         multi-megabyte temporaries per chunk cost more in page faults than the arithmetic)."""
-        _, cy, cz = self._cells()
-        m = cy * cz * self._cells()[0]
+        cx, cy, cz = self._cells()
+        m = cx * cy * cz
         ch = min(_PAIR_CHUNK, len(p))
         idx = np.empty((4, ch), dtype=np.intp)
         frac = np.empty((4, ch))
