@@ -94,7 +94,7 @@ class PlannerConfig:
         1000.0, 50000.0, "rrtconnect_anytime: range of every third restart (Tab. 5.17's MCD)"))
     restart_s: float = field(default=0.3, metadata=_rng(
         0.005, 60.0, "rrtconnect_anytime: a restart without a solution is abandoned after this"))
-    altitude_clearance_m: float = field(default=30.0, metadata=_rng(
+    altitude_clearance_m: float = field(default=10.0, metadata=_rng(
         0.0, 500.0, "fit_altitudes: clearance over terrain + margin the fitted profile keeps (m)"))
     max_candidates: int = field(default=8, metadata=_rng(
         1, 1000, "distinct raw paths kept for post-processing, shortest first"))
