@@ -50,6 +50,8 @@ def _route_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> 
 MAV_FRAME_GLOBAL_INT = 5
 MAV_CMD_NAV_WAYPOINT = 16
 _ERRORS = (ActionError, MissionRawError, MavsdkError)
+#: how long ``ensure_mission`` waits for the autopilot's first mission progress report (s)
+PROGRESS_WAIT_S = 2.5
 
 
 def mission_items(points: Sequence[GeoPoint]) -> list[Any]:
@@ -230,15 +232,33 @@ class MavsdkAutopilot:
             await self.upload_mission(points, start, current_seq)
             return False
         try:
-            if self.vehicle.mission_current_seq < current_seq:
+            # The autopilot kept flying while we were down: its MISSION_CURRENT is the truth.
+            # Wait for the first progress report before comparing, or a stale restored seq
+            # would send the aircraft back to a waypoint it already passed (a 360 deg turn).
+            seq = await self._reported_seq(same_total=len(points))
+            if seq < current_seq:
                 await mr.set_current_mission_item(current_seq)
             if start and self.vehicle.flight_mode != "MISSION":
                 await mr.start_mission()
         except _ERRORS as exc:
             raise AutopilotError(f"ensure_mission: {exc}") from None
         log.info("autopilot already has the mission (%d items)", len(points),
-                 extra={"event": "mission_kept", "n_items": len(points), "current_seq": current_seq})
+                 extra={"event": "mission_kept", "n_items": len(points), "current_seq": current_seq,
+                        "autopilot_seq": seq})
         return True
+
+    async def _reported_seq(self, same_total: int) -> int:
+        """The autopilot's current item for a mission of ``same_total`` items, -1 if it reports
+        none within ``PROGRESS_WAIT_S`` (MISSION_CURRENT streams at 1 Hz)."""
+        end = asyncio.get_running_loop().time() + PROGRESS_WAIT_S
+        while True:
+            v = self.vehicle
+            if v.mission_total == same_total and v.mission_current_seq >= 0:
+                return v.mission_current_seq
+            left = end - asyncio.get_running_loop().time()
+            if left <= 0:
+                return -1
+            await asyncio.sleep(min(left, 0.05))   # polled: `updated` belongs to the telemetry service
 
     async def start_mission(self) -> None:
         _, mr = self._plugins("start_mission")

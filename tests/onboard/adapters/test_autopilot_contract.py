@@ -79,6 +79,30 @@ async def test_upload_start_progress_and_ensure(autopilot) -> None:
     await until(lambda: ap.vehicle.mission_total == 3, what="replaced mission")
 
 
+async def test_ensure_after_restart_keeps_the_autopilots_progress(udp_port) -> None:
+    """A daemon restarted mid-mission with a stale saved seq must not send the aircraft back to a
+    waypoint it already passed: ensure_mission waits for the autopilot's MISSION_CURRENT first."""
+    from shared.sil.config import SilConfig
+    from shared.sil.runner import SilAutopilot
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
+                                 home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
+                                 start_heading_deg=90, speed=50, heartbeat_hz=5)).start()
+    pts = route(8, 0.01)
+    try:
+        async with running(MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)) as ap:
+            await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+            await ap.upload_mission(pts, start=True)
+            await until(lambda: ap.vehicle.mission_current_seq >= 2, timeout_s=30, what="item 2 current")
+        async with running(MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)) as ap2:
+            await until(lambda: ap2.vehicle.connected, what="reconnection")
+            assert await ap2.ensure_mission(pts, 1, start=True) is True      # saved seq 1 < the autopilot's
+            assert ap2.vehicle.mission_current_seq >= 2
+        assert sil.events("current_set") == [], sil.events("current_set")
+    finally:
+        await asyncio.to_thread(sil.close)
+
+
 async def test_hold_and_rtl(autopilot) -> None:
     ap, _ = autopilot
     await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
