@@ -46,32 +46,38 @@ def _moved(p: GeoPoint | Pose, d_m: float, alt_amsl_m: float, heading_deg: float
     return Waypoint(max(-90.0, min(90.0, lat)), ((lon + 180.0) % 360.0) - 180.0, alt_amsl_m, heading_deg % 360.0)
 
 
-def pose_along_path(pose: Pose, points: Sequence[GeoPoint], next_index: int, ahead_s: float,
-                    min_speed_mps: float = 15.0) -> Waypoint:
-    """The pose ``ahead_s`` seconds ahead for an aircraft flying the polyline ``points`` towards
-    ``points[next_index]``: the distance ``v * ahead_s`` is walked from the pose to that point
-    and on along the polyline (altitude linear along each segment, heading the segment's
-    course). Past the last point it dead-reckons along the last segment. Unlike `dead_reckon`,
-    this stays right in turns and at the lane ends of a measurement pattern, where the autopilot
-    keeps flying its mission while a new plan is made (at a SIL speed-up the look-ahead covers
-    kilometres: a straight extrapolation of a turning aircraft ended up 5 km off its path)."""
+def pose_by_follower(pose: Pose, points: Sequence[GeoPoint], next_index: int, ahead_s: float,
+                     leg_from: GeoPoint | None = None) -> Waypoint:
+    """The pose ``ahead_s`` seconds ahead for an aircraft whose autopilot flies the mission
+    ``points`` towards ``points[next_index]``, predicted by flying it with the aircraft model and
+    an autopilot's leg-by-leg L1 navigation (`shared.flight.sim.fly_mission_legs`): the turn
+    the aircraft needs to get onto the leg, the direct-to-waypoint when it is off the track, the
+    corners. The leg starts at ``leg_from`` (default: the previous point, or the pose for item 0).
+
+    Why not a walk along the polyline: an aircraft that is not on its leg (a mission started from
+    a loiter 1 km away, heading 60 deg off the leg) was predicted on the leg with the leg's
+    heading; the plan began at a pose it could not reach, and the follower overshot the plan's
+    first turn by 300-500 m, into the terrain margin (AdaptiveLPP1, issue 5). Calm air, the
+    model's cruise airspeed; about 0.2 ms per predicted second. Past the last point it flies on
+    along the last leg."""
+    from shared.flight.model import AircraftState
+    from shared.flight.sim import fly_mission_legs
+
     if not 0 <= next_index < len(points):
         raise ValueError(f"next_index: {next_index} is outside the path of {len(points)} points")
-    left = max(pose.groundspeed_mps, min_speed_mps) * ahead_s
-    a: GeoPoint | Pose = pose
-    heading = pose.heading_deg
-    for b in points[next_index:]:
-        de, dn = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
-        seg = math.hypot(de, dn)
-        if seg > 1e-6:
-            heading = math.degrees(math.atan2(de, dn)) % 360.0
-            if seg >= left:
-                f = left / seg
-                return Waypoint(a.lat_deg + f * (b.lat_deg - a.lat_deg), a.lon_deg + f * (b.lon_deg - a.lon_deg),
-                                a.alt_amsl_m + f * (b.alt_amsl_m - a.alt_amsl_m), heading)
-        left -= seg
-        a = b
-    return _moved(a, left, a.alt_amsl_m, heading)
+    if leg_from is None:
+        leg_from = points[next_index - 1] if next_index > 0 else GeoPoint(pose.lat_deg, pose.lon_deg, pose.alt_amsl_m)
+
+    def local(p: GeoPoint | Pose) -> tuple[float, float, float]:
+        return (*_en(pose.lat_deg, pose.lon_deg, p.lat_deg, p.lon_deg), p.alt_amsl_m)
+
+    state0 = AircraftState(t_s=0.0, pos_m=local(pose), chi_rad=math.radians(pose.heading_deg))
+    s = fly_mission_legs(state0, [local(p) for p in points], next_index, local(leg_from), max(0.0, ahead_s))
+    k = R_EARTH_M * math.cos(math.radians(pose.lat_deg))
+    lat = pose.lat_deg + math.degrees(float(s.pos_m[1]) / R_EARTH_M)
+    lon = pose.lon_deg + math.degrees(float(s.pos_m[0]) / k)
+    return Waypoint(max(-90.0, min(90.0, lat)), ((lon + 180.0) % 360.0) - 180.0, float(s.pos_m[2]),
+                    math.degrees(s.chi_rad) % 360.0)
 
 
 def cross_track_m(p: GeoPoint | Pose, a: GeoPoint, b: GeoPoint) -> float:

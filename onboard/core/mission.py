@@ -259,7 +259,7 @@ class MissionCore:
         if (self.mission is not None and v.flight_mode == "MISSION"
                 and v.mission_total == len(self.mission.points)
                 and 0 <= self.current_seq < len(self.mission.points)):
-            return geo.pose_along_path(pose, self.mission.points, self.current_seq, self.cfg.lookahead_s)
+            return geo.pose_by_follower(pose, self.mission.points, self.current_seq, self.cfg.lookahead_s)
         return geo.dead_reckon(pose, self.cfg.lookahead_s)
 
     def _hold_alt(self) -> float | None:

@@ -83,6 +83,43 @@ def orbit_reference(px: float, py: float, cx: float, cy: float, radius_m: float,
     return cx + radius_m * math.cos(theta), cy + radius_m * math.sin(theta)
 
 
+def leg_line_start(px: float, py: float, chi: float, from_x: float, from_y: float,
+                   to_x: float, to_y: float, l1_m: float) -> Tuple[float, float]:
+    """Where the line an autopilot follows on the leg (from -> to) begins, for an aircraft at
+    (px, py) on course chi (rad): the leg's own start while the aircraft is within L1 of the
+    leg; farther off, the aircraft itself ("direct to the waypoint", as PX4's L1 does far from
+    the track). Why: with L1 (100 m) far below the minimum turn radius (469 m) the L1 law heads
+    perpendicularly at a line it is far from, overshoots it by up to 2 R and turns back; an
+    aircraft that starts a leg heading away from it (a mission started from a loiter, a new
+    mission uploaded mid-turn) S-turned along the line for 5-10 minutes before capturing it.
+    A degenerate leg (from = to) is approached from behind along the current course.
+
+    Used by the SIL autopilot (`shared.sil.vehicle`) and by `fly_mission_legs`, the daemon's
+    predictor of where the autopilot will be."""
+    dx = to_x - from_x
+    dy = to_y - from_y
+    n = math.hypot(dx, dy)
+    if n < 1e-3:
+        return to_x - math.sin(chi), to_y - math.cos(chi)
+    cross_m = abs((px - from_x) * dy - (py - from_y) * dx) / n
+    if cross_m > l1_m and math.hypot(to_x - px, to_y - py) > 1e-3:
+        return px, py
+    return from_x, from_y
+
+
+def leg_passed(px: float, py: float, from_x: float, from_y: float, to_x: float, to_y: float,
+               accept_m: float) -> bool:
+    """A waypoint leg is done: within ``accept_m`` of ``to`` horizontally, or beyond the plane
+    through it normal to the leg (so a waypoint inside the turn circle never causes orbiting)."""
+    dx = px - to_x
+    dy = py - to_y
+    if math.hypot(dx, dy) <= accept_m:
+        return True
+    lx = to_x - from_x
+    ly = to_y - from_y
+    return math.hypot(lx, ly) > 1e-6 and dx * lx + dy * ly >= 0.0
+
+
 class PolylineTracker:
     """Waypoint manager + L1 reference for a polyline of 3D waypoints (map frame, AMSL).
 

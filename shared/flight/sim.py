@@ -22,8 +22,8 @@ import numpy as np
 
 from shared.flight.energy import WindField, power_required_w
 from shared.flight.errors import FlightError
-from shared.flight.guidance import (PolylineTracker, l1_course_command, line_reference,
-                                    orbit_reference, validate_waypoints)
+from shared.flight.guidance import (PolylineTracker, l1_course_command, leg_line_start, leg_passed,
+                                    line_reference, orbit_reference, validate_waypoints)
 from shared.flight.model import (AircraftState, StateTuple, as_point3, ground_speed,
                                  ground_speed_array, rk4_step)
 from shared.flight.params import TWIN_STRATOS, AircraftParams
@@ -308,3 +308,38 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
                       va_mps=va, vg_mps=vg, power_w=power_required_w(va, h, gamma, params, phi),
                       wp_index=a[:, 12].astype(int), reached_goal=tracker.done)
 
+
+
+def fly_mission_legs(state0: AircraftState, waypoints_m: np.ndarray, next_index: int,
+                     leg_from_m: object, duration_s: float, params: AircraftParams = TWIN_STRATOS,
+                     acceptance_m: float = 50.0, chunk_s: float = 0.25,
+                     dt_s: float = 0.05) -> AircraftState:
+    """The state after ``duration_s`` of an autopilot flying a waypoint mission leg by leg, as
+    the SIL autopilot (and PX4's fixed-wing navigator, simplified) does: an L1 line from
+    ``leg_from_m`` (the previous waypoint, or where the item became current) to
+    ``waypoints_m[next_index]``, direct to the waypoint when farther than L1 from the leg
+    (`leg_line_start`), the next leg once `leg_passed`; the guidance is re-evaluated every
+    ``chunk_s``. After the last waypoint it flies on along the last leg (an autopilot would
+    loiter there; the caller re-plans long before). Calm air. Pure; about 0.2 ms per second
+    flown. The onboard daemon's predictor of where the aircraft will be when a plan it asks
+    for now reaches the autopilot (`onboard.core.geometry.pose_by_follower`)."""
+    a = as_point3("leg_from_m", leg_from_m)
+    w = np.asarray(waypoints_m, dtype=float)
+    if w.ndim != 2 or w.shape[1] != 3 or not len(w) or not np.isfinite(w).all():
+        raise FlightError(f"waypoints_m must be a finite (N >= 1, 3) array, got {waypoints_m!r}")
+    if not 0 <= next_index < len(w):
+        raise FlightError(f"next_index must index waypoints_m ({len(w)} points), got {next_index!r}")
+    left = _positive("duration_s", duration_s) if duration_s else 0.0
+    sim = FlightSim(params, state0, None, dt_s)
+    i = next_index
+    while left > 1e-9:
+        step = min(chunk_s, left)
+        s = sim.state
+        b = w[i]
+        if i + 1 < len(w) and leg_passed(s.pos_m[0], s.pos_m[1], a[0], a[1], b[0], b[1], acceptance_m):
+            a, i = b, i + 1
+            continue
+        x0, y0 = leg_line_start(s.pos_m[0], s.pos_m[1], s.chi_rad, a[0], a[1], b[0], b[1], params.l1_m)
+        sim.step_line((x0, y0, b[2]), b, step)
+        left -= step
+    return sim.state

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shared.flight.guidance import leg_passed
 from shared.sil.errors import SilError
 from shared.sil.mavlink import mavlink2 as M
 from shared.sil.modes import FlightMode
@@ -294,9 +295,5 @@ class Navigator:
     @staticmethod
     def _passed(pos: np.ndarray, from_m: np.ndarray, to_m: np.ndarray, accept_m: float) -> bool:
         """Within `accept_m` of `to_m` horizontally, or beyond the plane through it normal to the leg."""
-        d = pos[:2] - to_m[:2]
-        if float(np.hypot(d[0], d[1])) <= accept_m:
-            return True
-        leg = to_m[:2] - from_m[:2]
-        n = float(np.hypot(leg[0], leg[1]))
-        return n > 1e-6 and float(np.dot(d, leg)) / n >= 0.0
+        return leg_passed(float(pos[0]), float(pos[1]), float(from_m[0]), float(from_m[1]),
+                          float(to_m[0]), float(to_m[1]), accept_m)

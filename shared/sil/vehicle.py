@@ -131,29 +131,14 @@ class Vehicle:
         return float(np.asarray(self.terrain.elevation_m(np.array([p[0]]), np.array([p[1]])))[0])
 
     def _line_from(self, guidance: LineGuidance) -> np.ndarray:
-        """Where the line the plant follows for one chunk begins (map frame, m).
-
-        The leg itself (p_from -> p_to) while the aircraft is within L1 of it; farther off, the
-        line from the aircraft to p_to ("direct to the waypoint", as PX4's L1 does when far
-        from the track). Why: with L1 (100 m) far below the minimum turn radius (469 m) the
-        L1 law heads perpendicularly at a line it is far from, overshoots it by up to 2 R and
-        turns back; an aircraft that starts a leg heading away from it (a mission started
-        from a loiter, a new mission uploaded mid-turn) S-turned along the line for 5-10
-        minutes before capturing it. A degenerate leg (p_from = p_to) is approached from
-        behind along the current course.
-        """
+        """Where the line the plant follows for one chunk begins (map frame, m): see
+        `shared.flight.guidance.leg_line_start` (the leg, or direct to the waypoint when far)."""
+        from shared.flight.guidance import leg_line_start
         p_from, p_to = guidance.p_from_m, guidance.p_to_m
-        d = p_to[:2] - p_from[:2]
-        n = float(np.hypot(d[0], d[1]))
-        if n < 1e-3:
-            chi = float(self.sim.state.chi_rad)
-            return np.asarray(p_to - np.array([math.sin(chi), math.cos(chi), 0.0]), dtype=float)
-        pos = self.sim.state.pos_m
-        r = pos[:2] - p_from[:2]
-        cross_m = abs(float(r[0] * d[1] - r[1] * d[0])) / n
-        if cross_m > self.params.l1_m and float(np.hypot(*(p_to[:2] - pos[:2]))) > 1e-3:
-            return np.array([pos[0], pos[1], p_to[2]], dtype=float)
-        return np.asarray(p_from, dtype=float)
+        s = self.sim.state
+        x, y = leg_line_start(float(s.pos_m[0]), float(s.pos_m[1]), float(s.chi_rad), float(p_from[0]),
+                              float(p_from[1]), float(p_to[0]), float(p_to[1]), self.params.l1_m)
+        return np.array([x, y, p_to[2]], dtype=float)   # the plant holds p_to's altitude
 
     def fly(self, guidance: Guidance, duration_s: float) -> bool:
         """Advance `duration_s` of simulation under `guidance`; False once stopped (crash/landed).

@@ -324,9 +324,11 @@ def test_rth_start_follows_the_mission_round_a_lane_end(cfg, clock) -> None:
     core.step(clock(1), Telemetry(v))
     st = core.step(clock(), LinkChanged(LinkState.LOST))
     (req,) = of(st, RequestPlanning)
-    # 120 s x 22 m/s = 2640 m: 250 m to the lane end, 500 m across, ~1900 m back west
-    assert min(horizontal_distance_m(req.start, p) for p in back) < 60.0
-    assert abs((req.start.heading_deg - 270.0 + 180.0) % 360.0 - 180.0) < 5.0
+    # 120 s x 22 m/s = 2640 m: 250 m to the lane end, the half turn (R_min 469 m, so wider
+    # than the 500 m lane spacing), then back west, settling onto the return lane
+    assert min(horizontal_distance_m(req.start, p) for p in back) < 250.0
+    assert abs((req.start.heading_deg - 270.0 + 180.0) % 360.0 - 180.0) < 45.0
+    assert req.start.lon_deg < LON0 + 45 * DLON          # back west, 400+ m from the lane end
     # with the autopilot not flying the mission (e.g. holding), the straight dead reckoning
     core2 = MissionCore(dc_replace(cfg, lookahead_s=120.0), clock())
     core2.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
