@@ -82,7 +82,7 @@ class SecurityConfig:
 class PlannerConfig:
     name: str | None = None            # LPP planner (onboard.lpp.config.PlannerName); None: the LPP default
     budget_s: float = 10.0
-    lookahead_s: float = 5.0           # plans start this far ahead: along the mission being flown, else straight on
+    lookahead_s: float = 5.0           # plans start where the aircraft will be then (pose_by_follower)
     max_attempts: int = 3
     retry_s: float = 5.0
     goal_tolerance_m: float = 50.0
