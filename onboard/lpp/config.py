@@ -104,6 +104,8 @@ class PlannerConfig:
         0, 8, "goal_lift: rrtconnect_anytime trees rooted at lifted goals (goal in a hole)"))
     goal_lift_direct: int = field(default=4, metadata=_rng(
         0, 64, "goal_lift: start -> lifted goal -> goal chains tried before the trees"))
+    detour_chains: int = field(default=8, metadata=_rng(
+        0, 64, "detour: start -> via -> goal chains of the length a steep goal needs, tried first"))
     goal_lift: bool = True           # plan to a lifted goal + helix descent (onboard.lpp.goal_lift)
     simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)
     smooth_algorithm6: bool = True   # Algorithm 6 with exact Dubins checks

@@ -54,6 +54,13 @@ Default configuration (``PlannerConfig()``) and why -- `bench/lpp.py`, Tatra 10 
   17.1-19.7 km per start, 23.2 km for the start heading away from the goal). Tatra pairs x 3
   seeds: 100 % both, CT mean 0.801 s / max 0.934 s (0.821 / 1.009 without), LEN mean 13565 m
   (13646 m without).
+* ``detour_chains`` (onboard.lpp.detour): when the goal is steeper than a straight glide or
+  climb reaches, ``[start, via, goal]`` chains of the required length ``|dz| / tan(limit)`` that
+  lose (gain) the height along the way are tried first; one that verifies is the optimum.
+  AdaptiveLPP1 after its goal change (425 m down, 4.5 km off, heading away; 20 seeds, 0.95 s,
+  loaded machine): 12.2-18.1 km and 4/20 over 15.5 km without, 20/20 within 12184-12308 m with
+  them. Tatra pairs x 3 seeds: LEN mean 12952 m (13129 m without), pair 4 median 12410 m
+  (12822 m); the first leg (adaptive_lpp1_leg x 3): mean 15830 m / max 19628 m (16201 / 23368).
 * MCD 4 km for the short trees (5.6.4: >= 2 full turns = 3 km; 3 / 4 / 6 / 10 km measured within
   noise of each other for this planner), goal bias 0.3 and ball radius 1000 m (Tabs. 5.13 / 5.17,
   used by the RRT* family), goal tolerance 10 m, waypoints every 100 m.
@@ -72,6 +79,7 @@ from numpy.typing import NDArray
 
 from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, RouteQuery, run_portfolio, seed_process
 from onboard.lpp.config import PlannerConfig, PlannerName
+from onboard.lpp.detour import detour_chains
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid
 from onboard.lpp.goal_lift import GoalLifts, LiftedQuery
@@ -340,6 +348,14 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         if vp is not None and (best is None or vp.length_m < best.path.length_m):
             best = _Best(vp, c)
 
+    if steep_descent or steep_climb:
+        # a steep goal: chains that lose / gain the height along a detour of the required length
+        # (onboard.lpp.detour), the optimum when one is free; they are all about that long, so
+        # the first verified one ends the constructor
+        for poses in detour_chains(problem.start, problem.goal, env, grid, max_chains=cfg.detour_chains):
+            if plan_stop() or best is not None:
+                break
+            on_candidate(RawCandidate(poses, math.nan, True, 0, len(poses), time.monotonic() - t0))
     lifted = _goal_lift(problem, cfg, world, grid, plan_stop, on_candidate, t0,
                         lambda: best is not None)
     if cfg.planner == PlannerName.RRTCONNECT_ANYTIME:
