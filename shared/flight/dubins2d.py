@@ -125,6 +125,45 @@ def _lrl(c: _Terms) -> _Word:
 _WORD_FORMS: Final = (_lsl, _lsr, _rsl, _rsr, _rlr, _lrl)
 
 
+# Signs that fold the four CSC forms (rows LSL, LSR, RSL, RSR) and the two CCC forms (RLR, LRL)
+# into one stacked evaluation each; every product by +-1 and every reordered sum is exact in
+# IEEE arithmetic, so the rows equal the single-word forms above bit for bit (tested).
+_CSC_E = np.array([1.0, -1.0, -1.0, 1.0])[:, None]    # +-2 constant, sign of cos(a - b)
+_CSC_SA = np.array([1.0, 1.0, -1.0, -1.0])[:, None]   # sign of sin a
+_CSC_SB = np.array([-1.0, 1.0, -1.0, 1.0])[:, None]   # sign of sin b
+_CSC_CA = np.array([-1.0, -1.0, 1.0, 1.0])[:, None]   # sign of cos a in the bearing's y
+_CSC_CB = np.array([1.0, -1.0, 1.0, -1.0])[:, None]   # sign of cos b
+_CSC_MIX = np.array([-2.0, 2.0])[:, None]              # LSR, RSL: the tangent's offset angle
+_CSC_Q = np.array([1.0, -1.0, 1.0, -1.0])[:, None]    # last turn L: b - th, R: th - b
+_CCC_S = np.array([1.0, -1.0])[:, None]                # RLR +1, LRL -1
+
+
+def _csc_all(c: _Terms) -> _Word:
+    """LSL, LSR, RSL, RSR stacked, each output (4, N)."""
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    p2 = (2.0 * _CSC_E + dd) - (2.0 * _CSC_E) * cab + (2.0 * d) * (_CSC_SA * sa + _CSC_SB * sb)
+    ok = p2 >= -_ZERO_EPS
+    pp = np.sqrt(np.maximum(p2, 0.0))
+    th = np.arctan2(_CSC_CA * ca + _CSC_CB * cb, (d + _CSC_SA * sa) + _CSC_SB * sb)
+    th[1:3] -= np.arctan2(_CSC_MIX, pp[1:3])
+    th_a = th - a
+    th_a[2:] *= -1.0                                   # first turn R: a - th
+    return (np.where(ok, _mod2pi(th_a), np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi(_CSC_Q * (b - th)), np.nan))
+
+
+def _ccc_all(c: _Terms) -> _Word:
+    """RLR, LRL stacked, each output (2, N)."""
+    d, a, b, sa, sb, ca, cb, cab, dd = c
+    cc = (((6.0 - dd) + 2.0 * cab) + (2.0 * d) * (_CCC_S * sa + (-_CCC_S) * sb)) / 8.0
+    ok = np.abs(cc) <= 1.0
+    pp = _mod2pi(TWO_PI - np.arccos(np.clip(cc, -1.0, 1.0)))
+    th = np.arctan2(_CCC_S * ca + (-_CCC_S) * cb, (d + (-_CCC_S) * sa) + _CCC_S * sb)
+    tt = _mod2pi(_CCC_S * (a - th) + pp / 2.0)
+    return (np.where(ok, tt, np.nan), np.where(ok, pp, np.nan),
+            np.where(ok, _mod2pi((_CCC_S * (a - b) - tt) + pp), np.nan))
+
+
 def dubins_words(
     d: ArrayLike, alpha: ArrayLike, beta: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -140,12 +179,18 @@ def dubins_words(
         middle arc angle (CCC). Infeasible words are NaN.
     """
     c = _terms(d, alpha, beta)
-    t = np.empty((6,) + c[0].shape)
-    p = np.empty_like(t)
-    q = np.empty_like(t)
-    for k, form in enumerate(_WORD_FORMS):
-        t[k], p[k], q[k] = form(c)
-    return t, p, q
+    shape = c[0].shape
+    if len(shape) != 1:        # the stacked forms broadcast over a leading word axis of (N,)
+        flat = tuple(np.ravel(v) for v in c)
+        t, p, q = (w.reshape((6,) + shape) for w in _stacked_words(flat))
+        return t, p, q
+    return _stacked_words(c)
+
+
+def _stacked_words(c: _Terms) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    t4, p4, q4 = _csc_all(c)
+    t2, p2, q2 = _ccc_all(c)
+    return np.concatenate([t4, t2]), np.concatenate([p4, p2]), np.concatenate([q4, q2])
 
 
 def dubins_word(

@@ -79,3 +79,19 @@ def test_agrees_with_ompl_dubins_state_space() -> None:
     # every word occurs in the sample
     words = {dubins_car_word(s[i], g[i], R) for i in range(0, 3000, 7)}
     assert words == set(WORDS)
+
+
+def test_stacked_words_equal_the_single_word_forms_bit_for_bit() -> None:
+    """dubins_words evaluates the four CSC and the two CCC words stacked (fewer numpy calls);
+    every row must equal dubins_word's own closed form exactly, NaN where infeasible."""
+    from shared.flight.dubins2d import dubins_word, dubins_words
+    rng = np.random.default_rng(7)
+    for shape in ((1,), (7,), (500,), (4, 9)):
+        d = rng.uniform(0.0, 10.0, shape)
+        d.flat[::5] = rng.uniform(0.0, 1e-3, d.flat[::5].size)     # near-coincident poses
+        a, b = rng.uniform(-10.0, 10.0, shape), rng.uniform(-10.0, 10.0, shape)
+        t, p, q = dubins_words(d, a, b)
+        assert t.shape == (6,) + shape
+        for k in range(6):
+            for got, want in zip((t[k], p[k], q[k]), dubins_word(k, d, a, b)):
+                np.testing.assert_array_equal(got, want)
