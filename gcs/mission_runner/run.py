@@ -89,6 +89,7 @@ class MissionSpec:
     plan_path: Path                          # uploaded and started
     start: tuple[float, float, float, float]  # SIL airborne start: lat, lon, alt AMSL, heading deg
     home: Waypoint                           # the daemon's RTH goal (landing approach pose)
+    park: bool = False                       # SIL held at `start` until the mission starts (--park)
     actions: tuple[TimedAction, ...] = ()
     end_states: frozenset[str] = END_STATES
     max_flight_s: float = 6000.0
@@ -460,7 +461,8 @@ class Vehicle:
                     "--home", f"{h.lat_deg},{h.lon_deg},{h.alt_amsl_m}", "--start", f"{lat},{lon},{alt},{hdg}",
                     "--map", str(spec.bundle_path), "--speed", str(spec.speed),
                     "--events", str(run_dir / "sil_events.jsonl"), "--log", str(run_dir / "trajectory.csv"),
-                    "--log-rate", "1", "--seed", str(spec.seed)], run_dir, env=self.env, stdin_pipe=True))
+                    "--log-rate", "1", "--seed", str(spec.seed), *(["--park"] if spec.park else [])],
+            run_dir, env=self.env, stdin_pipe=True))
         self.sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
         self.daemon = self.procs.start(Child("daemon", [*_script("stratos-onboard"), "run", "--config",
                                                         str(cfg_path)], run_dir, env=self.env))

@@ -184,7 +184,10 @@ def prepare_lpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     s_m = {"adaptive_lpp1": 2.0, "adaptive_lpp2": 6.0, "adaptive_lpp3": 3.0}[name]
     if ft_max is None:
         ft_max = ft_bound_s(start_m, final_goal, s_m)
-    spec = replace(spec0, plan_path=plan_path, start=_wp_tuple(frame, start_m),
+    # The SIL is parked at the thesis's start pose until the lead-in starts, so the flight (and
+    # the first LPP request, on the lead-in) begins at that pose and heading, as in Tabs. 5.18-5.22
+    # (from the start loiter the first request came from any heading: 34-350 deg in one bench).
+    spec = replace(spec0, plan_path=plan_path, start=_wp_tuple(frame, start_m), park=True,
                    actions=tuple(actions), end_states=frozenset({"COMPLETE"}),
                    max_flight_s=2.0 * ft_max)
     return Prepared(name, spec, frame, bundles, ft_max, s_m, {}, None, np.asarray(final_goal, float),

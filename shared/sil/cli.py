@@ -76,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--loiter-radius", type=float, default=500.0, help="default loiter radius (m)")
     p.add_argument("--acceptance", type=float, default=50.0,
                    help="default waypoint acceptance radius (m)")
+    p.add_argument("--park", action="store_true",
+                   help="hold the aircraft still at --start until a mission is started (the flight "
+                        "then begins exactly at the start pose)")
     p.add_argument("--sysid", type=int, default=1)
     return p
 
@@ -94,7 +97,8 @@ def config_from_args(args: argparse.Namespace) -> SilConfig:
         seed=args.seed, scheduled_faults=tuple(ScheduledFault.parse(f) for f in args.fault),
         events_path=args.events, log_path=args.log, log_rate_hz=args.log_rate,
         battery_capacity_wh=args.battery_wh, rtl_alt_m=args.rtl_alt,
-        loiter_radius_m=args.loiter_radius, acceptance_m=args.acceptance, sysid=args.sysid)
+        loiter_radius_m=args.loiter_radius, acceptance_m=args.acceptance, sysid=args.sysid,
+        park_until_mission=args.park)
 
 
 def _status(sil: Any) -> dict[str, Any]:

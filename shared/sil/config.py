@@ -78,6 +78,9 @@ class SilConfig:
       `terrain` / `wind` / `frame` objects directly from Python.
     events_path / log_path: JSON-lines events; trajectory (.csv or .npz) at log_rate_hz (sim).
     faults: initial link faults; scheduled_faults: faults applied at simulation times.
+    park_until_mission: the plant stays at the start pose (telemetry flowing, simulation time
+      running) until a mission is first started, so a scenario's flight begins exactly at the
+      start pose and heading (instead of wherever the start loiter has taken the aircraft).
     """
 
     link: str
@@ -112,6 +115,7 @@ class SilConfig:
     retry_timeout_s: float = 0.1
     max_retries: int = 20
     dt_s: float = 0.05
+    park_until_mission: bool = False
 
     def __post_init__(self) -> None:
         parse_address(self.link)

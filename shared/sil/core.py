@@ -107,6 +107,7 @@ class AutopilotCore:
         self.heartbeat_due = False
         self.armed = True
         self.mission_started = False
+        self.parked = bool(config.park_until_mission)      # held at the start pose (SilConfig)
         self.frozen: tm.Snapshot | None = None
         self.gps_lost_at: tm.Snapshot | None = None
         self._outbox: list[MAVLinkMessage] = []
@@ -155,7 +156,7 @@ class AutopilotCore:
     # -- simulation ----------------------------------------------------------------------------
     def advance(self, dt_s: float) -> None:
         """Fly `dt_s` of simulation time (one guidance step)."""
-        if self.vehicle.stopped:
+        if self.vehicle.stopped or self.parked:
             self.t_s += dt_s
             self._snapshot = self._make_snapshot()
             return
@@ -223,6 +224,7 @@ class AutopilotCore:
         if mode is FlightMode.MISSION and (before is not FlightMode.MISSION
                                            or not self.mission_started):
             self.mission_started = True
+            self.parked = False
             self.record("mission_started", seq=self.nav.current_seq,
                         count=len(self.nav.items))
             self._outbox.append(self._mission_current())
