@@ -25,6 +25,10 @@ import numpy as np
 from shared.flight.errors import FlightError
 
 
+#: gain of the orbit vector field (`orbit_course_command`), per unit of relative radial error
+ORBIT_K = 2.0
+
+
 def l1_course_command(px: float, py: float, ve: float, vn: float, chi: float,
                       ref_x: float, ref_y: float, b_chi: float) -> float:
     """Course command chi^c (rad, cw from north) steering the ground velocity (ve, vn) towards
@@ -64,23 +68,25 @@ def line_reference(px: float, py: float, ax: float, ay: float, bx: float, by: fl
     return ax + s * ux, ay + s * uy, along / seg
 
 
-def orbit_reference(px: float, py: float, cx: float, cy: float, radius_m: float,
-                    clockwise: bool, l1_m: float) -> Tuple[float, float]:
-    """L1 reference point on the circle (cx, cy, radius_m), ahead in the direction of travel.
+def orbit_course_command(px: float, py: float, chi: float, cx: float, cy: float,
+                         radius_m: float, clockwise: bool, k_orbit: float = ORBIT_K) -> float:
+    """Course command (rad, cw from north, within pi of ``chi``) onto the orbit (cx, cy,
+    radius_m) by the vector field of Nelson et al. (2007) / Beard & McLain (2012, eq. 10.13):
 
-    It is where the circle of radius L1 about the aircraft crosses the orbit (law of cosines);
-    outside that reach the angle is clamped, giving the nearest (or opposite) orbit point."""
-    dx = px - cx
-    dy = py - cy
-    rho = math.hypot(dx, dy)
-    if rho < 1e-6:
-        dx, dy, rho = 0.0, 1.0, 1.0
-    cos_d = (rho * rho + radius_m * radius_m - l1_m * l1_m) / (2.0 * rho * radius_m)
-    cos_d = -1.0 if cos_d < -1.0 else (1.0 if cos_d > 1.0 else cos_d)
-    delta = math.acos(cos_d)
-    theta = math.atan2(dy, dx)             # counter-clockwise from east
-    theta += -delta if clockwise else delta
-    return cx + radius_m * math.cos(theta), cy + radius_m * math.sin(theta)
+        chi_d = phi + lambda (pi/2 + atan(k (d - rho) / rho))
+
+    with phi the bearing of the aircraft from the centre, d its distance, lambda +1 clockwise.
+    Why not an L1 reference point on the circle (the earlier orbit guidance): the bank limit is
+    ~6 deg (R_min 469 m against loiters of 500 m), so the L1 law ran saturated and settled into
+    limit cycles 300-1100 m from the centre for entries heading 60-180 deg off the inbound
+    radial; the field converges from every entry (tests/shared/flight/test_guidance.py)."""
+    d = math.hypot(px - cx, py - cy)
+    if d < 1e-6:
+        return chi
+    phi = math.atan2(px - cx, py - cy)
+    lam = 1.0 if clockwise else -1.0
+    chi_d = phi + lam * (0.5 * math.pi + math.atan(k_orbit * (d - radius_m) / radius_m))
+    return chi + (chi_d - chi + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def leg_line_start(px: float, py: float, chi: float, from_x: float, from_y: float,

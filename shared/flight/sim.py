@@ -23,7 +23,7 @@ import numpy as np
 from shared.flight.energy import WindField, power_required_w
 from shared.flight.errors import FlightError
 from shared.flight.guidance import (PolylineTracker, l1_course_command, leg_line_start, leg_passed,
-                                    line_reference, orbit_reference, validate_waypoints)
+                                    line_reference, orbit_course_command, validate_waypoints)
 from shared.flight.model import (AircraftState, StateTuple, as_point3, ground_speed,
                                  ground_speed_array, rk4_step)
 from shared.flight.params import TWIN_STRATOS, AircraftParams
@@ -141,18 +141,17 @@ class FlightSim:
     def step_orbit(self, center: object, radius_m: float, clockwise: bool,
                    duration_s: float) -> None:
         """Orbit `center` (map frame) at radius_m, clockwise as seen from above if `clockwise`,
-        at the altitude center[2], for duration_s. Radii below the minimum turn radius are
-        accepted; the roll limit then makes the aircraft fly a wider circle."""
+        at the altitude center[2], for duration_s, by the vector field `orbit_course_command`.
+        Radii below the minimum turn radius are accepted; the roll limit then makes the
+        aircraft fly a wider circle."""
         c = as_point3("center", center)
         r = _positive("radius_m", radius_m)
         cx, cy, h_cmd = float(c[0]), float(c[1]), float(c[2])
         cw = bool(clockwise)
-        l1, b_chi = self._pr.l1_m, self._pr.b_chi
 
         def guidance(x: float, y: float, h: float, chi: float, ve: float,
                      vn: float) -> Tuple[float, float]:
-            rx, ry = orbit_reference(x, y, cx, cy, r, cw, l1)
-            return l1_course_command(x, y, ve, vn, chi, rx, ry, b_chi), h_cmd
+            return orbit_course_command(x, y, chi, cx, cy, r, cw), h_cmd
 
         self._advance(duration_s, guidance)
 

@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 from shared.flight import TWIN_STRATOS, FlightError, PolylineTracker, simulate
 from shared.flight.dubins import dubins_path_through
 from shared.flight.envelope import TWIN_STRATOS_ENVELOPE
-from shared.flight.guidance import l1_course_command, line_reference, orbit_reference
+from shared.flight.guidance import l1_course_command, line_reference, orbit_course_command
 
 
 def test_l1_command_turns_towards_the_reference_point() -> None:
@@ -39,15 +39,37 @@ def test_line_reference() -> None:
     assert (rx, ry) == pytest.approx((0.0, 0.0))
 
 
-def test_orbit_reference_is_ahead_at_l1() -> None:
+def test_orbit_field_points_along_the_circle_inwards_outside_and_home_from_afar() -> None:
     for cw in (True, False):
-        rx, ry = orbit_reference(0.0, -1000.0, 0.0, 0.0, 1000.0, cw, 100.0)
-        assert math.hypot(rx, ry) == pytest.approx(1000.0)
-        assert math.hypot(rx, ry + 1000.0) == pytest.approx(100.0)
-        assert (rx < 0.0) == cw          # south of the centre, clockwise travel is westwards
-    # far outside: aims at the nearest orbit point
-    rx, ry = orbit_reference(0.0, -5000.0, 0.0, 0.0, 1000.0, True, 100.0)
-    assert (rx, ry) == pytest.approx((0.0, -1000.0))
+        # on the circle, south of the centre: tangent (clockwise travel is westwards)
+        chi = orbit_course_command(0.0, -1000.0, 0.0, 0.0, 0.0, 1000.0, cw)
+        assert math.sin(chi) == pytest.approx(-1.0 if cw else 1.0)
+    # far outside: straight at the centre (north from the south); inside: outwards of tangent
+    chi = orbit_course_command(0.0, -50000.0, 0.0, 0.0, 0.0, 1000.0, True)
+    assert math.cos(chi) == pytest.approx(1.0, abs=0.01)
+    chi = orbit_course_command(0.0, -500.0, 0.0, 0.0, 0.0, 1000.0, True)
+    assert math.cos(chi) < 0.0 and math.sin(chi) < 0.0            # west-south-west: outwards
+    # the command is within pi of the current course (no wrap-around turn)
+    assert abs(orbit_course_command(0.0, -1000.0, 10.0, 0.0, 0.0, 1000.0, True) - 10.0) <= math.pi
+
+
+@pytest.mark.parametrize("off_deg", [0.0, 60.0, 120.0, 180.0, 240.0, 300.0])
+@pytest.mark.parametrize("dist_m", [150.0, 600.0, 2000.0])
+def test_orbit_of_500_m_is_captured_from_every_entry(off_deg: float, dist_m: float) -> None:
+    """R 500 m is 1.07 R_min (bank limit ~6 deg): the earlier L1 orbit reference ran saturated
+    into limit cycles 300-1100 m from the centre after 200 s for entries 60-180 deg off the
+    inbound radial (the flaky RTL loiter test); the vector field is within 85 m by then."""
+    from shared.flight.model import AircraftState
+    from shared.flight.params import TWIN_STRATOS
+    from shared.flight.sim import FlightSim
+    p = np.array([0.0, -dist_m, 700.0])
+    sim = FlightSim(TWIN_STRATOS, AircraftState(0.0, p, math.radians(off_deg)))   # 0: inbound
+    sim.step_orbit([0.0, 0.0, 700.0], 500.0, True, 200.0)
+    d = []
+    for _ in range(60):
+        sim.step_orbit([0.0, 0.0, 700.0], 500.0, True, 1.0)
+        d.append(math.hypot(*sim.state.pos_m[:2]))
+    assert max(abs(x - 500.0) for x in d) < 85.0, (min(d), max(d))
 
 
 def test_tracker_switches_on_the_bisector_and_ends_at_the_goal_plane() -> None:
