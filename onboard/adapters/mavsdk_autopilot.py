@@ -32,6 +32,7 @@ from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
 from shared.plan import GeoPoint, Pose
 from onboard.adapters.autopilot import AutopilotError
+from onboard.core.geometry import first_index_ahead
 from onboard.core.model import VehicleState
 
 log = logging.getLogger(__name__)
@@ -211,6 +212,10 @@ class MavsdkAutopilot:
             finally:
                 self._uploading = False
             self._set(mission_total=len(points), mission_current_seq=0, mission_finished=False)
+            if start and self.vehicle.pose is not None:
+                # the aircraft may have passed the path's first points meanwhile: go on from the
+                # first one ahead instead of turning back for item 0 (geometry.first_index_ahead)
+                current_seq = max(current_seq, first_index_ahead(self.vehicle.pose, points))
             if current_seq > 0:
                 await mr.set_current_mission_item(current_seq)
             if start:

@@ -80,6 +80,37 @@ def pose_by_follower(pose: Pose, points: Sequence[GeoPoint], next_index: int, ah
                     math.degrees(s.chi_rad) % 360.0)
 
 
+def first_index_ahead(pose: Pose, points: Sequence[GeoPoint], max_points: int = 60,
+                      max_cross_m: float = 300.0) -> int:
+    """The first point of ``points`` still ahead of an aircraft at ``pose``: 0, unless the
+    aircraft is already beside the start of the path (within ``max_cross_m`` of one of its first
+    ``max_points`` segments, flying within 90 deg of its course), then the end of that segment.
+
+    Why: a path is planned to start where the aircraft will be after the look-ahead; when the
+    planning and the upload take longer (a loaded machine at a SIL speed-up: 2.05 s wall = 62 s
+    at x30 against a 48 s look-ahead), the aircraft has passed the first points when the mission
+    starts, and an autopilot flying to item 0 turns back for it: two 3 km loops, through the
+    terrain margin (AdaptiveLPP2, issue 8)."""
+    n = min(len(points), max_points + 1)
+    if n < 2:
+        return 0
+    best, best_d = 0, math.inf
+    h = math.radians(pose.heading_deg)
+    ux, uy = math.sin(h), math.cos(h)
+    for i in range(n - 1):
+        ae, an = _en(pose.lat_deg, pose.lon_deg, points[i].lat_deg, points[i].lon_deg)
+        be, bn = _en(pose.lat_deg, pose.lon_deg, points[i + 1].lat_deg, points[i + 1].lon_deg)
+        se, sn = be - ae, bn - an
+        ll = se * se + sn * sn
+        if ll < 1e-6 or se * ux + sn * uy <= 0.0:
+            continue                      # degenerate, or flown the other way
+        t = max(0.0, min(1.0, -(ae * se + an * sn) / ll))   # the aircraft is at the origin
+        d = math.hypot(ae + t * se, an + t * sn)
+        if d < best_d:
+            best, best_d = (i + 1 if t > 0.0 else i), d
+    return best if best_d <= max_cross_m else 0
+
+
 def cross_track_m(p: GeoPoint | Pose, a: GeoPoint, b: GeoPoint) -> float:
     """Horizontal distance from ``p`` to the segment ``a``-``b`` in metres."""
     pe, pn = _en(a.lat_deg, a.lon_deg, p.lat_deg, p.lon_deg)

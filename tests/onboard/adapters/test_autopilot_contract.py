@@ -103,6 +103,28 @@ async def test_ensure_after_restart_keeps_the_autopilots_progress(udp_port) -> N
         await asyncio.to_thread(sil.close)
 
 
+async def test_upload_starts_at_the_first_point_ahead_of_the_aircraft(udp_port) -> None:
+    """A path whose first points the aircraft has already passed (planning + upload took longer
+    than the look-ahead) is started at the first point ahead, not flown back to item 0."""
+    from shared.sil.config import SilConfig
+    from shared.sil.runner import SilAutopilot
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
+                                 home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
+                                 start_heading_deg=90, speed=10, heartbeat_hz=5,
+                                 park_until_mission=True)).start()     # held at LAT, LON heading east
+    pts = [GeoPoint(LAT, LON + (k - 3) * 0.002, ALT) for k in range(20)]   # 3 points behind, ~145 m apart
+    try:
+        async with running(MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)) as ap:
+            await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+            await ap.upload_mission(pts, start=True)
+            await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission")
+        assert [e["seq"] for e in sil.events("current_set")] == [3]
+        assert 0 not in [e["seq"] for e in sil.events("item_reached")]
+    finally:
+        await asyncio.to_thread(sil.close)
+
+
 async def test_hold_and_rtl(autopilot) -> None:
     ap, _ = autopilot
     await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")

@@ -47,3 +47,19 @@ def test_past_the_end_it_continues_along_the_last_leg_and_bad_index_is_an_error(
     assert w.heading_deg == pytest.approx(90.0, abs=0.5) and w.alt_amsl_m == pytest.approx(2000.0)
     with pytest.raises(ValueError, match="next_index: 1 is outside the path of 1 points"):
         pose_by_follower(pose, path, 1, 10.0)
+
+
+def test_first_index_ahead_skips_the_points_an_aircraft_has_passed() -> None:
+    from onboard.core.geometry import first_index_ahead
+    east = [GeoPoint(LAT, LON + k * DLON, 2000.0) for k in range(-5, 21)]   # -500 m .. 2 km
+    pose = Pose(LAT, LON, 2000.0, 90.0, 22.0, 0.0)
+    assert first_index_ahead(pose, east) == 5                # the point beside the aircraft
+    assert first_index_ahead(pose, east[5:]) == 0            # starts here: nothing passed
+    assert first_index_ahead(pose, east[8:]) == 0            # starts ahead
+    beside = Pose(LAT + 2 * DLAT, LON + 0.5 * DLON, 2000.0, 80.0, 22.0, 0.0)   # 200 m north
+    assert first_index_ahead(beside, east) == 6
+    far = Pose(LAT + 5 * DLAT, LON + 0.5 * DLON, 2000.0, 90.0, 22.0, 0.0)      # 500 m off
+    assert first_index_ahead(far, east) == 0
+    against = Pose(LAT, LON, 2000.0, 270.0, 22.0, 0.0)       # flying the other way
+    assert first_index_ahead(against, east) == 0
+    assert first_index_ahead(pose, east[:1]) == 0
