@@ -101,6 +101,10 @@ SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.
 TRIAGE_SLACK = 1.15
 
 DEFAULT_RATIONALE = """\
+bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, IDLE 2-core machine (2026-12-13, fcb822f:
+detours for steep goals added): 300/300 EXACT (verified), NCOL 0, CT mean 0.766 s / max 0.884 s,
+first verified solution mean 14 ms / max 51 ms, LEN mean 12964 m, SMOO 0.941; per-pair median
+LEN / the best of two earlier 30 s runs 0.9998-1.0085 (pairs 4 and 6: 1.0085).
 bench/lpp.py, Tatra 10 pairs x 30 seeds, 1 s budget, IDLE 2-core machine (2026-12-13, main after
 the lpp-len and lpp-leg merges: fitted altitudes, planar route trees, goal lift): 300/300 EXACT
 (verified), NCOL 0, CT mean 0.769 s / max 0.911 s, first verified solution mean 20 ms / max 77 ms,
