@@ -15,7 +15,9 @@ best of ``--repeat`` runs (the machine is shared; the best run is the least dist
 
 Measured 2026-12-13 on the idle 2-core machine, two runs: terrain 0.021-0.030 s, airspace
 0.060-0.076 s, wind 0.175-0.180 s (0.21 s before the cell-major pair table of 3e68b5f),
-obstacle 0.060-0.075 s.
+obstacle 0.060-0.075 s. Later the same day (load 0.06-0.7, six runs): wind 0.177-0.239 s, and
+the code of that first measurement (52f808b) gave 0.215-0.223 s alongside: the random 384-byte
+row gathers from the 28 MB table swing with the shared host, so the 0.2 s target is marginal.
 """
 
 from __future__ import annotations
