@@ -13,11 +13,10 @@
 Points are seeded uniform over the map (x, y), 0-3000 m AMSL and 0-12 h. Times are wall-clock
 best of ``--repeat`` runs (the machine is shared; the best run is the least disturbed one).
 
-Measured 2026-12-13 on the idle 2-core machine, two runs: terrain 0.021-0.030 s, airspace
-0.060-0.076 s, wind 0.175-0.180 s (0.21 s before the cell-major pair table of 3e68b5f),
-obstacle 0.060-0.075 s. Later the same day (load 0.06-0.7, six runs): wind 0.177-0.239 s, and
-the code of that first measurement (52f808b) gave 0.215-0.223 s alongside: the random 384-byte
-row gathers from the 28 MB table swing with the shared host, so the 0.2 s target is marginal.
+Measured 2026-12-13 on the idle 2-core machine: terrain 0.021-0.030 s, airspace 0.060-0.078 s,
+obstacle 0.060-0.098 s. Wind: 0.056-0.064 s with the compiled kernel (shared.maps.wind_kernel);
+the numpy formulation before it swung 0.175-0.239 s with the shared host (~30 array passes per
+4096-point chunk; the 2.4 MB pair table itself was never the bound).
 """
 
 from __future__ import annotations

@@ -28,10 +28,10 @@ so a scalar-time query first blends the two bracketing slices (cached per time),
 column per point (`np.take`) and contracts it with the 8 trilinear weights in contiguous 1-D
 passes. A per-point time uses a second table, cell-major with both bracketing slices in one row
 ((slice pairs x cells, 48): component, then time, then corner), so each point gathers 384
-contiguous bytes once and contracts them with its 16 quadrilinear weights (`np.einsum`), in
-chunks that reuse their scratch buffers (bench/maps.py, 10^6 points: 0.175-0.180 s against
-0.21 s for two column gathers of the first table). Uniform axes use index arithmetic, others
-`np.searchsorted`. A single point takes a scalar path on its 2x2x2x2 node block (the flight
+contiguous bytes once and contracts them with its 16 quadrilinear weights in one compiled pass
+(`shared.maps.wind_kernel`, numba; bench/maps.py, 10^6 points: 0.056-0.064 s against 0.18-0.24 s
+for the numpy formulation of the same arithmetic, ~30 array passes per 4096-point chunk).
+Uniform axes use index arithmetic, others a binary search. A single point takes a scalar path on its 2x2x2x2 node block (the flight
 simulator's per-step query). Readers may share a map across threads (the lazy cache is only
 ever replaced whole).
 
@@ -64,7 +64,6 @@ FloatArray = NDArray[np.float64]
 _FORMAT = "stratos-wind"
 _VERSION = 1
 _CHUNK = 16384
-_PAIR_CHUNK = 4096   # per-point-time chunk (~2.5 MB scratch); 4096 and 8192 measured alike, 16384 slower
 # Above this many bytes the per-cell corner stack is not built; corners are gathered directly.
 _STACK_MAX_BYTES = 256 * 1024 * 1024
 _AXES = ("x_m", "y_m", "z_m", "t_s")
@@ -382,52 +381,16 @@ class WindMap:
         return np.array(g, dtype=np.float64)
 
     def _interp_pairs(self, table: FloatArray, p: FloatArray, t: FloatArray, out: FloatArray) -> None:
-        """Per-point times, eq. (3.9): gather each point's 16 corners (one `_pair_stack` row) and
-        contract them with the quadrilinear weights, in chunks with reused scratch buffers (fresh
-        multi-megabyte temporaries per chunk cost more in page faults than the arithmetic)."""
-        cx, cy, cz = self._cells()
-        m = cx * cy * cz
-        ch = min(_PAIR_CHUNK, len(p))
-        idx = np.empty((4, ch), dtype=np.intp)
-        frac = np.empty((4, ch))
-        comp = np.empty((4, ch))
-        wxy = np.empty((ch, 4))
-        w8 = np.empty((ch, 8))
-        w16 = np.empty((ch, 2, 8))
-        rows = np.empty((ch, 48))
-        row = np.empty(ch, dtype=np.intp)
-        for s in range(0, len(p), ch):
-            q, ts, res = p[s:s + ch], t[s:s + ch], out[s:s + ch]
-            k = len(q)
-            if k < ch:
-                idx, frac, comp, wxy, w8, w16, rows, row = (
-                    idx[:, :k], frac[:, :k], comp[:, :k], wxy[:k], w8[:k], w16[:k], rows[:k], row[:k])
-            nan = np.isnan(q[:, 0] + q[:, 1] + q[:, 2] + ts)  # any NaN coordinate (+-inf clamps)
-            has_nan = bool(nan.any())
-            if has_nan:
-                q = np.where(nan[:, None], 0.0, q)
-                ts = np.where(nan, 0.0, ts)
-            for a in range(3):
-                self._index[a].locate_into(q[:, a], idx[a], frac[a])
-            self._index[3].locate_into(ts, idx[3], frac[3])
-            np.subtract(1.0, frac, out=comp)
-            (fx, fy, fz, ft), (gx, gy, gz, gt) = frac, comp
-            np.multiply(idx[0], cy, out=row)
-            row += idx[1]
-            row *= cz
-            row += idx[2]
-            row += idx[3] * m
-            # weights in corner order (dx, dy, dz) row-major, then times (1 - ft, ft)
-            for c, (a, b) in enumerate(((gx, gy), (gx, fy), (fx, gy), (fx, fy))):
-                np.multiply(a, b, out=wxy[:, c])
-            np.multiply(wxy, gz[:, None], out=w8[:, 0::2])
-            np.multiply(wxy, fz[:, None], out=w8[:, 1::2])
-            np.multiply(w8, gt[:, None], out=w16[:, 0])
-            np.multiply(w8, ft[:, None], out=w16[:, 1])
-            np.take(table, row, axis=0, out=rows, mode="clip")
-            np.einsum("nck,nk->nc", rows.reshape(k, 3, 16), w16.reshape(k, 16), out=res)
-            if has_nan:
-                res[nan] = np.nan
+        """Per-point times, eq. (3.9): each point's 16 corners (one `_pair_stack` row) contracted
+        with its quadrilinear weights, in one compiled pass (`shared.maps.wind_kernel`, imported
+        here so that processes which never make this query do not load numba)."""
+        from shared.maps.wind_kernel import interp_pairs
+
+        ix = self._index
+        uniform = np.array([a.uniform for a in ix])
+        inv_step = np.array([1.0 / a.step if a.uniform and a.step else 0.0 for a in ix])
+        interp_pairs(table, ix[0].nodes, ix[1].nodes, ix[2].nodes, ix[3].nodes, uniform, inv_step,
+                     np.ascontiguousarray(p), np.ascontiguousarray(t), out)
 
     def _interp(self, p: FloatArray, t: FloatArray) -> FloatArray:
         nt = self.shape[3]

@@ -73,23 +73,49 @@ def test_nan_coordinates_give_nan_and_others_are_unaffected() -> None:
     assert np.isnan(got_t[0]).all() and np.allclose(got_t[2], got[2], rtol=0, atol=1e-12)
 
 
-def test_per_point_times_across_chunks_with_scattered_nans() -> None:
-    """The per-point-time path works in chunks with reused buffers: values in later and partial
-    chunks, and NaNs there, must not leak between chunks."""
-    import shared.maps.wind as wind_mod
+def test_per_point_times_with_scattered_nans_infinities_and_strided_inputs() -> None:
+    """The compiled per-point-time kernel: NaNs anywhere give NaN rows only, +-inf clamps to the
+    axis ends like any far value, and strided (non-contiguous) inputs are read correctly."""
     w = _random_map(6, nonuniform=True)
     rng = np.random.default_rng(7)
-    n = 2 * wind_mod._PAIR_CHUNK + 17
+    n = 10_017
     p = rng.uniform([-6000, -500, -200], [6000, 8500, 9500], (n, 3))
     t = rng.uniform(-100, 11000, n)
     bad = rng.choice(n, 40, replace=False)
     p[bad[:20], rng.integers(0, 3, 20)] = np.nan
     t[bad[20:]] = np.nan
+    big = rng.choice(np.setdiff1d(np.arange(n), bad), 30, replace=False)
+    p[big[:10], rng.integers(0, 3, 10)] = np.inf
+    p[big[10:20], rng.integers(0, 3, 10)] = -np.inf
+    t[big[20:]] = np.inf
     got = w.wind_enu_mps_at(p, t)
     ok = np.ones(n, bool)
     ok[bad] = False
     assert np.isnan(got[~ok]).all()
-    assert np.allclose(got[ok], _reference(w, p[ok], t[ok]), rtol=0, atol=1e-12)
+    far = np.clip(np.nan_to_num(p[ok], posinf=1e9, neginf=-1e9), -1e9, 1e9)
+    expect = _reference(w, far, np.nan_to_num(t[ok], posinf=1e9))
+    assert np.allclose(got[ok], expect, rtol=0, atol=1e-12)
+    wide = np.zeros((n, 6))
+    wide[:, ::2] = p
+    tt = np.repeat(t, 2)
+    got_strided = w.wind_enu_mps_at(wide[:, ::2], tt[::2])
+    assert np.array_equal(np.isnan(got_strided), np.isnan(got))
+    assert np.array_equal(got_strided[ok], got[ok])
+
+
+def test_per_point_times_on_single_node_axes() -> None:
+    v = np.zeros((1, 1, 2, 2, 3))
+    v[0, 0, 1, :, 0] = 10.0
+    v[0, 0, :, 1, 1] += 2.0
+    w = WindMap(np.array([0.0]), np.array([0.0]), np.array([0.0, 1000.0]), np.array([0.0, 100.0]),
+                v)
+    p = np.array([[123.0, -5.0, 250.0], [0.0, 0.0, 2000.0], [9.0, 9.0, -50.0]])
+    got = w.wind_enu_mps_at(p, np.array([50.0, 500.0, -1.0]))
+    assert np.allclose(got, [[2.5, 1.0, 0.0], [10.0, 2.0, 0.0], [0.0, 0.0, 0.0]], rtol=0,
+                       atol=1e-12)
+    c = WindMap.constant([3.0, -4.0])
+    got_c = c.wind_enu_mps_at(p, np.array([0.0, 1e6, -1e6]))
+    assert np.array_equal(got_c, np.tile([3.0, -4.0, 0.0], (3, 1)))
 
 
 def test_constant_map_everywhere_and_always() -> None:
