@@ -405,7 +405,7 @@ class GppProblem:
         P = d.ns.size
         cand, s, g, var, part, shift = self._structure(d)
         L = cand.size
-        pts, off = dubins_airplane_sample(s, g, self.env, self.step)
+        pts, off = dubins_airplane_sample(s, g, self.env, self.step, compiled=True)
         x, y, z = (np.ascontiguousarray(pts[:, i]) for i in range(3))
         cnt = np.diff(off)
         pc = np.repeat(cand, cnt)

@@ -40,6 +40,10 @@ and ``l_req = |dz| / tan(gamma_lim)`` the horizontal length the climb or descent
   radius-enlarged words (the other classic lengthening) found nothing shorter for those pairs.
   These paths are admissible but not proven shortest; OMPL returns no path at all for them.
 
+Speed: ``dubins_airplane_sample(..., compiled=True)`` solves the medium pairs and samples the
+paths in numba kernels (`shared.flight.dubins_kernel`; the same roots, psi to 1e-9, samples to
+1e-6 m); the GPP uses it, the onboard processes use the numpy code here and never load numba.
+
 Outputs: ``length_m`` is the 3D arc length ``hypot(length_2d_m, dz)`` (the flight-path angle is
 constant along a path). Poses are ``(x east m, y north m, z AMSL m, heading_rad clockwise from
 north)``; sampled headings are wrapped to ``[0, 2 pi)``.
@@ -457,8 +461,29 @@ def _solve_medium(
     return ok, out_sigma, out_psi, out_w, out_t, out_p, out_q
 
 
-def _plan(starts: NDArray[np.float64], goals: NDArray[np.float64], env: Envelope) -> _Plan:
-    """Shortest Dubins airplane paths for validated (N, 4) pose pairs."""
+def _solve_medium_compiled(
+    gx: NDArray[np.float64], gy: NDArray[np.float64], th0: NDArray[np.float64],
+    gth: NDArray[np.float64], l_req: NDArray[np.float64],
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.intp],
+           NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """`_solve_medium` in the compiled kernel (`shared.flight.dubins_kernel`, numba, imported
+    here so that only callers asking for it load numba)."""
+    from shared.flight.dubins_kernel import solve_medium
+
+    m = gx.size
+    ok = np.zeros(m, dtype=bool)
+    word = np.zeros(m, dtype=np.intp)
+    sigma, psi, t, p, q = (np.zeros(m) for _ in range(5))
+    solve_medium(*(np.ascontiguousarray(v, dtype=np.float64) for v in (gx, gy, th0, gth, l_req)),
+                 np.linspace(0.0, TWO_PI, _GRID + 1), np.linspace(0.0, TWO_PI, _FINE_GRID + 1),
+                 ok, sigma, psi, word, t, p, q)
+    return ok, sigma, psi, word, t, p, q
+
+
+def _plan(starts: NDArray[np.float64], goals: NDArray[np.float64], env: Envelope,
+          compiled: bool = False) -> _Plan:
+    """Shortest Dubins airplane paths for validated (N, 4) pose pairs (``compiled``: solve the
+    medium pairs in `_solve_medium_compiled`)."""
     n = starts.shape[0]
     r = env.r_min_m
     x0, y0, z0, c0 = starts.T
@@ -521,8 +546,9 @@ def _plan(starts: NDArray[np.float64], goals: NDArray[np.float64], env: Envelope
         fth0 = np.where(mc, th0[me], th1[me] + np.pi)
         fth1 = np.where(mc, th1[me], th0[me] + np.pi)
         # in chunks: the grid scan holds ~(chunk x 33 x 6) floats per temporary
-        parts = [_solve_medium(fx[c:c + _CHUNK], fy[c:c + _CHUNK], fth0[c:c + _CHUNK],
-                               fth1[c:c + _CHUNK], l_req[me][c:c + _CHUNK] / r)
+        solve = _solve_medium_compiled if compiled else _solve_medium
+        parts = [solve(fx[c:c + _CHUNK], fy[c:c + _CHUNK], fth0[c:c + _CHUNK],
+                       fth1[c:c + _CHUNK], l_req[me][c:c + _CHUNK] / r)
                  for c in range(0, me.size, _CHUNK)]
         ok, sigma, psi, w, t, p, q = (np.concatenate(x) for x in zip(*parts))
         mk, mt, mr, ml = _word_segments(w, t, p, q, r)
@@ -586,7 +612,8 @@ def _segment_starts(starts: NDArray[np.float64], plan: _Plan) -> NDArray[np.floa
 
 
 def _sample_plan(
-    starts: NDArray[np.float64], goals: NDArray[np.float64], plan: _Plan, step_m: float
+    starts: NDArray[np.float64], goals: NDArray[np.float64], plan: _Plan, step_m: float,
+    compiled: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Evenly spaced samples of every path (the hot path of the GPP cost function).
 
@@ -596,6 +623,7 @@ def _sample_plan(
     ``y = cy + c rho sin chi`` (the closed form of `_advance`); on a line
     ``x = x0 + s sin chi0``, ``y = y0 + s cos chi0``. The segment of each sample comes from
     counting, per path, the samples at or before each segment end (no per-sample search).
+    ``compiled``: the per-sample part in one pass of `dubins_kernel.sample_segments`.
     """
     n = starts.shape[0]
     l2 = plan.length_2d_m
@@ -606,12 +634,50 @@ def _sample_plan(
     offsets = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
     total = int(offsets[-1])
-    pair = np.repeat(np.arange(n), counts)
+    seg_starts = _segment_starts(starts, plan)
+    cum = np.cumsum(plan.len2d_m, axis=1)  # (N, 4) end of each segment
+    # per-segment table: x = ax + bx cos(chi) + s sx, y = ay + by sin(chi) + s sy,
+    # chi = chi0 + k s, base = horizontal distance at the segment start
+    st = seg_starts[:, :_NSEG].reshape(-1, 4)
+    turn = plan.turn.reshape(-1)
+    arc = turn != 0.0
+    rho = np.where(arc, plan.radius_m.reshape(-1), 1.0)
+    c0, s0 = np.cos(st[:, 3]), np.sin(st[:, 3])
+    tab = np.empty((n * _NSEG, 8))
+    tab[:, 0] = np.where(arc, st[:, 0] + turn * rho * c0, st[:, 0])
+    tab[:, 1] = np.where(arc, -turn * rho, 0.0)
+    tab[:, 2] = np.where(arc, 0.0, s0)
+    tab[:, 3] = np.where(arc, st[:, 1] - turn * rho * s0, st[:, 1])
+    tab[:, 4] = np.where(arc, turn * rho, 0.0)
+    tab[:, 5] = np.where(arc, 0.0, c0)
+    tab[:, 6] = st[:, 3]
+    tab[:, 7] = np.where(arc, turn / rho, 0.0)
+    base = np.concatenate([np.zeros((n, 1)), cum[:, :-1]], axis=1).reshape(-1)
+    if compiled:
+        from shared.flight.dubins_kernel import sample_segments
+        pts = np.empty((total, 4))
+        sample_segments(tab, base, cum, l2, nseg, offsets, plan.tan_gamma,
+                        np.ascontiguousarray(starts[:, 2]), pts)
+    else:
+        pts = _sample_rows(tab, base, cum, l2, nseg, offsets, plan.tan_gamma, starts[:, 2])
+    ends = np.concatenate([offsets[:-1], offsets[1:] - 1])   # exact start and goal poses
+    pose = np.concatenate([starts, goals])
+    pts[ends, :3] = pose[:, :3]
+    h = np.mod(pose[:, 3], TWO_PI)
+    pts[ends, 3] = np.where((h >= TWO_PI) | (h < 0.0), 0.0, h)
+    return pts, offsets
+
+
+def _sample_rows(tab: NDArray[np.float64], base: NDArray[np.float64], cum: NDArray[np.float64],
+                 l2: NDArray[np.float64], nseg: NDArray[np.int64], offsets: NDArray[np.int64],
+                 tan_gamma: NDArray[np.float64], z0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(M, 4) samples of every path from the segment table (numpy; see `_sample_plan`)."""
+    n = l2.size
+    total = int(offsets[-1])
+    pair = np.repeat(np.arange(n), nseg + 1)
     j = np.arange(total) - offsets[pair]
     frac = j / nseg[pair]
     s2 = frac * l2[pair]  # horizontal distance along the path
-    seg_starts = _segment_starts(starts, plan)
-    cum = np.cumsum(plan.len2d_m, axis=1)  # (N, 4) end of each segment
     # samples j with s2_j <= cum[:, k] (s2_j = j / nseg * l2, as above): segment k holds the
     # samples after the end of k - 1 up to its own end; the last segment takes the rest
     nf = nseg.astype(np.float64)[:, None]
@@ -630,23 +696,6 @@ def _sample_plan(
     le = np.maximum.accumulate(le, axis=1)
     per = np.diff(le, axis=1, prepend=0.0).astype(np.int64)  # samples per (path, segment)
     seg_flat = np.repeat(np.arange(n * _NSEG), per.ravel())  # path * 4 + segment, per sample
-    # per-segment table: x = ax + bx cos(chi) + s sx, y = ay + by sin(chi) + s sy,
-    # chi = chi0 + k s, base = horizontal distance at the segment start
-    st = seg_starts[:, :_NSEG].reshape(-1, 4)
-    turn = plan.turn.reshape(-1)
-    arc = turn != 0.0
-    rho = np.where(arc, plan.radius_m.reshape(-1), 1.0)
-    c0, s0 = np.cos(st[:, 3]), np.sin(st[:, 3])
-    tab = np.empty((n * _NSEG, 8))
-    tab[:, 0] = np.where(arc, st[:, 0] + turn * rho * c0, st[:, 0])
-    tab[:, 1] = np.where(arc, -turn * rho, 0.0)
-    tab[:, 2] = np.where(arc, 0.0, s0)
-    tab[:, 3] = np.where(arc, st[:, 1] - turn * rho * s0, st[:, 1])
-    tab[:, 4] = np.where(arc, turn * rho, 0.0)
-    tab[:, 5] = np.where(arc, 0.0, c0)
-    tab[:, 6] = st[:, 3]
-    tab[:, 7] = np.where(arc, turn / rho, 0.0)
-    base = np.concatenate([np.zeros((n, 1)), cum[:, :-1]], axis=1).reshape(-1)
     row = np.take(tab, seg_flat, axis=0)
     ds = s2 - base[seg_flat]
     np.maximum(ds, 0.0, out=ds)
@@ -663,17 +712,11 @@ def _sample_plan(
     y *= row[:, 4]
     y += row[:, 3]
     y += ds * row[:, 5]
-    np.multiply(s2, plan.tan_gamma[pair], out=pts[:, 2])
-    pts[:, 2] += starts[pair, 2]
-    pts[:, 3] = chi - TWO_PI * np.floor(chi * (1.0 / TWO_PI))
-    first = offsets[:-1]
-    last = offsets[1:] - 1
-    pts[first, :3] = starts[:, :3]
-    pts[first, 3] = np.mod(starts[:, 3], TWO_PI)
-    pts[last, :3] = goals[:, :3]
-    pts[last, 3] = np.mod(goals[:, 3], TWO_PI)
-    pts[:, 3] = np.where((pts[:, 3] >= TWO_PI) | (pts[:, 3] < 0.0), 0.0, pts[:, 3])
-    return pts, offsets
+    np.multiply(s2, tan_gamma[pair], out=pts[:, 2])
+    pts[:, 2] += z0[pair]
+    h = chi - TWO_PI * np.floor(chi * (1.0 / TWO_PI))
+    pts[:, 3] = np.where((h >= TWO_PI) | (h < 0.0), 0.0, h)
+    return pts
 
 
 # ----------------------------------------------------------------------------------------------
@@ -851,9 +894,14 @@ def dubins_airplane_lengths(
 
 
 def dubins_airplane_sample(
-    starts: ArrayLike, goals: ArrayLike, env: Envelope, step_m: float
+    starts: ArrayLike, goals: ArrayLike, env: Envelope, step_m: float, *, compiled: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Sample N shortest paths every at most ``step_m`` metres of 3D arc length.
+
+    ``compiled=True`` solves the medium-altitude pairs in the numba kernel
+    (`shared.flight.dubins_kernel`): 4-8x less CPU for the GPP's populations, the same paths (the
+    kernel's docstring says how close), at the price of loading numba (~60 MB, ~0.5 s once per
+    process) — for the ground station, not the onboard processes.
 
     Returns:
         ``points (M, 4)`` poses and ``offsets (N + 1,)``: pair i is
@@ -862,8 +910,8 @@ def dubins_airplane_sample(
     env = _check_env(env)
     st = _check_step(step_m)
     s, g = _check_pairs(starts, goals)
-    plan = _plan(s, g, env)
-    return _sample_plan(s, g, plan, st)
+    plan = _plan(s, g, env, compiled)
+    return _sample_plan(s, g, plan, st, compiled)
 
 
 def dubins_path_through(poses: ArrayLike, env: Envelope, step_m: float) -> NDArray[np.float64]:

@@ -366,3 +366,24 @@ def test_empty_batch() -> None:
     assert dubins_airplane_lengths(np.zeros((0, 4)), np.zeros((0, 4)), ENV).shape == (0,)
     pts, off = dubins_airplane_sample(np.zeros((0, 4)), np.zeros((0, 4)), ENV, 10.0)
     assert pts.shape == (0, 4) and off.tolist() == [0]
+
+
+def test_compiled_sampling_matches_numpy() -> None:
+    """`dubins_airplane_sample(..., compiled=True)` (the GPP's path): the same samples as the
+    numpy path, exact start and goal poses, headings wrapped to [0, 2 pi)."""
+    rng = np.random.default_rng(11)
+    n = 2000
+    env = Envelope(300.0, -math.pi / 90, math.pi / 12)
+    s = np.column_stack([rng.uniform(-5e3, 5e3, (n, 2)), rng.uniform(500, 1500, n),
+                         rng.uniform(-7, 7, n)])
+    g = np.column_stack([rng.uniform(-5e3, 5e3, (n, 2)), rng.uniform(500, 1500, n),
+                         rng.uniform(-7, 7, n)])
+    g[:400, :2] = s[:400, :2] + rng.uniform(-900, 900, (400, 2))   # close pairs: CCC, fallback
+    pa, oa = dubins_airplane_sample(s, g, env, 50.0)
+    pb, ob = dubins_airplane_sample(s, g, env, 50.0, compiled=True)
+    assert np.array_equal(oa, ob)
+    assert np.max(np.abs(pa[:, :3] - pb[:, :3])) <= 1e-6
+    dh = np.abs(pa[:, 3] - pb[:, 3])
+    assert np.max(np.minimum(dh, 2 * math.pi - dh)) <= 1e-9
+    assert ((pb[:, 3] >= 0.0) & (pb[:, 3] < 2 * math.pi)).all()
+    assert np.array_equal(pb[ob[:-1], :3], s[:, :3]) and np.array_equal(pb[ob[1:] - 1, :3], g[:, :3])

@@ -77,3 +77,22 @@ def test_a_word_continuing_the_arc_is_flat_but_for_2pi_jumps(sigma: float) -> No
         assert np.array_equal(np.isfinite(f0), np.isfinite(f1))
         jumps = (f1[fin] - f0[fin]) / (2.0 * np.pi)
         np.testing.assert_allclose(jumps, np.round(jumps), atol=1e-9)
+
+
+def test_compiled_kernel_finds_the_same_roots() -> None:
+    """`dubins_kernel.solve_medium` (numba, used by the GPP): the same turn, word and exactness
+    as the numpy solver's reference, psi to 1e-9. Pairs without a root take the shortest
+    fine-grid candidate; several candidates can tie to the last bit (a flat family), so there
+    only the excess length must agree."""
+    from shared.flight.dubins import _solve_medium_compiled
+    ok, sigma, psi, word, t, p, q = _solve_medium_compiled(*(REF[k] for k in _IN))
+    assert np.array_equal(ok, REF["ok"])
+    assert np.array_equal(sigma[ok], REF["sigma"][ok])
+    assert np.array_equal(word[ok], REF["word"][ok])
+    for name, got in (("psi", psi), ("t", t), ("p", p), ("q", q)):
+        np.testing.assert_allclose(got[ok], REF[name][ok], rtol=0.0, atol=1e-9, err_msg=name)
+    excess = psi + t + p + q - REF["l_req"]
+    ref_excess = REF["psi"] + REF["t"] + REF["p"] + REF["q"] - REF["l_req"]
+    assert np.max(np.abs(excess[ok])) <= 1e-9
+    np.testing.assert_allclose(excess[~ok], ref_excess[~ok], rtol=0.0, atol=1e-9)
+    assert np.all(excess[~ok] >= -1e-9) and (~ok).sum() > 50
