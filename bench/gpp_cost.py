@@ -123,6 +123,12 @@ def main(argv: list[str] | None = None) -> int:
         base, built = _scenarios()
         probs = {k: build_problem(base.with_case(k), for_case(built, base.with_case(k)).bundle)
                  for k in CASES}
+        # one untimed call per problem: loads the compiled kernels (numba's cache, ~1 s once per
+        # process; a one-time cost of the planner process, reported apart)
+        c0 = time.process_time()
+        for k, p in probs.items():
+            p.evaluate(data[f"c{k}"][:int(data[f"c{k}_sizes"][0])])
+        first_cpu_s = time.process_time() - c0
         cpu = dict.fromkeys(variants, 0.0)
         n, diff, flip = 0, 0.0, 0
         try:
@@ -148,12 +154,23 @@ def main(argv: list[str] | None = None) -> int:
             gpp_problem.dubins_airplane_sample = dubins_now.dubins_airplane_sample
     ms = {v: 1e3 * c / n for v, c in cpu.items()}
     rep: dict[str, Any] = {"candidates": n // args.reps, "reps": args.reps,
-                           "cpu_ms_per_candidate": ms["now"], "target_ok": ms["now"] <= 0.2}
+                           "cpu_ms_per_candidate": ms["now"], "target_ok": ms["now"] <= 0.2,
+                           "first_calls_cpu_s": first_cpu_s}
     if args.against:
         rep.update({"against": args.against, "against_cpu_ms_per_candidate": ms["against"],
                     "ratio_now_over_against": ms["now"] / ms["against"],
                     "max_rel_cost_diff": diff})
-    print(json.dumps(rep) if args.json else json.dumps(rep, indent=1))
+    if args.json:
+        print(json.dumps(rep))
+        return 0
+    print(f"{'GPP cost function':<44}{'measured':>12}{'target':>10}")
+    print(f"{'CPU ms per candidate (' + str(rep['candidates']) + ' candidates)':<44}"
+          f"{ms['now']:>12.4f}{0.2:>10.2f}  {'yes' if rep['target_ok'] else 'NO'}")
+    print(f"{'first call per problem, CPU s (kernel load)':<44}{first_cpu_s:>12.2f}{'-':>10}")
+    if args.against:
+        print(f"{'against ' + args.against + ', CPU ms per candidate':<44}"
+              f"{ms['against']:>12.4f}{'-':>10}")
+        print(f"{'largest relative cost difference':<44}{diff:>12.2e}{'-':>10}")
     return 0
 
 

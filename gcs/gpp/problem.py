@@ -54,6 +54,7 @@ from gcs.gpp.coverage import MeasurementPolygon
 from gcs.gpp.errors import GppError
 from gcs.gpp.optim import Bounds
 from shared.flight import TWIN_STRATOS, AircraftParams, Envelope, power_required_w
+from gcs.gpp.kernels import leg_segments
 from shared.flight.dubins import dubins_airplane_sample, dubins_path_through
 from shared.flight.energy import isa_density_kg_m3
 from shared.flight.params import G_MPS2
@@ -71,7 +72,13 @@ class WindSource(Protocol):
     def wind_enu_mps_at(self, points: np.ndarray, t_s: float) -> np.ndarray: ...
 
 
-def _gauss(x: np.ndarray, mu: float) -> np.ndarray:
+_A = 0.5 / _SIG ** 2
+_C1 = math.exp(-_A * (math.pi / 2) ** 2)    # exp(-A mu^2) of the crosswind Gaussians
+_C2 = math.exp(-_A * math.pi ** 2)          # ... of the tailwind ones
+
+
+def gauss(x: np.ndarray, mu: float) -> np.ndarray:
+    """The Gaussian of eq. (4.11), sigma pi/6 (the direct form, for tests and reference)."""
     return _NORM * np.exp(-0.5 * ((x - mu) / _SIG) ** 2)
 
 
@@ -385,12 +392,37 @@ class GppProblem:
         return bad.astype(float)
 
     def _c_w_terms(self, chi: np.ndarray, slope: np.ndarray, chi_from: np.ndarray) -> np.ndarray:
-        """The three Gaussian terms of eq. (4.11) (before the wind-speed weighting)."""
-        rel = np.mod(chi - chi_from + math.pi, TWO_PI) - math.pi
-        cross = _gauss(rel, math.pi / 2) + _gauss(rel, -math.pi / 2)
-        head = _gauss(rel, 0.0) * (math.pi / 4 - slope)
-        tail = (_gauss(rel, -math.pi) + _gauss(rel, math.pi)) * (slope - math.pi / 4)
-        return cross + head + tail
+        """The three Gaussian terms of eq. (4.11) (before the wind-speed weighting):
+        ``g(+-pi/2) + g(0) (pi/4 - slope) + g(+-pi) (slope - pi/4)`` of the relative angle.
+
+        The terms are even in the relative angle, so with ``u = |rel|``, ``A = 1 / (2 sigma^2)``
+        and ``E = exp(A pi u)`` the five Gaussians come from two exponentials:
+        ``g(u, +-mu) = N exp(-A u^2) exp(+-2 A mu u) exp(-A mu^2)``, i.e. ``g(+-pi/2) =
+        N e0 C1 (E + 1/E)`` and ``g(+-pi) = N e0 C2 (E^2 + 1/E^2)`` (``e0 = exp(-A u^2)``;
+        u <= pi keeps E^2 <= e^36, and the result within 1e-14 absolute of the direct form,
+        tested)."""
+        u = np.mod(chi - chi_from + math.pi, TWO_PI)
+        u -= math.pi
+        np.abs(u, out=u)
+        e0 = u * u
+        e0 *= -_A
+        np.exp(e0, out=e0)
+        e = u * (_A * math.pi)
+        np.exp(e, out=e)
+        inv = 1.0 / e
+        out = e + inv
+        out *= _C1                      # the crosswind pair
+        e *= e
+        inv *= inv
+        e += inv
+        e *= _C2                        # the tailwind pair
+        s = slope - math.pi / 4
+        e *= s
+        out -= s                        # + the headwind term g(0) (pi/4 - slope)
+        out += e
+        out *= e0
+        out *= _NORM
+        return out
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         return self.evaluate(X).total
@@ -409,20 +441,22 @@ class GppProblem:
         x, y, z = (np.ascontiguousarray(pts[:, i]) for i in range(3))
         cnt = np.diff(off)
         pc = np.repeat(cand, cnt)
-        # segments inside each leg (consecutive samples of one Dubins path)
-        valid = np.ones(max(x.size - 1, 0), dtype=bool)
-        valid[off[1:-1] - 1] = False
-        dx = np.diff(x)[valid]
-        dy = np.diff(y)[valid]
-        dz = np.diff(z)[valid]
-        dh = np.hypot(dx, dy)
-        ds = np.hypot(dh, dz)
+        # segments inside each leg (consecutive samples of one Dubins path), their geometry,
+        # the leg lengths and the wind anchors (every k-th segment of a leg) in one pass
+        k = max(1, int(round(WIND_SPACING_M / self.step)))
         nseg = cnt - 1                                  # segments per leg
-        seg_off = np.zeros(L + 1, dtype=np.int64)
-        np.cumsum(nseg, out=seg_off[1:])
+        na_leg = (nseg + k - 1) // k
+        a_off = np.zeros(L + 1, dtype=np.int64)
+        np.cumsum(na_leg, out=a_off[1:])
+        S, A = int(nseg.sum()), int(a_off[-1])
+        dx, dy, dz, dh, ds, midz = (np.empty(S) for _ in range(6))
+        inv = np.empty(S, dtype=np.int64)
+        leg_len = np.empty(L)
+        mid_a, dist_a = np.empty((A, 3)), np.empty(A)
+        leg_segments(x, y, z, off, k, a_off, dx, dy, dz, dh, ds, midz, inv, leg_len, mid_a,
+                     dist_a)
         leg_of = np.repeat(np.arange(L), nseg)
         sc = cand[leg_of]
-        leg_len = np.bincount(leg_of, weights=ds, minlength=L)
         length_m = np.bincount(cand, weights=leg_len, minlength=P)
         # c_o (4.8) on every sampled point: terrain (outside the grid is not free) + airspace;
         # the first point of a later leg repeats the last of the previous one and is skipped
@@ -436,13 +470,11 @@ class GppProblem:
                                                (self.weights.get("energy", 0) > 0 and self.wind_aware))
         tz = self._zig if self.polygon is not None else None
         gam = np.arctan2(dz, dh)
-        midz = z[:-1][valid] + 0.5 * dz
         pw_ds = _power_w(self.va, midz, dh / np.where(ds > 0, ds, 1.0),
                          dz / np.where(ds > 0, ds, 1.0), self.params) * ds
         c_w = np.zeros(P)
         if need_wind:
             assert self.wind is not None
-            k = max(1, int(round(WIND_SPACING_M / self.step)))
             # time at the start of each leg (airspeed estimate): legs are candidate-major per part
             lt = leg_len / self.va
             a_tot = np.bincount(cand[part == 0], weights=lt[part == 0], minlength=P)
@@ -455,18 +487,7 @@ class GppProblem:
             grp_start = np.maximum.accumulate(np.where(first, np.arange(L), 0))
             t_leg = base + (csum - lt) - (csum[grp_start] - lt[grp_start])
             # wind looked up at every k-th segment of a leg and held until the next
-            local = np.arange(ds.size) - seg_off[leg_of]
-            is_a = local % k == 0
-            ai = np.flatnonzero(is_a)
-            cum = np.cumsum(ds)
-            la = leg_of[ai]
-            f0 = seg_off[la]
-            t_a = t_leg[la] + (cum[ai] - ds[ai] - (cum[f0] - ds[f0])) / self.va
-            mid_a = np.empty((ai.size, 3))
-            mid_a[:, 0] = x[:-1][valid][ai] + 0.5 * dx[ai]
-            mid_a[:, 1] = y[:-1][valid][ai] + 0.5 * dy[ai]
-            mid_a[:, 2] = midz[ai]
-            inv = np.cumsum(is_a) - 1
+            t_a = np.repeat(t_leg, na_leg) + dist_a / self.va
             # zigzag anchors of every candidate, looked up in the same call
             z_mid, z_t, z_sel = [], [], []
             if tz is not None:
@@ -480,7 +501,7 @@ class GppProblem:
                     z_sel.append((v, sel))
             wv_all = np.asarray(self.wind.wind_enu_mps_at(
                 np.concatenate([mid_a] + z_mid), np.concatenate([t_a] + z_t)), dtype=float)
-            wa = wv_all[:ai.size]
+            wa = wv_all[:A]
             wsp_a = np.hypot(wa[:, 0], wa[:, 1])
             from_a = np.arctan2(wa[:, 0], wa[:, 1]) + math.pi
             chi = np.arctan2(dx, dy)
@@ -492,7 +513,7 @@ class GppProblem:
                 energy_wh = np.bincount(sc, weights=pw_ds / vg, minlength=P)
             else:
                 energy_wh = np.bincount(sc, weights=pw_ds, minlength=P) / self.va
-            pos = ai.size
+            pos = A
             for v, sel in z_sel:
                 zv = tz[v]          # type: ignore[index]
                 na = zv["n_anchor"]

@@ -127,3 +127,21 @@ def test_planner_solves_and_is_reproducible(problem: Any) -> None:
     steps = np.linalg.norm(np.diff(a.local_path[:, :3], axis=0), axis=1)
     assert steps.max() <= 100.0 + 1e-6
     assert math.isclose(a.history[-1, 2], a.cost)
+
+
+def test_wind_terms_equal_the_five_gaussians_of_eq_4_11(problem: Any) -> None:
+    """`_c_w_terms` builds the five Gaussians from two exponentials: the same values as the
+    direct form, over the whole circle (relative angles past +-pi and exactly at 0, +-pi/2,
+    +-pi) and the slope range."""
+    from gcs.gpp.problem import gauss
+    rng = np.random.default_rng(4)
+    chi = np.concatenate([rng.uniform(-10.0, 10.0, 20000), np.zeros(5)])
+    frm = np.concatenate([rng.uniform(0.0, 2 * math.pi, 20000),
+                          [0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi]])
+    slope = np.concatenate([rng.uniform(0.0, 0.3, 20000), np.full(5, 0.1)])
+    rel = np.mod(chi - frm + math.pi, 2 * math.pi) - math.pi
+    direct = (gauss(rel, math.pi / 2) + gauss(rel, -math.pi / 2)
+              + gauss(rel, 0.0) * (math.pi / 4 - slope)
+              + (gauss(rel, -math.pi) + gauss(rel, math.pi)) * (slope - math.pi / 4))
+    got = problem._c_w_terms(chi, slope, frm)
+    np.testing.assert_allclose(got, direct, rtol=1e-12, atol=1e-14)
