@@ -270,12 +270,17 @@ def sample_segments(tab: NDArray[np.float64], base: NDArray[np.float64],
     horizontal distance ``s2 = j / nseg * l2`` lies on the first segment whose end ``cum``
     is not before it (the last segment takes the rest), evaluated from that segment's row of
     ``tab`` (``x = ax + bx cos(chi) + s sx``, ``y = ay + by sin(chi) + s sy``,
-    ``chi = chi0 + k s``). Writes x, y, z and the unwrapped-then-wrapped heading into ``pts``;
-    the exact end poses are set by the caller."""
+    ``chi = chi0 + k s``). On an arc the samples after the first are equally spaced in chi,
+    so their cos and sin come from rotating the previous ones by the step (two products
+    instead of two libm calls; after the ~20-200 samples of an arc the rounding is ~1e-13 of
+    the radius). Writes x, y, z and the wrapped heading into ``pts``; the exact end poses are
+    set by the caller."""
     two_pi_inv = 1.0 / _TWO_PI
     for i in range(l2.size):
         n = nseg[i]
         k = 0
+        seg = -1
+        c = sn = cd = sd = 0.0
         for j in range(n + 1):
             s2 = (j / n) * l2[i]
             while k < 3 and s2 > cum[i, k]:
@@ -284,10 +289,17 @@ def sample_segments(tab: NDArray[np.float64], base: NDArray[np.float64],
             ds = max(s2 - base[r], 0.0)
             chi = tab[r, 7] * ds + tab[r, 6]
             o = offsets[i] + j
-            if tab[r, 7] != 0.0:    # an arc (on a line cos and sin are multiplied by 0)
-                pts[o, 0] = math.cos(chi) * tab[r, 1] + tab[r, 0] + ds * tab[r, 2]
-                pts[o, 1] = math.sin(chi) * tab[r, 4] + tab[r, 3] + ds * tab[r, 5]
-            else:
+            if tab[r, 7] != 0.0:    # an arc: cos and sin of chi
+                if r != seg:        # first sample of the arc: directly, and the step's rotation
+                    seg = r
+                    c, sn = math.cos(chi), math.sin(chi)
+                    step = tab[r, 7] * (l2[i] / n)
+                    cd, sd = math.cos(step), math.sin(step)
+                else:               # then by rotating (the samples are equally spaced)
+                    c, sn = c * cd - sn * sd, sn * cd + c * sd
+                pts[o, 0] = c * tab[r, 1] + tab[r, 0] + ds * tab[r, 2]
+                pts[o, 1] = sn * tab[r, 4] + tab[r, 3] + ds * tab[r, 5]
+            else:                   # a line: cos and sin would be multiplied by 0
                 pts[o, 0] = tab[r, 0] + ds * tab[r, 2]
                 pts[o, 1] = tab[r, 3] + ds * tab[r, 5]
             pts[o, 2] = s2 * tan_gamma[i] + z0[i]
