@@ -162,6 +162,7 @@ class GppProblem:
         self.scenario_id = scenario_id
         self.terrain, self.airspace, self.wind = terrain, airspace, wind
         self.pollution = pollution
+        self._centre_cache: dict[tuple[int, float], np.ndarray] = {}
         self.env = env
         self.va = float(airspeed_mps)
         self.start = np.asarray(start, dtype=float).reshape(4)
@@ -278,6 +279,52 @@ class GppProblem:
         X = self.bounds.clip(X)
         X[0] = self.template()
         return X
+
+    def polygon_centres(self, k: int, grid_m: float = 200.0) -> np.ndarray:
+        """``(<= k, 2)`` distinct measurement-polygon centres ("pockets"), best first, by the
+        part of the cost that depends on the centre alone: ``w_p c_p`` plus ``w_o c_o`` of the
+        zigzag's own sampled points (its best variant), on a ``grid_m`` grid over the centre's
+        bounds; a centre closer than a lane spacing to a better one is skipped. ``(0, 2)``
+        without a measurement polygon. In the AlgorithmsComparison cases the 2400 m polygon
+        clears the Tatras near the pollution peak only in narrow pockets, 10-60 % better in
+        COST than the basins PSO finds from random starts (`gcs.gpp.optim.pso_pockets`).
+
+        Cached per ``(k, grid_m)``; ~0.2 s for a 12 km box at 200 m (0.9 s at 100 m: the
+        pockets found are the same to 100-400 m, inside the optimizer's +-400 m)."""
+        key = (k, float(grid_m))
+        cached = self._centre_cache.get(key)
+        if cached is not None:
+            return cached
+        if self.polygon is None:
+            return np.zeros((0, 2))
+        lo, hi = self.bounds.lo[-2:], self.bounds.hi[-2:]
+        gx = np.arange(lo[0], hi[0] + 1e-9, grid_m)
+        gy = np.arange(lo[1], hi[1] + 1e-9, grid_m)
+        cx, cy = (v.ravel() for v in np.meshgrid(gx, gy, indexing="ij"))
+        n = cx.size
+        coll = np.full(n, np.inf)
+        for tv in self._zig:
+            tp = tv["pts"][1:-1]          # entry and exit are counted by the legs
+            pts = (tp[None] + np.stack([cx, cy, np.zeros(n)], axis=1)[:, None, :]).reshape(-1, 3)
+            bad = self._bad_points(np.ascontiguousarray(pts[:, 0]),
+                                   np.ascontiguousarray(pts[:, 1]), np.ascontiguousarray(pts[:, 2]))
+            if self.airspace is not None and len(self.airspace):
+                bad += self.airspace.contains(pts, self.margin_h_m, self.margin_v_m)
+            coll = np.minimum(coll, bad.reshape(n, -1).sum(axis=1))
+        q = np.column_stack([cx, cy, np.full(n, self.polygon.alt_amsl_m)])
+        c_p = np.asarray(self.pollution(q), dtype=float).reshape(n)
+        sf, w = self.scaling, self.weights
+        score = w["pollution"] * sf["pollution"] * c_p + w["obstacle"] * sf["obstacle"] * coll
+        keep: list[int] = []
+        sep = self.polygon.lane_spacing_m
+        for i in np.argsort(score, kind="stable"):
+            if len(keep) == k:
+                break
+            if all(math.hypot(cx[i] - cx[j], cy[i] - cy[j]) >= sep for j in keep):
+                keep.append(int(i))
+        out = np.column_stack([cx[keep], cy[keep]])
+        self._centre_cache[key] = out
+        return out
 
     def _structure(self, d: Decoded) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                               np.ndarray, np.ndarray]:

@@ -2,7 +2,9 @@
 
 ``make_optimizer(name, overrides)`` builds one by name: the thesis's ``aco_r``, ``pso``, ``ga``,
 ``igwo`` (Tab. 5.7 settings), the ``cmaes`` baseline, and ``pso_cma`` (PSO swarms then CMA-ES
-refinement, built for issue 6's quality target: `gcs.gpp.optim.pso_cma`). All are seeded
+refinement, built for issue 6's quality target: `gcs.gpp.optim.pso_cma`) and ``pso_pockets``
+(a global PSO swarm, then one swarm per measurement-polygon pocket: `gcs.gpp.optim.pso_pockets`).
+All are seeded
 through the ``rng`` passed to ``minimize``.
 """
 
@@ -19,6 +21,7 @@ from gcs.gpp.optim.ga import Ga, GaSettings
 from gcs.gpp.optim.igwo import IGwo, IGwoSettings
 from gcs.gpp.optim.pso import Pso, PsoSettings
 from gcs.gpp.optim.pso_cma import PsoCma, PsoCmaSettings
+from gcs.gpp.optim.pso_pockets import PsoPockets, PsoPocketsSettings
 
 _REGISTRY: dict[str, tuple[type, Any]] = {
     "aco_r": (AcoR, AcoRSettings()),
@@ -27,6 +30,7 @@ _REGISTRY: dict[str, tuple[type, Any]] = {
     "igwo": (IGwo, IGwoSettings()),
     "cmaes": (CmaEs, CmaEsSettings()),
     "pso_cma": (PsoCma, PsoCmaSettings()),
+    "pso_pockets": (PsoPockets, PsoPocketsSettings()),
 }
 ALGORITHMS: tuple[str, ...] = tuple(_REGISTRY)
 
@@ -41,4 +45,4 @@ def make_optimizer(name: str, overrides: dict[str, Any] | None = None) -> Optimi
 
 __all__ = ["ALGORITHMS", "Bounds", "Objective", "OptimResult", "Optimizer", "StopReason",
            "Termination", "make_optimizer", "AcoRSettings", "PsoSettings", "GaSettings",
-           "IGwoSettings", "CmaEsSettings", "PsoCmaSettings"]
+           "IGwoSettings", "CmaEsSettings", "PsoCmaSettings", "PsoPocketsSettings"]

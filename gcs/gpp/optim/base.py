@@ -110,6 +110,15 @@ class Termination:
         """Evaluations still allowed (None: unlimited)."""
         return None if self.max_cfe is None else max(0, self.max_cfe - cfe)
 
+    def phase(self, used: int, own: int) -> Termination:
+        """This condition for one phase of a multi-phase run that has used ``used``
+        evaluations and may spend ``own`` more of its own budget: the same deadline and cancel
+        event, the CFE budget the smaller of ``own`` and what is left of this one."""
+        b = self.budget(used)
+        cap = own if b is None else min(own, b)
+        return Termination(deadline_s=self.deadline_s, max_cfe=max(1, cap), event=self.event,
+                           clock=self.clock)
+
 
 @dataclass(frozen=True)
 class OptimResult:
@@ -125,6 +134,55 @@ class OptimResult:
     ct_s: float
     stop_reason: StopReason
     history: np.ndarray = field(repr=False)
+
+
+class PhaseRun:
+    """Best-so-far and the joined history of the phases of a multi-phase run (`PsoCma`,
+    `PsoPockets`): iterations and CFE run on across phases, the best cost never rises."""
+
+    def __init__(self) -> None:
+        self.x: np.ndarray | None = None
+        self.cost = np.inf
+        self.cfe = 0
+        self.iterations = 0
+        self.rows: list[tuple[int, int, float]] = []
+
+    def add(self, r: OptimResult) -> None:
+        h = r.history.copy()
+        if len(h):
+            h[:, 0] += self.iterations
+            h[:, 1] += self.cfe
+            h[:, 2] = np.minimum(h[:, 2], self.cost)
+            self.rows.extend((int(a), int(b), float(c)) for a, b, c in h)
+        self.iterations += r.iterations
+        self.cfe += r.cfe
+        if r.cost < self.cost:
+            self.cost, self.x = float(r.cost), r.x.copy()
+
+    def progress_for(self, progress: Progress | None) -> Progress | None:
+        """The caller's progress callback for the next phase (offsets and best so far)."""
+        if progress is None:
+            return None
+        it0, cfe0 = self.iterations, self.cfe
+        return lambda it, cfe, best: progress(it0 + it, cfe0 + cfe, min(best, self.cost))
+
+    def reason(self, term: Termination, own: int, last: StopReason | None) -> StopReason:
+        """Why the whole run ended: the caller's condition first, then the run's own budget
+        ``own``, else its last phase stalled."""
+        r = term.reason(self.cfe)
+        if r is not None:
+            return r
+        if last in (StopReason.CANCELLED, StopReason.DEADLINE):
+            return last
+        if self.cfe >= own or last is StopReason.MAX_CFE:   # the own budget (the caller's is None)
+            return StopReason.MAX_ITERATIONS
+        return StopReason.STALLED
+
+    def result(self, t0: float, reason: StopReason) -> OptimResult:
+        assert self.x is not None
+        return OptimResult(x=self.x, cost=self.cost, cfe=self.cfe, iterations=self.iterations,
+                           ct_s=time.perf_counter() - t0, stop_reason=reason,
+                           history=np.asarray(self.rows, dtype=float).reshape(-1, 3))
 
 
 class Optimizer(Protocol):

@@ -50,7 +50,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination)
+from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, PhaseRun, Progress, StopReason,
+                                Termination)
 from gcs.gpp.optim.cmaes import CmaEs, CmaEsSettings
 from gcs.gpp.optim.pso import Pso, PsoSettings
 
@@ -76,31 +77,6 @@ class PsoCmaSettings:
     distinct_fraction: float = 0.05     # normalised distance below which two results are one
 
 
-@dataclass
-class _Run:
-    """Best-so-far and the joined history of the phases."""
-
-    x: np.ndarray | None = None
-    cost: float = np.inf
-    cfe: int = 0
-    iterations: int = 0
-
-    def __post_init__(self) -> None:
-        self.rows: list[tuple[int, int, float]] = []
-
-    def add(self, r: OptimResult) -> None:
-        h = r.history.copy()
-        if len(h):
-            h[:, 0] += self.iterations
-            h[:, 1] += self.cfe
-            h[:, 2] = np.minimum(h[:, 2], self.cost)
-            self.rows.extend((int(a), int(b), float(c)) for a, b, c in h)
-        self.iterations += r.iterations
-        self.cfe += r.cfe
-        if r.cost < self.cost:
-            self.cost, self.x = float(r.cost), r.x.copy()
-
-
 class PsoCma:
     name = "pso_cma"
 
@@ -121,25 +97,13 @@ class PsoCma:
         #: block per swarm
         self.starting_points = int(self._blocks[-1])
 
-    def _child(self, term: Termination, used: int, own: int) -> Termination:
-        """The caller's termination for a phase that has ``own`` evaluations of its own left."""
-        b = term.budget(used)
-        cap = own if b is None else min(own, b)
-        return Termination(deadline_s=term.deadline_s, max_cfe=max(1, cap), event=term.event,
-                           clock=term.clock)
-
     def minimize(self, f: Objective, bounds: Bounds, rng: np.random.Generator,
                  termination: Termination, progress: Progress | None = None,
                  x0: np.ndarray | None = None) -> OptimResult:
         """``x0``: as `gcs.gpp.optim.pso.Pso.minimize`. Blocking; polls ``termination``."""
         t0 = time.perf_counter()
         s = self.settings
-        run = _Run()
-
-        def prog_for(off_it: int, off_cfe: int) -> Progress | None:
-            if progress is None:
-                return None
-            return lambda it, cfe, best: progress(off_it + it, off_cfe + cfe, min(best, run.cost))
+        run = PhaseRun()
 
         seeds = None if x0 is None else bounds.clip(np.atleast_2d(np.asarray(x0, dtype=float)))
         per_swarm = max(1, int(s.max_evaluations * s.global_fraction) // s.swarms)
@@ -162,9 +126,9 @@ class PsoCma:
             if seeds is not None:   # swarm k: x0[0] and its block (extra swarms: again)
                 b = k % s.swarms
                 start = np.vstack([seeds[:1], seeds[self._blocks[b]:self._blocks[b + 1]]])
-            r = Pso(one).minimize(f, bounds, rng, self._child(termination, run.cfe,
-                                                               s.max_evaluations - run.cfe),
-                                  prog_for(run.iterations, run.cfe), start)
+            r = Pso(one).minimize(f, bounds, rng,
+                                  termination.phase(run.cfe, s.max_evaluations - run.cfe),
+                                  run.progress_for(progress), start)
             run.add(r)
             ends.append((r.cost, r.x))
             stop = r.stop_reason
@@ -182,9 +146,9 @@ class PsoCma:
                     continue
                 refined.append(x)
                 limit -= 1
-                r = local.minimize(f, bounds, rng, self._child(termination, run.cfe,
-                                                               s.max_evaluations - run.cfe),
-                                   prog_for(run.iterations, run.cfe), x)
+                r = local.minimize(f, bounds, rng,
+                                   termination.phase(run.cfe, s.max_evaluations - run.cfe),
+                                   run.progress_for(progress), x)
                 run.add(r)
                 stop = r.stop_reason
 
@@ -199,21 +163,4 @@ class PsoCma:
             swarm(k)
             k += 1
             refine(1)
-        reason = self._reason(termination, run.cfe, s.max_evaluations, stop)
-        assert run.x is not None
-        return OptimResult(x=run.x, cost=run.cost, cfe=run.cfe, iterations=run.iterations,
-                           ct_s=time.perf_counter() - t0, stop_reason=reason,
-                           history=np.asarray(run.rows, dtype=float).reshape(-1, 3))
-
-    @staticmethod
-    def _reason(term: Termination, cfe: int, own: int, last: StopReason | None) -> StopReason:
-        """Why the whole run ended: the caller's condition first, then the own budget, else
-        the local phase stalled."""
-        r = term.reason(cfe)
-        if r is not None:
-            return r
-        if last in (StopReason.CANCELLED, StopReason.DEADLINE):
-            return last
-        if cfe >= own or last is StopReason.MAX_CFE:   # the own budget (the caller's is None)
-            return StopReason.MAX_ITERATIONS
-        return StopReason.STALLED
+        return run.result(t0, run.reason(termination, s.max_evaluations, stop))

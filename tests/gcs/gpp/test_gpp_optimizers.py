@@ -15,7 +15,8 @@ BOUNDS = Bounds(np.full(D, -5.0), np.full(D, 5.0))
 # PSO with one swarm: the stall rule of Tab. 5.7 as such (restarts are tested on their own)
 FAST = {"aco_r": {}, "pso": {"swarm_size": 100, "swarms": 1}, "ga": {"population_size": 200},
         "igwo": {"search_agents": 50}, "cmaes": {},
-        "pso_cma": {"max_evaluations": 6000, "swarm_size": 50, "swarms": 4}}
+        "pso_cma": {"max_evaluations": 6000, "swarm_size": 50, "swarms": 4},
+        "pso_pockets": {"max_evaluations": 6000, "global_evaluations": 2000, "swarm_size": 50}}
 
 
 def sphere(X: np.ndarray) -> np.ndarray:

@@ -1,0 +1,99 @@
+"""`pso_pockets`: a global PSO swarm, then one swarm per measurement-polygon pocket."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from gcs.gpp.build import build_map, build_problem
+from gcs.gpp.optim import Bounds, StopReason, Termination, make_optimizer
+from gcs.gpp.optim.pso_pockets import PsoPockets, PsoPocketsSettings
+from gcs.gpp.scenario import parse_scenario
+
+
+class _TwoPockets:
+    """A 4-D objective whose last two coordinates are a 'polygon centre': a broad basin at
+    (0, 0) (cost 1) that random starts find, and a narrow pocket at (8, -8) (cost 0) that only
+    its centre reveals."""
+
+    def __init__(self) -> None:
+        self.asked: list[int] = []
+
+    def polygon_centres(self, k: int) -> np.ndarray:
+        self.asked.append(k)
+        return np.array([[8.0, -8.0], [-5.0, 5.0]])[:k]
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        c = X[:, -2:]
+        broad = 1.0 + 0.01 * np.sum(c ** 2, axis=1)
+        narrow = 100.0 * np.sum((c - [8.0, -8.0]) ** 2, axis=1)
+        route = 0.1 * np.sum((X[:, :2] - 1.0) ** 2, axis=1)
+        return np.minimum(broad, np.where(narrow < 0.25, narrow, np.inf)) + route
+
+
+def _bounds() -> Bounds:
+    return Bounds(np.full(4, -10.0), np.full(4, 10.0))
+
+
+def test_finds_the_narrow_pocket_that_one_swarm_misses() -> None:
+    f = _TwoPockets()
+    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=2000, pockets=2,
+                           half_width_m=1.0, swarm_size=40)
+    r = PsoPockets(s).minimize(f, _bounds(), np.random.default_rng(1), Termination())
+    assert f.asked == [2]
+    assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
+    assert r.cfe <= 6000 and r.history[-1, 1] == r.cfe
+    assert np.all(np.diff(r.history[:, 2]) <= 0.0)        # best so far never rises
+    # the same budget in plain PSO swarms stays in the broad basin
+    pso = make_optimizer("pso", {"max_evaluations": 6000, "swarm_size": 40, "swarms": 3})
+    assert pso.minimize(f, _bounds(), np.random.default_rng(1), Termination()).cost > 0.9
+
+
+def test_without_pockets_it_is_pso_on_the_whole_budget() -> None:
+    def bowl(X: np.ndarray) -> np.ndarray:
+        return np.sum((np.atleast_2d(X) - 3.5) ** 2, axis=1)
+    opt = make_optimizer("pso_pockets", {"max_evaluations": 3000, "swarm_size": 30})
+    r = opt.minimize(bowl, _bounds(), np.random.default_rng(2), Termination())
+    assert r.cost < 0.05 and r.cfe <= 3000
+
+
+def test_deadline_and_budget_are_honoured() -> None:
+    f = _TwoPockets()
+    opt = PsoPockets(PsoPocketsSettings(max_evaluations=50_000, global_evaluations=2000,
+                                        pockets=2, half_width_m=1.0, swarm_size=40,
+                                        function_tolerance=0.0, max_stall=10**6,
+                                        max_iterations=10**6))
+    r = opt.minimize(f, _bounds(), np.random.default_rng(3), Termination(max_cfe=900))
+    assert r.cfe <= 900 and r.stop_reason is StopReason.MAX_CFE
+    t = [0.0]
+
+    def clock() -> float:
+        t[0] += 0.01
+        return t[0]
+    r = opt.minimize(f, _bounds(), np.random.default_rng(3),
+                     Termination(deadline_s=0.5, clock=clock))
+    assert r.stop_reason is StopReason.DEADLINE and r.cfe < 50_000
+
+
+def test_gpp_problem_pockets_are_distinct_and_cached(tiny_doc: dict[str, Any]) -> None:
+    """On a real problem the pockets are distinct centres (a lane spacing apart) within the
+    bounds, best first by the centre-only cost; none without a measurement polygon."""
+    sc = parse_scenario(tiny_doc)
+    problem = build_problem(sc, build_map(sc).bundle)
+    c = problem.polygon_centres(3)
+    lo, hi = problem.bounds.lo[-2:], problem.bounds.hi[-2:]
+    assert 1 <= len(c) <= 3 and np.all((c >= lo) & (c <= hi))
+    sep = problem.polygon.lane_spacing_m
+    for i in range(len(c)):
+        for j in range(i):
+            assert np.hypot(*(c[i] - c[j])) >= sep
+    X = np.array([problem.encode(np.zeros((0, 4)), np.zeros((0, 4)), cc) for cc in c])
+    assert problem.polygon_centres(3) is c                 # cached
+    assert np.isfinite(problem(X)).all()
+    doc = dict(tiny_doc, criteria=dict(tiny_doc["criteria"],
+                                       weights=dict(tiny_doc["criteria"]["weights"], pollution=0.0)))
+    sc0 = parse_scenario(doc)
+    p2p = build_problem(sc0, build_map(sc0).bundle)
+    assert p2p.polygon_centres(3).shape == (0, 2)
