@@ -111,7 +111,7 @@ from shared.flight import simulate  # noqa: E402
 from shared.flight.metrics import len_m, smoo  # noqa: E402
 from shared.paths import srtm_dir  # noqa: E402
 
-DEFAULT_ALGO = "pso"      # gcs.gpp.planner.DEFAULT_ALGORITHM
+DEFAULT_ALGO = "pso_pockets"      # gcs.gpp.planner.DEFAULT_ALGORITHM
 METRICS = ("ct_s", "cfe", "cost", "len_m", "smoo", "npts", "eee_wh", "ncol")
 # Tab. 5.11: (metric, weight, higher is better)
 GRADING = ((("median", "ct_s"), 7, False), (("median", "cfe"), 6, False),

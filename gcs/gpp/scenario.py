@@ -243,7 +243,7 @@ class CriteriaSpec:
 
 @dataclass(frozen=True)
 class OptimizerSpec:
-    algorithm: str = "pso"
+    algorithm: str = "pso_pockets"   # = gcs.gpp.planner.DEFAULT_ALGORITHM
     seed: int = 1
     max_cfe: int | None = None
     timeout_s: float | None = None
@@ -448,7 +448,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
     from gcs.gpp.optim import ALGORITHMS, make_optimizer
     for name, over in settings.items():
         make_optimizer(str(name), over)            # validates names and keys now
-    opt = OptimizerSpec(_str(o, "algorithm", "optimizer", default="pso", choices=ALGORITHMS),
+    opt = OptimizerSpec(_str(o, "algorithm", "optimizer", default="pso_pockets", choices=ALGORITHMS),
                         _int(o, "seed", "optimizer", lo=0, default=1),
                         _int(o, "max_cfe", "optimizer", lo=1) if "max_cfe" in o else None,
                         _num(o, "timeout_s", "optimizer", lo=0, lo_open=True) if "timeout_s" in o else None,

@@ -49,7 +49,7 @@ criteria:
   # 5.5.2 predates 5.7.1: the energy criterion assumed v_g = v_a and the wind heuristics (4.11)
   # were a separate criterion.
   energy_wind_aware: false
-optimizer: {algorithm: pso, seed: 1}   # the default; bench/gpp.py runs all five
+optimizer: {algorithm: pso_pockets, seed: 1}   # the default; bench/gpp.py runs all of them
 success: {ft_safety_factor: 2.5}
 cases:
   - id: "1"

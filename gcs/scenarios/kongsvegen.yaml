@@ -35,6 +35,6 @@ criteria:
   scaling: {obstacle: 1000.0, length: 0.01, wind: 1.0, energy: 10.0, pollution: 100.0}  # choice
   sample_step_m: 200.0         # choice: 500 m horizontal margin, a long path
   energy_wind_aware: true      # 5.7.1
-optimizer: {algorithm: pso, seed: 1}   # Tab. 5.27: ACO_R; bench/gpp.py ranks PSO first
+optimizer: {algorithm: pso_pockets, seed: 1}   # Tab. 5.27: ACO_R; bench/gpp.py ranks pso_pockets first
 success:
   ft_safety_factor: 2.5        # 5.7.3, simplified case

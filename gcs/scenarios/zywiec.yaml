@@ -67,8 +67,8 @@ criteria:
   sample_step_m: 100.0         # choice: the Dubins sampling density of c_o, c_w, c_e (= NPTS)
   energy_wind_aware: true      # 5.7.1
 optimizer:
-  # Tab. 5.24 used ACO_R; our reproduction of 5.5.2 (bench/gpp.py) ranks PSO first
-  algorithm: pso
+  # Tab. 5.24 used ACO_R; our reproduction of 5.5.2 (bench/gpp.py) ranks pso_pockets first
+  algorithm: pso_pockets
   seed: 1
 success:
   ft_safety_factor: 2.5        # 5.7.2: s_m = 2.0 + 0.5 per measurement site

@@ -119,7 +119,10 @@ async def test_upload_starts_at_the_first_point_ahead_of_the_aircraft(udp_port) 
             await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
             await ap.upload_mission(pts, start=True)
             await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission")
-        assert [e["seq"] for e in sil.events("current_set")] == [3]
+        # MAVSDK may resend the set-current when the autopilot's answer is slow (seen under
+        # load: [3, 3]); every request must be for item 3
+        sets = [e["seq"] for e in sil.events("current_set")]
+        assert sets and set(sets) == {3}, sets
         assert 0 not in [e["seq"] for e in sil.events("item_reached")]
     finally:
         await asyncio.to_thread(sil.close)
