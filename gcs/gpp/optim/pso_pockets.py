@@ -11,13 +11,19 @@ the best pocket (PSO with three swarms: 1 seed in 3 in cases 6, 9 and 10). The p
 found directly: the part of the cost that depends on the centre ``w^M`` alone (c_p and the
 zigzag's own collisions, `GppProblem.polygon_centres`) is a shifted template, cheap to map.
 
-Phases, on one evaluation budget ``max_evaluations``:
+Phases, on one evaluation budget ``max_evaluations`` (34,000: ~6 s of CPU at 0.18 ms per
+candidate, so a plan with its MIL validation stays within 10 s):
 
 1. ``global_swarms`` PSO swarm(s) over the whole space, seeded as PSO's (the planner's
    starting points), ``global_evaluations`` in all: the routing-dominated basins (cases 3, 6).
 2. For each of the ``pockets`` best distinct centres, one PSO swarm with the centre's bounds
    narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into the
-   pocket (normal, sigma ``centre_sigma`` x the half width), an equal share of the rest.
+   pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
+3. The ``keep`` pockets whose probes ended lowest share the rest of the budget: a new swarm in
+   each, seeded as in 2 plus its probe's best point. (``probe_evaluations = 0``: phase 2 splits
+   the whole rest equally and there is no phase 3.) The pocket map ranks centres by their own
+   cost only, and the routing to a pocket can cost more than it saves: probing finds out
+   cheaply which pockets deserve the budget (case 2: the best pocket is the map's second).
 
 The best point of all phases is returned. Without ``polygon_centres`` on the objective (or with
 a zero pollution weight, no polygon) the budget goes to PSO swarms over the whole space.
@@ -52,6 +58,8 @@ class PsoPocketsSettings:
     pockets: int = 4                    # phase 2: this many pockets share the rest
     half_width_m: float = 400.0         # pocket bounds of w^M: +- this around its centre
     centre_sigma: float = 0.2           # starting centres: normal, sigma this x half width
+    probe_evaluations: int = 3_000      # > 0: each pocket first gets this many, then ...
+    keep: int = 2                       # ... the best ``keep`` pockets share the rest
     swarm_size: int = 300
     max_stall: int = 15
     function_tolerance: float = 1.0
@@ -86,12 +94,14 @@ class PsoPockets:
             return stop in (StopReason.CANCELLED, StopReason.DEADLINE) or \
                 run.cfe >= s.max_evaluations or termination.reason(run.cfe) is not None
 
-        def phase(settings: PsoSettings, b: Bounds, own: int, start: np.ndarray | None) -> None:
+        def phase(settings: PsoSettings, b: Bounds, own: int,
+                  start: np.ndarray | None) -> OptimResult:
             nonlocal stop
             r = Pso(settings).minimize(f, b, rng, termination.phase(run.cfe, own),
                                        run.progress_for(progress), start)
             run.add(r)
             stop = r.stop_reason
+            return r
 
         centres = (np.asarray(f.polygon_centres(s.pockets), dtype=float).reshape(-1, 2)
                    if isinstance(f, PocketObjective) and s.pockets > 0 else np.zeros((0, 2)))
@@ -100,19 +110,34 @@ class PsoPockets:
                       max_evaluations=max(1, min(glob, s.max_evaluations))),
               bounds, min(glob, s.max_evaluations), seeds)
         one = replace(self._pso, swarms=1, first_seeded_swarm=1)
-        for i, c in enumerate(centres):
+
+        def pocket(c: np.ndarray, share: int, best: np.ndarray | None) -> OptimResult | None:
             if over():
-                break
-            share = (s.max_evaluations - run.cfe) // (len(centres) - i)
+                return None
             lo, hi = bounds.lo.copy(), bounds.hi.copy()
             lo[-2:] = np.maximum(lo[-2:], c - s.half_width_m)
             hi[-2:] = np.minimum(hi[-2:], c + s.half_width_m)
-            pocket = Bounds(lo, hi)
+            b = Bounds(lo, hi)
             start = None
             if seeds is not None:
                 start = seeds.copy()
                 start[:, -2:] = c + rng.normal(0.0, s.centre_sigma * s.half_width_m,
                                                (len(start), 2))
-                start = pocket.clip(start)
-            phase(replace(one, max_evaluations=max(1, share)), pocket, share, start)
+                start = b.clip(start)
+                if best is not None:
+                    start[0] = best
+            r = phase(replace(one, max_evaluations=max(1, share)), b, share, start)
+            return r if r.cfe > 0 else None
+
+        if s.probe_evaluations > 0 and len(centres) > s.keep:
+            probes = [(pocket(c, s.probe_evaluations, None), c) for c in centres]
+            done = sorted(((r.cost, i) for i, (r, _) in enumerate(probes) if r is not None))
+            chosen = [i for _, i in done[:s.keep]]
+            for j, i in enumerate(chosen):
+                r, c = probes[i]
+                assert r is not None
+                pocket(c, (s.max_evaluations - run.cfe) // (len(chosen) - j), r.x)
+        else:
+            for i, c in enumerate(centres):
+                pocket(c, (s.max_evaluations - run.cfe) // (len(centres) - i), None)
         return run.result(t0, run.reason(termination, s.max_evaluations, stop))

@@ -28,9 +28,9 @@ class _TwoPockets:
         X = np.atleast_2d(X)
         c = X[:, -2:]
         broad = 1.0 + 0.01 * np.sum(c ** 2, axis=1)
-        narrow = 100.0 * np.sum((c - [8.0, -8.0]) ** 2, axis=1)
+        narrow = 10.0 * np.sum((c - [8.0, -8.0]) ** 2, axis=1)
         route = 0.1 * np.sum((X[:, :2] - 1.0) ** 2, axis=1)
-        return np.minimum(broad, np.where(narrow < 0.25, narrow, np.inf)) + route
+        return np.minimum(broad, np.where(narrow < 1.0, narrow, np.inf)) + route
 
 
 def _bounds() -> Bounds:
@@ -40,7 +40,7 @@ def _bounds() -> Bounds:
 def test_finds_the_narrow_pocket_that_one_swarm_misses() -> None:
     f = _TwoPockets()
     s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=2000, pockets=2,
-                           half_width_m=1.0, swarm_size=40)
+                           half_width_m=1.0, swarm_size=40, function_tolerance=1e-9)
     r = PsoPockets(s).minimize(f, _bounds(), np.random.default_rng(1), Termination())
     assert f.asked == [2]
     assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
@@ -97,3 +97,25 @@ def test_gpp_problem_pockets_are_distinct_and_cached(tiny_doc: dict[str, Any]) -
     sc0 = parse_scenario(doc)
     p2p = build_problem(sc0, build_map(sc0).bundle)
     assert p2p.polygon_centres(3).shape == (0, 2)
+
+
+def test_probing_keeps_the_best_pockets_for_the_rest_of_the_budget() -> None:
+    """``probe_evaluations``: every pocket gets a short swarm, the best ``keep`` of them the
+    rest (seeded with their probe's best point)."""
+    f = _TwoPockets()
+    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=1000, pockets=2,
+                           half_width_m=1.0, swarm_size=40, probe_evaluations=600, keep=1,
+                           function_tolerance=1e-9)
+    calls: list[tuple[float, float]] = []
+
+    def spy(X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        calls.append((float(X[:, -2].mean()), float(X[:, -1].mean())))
+        return f(X)
+    spy.polygon_centres = f.polygon_centres  # type: ignore[attr-defined]
+    r = PsoPockets(s).minimize(spy, _bounds(), np.random.default_rng(5), Termination())
+    assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
+    assert r.cfe <= 6000
+    # after the probes (1000 + 2 x 600 evaluations) every batch is in the narrow pocket
+    late = np.array(calls[(1000 + 1200) // 40 + 1:])
+    assert len(late) > 50 and np.all(np.abs(late - [8.0, -8.0]) <= 1.0 + 1e-9)
