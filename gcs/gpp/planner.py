@@ -30,11 +30,12 @@ from gcs.gpp.problem import GppProblem
 
 log = logging.getLogger(__name__)
 
-#: The default optimizer: ``pso_pockets`` (a global PSO swarm, then one swarm per
-#: measurement-polygon pocket) has the best median COST in our reproduction of 5.5.2 and NCOL = 0
-#: in every run (bench/gpp.py): against PSO alone 27-60 % lower in cases 2, 8, 9 and 10, within
-#: 1 % elsewhere. Of the thesis's algorithms PSO is best; ACO_R (the thesis's choice, and first in
-#: the Tab. 5.11 grading thanks to its CT/CFE) stalls in local optima with the Tab. 5.7 settings.
+#: The default optimizer: ``pso_pockets`` (a global PSO swarm, then PSO swarms in the best
+#: measurement-polygon pockets) has the best median COST in our reproduction of 5.5.2 and NCOL = 0
+#: in every run (bench/gpp.py): against PSO alone 23-59 % lower in cases 2, 8, 9 and 10, 7 % in
+#: case 4, within 1.3 % elsewhere. Of the thesis's algorithms PSO is best; ACO_R (the thesis's
+#: choice, first in the Tab. 5.11 grading thanks to its CT/CFE) stalls in local optima with the
+#: Tab. 5.7 settings.
 DEFAULT_ALGORITHM = "pso_pockets"
 LOCAL_PATH_STEP_M = 100.0      # local waypoint spacing of 5.6.4 (500 m was too sparse)
 
