@@ -86,6 +86,27 @@ median 12.7 s (9.8-15.8) for pso_cma against 8.9 s (6.8-11.7, 18,900-24,000 CFE)
 twice the CPU per candidate of batches of 300 (case 1, 1200 candidates: 1.17 against 0.58 ms
 loaded), so on the idle machine (PSO: 7.3 s wall) ``pso_cma`` would need about 8.7 s of
 optimizer CPU and the 8 s deadline would cut its local phase; at 0.2 ms per candidate it fits.
+
+Fourth session (2026-12-13): the compiled cost function (numba kernels; bench/gpp_cost.py 0.18
+ms per candidate, was 0.30) and the ``pso_pockets`` default. All seven, ``--seeds 1``, 8 s
+deadline, two benches side by side on the 2-core machine:
+
+    algo         COST med  CFE med  CT s  NCOL=0  lowest of the seven in
+    aco_r        661       7550     1.2   9/10    1 case
+    pso          387       24000    3.3   10/10   2
+    ga           425       42825    8.0   10/10   0
+    igwo         631       7200     1.2   10/10   0
+    cmaes        535       2976     1.7   9/10    0
+    pso_cma      308       24000    4.8   10/10   2
+    pso_pockets  314       33900    5.5   10/10   5
+
+``pso_pockets`` ``--seeds 3`` (the same conditions): NCOL = 0 in 30/30, plan wall (optimizer +
+MIL) median 6.8-7.2 s, max 8.9 s; median COST within 2 % of the best COST of ~460 runs of every
+configuration tried (the experiments of the issue 6 note) in 6/10 cases (1, 2, 4, 5, 7,
+9); outside: case 3 (2.1 %: 403-406 against the 398 basin PSO's global swarms find), 6 (11.9 %:
+274 against 245, found in 1 run of 5 by any configuration), 8 (6.5 %), 10 (14.4 %). Against PSO
+alone (evaluation-bound, 3 seeds) the median COST is 23-59 % lower in cases 2, 8, 9, 10.
+Zywiec, 5 seeds: FT 2037 s, EEE 58.2 Wh (reference path 2087 s, 67.8 Wh).
 """
 
 from __future__ import annotations
