@@ -19,8 +19,9 @@ candidate, so a plan with its MIL validation stays within 10 s):
 2. For each of the ``pockets`` best distinct centres, one PSO swarm with the centre's bounds
    narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into the
    pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
-3. The ``keep`` pockets whose probes ended lowest share the rest of the budget: a new swarm in
-   each, seeded as in 2 plus its probe's best point. (``probe_evaluations = 0``: phase 2 splits
+3. The ``keep`` (1) pockets whose probes ended lowest share the rest of the budget: a new
+   swarm in each, seeded as in 2 plus its probe's best point (keeping 1 rather than 2: 7 of
+   10 cases within 2 % of the best known against 6, bench/gpp.py). (``probe_evaluations = 0``: phase 2 splits
    the whole rest equally and there is no phase 3.) The pocket map ranks centres by their own
    cost only, and the routing to a pocket can cost more than it saves: probing finds out
    cheaply which pockets deserve the budget (case 2: the best pocket is the map's second).
@@ -59,7 +60,7 @@ class PsoPocketsSettings:
     half_width_m: float = 400.0         # pocket bounds of w^M: +- this around its centre
     centre_sigma: float = 0.2           # starting centres: normal, sigma this x half width
     probe_evaluations: int = 3_000      # > 0: each pocket first gets this many, then ...
-    keep: int = 2                       # ... the best ``keep`` pockets share the rest
+    keep: int = 1                       # ... the best ``keep`` pockets share the rest
     swarm_size: int = 300
     max_stall: int = 15
     function_tolerance: float = 1.0
@@ -112,7 +113,8 @@ class PsoPockets:
         one = replace(self._pso, swarms=1, first_seeded_swarm=1)
 
         def pocket(c: np.ndarray, share: int, best: np.ndarray | None) -> OptimResult | None:
-            if over():
+            share = min(share, s.max_evaluations - run.cfe)   # never past the own budget
+            if over() or share <= 0:
                 return None
             lo, hi = bounds.lo.copy(), bounds.hi.copy()
             lo[-2:] = np.maximum(lo[-2:], c - s.half_width_m)

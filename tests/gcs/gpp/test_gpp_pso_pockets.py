@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -45,6 +46,10 @@ def test_finds_the_narrow_pocket_that_one_swarm_misses() -> None:
     assert f.asked == [2]
     assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
     assert r.cfe <= 6000 and r.history[-1, 1] == r.cfe
+    # probes larger than what is left are cut to the own budget
+    big = PsoPockets(replace(s, probe_evaluations=5000, keep=1)).minimize(
+        f, _bounds(), np.random.default_rng(1), Termination())
+    assert big.cfe <= 6000
     assert np.all(np.diff(r.history[:, 2]) <= 0.0)        # best so far never rises
     # the same budget in plain PSO swarms stays in the broad basin
     pso = make_optimizer("pso", {"max_evaluations": 6000, "swarm_size": 40, "swarms": 3})
