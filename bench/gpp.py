@@ -100,12 +100,13 @@ deadline, two benches side by side on the 2-core machine:
     pso_cma      308       24000    4.8   10/10   2
     pso_pockets  314       33900    5.5   10/10   5
 
-``pso_pockets`` ``--seeds 3`` (the same conditions): NCOL = 0 in 30/30, plan wall (optimizer +
-MIL) median 6.8-7.2 s, max 8.9 s; median COST within 2 % of the best COST of ~460 runs of every
-configuration tried (the experiments of the issue 6 note) in 6/10 cases (1, 2, 4, 5, 7,
-9); outside: case 3 (2.1 %: 403-406 against the 398 basin PSO's global swarms find), 6 (11.9 %:
-274 against 245, found in 1 run of 5 by any configuration), 8 (6.5 %), 10 (14.4 %). Against PSO
-alone (evaluation-bound, 3 seeds) the median COST is 23-59 % lower in cases 2, 8, 9, 10.
+``pso_pockets`` (keeping the best probed pocket) ``--seeds 5``, the same conditions: NCOL = 0
+and MIL passed in 50/50, plan wall (optimizer + MIL) median 6.2 s, max 8.9 s, 0.18 ms per
+candidate; median COST within 2 % of the best COST of ~580 runs of every configuration tried
+(the experiments of the issue 6 note) in 7/10 cases; outside: case 3 (2.1 %: 403-406 against
+the 398 basin PSO's global swarms find), 6 (11.9 %: 274 against 245, which any configuration
+finds in about 1 run of 5), 8 (5.1 %). Against PSO alone (evaluation-bound, 3-5 seeds) the
+median COST is 28-60 % lower in cases 2, 8, 9, 10.
 Zywiec, 5 seeds: FT 2037 s, EEE 58.2 Wh (reference path 2087 s, 67.8 Wh).
 """
 

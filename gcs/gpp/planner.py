@@ -32,7 +32,7 @@ log = logging.getLogger(__name__)
 
 #: The default optimizer: ``pso_pockets`` (a global PSO swarm, then PSO swarms in the best
 #: measurement-polygon pockets) has the best median COST in our reproduction of 5.5.2 and NCOL = 0
-#: in every run (bench/gpp.py): against PSO alone 23-59 % lower in cases 2, 8, 9 and 10, 7 % in
+#: in every run (bench/gpp.py): against PSO alone 28-60 % lower in cases 2, 8, 9 and 10, 7 % in
 #: case 4, within 1.3 % elsewhere. Of the thesis's algorithms PSO is best; ACO_R (the thesis's
 #: choice, first in the Tab. 5.11 grading thanks to its CT/CFE) stalls in local optima with the
 #: Tab. 5.7 settings.
