@@ -98,7 +98,7 @@ deadline, two benches side by side on the 2-core machine:
     igwo         631       7200     1.2   10/10   0
     cmaes        535       2976     1.7   9/10    0
     pso_cma      308       24000    4.8   10/10   2
-    pso_pockets  314       33900    5.5   10/10   5
+    pso_pockets  314       33900    5.5   10/10   5     (keeping 2 probed pockets)
 
 ``pso_pockets`` (keeping the best probed pocket) ``--seeds 5``, the same conditions: NCOL = 0
 and MIL passed in 50/50, plan wall (optimizer + MIL) median 6.2 s, max 8.9 s, 0.18 ms per
