@@ -20,6 +20,14 @@ and sampling the plan 0.063 -> 0.066; wind lookups 0.031, airspace 0.026, c_w te
 terrain 0.014, power 0.011, car words 0.003, the rest of ``evaluate`` (segment arithmetic,
 bincounts) ~0.1. The GPP solves ~150 medium pairs per call, where the solver is bound by the
 number of numpy calls (two refinement passes of ~10 steps), not by the rows.
+
+Fourth session (2026-12-13, idle machine, kernels warmed up first): 0.148-0.160 ms per
+candidate, three runs of ``--reps 2`` (0.295-0.308 at the start of the session). The steps:
+numba kernels for the medium-altitude Dubins roots and the path sampling (0.21), the segment
+geometry and wind anchors in one pass plus c_w from two exponentials (0.19), the sampler's
+rotation along arcs (0.18 loaded). Loading the kernels from numba's cache costs 0.5-0.7 s CPU
+once per process (printed apart). ``--against`` swaps only the numpy Dubins module; the GPP now
+calls the compiled path, so it no longer measures the solver the GPP uses.
 """
 
 from __future__ import annotations
