@@ -26,8 +26,8 @@ candidate, three runs of ``--reps 2`` (0.295-0.308 at the start of the session).
 numba kernels for the medium-altitude Dubins roots and the path sampling (0.21), the segment
 geometry and wind anchors in one pass plus c_w from two exponentials (0.19), the sampler's
 rotation along arcs (0.18 loaded). Loading the kernels from numba's cache costs 0.5-0.7 s CPU
-once per process (printed apart). ``--against`` swaps only the numpy Dubins module; the GPP now
-calls the compiled path, so it no longer measures the solver the GPP uses.
+once per process (printed apart). ``--against REV`` now compares REV's Dubins module (called
+without ``compiled``) with the working tree's compiled path.
 """
 
 from __future__ import annotations
@@ -127,7 +127,11 @@ def main(argv: list[str] | None = None) -> int:
         data = np.load(pops)
         variants = {"now": dubins_now.dubins_airplane_sample}
         if args.against:
-            variants["against"] = solver_of(args.against, tmp).dubins_airplane_sample
+            old = solver_of(args.against, tmp).dubins_airplane_sample
+
+            def against(*a: Any, compiled: bool = False, **k: Any) -> Any:
+                return old(*a, **k)           # revisions before the kernels take no `compiled`
+            variants["against"] = against
         base, built = _scenarios()
         probs = {k: build_problem(base.with_case(k), for_case(built, base.with_case(k)).bundle)
                  for k in CASES}

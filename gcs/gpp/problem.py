@@ -193,7 +193,7 @@ class GppProblem:
         if self.polygon is not None:
             for v in range(4):
                 self._templates.append(dubins_path_through(self.polygon.lane_poses(v), env,
-                                                           self.step))
+                                                           self.step, compiled=True))
             allt = np.concatenate(self._templates)
             tx0, ty0 = allt[:, 0].min(), allt[:, 1].min()
             tx1, ty1 = allt[:, 0].max(), allt[:, 1].max()
@@ -634,4 +634,4 @@ class GppProblem:
 
     def path(self, x: np.ndarray, step_m: float) -> np.ndarray:
         """The planned path of one candidate sampled every <= ``step_m`` metres, ``(M, 4)``."""
-        return dubins_path_through(self.control_poses(x), self.env, step_m)
+        return dubins_path_through(self.control_poses(x), self.env, step_m, compiled=True)

@@ -914,15 +914,19 @@ def dubins_airplane_sample(
     return _sample_plan(s, g, plan, st, compiled)
 
 
-def dubins_path_through(poses: ArrayLike, env: Envelope, step_m: float) -> NDArray[np.float64]:
+def dubins_path_through(poses: ArrayLike, env: Envelope, step_m: float, *,
+                        compiled: bool = False) -> NDArray[np.float64]:
     """Chain of shortest Dubins airplane paths through ``poses (K, 4)``, K >= 2, sampled every at
-    most ``step_m`` metres; each joint pose appears once. Returns ``(M, 4)``."""
+    most ``step_m`` metres; each joint pose appears once. Returns ``(M, 4)``. ``compiled``: as
+    `dubins_airplane_sample` (a caller that evaluates with the kernels must also draw its paths
+    with them: where a medium pair has no exact root, two candidates of the same length can
+    tie to the last bit, and the two implementations may break the tie differently)."""
     env = _check_env(env)
     st = _check_step(step_m)
     p = _as_pose_array("poses", poses)
     if p.shape[0] < 2:
         raise FlightError(f"poses must hold at least 2 poses, got {p.shape[0]}")
-    pts, off = dubins_airplane_sample(p[:-1], p[1:], env, st)
+    pts, off = dubins_airplane_sample(p[:-1], p[1:], env, st, compiled=compiled)
     keep = np.ones(pts.shape[0], dtype=bool)
     keep[off[1:-1]] = False  # first point of every later leg == last point of the previous
     return pts[keep]

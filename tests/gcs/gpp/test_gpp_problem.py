@@ -145,3 +145,30 @@ def test_wind_terms_equal_the_five_gaussians_of_eq_4_11(problem: Any) -> None:
               + (gauss(rel, -math.pi) + gauss(rel, math.pi)) * (slope - math.pi / 4))
     got = problem._c_w_terms(chi, slope, frm)
     np.testing.assert_allclose(got, direct, rtol=1e-12, atol=1e-14)
+
+
+def test_the_plan_path_is_drawn_with_the_solver_the_cost_function_used(problem: Any) -> None:
+    """`evaluate` and `path` both use the compiled Dubins solver: where a medium pair has no
+    exact root, the numpy and the compiled solver may break a bit-level tie between two
+    equally long paths differently, and the plan must be the path that was costed."""
+    import gcs.gpp.problem as gp
+    calls: list[tuple[str, Any]] = []
+    real_s, real_t = gp.dubins_airplane_sample, gp.dubins_path_through
+
+    def spy_s(*a: Any, **k: Any) -> Any:
+        calls.append(("sample", k.get("compiled")))
+        return real_s(*a, **k)
+
+    def spy_t(*a: Any, **k: Any) -> Any:
+        calls.append(("through", k.get("compiled")))
+        return real_t(*a, **k)
+    gp.dubins_airplane_sample, gp.dubins_path_through = spy_s, spy_t
+    try:
+        x = problem.bounds.uniform(np.random.default_rng(8), 1)[0]
+        problem.evaluate(x[None])
+        path = problem.path(x, 100.0)
+    finally:
+        gp.dubins_airplane_sample, gp.dubins_path_through = real_s, real_t
+    assert ("sample", True) in calls and ("through", True) in calls
+    assert all(c is True for _, c in calls), calls
+    assert path.shape[1] == 4 and len(path) > 10
