@@ -54,7 +54,6 @@ from gcs.gpp.coverage import MeasurementPolygon
 from gcs.gpp.errors import GppError
 from gcs.gpp.optim import Bounds
 from shared.flight import TWIN_STRATOS, AircraftParams, Envelope, power_required_w
-from gcs.gpp.kernels import leg_segments
 from shared.flight.dubins import dubins_airplane_sample, dubins_path_through
 from shared.flight.energy import isa_density_kg_m3
 from shared.flight.params import G_MPS2
@@ -302,15 +301,10 @@ class GppProblem:
         gy = np.arange(lo[1], hi[1] + 1e-9, grid_m)
         cx, cy = (v.ravel() for v in np.meshgrid(gx, gy, indexing="ij"))
         n = cx.size
+        centres = np.column_stack([cx, cy])
         coll = np.full(n, np.inf)
-        for tv in self._zig:
-            tp = tv["pts"][1:-1]          # entry and exit are counted by the legs
-            pts = (tp[None] + np.stack([cx, cy, np.zeros(n)], axis=1)[:, None, :]).reshape(-1, 3)
-            bad = self._bad_points(np.ascontiguousarray(pts[:, 0]),
-                                   np.ascontiguousarray(pts[:, 1]), np.ascontiguousarray(pts[:, 2]))
-            if self.airspace is not None and len(self.airspace):
-                bad += self.airspace.contains(pts, self.margin_h_m, self.margin_v_m)
-            coll = np.minimum(coll, bad.reshape(n, -1).sum(axis=1))
+        for v in range(len(self._zig)):   # entry and exit are counted by the legs
+            coll = np.minimum(coll, self._zigzag_bad(v, centres)[:, 1:-1].sum(axis=1))
         q = np.column_stack([cx, cy, np.full(n, self.polygon.alt_amsl_m)])
         c_p = np.asarray(self.pollution(q), dtype=float).reshape(n)
         sf, w = self.scaling, self.weights
@@ -438,6 +432,20 @@ class GppProblem:
             bad[idx] = ~self.terrain.is_free(q, self.margin_v_m)
         return bad.astype(float)
 
+    def _zigzag_bad(self, v: int, centres_xy: np.ndarray) -> np.ndarray:
+        """float ``(n, m)``: 1 where sample j of zigzag variant ``v``, its template shifted to
+        each of the ``n`` polygon centres, collides (terrain, map edge or an NFZ)."""
+        tp = self._zig[v]["pts"]
+        n = len(centres_xy)
+        shift = np.zeros((n, 1, 3))
+        shift[:, 0, :2] = centres_xy
+        zp = (tp[None] + shift).reshape(-1, 3)
+        bad = self._bad_points(np.ascontiguousarray(zp[:, 0]), np.ascontiguousarray(zp[:, 1]),
+                               np.ascontiguousarray(zp[:, 2]))
+        if self.airspace is not None and len(self.airspace):
+            bad += self.airspace.contains(zp, self.margin_h_m, self.margin_v_m)
+        return bad.reshape(n, tp.shape[0])
+
     def _c_w_terms(self, chi: np.ndarray, slope: np.ndarray, chi_from: np.ndarray) -> np.ndarray:
         """The three Gaussian terms of eq. (4.11) (before the wind-speed weighting):
         ``g(+-pi/2) + g(0) (pi/4 - slope) + g(+-pi) (slope - pi/4)`` of the relative angle.
@@ -480,6 +488,8 @@ class GppProblem:
         The Dubins legs are sampled per candidate; the zigzag is a template shifted per
         candidate, whose constant parts (length, calm-air energy, the runs of equal course) are
         precomputed (`_init_fast_tables`)."""
+        from gcs.gpp.kernels import leg_segments   # here: importing gcs.gpp loads no numba
+
         d = self.decode(X)
         P = d.ns.size
         cand, s, g, var, part, shift = self._structure(d)
@@ -592,14 +602,7 @@ class GppProblem:
                 sel = np.flatnonzero(var == v)
                 if not sel.size:
                     continue
-                tp = tz[v]["pts"]
-                m_ = tp.shape[0]
-                zp = (tp[None] + shift[sel, None, :3]).reshape(-1, 3)
-                zbad = self._bad_points(np.ascontiguousarray(zp[:, 0]),
-                                        np.ascontiguousarray(zp[:, 1]), np.ascontiguousarray(zp[:, 2]))
-                if self.airspace is not None and len(self.airspace):
-                    zbad += self.airspace.contains(zp, self.margin_h_m, self.margin_v_m)
-                zb = zbad.reshape(sel.size, m_)
+                zb = self._zigzag_bad(v, shift[sel, :2])
                 ncol[sel] += zb[:, 1:-1].sum(axis=1)   # entry and exit are counted by the legs
                 length_m[sel] += self._tmpl_seg[v]["len"]
         # c_p (4.15)

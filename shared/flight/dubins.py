@@ -899,7 +899,8 @@ def dubins_airplane_sample(
     """Sample N shortest paths every at most ``step_m`` metres of 3D arc length.
 
     ``compiled=True`` solves the medium-altitude pairs in the numba kernel
-    (`shared.flight.dubins_kernel`): 4-8x less CPU for the GPP's populations, the same paths (the
+    (`shared.flight.dubins_kernel`) and samples the paths in one compiled pass: ~4x less CPU for
+    the medium pairs of the GPP's populations and ~5x for the sampling, the same paths (the
     kernel's docstring says how close), at the price of loading numba (~60 MB, ~0.5 s once per
     process) — for the ground station, not the onboard processes.
 

@@ -9,10 +9,14 @@ The numpy version does this for all pairs at once; its cost is set by the number
 (~10 refinement steps of ~30 calls each, for the ~150 medium pairs of a GPP population), which is
 why the ground station's cost function uses this kernel (`dubins_airplane_sample(...,
 compiled=True)`). Results agree with the numpy solver: the same turn, word and exactness, psi to
-1e-9 (tests/shared/flight/test_dubins_medium.py). They are not bit-identical, because the numpy
-solver keeps refining a converged bracket while others in its batch still converge.
+1e-9 (tests/shared/flight/test_dubins_medium.py). They are not bit-identical: libm and numpy's
+vectorised trigonometry differ in the last ulp, so roots differ at ~1e-14, and where a pair has
+no exact root two fine-grid candidates of equal length can tie to the last bit and be broken
+differently (the same length, another geometry: a caller must draw with the solver it costs
+with). Each bracket is refined until f is exactly 0 at an end, the bracket collapses, or 24
+steps, as far as the numpy batch goes for its slowest row.
 
-Numba compiles on first use and caches the machine code beside this file (~5 s once per
+Numba compiles on first use and caches the machine code beside this file (~9 s once per
 install). Importing numba costs ~60 MB of resident memory, so only callers that ask for the
 kernel load it; the onboard processes never do.
 """
@@ -25,7 +29,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["solve_medium"]
+__all__ = ["solve_medium", "sample_segments"]
 
 _TWO_PI = 2.0 * np.pi
 _WRAP_EPS = 1e-9          # as shared.flight.dubins2d

@@ -29,10 +29,10 @@ column per point (`np.take`) and contracts it with the 8 trilinear weights in co
 passes. A per-point time uses a second table, cell-major with both bracketing slices in one row
 ((slice pairs x cells, 48): component, then time, then corner), so each point gathers 384
 contiguous bytes once and contracts them with its 16 quadrilinear weights in one compiled pass
-(`shared.maps.wind_kernel`, numba; bench/maps.py, 10^6 points: 0.056-0.064 s against 0.18-0.24 s
-for the numpy formulation of the same arithmetic, ~30 array passes per 4096-point chunk).
-Uniform axes use index arithmetic, others a binary search. A single point takes a scalar path on its 2x2x2x2 node block (the flight
-simulator's per-step query). Readers may share a map across threads (the lazy cache is only
+(`shared.maps.wind_kernel`, numba; bench/maps.py, 10^6 points: 0.056-0.064 s against
+0.18-0.24 s for the numpy formulation of the same arithmetic, ~30 array passes per 4096-point
+chunk). Uniform axes use index arithmetic, others a binary search. A single point takes a
+scalar path on its 2x2x2x2 node block (the flight simulator's per-step query). Readers may share a map across threads (the lazy cache is only
 ever replaced whole).
 
 File format (`save` / `load`, ours): an uncompressed `.npz` (`numpy.savez`, no pickle) with
@@ -104,22 +104,6 @@ class _AxisIndex:
         step = float(a[-1] - a[0]) / (a.size - 1)
         uniform = bool(np.max(np.abs(np.diff(a) - step)) <= 1e-9 * max(abs(step), 1.0))
         return cls(a, uniform, step, tuple(a.tolist()))
-
-    def locate_into(self, v: FloatArray, i: NDArray[np.intp], f: FloatArray) -> None:
-        """`locate` writing into preallocated `i` and `f` (no temporaries on uniform axes)."""
-        n = self.nodes.size
-        if n < 2:
-            i.fill(0)
-            f.fill(0.0)
-        elif self.uniform:
-            np.subtract(v, self.nodes[0], out=f)
-            f *= 1.0 / self.step
-            np.clip(f, 0.0, n - 1, out=f)
-            np.copyto(i, f, casting="unsafe")
-            np.minimum(i, n - 2, out=i)
-            f -= i
-        else:
-            i[...], f[...] = self.locate(v)
 
     def locate(self, v: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         n = self.nodes.size

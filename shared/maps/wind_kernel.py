@@ -4,12 +4,12 @@ One pass per point: locate the point on the four axes, take its row of the cell-
 (`WindMap._pair_stack`: the 16 corner vectors of its cell at the two bracketing times, 384
 contiguous bytes) and contract it with the 16 quadrilinear weights. The numpy formulation of the
 same arithmetic needs ~30 array passes per chunk, and after the gather and the contraction its
-weights and indices were half of the time (bench/maps.py: 0.18-0.24 s per 10^6 points, against
-~0.03 s here).
+weights and indices were half of the time (bench/maps.py, 10^6 points: 0.18-0.24 s, against
+0.056-0.064 s with this kernel).
 
 Numba compiles on first use and caches the machine code next to this file (`cache=True`), so only
-the first process after an install pays the compilation (~2 s). Importing numba costs ~60 MB of
-resident memory and ~0.2 s, which is why `shared.maps.wind` imports this module only when a
+the first process after an install pays the compilation (~3 s). Importing numba costs ~60 MB of
+resident memory and ~0.3 s, which is why `shared.maps.wind` imports this module only when a
 per-point-time batch query runs (the ground station's cost function and the benchmark); the
 onboard daemon's scalar-time queries never load it.
 

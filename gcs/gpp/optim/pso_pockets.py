@@ -20,11 +20,12 @@ candidate, so a plan with its MIL validation stays within 10 s):
    narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into the
    pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
 3. The ``keep`` (1) pockets whose probes ended lowest share the rest of the budget: a new
-   swarm in each, seeded as in 2 plus its probe's best point (keeping 1 rather than 2: 7 of
-   10 cases within 2 % of the best known against 6, bench/gpp.py). (``probe_evaluations = 0``: phase 2 splits
-   the whole rest equally and there is no phase 3.) The pocket map ranks centres by their own
-   cost only, and the routing to a pocket can cost more than it saves: probing finds out
-   cheaply which pockets deserve the budget (case 2: the best pocket is the map's second).
+   swarm in each, seeded as in 2 plus its probe's best point (keeping 1 rather than 2: 7 of 10
+   cases within 2 % of the best known against 6, bench/gpp.py). With ``probe_evaluations = 0``
+   phase 2 splits the whole rest equally and there is no phase 3. The pocket map ranks
+   centres by their own cost only, and the routing to a pocket can cost more than it saves:
+   probing finds out cheaply which pockets deserve the budget (case 2: the best pocket is the
+   map's second).
 
 The best point of all phases is returned. Without ``polygon_centres`` on the objective (or with
 a zero pollution weight, no polygon) the budget goes to PSO swarms over the whole space.
@@ -56,7 +57,7 @@ class PsoPocketsSettings:
     max_evaluations: int = 34_000       # the whole run's own budget (a stop rule)
     global_evaluations: int = 6_000     # phase 1
     global_swarms: int = 1
-    pockets: int = 4                    # phase 2: this many pockets share the rest
+    pockets: int = 4                    # phase 2: this many pockets are probed
     half_width_m: float = 400.0         # pocket bounds of w^M: +- this around its centre
     centre_sigma: float = 0.2           # starting centres: normal, sigma this x half width
     probe_evaluations: int = 3_000      # > 0: each pocket first gets this many, then ...
@@ -106,10 +107,9 @@ class PsoPockets:
 
         centres = (np.asarray(f.polygon_centres(s.pockets), dtype=float).reshape(-1, 2)
                    if isinstance(f, PocketObjective) and s.pockets > 0 else np.zeros((0, 2)))
-        glob = s.global_evaluations if len(centres) else s.max_evaluations
+        glob = min(s.global_evaluations if len(centres) else s.max_evaluations, s.max_evaluations)
         phase(replace(self._pso, swarms=max(1, s.global_swarms), first_seeded_swarm=1,
-                      max_evaluations=max(1, min(glob, s.max_evaluations))),
-              bounds, min(glob, s.max_evaluations), seeds)
+                      max_evaluations=max(1, glob)), bounds, glob, seeds)
         one = replace(self._pso, swarms=1, first_seeded_swarm=1)
 
         def pocket(c: np.ndarray, share: int, best: np.ndarray | None) -> OptimResult | None:
