@@ -1,4 +1,5 @@
-"""PSO over the whole space, then one PSO swarm per measurement-polygon pocket (``pso_pockets``).
+"""PSO over the whole space, then PSO swarms in the best measurement-polygon pocket
+(``pso_pockets``).
 
 Not one of the thesis's algorithms (those keep their Tab. 5.7 settings): built for issue 6's
 quality target, the default's median COST within 2 % of the best COST any run found.
@@ -10,22 +11,27 @@ against 2193, COST 265 against 656). Swarms started uniformly or around the peak
 the best pocket (PSO with three swarms: 1 seed in 3 in cases 6, 9 and 10). The pockets can be
 found directly: the part of the cost that depends on the centre ``w^M`` alone (c_p and the
 zigzag's own collisions, `GppProblem.polygon_centres`) is a shifted template, cheap to map.
+Inside a pocket the best centre often sits against a terrain wall (case 6: c_p 81 at the wall,
+228 400 m away where the routing is easy), where a swarm with room to spare drifts away from it.
 
-Phases, on one evaluation budget ``max_evaluations`` (34,000: ~6 s of CPU at 0.18 ms per
+Phases, on one evaluation budget ``max_evaluations`` (34,000: ~6 s of CPU at 0.16 ms per
 candidate, so a plan with its MIL validation stays within 10 s):
 
 1. ``global_swarms`` PSO swarm(s) over the whole space, seeded as PSO's (the planner's
-   starting points), ``global_evaluations`` in all: the routing-dominated basins (cases 3, 6).
-2. For each of the ``pockets`` best distinct centres, one PSO swarm with the centre's bounds
-   narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into the
-   pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
-3. The ``keep`` (1) pockets whose probes ended lowest share the rest of the budget: a new
-   swarm in each, seeded as in 2 plus its probe's best point (keeping 1 rather than 2: 7 of 10
-   cases within 2 % of the best known against 6, bench/gpp.py). With ``probe_evaluations = 0``
-   phase 2 splits the whole rest equally and there is no phase 3. The pocket map ranks
-   centres by their own cost only, and the routing to a pocket can cost more than it saves:
-   probing finds out cheaply which pockets deserve the budget (case 2: the best pocket is the
+   starting points), ``global_evaluations`` in all.
+2. Probes: for each of the ``pockets`` best distinct centres, one PSO swarm with the centre's
+   bounds narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into
+   the pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
+   The map ranks centres by their own cost only, and the routing to a pocket can cost more
+   than it saves, so the probes find out cheaply which pocket deserves the budget (case 2: the
    map's second).
+3. The candidate that ended lowest, a probed pocket or the global phase's best (its centre
+   then is the box's: case 3's best basin lies between two pockets), gets a swarm in its box
+   seeded with its best point, until the swarm stalls.
+4. While budget remains: a fresh swarm (starting points only) of ``zoom_evaluations`` in the
+   narrower box ``+- zoom_half_width_m`` around the same centre, then a swarm seeded with its
+   best until that stalls. The narrow box keeps the swarm at the wall (case 6: 16 fresh swarms
+   of 6,000 reached a median 251 at +- 200 m against 276 at +- 400 m).
 
 The best point of all phases is returned. Without ``polygon_centres`` on the objective (or with
 a zero pollution weight, no polygon) the budget goes to PSO swarms over the whole space.
@@ -60,8 +66,9 @@ class PsoPocketsSettings:
     pockets: int = 4                    # phase 2: this many pockets are probed
     half_width_m: float = 400.0         # pocket bounds of w^M: +- this around its centre
     centre_sigma: float = 0.2           # starting centres: normal, sigma this x half width
-    probe_evaluations: int = 3_000      # > 0: each pocket first gets this many, then ...
-    keep: int = 1                       # ... the best ``keep`` pockets share the rest
+    probe_evaluations: int = 3_000      # phase 2, per pocket (0: no probes)
+    zoom_half_width_m: float = 200.0    # phase 4: w^M within +- this around the chosen centre
+    zoom_evaluations: int = 6_000       # phase 4: each fresh swarm
     swarm_size: int = 300
     max_stall: int = 15
     function_tolerance: float = 1.0
@@ -112,34 +119,39 @@ class PsoPockets:
                       max_evaluations=max(1, glob)), bounds, glob, seeds)
         one = replace(self._pso, swarms=1, first_seeded_swarm=1)
 
-        def pocket(c: np.ndarray, share: int, best: np.ndarray | None) -> OptimResult | None:
+        def pocket(c: np.ndarray, share: int, best: np.ndarray | None,
+                   hw: float | None = None) -> OptimResult | None:
             share = min(share, s.max_evaluations - run.cfe)   # never past the own budget
             if over() or share <= 0:
                 return None
+            hw = s.half_width_m if hw is None else hw
             lo, hi = bounds.lo.copy(), bounds.hi.copy()
-            lo[-2:] = np.maximum(lo[-2:], c - s.half_width_m)
-            hi[-2:] = np.minimum(hi[-2:], c + s.half_width_m)
+            lo[-2:] = np.maximum(lo[-2:], c - hw)
+            hi[-2:] = np.minimum(hi[-2:], c + hw)
             b = Bounds(lo, hi)
             start = None
             if seeds is not None:
                 start = seeds.copy()
-                start[:, -2:] = c + rng.normal(0.0, s.centre_sigma * s.half_width_m,
-                                               (len(start), 2))
+                start[:, -2:] = c + rng.normal(0.0, s.centre_sigma * hw, (len(start), 2))
                 start = b.clip(start)
                 if best is not None:
-                    start[0] = best
+                    start[0] = b.clip(best[None])[0]
             r = phase(replace(one, max_evaluations=max(1, share)), b, share, start)
             return r if r.cfe > 0 else None
 
-        if s.probe_evaluations > 0 and len(centres) > s.keep:
-            probes = [(pocket(c, s.probe_evaluations, None), c) for c in centres]
-            done = sorted(((r.cost, i) for i, (r, _) in enumerate(probes) if r is not None))
-            chosen = [i for _, i in done[:s.keep]]
-            for j, i in enumerate(chosen):
-                r, c = probes[i]
-                assert r is not None
-                pocket(c, (s.max_evaluations - run.cfe) // (len(chosen) - j), r.x)
-        else:
-            for i, c in enumerate(centres):
-                pocket(c, (s.max_evaluations - run.cfe) // (len(centres) - i), None)
+        if run.x is None or len(centres) == 0 or over():
+            return run.result(t0, run.reason(termination, s.max_evaluations, stop))
+        cands = [(run.cost, run.x[-2:].copy(), run.x.copy())]      # the global phase's best
+        if s.probe_evaluations > 0:
+            for c in centres:
+                r = pocket(c, s.probe_evaluations, None)
+                if r is not None:
+                    cands.append((r.cost, c, r.x))
+        _, c, best = min(cands, key=lambda t: t[0])                # the first of equals
+        pocket(c, s.max_evaluations - run.cfe, best)
+        while not over():
+            r = pocket(c, s.zoom_evaluations, None, s.zoom_half_width_m)
+            if r is None:
+                break
+            pocket(c, s.max_evaluations - run.cfe, r.x, s.zoom_half_width_m)
         return run.result(t0, run.reason(termination, s.max_evaluations, stop))

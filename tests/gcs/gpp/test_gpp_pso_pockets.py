@@ -1,4 +1,4 @@
-"""`pso_pockets`: a global PSO swarm, then one swarm per measurement-polygon pocket."""
+"""`pso_pockets`: a global PSO swarm, probes of the pockets, then swarms in the best one."""
 
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def test_finds_the_narrow_pocket_that_one_swarm_misses() -> None:
     assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
     assert r.cfe <= 6000 and r.history[-1, 1] == r.cfe
     # probes larger than what is left are cut to the own budget
-    big = PsoPockets(replace(s, probe_evaluations=5000, keep=1)).minimize(
+    big = PsoPockets(replace(s, probe_evaluations=5000)).minimize(
         f, _bounds(), np.random.default_rng(1), Termination())
     assert big.cfe <= 6000
     assert np.all(np.diff(r.history[:, 2]) <= 0.0)        # best so far never rises
@@ -104,23 +104,54 @@ def test_gpp_problem_pockets_are_distinct_and_cached(tiny_doc: dict[str, Any]) -
     assert p2p.polygon_centres(3).shape == (0, 2)
 
 
-def test_probing_keeps_the_best_pockets_for_the_rest_of_the_budget() -> None:
-    """``probe_evaluations``: every pocket gets a short swarm, the best ``keep`` of them the
-    rest (seeded with their probe's best point)."""
-    f = _TwoPockets()
-    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=1000, pockets=2,
-                           half_width_m=1.0, swarm_size=40, probe_evaluations=600, keep=1,
-                           function_tolerance=1e-9)
-    calls: list[tuple[float, float]] = []
-
+def _spy(f: Any, calls: list[np.ndarray]) -> Any:
+    """``f``, recording the centres (last two coordinates) of every batch it is asked for."""
     def spy(X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(X)
-        calls.append((float(X[:, -2].mean()), float(X[:, -1].mean())))
+        calls.append(X[:, -2:].copy())
         return f(X)
     spy.polygon_centres = f.polygon_centres  # type: ignore[attr-defined]
-    r = PsoPockets(s).minimize(spy, _bounds(), np.random.default_rng(5), Termination())
+    return spy
+
+
+def test_the_best_probe_gets_the_rest_then_narrow_fresh_swarms() -> None:
+    """Every pocket gets a short probe; the lowest one the rest of the budget in its box, and
+    what that leaves goes to fresh swarms in the narrower ``zoom_half_width_m`` box."""
+    f = _TwoPockets()
+    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=1000, pockets=2,
+                           half_width_m=1.0, swarm_size=40, probe_evaluations=600,
+                           zoom_half_width_m=0.25, zoom_evaluations=400, function_tolerance=1e-3)
+    calls: list[np.ndarray] = []
+    r = PsoPockets(s).minimize(_spy(f, calls), _bounds(), np.random.default_rng(5), Termination())
     assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
-    assert r.cfe <= 6000
-    # after the probes (1000 + 2 x 600 evaluations) every batch is in the narrow pocket
-    late = np.array(calls[(1000 + 1200) // 40 + 1:])
-    assert len(late) > 50 and np.all(np.abs(late - [8.0, -8.0]) <= 1.0 + 1e-9)
+    assert r.cfe == 6000                                   # stalled swarms hand the budget on
+    late = np.concatenate(calls[(1000 + 1200) // 40 + 1:])  # after the global phase and probes
+    assert len(late) > 2000 and np.all(np.abs(late - [8.0, -8.0]) <= 1.0 + 1e-9)
+    narrow = np.all(np.abs(late - [8.0, -8.0]) <= 0.25 + 1e-9, axis=1)
+    assert narrow[-400:].all()                             # the budget ends in the zoom box
+
+
+class _BetweenPockets(_TwoPockets):
+    """The best basin (cost 0 at (2, 2)) lies between the pockets the map names, which are
+    poor (cost 2): only the global phase finds it."""
+
+    def polygon_centres(self, k: int) -> np.ndarray:
+        return np.array([[-8.0, -8.0], [8.0, 8.0]])[:k]
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        c = X[:, -2:]
+        return np.minimum(0.05 * np.sum((c - 2.0) ** 2, axis=1),
+                          2.0 + 0.01 * np.sum((np.abs(c) - 8.0) ** 2, axis=1))
+
+
+def test_the_global_phases_best_competes_with_the_probes() -> None:
+    f = _BetweenPockets()
+    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=2000, pockets=2,
+                           half_width_m=1.0, swarm_size=40, probe_evaluations=600,
+                           zoom_half_width_m=0.5, zoom_evaluations=600, function_tolerance=1e-6)
+    calls: list[np.ndarray] = []
+    r = PsoPockets(s).minimize(_spy(f, calls), _bounds(), np.random.default_rng(4), Termination())
+    assert np.allclose(r.x[-2:], [2.0, 2.0], atol=0.1) and r.cost < 0.01
+    late = np.concatenate(calls[(2000 + 1200) // 40 + 1:])  # the rest: around the global best
+    assert np.all(np.abs(late - r.x[-2:]) <= 2.0 + 1e-9)
