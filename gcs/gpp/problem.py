@@ -279,17 +279,29 @@ class GppProblem:
         X[0] = self.template()
         return X
 
+    def routing_blocks(self) -> list[np.ndarray]:
+        """Indices of the decision vector's routing blocks for `gcs.gpp.optim.pso_pockets`:
+        the outbound ``W^G, N_G`` first, then the inbound ``W^S, N_S`` (eq. 4.5). With the
+        centre and the variant fixed the cost is a sum over legs, so a block searched alone
+        with the rest held changes only its own side's legs (the variant can still switch)."""
+        ns, ng = self.n_s_max, self.n_g_max
+        return [np.r_[np.arange(4 * ns, 4 * (ns + ng)), self.i_ns + 1],
+                np.r_[np.arange(4 * ns), self.i_ns]]
+
     def polygon_centres(self, k: int, grid_m: float = 200.0) -> np.ndarray:
         """``(<= k, 2)`` distinct measurement-polygon centres ("pockets"), best first, by the
         part of the cost that depends on the centre alone: ``w_p c_p`` plus ``w_o c_o`` of the
         zigzag's own sampled points (its best variant), on a ``grid_m`` grid over the centre's
-        bounds; a centre closer than a lane spacing to a better one is skipped. ``(0, 2)``
-        without a measurement polygon. In the AlgorithmsComparison cases the 2400 m polygon
-        clears the Tatras near the pollution peak only in narrow pockets, 10-60 % better in
-        COST than the basins PSO finds from random starts (`gcs.gpp.optim.pso_pockets`).
+        bounds; a centre closer than a lane spacing to a better one is skipped. Each is then
+        moved to the best of a ``grid_m / 8`` grid within ``+- grid_m`` around it: the best
+        centre often sits against a terrain wall, where the zigzag just clears it and c_p is
+        lowest (case 6: (5007, 3829) against the coarse (4957, 3704); the best plan any run
+        found has its centre at (5005, 3838)). ``(0, 2)`` without a measurement polygon. In
+        the AlgorithmsComparison cases the 2400 m polygon clears the Tatras near the pollution
+        peak only in narrow pockets, 10-60 % better in COST than the basins PSO finds from
+        random starts (`gcs.gpp.optim.pso_pockets`).
 
-        Cached per ``(k, grid_m)``; ~0.2 s for a 12 km box at 200 m (0.9 s at 100 m: the
-        pockets found are the same to 100-400 m, inside the optimizer's +-400 m)."""
+        Cached per ``(k, grid_m)``; ~0.2 s for a 12 km box at 200 m."""
         key = (k, float(grid_m))
         cached = self._centre_cache.get(key)
         if cached is not None:
@@ -299,26 +311,36 @@ class GppProblem:
         lo, hi = self.bounds.lo[-2:], self.bounds.hi[-2:]
         gx = np.arange(lo[0], hi[0] + 1e-9, grid_m)
         gy = np.arange(lo[1], hi[1] + 1e-9, grid_m)
-        cx, cy = (v.ravel() for v in np.meshgrid(gx, gy, indexing="ij"))
-        n = cx.size
-        centres = np.column_stack([cx, cy])
-        coll = np.full(n, np.inf)
-        for v in range(len(self._zig)):   # entry and exit are counted by the legs
-            coll = np.minimum(coll, self._zigzag_bad(v, centres)[:, 1:-1].sum(axis=1))
-        q = np.column_stack([cx, cy, np.full(n, self.polygon.alt_amsl_m)])
-        c_p = np.asarray(self.pollution(q), dtype=float).reshape(n)
-        sf, w = self.scaling, self.weights
-        score = w["pollution"] * sf["pollution"] * c_p + w["obstacle"] * sf["obstacle"] * coll
+        centres = np.column_stack([v.ravel() for v in np.meshgrid(gx, gy, indexing="ij")])
+        score = self._centre_score(centres)
         keep: list[int] = []
         sep = self.polygon.lane_spacing_m
         for i in np.argsort(score, kind="stable"):
             if len(keep) == k:
                 break
-            if all(math.hypot(cx[i] - cx[j], cy[i] - cy[j]) >= sep for j in keep):
+            if all(math.hypot(*(centres[i] - centres[j])) >= sep for j in keep):
                 keep.append(int(i))
-        out = np.column_stack([cx[keep], cy[keep]])
+        out = centres[keep]
+        d = np.arange(-grid_m, grid_m + 1e-9, grid_m / 8.0)
+        off = np.column_stack([v.ravel() for v in np.meshgrid(d, d, indexing="ij")])
+        for j, c in enumerate(out):               # the first of equals: the coarse point
+            fine = np.clip(c + off[np.argsort(np.hypot(off[:, 0], off[:, 1]), kind="stable")],
+                           lo, hi)
+            out[j] = fine[int(np.argmin(self._centre_score(fine)))]
         self._centre_cache[key] = out
         return out
+
+    def _centre_score(self, centres: np.ndarray) -> np.ndarray:
+        """``w_p c_p + w_o c_o`` of the zigzag's own sampled points (its best variant) for
+        polygon centres ``(n, 2)``."""
+        n = len(centres)
+        coll = np.full(n, np.inf)
+        for v in range(len(self._zig)):   # entry and exit are counted by the legs
+            coll = np.minimum(coll, self._zigzag_bad(v, centres)[:, 1:-1].sum(axis=1))
+        q = np.column_stack([centres, np.full(n, self.polygon.alt_amsl_m)])
+        c_p = np.asarray(self.pollution(q), dtype=float).reshape(n)
+        sf, w = self.scaling, self.weights
+        return w["pollution"] * sf["pollution"] * c_p + w["obstacle"] * sf["obstacle"] * coll
 
     def _structure(self, d: Decoded) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                               np.ndarray, np.ndarray]:

@@ -12,9 +12,9 @@ the best pocket (PSO with three swarms: 1 seed in 3 in cases 6, 9 and 10). The p
 found directly: the part of the cost that depends on the centre ``w^M`` alone (c_p and the
 zigzag's own collisions, `GppProblem.polygon_centres`) is a shifted template, cheap to map.
 Inside a pocket the best centre often sits against a terrain wall (case 6: c_p 81 at the wall,
-228 400 m away where the routing is easy), where a swarm with room to spare drifts away from it.
+228 400 m away where the routing is easy), and a swarm with room to spare drifts away from it.
 
-Phases, on one evaluation budget ``max_evaluations`` (34,000: ~6 s of CPU at 0.16 ms per
+Phases, on one evaluation budget ``max_evaluations`` (34,000: ~6 s of CPU at 0.17 ms per
 candidate, so a plan with its MIL validation stays within 10 s):
 
 1. ``global_swarms`` PSO swarm(s) over the whole space, seeded as PSO's (the planner's
@@ -25,13 +25,27 @@ candidate, so a plan with its MIL validation stays within 10 s):
    The map ranks centres by their own cost only, and the routing to a pocket can cost more
    than it saves, so the probes find out cheaply which pocket deserves the budget (case 2: the
    map's second).
-3. The candidate that ended lowest, a probed pocket or the global phase's best (its centre
-   then is the box's: case 3's best basin lies between two pockets), gets a swarm in its box
-   seeded with its best point, until the swarm stalls.
-4. While budget remains: a fresh swarm (starting points only) of ``zoom_evaluations`` in the
-   narrower box ``+- zoom_half_width_m`` around the same centre, then a swarm seeded with its
-   best until that stalls. The narrow box keeps the swarm at the wall (case 6: 16 fresh swarms
-   of 6,000 reached a median 251 at +- 200 m against 276 at +- 400 m).
+3. The candidate that ended lowest, a probed pocket or the global phase's best, gets a swarm
+   seeded with its best point until the swarm stalls. Its box: the pocket's, also when the
+   global best lies inside a probed pocket's box (the global phase had twice a probe's
+   budget, so it wins on a poorer centre: case 8); else around the global best's own centre
+   (case 3's best basin lies between two pockets).
+4. While budget remains, rounds of:
+   a. for each routing block of the objective (`GppProblem.routing_blocks`: the outbound
+      ``W^G, N_G``, then the inbound ``W^S, N_S``), a swarm of ``block_swarm_size`` over that
+      block alone, everything else held at the best point, ``block_evaluations`` each. With
+      the centre and the other side fixed a block is a 13-D problem where another count of
+      waypoints is within reach (case 8: 256.9 with N_G = 1 -> 247.3 with N_G = 2);
+   b. a fresh swarm (starting points only) of ``zoom_evaluations`` in the narrower box
+      ``+- zoom_half_width_m`` around the same centre, then a swarm seeded with its best until
+      that stalls. The narrow box keeps the swarm at the wall (case 6: 16 fresh swarms of
+      6,000 reached a median 251 at +- 200 m against 276 at +- 400 m).
+   A round that spends nothing ends the run.
+
+Settings chosen by evaluation-bound experiments on the ten cases at five seeds (the issue 6
+notes): 3 probed pockets rather than 4 leave the budget for phase 4 (the fourth was never the
+one chosen); phase 4 without blocks left case 8 at 4.2 % from the best, without zooms case 6 at
+11.9 %.
 
 The best point of all phases is returned. Without ``polygon_centres`` on the objective (or with
 a zero pollution weight, no polygon) the budget goes to PSO swarms over the whole space.
@@ -58,17 +72,26 @@ class PocketObjective(Protocol):
     def polygon_centres(self, k: int) -> np.ndarray: ...
 
 
+@runtime_checkable
+class RoutingObjective(Protocol):
+    """An objective whose routing splits into blocks of coordinates searched one at a time."""
+
+    def routing_blocks(self) -> list[np.ndarray]: ...
+
+
 @dataclass(frozen=True)
 class PsoPocketsSettings:
     max_evaluations: int = 34_000       # the whole run's own budget (a stop rule)
     global_evaluations: int = 6_000     # phase 1
     global_swarms: int = 1
-    pockets: int = 4                    # phase 2: this many pockets are probed
+    pockets: int = 3                    # phase 2: this many pockets are probed
     half_width_m: float = 400.0         # pocket bounds of w^M: +- this around its centre
     centre_sigma: float = 0.2           # starting centres: normal, sigma this x half width
     probe_evaluations: int = 3_000      # phase 2, per pocket (0: no probes)
-    zoom_half_width_m: float = 200.0    # phase 4: w^M within +- this around the chosen centre
-    zoom_evaluations: int = 6_000       # phase 4: each fresh swarm
+    block_evaluations: int = 3_000      # phase 4a, per routing block (0: none)
+    block_swarm_size: int = 100
+    zoom_half_width_m: float = 200.0    # phase 4b: w^M within +- this around the chosen centre
+    zoom_evaluations: int = 6_000       # phase 4b: each fresh swarm
     swarm_size: int = 300
     max_stall: int = 15
     function_tolerance: float = 1.0
@@ -103,28 +126,28 @@ class PsoPockets:
             return stop in (StopReason.CANCELLED, StopReason.DEADLINE) or \
                 run.cfe >= s.max_evaluations or termination.reason(run.cfe) is not None
 
-        def phase(settings: PsoSettings, b: Bounds, own: int,
+        def phase(settings: PsoSettings, g: Objective, b: Bounds, own: int,
                   start: np.ndarray | None) -> OptimResult:
             nonlocal stop
-            r = Pso(settings).minimize(f, b, rng, termination.phase(run.cfe, own),
+            r = Pso(settings).minimize(g, b, rng, termination.phase(run.cfe, own),
                                        run.progress_for(progress), start)
-            run.add(r)
             stop = r.stop_reason
             return r
 
         centres = (np.asarray(f.polygon_centres(s.pockets), dtype=float).reshape(-1, 2)
                    if isinstance(f, PocketObjective) and s.pockets > 0 else np.zeros((0, 2)))
         glob = min(s.global_evaluations if len(centres) else s.max_evaluations, s.max_evaluations)
-        phase(replace(self._pso, swarms=max(1, s.global_swarms), first_seeded_swarm=1,
-                      max_evaluations=max(1, glob)), bounds, glob, seeds)
+        run.add(phase(replace(self._pso, swarms=max(1, s.global_swarms), first_seeded_swarm=1,
+                              max_evaluations=max(1, glob)), f, bounds, glob, seeds))
         one = replace(self._pso, swarms=1, first_seeded_swarm=1)
 
         def pocket(c: np.ndarray, share: int, best: np.ndarray | None,
-                   hw: float | None = None) -> OptimResult | None:
+                   hw: float) -> OptimResult | None:
+            """A swarm with ``w^M`` within ``+- hw`` of ``c``: starting points moved there,
+            and ``best`` (clipped into the box) when given."""
             share = min(share, s.max_evaluations - run.cfe)   # never past the own budget
             if over() or share <= 0:
                 return None
-            hw = s.half_width_m if hw is None else hw
             lo, hi = bounds.lo.copy(), bounds.hi.copy()
             lo[-2:] = np.maximum(lo[-2:], c - hw)
             hi[-2:] = np.minimum(hi[-2:], c + hw)
@@ -136,22 +159,53 @@ class PsoPockets:
                 start = b.clip(start)
                 if best is not None:
                     start[0] = b.clip(best[None])[0]
-            r = phase(replace(one, max_evaluations=max(1, share)), b, share, start)
+            r = phase(replace(one, max_evaluations=max(1, share)), f, b, share, start)
+            run.add(r)
             return r if r.cfe > 0 else None
+
+        def block(idx: np.ndarray) -> None:
+            """A swarm over the coordinates ``idx`` alone, the rest held at the best point."""
+            share = min(s.block_evaluations, s.max_evaluations - run.cfe)
+            if over() or share <= 0 or run.x is None:
+                return
+            xb = run.x.copy()
+
+            def g(Z: np.ndarray) -> np.ndarray:
+                X = np.repeat(xb[None], len(Z), axis=0)
+                X[:, idx] = Z
+                return f(X)
+            start = None
+            if seeds is not None:
+                start = seeds[:, idx].copy()
+                start[0] = xb[idx]
+            r = phase(replace(one, max_evaluations=max(1, share), swarm_size=s.block_swarm_size),
+                      g, Bounds(bounds.lo[idx], bounds.hi[idx]), share, start)
+            x = xb.copy()
+            x[idx] = r.x
+            run.add(replace(r, x=x))
 
         if run.x is None or len(centres) == 0 or over():
             return run.result(t0, run.reason(termination, s.max_evaluations, stop))
         cands = [(run.cost, run.x[-2:].copy(), run.x.copy())]      # the global phase's best
         if s.probe_evaluations > 0:
             for c in centres:
-                r = pocket(c, s.probe_evaluations, None)
+                r = pocket(c, s.probe_evaluations, None, s.half_width_m)
                 if r is not None:
                     cands.append((r.cost, c, r.x))
         _, c, best = min(cands, key=lambda t: t[0])                # the first of equals
-        pocket(c, s.max_evaluations - run.cfe, best)
+        near = np.max(np.abs(centres - c), axis=1)
+        if near.min() <= s.half_width_m:                           # inside a probed pocket
+            c = centres[int(np.argmin(near))]
+        pocket(c, s.max_evaluations - run.cfe, best, s.half_width_m)
+        blocks = ([np.asarray(i) for i in f.routing_blocks()]
+                  if isinstance(f, RoutingObjective) and s.block_evaluations > 0 else [])
         while not over():
+            spent = run.cfe
+            for idx in blocks:
+                block(idx)
             r = pocket(c, s.zoom_evaluations, None, s.zoom_half_width_m)
-            if r is None:
+            if r is not None:
+                pocket(c, s.max_evaluations - run.cfe, r.x, s.zoom_half_width_m)
+            if run.cfe == spent:
                 break
-            pocket(c, s.max_evaluations - run.cfe, r.x, s.zoom_half_width_m)
         return run.result(t0, run.reason(termination, s.max_evaluations, stop))

@@ -82,18 +82,25 @@ def test_deadline_and_budget_are_honoured() -> None:
     assert r.stop_reason is StopReason.DEADLINE and r.cfe < 50_000
 
 
-def test_gpp_problem_pockets_are_distinct_and_cached(tiny_doc: dict[str, Any]) -> None:
-    """On a real problem the pockets are distinct centres (a lane spacing apart) within the
-    bounds, best first by the centre-only cost; none without a measurement polygon."""
+def test_gpp_problem_pockets_are_distinct_refined_and_cached(tiny_doc: dict[str, Any]) -> None:
+    """On a real problem the pockets are distinct centres (a lane spacing apart on the 200 m
+    grid, then each moved by at most a grid step) within the bounds, best first by the
+    centre-only cost, the first at least as good as any point of the 200 m grid; none
+    without a polygon."""
     sc = parse_scenario(tiny_doc)
     problem = build_problem(sc, build_map(sc).bundle)
     c = problem.polygon_centres(3)
     lo, hi = problem.bounds.lo[-2:], problem.bounds.hi[-2:]
     assert 1 <= len(c) <= 3 and np.all((c >= lo) & (c <= hi))
-    sep = problem.polygon.lane_spacing_m
+    sep = problem.polygon.lane_spacing_m - 2.0 * np.hypot(200.0, 200.0)
     for i in range(len(c)):
         for j in range(i):
             assert np.hypot(*(c[i] - c[j])) >= sep
+    gx, gy = (np.arange(lo[i], hi[i] + 1e-9, 200.0) for i in range(2))
+    coarse = np.column_stack([v.ravel() for v in np.meshgrid(gx, gy, indexing="ij")])
+    score = problem._centre_score(c)
+    assert score[0] <= problem._centre_score(coarse).min()
+    assert score[0] < problem._centre_score(coarse).min() - 1.0   # tiny: refining gains here
     X = np.array([problem.encode(np.zeros((0, 4)), np.zeros((0, 4)), cc) for cc in c])
     assert problem.polygon_centres(3) is c                 # cached
     assert np.isfinite(problem(X)).all()
@@ -155,3 +162,57 @@ def test_the_global_phases_best_competes_with_the_probes() -> None:
     assert np.allclose(r.x[-2:], [2.0, 2.0], atol=0.1) and r.cost < 0.01
     late = np.concatenate(calls[(2000 + 1200) // 40 + 1:])  # the rest: around the global best
     assert np.all(np.abs(late - r.x[-2:]) <= 2.0 + 1e-9)
+
+
+class _Bowl:
+    """A 6-D bowl at (1, 1, -1, -1, 5.5, 5.5) with one pocket named at (5, 5) and two
+    routing blocks (coordinates 0-1 and 2-3)."""
+
+    def polygon_centres(self, k: int) -> np.ndarray:
+        return np.array([[5.0, 5.0]])[:k]
+
+    def routing_blocks(self) -> list[np.ndarray]:
+        return [np.array([0, 1]), np.array([2, 3])]
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        return np.sum((X - [1.0, 1.0, -1.0, -1.0, 5.5, 5.5]) ** 2, axis=1)
+
+
+def test_a_global_best_inside_a_pocket_searches_the_pockets_box_and_blocks_alone() -> None:
+    """The global phase (2000 evaluations) beats the one-iteration probe, but its best lies in
+    the probed pocket's box: the rest searches that box, not one around the global best. The
+    routing-block swarms (their own size, 20) move only their block."""
+    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=2000, pockets=1,
+                           half_width_m=1.0, swarm_size=40, probe_evaluations=40,
+                           block_evaluations=200, block_swarm_size=20, zoom_half_width_m=0.5,
+                           zoom_evaluations=400, function_tolerance=1e-6)
+    calls: list[np.ndarray] = []
+
+    def spy(X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        calls.append(X.copy())
+        return _Bowl()(X)
+    spy.polygon_centres = _Bowl().polygon_centres  # type: ignore[attr-defined]
+    spy.routing_blocks = _Bowl().routing_blocks    # type: ignore[attr-defined]
+    r = PsoPockets(s).minimize(spy, Bounds(np.full(6, -10.0), np.full(6, 10.0)),
+                               np.random.default_rng(6), Termination())
+    assert r.cost < 1e-3 and r.cfe == 6000
+    late = np.concatenate(calls[(2000 + 40) // 40 + 1:])[:, -2:]
+    assert np.all(np.abs(late - 5.0) <= 1.0 + 1e-9) and late.min() < 4.4
+    blocks = [X for X in calls if len(X) == 20]
+    assert blocks
+    for X in blocks:
+        fixed = [np.ptp(X[:, j]) == 0.0 for j in range(6)]
+        assert fixed in ([False, False, True, True, True, True], [True, True, False, False, True, True])
+
+
+def test_gpp_problem_routing_blocks_split_the_routing(tiny_doc: dict[str, Any]) -> None:
+    """Outbound (W^G, N_G), then inbound (W^S, N_S): together every coordinate but the
+    centre's, each once."""
+    sc = parse_scenario(tiny_doc)
+    problem = build_problem(sc, build_map(sc).bundle)
+    out, inb = problem.routing_blocks()
+    assert sorted(np.concatenate([out, inb]).tolist()) == list(range(problem.dim - 2))
+    assert problem.i_ns + 1 in out and problem.i_ns in inb
+    assert set(range(4 * problem.n_s_max)) <= set(inb.tolist())
