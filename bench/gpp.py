@@ -108,6 +108,42 @@ the 398 basin PSO's global swarms find), 6 (11.9 %: 274 against 245, which any c
 finds in about 1 run of 5), 8 (5.1 %). Against PSO alone (evaluation-bound, 3-5 seeds) the
 median COST is 28-60 % lower in cases 2, 8, 9, 10.
 Zywiec, 5 seeds: FT 2037 s, EEE 58.2 Wh (reference path 2087 s, 67.8 Wh).
+
+Fifth session (2026-12-13): ``pso_pockets`` as it is now (pocket centres refined on a 25 m grid,
+3 probed pockets, the global best competing with the probes, then routing-block swarms and
+fresh swarms within +-200 m; gcs/gpp/optim/pso_pockets.py). ``--seeds 5``, 8 s deadline, two
+benches side by side (``--case-ids 1,2,3,4,5`` and ``6,7,8,9,10``), "best" = the best COST of
+1,272 runs (every configuration tried, ``--ref-best``):
+
+    case  best    pso_pockets COSTs (5 seeds)            median gap   before (4th session)
+    1     214.0   214.9  214.9  215.0  215.6  216.0      0.46 %       0.7 %
+    2     446.9   447.0  447.1  447.3  447.7  447.8      0.10 %       0.1 %
+    3     398.2   398.2  398.4  398.9  413.9  432.7      0.17 %       2.1 %
+    4     280.7   280.7  280.7  280.8  280.8  280.8      0.04 %       1.0 %
+    5     209.2   209.2  209.2  209.2  209.2  209.2      0.01 %       0.1 %
+    6     244.8   244.8  244.9  245.0  245.0  245.2      0.08 %       11.9 %
+    7     376.1   376.3  376.3  376.3  376.3  376.3      0.05 %       0.0 %
+    8     243.1   243.1  244.4  244.4  250.8  267.7      0.55 %       5.1 %
+    9     264.3   264.3  264.6  264.6  264.7  264.9      0.10 %       0.3 %
+    10    349.0   349.0  350.7  351.4  381.4  381.5      0.71 %       0.6 %
+
+Within 2 %: 10/10 (was 7/10). NCOL = 0 and MIL passed in 50/50; every run used its 34,000
+evaluations (the deadline cut none); plan wall (optimizer + MIL) median 6.85 / 7.10 s, max
+8.34 s; 0.174-0.178 ms per candidate. Against PSO (the third session's default, 3 seeds,
+evaluation-bound) the median COST is 28-60 % lower in cases 2, 8, 9, 10 and 8-11 % in 4 and 6.
+All seven, ``--seeds 1``, the same conditions:
+
+    algo         COST med  CFE med  CT s  NCOL=0  lowest of the seven in
+    aco_r        661       7550     1.1   9/10    0 cases
+    pso          387       24000    3.6   10/10   1
+    ga           425       42825    8.1   10/10   0
+    igwo         631       7200     1.2   10/10   0
+    cmaes        535       2976     1.3   9/10    0
+    pso_cma      308       24000    4.3   10/10   0
+    pso_pockets  273       34000    6.0   10/10   9
+
+NCOL = 0 in 68/70 runs (97 %): one ACO_R and one CMA-ES run, the thesis settings' own.
+Zywiec, 5 seeds: FT 2037 s, EEE 58.2 Wh, all passed (reference path 2087 s, 67.8 Wh).
 """
 
 from __future__ import annotations
