@@ -162,9 +162,10 @@ The full bench, all seven ``--cases 10 --seeds 5`` (350 runs, the same two-lane 
 Mean CPU per evaluated candidate over all 7.05 million: 0.185 ms. NCOL = 0 in 332/350 runs
 (94.9 %); all 18 with collisions are plans the planner itself marks INFEASIBLE (the optimizer's
 best still collides: ACO_R 7, CMA-ES 10, I-GWO 1), so every accepted plan (330) flew NCOL = 0.
-Default plan wall median 7.25-7.36 s, max 9.10 s. Tab. 5.11 grading: PSO 67 %, pso_pockets
-62 %, pso_cma 52 %, I-GWO 48 %, ACO_R 43 %, GA 42 %, CMA-ES 35 % (CT and CFE carry 13 of the
-55 weight points, and pso_pockets spends its whole budget by design).
+Default plan wall median 7.25-7.36 s, max 9.10 s. Tab. 5.11 grading, cases 1-5 / 6-10:
+pso_pockets 62 / 71 %, PSO 67 / 65 %, ACO_R 43 / 60 %, pso_cma 52 / 49 %, I-GWO 48 / 43 %,
+GA 42 / 28 %, CMA-ES 35 / 34 % (the CT and CFE medians carry 13 of the 55 weight points, and
+pso_pockets spends its whole budget by design).
 """
 
 from __future__ import annotations
