@@ -28,6 +28,11 @@ geometry and wind anchors in one pass plus c_w from two exponentials (0.19), the
 rotation along arcs (0.18 loaded). Loading the kernels from numba's cache costs 0.5-0.7 s CPU
 once per process (printed apart). ``--against REV`` now compares REV's Dubins module (called
 without ``compiled``) with the working tree's compiled path.
+
+Fifth session (2026-12-13, idle, unchanged cost function): 0.147-0.156 ms, three runs. Small
+batches pay a fixed ~2 ms per call (case 8's random starting points: 2.10 ms per call of 1,
+0.41 ms per candidate in batches of 16, 0.26 in 50, 0.23 in 300), which with the ``cma``
+library's ask/tell (7.3 ms per generation of 50) is why bench/gpp.py gives CMA-ES ~0.6 ms.
 """
 
 from __future__ import annotations
