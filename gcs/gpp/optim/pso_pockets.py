@@ -38,8 +38,9 @@ candidate, so a plan with its MIL validation stays within 10 s):
       waypoints is within reach (case 8: 256.9 with N_G = 1 -> 247.3 with N_G = 2);
    b. a fresh swarm (starting points only) of ``zoom_evaluations`` in the narrower box
       ``+- zoom_half_width_m`` around the same centre, then a swarm seeded with its best until
-      that stalls. The narrow box keeps the swarm at the wall (case 6: 16 fresh swarms of
-      6,000 reached a median 251 at +- 200 m against 276 at +- 400 m).
+      that stalls. The narrow box keeps the swarm at the wall (case 6, 16 fresh swarms each:
+      median 258 at +- 200 m against 276 at +- 400 m with 3,000 evaluations, 251 at +- 200 m
+      with 6,000).
    A round that spends nothing ends the run.
 
 Settings chosen by evaluation-bound experiments on the ten cases at five seeds (the issue 6
