@@ -186,12 +186,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from gcs.gpp.build import build_map, for_case  # noqa: E402
 from gcs.gpp.optim import ALGORITHMS  # noqa: E402
 from gcs.gpp.pipeline import plan_scenario  # noqa: E402
-from gcs.gpp.scenario import load_scenario  # noqa: E402
+from gcs.gpp.scenario import DEFAULT_ALGORITHM, load_scenario  # noqa: E402
 from shared.flight import simulate  # noqa: E402
 from shared.flight.metrics import len_m, smoo  # noqa: E402
 from shared.paths import srtm_dir  # noqa: E402
 
-DEFAULT_ALGO = "pso_pockets"      # gcs.gpp.planner.DEFAULT_ALGORITHM
+DEFAULT_ALGO = DEFAULT_ALGORITHM    # --default-algo replaces it
 METRICS = ("ct_s", "cfe", "cost", "len_m", "smoo", "npts", "eee_wh", "ncol")
 # Tab. 5.11: (metric, weight, higher is better)
 GRADING = ((("median", "ct_s"), 7, False), (("median", "cfe"), 6, False),

@@ -27,17 +27,10 @@ import numpy as np
 from gcs.gpp.optim import OptimResult, StopReason, Termination, make_optimizer
 from gcs.gpp.optim.base import Progress
 from gcs.gpp.problem import GppProblem
+from gcs.gpp.scenario import DEFAULT_ALGORITHM
 
 log = logging.getLogger(__name__)
 
-#: The default optimizer: ``pso_pockets`` (a global PSO swarm, then PSO swarms in the best
-#: measurement-polygon pocket) has the best median COST in our reproduction of 5.5.2 and NCOL = 0
-#: in every run (bench/gpp.py): within 0.7 % of the best COST any run found in all ten cases;
-#: against PSO alone 28-60 % lower in cases 2, 8, 9 and 10, 8-11 % in cases 4 and 6, within
-#: 0.6 % elsewhere. Of the thesis's algorithms PSO is best; ACO_R (the thesis's
-#: choice, first in the Tab. 5.11 grading thanks to its CT/CFE) stalls in local optima with the
-#: Tab. 5.7 settings.
-DEFAULT_ALGORITHM = "pso_pockets"
 LOCAL_PATH_STEP_M = 100.0      # local waypoint spacing of 5.6.4 (500 m was too sparse)
 
 

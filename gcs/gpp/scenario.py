@@ -241,9 +241,20 @@ class CriteriaSpec:
     t0_s: float = 0.0
 
 
+#: The default optimizer: ``pso_pockets`` (a global PSO swarm, then PSO swarms in the best
+#: measurement-polygon pocket) has the best median COST in our reproduction of 5.5.2 and NCOL = 0
+#: in every run (bench/gpp.py): within 0.7 % of the best COST any run found in all ten cases;
+#: against PSO alone 28-60 % lower in cases 2, 8, 9 and 10, 8-11 % in cases 4 and 6, within
+#: 0.6 % elsewhere. Of the thesis's algorithms PSO is best; ACO_R (the thesis's
+#: choice, first in the Tab. 5.11 grading thanks to its CT/CFE) stalls in local optima with the
+#: Tab. 5.7 settings. Kept here, the lightest module that needs it (no optimizer imports): the
+#: scenario's default, `gcs.gpp.planner` and bench/gpp.py take it from here.
+DEFAULT_ALGORITHM = "pso_pockets"
+
+
 @dataclass(frozen=True)
 class OptimizerSpec:
-    algorithm: str = "pso_pockets"   # = gcs.gpp.planner.DEFAULT_ALGORITHM
+    algorithm: str = DEFAULT_ALGORITHM
     seed: int = 1
     max_cfe: int | None = None
     timeout_s: float | None = None
@@ -448,7 +459,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
     from gcs.gpp.optim import ALGORITHMS, make_optimizer
     for name, over in settings.items():
         make_optimizer(str(name), over)            # validates names and keys now
-    opt = OptimizerSpec(_str(o, "algorithm", "optimizer", default="pso_pockets", choices=ALGORITHMS),
+    opt = OptimizerSpec(_str(o, "algorithm", "optimizer", default=DEFAULT_ALGORITHM, choices=ALGORITHMS),
                         _int(o, "seed", "optimizer", lo=0, default=1),
                         _int(o, "max_cfe", "optimizer", lo=1) if "max_cfe" in o else None,
                         _num(o, "timeout_s", "optimizer", lo=0, lo_open=True) if "timeout_s" in o else None,
