@@ -320,13 +320,12 @@ class GppProblem:
                 break
             if all(math.hypot(*(centres[i] - centres[j])) >= sep for j in keep):
                 keep.append(int(i))
-        out = centres[keep]
         d = np.arange(-grid_m, grid_m + 1e-9, grid_m / 8.0)
         off = np.column_stack([v.ravel() for v in np.meshgrid(d, d, indexing="ij")])
-        for j, c in enumerate(out):               # the first of equals: the coarse point
-            fine = np.clip(c + off[np.argsort(np.hypot(off[:, 0], off[:, 1]), kind="stable")],
-                           lo, hi)
-            out[j] = fine[int(np.argmin(self._centre_score(fine)))]
+        off = off[np.argsort(np.hypot(off[:, 0], off[:, 1]), kind="stable")]  # ties: the nearest
+        fine = np.clip(centres[keep][:, None, :] + off[None], lo, hi)           # (k, m, 2)
+        best = np.argmin(self._centre_score(fine.reshape(-1, 2)).reshape(len(keep), -1), axis=1)
+        out = fine[np.arange(len(keep)), best]
         self._centre_cache[key] = out
         return out
 
