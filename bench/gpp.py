@@ -329,12 +329,13 @@ def main(argv: list[str] | None = None) -> int:
         med = statistics.median(r["cost"] for r in runs if r["case"] == k and r["algo"] == DEFAULT_ALGO) \
             if DEFAULT_ALGO in algos else math.nan
         gaps[k] = 100.0 * (med - best_case[k]) / abs(best_case[k])
-    # CPU per candidate: the optimizer's CPU (MIL excluded) over its CFE
-    ms_per = {a: 1e3 * sum(r["cpu_s"] * r["ct_s"] / max(r["wall_s"], 1e-9) for r in runs if r["algo"] == a)
-              / max(1, sum(r["cfe"] for r in runs if r["algo"] == a)) for a in algos}
+    def ms_per_candidate(rs: list[dict[str, Any]]) -> float:
+        """The optimizers' CPU (MIL excluded: the CT share of the plan's CPU) over their CFE."""
+        return 1e3 * sum(r["cpu_s"] * r["ct_s"] / max(r["wall_s"], 1e-9) for r in rs) \
+            / max(1, sum(r["cfe"] for r in rs))
+    ms_per = {a: ms_per_candidate([r for r in runs if r["algo"] == a]) for a in algos}
     # the target's "mean cost per evaluated candidate": over every candidate of every run
-    ms_mean = 1e3 * sum(r["cpu_s"] * r["ct_s"] / max(r["wall_s"], 1e-9) for r in runs) \
-        / max(1, sum(r["cfe"] for r in runs))
+    ms_mean = ms_per_candidate(runs)
     default_wall = [r["wall_s"] for r in runs if r["algo"] == DEFAULT_ALGO] or [0.0]
     accepted = [r for r in runs if r["status"] != "infeasible"]   # plans the planner would send
     report["targets"] = {
@@ -371,18 +372,21 @@ def main(argv: list[str] | None = None) -> int:
             "median_ft_better": med["ft_s"] < ref["ft_s"],
             "success_rate": sum(r["passed"] for r in zr) / len(zr)}
     t = report["targets"]
-    ncol_default = t["ncol0_fraction_by_algo"].get(DEFAULT_ALGO, math.nan)
-    for name, value, ok in (
-            ("CPU ms per evaluated candidate (mean)", f"{t['cpu_ms_per_candidate_mean']:.3f}",
+    rows = [("CPU ms per evaluated candidate (mean)", f"{t['cpu_ms_per_candidate_mean']:.3f}",
              t["cpu_ms_per_candidate_ok"]),
-            (f"{DEFAULT_ALGO} plan wall s median / max",
-             f"{t['default_plan_wall_s_median']:.2f} / {t['default_plan_wall_s_max']:.2f}",
-             t["default_plan_wall_s_max"] <= 10.0),
-            ("NCOL = 0: all runs / accepted plans / default",
-             f"{t['ncol0_fraction']:.3f} / {t['ncol0_fraction_accepted']:.3f} / {ncol_default:.3f}",
-             t["ncol0_fraction_accepted"] >= 0.98),
-            (f"{DEFAULT_ALGO} median COST within 2 % (worst gap)",
-             f"{max(t['default_median_cost_gap_pct'].values()):.2f} %", t["default_within_2pct"])):
+            ("NCOL = 0: all runs / accepted plans",
+             f"{t['ncol0_fraction']:.3f} / {t['ncol0_fraction_accepted']:.3f}",
+             t["ncol0_fraction_accepted"] >= 0.98)]
+    if DEFAULT_ALGO in algos:                  # the default's own targets, when it ran
+        rows += [(f"{DEFAULT_ALGO} NCOL = 0", f"{t['ncol0_fraction_by_algo'][DEFAULT_ALGO]:.3f}",
+                  t["ncol0_fraction_by_algo"][DEFAULT_ALGO] >= 0.98),
+                 (f"{DEFAULT_ALGO} plan wall s median / max",
+                  f"{t['default_plan_wall_s_median']:.2f} / {t['default_plan_wall_s_max']:.2f}",
+                  t["default_plan_wall_s_max"] <= 10.0),
+                 (f"{DEFAULT_ALGO} median COST within 2 % (worst gap)",
+                  f"{max(t['default_median_cost_gap_pct'].values()):.2f} %",
+                  t["default_within_2pct"])]
+    for name, value, ok in rows:
         print(f"target  {name:48s} {value:>24s}  {'met' if ok else 'MISSED'}", file=log)
     if args.out:
         Path(args.out).write_text(json.dumps(report, indent=1))

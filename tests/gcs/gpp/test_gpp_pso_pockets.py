@@ -112,12 +112,14 @@ def test_gpp_problem_pockets_are_distinct_refined_and_cached(tiny_doc: dict[str,
 
 
 def _spy(f: Any, calls: list[np.ndarray]) -> Any:
-    """``f``, recording the centres (last two coordinates) of every batch it is asked for."""
+    """``f``, recording every batch it is asked for (its pockets and routing blocks kept)."""
     def spy(X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(X)
-        calls.append(X[:, -2:].copy())
+        calls.append(X.copy())
         return f(X)
     spy.polygon_centres = f.polygon_centres  # type: ignore[attr-defined]
+    if hasattr(f, "routing_blocks"):
+        spy.routing_blocks = f.routing_blocks  # type: ignore[attr-defined]
     return spy
 
 
@@ -132,7 +134,8 @@ def test_the_best_probe_gets_the_rest_then_narrow_fresh_swarms() -> None:
     r = PsoPockets(s).minimize(_spy(f, calls), _bounds(), np.random.default_rng(5), Termination())
     assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.05) and r.cost < 0.05
     assert r.cfe == 6000                                   # stalled swarms hand the budget on
-    late = np.concatenate(calls[(1000 + 1200) // 40 + 1:])  # after the global phase and probes
+    # the centres asked for after the global phase and the probes
+    late = np.concatenate(calls[(1000 + 1200) // 40 + 1:])[:, -2:]
     assert len(late) > 2000 and np.all(np.abs(late - [8.0, -8.0]) <= 1.0 + 1e-9)
     narrow = np.all(np.abs(late - [8.0, -8.0]) <= 0.25 + 1e-9, axis=1)
     assert narrow[-400:].all()                             # the budget ends in the zoom box
@@ -160,7 +163,8 @@ def test_the_global_phases_best_competes_with_the_probes() -> None:
     calls: list[np.ndarray] = []
     r = PsoPockets(s).minimize(_spy(f, calls), _bounds(), np.random.default_rng(4), Termination())
     assert np.allclose(r.x[-2:], [2.0, 2.0], atol=0.1) and r.cost < 0.01
-    late = np.concatenate(calls[(2000 + 1200) // 40 + 1:])  # the rest: around the global best
+    # the rest: around the global best
+    late = np.concatenate(calls[(2000 + 1200) // 40 + 1:])[:, -2:]
     assert np.all(np.abs(late - r.x[-2:]) <= 2.0 + 1e-9)
 
 
@@ -188,14 +192,7 @@ def test_a_global_best_inside_a_pocket_searches_the_pockets_box_and_blocks_alone
                            block_evaluations=200, block_swarm_size=20, zoom_half_width_m=0.5,
                            zoom_evaluations=400, function_tolerance=1e-6)
     calls: list[np.ndarray] = []
-
-    def spy(X: np.ndarray) -> np.ndarray:
-        X = np.atleast_2d(X)
-        calls.append(X.copy())
-        return _Bowl()(X)
-    spy.polygon_centres = _Bowl().polygon_centres  # type: ignore[attr-defined]
-    spy.routing_blocks = _Bowl().routing_blocks    # type: ignore[attr-defined]
-    r = PsoPockets(s).minimize(spy, Bounds(np.full(6, -10.0), np.full(6, 10.0)),
+    r = PsoPockets(s).minimize(_spy(_Bowl(), calls), Bounds(np.full(6, -10.0), np.full(6, 10.0)),
                                np.random.default_rng(6), Termination())
     assert r.cost < 1e-3 and r.cfe == 6000
     late = np.concatenate(calls[(2000 + 40) // 40 + 1:])[:, -2:]
@@ -204,7 +201,8 @@ def test_a_global_best_inside_a_pocket_searches_the_pockets_box_and_blocks_alone
     assert blocks
     for X in blocks:
         fixed = [np.ptp(X[:, j]) == 0.0 for j in range(6)]
-        assert fixed in ([False, False, True, True, True, True], [True, True, False, False, True, True])
+        assert fixed in ([False, False, True, True, True, True],
+                         [True, True, False, False, True, True])
 
 
 def test_gpp_problem_routing_blocks_split_the_routing(tiny_doc: dict[str, Any]) -> None:
