@@ -167,8 +167,9 @@ class PsoPockets:
         def block(idx: np.ndarray) -> None:
             """A swarm over the coordinates ``idx`` alone, the rest held at the best point."""
             share = min(s.block_evaluations, s.max_evaluations - run.cfe)
-            if over() or share <= 0 or run.x is None:
+            if over() or share <= 0:
                 return
+            assert run.x is not None          # blocks run after the global phase
             xb = run.x.copy()
 
             def g(Z: np.ndarray) -> np.ndarray:
