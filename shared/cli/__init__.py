@@ -1,26 +1,143 @@
-"""Command-line plumbing shared by `stratos-gcs` and `stratos-onboard`.
+"""Command-line plumbing shared by `stratos-gcs` and `stratos-onboard` (and `stratos-sil`'s habits).
 
 Each command group lives in its own module named ``cmd_<group>.py`` inside the CLI package
 (`gcs/cli/`, `onboard/cli/`). A module exposes ``register(subparsers) -> None`` that adds its
 sub-parser(s) and sets ``func`` (``(args) -> int``, the exit code) with ``set_defaults``. The
-dispatcher discovers the modules, so adding a command never edits a shared file.
+dispatcher discovers the modules, so adding a command never edits a shared file. Modules import
+only the standard library and `shared.cli` at import time and in ``register`` (``--help`` must stay
+fast and light); everything else is imported inside the command's function.
 
-Errors: a command raises ``CliError`` (or any error with a clear message) for bad input; the
-dispatcher prints ``error: <message>`` to stderr and exits 2 without a traceback.
+Exit codes (`EXIT_CODES`, printed by every ``--help``):
+
+* 0 ok;
+* 1 rejected by the vehicle, or the validation failed (the command's own verdict);
+* 2 bad input: a value, file or configuration (the message names the option or key);
+* 3 the vehicle is unreachable or did not answer in time.
+
+Errors: a command raises `CliError` (or `VehicleUnreachableError`); `ValueError` and `OSError`
+count as bad input too (every project error names its field in its message). The dispatcher prints
+``error: <message>`` on stderr and, when the command line holds ``--json``, also
+``{"error": {"code", "field", "message"}}`` on stdout, then exits with the error's code, never
+with a traceback. Usage errors (unknown option, a value that fails its check) are bad input named
+by the option. ``--version`` prints the installed ``stratos-app`` version.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import pkgutil
+import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from types import ModuleType
+from typing import Any
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_UNREACHABLE = 3
+
+EXIT_CODES = ("exit codes: 0 ok; 1 rejected by the vehicle or validation failed; 2 bad input "
+              "(the message names the option or key); 3 vehicle unreachable or timed out")
 
 
 class CliError(Exception):
-    """Bad input or a failed step, reported as ``error: <message>`` with exit code 2."""
+    """Bad input (exit 2). ``field`` names the option, argument or key (``--timeout``)."""
+
+    code = "bad_input"
+    exit_code = EXIT_BAD_INPUT
+
+    def __init__(self, message: str, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
+
+
+class VehicleUnreachableError(CliError):
+    """The vehicle did not answer: no Zenoh peer, or no reply within the timeout (exit 3)."""
+
+    code = "unreachable"
+    exit_code = EXIT_UNREACHABLE
+
+
+class UsageError(CliError):
+    """The command line does not parse (argparse's message, with the option as the field)."""
+
+    code = "bad_input"
+
+    def __init__(self, message: str, field: str | None, usage: str, prog: str) -> None:
+        super().__init__(message, field)
+        self.usage, self.prog = usage, prog
+
+
+# A value such as "-60,19.1,-59,20" or "-3000,0,2700,90" is a value, not an option: argparse only
+# knows plain negative numbers ("-60", "-.5").
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d")
+_ARGUMENT_MSG = re.compile(r"^argument ([^:]+): ")
+_REQUIRED_MSG = re.compile(r"^the following arguments are required: ([^,\s]+)")
+_FIELD_PREFIX = re.compile(r"^(--?[A-Za-z][\w-]*|[A-Za-z_][\w.\[\]-]*): ")
+
+
+def _option_name(names: str) -> str:
+    """``-o/--output`` -> ``--output``; ``--timeout`` -> ``--timeout``."""
+    parts = names.split("/")
+    return next((p for p in parts if p.startswith("--")), parts[-1])
+
+
+class Parser(argparse.ArgumentParser):
+    """`argparse.ArgumentParser` with the project's habits: raw description formatting, negative
+    numbers and comma lists starting with one accepted as values, usage errors raised as
+    `UsageError` (the dispatcher formats them). Sub-parsers are of this class too."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_VALUE
+
+    def error(self, message: str) -> Any:  # argparse's hook; never returns
+        m = _ARGUMENT_MSG.match(message) or _REQUIRED_MSG.match(message)
+        raise UsageError(message, _option_name(m.group(1)) if m else None, self.format_usage(),
+                         self.prog)
+
+
+class LazyChoices:
+    """``choices=`` for argparse computed on first use (``--help`` of the top level stays light).
+    Give the argument a ``metavar``: argparse then reads the choices only to check a value or to
+    print that command's own help (``%(choices)s``)."""
+
+    def __init__(self, load: Callable[[], Sequence[str]]) -> None:
+        self._load = load
+        self._values: tuple[str, ...] | None = None
+
+    def _get(self) -> tuple[str, ...]:
+        if self._values is None:
+            self._values = tuple(self._load())
+        return self._values
+
+    def __contains__(self, value: object) -> bool:
+        return value in self._get()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+
+def version() -> str:
+    """The installed ``stratos-app`` version (``unknown`` when run from an uninstalled tree)."""
+    from importlib import metadata
+    try:
+        return metadata.version("stratos-app")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def add_json(p: argparse.ArgumentParser, what: str = "the result") -> None:
+    """The ``--json`` flag every command has: ``what`` as one JSON document on stdout."""
+    p.add_argument("--json", action="store_true",
+                   help=f"print {what} as JSON on stdout (errors as {{\"error\": {{...}}}})")
 
 
 def _command_modules(package: ModuleType) -> list[ModuleType]:
@@ -28,22 +145,58 @@ def _command_modules(package: ModuleType) -> list[ModuleType]:
     return [importlib.import_module(f"{package.__name__}.{name}") for name in names]
 
 
-def run(package: ModuleType, prog: str, description: str, argv: Sequence[str] | None = None) -> int:
-    """Build the parser from ``package``'s ``cmd_*`` modules, parse ``argv`` and run the command."""
-    parser = argparse.ArgumentParser(prog=prog, description=description,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+def build_parser(package: ModuleType, prog: str, description: str) -> Parser:
+    """The parser of ``package``'s ``cmd_*`` modules (imports them; none may import heavily)."""
+    parser = Parser(prog=prog, description=description, epilog=EXIT_CODES)
+    parser.add_argument("--version", action="version", version=f"{prog} {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in _command_modules(package):
         module.register(sub)
-    args = parser.parse_args(argv)
-    func = getattr(args, "func", None)
-    if func is None:
-        parser.print_help()
-        return 2
+    return parser
+
+
+def error_document(exc: CliError) -> dict[str, Any]:
+    """``{"error": {"code", "field", "message"}}`` of ``--json`` output."""
+    return {"error": {"code": exc.code, "field": exc.field, "message": str(exc)}}
+
+
+def _as_cli_error(exc: BaseException) -> CliError:
+    """A project error (``ValueError`` / ``OSError``) as bad input; its ``field: ...`` message
+    prefix (the convention of every error in this project) becomes the field."""
+    if isinstance(exc, CliError):
+        return exc
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return CliError(f"{exc.filename}: {exc.strerror or exc}", str(exc.filename))
+    msg = str(exc)
+    m = _FIELD_PREFIX.match(msg)
+    return CliError(msg, m.group(1) if m else None)
+
+
+def report_error(exc: CliError, as_json: bool) -> int:
+    """Print ``exc`` (stderr; with ``as_json`` also the JSON document on stdout); its exit code."""
+    if isinstance(exc, UsageError) and not as_json:
+        sys.stderr.write(exc.usage)
+        print(f"{exc.prog}: error: {exc}", file=sys.stderr)
+    else:
+        print(f"error: {exc}", file=sys.stderr)
+    if as_json:
+        print(json.dumps(error_document(exc)), flush=True)
+    return exc.exit_code
+
+
+def run(package: ModuleType, prog: str, description: str, argv: Sequence[str] | None = None) -> int:
+    """Build the parser from ``package``'s ``cmd_*`` modules, parse ``argv`` and run the command."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    as_json = "--json" in argv[:argv.index("--")] if "--" in argv else "--json" in argv
     try:
+        parser = build_parser(package, prog, description)
+        args = parser.parse_args(argv)
+        func = getattr(args, "func", None)
+        if func is None:
+            parser.print_help()
+            return EXIT_BAD_INPUT
         return int(func(args) or 0)
     except KeyboardInterrupt:
         return 130
     except (CliError, ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return report_error(_as_cli_error(exc), as_json)
