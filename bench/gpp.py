@@ -278,8 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--zywiec-seeds", type=int, default=3, help="GPP runs on Zywiec (30)")
     ap.add_argument("--max-cfe", type=int, default=None)
     ap.add_argument("--timeout-s", type=float, default=None,
-                    help="optimizer deadline (default: gcs.gpp.pipeline.DEFAULT_TIMEOUT_S, 8 s); "
-                         "a large value measures the optimizer's own budget, independent of load")
+                    help="optimizer deadline (default: none, the optimizer's own evaluation budget "
+                         "ends the run, independent of load)")
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")

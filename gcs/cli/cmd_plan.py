@@ -1,9 +1,27 @@
 """``stratos-gcs plan SCENARIO -o PLAN.json``: run the Global Path Planner and validate the plan.
 
-Real terrain comes from ``--srtm-dir`` or ``$STRATOS_SRTM_DIR``; without either a scenario that
-wants SRTM terrain falls back to synthetic terrain and says so on stderr. A progress bar on stderr
-shows the optimizer's iterations, CFE and best cost. Exit 0 when the plan is collision free and
-passes the MIL validation, 1 otherwise (the plan file is written either way).
+Phases, on stderr (a bar with ETA on a terminal, one line each otherwise):
+
+1. map: the scenario's map bundle. Real terrain comes from ``--srtm-dir`` or
+   ``$STRATOS_SRTM_DIR``; without either a scenario that wants SRTM terrain falls back to
+   synthetic terrain and says so;
+2. kernels: the cost function's numba kernels, loaded from numba's cache, or compiled on the first
+   run after an install (~15-20 s; ``stratos-gcs warmup`` does it ahead); never inside the plan's
+   CT;
+3. optimizing: the optimizer against its evaluation budget (``--max-cfe``, else the scenario's,
+   else the optimizer's own);
+4. MIL validation: the plan flown in the model-in-the-loop simulation (``--no-mil`` skips it).
+
+Repeatable: the optimizer stops by its evaluation budget or its own stall rule, never by the
+clock unless ``--timeout S`` asks for a deadline, so one seed on one input gives the same plan
+file, bit for bit (the file holds no run-specific figure: CT is only printed). The summary names
+the stop that fired and every file written. ``--json`` prints ``{"scenario", "plan_id",
+"status", "stop_reason", "algorithm", "seed", "cost", "cfe", "iterations", "ct_s",
+"budget_cfe", "timeout_s", "terrain_source", "map_bundle_id", "len_m", "eee_wh", "ft_s", "ncol",
+"smoo", "mil", "passed", "kernels", "files"}``.
+
+Exit 0 when the plan is collision free and passes the MIL validation, 1 otherwise (the plan file
+is written either way), 2 for bad input.
 """
 
 from __future__ import annotations
@@ -11,56 +29,48 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
-import time
+from dataclasses import replace
 from typing import Any
 
-from shared.cli import CliError
+from shared.cli import LazyChoices, add_json
+from shared.cli.progress import Progress
+from shared.cli.values import integer, number, seed
 
+MAX_CFE = 10_000_000           # evaluation budgets above this are typos (~1 h of CPU per 10^7)
+MAX_TIMEOUT_S = 86_400.0
 
-class ProgressBar:
-    """A one-line stderr progress bar (CFE against the budget, or iterations)."""
-
-    def __init__(self, total_cfe: int | None, stream: Any = None, width: int = 30) -> None:
-        stream = sys.stderr if stream is None else stream
-        self.total, self.stream, self.width = total_cfe, stream, width
-        self.t0 = time.monotonic()
-        self.enabled = stream.isatty() or os.environ.get("STRATOS_PROGRESS") == "1"
-
-    def __call__(self, iteration: int, cfe: int, best: float) -> None:
-        if not self.enabled:
-            return
-        if self.total:
-            frac = min(1.0, cfe / self.total)
-            bar = "#" * int(frac * self.width)
-            head = f"[{bar:<{self.width}}] {100 * frac:5.1f}%"
-        else:
-            head = f"[{'#' * (iteration % (self.width + 1)):<{self.width}}]"
-        self.stream.write(f"\r{head} it {iteration:4d}  cfe {cfe:7d}  best {best:12.3f}  "
-                          f"{time.monotonic() - self.t0:6.1f} s")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+#: What each optimizer stop means, for the summary line.
+STOPS = {"max_cfe": "the evaluation budget", "max_iterations": "the optimizer's own budget",
+         "stalled": "stalled (no gain within the stall window)", "deadline": "the --timeout deadline",
+         "cancelled": "cancelled"}
 
 
 def srtm_dir_from(args: argparse.Namespace) -> str | None:
     return args.srtm_dir or os.environ.get("STRATOS_SRTM_DIR") or None
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def _algorithms() -> tuple[str, ...]:
     from gcs.gpp.optim import ALGORITHMS
-    p = sub.add_parser("plan", help="plan a mission with the GPP and validate it (MIL)", formatter_class=argparse.RawDescriptionHelpFormatter,
+    return ALGORITHMS
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("plan", help="plan a mission with the GPP and validate it (MIL)",
+                       description=__doc__,
                        epilog="examples:\n  stratos-gcs plan zywiec --srtm-dir ../shared/data/srtm -o zywiec.plan.json --plot zywiec.png\n"
                               "  stratos-gcs plan algorithms_comparison:3 --algo aco_r --seed 2 -o p.json --qgc p.plan --json")
     p.add_argument("scenario", help="shipped scenario name (zywiec, kongsvegen, "
                                     "algorithms_comparison:K) or a YAML path")
-    p.add_argument("--algo", choices=ALGORITHMS, help="optimizer (default: the scenario's)")
-    p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
-    p.add_argument("--max-cfe", type=int, help="budget of cost-function evaluations")
-    p.add_argument("--timeout", type=float, help="optimizer deadline in seconds")
+    p.add_argument("--algo", choices=LazyChoices(_algorithms), metavar="NAME",
+                   help="optimizer, one of %(choices)s (default: the scenario's)")
+    p.add_argument("--seed", type=seed(), help="random seed, 0-2^31 (default: the scenario's)")
+    p.add_argument("--max-cfe", type=integer(lo=1, hi=MAX_CFE), metavar="N",
+                   help="budget of cost-function evaluations (default: the scenario's, else the "
+                        "optimizer's own)")
+    p.add_argument("--timeout", type=number(lo=0.0, lo_open=True, hi=MAX_TIMEOUT_S), metavar="S",
+                   help="wall-clock deadline of the optimizer, seconds (default: none; with one the "
+                        "plan depends on the machine's speed and load: the summary says which "
+                        "stop fired)")
     p.add_argument("--srtm-dir", help="folder with SRTM .hgt tiles (else $STRATOS_SRTM_DIR)")
     p.add_argument("-o", "--output", required=True, help="plan file to write (JSON)")
     p.add_argument("--plot", help="also write a PNG: top view and altitude profile")
@@ -68,56 +78,95 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="also write the local path as a QGroundControl plan (AMSL waypoints)")
     p.add_argument("--kml", metavar="FILE.kml", help="also write the local path as KML (Google Earth)")
     p.add_argument("--no-mil", action="store_true", help="skip the model-in-the-loop validation")
-    p.add_argument("--json", action="store_true", help="print the figures as JSON on stdout")
+    add_json(p, "the plan's figures and files")
     p.set_defaults(func=run)
+
+
+def kernels_phase(progress: Progress, problem: Any) -> dict[str, Any]:
+    """Phase: compile or load the GPP kernels (`gcs.gpp.kernels.warm_up`); its report."""
+    from gcs.gpp.kernels import warm_up
+    progress.phase("kernels: loading the compiled GPP kernels (the first run after an install "
+                   "compiles them, ~15-20 s)")
+    w = warm_up(problem)
+    how = (f"compiled {len(w.compiled)} kernels in {w.seconds:.1f} s (cached for the next runs)"
+           if w.compiled else f"ready in {w.seconds:.1f} s")
+    progress.end(how)
+    return {**w.to_dict(), "note": how}
+
+
+def mil_phase(progress: Progress, sc: Any, built: Any, result: Any) -> Any:
+    """Phase: the MIL validation of ``result`` with a bar over the plan's waypoints."""
+    from gcs.gpp.pipeline import mil_validate
+    n = len(result.local_path)
+    progress.phase("MIL validation", total=n, unit="waypoints")
+    mil = mil_validate(sc, built, result, progress=lambda i, _n: progress.update(i))
+    progress.update(n)
+    progress.end(f"{'passed' if mil.passed else 'FAILED'}, NCOL {mil.ncol}")
+    return mil
 
 
 def run(args: argparse.Namespace) -> int:
     from gcs.adapters.plan_file import write_plan
-    from gcs.gpp.build import build_map
-    from gcs.gpp.pipeline import plan_document, plan_scenario
+    from gcs.gpp.build import build_map, build_problem
+    from gcs.gpp.pipeline import plan_document, plan_scenario, planner_for, termination_for
     from gcs.gpp.planner import GppStatus
     from gcs.gpp.scenario import load_scenario
-    if args.max_cfe is not None and args.max_cfe < 1:
-        raise CliError(f"--max-cfe: {args.max_cfe!r} must be >= 1")
     sc = load_scenario(args.scenario)
-    built = build_map(sc, srtm_dir_from(args))
-    for note in built.notes:
-        print(f"note: {note}", file=sys.stderr)
-    bar = ProgressBar(args.max_cfe or sc.optimizer.max_cfe)
-    try:
+    with Progress(phases=3 if args.no_mil else 4) as progress:
+        progress.phase(f"map: {sc.full_id}")
+        built = build_map(sc, srtm_dir_from(args))
+        problem = build_problem(sc, built.bundle)
+        progress.end(f"{built.terrain_source} terrain, bundle {built.bundle.bundle_id}")
+        for note in built.notes:
+            progress.line(f"note: {note}")
+        kernels = kernels_phase(progress, problem)
+        budget = planner_for(sc, args.algo, args.seed).evaluation_budget(
+            termination_for(sc, args.max_cfe, None))
+        progress.phase(f"optimizing with {args.algo or sc.optimizer.algorithm}", total=budget,
+                       unit="CFE")
         run_ = plan_scenario(sc, algorithm=args.algo, seed=args.seed, max_cfe=args.max_cfe,
-                             timeout_s=args.timeout, progress=bar, built=built,
-                             run_mil=not args.no_mil)
-    finally:
-        bar.close()
+                             timeout_s=args.timeout, progress=progress.gpp_callback(), built=built,
+                             problem=problem, run_mil=False)
+        r = run_.result
+        progress.update(r.cfe)
+        progress.end(f"COST {r.cost:.3f}, stop: {STOPS.get(r.stop_reason.value, r.stop_reason.value)}")
+        if not args.no_mil:
+            run_ = replace(run_, mil=mil_phase(progress, sc, built, r))
     plan = plan_document(run_)
-    write_plan(args.output, plan)
+    files: dict[str, str] = {"plan": str(write_plan(args.output, plan))}
     if args.qgc or args.kml:
         from gcs.adapters.mission_export import write_kml, write_qgc_plan
         local_path = [p.to_dict() for p in plan.local_path]
         if args.qgc:
             write_qgc_plan(args.qgc, local_path)
+            files["qgc"] = str(args.qgc)
         if args.kml:
             write_kml(args.kml, local_path, name=f"{sc.full_id} {plan.plan_id}")
+            files["kml"] = str(args.kml)
     if args.plot:
         from gcs.adapters.plan_plot import plot_plan
-        plot_plan(args.plot, run_.built.bundle, run_.result.local_path,
-                  run_.result.control_poses, run_.problem.polygon,
-                  run_.result.x[-2:] if run_.problem.polygon is not None else None,
-                  title=f"{sc.full_id}  {run_.result.algorithm} seed {run_.result.seed}  "
-                        f"cost {run_.result.cost:.1f}")
-    summary = run_.summary()
+        plot_plan(args.plot, run_.built.bundle, r.local_path, r.control_poses, run_.problem.polygon,
+                  r.x[-2:] if run_.problem.polygon is not None else None,
+                  title=f"{sc.full_id}  {r.algorithm} seed {r.seed}  cost {r.cost:.1f}")
+        files["plot"] = str(args.plot)
+    m = run_.mil
+    ok = r.status is not GppStatus.INFEASIBLE and (m is None or m.passed)
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps({"scenario": sc.full_id, "plan_id": plan.plan_id, **run_.summary(),
+                          "budget_cfe": budget, "timeout_s": args.timeout, "passed": ok,
+                          "kernels": kernels, "files": files}))
     else:
-        r, m = run_.result, run_.mil
         print(f"{sc.full_id}: {r.status.value} with {r.algorithm} (seed {r.seed}): "
-              f"cost {r.cost:.3f}, CFE {r.cfe}, CT {r.ct_s:.2f} s, stop {r.stop_reason.value}")
+              f"COST {r.cost:.3f}, CFE {r.cfe}, CT {r.ct_s:.2f} s, stop {r.stop_reason.value} "
+              f"({STOPS.get(r.stop_reason.value, '?')})")
         if m is not None:
             print(f"MIL: FT {m.ft_s:.1f} s (bound {m.ft_bound_s:.1f} s), LEN {m.len_m:.0f} m, "
                   f"SMOO {m.smoo:.3f}, EEE {m.eee_wh:.2f} Wh, NCOL {m.ncol}: "
                   f"{'passed' if m.passed else 'FAILED'}")
-        print(f"plan written to {args.output}")
-    ok = run_.result.status is not GppStatus.INFEASIBLE and (run_.mil is None or run_.mil.passed)
+        print(f"plan {plan.plan_id} ({run_.built.terrain_source} terrain); wrote:")
+        for kind, path in files.items():
+            print(f"  {kind:<5} {path}")
     return 0 if ok else 1
+
+
+__all__ = ["kernels_phase", "mil_phase", "register", "run", "srtm_dir_from"]

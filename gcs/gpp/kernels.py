@@ -8,18 +8,25 @@ for every segment the index of the anchor whose wind it holds). In numpy this to
 passes over the segments (differences, boolean compression, two hypot, bincounts, cumulative
 sums, the anchor bookkeeping).
 
+`warm_up` compiles (or loads from numba's cache) every kernel of the cost function before a plan
+starts, so compilation never counts against a plan's CT or deadline (`stratos-gcs warmup`).
+
 Loaded only by the ground station (numba, see `shared.flight.dubins_kernel`).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["leg_segments"]
+__all__ = ["KernelWarmup", "leg_segments", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -57,3 +64,55 @@ def leg_segments(x: NDArray[np.float64], y: NDArray[np.float64], z: NDArray[np.f
             acc += d
             e += 1
         leg_len[leg] = acc
+
+
+# ------------------------------------------------------------------------------ warm-up
+#: The modules of every numba kernel the GPP's cost function calls.
+KERNEL_MODULES = ("shared.flight.dubins_kernel", "shared.maps.wind_kernel", "gcs.gpp.kernels")
+WARMUP_CANDIDATES = 64
+
+
+@dataclass(frozen=True)
+class KernelWarmup:
+    """The kernels of this process after `warm_up`: compiled here (``compiled``, the first run
+    after an install or a source change) or loaded from numba's cache (``loaded``); the wall time
+    of the warm-up and the cache folders (numba's choice: the package's ``__pycache__`` when it is
+    writable, else the user's cache folder; ``$NUMBA_CACHE_DIR`` when set)."""
+
+    compiled: tuple[str, ...]
+    loaded: tuple[str, ...]
+    seconds: float
+    cache_dirs: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"compiled": list(self.compiled), "loaded": list(self.loaded),
+                "seconds": round(self.seconds, 3), "cache_dirs": list(self.cache_dirs)}
+
+
+def dispatchers() -> dict[str, Any]:
+    """Every numba kernel of `KERNEL_MODULES` by dotted name (imports numba)."""
+    from numba.core.registry import CPUDispatcher
+    out = {}
+    for name in KERNEL_MODULES:
+        module = importlib.import_module(name)
+        for attr, obj in vars(module).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == name:
+                out[f"{name}.{attr}"] = obj
+    return out
+
+
+def warm_up(problem: Any) -> KernelWarmup:
+    """Compile, or load from numba's cache, every kernel ``problem.evaluate`` calls, so that no
+    compilation happens inside an optimizer run (its CT, or a deadline). Evaluates the template
+    and `WARMUP_CANDIDATES` uniform candidates of a generator of its own (the plan's generator is
+    untouched: a plan does not depend on whether the kernels were warm). Blocking: ~15-20 s on the
+    first run after an install, well under a second afterwards."""
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(0)
+    problem.evaluate(np.vstack([problem.template()[None, :],
+                                problem.bounds.uniform(rng, WARMUP_CANDIDATES)]))
+    kernels = dispatchers()
+    compiled = tuple(n for n, d in kernels.items() if d.stats.cache_misses)
+    loaded = tuple(n for n, d in kernels.items() if d.stats.cache_hits and not d.stats.cache_misses)
+    dirs = tuple(sorted({str(d.stats.cache_path) for d in kernels.values()}))
+    return KernelWarmup(compiled, loaded, time.perf_counter() - t0, dirs)

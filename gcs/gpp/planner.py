@@ -81,6 +81,20 @@ class GlobalPathPlanner:
         self.local_step_m = float(local_step_m)
         self.use_template = bool(use_template)
 
+    def evaluation_budget(self, termination: Termination | None = None) -> int | None:
+        """The most evaluations one run may use, for progress displays: the smaller of the
+        termination's ``max_cfe`` and the optimizer's own ``max_evaluations``; without either,
+        its ``max_iterations`` x its population. None when it has no such limit."""
+        st = getattr(self.optimizer, "settings", None)
+        own = getattr(st, "max_evaluations", None)
+        if own is None:
+            pop = next((getattr(st, k) for k in ("swarm_size", "population_size", "sample_size",
+                                                 "search_agents") if hasattr(st, k)), None)
+            its = getattr(st, "max_iterations", None)
+            own = its * pop if its and pop else None
+        cap = termination.max_cfe if termination is not None else None
+        return min(v for v in (own, cap) if v is not None) if (own or cap) else None
+
     def solve(self, problem: GppProblem, termination: Termination | None = None,
               progress: Progress | None = None, x0: np.ndarray | None = None) -> GppResult:
         """Optimise ``problem``; blocking, in the caller's thread; polls ``termination``.

@@ -13,6 +13,7 @@ within its bound and the simulated aircraft reached the last waypoint.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -52,9 +53,12 @@ def count_collisions(bundle: MapBundle, pos_m: np.ndarray) -> int:
 def validate(local_path_m: np.ndarray, global_waypoints_m: np.ndarray, bundle: MapBundle, *,
              s_m: float = 2.5, ft_max_s: float | None = None, t0_s: float = 0.0,
              va_mps: float = 22.0, gamma_min_rad: float = -math.pi / 90,
-             gamma_max_rad: float = math.pi / 12) -> MilReport:
-    """Simulate ``local_path_m (N, 3)`` and measure it; blocking (seconds for an hour of flight)."""
-    traj = simulate(np.asarray(local_path_m, dtype=float)[:, :3], wind=bundle.wind, t0_s=t0_s)
+             gamma_max_rad: float = math.pi / 12,
+             progress: Callable[[int, int], None] | None = None) -> MilReport:
+    """Simulate ``local_path_m (N, 3)`` and measure it; blocking (seconds for an hour of flight).
+    ``progress(waypoint_index, n_waypoints)`` as in `shared.flight.simulate`."""
+    traj = simulate(np.asarray(local_path_m, dtype=float)[:, :3], wind=bundle.wind, t0_s=t0_s,
+                    progress=progress)
     pos = traj.pos_m
     thin = pos[::SMOO_EVERY]
     if len(thin) < 3 or not np.allclose(thin[-1], pos[-1]):

@@ -85,7 +85,7 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
         # plan again with the next seed.
         s = seed0 + k
         say(f"GPP: planning {sc.id} with {sc.optimizer.algorithm} (seed {s}, {built.terrain_source} terrain)")
-        run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe, timeout_s=GPP_TIMEOUT_S)
+        run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe)
         if run.mil is not None and run.mil.passed:
             break
         tried.append(f"seed {s}: {run.mil}")
@@ -199,11 +199,6 @@ def _wp_tuple(frame: Any, pose_m: Any) -> tuple[float, float, float, float]:
     return (w.lat_deg, w.lon_deg, w.alt_amsl_m, w.heading_deg)
 
 
-#: The GPP's wall-clock deadline in these runs: long enough that the evaluation budget ends the
-#: optimizer, so a seed gives the same plan however loaded the machine is (the operator's default
-#: 8 s deadline made the Kongsvegen re-plan depend on the CI load).
-GPP_TIMEOUT_S = 120.0
-
 #: SIL speed factor per LPP scenario. The daemon plans from the pose `lookahead` ahead, and at xN
 #: the aircraft flies N times farther while the LPP plans in wall time than it would at x1. A goal
 #: change (AdaptiveLPP1) pays that commitment twice (out and back), which at x30 alone added about
@@ -282,8 +277,7 @@ def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[
         pol = replace(sc.pollution, center=PointSpec(sc.pollution.center.alt_amsl_m, x_m=sx, y_m=sy))
         sc2 = replace(sc, start=start, pollution=pol, id=sc.id)
         for k in range(GPP_ATTEMPTS):
-            run2 = plan_scenario(sc2, seed=run.result.seed + 100 + k, built=built, max_cfe=max_cfe,
-                                 timeout_s=GPP_TIMEOUT_S)
+            run2 = plan_scenario(sc2, seed=run.result.seed + 100 + k, built=built, max_cfe=max_cfe)
             if run2.mil is not None and run2.mil.passed:
                 break
             say(f"GPP re-plan seed {run.result.seed + 100 + k} failed its MIL validation; again")

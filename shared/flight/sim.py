@@ -31,6 +31,8 @@ from shared.flight.params import TWIN_STRATOS, AircraftParams
 # guidance(x, y, h, chi, ve, vn) -> (chi_cmd, h_cmd)
 _Guidance = Callable[[float, float, float, float, float, float], Tuple[float, float]]
 
+PROGRESS_EVERY_S = 10.0          # simulated seconds between `simulate`'s progress calls
+
 
 def _positive(name: str, v: float) -> float:
     try:
@@ -260,14 +262,16 @@ class Trajectory:
 def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: float = 0.0,
              state0: Optional[AircraftState] = None, params: AircraftParams = TWIN_STRATOS,
              dt_s: float = 0.05, acceptance_m: float = 25.0, t_max_s: Optional[float] = None,
-             record_dt_s: Optional[float] = None, wind_update_s: float = 1.0) -> Trajectory:
+             record_dt_s: Optional[float] = None, wind_update_s: float = 1.0,
+             progress: Optional[Callable[[int, int], None]] = None) -> Trajectory:
     """Fly the polyline `waypoints_m` (N, 3) with the L1 follower and the eq. (5.9) plant.
 
     Starts from `state0` (its own t_s; t0_s is then ignored) or, by default, at waypoint 0 on the
     course to waypoint 1, level, at params.va_cmd_mps and time t0_s (the wind map is sampled in
     mission time). Stops when the last waypoint is reached (see
     `PolylineTracker`) or after t_max_s (default: 3 x the polyline length / airspeed + 600 s).
-    Records every step, or every `record_dt_s` (rounded to whole steps). Blocking, pure.
+    Records every step, or every `record_dt_s` (rounded to whole steps). Blocking, pure;
+    ``progress(waypoint_index, n_waypoints)`` is called every `PROGRESS_EVERY_S` simulated seconds.
     """
     w = validate_waypoints(waypoints_m)
     tracker = PolylineTracker(w, params.l1_m, acceptance_m)
@@ -295,8 +299,16 @@ def simulate(waypoints_m: np.ndarray, wind: Optional[WindField] = None, t0_s: fl
         rx, ry, h_cmd = tracker.update(x, y)
         return l1_course_command(x, y, ve, vn, chi, rx, ry, b_chi), h_cmd
 
-    sim._run_steps(int(math.ceil(t_max / sim.dt_s - 1e-9)), guidance, lambda: tracker.done,
-                   rows, every, tag)
+    stop: Callable[[], bool] = lambda: tracker.done
+    if progress is not None:
+        report_every, steps = max(1, int(round(PROGRESS_EVERY_S / sim.dt_s))), [0]
+
+        def stop() -> bool:
+            steps[0] += 1
+            if steps[0] % report_every == 0:
+                progress(tracker.active_waypoint_index, len(w))
+            return tracker.done
+    sim._run_steps(int(math.ceil(t_max / sim.dt_s - 1e-9)), guidance, stop, rows, every, tag)
     if rows[-1][0] != sim.t_s:                   # always keep the final state
         rows.append((sim.t_s,) + sim._s + sim._w + (tag(),))
     a = np.array(rows)

@@ -59,8 +59,11 @@ def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.Capt
     out = capsys.readouterr().out
     assert rc == 0, out
     fig = json.loads(out.strip().splitlines()[-1])
-    assert set(fig) == {"cost", "cfe", "ct_s", "len_m", "eee_wh", "ft_s", "ncol", "smoo"}
-    assert fig["ncol"] == 0 and fig["cfe"] <= 1200
+    assert {"cost", "cfe", "ct_s", "len_m", "eee_wh", "ft_s", "ncol", "smoo", "status", "stop_reason",
+            "plan_id", "terrain_source", "files"} <= set(fig)
+    assert fig["ncol"] == 0 and fig["cfe"] <= 1200 and fig["stop_reason"] == "max_cfe"
+    assert fig["files"] == {"plan": str(plan), "qgc": str(qgc), "kml": str(kml), "plot": str(png)}
+    assert fig["plan_id"] == json.loads(plan.read_text())["plan_id"]
     doc = json.loads(plan.read_text())
     assert doc["version"] == 1 and doc["scenario_id"] == "TinyCli"
     assert len(doc["map_checksum"]) == 64 and doc["map_bundle_id"] == doc["map_checksum"][:16]
