@@ -21,27 +21,47 @@ data beyond the package):
 6. Summary table (FT, LEN, SMOO, EEE, NCOL, CT of GPP and LPP, link-loss reaction time) and
    ``OUT/zywiec_tracks.png`` (planned vs flown tracks over the terrain, altitude profile).
 
+Progress on stderr: the three phases (plan, flight, analysis), the flight with a bar over the
+plan's expected flight time on a terminal. The GPP COST is printed: the same seed on the same
+terrain gives the same plan, first run after an install or not (the plan depends on no clock).
+The last lines list every file written. ``--json`` prints ``{"success", "end_state", "gpp":
+{"cost", "plan_id", ...}, "metrics": {...}, "files": {...}}`` on stdout.
+
 Logs of every process, the SIL's events and trajectory, and the daemon's state are in
-``OUT/run``. Exit 0 on success, 1 if the mission failed a criterion, 2 for bad input.
+``OUT/run``. Needs the three machines' packages (``pip install 'stratos-app[all]'``). Exit 0 on
+success, 1 if the mission failed a criterion, 2 for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import shutil
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from shared.cli import CliError
+from shared.cli import CliError, add_json
+from shared.cli.progress import Progress
+from shared.cli.values import number, seed
 
 DEFAULT_SPEED = 50.0
+#: What the demo runs besides the ground station: the daemon (extra [onboard]) and the SIL ([sil]).
+NEEDS = {"mavsdk": "onboard", "ompl": "onboard", "zenoh": "onboard", "pymavlink": "sil",
+         "matplotlib": "gcs", "numba": "gcs"}
+
+
+def _check_installed() -> None:
+    missing = sorted({f"{m} ([{extra}])" for m, extra in NEEDS.items() if importlib.util.find_spec(m) is None})
+    if missing:
+        raise CliError(f"the demo runs all three machines here and needs {', '.join(missing)}: "
+                       "pip install 'stratos-app[all]'", "stratos-app[all]")
 
 
 def _run(args: argparse.Namespace) -> int:
+    _check_installed()
     from gcs.adapters.plots import plot_map_png
     from gcs.mission_runner.analysis import analyse
     from gcs.mission_runner.procs import exit_on_sigterm
@@ -49,13 +69,10 @@ def _run(args: argparse.Namespace) -> int:
     from gcs.mission_runner.run import MissionRunner, TimedAction
     from gcs.mission_runner.scenarios import prepare_gpp
     from shared.maps import MapBundle
+    from shared.plan import load_plan_file
 
     if args.srtm_dir is not None and not Path(args.srtm_dir).is_dir():
-        raise CliError(f"--srtm-dir {args.srtm_dir} is not a folder")
-    if not 1.0 <= args.speed <= 100.0:
-        raise CliError(f"--speed: must be in [1, 100], got {args.speed:g}")
-    if args.link_loss_s <= 0:
-        raise CliError(f"--link-loss-s: must be > 0, got {args.link_loss_s:g}")
+        raise CliError(f"--srtm-dir {args.srtm_dir} is not a folder", "--srtm-dir")
     exit_on_sigterm()   # `kill` of the demo stops the SIL, daemon and link processes too
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -63,45 +80,63 @@ def _run(args: argparse.Namespace) -> int:
     if run_dir.exists():
         shutil.rmtree(run_dir)            # a fresh daemon cache and fresh logs for every demo
     t0 = time.monotonic()
+    files: dict[str, str] = {}
+    with Progress(phases=3) as progress:
+        def say(line: str) -> None:
+            progress.line(f"[{time.monotonic() - t0:6.1f} s] {line}")
 
-    def say(line: str) -> None:
-        print(f"[{time.monotonic() - t0:6.1f} s] {line}", flush=True)
+        progress.phase("map + GPP plan of APPLowEmissionZywiec ("
+                       + (f"SRTM tiles in {args.srtm_dir})" if args.srtm_dir else "synthetic terrain)"))
+        try:
+            prep = prepare_gpp("zywiec_linkloss", out / "plan", srtm_dir=args.srtm_dir,
+                               seed=args.seed, speed=args.speed, progress=say)
+        except RuntimeError as exc:
+            raise CliError(str(exc)) from None
+        # Friendly names for the operator's files.
+        bundle_path = shutil.copyfile(prep.spec.bundle_path, out / "zywiec.stmap")
+        plan_path = shutil.copyfile(prep.spec.plan_path, out / "zywiec.plan.json")
+        bundle = MapBundle.load(bundle_path)
+        png_map = plot_map_png(bundle, out / "zywiec_map.png", title=f"Żywiec map {bundle.bundle_id}")
+        plan = load_plan_file(plan_path)
+        gpp = {**prep.gpp, "cost": float(plan.extras["gpp"]["cost"]), "plan_id": plan.plan_id}
+        files.update(map=str(bundle_path), map_png=str(png_map), plan=str(plan_path))
+        from gcs.cli.cmd_map import format_summary
+        if not args.json:
+            print(format_summary(bundle.summary()), flush=True)
+        say(f"GPP COST {gpp['cost']:.6f} (plan {plan.plan_id}, {gpp['algorithm']} seed {gpp['seed']})")
+        actions = tuple(replace(a, t_s=args.link_loss_s) if a.kind == "link_loss" else a
+                        for a in prep.spec.actions) or (TimedAction(args.link_loss_s, "link_loss"),)
+        spec = replace(prep.spec, bundle_path=Path(bundle_path), plan_path=Path(plan_path), actions=actions)
+        prep = replace(prep, spec=spec, bundles={bundle.bundle_id: Path(bundle_path)})
 
-    say("[1/6] map + [2/6] GPP plan of APPLowEmissionZywiec "
-        f"({'SRTM tiles in ' + str(args.srtm_dir) if args.srtm_dir else 'synthetic terrain'})")
-    try:
-        prep = prepare_gpp("zywiec_linkloss", out / "plan", srtm_dir=args.srtm_dir, seed=args.seed,
-                           speed=args.speed, progress=say)
-    except RuntimeError as exc:
-        raise CliError(str(exc)) from None
-    # Friendly names for the operator's files.
-    bundle_path = shutil.copyfile(prep.spec.bundle_path, out / "zywiec.stmap")
-    plan_path = shutil.copyfile(prep.spec.plan_path, out / "zywiec.plan.json")
-    bundle = MapBundle.load(bundle_path)
-    png_map = plot_map_png(bundle, out / "zywiec_map.png", title=f"Żywiec map {bundle.bundle_id}")
-    from gcs.cli.cmd_map import format_summary
-    print(format_summary(bundle.summary()), flush=True)
-    say(f"map {bundle.bundle_id} saved to {bundle_path}, plotted to {png_map}; plan {plan_path}")
-    actions = tuple(replace(a, t_s=args.link_loss_s) if a.kind == "link_loss" else a
-                    for a in prep.spec.actions) or (TimedAction(args.link_loss_s, "link_loss"),)
-    spec = replace(prep.spec, bundle_path=Path(bundle_path), plan_path=Path(plan_path), actions=actions)
-    prep = replace(prep, spec=spec, bundles={bundle.bundle_id: Path(bundle_path)})
-
-    say("[3/6] starting the SIL autopilot, the onboard daemon and the ground link; "
-        "[4/6] map push + upload --start; [5/6] flying")
-    rec = MissionRunner(progress=say).run(spec, run_dir)
-    say(f"[6/6] flight ended in {rec.end_state or '?'}; analysing the records in {run_dir}")
-    metrics = analyse(prep, rec)
-    png = plot_tracks_png(prep, rec, metrics, out / "zywiec_tracks.png",
-                          title="APPLowEmissionZywiec, link lost at "
-                                f"{args.link_loss_s:.0f} s")
-    (out / "summary.json").write_text(json.dumps(metrics.to_dict(), indent=1, default=str))
+        progress.phase("SIL autopilot + onboard daemon + ground link; map push, upload --start, "
+                       f"flight with link loss at {args.link_loss_s:.0f} s", total=round(gpp["ft_s"]),
+                       unit="s of flight (the plan's FT)")
+        rec = MissionRunner(progress=say, on_flight_s=progress.update).run(spec, run_dir)
+        progress.end(f"ended in {rec.end_state or '?'}")
+        progress.phase(f"analysing the records in {run_dir}")
+        metrics = analyse(prep, rec)
+        png = plot_tracks_png(prep, rec, metrics, out / "zywiec_tracks.png",
+                              title="APPLowEmissionZywiec, link lost at "
+                                    f"{args.link_loss_s:.0f} s")
+        summary_path = out / "summary.json"
+        summary_path.write_text(json.dumps({**metrics.to_dict(), "gpp_cost": gpp["cost"],
+                                            "gpp_plan_id": plan.plan_id}, indent=1, default=str))
+        files.update(tracks_png=str(png), summary=str(summary_path), logs=str(run_dir))
+    if args.json:
+        print(json.dumps({"success": metrics.success, "end_state": rec.end_state, "error": rec.error or None,
+                          "gpp": gpp, "metrics": metrics.to_dict(), "files": files,
+                          "wall_s": round(time.monotonic() - t0, 1)}, default=str))
+        return 0 if metrics.success else 1
     print()
     print(summary_table(metrics))
+    print(f"GPP COST {gpp['cost']:.6f}  plan {plan.plan_id}")
     print()
     if not rec.ok:
-        print(f"run error: {rec.error}", file=sys.stderr)
-    print(f"wrote {png}, {out / 'summary.json'}; process logs in {run_dir}")
+        print(f"run error: {rec.error}")
+    print("wrote:")
+    for kind, path in files.items():
+        print(f"  {kind:<10} {path}")
     print(f"demo done in {time.monotonic() - t0:.1f} s: {'SUCCESS' if metrics.success else 'FAILED'}")
     return 0 if metrics.success else 1
 
@@ -110,15 +145,15 @@ def register(subparsers: Any) -> None:
     """Add ``demo``."""
     p = subparsers.add_parser("demo", help="fly the Żywiec mission end to end with link loss (SIL)",
                               description=__doc__,
-                              formatter_class=argparse.RawDescriptionHelpFormatter,
                               epilog="examples:\n  stratos-gcs demo --out demo-out\n"
                                      "  stratos-gcs demo --srtm-dir ../shared/data/srtm --out demo-out --speed 80")
     p.add_argument("--srtm-dir", type=Path, metavar="DIR",
                    help="folder of SRTM .hgt tiles (default: synthetic terrain)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    p.add_argument("--speed", type=float, default=DEFAULT_SPEED, metavar="X",
+    p.add_argument("--speed", type=number(lo=1.0, hi=100.0), default=DEFAULT_SPEED, metavar="X",
                    help=f"SIL simulation speed factor, 1-100 (default {DEFAULT_SPEED:g})")
-    p.add_argument("--link-loss-s", type=float, default=1800.0, metavar="S",
-                   help="flight time at which the ground link goes silent (default 1800 s, 5.7.2)")
-    p.add_argument("--seed", type=int, default=None, metavar="N", help="GPP seed (default: the scenario's)")
+    p.add_argument("--link-loss-s", type=number(lo=0.0, lo_open=True, hi=1e6), default=1800.0,
+                   metavar="S", help="flight time at which the ground link goes silent (default 1800 s, 5.7.2)")
+    p.add_argument("--seed", type=seed(), default=None, metavar="N", help="GPP seed (default: the scenario's)")
+    add_json(p, "the outcome, the GPP COST, the metrics and the files")
     p.set_defaults(func=_run)

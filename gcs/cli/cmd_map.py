@@ -4,7 +4,7 @@
                           [--airspace FILE.geojson] [--wind FILE.npz | --synthetic-wind SEED]
                           [--spacing M] [--margin-h M] [--margin-v M] -o BUNDLE
     stratos-gcs map info BUNDLE [--at LAT,LON[,ALT_AMSL]] [--t-s S] [--json]
-    stratos-gcs map push BUNDLE --vehicle ID [--connect ENDPOINT] [--key FILE] [--timeout S]
+    stratos-gcs map push BUNDLE --vehicle ID [--connect ENDPOINT] [--key FILE] [--timeout S] [--json]
 
 Without ``--srtm-dir`` or ``--synthetic`` the terrain is the synthetic world of seed 1 (the
 embedded default). ``--wind`` reads a `WindMap` ``.npz`` file (`shared.maps.wind`);
@@ -15,7 +15,11 @@ blowing towards, at ``--t-s``), the clearance and whether the point is free in t
 ``push`` verifies the bundle locally, then sends it to the vehicle over Zenoh in signed, resumable
 chunks (`gcs.adapters.uplink.ZenohUplink.push_map`) with a progress bar on stderr; the vehicle
 installs it and re-checks the path ahead. Exit 0 when installed, 1 when the vehicle rejects it,
-2 for a bad file, a missing key or an unreachable vehicle.
+2 for a bad file or a missing key, 3 for an unreachable vehicle or no reply in time.
+
+``build`` shows its phases (terrain, airspace, wind, saving) on stderr and lists the file it
+wrote; ``build --json`` prints the bundle's summary (as ``info --json``) with ``"files"``.
+Negative coordinates need no ``=``: ``--box -60.5,-70,-59.5,-68``.
 """
 
 from __future__ import annotations
@@ -25,40 +29,25 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from shared.cli import CliError
-from shared.geo import LocalFrame
-from shared.maps.bundle import MapBundle
-from shared.maps.terrain import Box, Terrain, validate_box
+from shared.cli import CliError, add_json
+from shared.cli.progress import Progress
+from shared.cli.values import ALT_AMSL, LAT, LON, coords, lat_lon_box, number, seed
+
+if TYPE_CHECKING:
+    from shared.geo import LocalFrame
+    from shared.maps.bundle import MapBundle
+    from shared.maps.terrain import Box
 
 DEFAULT_SPACING_M = 90.0
 WIND_TOP_AMSL_M = 8000.0
 WIND_WINDOW_S = 43200.0
 
 
-def _floats(text: str, n_min: int, n_max: int, what: str) -> list[float]:
-    try:
-        vals = [float(v) for v in text.split(",")]
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"{what} must be comma-separated numbers, got {text!r}") from exc
-    if not n_min <= len(vals) <= n_max or not all(math.isfinite(v) for v in vals):
-        want = str(n_min) if n_min == n_max else f"{n_min}-{n_max}"
-        raise argparse.ArgumentTypeError(f"{what} needs {want} finite numbers, got {text!r}")
-    return vals
-
-
-def _box_arg(text: str) -> Box:
-    s, w, n, e = _floats(text, 4, 4, "--box S,W,N,E")
-    return s, w, n, e
-
-
-def _origin_arg(text: str) -> list[float]:
-    return _floats(text, 2, 3, "--origin LAT,LON[,ALT]")
-
-
-def _at_arg(text: str) -> list[float]:
-    return _floats(text, 2, 3, "--at LAT,LON[,ALT_AMSL]")
+_lat_lon_alt = coords((LAT, LON, ALT_AMSL), n_min=2)
+MAX_SPACING_M = 10_000.0
+MAX_MARGIN_M = 10_000.0
 
 
 @dataclass(frozen=True)
@@ -74,13 +63,20 @@ class MapSources:
 
 def build_bundle(box: Box, frame: LocalFrame, sources: MapSources,
                  spacing_m: float = DEFAULT_SPACING_M, margin_h_m: float = 100.0,
-                 margin_v_m: float = 100.0) -> MapBundle:
-    """Assemble a `MapBundle` from the sources (synthetic terrain seed 1 when none is given)."""
+                 margin_v_m: float = 100.0, progress: Progress | None = None) -> MapBundle:
+    """Assemble a `MapBundle` from the sources (synthetic terrain seed 1 when none is given);
+    each layer is a phase of ``progress``."""
+    from shared.maps.bundle import MapBundle
+    from shared.maps.terrain import Terrain, validate_box
+    phase = progress.phase if progress is not None else (lambda title: None)
     box = validate_box(box, "--box")
     if sources.srtm_dir is not None and sources.synthetic_seed is not None:
         raise CliError("give either --srtm-dir or --synthetic, not both")
     if sources.wind_file is not None and sources.synthetic_wind_seed is not None:
         raise CliError("give either --wind or --synthetic-wind, not both")
+    phase(f"terrain at {spacing_m:g} m from "
+          + (f"SRTM tiles in {sources.srtm_dir}" if sources.srtm_dir is not None else "synthetic seed "
+             f"{1 if sources.synthetic_seed is None else sources.synthetic_seed}"))
     if sources.srtm_dir is not None:
         terrain = Terrain.from_srtm(sources.srtm_dir, frame, box, spacing_m)
     else:
@@ -89,10 +85,13 @@ def build_bundle(box: Box, frame: LocalFrame, sources: MapSources,
     airspace = None
     if sources.airspace_geojson is not None:
         from shared.maps.airspace import Airspace
+        phase(f"airspace from {sources.airspace_geojson}")
         airspace = Airspace.from_geojson(sources.airspace_geojson, frame)
     wind = None
     if sources.wind_file is not None or sources.synthetic_wind_seed is not None:
         from shared.maps.wind import WindMap
+        phase("wind from " + (str(sources.wind_file) if sources.wind_file is not None
+                              else f"synthetic seed {sources.synthetic_wind_seed}"))
         if sources.wind_file is not None:
             wind = WindMap.load(sources.wind_file)
         else:
@@ -168,19 +167,27 @@ def point_report(bundle: MapBundle, lat_deg: float, lon_deg: float, alt_amsl_m: 
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
+    from shared.geo import LocalFrame
     origin = args.origin
     frame = LocalFrame(origin[0], origin[1], origin[2] if len(origin) > 2 else 0.0)
     sources = MapSources(srtm_dir=args.srtm_dir, synthetic_seed=args.synthetic,
                          airspace_geojson=args.airspace, wind_file=args.wind,
                          synthetic_wind_seed=args.synthetic_wind)
-    bundle = build_bundle(args.box, frame, sources, args.spacing, args.margin_h, args.margin_v)
-    path = bundle.save(args.output)
+    with Progress() as progress:
+        bundle = build_bundle(args.box, frame, sources, args.spacing, args.margin_h, args.margin_v,
+                              progress=progress)
+        progress.phase(f"saving {args.output}")
+        path = bundle.save(args.output)
+    if args.json:
+        print(json.dumps({**bundle.summary(), "files": {"bundle": str(path)}}, sort_keys=True))
+        return 0
     print(format_summary(bundle.summary()))
-    print(f"wrote {path}")
+    print(f"wrote:\n  bundle {path}")
     return 0
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    from shared.maps.bundle import MapBundle
     bundle = MapBundle.load(args.bundle)
     summary = bundle.summary()
     point = None
@@ -211,49 +218,18 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-class _PushProgress:
-    """``[#####     ]  42%  1.2/2.9 MB`` on stderr, redrawn in place (one line per call if no tty)."""
-
-    def __init__(self, stream: Any = None, width: int = 30) -> None:
-        import sys
-        self.stream = stream if stream is not None else sys.stderr
-        self.width = width
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._last_pct = -1
-
-    def __call__(self, sent: int, total: int) -> None:
-        frac = 1.0 if total <= 0 else min(1.0, sent / total)
-        pct = int(100 * frac)
-        if not self.tty and pct == self._last_pct:
-            return
-        self._last_pct = pct
-        bar = "#" * int(frac * self.width)
-        line = f"[{bar:<{self.width}}] {pct:3d}%  {sent / 1e6:.2f}/{total / 1e6:.2f} MB"
-        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.tty and self._last_pct >= 0:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 def _cmd_push(args: argparse.Namespace) -> int:
-    from gcs.adapters.uplink import UplinkError
-    from gcs.cli.cmd_vehicle import open_uplink, report
-    from shared.maps import MapError
+    from gcs.cli.cmd_vehicle import open_uplink, report, unreachable
+    from shared.maps import MapBundle, MapError
     try:
         bundle = MapBundle.load(args.bundle)       # never send a file the vehicle would reject
     except (MapError, OSError) as exc:
-        raise CliError(f"map bundle {args.bundle}: {exc}") from None
-    bar = _PushProgress()
-    with open_uplink(args) as uplink:
-        try:
-            reply = uplink.push_map(args.bundle, bundle_id=bundle.bundle_id, progress=bar)
-        except UplinkError as exc:
-            raise CliError(str(exc)) from None
-        finally:
-            bar.close()
+        raise CliError(f"map bundle {args.bundle}: {exc}", "BUNDLE") from None
+    with open_uplink(args) as uplink, unreachable(), Progress() as progress:
+        progress.phase(f"pushing map {bundle.bundle_id} to {args.vehicle}",
+                       total=round(Path(args.bundle).stat().st_size / 1e6, 2), unit="MB")
+        reply = uplink.push_map(args.bundle, bundle_id=bundle.bundle_id,
+                                progress=lambda sent, total: progress.update(sent / 1e6, total / 1e6))
     return report(reply, f"map {bundle.bundle_id}", args.json)
 
 
@@ -269,36 +245,37 @@ def register(subparsers: Any) -> None:
                               "--synthetic 35 --synthetic-wind 3 -o zywiec.stmap\n"
                               "  stratos-gcs map build --box 49.65,19.13,49.82,19.28 --origin 49.685,19.19,0 "
                               "--srtm-dir ../shared/data/srtm --airspace zones.geojson --spacing 60 -o zywiec.stmap")
-    b.add_argument("--box", type=_box_arg, required=True, metavar="S,W,N,E",
-                   help="lat/lon box in degrees")
-    b.add_argument("--origin", type=_origin_arg, required=True, metavar="LAT,LON,ALT",
+    b.add_argument("--box", type=lat_lon_box, required=True, metavar="S,W,N,E",
+                   help="lat/lon box in degrees (S < N, W < E)")
+    b.add_argument("--origin", type=_lat_lon_alt, required=True, metavar="LAT,LON,ALT",
                    help="map origin (deg, deg, m AMSL)")
     terr = b.add_mutually_exclusive_group()
     terr.add_argument("--srtm-dir", type=Path, metavar="DIR", help="folder of SRTM .hgt tiles")
-    terr.add_argument("--synthetic", type=int, metavar="SEED",
+    terr.add_argument("--synthetic", type=seed(), metavar="SEED",
                       help="synthetic terrain seed (default 1 when no --srtm-dir)")
     b.add_argument("--airspace", type=Path, metavar="FILE.geojson", help="no-fly zones")
     wnd = b.add_mutually_exclusive_group()
     wnd.add_argument("--wind", type=Path, metavar="FILE.npz", help="WindMap .npz file")
-    wnd.add_argument("--synthetic-wind", type=int, metavar="SEED", help="synthetic wind seed")
-    b.add_argument("--spacing", type=float, default=DEFAULT_SPACING_M, metavar="M",
-                   help=f"terrain grid spacing in metres (default {DEFAULT_SPACING_M:g})")
-    b.add_argument("--margin-h", type=float, default=100.0, metavar="M",
+    wnd.add_argument("--synthetic-wind", type=seed(), metavar="SEED", help="synthetic wind seed")
+    b.add_argument("--spacing", type=number(lo=1.0, hi=MAX_SPACING_M), default=DEFAULT_SPACING_M,
+                   metavar="M", help=f"terrain grid spacing in metres (default {DEFAULT_SPACING_M:g})")
+    b.add_argument("--margin-h", type=number(lo=0.0, hi=MAX_MARGIN_M), default=100.0, metavar="M",
                    help="horizontal safety margin (default 100 m)")
-    b.add_argument("--margin-v", type=float, default=100.0, metavar="M",
+    b.add_argument("--margin-v", type=number(lo=0.0, hi=MAX_MARGIN_M), default=100.0, metavar="M",
                    help="vertical safety margin (default 100 m)")
     b.add_argument("-o", "--output", type=Path, required=True, metavar="BUNDLE",
                    help="output bundle file")
+    add_json(b, "the bundle's summary and the file written")
     b.set_defaults(func=_cmd_build)
 
     i = sub.add_parser("info", help="describe a bundle, optionally query a point", formatter_class=argparse.RawDescriptionHelpFormatter,
                        epilog="example:\n  stratos-gcs map info zywiec.stmap --at 49.685,19.19,1500 --json")
     i.add_argument("bundle", type=Path, metavar="BUNDLE")
-    i.add_argument("--at", type=_at_arg, metavar="LAT,LON[,ALT_AMSL]",
+    i.add_argument("--at", type=_lat_lon_alt, metavar="LAT,LON[,ALT_AMSL]",
                    help="report terrain elevation (and with ALT: wind and free) at this point")
-    i.add_argument("--t-s", type=float, default=0.0, metavar="S",
+    i.add_argument("--t-s", type=number(lo=-1e9, hi=1e9), default=0.0, metavar="S",
                    help="mission time of the wind query (default 0)")
-    i.add_argument("--json", action="store_true", help="print JSON")
+    add_json(i, "the bundle's summary (and the point)")
     i.set_defaults(func=_cmd_info)
 
     from gcs.cli.cmd_vehicle import add_vehicle_args

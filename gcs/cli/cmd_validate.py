@@ -2,8 +2,10 @@
 
 Rebuilds the plan's map from its scenario (the plan records the scenario source and case), checks
 the map checksum against the plan's, flies the local path with `shared.flight.simulate` in the
-map's wind and prints FT, LEN, SMOO, EEE and NCOL. Exit 1 when NCOL > 0, FT exceeds its bound or
-the goal was not reached; 2 for a bad file or a map that does not match.
+map's wind and prints FT, LEN, SMOO, EEE and NCOL. Progress on stderr: the map, then the flight
+with a bar over the plan's waypoints. ``--json`` prints ``{"ft_s", "ft_bound_s", "len_m", "smoo",
+"eee_wh", "ncol", "reached_goal", "passed"}``. Exit 1 when NCOL > 0, FT exceeds its bound or the
+goal was not reached; 2 for a bad file or a map that does not match.
 """
 
 from __future__ import annotations
@@ -12,15 +14,16 @@ import argparse
 import json
 import math
 
-from shared.cli import CliError
+from shared.cli import CliError, add_json
+from shared.cli.progress import Progress
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("validate", help="fly a plan file in the simulator (MIL) and check it", formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog="example:\n  stratos-gcs validate zywiec.plan.json --json")
+    p = sub.add_parser("validate", help="fly a plan file in the simulator (MIL) and check it",
+                       description=__doc__, epilog="example:\n  stratos-gcs validate zywiec.plan.json --json")
     p.add_argument("plan", help="plan file (JSON) written by `stratos-gcs plan`")
     p.add_argument("--srtm-dir", help="folder with SRTM .hgt tiles (else $STRATOS_SRTM_DIR)")
-    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    add_json(p, "the metrics")
     p.set_defaults(func=run)
 
 
@@ -33,21 +36,28 @@ def run(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan)
     meta = plan.extras.get("scenario")
     if not isinstance(meta, dict) or not isinstance(meta.get("source"), str):
-        raise CliError(f"{args.plan}: scenario.source is missing; cannot rebuild the map")
+        raise CliError(f"{args.plan}: scenario.source is missing; cannot rebuild the map", "scenario.source")
     case = meta.get("case")
     sc = load_scenario(meta["source"], case if isinstance(case, int) else None)
-    built = build_map(sc, srtm_dir_from(args))
-    b = built.bundle
-    if b.checksum != plan.map_checksum:
-        raise CliError(f"{args.plan}: map_checksum {plan.map_checksum[:16]}... does not match the "
-                       f"rebuilt map {b.checksum[:16]}... (terrain {built.terrain_source}; the "
-                       f"plan used {meta.get('terrain_source')!r}: give the same --srtm-dir)")
-    k = sc.kinematics
-    rep = validate(local_path_to_map(plan, b.frame), waypoints_to_poses(plan, b.frame), b,
-                   s_m=sc.success.ft_safety_factor, ft_max_s=sc.success.ft_max_s,
-                   t0_s=sc.criteria.t0_s, va_mps=k.airspeed_mps,
-                   gamma_min_rad=math.radians(k.gamma_min_deg),
-                   gamma_max_rad=math.radians(k.gamma_max_deg))
+    with Progress(phases=2) as progress:
+        progress.phase(f"map: {sc.full_id}")
+        built = build_map(sc, srtm_dir_from(args))
+        b = built.bundle
+        if b.checksum != plan.map_checksum:
+            raise CliError(f"{args.plan}: map_checksum {plan.map_checksum[:16]}... does not match the "
+                           f"rebuilt map {b.checksum[:16]}... (terrain {built.terrain_source}; the "
+                           f"plan used {meta.get('terrain_source')!r}: give the same --srtm-dir)",
+                           "map_checksum")
+        k = sc.kinematics
+        path_m = local_path_to_map(plan, b.frame)
+        progress.phase("MIL validation", total=len(path_m), unit="waypoints")
+        rep = validate(path_m, waypoints_to_poses(plan, b.frame), b,
+                       s_m=sc.success.ft_safety_factor, ft_max_s=sc.success.ft_max_s,
+                       t0_s=sc.criteria.t0_s, va_mps=k.airspeed_mps,
+                       gamma_min_rad=math.radians(k.gamma_min_deg),
+                       gamma_max_rad=math.radians(k.gamma_max_deg),
+                       progress=lambda i, _n: progress.update(i))
+        progress.update(len(path_m))
     if args.json:
         print(json.dumps(rep.to_dict()))
     else:

@@ -1,31 +1,41 @@
 """Commands that talk to a vehicle over the Zenoh ground link: `link`, `upload`, `command`.
 
 Every request is signed with the ground-station key and waits for the vehicle's accept/reject;
-the exit code is 0 on accept, 1 on reject, 2 on bad input, timeout or an unreachable vehicle.
-(`map push` lives with the other map commands and uses `push_map` below.)
+the exit code is 0 on accept, 1 on reject, 2 on bad input, 3 when the vehicle is unreachable or
+does not answer within ``--timeout``. ``--json`` prints the vehicle's reply
+(``{"what", "accepted", "reason", ...}``) or ``{"error": {...}}``.
+(`map push` lives with the other map commands and uses `open_uplink` below.)
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from gcs.adapters.uplink import UplinkConfig, UplinkError, ZenohUplink
-from shared.cli import CliError
-from shared.plan import Command, PlanError, Reply, Signer, Status, load_plan_file, load_private_key
+from shared.cli import CliError, VehicleUnreachableError, add_json
+from shared.cli.values import number
+
+if TYPE_CHECKING:
+    from gcs.adapters.uplink import ZenohUplink
+    from shared.plan import Reply, Status
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7501"
 DEFAULT_KEY = Path.home() / ".config" / "stratos" / "gcs_key.pem"
+MAX_TIMEOUT_S = 3600.0
 
 
-def add_vehicle_args(p: argparse.ArgumentParser, *, needs_key: bool = True) -> None:
-    """The options every vehicle command shares."""
+def add_vehicle_args(p: argparse.ArgumentParser, *, needs_key: bool = True,
+                     prints: str = "the vehicle's reply") -> None:
+    """The options every vehicle command shares (``prints``: what ``--json`` prints)."""
     p.add_argument("--vehicle", required=True, metavar="ID", help="vehicle id (as in its config)")
     p.add_argument("--connect", action="append", metavar="ENDPOINT",
                    help=f"Zenoh endpoint of the vehicle (repeatable; default $STRATOS_VEHICLE_ENDPOINT "
@@ -33,48 +43,63 @@ def add_vehicle_args(p: argparse.ArgumentParser, *, needs_key: bool = True) -> N
     if needs_key:
         p.add_argument("--key", type=Path, metavar="FILE",
                        help=f"ground-station signing key (default $STRATOS_GCS_KEY or {DEFAULT_KEY})")
-    p.add_argument("--timeout", type=float, default=5.0, metavar="S", help="reply timeout (default 5 s)")
-    p.add_argument("--json", action="store_true", help="print the reply as JSON")
+    p.add_argument("--timeout", type=number(lo=0.0, lo_open=True, hi=MAX_TIMEOUT_S), default=5.0,
+                   metavar="S", help="reply timeout (default 5 s)")
+    add_json(p, prints)
+
+
+@contextlib.contextmanager
+def unreachable() -> Iterator[None]:
+    """`UplinkError` (no reply in time, a dead session, garbage) -> exit 3 with its message."""
+    from gcs.adapters.uplink import UplinkError
+    try:
+        yield
+    except UplinkError as exc:
+        raise VehicleUnreachableError(str(exc), "--connect") from None
 
 
 def open_uplink(args: argparse.Namespace, *, needs_key: bool = True) -> ZenohUplink:
+    """A connected, signing uplink to ``args.vehicle`` (bad key: exit 2; no peer: exit 3)."""
+    from gcs.adapters.uplink import UplinkConfig, ZenohUplink
+    from shared.plan import PlanError, Signer, load_private_key
     endpoints = tuple(args.connect or [os.environ.get("STRATOS_VEHICLE_ENDPOINT", DEFAULT_ENDPOINT)])
-    if args.timeout <= 0:
-        raise CliError(f"--timeout: must be > 0, got {args.timeout!r}")
     signer = None
     if needs_key:
         key_path = args.key or Path(os.environ.get("STRATOS_GCS_KEY", DEFAULT_KEY))
         if not Path(key_path).is_file():
             raise CliError(f"--key: signing key {key_path} not found (create one with "
-                           "`stratos-gcs keys generate --out DIR`)")
+                           "`stratos-gcs keys generate --out DIR`)", "--key")
         try:
             signer = Signer(load_private_key(key_path), args.vehicle)
         except PlanError as exc:
-            raise CliError(f"--key: {exc}") from None
+            raise CliError(f"--key: {exc}", "--key") from None
     try:
         uplink = ZenohUplink(UplinkConfig(args.vehicle, endpoints, timeout_s=args.timeout), signer)
     except Exception as exc:  # zenoh raises its own error type for bad endpoints
-        raise CliError(f"--connect: cannot open a Zenoh session to {', '.join(endpoints)} ({exc})") from None
+        raise CliError(f"--connect: cannot open a Zenoh session to {', '.join(endpoints)} ({exc})",
+                       "--connect") from None
     if not uplink.wait_connected(min(args.timeout, 3.0)):
         uplink.close()
-        raise CliError(f"vehicle {args.vehicle!r} unreachable at {', '.join(endpoints)}: no Zenoh peer "
-                       "answered (is stratos-onboard running and listening there?)")
+        raise VehicleUnreachableError(
+            f"vehicle {args.vehicle!r} unreachable at {', '.join(endpoints)}: no Zenoh peer answered "
+            "(is stratos-onboard running and listening there?)", "--connect")
     return uplink
 
 
-def report(reply: Reply, what: str, as_json: bool) -> int:
-    """Print the vehicle's answer; exit code 0 on accept, 1 on reject."""
+def report(reply: Reply, what: str, as_json: bool, *then: tuple[str, Reply]) -> int:
+    """Print the vehicle's answer (and those of the requests ``then`` sent after it, keyed by
+    their names in the one JSON document); exit code 0 when all were accepted, 1 otherwise."""
+    replies = ((what, reply), *then)
     if as_json:
-        print(json.dumps({"what": what, **reply.to_dict()}))
+        print(json.dumps({"what": what, **reply.to_dict(), **{w: r.to_dict() for w, r in then}}))
     else:
-        word = "accepted" if reply.accepted else "REJECTED"
-        print(f"{what}: {word} by the vehicle: {reply.reason}")
-    return 0 if reply.accepted else 1
+        for w, r in replies:
+            print(f"{w}: {'accepted' if r.accepted else 'REJECTED'} by the vehicle: {r.reason}")
+    return 0 if all(r.accepted for _, r in replies) else 1
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    fmt = argparse.RawDescriptionHelpFormatter
-    up = sub.add_parser("upload", help="sign and send a plan to the vehicle", formatter_class=fmt,
+    up = sub.add_parser("upload", help="sign and send a plan to the vehicle",
                         description="Send a plan file; the vehicle checks it against its own map before "
                                     "accepting.",
                         epilog="example:\n  stratos-gcs upload zywiec.plan.json --vehicle ts1 --start")
@@ -84,7 +109,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     up.set_defaults(func=_upload)
 
     cmd = sub.add_parser("command", help="send rth | resume | hold | start | replan | goto LAT,LON,ALT,HDG",
-                         formatter_class=fmt,
                          description="Send an operator command; prints the vehicle's accept/reject reason.",
                          epilog="examples:\n  stratos-gcs command rth --vehicle ts1\n"
                                 "  stratos-gcs command goto 49.70,19.20,1200,90 --vehicle ts1")
@@ -94,42 +118,37 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     cmd.set_defaults(func=_command)
 
     link = sub.add_parser("link", help="hold the ground link and show the vehicle's live status",
-                          formatter_class=fmt,
                           description="Declare the ground station present (liveliness) and print the "
                                       "vehicle's status. Stopping it (Ctrl-C) is how an operator loses the "
                                       "link on purpose: the vehicle flies home after its grace time.",
                           epilog="example:\n  stratos-gcs link --vehicle ts1 --connect tcp/127.0.0.1:7501")
-    add_vehicle_args(link, needs_key=False)
-    link.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    add_vehicle_args(link, needs_key=False, prints="each status of the vehicle (one JSON object a line)")
+    link.add_argument("--duration", type=number(lo=0.0, lo_open=True, hi=1e7), metavar="S",
+                      help="stop after S seconds (default: until Ctrl-C)")
     link.set_defaults(func=_link)
 
 
 def _upload(args: argparse.Namespace) -> int:
+    from shared.plan import Command, PlanError, load_plan_file
     try:
         plan = load_plan_file(args.plan)
     except (PlanError, OSError) as exc:
-        raise CliError(f"plan file {args.plan}: {exc}") from None
-    with open_uplink(args) as uplink:
-        try:
-            rc = report(uplink.send_plan(plan), f"plan {plan.plan_id}", args.json)
-            if rc == 0 and args.start:
-                rc = report(uplink.send_command(Command("start")), "start", args.json)
-        except UplinkError as exc:
-            raise CliError(str(exc)) from None
-    return rc
+        raise CliError(f"plan file {args.plan}: {exc}", "PLAN.json") from None
+    with open_uplink(args) as uplink, unreachable():
+        reply = uplink.send_plan(plan)
+        then = [("start", uplink.send_command(Command("start")))] if reply.accepted and args.start else []
+    return report(reply, f"plan {plan.plan_id}", args.json, *then)
 
 
 def _command(args: argparse.Namespace) -> int:
+    from shared.plan import Command, PlanError
     text = args.kind if args.target is None else f"{args.kind} {args.target}"
     try:
         command = Command.parse(text)
     except PlanError as exc:
-        raise CliError(str(exc)) from None
-    with open_uplink(args) as uplink:
-        try:
-            return report(uplink.send_command(command), args.kind, args.json)
-        except UplinkError as exc:
-            raise CliError(str(exc)) from None
+        raise CliError(str(exc), "LAT,LON,ALT,HDG") from None
+    with open_uplink(args) as uplink, unreachable():
+        return report(uplink.send_command(command), args.kind, args.json)
 
 
 def _status_line(s: Status) -> str:
@@ -145,7 +164,7 @@ def _link(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
 
-    def show(s: Status) -> None:
+    def show(s: Any) -> None:
         print(json.dumps(s.to_dict()) if args.json else _status_line(s), flush=True)
 
     with open_uplink(args, needs_key=False) as uplink:

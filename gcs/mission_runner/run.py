@@ -137,10 +137,13 @@ class RunRecord:
 
 
 class MissionRunner:
-    """Runs `MissionSpec`s; ``progress(line)`` receives human-readable progress lines."""
+    """Runs `MissionSpec`s; ``progress(line)`` receives human-readable progress lines and
+    ``on_flight_s(t)`` the flight time (SIL seconds since the mission started) about every 0.1 s."""
 
-    def __init__(self, progress: Callable[[str], None] | None = None, env: dict[str, str] | None = None) -> None:
+    def __init__(self, progress: Callable[[str], None] | None = None, env: dict[str, str] | None = None,
+                 on_flight_s: Callable[[float], None] | None = None) -> None:
         self.progress = progress or (lambda line: None)
+        self.on_flight_s = on_flight_s or (lambda t: None)
         self.env = env
 
     # ------------------------------------------------------------------ set-up files
@@ -259,6 +262,7 @@ class MissionRunner:
         while True:
             st = self._sil_status(sil, seen)
             t_flight = float(st["t_sim_s"]) - rec.t_start_sim_s
+            self.on_flight_s(t_flight)
             if st.get("crashed"):
                 rec.crashed = True
                 rec.end_state = "CRASHED"
@@ -429,13 +433,14 @@ class Vehicle:
 
     def __init__(self, spec: MissionSpec, run_dir: Path, procs: ProcessSet, *,
                  env: dict[str, str] | None = None, progress: Callable[[str], None] | None = None,
-                 hold_link: bool = True) -> None:
+                 hold_link: bool = True, onboard_cmd: Sequence[str] | None = None) -> None:
         self.spec = spec
         self.run_dir = Path(run_dir)
         self.procs = procs
         self.env = env
         self.progress = progress or (lambda line: None)
         self.hold_link = hold_link
+        self.onboard_cmd = list(onboard_cmd or _script("stratos-onboard"))   # another venv's daemon
         self.endpoint = ""
         self.key = Path()
         self._n = 0
@@ -464,7 +469,7 @@ class Vehicle:
                     "--log-rate", "1", "--seed", str(spec.seed), *(["--park"] if spec.park else [])],
             run_dir, env=self.env, stdin_pipe=True))
         self.sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
-        self.daemon = self.procs.start(Child("daemon", [*_script("stratos-onboard"), "run", "--config",
+        self.daemon = self.procs.start(Child("daemon", [*self.onboard_cmd, "run", "--config",
                                                         str(cfg_path)], run_dir, env=self.env))
         self.daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
         if self.hold_link:

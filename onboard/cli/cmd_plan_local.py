@@ -8,7 +8,7 @@ degrees clockwise from true north. ``--frame lla``: LAT_DEG,LON_DEG,ALT_AMSL_M,H
 ``--json`` prints ``{"status", "reason", "ct_s", "len_m", "smoo", "ntree", "nrrt", "npts", "ncol",
 "planner", "seed", "waypoints": [{"lat_deg", "lon_deg", "alt_amsl_m"}, ...],
 "waypoints_map_m": [[x, y, z], ...]}``. Exit code 0 for EXACT, 1 for any other status, 2 for bad
-input.
+input (the message names the option). Negative values need no ``=``: ``--from -3000,0,2700,90``.
 """
 
 from __future__ import annotations
@@ -19,45 +19,44 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from shared.cli import CliError, LazyChoices, add_json
+from shared.cli.values import ALT_AMSL, HDG, LAT, LON, coords, number, seed
 
-from onboard.lpp.config import PlannerConfig, PlannerName
-from onboard.lpp.problem import LocalProblem, PlanStatus
-from shared.cli import CliError
+MAX_BUDGET_S = 600.0               # as the daemon's planner.budget_s
+MAP_EXTENT_M = 1e7                 # E, N: any map frame on Earth is within 10,000 km of its origin
+_POSE = {"enu": coords((("E", -MAP_EXTENT_M, MAP_EXTENT_M), ("N", -MAP_EXTENT_M, MAP_EXTENT_M),
+                        ("U", ALT_AMSL[1], ALT_AMSL[2]), HDG)),
+         "lla": coords((LAT, LON, ALT_AMSL, HDG))}
 
 
-def _four(text: str, flag: str) -> list[float]:
-    parts = [p.strip() for p in text.split(",")]
-    if len(parts) != 4:
-        raise CliError(f"{flag}: expected 4 comma-separated numbers, got {text!r}")
+def _pose(text: str, flag: str, frame_kind: str, frame: Any) -> Any:
+    import numpy as np
     try:
-        vals = [float(p) for p in parts]
-    except ValueError:
-        raise CliError(f"{flag}: not a number in {text!r}") from None
-    if not all(math.isfinite(v) for v in vals):
-        raise CliError(f"{flag}: non-finite value in {text!r}")
-    return vals
-
-
-def _pose(text: str, flag: str, frame_kind: str, frame: Any) -> np.ndarray:
-    a, b, c, hdg = _four(text, flag)
-    if frame_kind == "lla":
-        if not (-90.0 <= a <= 90.0 and -180.0 <= b <= 180.0):
-            raise CliError(f"{flag}: latitude/longitude out of range in {text!r}")
-        x, y, z = frame.map_from_lla(a, b, c)[0]
-    else:
-        x, y, z = a, b, c
+        a, b, c, hdg = _POSE[frame_kind](text)
+    except argparse.ArgumentTypeError as exc:
+        raise CliError(f"{flag}: {exc}", flag) from None
+    x, y, z = frame.map_from_lla(a, b, c)[0] if frame_kind == "lla" else (a, b, c)
     return np.array([x, y, z, math.radians(hdg)])
 
 
+def _planners() -> tuple[str, ...]:
+    from onboard.lpp.config import PlannerName
+    return tuple(n.value for n in PlannerName)
+
+
 def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from onboard.lpp.config import PlannerConfig, PlannerName
     from onboard.lpp.planner import plan_local
+    from onboard.lpp.problem import LocalProblem, PlanStatus
     from onboard.lpp.world import PlanningWorld
 
     path = Path(args.map)
     if not path.is_file():
-        raise CliError(f"--map {path}: no such file")
-    cfg = PlannerConfig(planner=PlannerName.parse(args.planner), seed=args.seed)
+        raise CliError(f"--map {path}: no such file", "--map")
+    cfg = PlannerConfig(planner=PlannerName.parse(args.planner or PlannerConfig().planner.value),
+                        seed=args.seed)
     world = PlanningWorld.load(path)
     world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)      # map preparation, outside the budget
     start = _pose(args.from_, "--from", args.frame, world.frame)
@@ -91,7 +90,7 @@ def _run(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "plan-local", help="plan a local path (RRT* family, Dubins airplane) on a map bundle",
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=__doc__,
         epilog="example:\n  stratos-onboard plan-local --map tatra.stmap --from 12000,2500,2100,180 "
                "--to 770,3300,1900,45 --budget 1 --json")
     p.add_argument("--map", required=True, metavar="BUNDLE", help="map bundle file")
@@ -100,9 +99,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--to", required=True, metavar="E,N,U,HDG_DEG", help="goal pose (see --frame)")
     p.add_argument("--frame", choices=("enu", "lla"), default="enu",
                    help="enu: metres from the bundle origin, U AMSL; lla: LAT,LON,ALT_AMSL,HDG")
-    p.add_argument("--planner", default=PlannerConfig().planner.value,
-                   help=f"one of {', '.join(n.value for n in PlannerName)}")
-    p.add_argument("--budget", type=float, default=1.0, metavar="S", help="time budget, s")
-    p.add_argument("--seed", type=int, default=1, help="OMPL RNG seed (first query of a process)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--planner", choices=LazyChoices(_planners), metavar="NAME",
+                   help="one of %(choices)s (default: the LPP's default)")
+    p.add_argument("--budget", type=number(lo=0.0, lo_open=True, hi=MAX_BUDGET_S), default=1.0,
+                   metavar="S", help=f"time budget, s (0-{MAX_BUDGET_S:g}, default 1)")
+    p.add_argument("--seed", type=seed(), default=1, help="OMPL RNG seed (first query of a process)")
+    add_json(p, "the status, metrics and waypoints")
     p.set_defaults(func=_run)

@@ -43,8 +43,10 @@ def _floats(text: str, n: int, option: str) -> list[float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from shared.cli import version
     p = argparse.ArgumentParser(prog="stratos-sil", description=(
         "PX4-compatible MAVLink 2 fixed-wing SIL autopilot (Twin Stratos, shared.flight plant)."))
+    p.add_argument("--version", action="version", version=f"stratos-sil {version()}")
     link = p.add_mutually_exclusive_group(required=True)
     link.add_argument("--connect", metavar="udpout:HOST:PORT",
                       help="send to a listening ground station / MAVSDK (udpin://)")

@@ -88,8 +88,9 @@ def test_bad_inputs_exit_2_with_message(tmp_path: Path, capsys: pytest.CaptureFi
     assert main(["map", "build", "--box", BOX, "--origin", ORIGIN, "--srtm-dir", str(empty),
                  "-o", str(tmp_path / "y.stmap")]) == 2
     assert "N49E019.hgt" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["map", "build", "--box", "1,2,3", "--origin", ORIGIN, "-o", "z"])
+    # A usage error is exit 2 naming the option, never argparse's SystemExit.
+    assert main(["map", "build", "--box", "1,2,3", "--origin", ORIGIN, "-o", "z"]) == 2
+    assert "--box" in capsys.readouterr().err
 
 
 @pytest.mark.srtm
@@ -121,7 +122,6 @@ def test_build_with_wind_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     out = _build(tmp_path, "--wind", str(wind_path))
     b = MapBundle.load(out)
     assert np.allclose(b.wind.wind_enu_mps_at(np.array([[0.0, 0.0, 900.0]]), 0.0), [[4.0, 1.0, 0.0]])
-    with pytest.raises(SystemExit):
-        main(["map", "build", "--box", BOX, "--origin", ORIGIN, "--wind", str(wind_path),
-              "--synthetic-wind", "1", "-o", str(tmp_path / "w.stmap")])
+    assert main(["map", "build", "--box", BOX, "--origin", ORIGIN, "--wind", str(wind_path),
+                 "--synthetic-wind", "1", "-o", str(tmp_path / "w.stmap")]) == 2
     assert "not allowed with" in capsys.readouterr().err

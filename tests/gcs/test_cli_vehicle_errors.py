@@ -25,7 +25,7 @@ def test_unreachable_endpoint_names_vehicle_and_endpoint(key_dir: Path, tcp_port
                                                          capsys: pytest.CaptureFixture[str]) -> None:
     rc = main(["command", "rth", "--vehicle", "ts1", "--key", str(key_dir / "gcs_key.pem"),
                "--connect", f"tcp/127.0.0.1:{tcp_port}", "--timeout", "1"])
-    assert rc == 2
+    assert rc == 3                                 # unreachable: exit 3, not bad input
     err = capsys.readouterr().err
     assert "'ts1' unreachable" in err and str(tcp_port) in err
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cma
 import numpy as np
 
 from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination,
@@ -35,6 +34,7 @@ class CmaEs:
     def minimize(self, f: Objective, bounds: Bounds, rng: np.random.Generator,
                  termination: Termination, progress: Progress | None = None,
                  x0: np.ndarray | None = None) -> OptimResult:
+        import cma                     # here: cma imports scipy.stats, ~1 s that --help must not pay
         s = self.settings
         D = bounds.dim
 

@@ -34,9 +34,12 @@ def test_plan_local_lla_frame_and_invalid_goal(bundle_path: Path, capsys: pytest
 @pytest.mark.parametrize("args,msg", [
     (["--from", "1,2,3", "--to", "1,2,3,4"], "--from"),
     (["--from", "1,2,3,4", "--to", "1,x,3,4"], "--to"),
-    (["--from", "nan,2,3,4", "--to", "1,2,3,4"], "non-finite"),
-    (["--from", "1,2,3,4", "--to", "5,6,7,8", "--planner", "prm"], "unknown planner"),
-    (["--from", "1,2,3,4", "--to", "5,6,7,8", "--budget", "0"], "budget_s"),
+    (["--from", "nan,2,3,4", "--to", "1,2,3,4"], "--from: E must be a finite number"),
+    (["--from", "1,2,3,4", "--to", "5,6,7,8", "--planner", "prm"], "--planner: invalid choice: 'prm'"),
+    (["--from", "1,2,3,4", "--to", "5,6,7,8", "--budget", "0"], "--budget: must be > 0"),
+    (["--from", "1,2,3,4", "--to", "5,6,7,8", "--budget", "1e9"], "--budget: must be <= 600"),
+    (["--from", "1,2,3,4", "--to", "5,6,7,8", "--budget", "nan"], "--budget: must be a finite"),
+    (["--frame", "lla", "--from", "91,2,3,4", "--to", "5,6,7,8"], "--from: LAT must be <= 90"),
 ])
 def test_bad_input_exits_2_with_a_message(bundle_path: Path, capsys: pytest.CaptureFixture[str],
                                           args: list[str], msg: str) -> None:
