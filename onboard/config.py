@@ -2,7 +2,9 @@
 
 Unknown keys, missing required keys and invalid values raise `ConfigError` naming the dotted key
 and the value (the CLI prints it and exits 2). Relative paths are resolved against the folder of
-the YAML file. Example: ``deploy/onboard.sil.yaml``.
+the YAML file; a path starting with ``${CREDENTIALS_DIRECTORY}`` is in systemd's credentials folder
+(the unit's ``LoadCredential=``). Examples: ``deploy/onboard.sil.yaml`` (SIL),
+``deploy/onboard.example.yaml`` (aircraft).
 
 ```yaml
 vehicle_id: ts1
@@ -29,6 +31,7 @@ log: {level: INFO}
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -117,6 +120,8 @@ class OnboardConfig:
 
 
 _LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+#: A path starting with this is in the folder of systemd's credentials (``LoadCredential=``).
+CREDENTIALS = "${CREDENTIALS_DIRECTORY}"
 
 
 class _Reader:
@@ -169,7 +174,15 @@ class _Reader:
         return tuple(v)
 
     def path(self, d: Mapping[str, Any], k: str, path: str, must_exist: bool = True) -> Path:
-        p = Path(self.str_(d, k, path)).expanduser()
+        text = self.str_(d, k, path)
+        if text.startswith(CREDENTIALS):               # systemd's LoadCredential= copies
+            cred = os.environ.get("CREDENTIALS_DIRECTORY", "")
+            if not cred:
+                raise ConfigError(f"{_j(path, k)}: {text!r} needs $CREDENTIALS_DIRECTORY (set by "
+                                  "systemd for a unit with LoadCredential=; set it by hand to check "
+                                  "the file elsewhere)")
+            text = cred + text[len(CREDENTIALS):]
+        p = Path(text).expanduser()
         if not p.is_absolute():
             p = self.base / p
         if must_exist and not p.exists():

@@ -24,7 +24,6 @@ Error handling: an unexpected exception in a service ends the task group and `ru
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
 import time
 from collections.abc import Callable
@@ -185,30 +184,4 @@ class Supervisor:
         self.ad.notifier.close()
         log.info("onboard daemon stopped in %.2f s", time.monotonic() - t0,
                  extra={"event": "stopped", "shutdown_s": time.monotonic() - t0})
-
-
-# ------------------------------------------------------------------------------------ logging
-_STD = set(vars(logging.LogRecord("", 0, "", 0, "", (), None))) | {"message", "asctime", "taskName"}
-
-
-class JsonLogFormatter(logging.Formatter):
-    """One JSON object per line: t, level, logger, msg and every ``extra=`` field."""
-
-    def format(self, record: logging.LogRecord) -> str:
-        out: dict[str, Any] = {"t": round(record.created, 3), "level": record.levelname, "logger": record.name,
-                               "msg": record.getMessage()}
-        for k, v in record.__dict__.items():
-            if k not in _STD and not k.startswith("_"):
-                out[k] = v
-        if record.exc_info:
-            out["exc"] = self.formatException(record.exc_info)
-        return json.dumps(out, default=str)
-
-
-def setup_logging(level: str) -> None:
-    handler = logging.StreamHandler()
-    handler.setFormatter(JsonLogFormatter())
-    root = logging.getLogger()
-    root.handlers[:] = [handler]
-    root.setLevel(level)
 

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import configparser
+import re
+import shutil
 import signal
 import socket
+import subprocess
 import time
 import uuid
 from pathlib import Path
+
+import pytest
 
 from shared.plan import generate_private_key
 
@@ -20,16 +25,64 @@ from daemon_proc import start_daemon, write_config
 UNIT = Path(__file__).resolve().parents[2] / "deploy" / "systemd" / "stratos-onboard.service"
 
 
-def test_unit_file() -> None:
+def _unit() -> configparser.ConfigParser:
     cp = configparser.ConfigParser(strict=False, interpolation=None)
     cp.optionxform = str  # type: ignore[assignment]
     cp.read(UNIT)
+    return cp
+
+
+def _all(key: str) -> list[str]:
+    """Every value of a key given on several lines (configparser keeps only the last)."""
+    return [ln.split("=", 1)[1].strip() for ln in UNIT.read_text().splitlines()
+            if ln.startswith(f"{key}=")]
+
+
+def test_unit_file() -> None:
+    cp = _unit()
     s = cp["Service"]
-    assert s["Type"] == "notify" and s["Restart"] == "on-failure" and s["WatchdogSec"]
+    assert s["Type"] == "notify" and s["WatchdogSec"]
     assert s["NoNewPrivileges"] == "yes" and s["ProtectSystem"] == "strict"
-    assert "/var/lib/stratos-onboard" in s["ReadWritePaths"]
-    assert "stratos-onboard run --config" in s["ExecStart"]
+    assert s["StateDirectory"] == "stratos-onboard"
+    assert "stratos-onboard run --config /etc/stratos/onboard.yaml" in s["ExecStart"]
+    assert "stratos-onboard check-config /etc/stratos/onboard.yaml" in s["ExecStartPre"]
     assert cp["Install"]["WantedBy"] == "multi-user.target"
+
+
+def test_unit_hardening_and_restart_policy() -> None:
+    """Issue 18 item 4: the field hardening, and a restart policy that never gives up."""
+    cp = _unit()
+    u, s = cp["Unit"], cp["Service"]
+    assert "time-sync.target" in u["After"].split()
+    assert u["StartLimitIntervalSec"] == "0" and s["Restart"] == "always"     # never gives up
+    assert "@system-service" in _all("SystemCallFilter")
+    assert s["ProtectProc"] == "invisible" and s["DevicePolicy"] == "closed"
+    assert "char-ttyS rw" in _all("DeviceAllow")                 # the autopilot's serial port
+    assert s["MemoryMax"].endswith("M") and int(s["MemoryMax"][:-1]) <= 1024
+    assert any(v.startswith("gcs_key.pub.pem:/etc/stratos/keys/") for v in _all("LoadCredential"))
+    assert s["CapabilityBoundingSet"] == "" and s["DynamicUser"] == "yes"
+    assert cp["Unit"]["Documentation"] == "file:///etc/stratos/README.md"   # install-unit writes it
+
+
+@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="systemd-analyze not installed")
+def test_systemd_analyze_security_exposure() -> None:
+    """The exposure score quoted in deploy/README.md (offline analysis of the unit file)."""
+    out = subprocess.run(["systemd-analyze", "security", "--offline=yes", str(UNIT)],
+                         capture_output=True, text=True, timeout=60)
+    m = re.search(r"Overall exposure level for \S+: ([0-9.]+)", out.stdout)
+    assert m, out.stdout + out.stderr
+    assert float(m.group(1)) <= 2.0, out.stdout
+    assert f"exposure level {m.group(1)}" in (UNIT.parents[1] / "README.md").read_text()
+
+
+def test_unit_and_example_config_are_package_data() -> None:
+    """The wheel carries what deploy/ holds (onboard/data links to it): nothing to copy by hand."""
+    from importlib.resources import files
+    data = files("onboard.data")
+    deploy = UNIT.parents[1]
+    assert (data / "stratos-onboard.service").read_text() == UNIT.read_text()
+    assert (data / "onboard.example.yaml").read_text() == (deploy / "onboard.example.yaml").read_text()
+    assert (data / "README.md").read_text() == (deploy / "README.md").read_text()
 
 
 def test_ready_watchdog_stopping(tmp_path, tcp_port, udp_port) -> None:

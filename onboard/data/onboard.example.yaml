@@ -1,0 +1,1 @@
+../../deploy/onboard.example.yaml
