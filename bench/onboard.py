@@ -1,12 +1,18 @@
-"""Onboard daemon benchmark (issue 7): reaction times, idle CPU and memory of `stratos-onboard run`.
+"""Onboard daemon benchmark (issues 7, 18): reaction times, idle CPU, memory and install size of
+`stratos-onboard run` as installed on the aircraft.
 
     .venv/bin/python bench/onboard.py [--runs 30] [--speed 10] [--idle-s 10] [--json] [--out DIR]
+                                      [--onboard-venv DIR | --this-venv]
 
-Real separate processes on 127.0.0.1 with free ports, started by `gcs.mission_runner.run.Vehicle`
-(the orchestration the end-to-end runs use): `stratos-sil` (flat 40 x 40 km map), `stratos-onboard
-run --config <generated yaml>` with the real LPP worker, and the GCS liveliness token held by a
-`stratos-gcs link` process; maps, plans and commands go through an in-process
-`gcs.adapters.uplink.ZenohUplink`. Every child is stopped in ``finally``.
+The aircraft's install first: a fresh venv with ``stratos-app[onboard]`` only (or ``--onboard-venv``,
+an existing one, e.g. /opt/stratos/.venv; ``--this-venv`` skips it and runs this venv's daemon),
+built by `gcs.mission_runner.venv.make_venv`; its size on disk (du) with pip and setuptools and
+without them (``lean``, the last step of deploy/README.md's install), and the daemon below runs
+from it. Then real separate processes on 127.0.0.1 with free ports, started by
+`gcs.mission_runner.run.Vehicle` (the orchestration the end-to-end runs use): `stratos-sil` (flat
+40 x 40 km map), `stratos-onboard run --config <generated yaml>` with the real LPP worker, and the
+GCS liveliness token held by a `stratos-gcs link` process; maps, plans and commands go through an
+in-process `gcs.adapters.uplink.ZenohUplink`. Every child is stopped in ``finally``.
 
 Each run:
 1. push the free map and upload a straight plan (9 km from the aircraft's pose; the first run
@@ -32,8 +38,9 @@ the LPP worker) over ``--idle-s`` wall seconds, in READY with the plan loaded an
 connected, as % of one core. Memory: peak RSS (VmHWM) of the daemon's main process and of its
 largest child (the LPP worker, a separate process) at the end of all runs.
 
-Targets: rth_reaction_p95_s <= 1.5, replan_reaction_p95_s <= 1.5, idle_cpu_pct <= 5, rss_mb <= 250
-(``rss_mb`` is the daemon's main process; ``worker_rss_mb`` the LPP worker).
+Targets: rth_reaction_p95_s <= 1.5, replan_reaction_p95_s <= 1.5, idle_cpu_pct <= 3 (issue 18; was
+5), rss_mb <= 120 (issue 18; was 250), venv_lean_mb <= 200 (``rss_mb`` is the daemon's main process;
+``worker_rss_mb`` the LPP worker; MB = 10^6 bytes, ``*_mib`` = 2^20 as ``du -sm`` prints).
 """
 
 from __future__ import annotations
@@ -62,7 +69,8 @@ from shared.plan import Command, GeoPoint, Plan, Waypoint
 FRAME = LocalFrame(49.2, 19.8, 0.0)
 GROUND_M, CRUISE_M = 500.0, 1000.0
 HALF_M = 20_000.0                  # map: x, y in [-20, 20] km
-TARGETS = {"rth_reaction_p95_s": 1.5, "replan_reaction_p95_s": 1.5, "idle_cpu_pct": 5.0, "rss_mb": 250.0}
+TARGETS = {"rth_reaction_p95_s": 1.5, "replan_reaction_p95_s": 1.5, "idle_cpu_pct": 3.0, "rss_mb": 120.0,
+           "venv_lean_mb": 200.0}
 
 
 # ------------------------------------------------------------------------------ maps and plans
@@ -203,7 +211,28 @@ def pct(xs: list[float], q: float) -> float:
 
 
 # ------------------------------------------------------------------------------ the benchmark
-def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: Any) -> dict[str, Any]:
+def onboard_install(out_dir: Path, venv: Path | None, progress: Any) -> tuple[list[str], dict[str, Any]]:
+    """The daemon's command from the aircraft's install and the install's figures."""
+    from gcs.mission_runner.venv import disk_usage_mb, make_venv, remove_install_tools
+    if venv is None:
+        venv = out_dir / "onboard-venv"
+        shutil.rmtree(venv, ignore_errors=True)
+        t0 = time.monotonic()
+        make_venv(venv, "onboard")
+        full = disk_usage_mb(venv)
+        remove_install_tools(venv)
+        figs = {"venv_install_s": round(time.monotonic() - t0, 1), "venv_full_mb": round(full, 1)}
+    else:
+        figs = {}
+    lean = disk_usage_mb(venv)
+    figs.update(venv=str(venv), venv_lean_mb=round(lean, 1), venv_lean_mib=round(lean * 1e6 / 2**20, 1))
+    progress(f"onboard venv {venv}: {lean:.1f} MB on disk"
+             + (f" ({figs['venv_full_mb']:.1f} MB with pip and setuptools)" if "venv_full_mb" in figs else ""))
+    return [str(venv / "bin" / "stratos-onboard")], figs
+
+
+def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: Any,
+              onboard_cmd: list[str] | None = None) -> dict[str, Any]:
     out_dir.mkdir(parents=True, exist_ok=True)
     shutil.rmtree(out_dir / "run", ignore_errors=True)       # a fresh daemon cache (no restored state)
     free = make_bundle()
@@ -226,7 +255,7 @@ def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: A
     uplink = None
     try:
         t_setup = time.monotonic()
-        v = Vehicle(spec, out_dir / "run", procs, progress=progress).start()
+        v = Vehicle(spec, out_dir / "run", procs, progress=progress, onboard_cmd=onboard_cmd).start()
         uplink = v.open_uplink()
         uplink.on_status()
         extra["setup_s"] = round(time.monotonic() - t_setup, 2)
@@ -358,11 +387,15 @@ def table(res: dict[str, Any]) -> str:
     lines = [f"{'figure':<50} {'p50':>7} {'p95':>7} {'max':>7}  target",
              *(f"{name:<50} {res[k + '_p50_s']:7.2f} {res[k + '_p95_s']:7.2f} {res[k + '_max_s']:7.2f}  {t}"
                for name, k, t in rows),
-             f"{'idle CPU, % of one core (daemon main process)':<50} {res['idle_cpu_pct']:7.2f} {'':>7} {'':>7}  <= 5",
+             f"{'idle CPU, % of one core (daemon main process)':<50} {res['idle_cpu_pct']:7.2f} {'':>7} {'':>7}  <= 3",
              f"{'idle CPU, % of one core (its children)':<50} {res['idle_cpu_children_pct']:7.2f}",
-             f"{'peak RSS, MB (daemon main process)':<50} {res['rss_mb']:7.1f} {'':>7} {'':>7}  <= 250",
+             f"{'peak RSS, MB (daemon main process)':<50} {res['rss_mb']:7.1f} {'':>7} {'':>7}  <= 120",
              f"{'peak RSS, MB (LPP worker process)':<50} {res['worker_rss_mb']:7.1f}",
              f"{'peak RSS, MB (daemon + all its children)':<50} {res['rss_total_mb']:7.1f}",
+             *([f"{'onboard venv on disk, MB (lean: no pip, setuptools)':<50} {res['venv_lean_mb']:7.1f} "
+                f"{'':>7} {'':>7}  <= 200  ({res['venv_lean_mib']:.1f} MiB)"] if "venv_lean_mb" in res else []),
+             *([f"{'onboard venv on disk, MB (as pip leaves it)':<50} {res['venv_full_mb']:7.1f}"]
+               if "venv_full_mb" in res else []),
              (f"planned replans {res['replan_ok']}/{res['runs']}, planned RTHs {res['rth_ok']}/{res['runs']} "
               f"(percentiles over these; failures: {res['failures']})"),
              (f"runs {res['runs']}, SIL x{res['speed']:g} (achieved x{res['sil_realtime_factor']:.1f}), "
@@ -379,13 +412,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--idle-s", type=float, default=10.0, help="idle CPU window, wall s (default 10)")
     ap.add_argument("--out", type=Path, help="keep the run folder here (default: temporary, deleted)")
     ap.add_argument("--json", action="store_true", help="only the JSON result on stdout")
+    venv = ap.add_mutually_exclusive_group()
+    venv.add_argument("--onboard-venv", type=Path, metavar="DIR",
+                      help="an existing aircraft install to measure and run (default: a fresh lean one)")
+    venv.add_argument("--this-venv", action="store_true",
+                      help="run this venv's daemon (no install size)")
     a = ap.parse_args(argv)
     if a.runs < 0:
         ap.error("--runs must be >= 0 (0: only idle CPU and memory)")
     out = a.out or Path(tempfile.mkdtemp(prefix="bench-onboard-"))
+    say = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
-        res = run_bench(a.runs, a.speed, a.idle_s, out, lambda s: print(s, file=sys.stderr, flush=True))
-    except RunError as exc:
+        cmd, install = (None, {}) if a.this_venv else onboard_install(out, a.onboard_venv, say)
+        res = {**run_bench(a.runs, a.speed, a.idle_s, out, say, onboard_cmd=cmd), **install}
+    except (RunError, RuntimeError) as exc:
         print(f"bench/onboard.py: {exc}\nrun folder: {out}", file=sys.stderr)
         return 1
     if a.out is None:

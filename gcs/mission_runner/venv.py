@@ -56,14 +56,19 @@ def make_venv(dest: Path, extra: str, *, lean: bool = False, python: str = sys.e
         pip = [str(dest / "bin" / "python"), "-m", "pip", "--disable-pip-version-check"]
         subprocess.run([*pip, "install", "--quiet", f"{src}[{extra}]"],
                        check=True, timeout=timeout_s, capture_output=True, text=True)
-        if lean:
-            subprocess.run([*pip, "uninstall", "--quiet", "--yes", *INSTALL_TOOLS],
-                           check=True, timeout=timeout_s, capture_output=True, text=True)
     except subprocess.CalledProcessError as exc:
         raise RuntimeError(f"installing stratos-app[{extra}] into {dest} failed:\n{exc.stderr}") from None
     finally:
         shutil.rmtree(src, ignore_errors=True)
+    if lean:
+        remove_install_tools(dest, timeout_s=timeout_s)
     return dest / "bin"
+
+
+def remove_install_tools(dest: Path, *, timeout_s: float = 300.0) -> None:
+    """Uninstall pip and setuptools from the venv ``dest`` (pip removes itself last)."""
+    subprocess.run([str(dest / "bin" / "python"), "-m", "pip", "uninstall", "--quiet", "--yes",
+                    *INSTALL_TOOLS], check=True, timeout=timeout_s, capture_output=True, text=True)
 
 
 def disk_usage_mb(path: Path) -> float:

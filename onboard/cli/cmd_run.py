@@ -12,9 +12,6 @@ that cannot be had (the message names the key), 1 if a service failed.
 from __future__ import annotations
 
 import argparse
-import asyncio
-import logging
-import signal
 
 from shared.cli import CliError, add_json
 
@@ -29,6 +26,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 
 def _run(args: argparse.Namespace) -> int:
+    import asyncio
+    import logging
+    import signal
+
     from onboard.adapters.endpoints import bind_error_key, listen_problems
     from onboard.adapters.journal import setup_logging
     from onboard.config import ConfigError, load_config

@@ -134,6 +134,18 @@ def version() -> str:
         return "unknown"
 
 
+class _Version(argparse.Action):
+    """``--version``: ``PROG X.Y.Z`` (the metadata is read only when asked: ~60 ms)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print the version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        print(f"{parser.prog} {version()}")
+        parser.exit()
+
+
 def add_json(p: argparse.ArgumentParser, what: str = "the result") -> None:
     """The ``--json`` flag every command has: ``what`` as one JSON document on stdout."""
     p.add_argument("--json", action="store_true",
@@ -148,7 +160,7 @@ def _command_modules(package: ModuleType) -> list[ModuleType]:
 def build_parser(package: ModuleType, prog: str, description: str) -> Parser:
     """The parser of ``package``'s ``cmd_*`` modules (imports them; none may import heavily)."""
     parser = Parser(prog=prog, description=description, epilog=EXIT_CODES)
-    parser.add_argument("--version", action="version", version=f"{prog} {version()}")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in _command_modules(package):
         module.register(sub)
