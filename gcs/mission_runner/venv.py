@@ -4,7 +4,7 @@
 folder beside ``dest``, creates ``dest`` with ``python -m venv`` and installs ``.[onboard]`` from
 the copy with pip: a regular (not editable) install of the wheel, as on the aircraft, through the
 index and cache pip is configured with (~15 s when the cache holds the dependencies). ``lean``
-then uninstalls pip and setuptools, which nothing needs at run time (28 MB, the last step of the
+then uninstalls pip and setuptools, which nothing needs at run time (26 MB, the last step of the
 aircraft's install in deploy/README.md). Building from a copy leaves the checkout untouched (no
 ``build/`` or ``*.egg-info`` in it) and works from a read-only one. `disk_usage_mb` is the venv's
 size on disk (allocated blocks, links not followed).
