@@ -6,7 +6,7 @@ Phases, on stderr (a bar with ETA on a terminal, one line each otherwise):
    ``$STRATOS_SRTM_DIR``; without either a scenario that wants SRTM terrain falls back to
    synthetic terrain and says so;
 2. kernels: the cost function's numba kernels, loaded from numba's cache, or compiled on the first
-   run after an install (~15-20 s; ``stratos-gcs warmup`` does it ahead); never inside the plan's
+   run after an install (~20 s of CPU; ``stratos-gcs warmup`` does it ahead); never inside the plan's
    CT;
 3. optimizing: the optimizer against its evaluation budget (``--max-cfe``, else the scenario's,
    else the optimizer's own);
@@ -86,7 +86,7 @@ def kernels_phase(progress: Progress, problem: Any) -> dict[str, Any]:
     """Phase: compile or load the GPP kernels (`gcs.gpp.kernels.warm_up`); its report."""
     from gcs.gpp.kernels import warm_up
     progress.phase("kernels: loading the compiled GPP kernels (the first run after an install "
-                   "compiles them, ~15-20 s)")
+                   "compiles them: ~20 s of CPU)")
     w = warm_up(problem)
     how = (f"compiled {len(w.compiled)} kernels in {w.seconds:.1f} s (cached for the next runs)"
            if w.compiled else f"ready in {w.seconds:.1f} s")

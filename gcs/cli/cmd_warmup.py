@@ -1,12 +1,13 @@
 """``stratos-gcs warmup``: compile the GPP's numba kernels ahead of the first plan.
 
-The first GPP run after an install compiles the cost function's kernels (~15-20 s); numba caches
-the machine code, in the package's ``__pycache__`` folders when they are writable, else in the
-user's cache folder (``~/.cache/numba``; ``$NUMBA_CACHE_DIR`` overrides both), so a read-only
-install works too: each user then compiles once. ``make demo`` runs this at install. A plan never
-counts the compilation in its CT (``stratos-gcs plan`` warms the kernels up in a phase of its
-own), so this only moves the wait to a convenient moment. Uses the Żywiec scenario on synthetic
-terrain (no data needed); every scenario calls the same kernels with the same types.
+The first GPP run after an install compiles the cost function's kernels (~20 s of CPU, over a
+minute on a busy machine); numba caches the machine code in the package's ``__pycache__`` folders
+when they are writable, else in the user's cache folder (``~/.cache/numba``; ``$NUMBA_CACHE_DIR``
+overrides both), so a read-only install works too: each user then compiles once. ``make demo``
+runs this at install. A plan never counts the compilation in its CT (``stratos-gcs plan`` warms
+the kernels up in a phase of its own), so this only moves the wait to a convenient moment. Uses
+the Żywiec scenario on synthetic terrain (no data needed); every scenario calls the same kernels
+with the same types.
 
 ``--json`` prints ``{"compiled": [...], "loaded": [...], "seconds", "cache_dirs": [...]}``.
 Exit 0, or 2 when numba is not installed (``pip install 'stratos-app[gcs]'``).

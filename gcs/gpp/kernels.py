@@ -105,8 +105,8 @@ def warm_up(problem: Any) -> KernelWarmup:
     """Compile, or load from numba's cache, every kernel ``problem.evaluate`` calls, so that no
     compilation happens inside an optimizer run (its CT, or a deadline). Evaluates the template
     and `WARMUP_CANDIDATES` uniform candidates of a generator of its own (the plan's generator is
-    untouched: a plan does not depend on whether the kernels were warm). Blocking: ~15-20 s on the
-    first run after an install, well under a second afterwards."""
+    untouched: a plan does not depend on whether the kernels were warm). Blocking: ~20 s of CPU
+    on the first run after an install, well under a second afterwards."""
     t0 = time.perf_counter()
     rng = np.random.default_rng(0)
     problem.evaluate(np.vstack([problem.template()[None, :],

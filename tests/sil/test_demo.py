@@ -1,6 +1,6 @@
 """``stratos-gcs demo`` (``make demo``) as the operator runs it: a subprocess, default synthetic
-terrain, no data, everything on loopback, under 4 minutes; prints progress, the summary table and
-writes the map and planned-vs-flown PNGs."""
+terrain, no data, everything on loopback, under 4 minutes; prints progress (stderr), the summary
+table with the GPP COST and the files written, and writes the map and planned-vs-flown PNGs."""
 
 from __future__ import annotations
 
@@ -24,14 +24,15 @@ def test_demo_end_to_end(tmp_path: Path) -> None:
     wall = time.monotonic() - t0
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
     assert wall < 240.0
-    text = res.stdout
-    for needle in ("[1/6]", "[5/6]", "ground link silenced", "RTH", "HOME", "FT (flight time)", "LEN",
-                   "SMOO", "EEE", "NCOL planned / flown", "CT GPP", "CT LPP max", "link-loss reaction",
-                   "SUCCESS"):
-        assert needle in text, needle
+    for needle in ("[1/3]", "[2/3]", "[3/3]", "ground link silenced", "RTH", "HOME"):   # progress: stderr
+        assert needle in res.stderr, needle
+    for needle in ("FT (flight time)", "LEN", "SMOO", "EEE", "NCOL planned / flown", "CT GPP", "CT LPP max",
+                   "link-loss reaction", "GPP COST", "wrote:", "zywiec.plan.json", "SUCCESS"):
+        assert needle in res.stdout, needle
     assert (out / "zywiec_map.png").stat().st_size > 10_000
     assert (out / "zywiec_tracks.png").stat().st_size > 20_000
     summary = json.loads((out / "summary.json").read_text())
+    assert f"GPP COST {summary['gpp_cost']:.6f}" in res.stdout
     assert summary["success"] and summary["ncol_flown"] == 0 and summary["ncol_planned"] == 0
     assert summary["rth_reaction_s"] < 10.0 and summary["lpp_ct_max_s"] <= 1.0
     for log in ("sil.err", "daemon.err", "link.err", "trajectory.csv", "sil_events.jsonl"):
