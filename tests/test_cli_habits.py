@@ -127,3 +127,11 @@ def test_negative_box_builds_a_map(tmp_path: Path, capsys: pytest.CaptureFixture
                     "--spacing", "500", "-o", str(out)], capsys)
     assert rc == 0 and doc["box_deg"] == [-60.5, -70.0, -59.5, -69.0]
     assert doc["files"] == {"bundle": str(out)} and out.is_file()
+
+
+def test_sil_takes_negative_coordinates() -> None:
+    from shared.sil.cli import build_parser, config_from_args
+    args = build_parser().parse_args(["--connect", "udpout:127.0.0.1:14540", "--home", "-33.9,151.2,10",
+                                      "--start", "-33.8,151.1,1000,-90"])
+    cfg = config_from_args(args)
+    assert (cfg.home_lat_deg, cfg.start_lon_deg, cfg.start_heading_deg) == (-33.9, 151.1, -90.0)

@@ -85,15 +85,19 @@ def _option_name(names: str) -> str:
     return next((p for p in parts if p.startswith("--")), parts[-1])
 
 
-class Parser(argparse.ArgumentParser):
-    """`argparse.ArgumentParser` with the project's habits: raw description formatting, negative
-    numbers and comma lists starting with one accepted as values, usage errors raised as
-    `UsageError` (the dispatcher formats them). Sub-parsers are of this class too."""
+class ValuesParser(argparse.ArgumentParser):
+    """`argparse.ArgumentParser` that takes a negative number, or a comma list starting with one,
+    as a value (``--home -33.9,151.2,10``), with raw description formatting."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_VALUE
+
+
+class Parser(ValuesParser):
+    """The parser of `run`: a `ValuesParser` whose usage errors are raised as `UsageError` (the
+    dispatcher formats them). Sub-parsers are of this class too."""
 
     def error(self, message: str) -> Any:  # argparse's hook; never returns
         m = _ARGUMENT_MSG.match(message) or _REQUIRED_MSG.match(message)

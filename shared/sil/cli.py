@@ -43,8 +43,8 @@ def _floats(text: str, n: int, option: str) -> list[float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from shared.cli import version
-    p = argparse.ArgumentParser(prog="stratos-sil", description=(
+    from shared.cli import ValuesParser, version
+    p = ValuesParser(prog="stratos-sil", description=(       # --home -33.9,151.2,10 is a value
         "PX4-compatible MAVLink 2 fixed-wing SIL autopilot (Twin Stratos, shared.flight plant)."))
     p.add_argument("--version", action="version", version=f"stratos-sil {version()}")
     link = p.add_mutually_exclusive_group(required=True)
