@@ -41,6 +41,7 @@ def test_every_command_has_json_and_the_exit_codes_are_in_help(package: str) -> 
     assert len(leaves) >= 4
     for path, leaf in leaves:
         assert "--json" in leaf._option_string_actions, f"{package} {' '.join(path)} has no --json"
+        assert EXIT_CODES in leaf.format_help(), f"{package} {' '.join(path)} --help lacks the exit codes"
 
 
 _PROBE = """
