@@ -59,10 +59,10 @@ def test_wrong_vehicle_id(vehicle) -> None:
     v, prep, _ = vehicle
     before = snapshot(v)
     rc, text = run(v, ["upload", str(prep.spec.plan_path), "--start", *v.vehicle_args("ts9", timeout_s=3)])
-    assert rc == 2, text
+    assert rc == 3, text                              # no answer in time: exit 3 (2 is bad input)
     assert "stratos/ts9/plan: no reply within 3 s" in text and "'ts9'" in text
     rc, text = run(v, ["command", "rth", *v.vehicle_args("ts9", timeout_s=3)])
-    assert rc == 2 and "ts9" in text
+    assert rc == 3 and "ts9" in text
     assert snapshot(v) == before
 
 
@@ -72,9 +72,9 @@ def test_unreachable_endpoint(vehicle) -> None:
     port = free_port(socket.SOCK_STREAM)
     args = ["--vehicle", "ts1", "--connect", f"tcp/127.0.0.1:{port}", "--key", str(v.key), "--timeout", "2"]
     rc, text = run(v, ["upload", str(prep.spec.plan_path), "--start", *args])
-    assert rc == 2 and "unreachable" in text and str(port) in text, text
+    assert rc == 3 and "unreachable" in text and str(port) in text, text
     rc, text = run(v, ["map", "push", str(prep.spec.bundle_path), *args])
-    assert rc == 2 and "unreachable" in text, text
+    assert rc == 3 and "unreachable" in text, text
     assert snapshot(v) == before
 
 
