@@ -4,7 +4,6 @@ the option, negative values accepted."""
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import json
 import subprocess
@@ -23,40 +22,25 @@ def test_version_everywhere(script: str) -> None:
     assert out.returncode == 0 and out.stdout.split()[0] == script and out.stdout.split()[1][0].isdigit()
 
 
-def _leaves(parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()):
-    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-    if not subs:
-        yield prefix, parser
-        return
-    for name, child in subs[0].choices.items():
-        yield from _leaves(child, prefix + (name,))
-
-
 @pytest.mark.parametrize("package", ["gcs.cli", "onboard.cli"])
 def test_every_command_has_json_and_the_exit_codes_are_in_help(package: str) -> None:
-    from shared.cli import EXIT_CODES, build_parser
+    from shared.cli import EXIT_CODES, build_parser, command_parsers
     parser = build_parser(importlib.import_module(package), "x", "d")
     assert EXIT_CODES in parser.format_help()
-    leaves = list(_leaves(parser))
+    leaves = list(command_parsers(parser))
     assert len(leaves) >= 4
-    for path, leaf in leaves:
-        assert "--json" in leaf._option_string_actions, f"{package} {' '.join(path)} has no --json"
-        assert EXIT_CODES in leaf.format_help(), f"{package} {' '.join(path)} --help lacks the exit codes"
+    for leaf in leaves:
+        assert "--json" in leaf._option_string_actions, f"{leaf.prog} has no --json"
+        assert EXIT_CODES in leaf.format_help(), f"{leaf.prog} --help lacks the exit codes"
 
 
 _PROBE = """
-import importlib, sys, argparse
-from shared.cli import build_parser
+import importlib, sys
+from shared.cli import build_parser, command_parsers
 parser = build_parser(importlib.import_module(sys.argv[1]), "x", "d")
 parser.format_help()
 top = sorted(m for m in sys.modules if m.split(".")[0] in {heavy_and_more})
-def leaves(p):
-    subs = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
-    if not subs:
-        yield p
-    for c in (subs[0].choices.values() if subs else ()):
-        yield from leaves(c)
-for leaf in leaves(parser):
+for leaf in command_parsers(parser):
     leaf.format_help()
 print(top, sorted({{m.split(".")[0] for m in sys.modules}} & {heavy}))
 """

@@ -168,18 +168,18 @@ def build_parser(package: ModuleType, prog: str, description: str) -> Parser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in _command_modules(package):
         module.register(sub)
-    for leaf in _leaves(parser):
+    for leaf in command_parsers(parser):
         leaf.epilog = f"{leaf.epilog}\n\n{EXIT_CODES}" if leaf.epilog else EXIT_CODES
     return parser
 
 
-def _leaves(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentParser]:
+def command_parsers(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentParser]:
     """The parsers of the commands (those without sub-commands) below ``parser``."""
     subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     if not subs:
         yield parser
     for child in (subs[0].choices.values() if subs else ()):
-        yield from _leaves(child)
+        yield from command_parsers(child)
 
 
 def error_document(exc: CliError) -> dict[str, Any]:
