@@ -43,8 +43,10 @@ def _floats(text: str, n: int, option: str) -> list[float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="stratos-sil", description=(
+    from shared.cli import ValuesParser, version
+    p = ValuesParser(prog="stratos-sil", description=(       # --home -33.9,151.2,10 is a value
         "PX4-compatible MAVLink 2 fixed-wing SIL autopilot (Twin Stratos, shared.flight plant)."))
+    p.add_argument("--version", action="version", version=f"stratos-sil {version()}")
     link = p.add_mutually_exclusive_group(required=True)
     link.add_argument("--connect", metavar="udpout:HOST:PORT",
                       help="send to a listening ground station / MAVSDK (udpin://)")
