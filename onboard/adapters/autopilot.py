@@ -10,6 +10,8 @@ contract suite runs over both, the real one against the SIL):
   point (MAV_FRAME_GLOBAL_INT = 5, altitude AMSL), sets the current item and, with ``start``,
   switches to AUTO.MISSION. ``ensure_mission`` keeps an identical mission already on the
   autopilot (only re-sets current item / mode) and returns True, else uploads and returns False.
+- ``set_current_item(seq)`` makes ``seq`` the current item of the uploaded mission. The current
+  item is always the caller's choice (the mission core decides it); adapters never pick one.
 - ``hold(alt_amsl_m)`` loiters here (at ``alt_amsl_m`` if given); ``start_mission()`` continues
   the mission; ``return_to_launch()`` is the autopilot's own RTL.
 - Failures raise `AutopilotError` with the reason. Calls while disconnected raise at once.
@@ -24,8 +26,8 @@ from dataclasses import replace
 from typing import Protocol
 
 from shared.plan import GeoPoint, Pose
-from onboard.core.geometry import R_EARTH_M, horizontal_distance_m
-from onboard.core.model import VehicleState
+from onboard.core.mission.geometry import R_EARTH_M, horizontal_distance_m
+from onboard.core.mission.model import VehicleState
 
 
 class AutopilotError(RuntimeError):
@@ -39,6 +41,7 @@ class Autopilot(Protocol):
     async def run(self) -> None: ...
     async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None: ...
     async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool: ...
+    async def set_current_item(self, seq: int) -> None: ...
     async def start_mission(self) -> None: ...
     async def hold(self, alt_amsl_m: float | None) -> None: ...
     async def return_to_launch(self) -> None: ...
@@ -150,6 +153,13 @@ class FakeAutopilot:
         if start and self.vehicle.flight_mode != "MISSION":
             self._set(flight_mode="MISSION")
         return True
+
+    async def set_current_item(self, seq: int) -> None:
+        self._check("set_current_item")
+        if not 0 <= seq < len(self.mission):
+            raise AutopilotError(f"set_current_item: seq {seq} outside the mission of {len(self.mission)} items")
+        self.calls.append(("set_current_item", seq))
+        self._set(mission_current_seq=seq, mission_finished=False)
 
     async def start_mission(self) -> None:
         self._check("start_mission")

@@ -8,7 +8,9 @@ MAVSDK marks the system disconnected 3 s after the last HEARTBEAT and reconnects
 
 Missions: MISSION_ITEM_INT NAV_WAYPOINT (16), frame MAV_FRAME_GLOBAL_INT (5, altitude AMSL — the
 SIL accepts it, `shared.sil.protocol.GLOBAL_FRAMES`), current=1 on the first item, autocontinue.
-``start_mission`` is PX4's DO_SET_MODE(AUTO, MISSION); ``hold`` is DO_SET_MODE(AUTO, LOITER),
+The current item is the one the core chose (``current_seq``, `MISSION_SET_CURRENT` after the
+upload; ``set_current_item`` later). ``start_mission`` is PX4's DO_SET_MODE(AUTO, MISSION);
+``hold`` is DO_SET_MODE(AUTO, LOITER),
 with an altitude it is ``goto_location`` (DO_REPOSITION) at the current position.
 
 Resource handling: ``run()`` owns the MAVSDK instance; cancelling it closes the subscriptions,
@@ -32,8 +34,7 @@ from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
 from shared.plan import GeoPoint, Pose
 from onboard.adapters.autopilot import AutopilotError
-from onboard.core.geometry import first_index_ahead
-from onboard.core.model import VehicleState
+from onboard.core.mission.model import VehicleState
 
 log = logging.getLogger(__name__)
 _mavsdk_log = logging.getLogger("mavsdk")
@@ -212,10 +213,6 @@ class MavsdkAutopilot:
             finally:
                 self._uploading = False
             self._set(mission_total=len(points), mission_current_seq=0, mission_finished=False)
-            if start and self.vehicle.pose is not None:
-                # the aircraft may have passed the path's first points meanwhile: go on from the
-                # first one ahead instead of turning back for item 0 (geometry.first_index_ahead)
-                current_seq = max(current_seq, first_index_ahead(self.vehicle.pose, points))
             if current_seq > 0:
                 await mr.set_current_mission_item(current_seq)
             if start:
@@ -264,6 +261,13 @@ class MavsdkAutopilot:
             if left <= 0:
                 return -1
             await asyncio.sleep(min(left, 0.05))   # polled: `updated` belongs to the telemetry service
+
+    async def set_current_item(self, seq: int) -> None:
+        _, mr = self._plugins("set_current_item")
+        try:
+            await mr.set_current_mission_item(seq)
+        except _ERRORS as exc:
+            raise AutopilotError(f"set_current_item: {exc}") from None
 
     async def start_mission(self) -> None:
         _, mr = self._plugins("start_mission")

@@ -21,7 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from shared.plan import GeoPoint, Waypoint
-from onboard.core.geometry import distance_m
+from onboard.core.mission.geometry import distance_m
 
 
 @dataclass(frozen=True)

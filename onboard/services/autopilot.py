@@ -1,8 +1,14 @@
 """`AutopilotService`: executes the core's autopilot actions in order and feeds telemetry back.
 
-Actions are executed one at a time (a mission upload must finish before the mode change that
-follows it); each result goes back to the core as `ActionDone`. Telemetry: whenever the adapter
-signals ``updated`` the latest `VehicleState` is posted, at most ``max_rate_hz`` (conflating).
+Actions are executed one at a time, in the order the core emitted them (a mission upload must
+finish before the mode change that follows it), exactly as decided: the service chooses nothing
+(not the current item, not a retry). Each result goes back to the core as `ActionDone`, preceded
+by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment.
+Telemetry: whenever the adapter signals ``updated`` the latest `VehicleState` is posted, at most
+``max_rate_hz`` (conflating).
+
+Error handling: an `AutopilotError` becomes ``ActionDone(ok=False, reason)`` (the core decides
+about a retry); anything else is a bug and ends the task (and the daemon's task group).
 """
 
 from __future__ import annotations
@@ -12,9 +18,8 @@ import logging
 from collections.abc import Callable
 
 from onboard.adapters.autopilot import Autopilot, AutopilotError
-from onboard.core import (Action, ActionDone, EnsureMission, HoldPosition, NaiveRtl, StartMission, Telemetry,
-                          UploadMission)
-from onboard.core.model import Event
+from onboard.core import (Action, ActionDone, EnsureMission, Event, HoldPosition, NaiveRtl, SetCurrentItem,
+                          StartMission, Telemetry, UploadMission)
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +47,7 @@ class AutopilotService:
             self.executed.append(name)
             log.info("autopilot %s %s%s", name, "done" if ok else "failed", f": {reason}" if reason else "",
                      extra={"event": "autopilot_action", "action": name, "ok": ok, "reason": reason})
+            self._post(Telemetry(self.autopilot.vehicle))
             self._post(ActionDone(action.action_id, ok, reason))  # type: ignore[union-attr]
 
     async def _execute(self, a: Action) -> None:
@@ -50,6 +56,8 @@ class AutopilotService:
             await ap.upload_mission(a.mission.points, a.start, a.current_seq)
         elif isinstance(a, EnsureMission):
             await ap.ensure_mission(a.mission.points, a.current_seq, a.start)
+        elif isinstance(a, SetCurrentItem):
+            await ap.set_current_item(a.seq)
         elif isinstance(a, StartMission):
             await ap.start_mission()
         elif isinstance(a, HoldPosition):

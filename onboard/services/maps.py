@@ -19,7 +19,7 @@ from onboard.adapters.planner import Planner
 from onboard.adapters.store import FileMapStore
 from onboard.core import MapUpdated
 from onboard.core.checker import ObstacleChecker
-from onboard.core.model import Event
+from onboard.core.mission.model import Event
 
 log = logging.getLogger(__name__)
 

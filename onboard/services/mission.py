@@ -2,8 +2,13 @@
 
 Every other service posts into its inbox (``post`` for events, ``ask`` for requests awaiting the
 core's `Reply`); it steps the cores with the monotonic clock, ticks them every ``tick_s``, and hands
-each action to the service that executes it (autopilot, planner, persistence). It does no I/O
-itself, so the decisions stay in `onboard.core`.
+each action to the service that executes it (autopilot, planner, persistence), in the order the
+core emitted them. After every step it publishes the core's frozen `MissionStatus` as ``status``
+(and sets ``changed`` when the state or the mission changed): the only view of the core other
+tasks read. It does no I/O itself, so the decisions stay in `onboard.core`.
+
+Error handling: an exception from the core is logged and answered as a rejected request; the
+daemon keeps running with the core's last consistent state.
 """
 
 from __future__ import annotations
@@ -15,9 +20,8 @@ from collections.abc import Callable
 from typing import Any
 
 from shared.plan import Reply
-from onboard.core import (Action, CancelPlanning, LinkChanged, LinkEvent, LinkMonitor, MissionCore, Persist,
-                          RequestPlanning, Step, Tick)
-from onboard.core.model import Event
+from onboard.core import (Action, CancelPlanning, Event, LinkChanged, LinkEvent, LinkMonitor, MissionCore,
+                          MissionStatus, Persist, RequestPlanning, Step, Tick)
 
 log = logging.getLogger(__name__)
 
@@ -36,6 +40,18 @@ class MissionService:
         self._clock = clock_ns
         self._tick_s = tick_s
         self._inbox: asyncio.Queue[tuple[Event | LinkEvent, asyncio.Future[Reply | None] | None]] = asyncio.Queue()
+        self._status = core.status
+        self._changed = asyncio.Event()
+
+    @property
+    def status(self) -> MissionStatus:
+        """The frozen status the core published after its last step (read it from any task)."""
+        return self._status
+
+    @property
+    def changed(self) -> asyncio.Event:
+        """Set when a step changed the published state or mission (readers clear it)."""
+        return self._changed
 
     def post(self, event: Event | LinkEvent) -> None:
         self._inbox.put_nowait((event, None))
@@ -70,6 +86,9 @@ class MissionService:
             log.exception("mission core failed on %s", type(event).__name__,
                           extra={"event": "core_error", "input": type(event).__name__})
             reply = Reply.reject(f"internal error: {exc}")
+        old, self._status = self._status, self.core.status
+        if (old.state, old.mission_id) != (self._status.state, self._status.mission_id):
+            self._changed.set()
         if fut is not None and not fut.done():
             fut.set_result(reply)
 

@@ -12,8 +12,7 @@ import logging
 from collections.abc import Callable
 
 from onboard.adapters.planner import Planner
-from onboard.core import CancelPlanning, PlannerResult, RequestPlanning
-from onboard.core.model import Event
+from onboard.core import CancelPlanning, Event, PlannerResult, RequestPlanning
 
 log = logging.getLogger(__name__)
 

@@ -321,7 +321,7 @@ def fly_mission_legs(state0: AircraftState, waypoints_m: np.ndarray, next_index:
     ``chunk_s``. After the last waypoint it flies on along the last leg (an autopilot would
     loiter there; the caller re-plans long before). Calm air. Pure; about 0.2 ms per second
     flown. The onboard daemon's predictor of where the aircraft will be when a plan it asks
-    for now reaches the autopilot (`onboard.core.geometry.pose_by_follower`)."""
+    for now reaches the autopilot (`onboard.core.mission.geometry.pose_by_follower`)."""
     a = as_point3("leg_from_m", leg_from_m)
     w = np.asarray(waypoints_m, dtype=float)
     if w.ndim != 2 or w.shape[1] != 3 or not len(w) or not np.isfinite(w).all():

@@ -103,9 +103,10 @@ async def test_ensure_after_restart_keeps_the_autopilots_progress(udp_port) -> N
         await asyncio.to_thread(sil.close)
 
 
-async def test_upload_starts_at_the_first_point_ahead_of_the_aircraft(udp_port) -> None:
-    """A path whose first points the aircraft has already passed (planning + upload took longer
-    than the look-ahead) is started at the first point ahead, not flown back to item 0."""
+async def test_upload_starts_at_the_item_it_is_given(udp_port) -> None:
+    """The adapter carries out the core's choice of the first item (`goals.first_item`: here the
+    aircraft has passed the path's first 3 points) and chooses nothing itself: item 0 is never
+    flown to."""
     from shared.sil.config import SilConfig
     from shared.sil.runner import SilAutopilot
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
@@ -117,15 +118,26 @@ async def test_upload_starts_at_the_first_point_ahead_of_the_aircraft(udp_port) 
     try:
         async with running(MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)) as ap:
             await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
-            await ap.upload_mission(pts, start=True)
+            await ap.upload_mission(pts, start=True, current_seq=3)
             await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission")
+            await ap.set_current_item(5)
+            await until(lambda: ap.vehicle.mission_current_seq == 5, what="item 5 current")
         # MAVSDK may resend the set-current when the autopilot's answer is slow (seen under
-        # load: [3, 3]); every request must be for item 3
+        # load: [3, 3]); every request must be one the caller made
         sets = [e["seq"] for e in sil.events("current_set")]
-        assert sets and set(sets) == {3}, sets
+        assert sets and set(sets) == {3, 5} and sets.index(5) > sets.index(3), sets
         assert 0 not in [e["seq"] for e in sil.events("item_reached")]
     finally:
         await asyncio.to_thread(sil.close)
+
+
+async def test_set_current_item(autopilot) -> None:
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    await ap.upload_mission(route(), start=True)
+    await until(lambda: ap.vehicle.flight_mode == "MISSION" and ap.vehicle.mission_total == 4, what="mission")
+    await ap.set_current_item(2)
+    await until(lambda: ap.vehicle.mission_current_seq == 2, what="item 2 current")
 
 
 async def test_hold_and_rtl(autopilot) -> None:

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from shared.plan import GeoPoint, Pose
-from onboard.core.geometry import dead_reckon, horizontal_distance_m, pose_by_follower
+from onboard.core.mission.geometry import dead_reckon, horizontal_distance_m, pose_by_follower
 
 LAT, LON = 49.2, 19.8
 DLAT = math.degrees(100.0 / 6_371_008.8)                          # 100 m north
@@ -50,7 +50,7 @@ def test_past_the_end_it_continues_along_the_last_leg_and_bad_index_is_an_error(
 
 
 def test_first_index_ahead_skips_the_points_an_aircraft_has_passed() -> None:
-    from onboard.core.geometry import first_index_ahead
+    from onboard.core.mission.geometry import first_index_ahead
     east = [GeoPoint(LAT, LON + k * DLON, 2000.0) for k in range(-5, 21)]   # -500 m .. 2 km
     pose = Pose(LAT, LON, 2000.0, 90.0, 22.0, 0.0)
     assert first_index_ahead(pose, east) == 5                # the point beside the aircraft

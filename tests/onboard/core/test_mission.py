@@ -9,9 +9,9 @@ import pytest
 from shared.plan import Command, GeoPoint, Waypoint
 from onboard.core import (ActionDone, CancelPlanning, CommandReceived, EnsureMission, HoldPosition, LinkChanged,
                           LinkState, MapUpdated, MissionCore, MissionKind, MissionState as S, NaiveRtl, Persist,
-                          PlanKind, PlannerResult, PlanReceived, RequestPlanning, StartMission, Telemetry, Tick,
-                          UploadMission)
-from onboard.core.geometry import horizontal_distance_m
+                          PlanKind, PlannerResult, PlanReceived, RequestPlanning, SetCurrentItem, StartMission,
+                          Telemetry, Tick, UploadMission)
+from onboard.core.mission.geometry import horizontal_distance_m
 
 from core_fixtures import DLON, HOME, LAT, LON0, BoxChecker, make_plan, vehicle
 
@@ -338,3 +338,31 @@ def test_rth_start_follows_the_mission_round_a_lane_end(cfg, clock) -> None:
     st = core2.step(clock(), LinkChanged(LinkState.LOST))
     (req2,) = of(st, RequestPlanning)
     assert req2.start.heading_deg == pytest.approx(90.0)
+
+
+def test_core_chooses_the_first_item_and_checks_it_when_the_upload_is_confirmed(core, clock) -> None:
+    """The core decides the first mission item (the first point still ahead of the aircraft, issue
+    8) and checks it again once the autopilot confirms the upload; the adapter only sets it."""
+    flying(core, clock)
+    core.step(clock(1), Telemetry(vehicle(seq=5)))                  # at LON0 + 4.5 DLON, heading east
+    req = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)[0]
+    path = tuple(GeoPoint(LAT, LON0 + (1 + j) * DLON, 2000.0) for j in range(10)) + (GeoPoint(HOME.lat_deg, HOME.lon_deg, HOME.alt_amsl_m),)
+    (up,) = of(core.step(clock(2), PlannerResult(req.request_id, "EXACT", path)), UploadMission)
+    assert up.start and up.current_seq == 4 and core.current_seq == 4      # points 0-3 are behind
+    # the transfer took long enough for the aircraft to pass two more points
+    core.step(clock(), Telemetry(vehicle(seq=0, total=len(path), lon=LON0 + 6.5 * DLON)))
+    st = core.step(clock(), ActionDone(up.action_id, True))
+    (cur,) = of(st, SetCurrentItem)
+    assert cur.seq == 6 and core.current_seq == 6 and of(st, Persist)
+    # an upload confirmed before the aircraft passed anything sets nothing more
+    req = of(core.step(clock(), CommandReceived(Command("rth"))), RequestPlanning)[0]
+    (up2,) = of(core.step(clock(2), PlannerResult(req.request_id, "EXACT", path)), UploadMission)
+    assert up2.current_seq == 6
+    assert not of(core.step(clock(), ActionDone(up2.action_id, True)), SetCurrentItem)
+
+
+def test_plan_uploaded_on_the_ground_starts_at_item_0(core, clock) -> None:
+    st = core.step(clock(), PlanReceived(make_plan()))
+    (up,) = of(st, UploadMission)
+    assert not up.start and up.current_seq == 0
+    assert not of(core.step(clock(), ActionDone(up.action_id, True)), SetCurrentItem)

@@ -176,7 +176,7 @@ async def test_link_loss_rth_with_real_lpp(tmp_path) -> None:
     (home lies ahead, east, beyond a no-fly band across the straight line)."""
     from onboard.adapters.planner import LppPlanner
     from onboard.core.checker import ObstacleChecker
-    from onboard.core.geometry import distance_m
+    from onboard.core.mission.geometry import distance_m
     from shared.flight import TWIN_STRATOS_ENVELOPE
     key = generate_private_key()
     cfg = write_config(tmp_path, key, home_xy_m=(4000.0, 0.0), home_heading_deg=90.0, budget_s=4, max_attempts=3)

@@ -1,11 +1,13 @@
 """Values the mission core consumes and produces: vehicle state, events, actions, missions.
 
-All frozen dataclasses, no I/O. Positions are `shared.plan` WGS84 points (AMSL metres).
+All frozen dataclasses, no I/O. Positions are `shared.plan` WGS84 points (AMSL metres); times are
+monotonic nanoseconds (``t_mono_ns``).
 """
 
 from __future__ import annotations
 
 import enum
+import functools
 import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -70,8 +72,9 @@ class Mission:
     points: tuple[GeoPoint, ...]
     plan_id: str
 
-    @property
+    @functools.cached_property
     def mission_id(self) -> str:
+        """``m-`` + 16 hex digits of the SHA-256 of the canonical JSON of kind, plan and points."""
         return "m-" + hashlib.sha256(canonical_json(self.to_dict(with_id=False))).hexdigest()[:16]
 
     def to_dict(self, with_id: bool = True) -> dict[str, Any]:
@@ -155,10 +158,11 @@ Event = PlanReceived | MapUpdated | LinkChanged | Telemetry | CommandReceived | 
 # --------------------------------------------------------------------------------------- actions
 @dataclass(frozen=True)
 class UploadMission:
-    """Upload ``mission`` (replacing the current one) and, if ``start``, fly it from item 0 at once.
+    """Upload ``mission`` (replacing the current one), make ``current_seq`` the current item and,
+    if ``start``, fly it at once. The core chooses ``current_seq``; the adapter sets it as given.
 
     With ``start`` and an aircraft already in AUTO the swap has no gap: the autopilot keeps flying
-    towards the first item (the pose a few seconds ahead) of the new list.
+    towards item ``current_seq`` (the first one still ahead) of the new list.
     """
 
     action_id: int
@@ -179,7 +183,17 @@ class EnsureMission:
 
 @dataclass(frozen=True)
 class StartMission:
+    """Continue the uploaded mission from the autopilot's current item (AUTO.MISSION)."""
+
     action_id: int
+
+
+@dataclass(frozen=True)
+class SetCurrentItem:
+    """Make ``seq`` the current item of the mission on the autopilot (MISSION_SET_CURRENT)."""
+
+    action_id: int
+    seq: int
 
 
 @dataclass(frozen=True)
@@ -216,7 +230,7 @@ class Persist:
     snapshot: dict[str, Any]
 
 
-AutopilotAction = UploadMission | EnsureMission | StartMission | HoldPosition | NaiveRtl
+AutopilotAction = UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
 Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist
 
 

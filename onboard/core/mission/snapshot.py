@@ -1,0 +1,78 @@
+"""Snapshots: the part of the mission core that survives a restart, as JSON-ready dicts.
+
+A snapshot holds the state and its reason, the active plan, the mission the autopilot has (or will
+get), the remaining goals, the progress along the mission and the identity of the loaded map.
+Decoding a bad snapshot raises `KeyError` / `ValueError` / `TypeError` (the caller starts idle).
+`resume` says how a restored core carries on.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from shared.plan import Plan, Waypoint
+from onboard.core.mission.goals import GoalTracker
+from onboard.core.mission.model import AIRBORNE, Mission, MissionState, PlanKind
+from onboard.core.mission.policy import Request
+from onboard.core.mission.transitions import RESUME_AFTER_RESTART, StateMachine
+
+if TYPE_CHECKING:
+    from onboard.core.mission.core import MissionCore
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    state: MissionState
+    reason: str
+    plan: Plan | None
+    mission: Mission | None
+    goals: tuple[tuple[Waypoint, int], ...]
+    current_seq: int
+    map_bundle_id: str
+    map_checksum: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "state": self.state.value, "reason": self.reason,
+            "plan": None if self.plan is None else self.plan.to_dict(),
+            "mission": None if self.mission is None else self.mission.to_dict(),
+            "goals": [[w.to_dict(), i] for w, i in self.goals],
+            "current_seq": self.current_seq,
+            "map_bundle_id": self.map_bundle_id, "map_checksum": self.map_checksum,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Snapshot:
+        return cls(state=MissionState(d["state"]), reason=str(d.get("reason", "")),
+                   plan=None if d.get("plan") is None else Plan.from_dict(d["plan"]),
+                   mission=None if d.get("mission") is None else Mission.from_dict(d["mission"]),
+                   goals=tuple((Waypoint.from_dict(w), int(i)) for w, i in d.get("goals", [])),
+                   current_seq=int(d.get("current_seq", -1)),
+                   map_bundle_id=str(d.get("map_bundle_id", "")), map_checksum=str(d.get("map_checksum", "")))
+
+
+def resume(core: MissionCore, s: Snapshot) -> None:
+    """Make a fresh ``core`` carry on from ``s``.
+
+    A planning state resumes as the state it was flying in and re-plans at the first tick
+    (`transitions.RESUME_AFTER_RESTART`). With a mission in READY or an airborne state the
+    persisted mission is *ensured* on the first autopilot connection (`ledger.on_connected`: kept
+    when the autopilot already has it, else uploaded again and continued), never replaced.
+    """
+    core.plan, core.mission, core.current_seq = s.plan, s.mission, s.current_seq
+    core.tracker, core.map_bundle_id, core.map_checksum = GoalTracker(s.goals), s.map_bundle_id, s.map_checksum
+    state = s.state
+    if state in RESUME_AFTER_RESTART:
+        state, kind = RESUME_AFTER_RESTART[state]
+        nxt = core.next_goal() if kind is PlanKind.REPLAN else (core.cfg.home, None)
+        if nxt is not None:
+            core.policy.defer(Request(kind, nxt[0], nxt[1], 0), core.now_ns, delay_s=0.0)
+    core.machine = StateMachine(state, f"restored: {s.reason}")
+    core.restored = core.mission is not None and state in AIRBORNE | {MissionState.READY}
+    log.info("mission core restored in %s", state.value,
+             extra={"event": "restored", "state": state.value, "current_seq": core.current_seq,
+                    "mission_id": core.mission.mission_id if core.mission else None})
