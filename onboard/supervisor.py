@@ -114,7 +114,7 @@ class Supervisor:
         self.ground = GroundService(adapters.link, self.verifier, self.store, self.maps,
                                     post_link=self.mission.post, ask=self.mission.ask,
                                     save_replay=self.persist.save_replay)
-        self.telemetry = TelemetryService(cfg.vehicle_id, self.core, self.monitor, adapters.link, adapters.notifier,
+        self.telemetry = TelemetryService(cfg.vehicle_id, self.mission, adapters.link, adapters.notifier,
                                           cfg.telemetry_rate_hz)
         self.ready = asyncio.Event()
         self.map_ready = asyncio.Event()

@@ -7,7 +7,7 @@ vehicle the ground station is there; closing the session (or the process stoppin
 operator "loses the link" on purpose.
 
 Threading / blocking: every method blocks the calling thread (Zenoh ``get`` waits for the reply up
-to ``timeout_s``); status callbacks run on a Zenoh thread and must not block. Not for use from an
+to ``timeout_s``); status and mission callbacks run on a Zenoh thread and must not block. Not for use from an
 asyncio event loop thread without an executor. ``close()`` is idempotent; a closed uplink raises
 `UplinkError`.
 """
@@ -26,7 +26,12 @@ from typing import Any
 import zenoh
 
 from shared.plan import Command, MapChunk, MapTransferBegin, Plan, Reply, Signer, Status
-from shared.plan.keys import DEFAULT_CHUNK_SIZE, command_key, gcs_alive_key, map_key, plan_key, status_key
+from shared.plan.keys import (DEFAULT_CHUNK_SIZE, command_key, gcs_alive_key, map_key, mission_key, plan_key,
+                              status_key)
+from shared.plan.schemas import MissionReport
+
+MAX_MISSION_REPORT_BYTES = 8 * 1024 * 1024
+"""A `MissionReport` of 65,535 points is about 5.5 MB of JSON; anything larger is dropped unread."""
 
 log = logging.getLogger(__name__)
 
@@ -80,9 +85,13 @@ class ZenohUplink:
         self._session = zenoh.open(zenoh.Config.from_json5(json.dumps(zenoh_peer_config(cfg))))
         self._token: Any = None
         self._subscriber: Any = None
+        self._mission_subscriber: Any = None
+        self._status_callbacks: list[Callable[[Status], None]] = []
+        self._mission_callbacks: list[Callable[[MissionReport], None]] = []
         self._closed = False
         self._lock = threading.Lock()
         self.latest_status: Status | None = None
+        self.latest_mission: MissionReport | None = None
 
     # ------------------------------------------------------------------ resource handling
     def close(self) -> None:
@@ -91,7 +100,7 @@ class ZenohUplink:
             if self._closed:
                 return
             self._closed = True
-        for obj in (self._token, self._subscriber):
+        for obj in (self._token, self._subscriber, self._mission_subscriber):
             if obj is not None:
                 try:
                     obj.undeclare()
@@ -138,8 +147,11 @@ class ZenohUplink:
             self._token = None
 
     def on_status(self, callback: Callable[[Status], None] | None = None) -> None:
-        """Subscribe to the vehicle's status; ``latest_status`` always holds the newest one."""
+        """Subscribe to the vehicle's status; ``latest_status`` always holds the newest one and
+        every ``callback`` given (one per call) gets each status."""
         self._check_open()
+        if callback is not None:
+            self._status_callbacks.append(callback)
 
         def handle(sample: Any) -> None:
             try:
@@ -148,11 +160,35 @@ class ZenohUplink:
                 log.warning("bad status from vehicle: %s", exc)
                 return
             self.latest_status = status
-            if callback is not None:
-                callback(status)
+            for cb in list(self._status_callbacks):
+                cb(status)
 
         if self._subscriber is None:
             self._subscriber = self._session.declare_subscriber(status_key(self.cfg.vehicle_id), handle)
+
+    def on_mission(self, callback: Callable[[MissionReport], None] | None = None) -> None:
+        """Subscribe to the vehicle's mission reports (the points it flies, sent when the mission
+        changes and every few seconds); ``latest_mission`` holds the newest one."""
+        self._check_open()
+        if callback is not None:
+            self._mission_callbacks.append(callback)
+
+        def handle(sample: Any) -> None:
+            data = sample.payload.to_bytes()
+            if len(data) > MAX_MISSION_REPORT_BYTES:
+                log.warning("mission report of %d bytes from vehicle dropped unread", len(data))
+                return
+            try:
+                report = MissionReport.from_dict(json.loads(data))
+            except (ValueError, TypeError) as exc:
+                log.warning("bad mission report from vehicle: %s", exc)
+                return
+            self.latest_mission = report
+            for cb in list(self._mission_callbacks):
+                cb(report)
+
+        if self._mission_subscriber is None:
+            self._mission_subscriber = self._session.declare_subscriber(mission_key(self.cfg.vehicle_id), handle)
 
     # ------------------------------------------------------------------ requests
     def _request(self, key: str, payload: Any) -> Reply:

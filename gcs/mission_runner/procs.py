@@ -155,16 +155,27 @@ class Child:
 
 
 class ProcessSet:
-    """The children of one run; ``__exit__`` stops them all (last started first)."""
+    """The children of one run; ``__exit__`` stops them all (last started first), after closing
+    what was registered with ``on_stop`` (sessions observing the children)."""
 
     def __init__(self) -> None:
         self.children: list[Child] = []
+        self._closers: list[Callable[[], None]] = []
 
     def start(self, child: Child) -> Child:
         self.children.append(child)
         return child.start()
 
+    def on_stop(self, close: Callable[[], None]) -> None:
+        self._closers.append(close)
+
     def stop_all(self) -> None:
+        closers, self._closers = self._closers, []
+        for close in reversed(closers):
+            try:
+                close()
+            except Exception as exc:  # noqa: BLE001 - keep stopping the others
+                print(f"warning: closing {close!r} failed: {exc!r}", file=sys.stderr)
         for c in reversed(self.children):
             try:
                 c.stop()

@@ -18,10 +18,11 @@ start) run the operator's CLI as subprocesses. The daemon's planning budget and 
 wall seconds and simulation seconds respectively; `MissionSpec.lookahead_s` scales with the speed
 so the LPP starts from a pose still ahead of the aircraft when its path arrives.
 
-Observation: the daemon's persisted state (``cache/state.json``: state, mission, progress) is
-polled like a flight recorder, its JSON log gives planner outcomes (CT) and link transitions,
-the SIL's event file and trajectory log give the flown track. Works after the ground link is
-silenced (the GCS side is deaf then, as in a real loss).
+Observation: the daemon only through what it publishes (`observe.DaemonObserver`: its status
+and the report of every mission it flies, over Zenoh; never its files), its JSON log for planner
+outcomes (CT) and link transitions, the SIL's event file and trajectory log for the flown track.
+Works after the ground link is silenced (the daemon keeps publishing; the observing session is
+not the one that falls silent).
 
 Resource handling: every child is stopped in ``finally`` (`ProcessSet`), also on Ctrl-C.
 """
@@ -41,8 +42,9 @@ from typing import Any
 
 import yaml
 
+from gcs.mission_runner.observe import DaemonObserver
 from gcs.mission_runner.procs import Child, ProcessSet, RunError, python_cli
-from shared.plan import Command, Plan, Waypoint
+from shared.plan import Command, Plan, Status, Waypoint
 
 END_STATES = frozenset({"COMPLETE", "HOME", "NAIVE_RTL"})
 
@@ -132,8 +134,7 @@ class RunRecord:
 
     def paths(self) -> dict[str, Path]:
         d = self.run_dir
-        return {"events": d / "sil_events.jsonl", "trajectory": d / "trajectory.csv",
-                "daemon_log": d / "daemon.err", "state": d / "cache" / "state.json"}
+        return {"events": d / "sil_events.jsonl", "trajectory": d / "trajectory.csv", "daemon_log": d / "daemon.err"}
 
 
 class MissionRunner:
@@ -186,7 +187,7 @@ class MissionRunner:
         self._uplink: Any = None
         try:
             self._run(spec, run_dir, rec, procs)
-            rec.ok = rec.end_state in spec.end_states and not rec.crashed
+            rec.ok = rec.end_state in spec.end_states and not rec.crashed and not rec.error
             if not rec.ok and not rec.error:
                 rec.error = f"ended in {rec.end_state or '?'} after {self._flight_t(rec):.0f} s of flight"
         except RunError as exc:
@@ -215,7 +216,7 @@ class MissionRunner:
         # Not waited for here: the CLI's own exit (Zenoh teardown) can take a second, which is a
         # minute of flight at x50; the flight loop starts at once and checks its exit code.
         upload = v.cli("upload", ["upload", str(spec.plan_path), "--start", *v.vehicle_args()], wait=False)
-        self._fly(spec, run_dir, rec, v.sil, v.daemon, v.link, self._uplink, upload)
+        self._fly(spec, run_dir, rec, v, self._uplink, upload)
 
     # ------------------------------------------------------------------ flying
     def _sil_status(self, sil: Child, seen: list[int]) -> dict[str, Any]:
@@ -233,10 +234,10 @@ class MissionRunner:
             time.sleep(0.02)
         raise RunError("stratos-sil did not answer `status` in 10 s")
 
-    def _fly(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, sil: Child, daemon: Child,
-             link: Child, uplink: Any, upload: Child | None = None) -> None:
+    def _fly(self, spec: MissionSpec, run_dir: Path, rec: RunRecord, v: Vehicle, uplink: Any,
+             upload: Child | None = None) -> None:
+        obs = v.observer()
         events_path = run_dir / "sil_events.jsonl"
-        state_path = run_dir / "cache" / "state.json"
         seen = [0]
         # Flight time 0 = the autopilot starting the uploaded mission.
         deadline = time.monotonic() + 60.0
@@ -253,9 +254,18 @@ class MissionRunner:
         self.progress(f"mission started at t_sim {rec.t_start_sim_s:.0f} s; flying at x{spec.speed:g}")
         pending = sorted(spec.actions, key=lambda a: a.t_s)
         uplink.on_status()                     # the pose for a GCS re-plan (while the link is up)
+        wall_limit = time.monotonic() + spec.max_flight_s / max(spec.speed * 0.5, 1.0) + 120.0
+        try:
+            self._flight_loop(spec, rec, v, obs, uplink, pending, seen, wall_limit)
+        finally:
+            self._fill_mission_points(rec, obs)
+
+    def _flight_loop(self, spec: MissionSpec, rec: RunRecord, v: Vehicle, obs: DaemonObserver, uplink: Any,
+                     pending: list[TimedAction], seen: list[int], wall_limit: float) -> None:
+        sil, daemon, link = v.sil, v.daemon, v.link
+        events_path = v.run_dir / "sil_events.jsonl"
         last_state, last_mid, last_print = "", "", -1e9
         finished_wall: float | None = None
-        wall_limit = time.monotonic() + spec.max_flight_s / max(spec.speed * 0.5, 1.0) + 120.0
         while True:
             st = self._sil_status(sil, seen)
             t_flight = float(st["t_sim_s"]) - rec.t_start_sim_s
@@ -264,30 +274,23 @@ class MissionRunner:
                 rec.end_state = "CRASHED"
                 rec.t_end_sim_s = float(st["t_sim_s"])
                 raise RunError(f"the SIL aircraft crashed at {t_flight:.0f} s of flight")
-            snap = _read_state(state_path)
-            due = [a for a in pending if a.t_s <= t_flight or self._seq_due(a, snap)]
+            due = [a for a in pending if a.t_s <= t_flight or self._seq_due(a, obs.latest())]
             for a in due:
                 pending.remove(a)
-                pending.extend(self._do(a, spec, run_dir, rec, link, uplink, t_flight, st))
-                snap = _read_state(state_path)
-            if snap is not None:
-                state, reason = snap.get("state", ""), snap.get("reason", "")
-                mission = snap.get("mission") or {}
-                mid = mission.get("mission_id", "")
-                if mid and mid != last_mid:
-                    last_mid = mid
-                    rec.missions.append({"t_s": t_flight, "mission_id": mid, "kind": mission.get("kind"),
-                                         "map_bundle_id": snap.get("map_bundle_id", ""),
-                                         "points": [[p["lat_deg"], p["lon_deg"], p["alt_amsl_m"]]
-                                                    for p in mission.get("points", [])]})
-                if state != last_state:
-                    rec.states.append((t_flight, state, reason))
-                    self.progress(f"t {t_flight:7.0f} s  {state:<12} {reason}")
-                    last_state = state
-                if state in spec.end_states and t_flight > 1.0:
-                    rec.end_state = state
-                    rec.t_end_sim_s = float(st["t_sim_s"])
-                    break
+                pending.extend(self._do(a, spec, v.run_dir, rec, link, uplink, t_flight, st))
+            for s in obs.take():                # every status since the last look, in order
+                if s.mission_id and s.mission_id != last_mid:
+                    last_mid = s.mission_id
+                    rec.missions.append({"t_s": t_flight, "mission_id": s.mission_id, "kind": s.mission_kind,
+                                         "map_bundle_id": s.map_bundle_id, "points": None})
+                if s.state != last_state:
+                    rec.states.append((t_flight, s.state, s.reason))
+                    self.progress(f"t {t_flight:7.0f} s  {s.state:<12} {s.reason}")
+                    last_state = s.state
+            if last_state in spec.end_states and t_flight > 1.0:
+                rec.end_state = last_state
+                rec.t_end_sim_s = float(st["t_sim_s"])
+                break
             if not daemon.alive():
                 raise RunError(f"stratos-onboard exited with {daemon.returncode()}")
             # The autopilot finished the latest mission but the daemon's state did not follow.
@@ -318,16 +321,34 @@ class MissionRunner:
                               f"(x{st.get('realtime_factor', 0):.0f} real time)")
             time.sleep(0.1)
 
-    def _seq_due(self, a: TimedAction, snap: dict[str, Any] | None) -> bool:
+    def _fill_mission_points(self, rec: RunRecord, obs: DaemonObserver, wait_s: float = 6.0) -> None:
+        """The points of every mission seen, from the daemon's mission reports (each is sent
+        with the status that first names it and again every 5 s: ``wait_s`` covers one period)."""
+        end = time.monotonic() + wait_s
+        while True:
+            missing = [m for m in rec.missions if m["points"] is None and obs.report(m["mission_id"]) is None]
+            if not missing or time.monotonic() > end:
+                break
+            time.sleep(0.05)
+        for m in rec.missions:
+            r = obs.report(m["mission_id"]) if m["points"] is None else None
+            if r is not None:
+                m["points"] = [[p.lat_deg, p.lon_deg, p.alt_amsl_m] for p in r.points]
+                m["map_bundle_id"] = r.map_bundle_id
+        lost = [m["mission_id"] for m in rec.missions if m["points"] is None]
+        if lost:
+            for m in rec.missions:
+                m["points"] = m["points"] or []
+            rec.error = (rec.error + "\n" if rec.error else "") + f"no mission report for {', '.join(lost)}"
+
+    def _seq_due(self, a: TimedAction, s: Status | None) -> bool:
         """Due on the rising edge: the mission of the plan was seen *before* item ``at_seq`` first
-        (a snapshot written around a plan swap can still carry the old mission's progress)."""
-        if a.at_seq is None or snap is None:
+        (a status published around a plan swap can still carry the old mission's progress)."""
+        if a.at_seq is None or s is None:
             return False
-        plan = snap.get("plan") or {}
-        mission = snap.get("mission") or {}
-        if a.plan_id is not None and (plan.get("plan_id") != a.plan_id or mission.get("kind") != "PLAN"):
+        if a.plan_id is not None and (s.plan_id != a.plan_id or s.mission_kind != "PLAN"):
             return False
-        seq = int(snap.get("current_seq", -1))
+        seq = s.mission_current_seq
         armed = getattr(self, "_armed", set())
         self._armed = armed
         if seq < a.at_seq:
@@ -408,15 +429,6 @@ def _read_jsonl(path: Path) -> list[dict[str, Any]]:
     return out
 
 
-def _read_state(path: Path) -> dict[str, Any] | None:
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return None
-    snap = d.get("snapshot") if isinstance(d, dict) else None
-    return snap if isinstance(snap, dict) else None
-
-
 def plan_from(path: Path) -> Plan:
     from gcs.adapters.plan_file import read_plan
     return read_plan(path)
@@ -439,6 +451,7 @@ class Vehicle:
         self.endpoint = ""
         self.key = Path()
         self._n = 0
+        self._observer: DaemonObserver | None = None
 
     def vehicle_args(self, vehicle_id: str | None = None, timeout_s: float = 20.0) -> list[str]:
         return ["--vehicle", vehicle_id or self.spec.vehicle_id, "--connect", self.endpoint,
@@ -475,6 +488,7 @@ class Vehicle:
                                which="err")
         self.daemon.wait_for(lambda ln: '"event": "autopilot_connected"' in ln, 60, "autopilot connection",
                              which="err")
+        self.observer().wait(lambda s: s.autopilot_connected, 20, "a status from the daemon", self.daemon.alive)
         return self
 
     def cli(self, name: str, argv: Sequence[str], timeout_s: float = 60.0, check: bool = True,
@@ -507,6 +521,19 @@ class Vehicle:
             raise RunError(f"in-process uplink: no Zenoh peer at {self.endpoint}")
         return uplink
 
-    def state(self) -> dict[str, Any] | None:
-        """The daemon's persisted state snapshot (None before it wrote one)."""
-        return _read_state(self.run_dir / "cache" / "state.json")
+    def observer(self) -> DaemonObserver:
+        """What the daemon publishes (status, mission reports), observed from a session of its
+        own that is closed with the processes (opened on first use)."""
+        if self._observer is None:
+            from gcs.adapters.uplink import UplinkConfig, ZenohUplink
+            uplink = ZenohUplink(UplinkConfig(self.spec.vehicle_id, (self.endpoint,), timeout_s=20.0), None)
+            if not uplink.wait_connected(10.0):
+                uplink.close()
+                raise RunError(f"observer: no Zenoh peer at {self.endpoint}")
+            self._observer = DaemonObserver(uplink)
+            self.procs.on_stop(self._observer.close)
+        return self._observer
+
+    def status(self) -> Status | None:
+        """The daemon's latest published status (None before the first one)."""
+        return self.observer().latest()

@@ -11,8 +11,9 @@ Contract:
   GCS sends the next chunk).
 - ``request.respond(data)`` sends the reply exactly once (a second call raises); if the service
   never responds the request is answered ``{"accepted": false, "reason": "dropped"}`` on close.
-- ``publish_status(data)`` never blocks (a slow link drops status samples, never requests).
-- ``await close()`` is idempotent; after it ``recv`` and ``publish_status`` raise `LinkClosedError`.
+- ``publish_status(data)`` / ``publish_mission(data)`` never block (a slow link drops samples,
+  never requests).
+- ``await close()`` is idempotent; after it ``recv`` and the publishers raise `LinkClosedError`.
 """
 
 from __future__ import annotations
@@ -66,6 +67,7 @@ class GroundLink(Protocol):
     async def open(self) -> None: ...
     async def recv(self) -> GroundRequest | GroundLinkEvent: ...
     def publish_status(self, data: bytes) -> None: ...
+    def publish_mission(self, data: bytes) -> None: ...
     async def close(self) -> None: ...
 
 
@@ -78,6 +80,7 @@ class LoopbackGroundLink:
         self._closed = False
         self._pending: set[GroundRequest] = set()
         self.statuses: list[bytes] = []
+        self.missions: list[bytes] = []
         self._status_waiters: list[asyncio.Future[bytes]] = []
         self._gcs_alive = False
 
@@ -100,6 +103,12 @@ class LoopbackGroundLink:
             if not w.done():
                 w.set_result(bytes(data))
         self._status_waiters.clear()
+
+    def publish_mission(self, data: bytes) -> None:
+        if self._closed:
+            raise LinkClosedError("loopback ground link is closed")
+        self.missions.append(bytes(data))
+        del self.missions[:-20]
 
     async def close(self) -> None:
         if self._closed:

@@ -5,7 +5,9 @@
 - A liveliness subscriber (with history) on ``stratos/<vid>/gcs/alive`` gives UP/DOWN events; the
   daemon declares its own token ``stratos/<vid>/onboard/alive``.
 - Status is put on ``stratos/<vid>/status`` with congestion control DROP and priority
-  INTERACTIVE_HIGH (never blocks the event loop; a stale status is worth nothing).
+  INTERACTIVE_HIGH (never blocks the event loop; a stale status is worth nothing); the mission
+  report on ``stratos/<vid>/mission`` with DROP and priority DATA (it is published again
+  periodically, so a dropped sample is replaced).
 
 Threading: Zenoh runs callbacks on its own threads; they only copy the bytes and hand them to the
 event loop with ``loop.call_soon_threadsafe`` (never block there: a slow callback stalls the
@@ -65,6 +67,7 @@ class ZenohGroundLink:
         self._session: Any = None
         self._decls: list[Any] = []
         self._publisher: Any = None
+        self._mission_publisher: Any = None
         self._pending: set[GroundRequest] = set()
         self._closed = False
 
@@ -83,6 +86,9 @@ class ZenohGroundLink:
         self._publisher = s.declare_publisher(keys.status_key(vid),
                                               congestion_control=zenoh.CongestionControl.DROP,
                                               priority=zenoh.Priority.INTERACTIVE_HIGH)
+        self._mission_publisher = s.declare_publisher(keys.mission_key(vid),
+                                                      congestion_control=zenoh.CongestionControl.DROP,
+                                                      priority=zenoh.Priority.DATA)
         log.info("zenoh ground link open on %s", ",".join(self._cfg.listen),
                  extra={"event": "zenoh_open", "listen": list(self._cfg.listen), "zid": str(s.info.zid())})
 
@@ -142,6 +148,11 @@ class ZenohGroundLink:
         if self._closed or self._publisher is None:
             raise LinkClosedError("zenoh ground link is closed")
         self._publisher.put(data)
+
+    def publish_mission(self, data: bytes) -> None:
+        if self._closed or self._mission_publisher is None:
+            raise LinkClosedError("zenoh ground link is closed")
+        self._mission_publisher.put(data)
 
     async def close(self) -> None:
         if self._closed:

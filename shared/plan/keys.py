@@ -11,7 +11,8 @@ key                  direction   payload
 ``map``              GCS->UAV    get: envelope("map_begin" | "map_chunk"); reply detail:
                                  ``missing`` chunk indices (begin), ``received``/``complete``
 ``cmd``              GCS->UAV    get: envelope(kind "command")
-``status``           UAV->GCS    put: JSON `Status` at the telemetry rate
+``status``           UAV->GCS    put: JSON `Status` at the telemetry rate and on each state change
+``mission``          UAV->GCS    put: JSON `MissionReport` when the mission changes, and every 5 s
 ``gcs/alive``        GCS         liveliness token of the ground station (link monitor)
 ``onboard/alive``    UAV         liveliness token of the daemon
 ===================  ==========  ==========================================================
@@ -45,6 +46,10 @@ def command_key(vehicle_id: str) -> str:
 
 def status_key(vehicle_id: str) -> str:
     return f"{PREFIX}/{_vid(vehicle_id)}/status"
+
+
+def mission_key(vehicle_id: str) -> str:
+    return f"{PREFIX}/{_vid(vehicle_id)}/mission"
 
 
 def gcs_alive_key(vehicle_id: str) -> str:

@@ -389,12 +389,14 @@ class Status:
     map_bundle_id: str
     autopilot_connected: bool
     gcs_link: str
+    mission_id: str = ""                 # the mission the vehicle flies (its `MissionReport`)
+    mission_kind: str = ""               # PLAN | REPLAN | RTH | GOTO ("" without a mission)
 
     KIND: ClassVar[str] = "status"
     FIELDS: ClassVar[frozenset[str]] = frozenset({
         "vehicle_id", "t_unix_ns", "state", "reason", "pose", "flight_mode", "armed",
         "mission_current_seq", "mission_total", "plan_id", "plan_version", "map_bundle_id",
-        "autopilot_connected", "gcs_link"})
+        "autopilot_connected", "gcs_link", "mission_id", "mission_kind"})
 
     @classmethod
     def from_dict(cls, d: Any, path: str = "") -> Status:
@@ -407,7 +409,9 @@ class Status:
                    c.integer(d, "mission_current_seq", path, lo=-1), c.integer(d, "mission_total", path, lo=0),
                    c.string(d, "plan_id", path, max_len=128), c.integer(d, "plan_version", path, lo=0),
                    c.string(d, "map_bundle_id", path, max_len=128),
-                   c.boolean(d, "autopilot_connected", path), c.string(d, "gcs_link", path, max_len=32))
+                   c.boolean(d, "autopilot_connected", path), c.string(d, "gcs_link", path, max_len=32),
+                   c.string(d, "mission_id", path, max_len=128, default=""),
+                   c.string(d, "mission_kind", path, max_len=32, default=""))
 
     def to_dict(self) -> dict[str, Any]:
         return {"vehicle_id": self.vehicle_id, "t_unix_ns": self.t_unix_ns, "state": self.state,
@@ -416,7 +420,49 @@ class Status:
                 "mission_current_seq": self.mission_current_seq, "mission_total": self.mission_total,
                 "plan_id": self.plan_id, "plan_version": self.plan_version,
                 "map_bundle_id": self.map_bundle_id, "autopilot_connected": self.autopilot_connected,
-                "gcs_link": self.gcs_link}
+                "gcs_link": self.gcs_link, "mission_id": self.mission_id, "mission_kind": self.mission_kind}
+
+
+MAX_MISSION_POINTS = 65_535
+"""MAVLink's mission sequence numbers are uint16."""
+
+
+@dataclass(frozen=True)
+class MissionReport:
+    """The mission the vehicle flies (what it uploaded to its autopilot), published when it changes.
+
+    ``mission_id`` is the one in `Status`; ``map_bundle_id`` the map that was active onboard when
+    the mission was made; ``kind`` PLAN (the GCS plan), REPLAN (a local re-plan + the rest of the
+    plan), RTH or GOTO.
+    """
+
+    vehicle_id: str
+    t_unix_ns: int
+    mission_id: str
+    kind: str
+    plan_id: str
+    map_bundle_id: str
+    points: tuple[GeoPoint, ...]
+
+    KIND: ClassVar[str] = "mission"
+    FIELDS: ClassVar[frozenset[str]] = frozenset({"vehicle_id", "t_unix_ns", "mission_id", "kind", "plan_id",
+                                                  "map_bundle_id", "points"})
+
+    @classmethod
+    def from_dict(cls, d: Any, path: str = "") -> MissionReport:
+        d = c.obj(d, path or "mission")
+        c.no_unknown(d, cls.FIELDS, path)
+        pts_path = c.name(path, "points")
+        pts = c.array(d, "points", path, min_len=1, max_len=MAX_MISSION_POINTS)
+        return cls(c.string(d, "vehicle_id", path, ident=True), c.integer(d, "t_unix_ns", path, lo=0),
+                   c.string(d, "mission_id", path, max_len=128), c.string(d, "kind", path, max_len=32),
+                   c.string(d, "plan_id", path, max_len=128), c.string(d, "map_bundle_id", path, max_len=128),
+                   tuple(GeoPoint.from_dict(p, c.name(pts_path, i)) for i, p in enumerate(pts)))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"vehicle_id": self.vehicle_id, "t_unix_ns": self.t_unix_ns, "mission_id": self.mission_id,
+                "kind": self.kind, "plan_id": self.plan_id, "map_bundle_id": self.map_bundle_id,
+                "points": [p.to_dict() for p in self.points]}
 
 
 # ----------------------------------------------------------------------------------------- reply
@@ -450,4 +496,5 @@ class Reply:
         return cls(False, reason, detail)
 
 
-MESSAGE_TYPES: dict[str, Any] = {t.KIND: t for t in (Plan, MapTransferBegin, MapChunk, Command, Status, Reply)}
+MESSAGE_TYPES: dict[str, Any] = {t.KIND: t for t in (Plan, MapTransferBegin, MapChunk, Command, Status, MissionReport,
+                                                        Reply)}

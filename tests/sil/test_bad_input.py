@@ -30,10 +30,10 @@ def vehicle(tmp_path_factory: pytest.TempPathFactory):
 
 
 def snapshot(v: Vehicle) -> dict:
-    s = v.state() or {}
+    s = v.status()
+    assert s is not None
     uploads = [e for e in _read_jsonl(v.run_dir / "sil_events.jsonl") if e.get("event") == "mission_uploaded"]
-    return {"state": s.get("state"), "plan": (s.get("plan") or {}).get("plan_id"),
-            "mission": (s.get("mission") or {}).get("mission_id"), "map": s.get("map_bundle_id"),
+    return {"state": s.state, "plan": s.plan_id, "mission": s.mission_id, "map": s.map_bundle_id,
             "autopilot_uploads": len(uploads)}
 
 

@@ -95,3 +95,5 @@ async def test_close_answers_pending_and_is_idempotent(pair) -> None:
         await link.recv()
     with pytest.raises(LinkClosedError):
         link.publish_status(b"{}")
+    with pytest.raises(LinkClosedError):
+        link.publish_mission(b"{}")

@@ -28,12 +28,13 @@ import pytest
 from onboard_fixtures import CRUISE_M, FRAME, east_plan, flat_bundle, lla
 from zenoh_gcs_client import ZenohGcs
 
-from gcs.mission_runner.procs import ProcessSet
+from gcs.mission_runner.procs import ProcessSet, RunError
 from gcs.mission_runner.run import MissionSpec, Vehicle, _read_jsonl
 from shared.maps import MapBundle, ObstacleMap
 from shared.plan import (
     Command,
     Signer,
+    Status,
     Waypoint,
     generate_private_key,
     load_private_key,
@@ -79,25 +80,19 @@ def vehicle(tmp_path: Path):
 
 
 def snapshot(v: Vehicle) -> dict:
-    s = v.state() or {}
+    s = v.status()
+    assert s is not None
     ups = [e for e in _read_jsonl(v.run_dir / "sil_events.jsonl") if e.get("event") == "mission_uploaded"]
-    return {"state": s.get("state"), "plan": (s.get("plan") or {}).get("plan_id"),
-            "mission": (s.get("mission") or {}).get("mission_id"), "map": s.get("map_bundle_id"),
+    return {"state": s.state, "plan": s.plan_id, "mission": s.mission_id, "map": s.map_bundle_id,
             "autopilot_uploads": len(ups)}
 
 
-def wait_state(v: Vehicle, pred, timeout_s: float, what: str) -> dict:
-    import time
-    end = time.monotonic() + timeout_s
-    s: dict = {}
-    while time.monotonic() < end:
-        s = v.state() or {}
-        if pred(s):
-            return s
-        assert v.daemon.alive(), v.daemon.tail()
-        time.sleep(0.05)
-    raise AssertionError(f"no {what} within {timeout_s} s; last state {s.get('state')} {s.get('reason')}\n"
-                         f"{v.daemon.tail()}")
+def wait_state(v: Vehicle, pred, timeout_s: float, what: str) -> Status:
+    """The daemon's published status once ``pred(status)`` holds."""
+    try:
+        return v.observer().wait(pred, timeout_s, what, v.daemon.alive)
+    except RunError as exc:
+        raise AssertionError(f"{exc}\n{v.daemon.tail()}") from None
 
 
 def aircraft_xy(ctx) -> np.ndarray:
@@ -130,7 +125,7 @@ def phase_1_bad_signatures_replays_malformed_change_nothing(vehicle) -> None:
     start_wire = signer.sign(Command("start"))
     r = reply(raw, "cmd", start_wire)
     assert r["accepted"], r
-    wait_state(v, lambda s: s.get("state") == "MISSION" and snapshot(v)["autopilot_uploads"] == 1, 20,
+    wait_state(v, lambda s: s.state == "MISSION" and snapshot(v)["autopilot_uploads"] == 1, 20,
                "MISSION with the plan on the autopilot")
     before = snapshot(v)
     body = json.loads(json.loads(signer.sign(Command("rth")))["body"])
@@ -173,7 +168,7 @@ def _signed_raw(v: Vehicle, kind: str, payload: dict) -> bytes:
 
 def phase_2_nfz_pushed_mid_flight_replanned_and_avoided(vehicle) -> None:
     v, uplink = vehicle["v"], vehicle["uplink"]
-    wait_state(v, lambda s: s.get("state") == "MISSION", 10, "MISSION")
+    wait_state(v, lambda s: s.state == "MISSION", 10, "MISSION")
     x = float(aircraft_xy(vehicle)[0])
     a = x + 3000.0
     nfz = flat_bundle(nfz_east_m=(a, a + BAND_DEPTH_M), nfz_half_width_m=BAND_HALF_M)
@@ -182,11 +177,11 @@ def phase_2_nfz_pushed_mid_flight_replanned_and_avoided(vehicle) -> None:
     t_sim = sil_t(v)
     r = uplink.push_map(npath, bundle_id=nfz.bundle_id)
     assert r.accepted and r.detail.get("complete"), r
-    s = wait_state(v, lambda s: (s.get("mission") or {}).get("kind") == "REPLAN" and s.get("state") == "MISSION"
-                   and s.get("map_bundle_id") == nfz.bundle_id, 30, "the replanned mission")
-    pts = s["mission"]["points"]
-    path_m = FRAME.map_from_lla(np.array([p["lat_deg"] for p in pts]), np.array([p["lon_deg"] for p in pts]),
-                                np.array([p["alt_amsl_m"] for p in pts]))
+    s = wait_state(v, lambda s: s.mission_kind == "REPLAN" and s.state == "MISSION"
+                   and s.map_bundle_id == nfz.bundle_id, 30, "the replanned mission")
+    pts = v.observer().wait_report(s.mission_id).points
+    path_m = FRAME.map_from_lla(np.array([p.lat_deg for p in pts]), np.array([p.lon_deg for p in pts]),
+                                np.array([p.alt_amsl_m for p in pts]))
     om = nfz.obstacle_map()                                    # with the planning margins
     assert om.count_collisions(path_m) == 0
     assert om.first_collision(path_m) is None
@@ -196,7 +191,7 @@ def phase_2_nfz_pushed_mid_flight_replanned_and_avoided(vehicle) -> None:
     assert len(flown) > 20
     strict = ObstacleMap(nfz.terrain, nfz.airspace, margin_h_m=0.0, margin_v_m=0.0)
     assert strict.count_collisions(flown) == 0
-    assert (s.get("state"), snapshot(v)["autopilot_uploads"]) == ("MISSION", 2)
+    assert (s.state, snapshot(v)["autopilot_uploads"]) == ("MISSION", 2)
 
 
 def phase_3_gcs_sigstopped_rth_flown_home_ncol0(vehicle) -> None:
@@ -206,12 +201,11 @@ def phase_3_gcs_sigstopped_rth_flown_home_ncol0(vehicle) -> None:
     t_sim = sil_t(v)
     v.link.pause()                                             # SIGSTOP: silent, sockets open
     try:
-        s = wait_state(v, lambda s: s.get("state") == "RTH" and (s.get("mission") or {}).get("kind") == "RTH",
-                       30, "the planned RTH")
-        s = wait_state(v, lambda s: s.get("state") in ("HOME", "NAIVE_RTL"), 60, "home")
+        s = wait_state(v, lambda s: s.state == "RTH" and s.mission_kind == "RTH", 30, "the planned RTH")
+        s = wait_state(v, lambda s: s.state in ("HOME", "NAIVE_RTL"), 60, "home")
     finally:
         v.link.resume()
-    assert s["state"] == "HOME", s.get("reason")
+    assert s.state == "HOME", s.reason
     h = v.spec.home
     home = FRAME.map_from_lla(h.lat_deg, h.lon_deg, h.alt_amsl_m)[0]
     here = aircraft_xy(vehicle)                                # status at 5 Hz: <= 130 m old at x30

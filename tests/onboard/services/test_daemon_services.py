@@ -59,6 +59,27 @@ async def test_map_plan_start_and_status(setup) -> None:
     assert (tmp / "cache" / "maps" / f"{bundle.bundle_id}.bundle").is_file()
 
 
+async def test_status_and_mission_report_are_what_the_core_published(setup) -> None:
+    """The ground sees the core's published status (state, mission id and kind) and, when the
+    mission changes, a report of its points; the telemetry task reads only the published status."""
+    from shared.plan.codec import decode
+    from onboard.core import MissionStatus
+    from onboard.services.mission import MissionService
+    tmp, key, cfg, bundle, bpath, pose = setup
+    async with Daemon(cfg, pose) as d:
+        assert isinstance(d.sup.telemetry.source, MissionService)
+        assert isinstance(d.sup.mission.status, MissionStatus)
+        gcs = make_gcs(d, key)
+        plan = await fly_plan(d, gcs, bundle, bpath)
+        await until(lambda: d.status().get("state") == "MISSION" and d.link.missions, what="mission report")
+        s, report = d.status(), decode("mission", d.link.missions[-1])
+        published = d.sup.mission.status
+        assert s["mission_id"] == report.mission_id == published.mission_id == d.sup.core.mission.mission_id
+        assert s["mission_kind"] == report.kind == "PLAN" and report.plan_id == plan.plan_id
+        assert report.points == plan.local_path and report.map_bundle_id == bundle.bundle_id
+        assert published.state.value == "MISSION" and published.plan_id == plan.plan_id
+
+
 async def test_rejects_bad_signature_and_replay(setup) -> None:
     tmp, key, cfg, bundle, bpath, pose = setup
     async with Daemon(cfg, pose) as d:
