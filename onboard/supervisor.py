@@ -6,8 +6,11 @@
  MissionService --actions--> AutopilotService -> MavsdkAutopilot (MAVSDK) -> SIL / PX4
                           --> PlannerService  -> LppPlanner (OMPL worker process)
                           --> PersistService  -> FileMapStore (state.json, atomic)
- TelemetryService -> Status on Zenoh at rate_hz + systemd STATUS=;  watchdog -> WATCHDOG=1
+                --MissionStatus (published after every step)--> TelemetryService
+ TelemetryService -> Status + MissionReport on Zenoh, systemd STATUS=;  watchdog -> WATCHDOG=1
 ```
+
+The layers and the path of an event through them: docs/architecture.md.
 
 Start-up: the persisted snapshot (plan, mission, progress, map) is restored first, the link and the
 services start, READY=1 is sent as soon as they run (the autopilot may still be absent: the status
@@ -144,7 +147,7 @@ class Supervisor:
 
     async def run(self, stop: asyncio.Event) -> None:
         log.info("onboard daemon starting for %s", self.cfg.vehicle_id,
-                 extra={"event": "starting", "vehicle_id": self.cfg.vehicle_id, "state": self.core.state.value,
+                 extra={"event": "starting", "vehicle_id": self.cfg.vehicle_id, "state": self.mission.status.state.value,
                         "cache_dir": str(self.cfg.cache_dir)})
         try:
             await self.ad.link.open()
@@ -161,9 +164,9 @@ class Supervisor:
                 tg.create_task(self._startup_planner_and_map(), name="startup")
                 tg.create_task(self._stop_when(stop), name="stop")
                 await asyncio.sleep(0)
-                self.ad.notifier.ready(f"{self.core.state.value}, services running, waiting for the autopilot")
+                self.ad.notifier.ready(f"{self.mission.status.state.value}, services running, waiting for the autopilot")
                 self.ready.set()
-                log.info("onboard daemon ready", extra={"event": "ready", "state": self.core.state.value})
+                log.info("onboard daemon ready", extra={"event": "ready", "state": self.mission.status.state.value})
         except* _Stop:
             pass
         finally:

@@ -83,6 +83,7 @@ def plan_refusal(plan: Plan, active: Plan | None, checker: PathChecker | None,
 
 # -------------------------------------------------------------------------------------- reactions
 def on_plan(core: MissionCore, plan: Plan) -> Reply:
+    """A verified plan from the GCS: acknowledged, refused (nothing changes), or made active."""
     if core.plan is not None and plan.fingerprint == core.plan.fingerprint:
         return Reply.ok("plan already active", plan_id=plan.plan_id, version=plan.version)
     problem = plan_refusal(plan, core.plan, core.checker, core.map_bundle_id, core.map_checksum)
@@ -102,6 +103,7 @@ def on_plan(core: MissionCore, plan: Plan) -> Reply:
 
 
 def on_command(core: MissionCore, cmd: Command) -> Reply:
+    """A verified operator command: refused (nothing changes) or carried out."""
     st, kind = core.state, cmd.kind
     refusal = command_refusal(cmd, st, core.plan, core.mission, core.planning, core.checker)
     if refusal is not None:

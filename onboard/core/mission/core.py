@@ -153,6 +153,7 @@ class MissionCore:
         self._out.extend(actions)
 
     def go(self, new: MissionState, cause: str, reason: str) -> None:
+        """Enter (or stay in) ``new`` with ``reason`` (`transitions.StateMachine.go`); persisted."""
         self._dirty = True
         self.machine.go(self.now_ns, new, cause, reason, plan_id=self.plan.plan_id if self.plan else None,
                         current_seq=self.current_seq)
@@ -171,6 +172,7 @@ class MissionCore:
             self.ledger.forget("mode")
 
     def hold(self) -> None:
+        """Loiter here at a safe altitude (`policy.hold_alt_m`)."""
         self.send(HoldPosition(self.new_id(), policy.hold_alt_m(self.vehicle.pose, self.cfg.hold_min_alt_amsl_m,
                                                                 self.checker)))
 
@@ -202,6 +204,7 @@ class MissionCore:
             self._out.append(CancelPlanning(rid))
 
     def rth(self, cause: str) -> None:
+        """Plan the terrain / NFZ-safe return to the configured home pose."""
         self.plan_to(Request(PlanKind.RTH, self.cfg.home, None, 0), cause)
 
     def next_goal(self, beyond_seq: int | None = None, after: int | None = None) -> tuple[Waypoint, int] | None:

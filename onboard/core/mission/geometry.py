@@ -1,8 +1,9 @@
 """Small-distance geometry on WGS84 points for the mission core (pure, no I/O).
 
 Uses a local equirectangular approximation about the first point (metres east/north). Over the
-few kilometres these helpers are used for (look-ahead, cross-track, goal tolerance) its error is
-below 0.1 %, far inside the 100 m safety margins; the planner itself works in `shared.geo` frames.
+few kilometres these helpers are used for (look-ahead, cross-track, goal tolerance, the first item
+ahead) its error is below 0.1 %, far inside the 100 m safety margins; the planner itself works in
+`shared.geo` frames. Headings are degrees clockwise from true north.
 """
 
 from __future__ import annotations
@@ -49,17 +50,13 @@ def _moved(p: GeoPoint | Pose, d_m: float, alt_amsl_m: float, heading_deg: float
 def pose_by_follower(pose: Pose, points: Sequence[GeoPoint], next_index: int, ahead_s: float,
                      leg_from: GeoPoint | None = None) -> Waypoint:
     """The pose ``ahead_s`` seconds ahead for an aircraft whose autopilot flies the mission
-    ``points`` towards ``points[next_index]``, predicted by flying it with the aircraft model and
-    an autopilot's leg-by-leg L1 navigation (`shared.flight.sim.fly_mission_legs`): the turn
-    the aircraft needs to get onto the leg, the direct-to-waypoint when it is off the track, the
-    corners. The leg starts at ``leg_from`` (default: the previous point, or the pose for item 0).
-
-    Why not a walk along the polyline: an aircraft that is not on its leg (a mission started from
-    a loiter 1 km away, heading 60 deg off the leg) was predicted on the leg with the leg's
-    heading; the plan began at a pose it could not reach, and the follower overshot the plan's
-    first turn by 300-500 m, into the terrain margin (AdaptiveLPP1, issue 5). Calm air, the
-    model's cruise airspeed; about 0.2 ms per predicted second. Past the last point it flies on
-    along the last leg."""
+    ``points`` towards ``points[next_index]``, predicted by flying it with the kinematic model
+    eq. (5.9) and an autopilot's leg-by-leg L1 navigation (`shared.flight.sim.fly_mission_legs`):
+    the turn the aircraft needs to get onto the leg, the direct-to-waypoint when it is off the
+    track, the corners. The leg starts at ``leg_from`` (default: the previous point, or the pose
+    for item 0). Calm air at the model's cruise airspeed; past the last point it flies on along the
+    last leg. ``next_index`` outside ``points`` raises `ValueError`. Why a flown prediction and
+    not a walk along the polyline: docs/architecture.md, "Design notes"."""
     from shared.flight.model import AircraftState
     from shared.flight.sim import fly_mission_legs
 
@@ -84,13 +81,9 @@ def first_index_ahead(pose: Pose, points: Sequence[GeoPoint], max_points: int = 
                       max_cross_m: float = 300.0) -> int:
     """The first point of ``points`` still ahead of an aircraft at ``pose``: 0, unless the
     aircraft is already beside the start of the path (within ``max_cross_m`` of one of its first
-    ``max_points`` segments, flying within 90 deg of its course), then the end of that segment.
-
-    Why: a path is planned to start where the aircraft will be after the look-ahead; when the
-    planning and the upload take longer (a loaded machine at a SIL speed-up: 2.05 s wall = 62 s
-    at x30 against a 48 s look-ahead), the aircraft has passed the first points when the mission
-    starts, and an autopilot flying to item 0 turns back for it: two 3 km loops, through the
-    terrain margin (AdaptiveLPP2, issue 8)."""
+    ``max_points`` segments, flying within 90 deg of its course), then the end of that segment
+    (the nearest such segment; its start when the aircraft is before it). Why the mission core
+    needs it: docs/architecture.md, "Design notes"."""
     n = min(len(points), max_points + 1)
     if n < 2:
         return 0

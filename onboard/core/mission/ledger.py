@@ -38,6 +38,7 @@ SLOTS = ("mission", "mode")
 
 
 def slot_of(action: AutopilotAction) -> str:
+    """``mission`` for what the autopilot flies, ``mode`` for everything else."""
     return "mission" if isinstance(action, (UploadMission, EnsureMission)) else "mode"
 
 

@@ -18,6 +18,8 @@ from onboard.core.link import LinkState
 
 
 class MissionState(enum.Enum):
+    """The mission state (`transitions` says what each reacts to)."""
+
     IDLE = "IDLE"                  # no plan
     READY = "READY"                # plan accepted and uploaded, waiting for "start"
     MISSION = "MISSION"            # flying the (possibly re-planned) plan
@@ -37,12 +39,16 @@ AIRBORNE = frozenset({MissionState.MISSION, MissionState.REPLANNING, MissionStat
 
 
 class PlanKind(enum.Enum):
+    """What a planning request is for."""
+
     REPLAN = "REPLAN"   # to the next reachable global waypoint, then the rest of the plan
     RTH = "RTH"         # to the home / landing approach pose
     GOTO = "GOTO"       # to an operator target, then loiter
 
 
 class MissionKind(enum.Enum):
+    """Where a mission came from: the GCS plan, a local re-plan (+ the rest of the plan), a return home, a goto."""
+
     PLAN = "PLAN"
     REPLAN = "REPLAN"
     RTH = "RTH"
@@ -58,7 +64,8 @@ class PathChecker(Protocol):
     def first_collision(self, points: Sequence[GeoPoint]) -> int | None:
         """Index of the first point whose segment from its predecessor is not free, or None."""
 
-    def is_free(self, point: GeoPoint | Waypoint) -> bool: ...
+    def is_free(self, point: GeoPoint | Waypoint) -> bool:
+        """True when ``point`` is in free space (terrain and no-fly zones with their margins)."""
 
     def min_safe_alt_m(self, point: GeoPoint | Pose) -> float:
         """The lowest safe altitude AMSL above ``point`` (terrain + vertical margin)."""
@@ -107,11 +114,15 @@ class VehicleState:
 # ---------------------------------------------------------------------------------------- events
 @dataclass(frozen=True)
 class PlanReceived:
+    """A verified plan from the GCS (answered with a `Reply`)."""
+
     plan: Plan
 
 
 @dataclass(frozen=True)
 class MapUpdated:
+    """A map bundle became current; ``checker`` answers obstacle questions on it."""
+
     bundle_id: str
     checksum: str
     checker: PathChecker = field(compare=False)
@@ -119,21 +130,29 @@ class MapUpdated:
 
 @dataclass(frozen=True)
 class LinkChanged:
+    """The GCS link monitor changed state (`onboard.core.link`)."""
+
     state: LinkState
 
 
 @dataclass(frozen=True)
 class Telemetry:
+    """The autopilot adapter's latest report."""
+
     vehicle: VehicleState
 
 
 @dataclass(frozen=True)
 class CommandReceived:
+    """A verified operator command (answered with a `Reply`)."""
+
     command: Command
 
 
 @dataclass(frozen=True)
 class PlannerResult:
+    """The planner's answer to `RequestPlanning` ``request_id``."""
+
     request_id: int
     status: str                         # EXACT | APPROXIMATE | TIMEOUT | INVALID_START | INVALID_GOAL | ...
     path: tuple[GeoPoint, ...] = ()
@@ -142,6 +161,8 @@ class PlannerResult:
 
 @dataclass(frozen=True)
 class ActionDone:
+    """An autopilot action finished: ``ok``, or failed with ``reason``."""
+
     action_id: int
     ok: bool
     reason: str = ""
@@ -149,6 +170,8 @@ class ActionDone:
 
 @dataclass(frozen=True)
 class Tick:
+    """Time passed (about every 0.2 s): retries and periodic re-planning fall due."""
+
     pass
 
 
@@ -213,6 +236,8 @@ class NaiveRtl:
 
 @dataclass(frozen=True)
 class RequestPlanning:
+    """Plan ``kind`` from ``start`` to ``goal`` within ``budget_s`` (wall seconds); newer requests supersede it."""
+
     request_id: int
     kind: PlanKind
     start: Waypoint
@@ -222,11 +247,15 @@ class RequestPlanning:
 
 @dataclass(frozen=True)
 class CancelPlanning:
+    """The core no longer wants the result of request ``request_id``."""
+
     request_id: int
 
 
 @dataclass(frozen=True)
 class Persist:
+    """Write ``snapshot`` (`snapshot.Snapshot.to_dict`) to disk, latest wins."""
+
     snapshot: dict[str, Any]
 
 
@@ -236,6 +265,8 @@ Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist
 
 @dataclass(frozen=True)
 class Transition:
+    """One change of `MissionState` and why (``cause``: the event kind, ``reason``: for the operator)."""
+
     t_mono_ns: int
     from_state: MissionState
     to_state: MissionState

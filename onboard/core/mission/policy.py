@@ -69,12 +69,16 @@ class Request:
 
 @dataclass(frozen=True)
 class Running:
+    """The request the planner is working on."""
+
     request_id: int
     request: Request
     started_ns: int
 
 
 class Verdict(enum.Enum):
+    """What to do with a planner result."""
+
     ACCEPT = "accept"          # fly the path
     NEXT_GOAL = "next_goal"    # the goal is not reachable: plan to the next free one
     RETRY = "retry"            # hold, plan again after retry_s
@@ -83,6 +87,8 @@ class Verdict(enum.Enum):
 
 @dataclass(frozen=True)
 class Judgement:
+    """A verdict with the request it is about and why the path was not usable."""
+
     verdict: Verdict
     request: Request            # with ``attempts`` counting this result when it failed
     problem: str | None

@@ -26,6 +26,8 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class Snapshot:
+    """The persisted part of a `MissionCore`."""
+
     state: MissionState
     reason: str
     plan: Plan | None
