@@ -155,8 +155,9 @@ class Child:
 
 
 class ProcessSet:
-    """The children of one run; ``__exit__`` stops them all (last started first), after closing
-    what was registered with ``on_stop`` (sessions observing the children)."""
+    """The children of one run; ``__exit__`` stops them all (last started first), after running
+    what was registered with ``on_stop`` (last registered first: sessions observing the children,
+    a child that must stop before the others)."""
 
     def __init__(self) -> None:
         self.children: list[Child] = []
@@ -167,6 +168,7 @@ class ProcessSet:
         return child.start()
 
     def on_stop(self, close: Callable[[], None]) -> None:
+        """Run ``close`` first in ``stop_all`` (failures are reported, the others still run)."""
         self._closers.append(close)
 
     def stop_all(self) -> None:

@@ -266,6 +266,7 @@ class MissionRunner:
         events_path = v.run_dir / "sil_events.jsonl"
         last_state, last_mid, last_print = "", "", -1e9
         finished_wall: float | None = None
+        backlog = obs.take()[-1:]              # before the flight only the latest status counts
         while True:
             st = self._sil_status(sil, seen)
             t_flight = float(st["t_sim_s"]) - rec.t_start_sim_s
@@ -278,7 +279,8 @@ class MissionRunner:
             for a in due:
                 pending.remove(a)
                 pending.extend(self._do(a, spec, v.run_dir, rec, link, uplink, t_flight, st))
-            for s in obs.take():                # every status since the last look, in order
+            fresh, backlog = backlog + obs.take(), []
+            for s in fresh:                     # every status since the last look, in order
                 if s.mission_id and s.mission_id != last_mid:
                     last_mid = s.mission_id
                     rec.missions.append({"t_s": t_flight, "mission_id": s.mission_id, "kind": s.mission_kind,
@@ -437,7 +439,9 @@ def plan_from(path: Path) -> Plan:
 class Vehicle:
     """The vehicle side of a run, started: SIL, daemon (trusting a fresh GCS key) and the link
     holder (``stratos-gcs link``). `cli` runs a ``stratos-gcs`` command against it; `open_uplink`
-    an in-process signed session. Children belong to ``procs`` (stopped by its owner)."""
+    an in-process signed session; `status` / `observer` what the daemon publishes. Children
+    belong to ``procs`` (stopped by its owner: the daemon first, then the others, last started
+    first)."""
 
     def __init__(self, spec: MissionSpec, run_dir: Path, procs: ProcessSet, *,
                  env: dict[str, str] | None = None, progress: Callable[[str], None] | None = None,
@@ -479,6 +483,9 @@ class Vehicle:
         self.sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
         self.daemon = self.procs.start(Child("daemon", [*_script("stratos-onboard"), "run", "--config",
                                                         str(cfg_path)], run_dir, env=self.env))
+        # Stopped before the ground side: the link holder's exit must not be a link loss (and a
+        # return-home plan) to a daemon that is still running.
+        self.procs.on_stop(self.daemon.stop)
         self.daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
         if self.hold_link:
             self.link = self.procs.start(Child("link", [*_script("stratos-gcs"), "link", "--vehicle", spec.vehicle_id,

@@ -4,9 +4,11 @@ when it is not (the escalation table), and the bookkeeping of the running reques
 Rules:
 
 - A request plans from the pose ``lookahead_s`` ahead (`start_pose`): along the mission the
-  autopilot is flying (it keeps flying it meanwhile), else straight ahead.
+  autopilot is flying (it keeps flying it meanwhile), else straight ahead. Eq. (4.16) starts the
+  local path W^L at the UAV's state; the look-ahead makes w_1^L the state when the path arrives.
 - A result is usable when its status is a solution (`solved`), the path has >= 2 points, ends
-  within ``goal_tolerance_m`` of the goal and is free on the current map (`path_problem`).
+  within ``goal_tolerance_m`` of the goal and is free on the current map, free(W^L, M_o) = 1 of
+  eq. (4.16) (`path_problem`).
 - INVALID_GOAL on a REPLAN moves on to the next free goal (``NEXT_GOAL``); when none is left the
   aircraft returns home. Any other failure holds at a safe altitude (`hold_alt_m`) and retries
   after ``retry_s``; after ``max_plan_attempts`` failures the request escalates along `ESCALATION`.
