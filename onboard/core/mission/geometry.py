@@ -82,19 +82,29 @@ def first_index_ahead(pose: Pose, points: Sequence[GeoPoint], max_points: int = 
     """The first point of ``points`` still ahead of an aircraft at ``pose``: 0, unless the
     aircraft is already beside the start of the path (within ``max_cross_m`` of one of its first
     ``max_points`` segments, flying within 90 deg of its course), then the end of that segment
-    (the nearest such segment; its start when the aircraft is before it). Why the mission core
-    needs it: docs/architecture.md, "Design notes"."""
+    (the nearest such segment; its start when the aircraft is before it).
+
+    Beside the *start*: a segment counts only if it begins no farther along the path than twice
+    the aircraft's distance from the first point plus ``max_cross_m`` (the points it can have
+    passed; the arc of a half turn is pi/2 times its chord). A path that loops back past the
+    aircraft (a return home turning onto its approach heading) is therefore flown from its start,
+    not from the loop's end. Why the mission core needs this: docs/architecture.md, "Design notes"."""
     n = min(len(points), max_points + 1)
     if n < 2:
         return 0
     best, best_d = 0, math.inf
     h = math.radians(pose.heading_deg)
     ux, uy = math.sin(h), math.cos(h)
+    e0, n0 = _en(pose.lat_deg, pose.lon_deg, points[0].lat_deg, points[0].lon_deg)
+    reach_m, along_m = 2.0 * math.hypot(e0, n0) + max_cross_m, 0.0
     for i in range(n - 1):
         ae, an = _en(pose.lat_deg, pose.lon_deg, points[i].lat_deg, points[i].lon_deg)
         be, bn = _en(pose.lat_deg, pose.lon_deg, points[i + 1].lat_deg, points[i + 1].lon_deg)
         se, sn = be - ae, bn - an
         ll = se * se + sn * sn
+        if along_m > reach_m:
+            break                         # farther along than the aircraft can have come
+        along_m += math.sqrt(ll)
         if ll < 1e-6 or se * ux + sn * uy <= 0.0:
             continue                      # degenerate, or flown the other way
         t = max(0.0, min(1.0, -(ae * se + an * sn) / ll))   # the aircraft is at the origin

@@ -63,3 +63,19 @@ def test_first_index_ahead_skips_the_points_an_aircraft_has_passed() -> None:
     against = Pose(LAT, LON, 2000.0, 270.0, 22.0, 0.0)       # flying the other way
     assert first_index_ahead(against, east) == 0
     assert first_index_ahead(pose, east[:1]) == 0
+
+
+def test_first_index_ahead_flies_a_path_that_loops_back_from_its_start() -> None:
+    """A return home that turns onto its approach heading can pass beside the aircraft near its
+    end; the aircraft has passed none of it and must fly it from the start (an e2e run flew
+    straight to the last point instead, off the checked path)."""
+    from onboard.core.mission.geometry import first_index_ahead
+    pose = Pose(LAT, LON, 2000.0, 90.0, 22.0, 0.0)
+    out = [GeoPoint(LAT, LON + k * DLON, 2000.0) for k in range(3, 15)]            # 300 m .. 1.4 km east
+    back = [GeoPoint(LAT + 12 * DLAT, LON + (14 - k) * DLON, 2000.0) for k in range(18)]   # 1.2 km north, west
+    home = [GeoPoint(LAT + 12 * DLAT - 10 * k * DLAT / 10, LON - 4 * DLON + k * 0.5 * DLON, 2000.0)
+            for k in range(1, 11)]                                                      # down and east, past the pose
+    loop = out + back + home
+    assert first_index_ahead(pose, loop) == 0
+    passed = [GeoPoint(LAT, LON + k * DLON, 2000.0) for k in range(-3, 3)] + loop   # 3 points behind
+    assert first_index_ahead(pose, passed) == 3
