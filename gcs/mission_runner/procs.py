@@ -161,13 +161,13 @@ class ProcessSet:
 
     def __init__(self) -> None:
         self.children: list[Child] = []
-        self._closers: list[Callable[[], None]] = []
+        self._closers: list[Callable[[], object]] = []
 
     def start(self, child: Child) -> Child:
         self.children.append(child)
         return child.start()
 
-    def on_stop(self, close: Callable[[], None]) -> None:
+    def on_stop(self, close: Callable[[], object]) -> None:
         """Run ``close`` first in ``stop_all`` (failures are reported, the others still run)."""
         self._closers.append(close)
 

@@ -351,7 +351,7 @@ class MissionRunner:
         if a.plan_id is not None and (s.plan_id != a.plan_id or s.mission_kind != "PLAN"):
             return False
         seq = s.mission_current_seq
-        armed = getattr(self, "_armed", set())
+        armed: set[int] = getattr(self, "_armed", set())
         self._armed = armed
         if seq < a.at_seq:
             armed.add(id(a))
