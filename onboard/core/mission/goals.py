@@ -3,7 +3,7 @@ mission item the aircraft should fly first, and the reactions to progress and to
 
 A *goal* is a global waypoint of the active plan (or the operator's ``set_goal`` target) with the
 index of the mission item nearest to it. A re-plan flies to the next goal that is free on the
-current map; a new mission re-maps every goal onto its points, in order
+current map (the local problem of eq. (4.16) ends there); a new mission re-maps every goal onto its points, in order
 (`geometry.nearest_indices`), so a path that passes a waypoint twice maps it to the pass in sequence.
 
 Reactions (called by `MissionCore.step`):
@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-
 from typing import TYPE_CHECKING
 
 from shared.plan import GeoPoint, Pose, Waypoint
 import onboard.core.mission.geometry as geo
-from onboard.core.mission.model import AIRBORNE, MapUpdated, Mission, MissionKind, MissionState, PathChecker, PlanKind, VehicleState
+from onboard.core.mission.model import (AIRBORNE, MapUpdated, Mission, MissionKind, MissionState, PathChecker,
+                                        PlanKind, VehicleState)
 from onboard.core.mission.policy import Request
 from onboard.core.mission.transitions import MAP_CHECKED, ON_FINISHED
 
