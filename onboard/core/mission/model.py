@@ -1,11 +1,13 @@
 """Values the mission core consumes and produces: vehicle state, events, actions, missions.
 
-All frozen dataclasses, no I/O. Positions are `shared.plan` WGS84 points (AMSL metres).
+All frozen dataclasses, no I/O. Positions are `shared.plan` WGS84 points (AMSL metres); times are
+monotonic nanoseconds (``t_mono_ns``).
 """
 
 from __future__ import annotations
 
 import enum
+import functools
 import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -16,6 +18,8 @@ from onboard.core.link import LinkState
 
 
 class MissionState(enum.Enum):
+    """The mission state (`transitions` says what each reacts to)."""
+
     IDLE = "IDLE"                  # no plan
     READY = "READY"                # plan accepted and uploaded, waiting for "start"
     MISSION = "MISSION"            # flying the (possibly re-planned) plan
@@ -35,12 +39,16 @@ AIRBORNE = frozenset({MissionState.MISSION, MissionState.REPLANNING, MissionStat
 
 
 class PlanKind(enum.Enum):
+    """What a planning request is for."""
+
     REPLAN = "REPLAN"   # to the next reachable global waypoint, then the rest of the plan
     RTH = "RTH"         # to the home / landing approach pose
     GOTO = "GOTO"       # to an operator target, then loiter
 
 
 class MissionKind(enum.Enum):
+    """Where a mission came from: the GCS plan, a local re-plan (+ the rest of the plan), a return home, a goto."""
+
     PLAN = "PLAN"
     REPLAN = "REPLAN"
     RTH = "RTH"
@@ -56,7 +64,8 @@ class PathChecker(Protocol):
     def first_collision(self, points: Sequence[GeoPoint]) -> int | None:
         """Index of the first point whose segment from its predecessor is not free, or None."""
 
-    def is_free(self, point: GeoPoint | Waypoint) -> bool: ...
+    def is_free(self, point: GeoPoint | Waypoint) -> bool:
+        """True when ``point`` is in free space (terrain and no-fly zones with their margins)."""
 
     def min_safe_alt_m(self, point: GeoPoint | Pose) -> float:
         """The lowest safe altitude AMSL above ``point`` (terrain + vertical margin)."""
@@ -70,8 +79,9 @@ class Mission:
     points: tuple[GeoPoint, ...]
     plan_id: str
 
-    @property
+    @functools.cached_property
     def mission_id(self) -> str:
+        """``m-`` + 16 hex digits of the SHA-256 of the canonical JSON of kind, plan and points."""
         return "m-" + hashlib.sha256(canonical_json(self.to_dict(with_id=False))).hexdigest()[:16]
 
     def to_dict(self, with_id: bool = True) -> dict[str, Any]:
@@ -104,11 +114,15 @@ class VehicleState:
 # ---------------------------------------------------------------------------------------- events
 @dataclass(frozen=True)
 class PlanReceived:
+    """A verified plan from the GCS (answered with a `Reply`)."""
+
     plan: Plan
 
 
 @dataclass(frozen=True)
 class MapUpdated:
+    """A map bundle became current; ``checker`` answers obstacle questions on it."""
+
     bundle_id: str
     checksum: str
     checker: PathChecker = field(compare=False)
@@ -116,21 +130,29 @@ class MapUpdated:
 
 @dataclass(frozen=True)
 class LinkChanged:
+    """The GCS link monitor changed state (`onboard.core.link`)."""
+
     state: LinkState
 
 
 @dataclass(frozen=True)
 class Telemetry:
+    """The autopilot adapter's latest report."""
+
     vehicle: VehicleState
 
 
 @dataclass(frozen=True)
 class CommandReceived:
+    """A verified operator command (answered with a `Reply`)."""
+
     command: Command
 
 
 @dataclass(frozen=True)
 class PlannerResult:
+    """The planner's answer to `RequestPlanning` ``request_id``."""
+
     request_id: int
     status: str                         # EXACT | APPROXIMATE | TIMEOUT | INVALID_START | INVALID_GOAL | ...
     path: tuple[GeoPoint, ...] = ()
@@ -139,6 +161,8 @@ class PlannerResult:
 
 @dataclass(frozen=True)
 class ActionDone:
+    """An autopilot action finished: ``ok``, or failed with ``reason``."""
+
     action_id: int
     ok: bool
     reason: str = ""
@@ -146,6 +170,8 @@ class ActionDone:
 
 @dataclass(frozen=True)
 class Tick:
+    """Time passed (about every 0.2 s): retries and periodic re-planning fall due."""
+
     pass
 
 
@@ -155,10 +181,11 @@ Event = PlanReceived | MapUpdated | LinkChanged | Telemetry | CommandReceived | 
 # --------------------------------------------------------------------------------------- actions
 @dataclass(frozen=True)
 class UploadMission:
-    """Upload ``mission`` (replacing the current one) and, if ``start``, fly it from item 0 at once.
+    """Upload ``mission`` (replacing the current one), make ``current_seq`` the current item and,
+    if ``start``, fly it at once. The core chooses ``current_seq``; the adapter sets it as given.
 
     With ``start`` and an aircraft already in AUTO the swap has no gap: the autopilot keeps flying
-    towards the first item (the pose a few seconds ahead) of the new list.
+    towards item ``current_seq`` (the first one still ahead) of the new list.
     """
 
     action_id: int
@@ -179,7 +206,17 @@ class EnsureMission:
 
 @dataclass(frozen=True)
 class StartMission:
+    """Continue the uploaded mission from the autopilot's current item (AUTO.MISSION)."""
+
     action_id: int
+
+
+@dataclass(frozen=True)
+class SetCurrentItem:
+    """Make ``seq`` the current item of the mission on the autopilot (MISSION_SET_CURRENT)."""
+
+    action_id: int
+    seq: int
 
 
 @dataclass(frozen=True)
@@ -199,6 +236,8 @@ class NaiveRtl:
 
 @dataclass(frozen=True)
 class RequestPlanning:
+    """Plan ``kind`` from ``start`` to ``goal`` within ``budget_s`` (wall seconds); newer requests supersede it."""
+
     request_id: int
     kind: PlanKind
     start: Waypoint
@@ -208,20 +247,26 @@ class RequestPlanning:
 
 @dataclass(frozen=True)
 class CancelPlanning:
+    """The core no longer wants the result of request ``request_id``."""
+
     request_id: int
 
 
 @dataclass(frozen=True)
 class Persist:
+    """Write ``snapshot`` (`snapshot.Snapshot.to_dict`) to disk, latest wins."""
+
     snapshot: dict[str, Any]
 
 
-AutopilotAction = UploadMission | EnsureMission | StartMission | HoldPosition | NaiveRtl
+AutopilotAction = UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
 Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist
 
 
 @dataclass(frozen=True)
 class Transition:
+    """One change of `MissionState` and why (``cause``: the event kind, ``reason``: for the operator)."""
+
     t_mono_ns: int
     from_state: MissionState
     to_state: MissionState
