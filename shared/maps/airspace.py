@@ -1,8 +1,17 @@
 """Airspace map: no-fly zones as vertical prisms (dissertation 3.4, eqs. 3.11-3.13).
 
 A `NoFlyZone` is a simple polygon in the map frame (x east, y north, metres; eq. 3.11) extruded
-between `floor_m` and `ceiling_m` AMSL (eq. 3.12). `Airspace.contains` is the negation of the
-`free(w, M_a)` operator of eq. (3.13), widened by safety margins:
+between `floor_m` and `ceiling_m` AMSL (eq. 3.12). A limit published relative to the ground
+(GND, AGL, SFC) is kept as such: `floor_agl_m` / `ceiling_agl_m` (metres above the terrain under
+the point; `floor_ref` / `ceiling_ref` then read ``"agl"``, else ``"amsl"``), and `floor_m` /
+`ceiling_m` are its conservative AMSL envelope over the zone's footprint (the lowest floor, the
+highest ceiling the terrain there gives; see `zone_with_limits`), so a reader that knows only
+AMSL prisms (an older vehicle, a 2D summary) still keeps out of every part of the zone.
+`Airspace.contains(..., terrain=...)` evaluates ground-referenced limits exactly against the
+terrain layer; without a terrain, or where it is undefined, the envelope is used.
+`NoFlyZone.limits_amsl_m(x, y, terrain)` gives a zone's floor and ceiling AMSL at points (for the
+local planner's floor grid). `Airspace.contains` is the negation of the `free(w, M_a)` operator
+of eq. (3.13), widened by safety margins:
 
 * a point is inside a zone when its horizontal position is inside the polygon or within
   `margin_h_m` of one of its edges (the polygon grown by a disc), and
@@ -27,17 +36,22 @@ build the same grid twice (no locks, no shared mutable results).
 
 Maps are immutable: `with_zone` / `without` return new `Airspace` objects.
 
-GeoJSON input (`Airspace.from_geojson`): a FeatureCollection of Polygon features, coordinates
-`[lon, lat]` (a third element is ignored) in WGS84 degrees, exterior ring only (holes are
-rejected), `properties`: `floor_m`, `ceiling_m` (AMSL metres, numbers, floor < ceiling), optional
-`id` (else the feature's `id`, else `nfz-<index>`) and `name` (defaults to the id).
+GeoJSON input (`Airspace.from_geojson`): a FeatureCollection of Polygon or MultiPolygon features
+(each part of a MultiPolygon becomes a zone ``<id>#<k>``, k from 1; other geometry types are
+skipped with a warning), coordinates `[lon, lat]` (a third element is ignored) in WGS84 degrees,
+`properties`: `floor_m`, `ceiling_m` (metres, numbers), optional `floor_ref` / `ceiling_ref`
+(``"amsl"``, the default, or ``"agl"``: needs the terrain), optional `id` (else the feature's
+`id`, else `nfz-<index>`) and `name` (defaults to the id). A polygon with holes needs a
+``split_holes`` function (the ground station's importer passes one that cuts it into hole-free
+parts, `gcs.importers.geojson`); without one it is refused.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -48,7 +62,10 @@ from shared.maps.errors import MapError
 from shared.maps.grid import as_points, checked_margin
 from shared.maps.geometry import BOUNDARY_TOL_M, clean_polygon, points_within_margin
 
-__all__ = ["NoFlyZone", "Airspace", "MapFrame"]
+__all__ = ["LIMIT_REFS", "NoFlyZone", "Airspace", "MapFrame", "SplitHoles", "VerticalLimit",
+           "ring_to_map", "unique_ids", "zone_with_limits"]
+
+_log = logging.getLogger(__name__)
 
 # Point-query work is chunked so (points x edges) temporaries stay around 10 MB.
 _CHUNK = 65536
@@ -73,7 +90,9 @@ class NoFlyZone:
     """One prism of the airspace map (eq. 3.12).
 
     `polygon_m`: `(K, 2)` map-frame vertices (x east, y north, m), K >= 3, simple, stored
-    read-only without a closing repeat. `floor_m` < `ceiling_m`: AMSL metres.
+    read-only without a closing repeat. `floor_m` < `ceiling_m`: AMSL metres (for a
+    ground-referenced limit: its AMSL envelope, module docstring). `floor_agl_m` /
+    `ceiling_agl_m`: None, or the limit in metres above the terrain.
     """
 
     id: str
@@ -81,6 +100,8 @@ class NoFlyZone:
     polygon_m: np.ndarray
     floor_m: float
     ceiling_m: float
+    floor_agl_m: float | None = None
+    ceiling_agl_m: float | None = None
 
     def __post_init__(self) -> None:
         where = f"no-fly zone {self.id!r}"
@@ -93,7 +114,56 @@ class NoFlyZone:
             raise MapError(f"{where}: floor_m ({floor}) must be below ceiling_m ({ceiling})")
         object.__setattr__(self, "floor_m", floor)
         object.__setattr__(self, "ceiling_m", ceiling)
+        for name in ("floor_agl_m", "ceiling_agl_m"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, _number(v, where, name))
+        fa, ca = self.floor_agl_m, self.ceiling_agl_m
+        if fa is not None and ca is not None and not fa < ca:
+            raise MapError(f"{where}: floor_agl_m ({fa}) must be below ceiling_agl_m ({ca})")
         object.__setattr__(self, "name", str(self.name))
+
+    @property
+    def floor_ref(self) -> str:
+        """``"agl"`` when the floor follows the terrain, else ``"amsl"``."""
+        return "amsl" if self.floor_agl_m is None else "agl"
+
+    @property
+    def ceiling_ref(self) -> str:
+        """``"agl"`` when the ceiling follows the terrain, else ``"amsl"``."""
+        return "amsl" if self.ceiling_agl_m is None else "agl"
+
+    def limits_amsl_m(self, x_m: Any, y_m: Any, terrain: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(floor, ceiling)`` AMSL metres of this zone at map-frame points ``(N,)``.
+
+        A ground-referenced limit is the terrain elevation (``terrain.elevation_m``, bilinear)
+        plus the AGL value; where the terrain is undefined (outside its grid, or no terrain
+        given) the AMSL envelope is returned. No margins are applied."""
+        x = np.asarray(x_m, dtype=np.float64).ravel()
+        y = np.asarray(y_m, dtype=np.float64).ravel()
+        floor = np.full(x.shape, self.floor_m)
+        ceiling = np.full(x.shape, self.ceiling_m)
+        if terrain is not None and (self.floor_agl_m is not None or self.ceiling_agl_m is not None):
+            ground = np.asarray(terrain.elevation_m(x, y), dtype=np.float64)
+            known = np.isfinite(ground)
+            if self.floor_agl_m is not None:
+                floor = np.where(known, ground + self.floor_agl_m, floor)
+            if self.ceiling_agl_m is not None:
+                ceiling = np.where(known, ground + self.ceiling_agl_m, ceiling)
+        return floor, ceiling
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready limits: id, name, AMSL envelope, references and AGL values."""
+        return {"id": self.id, "name": self.name, "floor_m": self.floor_m,
+                "ceiling_m": self.ceiling_m, "floor_ref": self.floor_ref,
+                "ceiling_ref": self.ceiling_ref, "floor_agl_m": self.floor_agl_m,
+                "ceiling_agl_m": self.ceiling_agl_m}
+
+    def limit_text(self) -> str:
+        """``"GND+0..120 m AGL"``-style text of the floor and ceiling for labels and reports."""
+        def one(amsl: float, agl: float | None) -> str:
+            return f"{amsl:g} m AMSL" if agl is None else f"{agl:g} m AGL"
+        return f"{one(self.floor_m, self.floor_agl_m)}..{one(self.ceiling_m, self.ceiling_agl_m)}"
 
     @property
     def bbox_m(self) -> tuple[float, float, float, float]:
@@ -103,12 +173,14 @@ class NoFlyZone:
         return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
     def contains(self, points: np.ndarray, margin_h_m: float = 0.0,
-                 margin_v_m: float = 0.0) -> np.ndarray:
-        """bool `(N,)`: inside this prism grown by the margins (closed; exact, unaccelerated)."""
+                 margin_v_m: float = 0.0, terrain: Any = None) -> np.ndarray:
+        """bool `(N,)`: inside this prism grown by the margins (closed; exact, unaccelerated).
+        Ground-referenced limits use ``terrain`` (`limits_amsl_m`)."""
         p = as_points(points)
         mh = checked_margin("margin_h_m", margin_h_m)
         mv = checked_margin("margin_v_m", margin_v_m)
-        out = (p[:, 2] >= self.floor_m - mv) & (p[:, 2] <= self.ceiling_m + mv)
+        floor, ceiling = self.limits_amsl_m(p[:, 0], p[:, 1], terrain)
+        out = (p[:, 2] >= floor - mv) & (p[:, 2] <= ceiling + mv)
         idx = np.flatnonzero(out)
         for s in range(0, len(idx), _CHUNK):
             sub = idx[s:s + _CHUNK]
@@ -120,11 +192,13 @@ class NoFlyZone:
             return NotImplemented
         return (self.id == other.id and self.name == other.name
                 and self.floor_m == other.floor_m and self.ceiling_m == other.ceiling_m
+                and self.floor_agl_m == other.floor_agl_m
+                and self.ceiling_agl_m == other.ceiling_agl_m
                 and np.array_equal(self.polygon_m, other.polygon_m))
 
     def __hash__(self) -> int:
-        return hash((self.id, self.name, self.floor_m, self.ceiling_m,
-                     self.polygon_m.tobytes()))
+        return hash((self.id, self.name, self.floor_m, self.ceiling_m, self.floor_agl_m,
+                     self.ceiling_agl_m, self.polygon_m.tobytes()))
 
 
 def _number(value: Any, where: str, field_name: str) -> float:
@@ -268,6 +342,8 @@ class Airspace:
     zones: tuple[NoFlyZone, ...] = ()
     _floor_m: np.ndarray = field(init=False, repr=False)
     _ceiling_m: np.ndarray = field(init=False, repr=False)
+    _floor_agl_m: np.ndarray = field(init=False, repr=False)
+    _ceiling_agl_m: np.ndarray = field(init=False, repr=False)
     _grids: dict[float, _Grid] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -282,6 +358,10 @@ class Airspace:
         object.__setattr__(self, "zones", zones)
         object.__setattr__(self, "_floor_m", np.array([z.floor_m for z in zones], dtype=float))
         object.__setattr__(self, "_ceiling_m", np.array([z.ceiling_m for z in zones], dtype=float))
+        object.__setattr__(self, "_floor_agl_m", np.array(
+            [np.nan if z.floor_agl_m is None else z.floor_agl_m for z in zones], dtype=float))
+        object.__setattr__(self, "_ceiling_agl_m", np.array(
+            [np.nan if z.ceiling_agl_m is None else z.ceiling_agl_m for z in zones], dtype=float))
 
     # -- construction ---------------------------------------------------------------------------
 
@@ -301,8 +381,9 @@ class Airspace:
                          for i, n, p, f, c in zip(id_l, nm_l, polys, fl, ce)))
 
     @classmethod
-    def from_geojson(cls, path: str | Path, frame: MapFrame) -> Airspace:
-        """Read a GeoJSON FeatureCollection file (format in the module docstring)."""
+    def from_geojson(cls, path: str | Path, frame: MapFrame, **options: Any) -> Airspace:
+        """Read a GeoJSON FeatureCollection file (format in the module docstring; ``options``
+        as `from_geojson_dict`)."""
         p = Path(path)
         try:
             doc = json.loads(p.read_text(encoding="utf-8"))
@@ -310,25 +391,29 @@ class Airspace:
             raise MapError(f"{p}: cannot read airspace file: {exc}") from exc
         except json.JSONDecodeError as exc:
             raise MapError(f"{p}: not valid JSON: {exc}") from exc
-        return cls.from_geojson_dict(doc, frame, source=str(p))
+        return cls.from_geojson_dict(doc, frame, source=str(p), **options)
 
     @classmethod
-    def from_geojson_dict(cls, doc: Any, frame: MapFrame, source: str = "<geojson>") -> Airspace:
-        """Parse an already loaded GeoJSON FeatureCollection; errors name `source` and feature."""
+    def from_geojson_dict(cls, doc: Any, frame: MapFrame, source: str = "<geojson>", *,
+                          terrain: Any = None, reach_m: float = 0.0,
+                          split_holes: SplitHoles | None = None,
+                          warnings: list[str] | None = None) -> Airspace:
+        """Parse an already loaded GeoJSON FeatureCollection; errors name `source` and feature.
+
+        ``terrain`` / ``reach_m``: for ground-referenced limits (`zone_with_limits`);
+        ``split_holes``: cuts a polygon with holes into hole-free rings (module docstring);
+        ``warnings``: skipped features are reported here (and logged)."""
         if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
             got = doc.get("type") if isinstance(doc, dict) else type(doc).__name__
             raise MapError(f"{source}: type must be 'FeatureCollection', got {got!r}")
         feats = doc.get("features")
         if not isinstance(feats, list):
             raise MapError(f"{source}: 'features' must be a list, got {type(feats).__name__}")
-        zones = []
+        zones: list[NoFlyZone] = []
         for idx, feat in enumerate(feats):
-            zones.append(_zone_from_feature(feat, idx, frame, source))
-        ids = [z.id for z in zones]
-        for i, zid in enumerate(ids):
-            if zid in ids[:i]:
-                raise MapError(f"{source} feature {i}: duplicate id {zid!r}")
-        return cls(tuple(zones))
+            zones.extend(_zones_from_feature(feat, idx, frame, source, terrain, reach_m,
+                                             split_holes, warnings))
+        return cls(tuple(unique_ids(zones, source)))
 
     def to_geojson_dict(self, frame: MapFrame) -> dict[str, Any]:
         """The inverse of `from_geojson_dict` (closed rings, [lon, lat] degrees)."""
@@ -373,11 +458,18 @@ class Airspace:
 
     # -- queries --------------------------------------------------------------------------------
 
+    @property
+    def has_ground_reference(self) -> bool:
+        """True when some zone has a floor or ceiling relative to the terrain."""
+        return bool(np.isfinite(self._floor_agl_m).any() or np.isfinite(self._ceiling_agl_m).any())
+
     def contains(self, points: np.ndarray, margin_h_m: float = 0.0,
-                 margin_v_m: float = 0.0) -> np.ndarray:
+                 margin_v_m: float = 0.0, terrain: Any = None) -> np.ndarray:
         """bool `(N,)`: the point lies in some prism grown by the margins, i.e. NOT free (3.13).
 
-        `points`: `(N, 3)` map frame, z AMSL metres. Margins in metres, >= 0.
+        `points`: `(N, 3)` map frame, z AMSL metres. Margins in metres, >= 0. ``terrain`` (an
+        object with ``elevation_m(x, y)``, e.g. `Terrain`): evaluates ground-referenced limits
+        exactly (module docstring); without it their AMSL envelope is used.
         """
         p = as_points(points)
         mh = checked_margin("margin_h_m", margin_h_m)
@@ -399,10 +491,10 @@ class Airspace:
         # Sentinel zone len(zones): floor +inf, ceiling -inf, never inside.
         floor_v = np.append(self._floor_m - mv, np.inf)
         ceil_v = np.append(self._ceiling_m + mv, -np.inf)
+        band = _Band(floor_v, ceil_v, mv, self, p, terrain)
         # First candidate of every point's cell (most cells have at most one).
         zone0 = g.first_zone[cell]
-        vert = z >= floor_v[zone0]
-        vert &= z <= ceil_v[zone0]
+        vert = band.inside(zone0, z, None)
         full0 = g.first_full[cell]
         out: np.ndarray = vert & full0
         vert &= ~full0
@@ -418,8 +510,7 @@ class Airspace:
             pair = np.arange(len(point), dtype=np.int64) + np.repeat(g.offsets[mcell] + 1 - first,
                                                                      cnt)
             zone = g.zone[pair]
-            zp = z[point]
-            v = (zp >= floor_v[zone]) & (zp <= ceil_v[zone])
+            v = band.inside(zone, z[point], point)
             f = g.full[pair]
             out[point[v & f]] = True
             v &= ~f
@@ -453,7 +544,9 @@ class Airspace:
             "zone_ceiling_m": self._ceiling_m.copy(),
             "zone_vertex_offsets": offsets,
             "zone_vertices_m": np.asarray(verts, dtype=np.float64),
-        }
+        } | ({"zone_floor_agl_m": self._floor_agl_m.copy(),
+              "zone_ceiling_agl_m": self._ceiling_agl_m.copy()}
+             if self.has_ground_reference else {})
 
     @classmethod
     def from_npz_arrays(cls, arrays: Mapping[str, np.ndarray]) -> Airspace:
@@ -475,8 +568,40 @@ class Airspace:
         if off[0] != 0 or off[-1] != len(verts) or np.any(np.diff(off) < 0):
             raise MapError(f"airspace arrays: zone_vertex_offsets {off.tolist()} do not index "
                            f"{len(verts)} vertices")
+        agl = []
+        for key in ("zone_floor_agl_m", "zone_ceiling_agl_m"):
+            a = np.asarray(arrays.get(key, np.full(n, np.nan)), dtype=float)   # old: all AMSL
+            if a.shape != (n,):
+                raise MapError(f"airspace arrays: {key} has shape {a.shape}, expected ({n},)")
+            agl.append([None if math.isnan(v) else float(v) for v in a])
         return cls(tuple(NoFlyZone(str(ids[i]), str(names[i]), verts[off[i]:off[i + 1]],
-                                   float(floors[i]), float(ceils[i])) for i in range(n)))
+                                   float(floors[i]), float(ceils[i]), agl[0][i], agl[1][i])
+                         for i in range(n)))
+
+
+class _Band:
+    """The vertical test of `Airspace.contains` for (point, candidate zone) pairs: AMSL bands,
+    with ground-referenced limits evaluated at the points' terrain elevation when a terrain is
+    given (sentinel zone index len(zones): never inside)."""
+
+    def __init__(self, floor_v: np.ndarray, ceil_v: np.ndarray, margin_v_m: float,
+                 airspace: Airspace, p: np.ndarray, terrain: Any) -> None:
+        self.floor_v, self.ceil_v = floor_v, ceil_v
+        self.ground: np.ndarray | None = None
+        if terrain is not None and airspace.has_ground_reference:
+            self.ground = np.asarray(terrain.elevation_m(p[:, 0], p[:, 1]), dtype=np.float64)
+            self.floor_agl = np.append(airspace._floor_agl_m - margin_v_m, np.nan)
+            self.ceil_agl = np.append(airspace._ceiling_agl_m + margin_v_m, np.nan)
+
+    def inside(self, zone: np.ndarray, z: np.ndarray, point: np.ndarray | None) -> np.ndarray:
+        lo, hi = self.floor_v[zone], self.ceil_v[zone]
+        if self.ground is not None:
+            g = self.ground if point is None else self.ground[point]
+            fa, ca = self.floor_agl[zone], self.ceil_agl[zone]
+            lo = np.where(np.isfinite(fa) & np.isfinite(g), g + fa, lo)
+            hi = np.where(np.isfinite(ca) & np.isfinite(g), g + ca, hi)
+        out: np.ndarray = (z >= lo) & (z <= hi)
+        return out
 
 
 def _row_test(g: _Grid, x: np.ndarray, y: np.ndarray, zone: np.ndarray,
@@ -528,7 +653,95 @@ def _padded_index(v: np.ndarray, v0: float, inv_cell: float, n: int) -> np.ndarr
     return u.astype(np.int64)
 
 
-def _zone_from_feature(feat: Any, idx: int, frame: MapFrame, source: str) -> NoFlyZone:
+#: ``split_holes(rings_lonlat, where) -> [exterior ring, ...]``: hole-free rings (lists of
+#: ``[lon, lat]``) whose union is the polygon (exterior ring + holes) given.
+SplitHoles = Callable[[list[Any], str], list[Any]]
+
+#: The references a vertical limit can have once read: metres AMSL or metres above the terrain.
+LIMIT_REFS = ("amsl", "agl")
+
+
+@dataclass(frozen=True)
+class VerticalLimit:
+    """A zone floor or ceiling as published, converted to metres: ``value_m`` above mean sea
+    level (``ref`` "amsl") or above the terrain under the point (``ref`` "agl")."""
+
+    value_m: float
+    ref: str = "amsl"
+
+    def __post_init__(self) -> None:
+        if self.ref not in LIMIT_REFS:
+            raise MapError(f"vertical limit ref must be one of {LIMIT_REFS}, got {self.ref!r}")
+        v = float(self.value_m)
+        if not math.isfinite(v):
+            raise MapError(f"vertical limit value_m must be finite, got {self.value_m!r}")
+        object.__setattr__(self, "value_m", v)
+
+
+def zone_with_limits(zone_id: str, name: str, polygon_m: Any, floor: VerticalLimit,
+                     ceiling: VerticalLimit, terrain: Any = None, reach_m: float = 0.0,
+                     where: str | None = None) -> NoFlyZone:
+    """A `NoFlyZone` from published limits. A ground-referenced limit needs ``terrain`` (a
+    `Terrain`): its AMSL envelope is the lowest (floor) / highest (ceiling) terrain node within
+    ``reach_m`` + one cell diagonal of the polygon (every node of every cell the polygon grown
+    by ``reach_m`` touches: pass the horizontal safety margin) plus the AGL value; the whole
+    terrain's range when the zone lies outside the grid. Errors name ``where``."""
+    where = where or f"no-fly zone {zone_id!r}"
+    poly = clean_polygon(polygon_m, where)
+    floor_m, ceiling_m = floor.value_m, ceiling.value_m
+    if floor.ref == ceiling.ref and not floor_m < ceiling_m:
+        raise MapError(f"{where}: floor ({floor_m:g} m {floor.ref.upper()}) must be below the "
+                       f"ceiling ({ceiling_m:g} m {ceiling.ref.upper()})")
+    if "agl" in (floor.ref, ceiling.ref):
+        if terrain is None:
+            raise MapError(f"{where}: a ground-referenced limit (AGL/GND/SFC) needs the terrain "
+                           "layer to be evaluated")
+        lo, hi = _footprint_ground_range(poly, terrain, checked_margin("reach_m", reach_m))
+        if floor.ref == "agl":
+            floor_m = lo + floor.value_m
+        if ceiling.ref == "agl":
+            ceiling_m = hi + ceiling.value_m
+        if not floor_m < ceiling_m:
+            raise MapError(f"{where}: floor ({floor.value_m:g} m {floor.ref.upper()}) is not below "
+                           f"the ceiling ({ceiling.value_m:g} m {ceiling.ref.upper()}) anywhere "
+                           f"over the terrain under the zone ({lo:.0f}..{hi:.0f} m AMSL)")
+    return NoFlyZone(zone_id, name, poly, floor_m, ceiling_m,
+                     floor.value_m if floor.ref == "agl" else None,
+                     ceiling.value_m if ceiling.ref == "agl" else None)
+
+
+def _footprint_ground_range(poly: np.ndarray, terrain: Any, reach_m: float) -> tuple[float, float]:
+    tx, ty = np.asarray(terrain.x_m, float), np.asarray(terrain.y_m, float)
+    elev = np.asarray(terrain.elev_m, dtype=np.float64)
+    dx, dy = float(tx[1] - tx[0]), float(ty[1] - ty[0])
+    r = reach_m + math.hypot(dx, dy)
+    x0, y0 = poly.min(axis=0) - r
+    x1, y1 = poly.max(axis=0) + r
+    i = np.flatnonzero((tx >= x0) & (tx <= x1))
+    j = np.flatnonzero((ty >= y0) & (ty <= y1))
+    if len(i) and len(j):
+        gx, gy = np.meshgrid(tx[i], ty[j])
+        near = points_within_margin(gx.ravel(), gy.ravel(), poly, r).reshape(gx.shape)
+        if near.any():
+            sub = elev[np.ix_(j, i)][near]
+            return float(sub.min()), float(sub.max())
+    return float(elev.min()), float(elev.max())
+
+
+def unique_ids(zones: Iterable[NoFlyZone], source: str) -> list[NoFlyZone]:
+    """The zones, refusing a repeated id (the message names ``source`` and the id)."""
+    out, seen = [], set()
+    for z in zones:
+        if z.id in seen:
+            raise MapError(f"{source}: duplicate no-fly zone id {z.id!r}")
+        seen.add(z.id)
+        out.append(z)
+    return out
+
+
+def _zones_from_feature(feat: Any, idx: int, frame: MapFrame, source: str, terrain: Any,
+                        reach_m: float, split_holes: SplitHoles | None,
+                        warnings: list[str] | None) -> list[NoFlyZone]:
     where = f"{source} feature {idx}"
     if not isinstance(feat, dict) or feat.get("type") != "Feature":
         raise MapError(f"{where}: type must be 'Feature', got "
@@ -536,37 +749,72 @@ def _zone_from_feature(feat: Any, idx: int, frame: MapFrame, source: str) -> NoF
     props = feat.get("properties") or {}
     if not isinstance(props, dict):
         raise MapError(f"{where}: properties must be an object, got {props!r}")
-    zid = props.get("id", feat.get("id", f"nfz-{idx}"))
-    zid = str(zid)
+    zid = str(props.get("id", feat.get("id", f"nfz-{idx}")))
     where = f"{source} feature {idx} (id {zid!r})"
     geom = feat.get("geometry")
     gtype = geom.get("type") if isinstance(geom, dict) else None
-    if gtype != "Polygon" or not isinstance(geom, dict):
-        raise MapError(f"{where}: geometry type must be 'Polygon', got {gtype!r}")
-    rings = geom.get("coordinates")
-    if not isinstance(rings, list) or not rings:
-        raise MapError(f"{where}: Polygon coordinates must be a non-empty list of rings, "
-                       f"got {rings!r}")
-    if len(rings) > 1:
-        raise MapError(f"{where}: Polygon has {len(rings) - 1} holes; holes are not supported "
-                       "(split the zone into hole-free polygons)")
+    if gtype not in ("Polygon", "MultiPolygon") or not isinstance(geom, dict):
+        msg = f"{where}: geometry type {gtype!r} is not a Polygon or MultiPolygon; feature skipped"
+        _log.warning("%s", msg)
+        if warnings is not None:
+            warnings.append(msg)
+        return []
     for name in ("floor_m", "ceiling_m"):
         if name not in props:
             raise MapError(f"{where}: missing property {name!r}")
-    floor = _number(props["floor_m"], where, "floor_m")
-    ceiling = _number(props["ceiling_m"], where, "ceiling_m")
-    if not floor < ceiling:
-        raise MapError(f"{where}: floor_m ({floor}) must be below ceiling_m ({ceiling})")
-    ring = rings[0]
+    limits = []
+    for name in ("floor", "ceiling"):
+        value = _number(props[f"{name}_m"], where, f"{name}_m")
+        ref = props.get(f"{name}_ref", "amsl")
+        if ref not in LIMIT_REFS:
+            raise MapError(f"{where}: {name}_ref must be one of {list(LIMIT_REFS)}, got {ref!r}")
+        limits.append(VerticalLimit(value, ref))
+    if limits[0].ref == limits[1].ref and not limits[0].value_m < limits[1].value_m:
+        raise MapError(f"{where}: floor_m ({limits[0].value_m}) must be below ceiling_m "
+                       f"({limits[1].value_m})")
+    coords = geom.get("coordinates")
+    polygons = [coords] if gtype == "Polygon" else coords
+    if not isinstance(polygons, list) or not polygons:
+        raise MapError(f"{where}: {gtype} coordinates must be a non-empty list, got {coords!r}")
+    rings: list[Any] = []
+    for k, rings_k in enumerate(polygons):
+        w = where if gtype == "Polygon" else f"{where} part {k + 1}"
+        if not isinstance(rings_k, list) or not rings_k:
+            raise MapError(f"{w}: Polygon coordinates must be a non-empty list of rings, "
+                           f"got {rings_k!r}")
+        if len(rings_k) > 1:
+            if split_holes is None:
+                raise MapError(f"{w}: Polygon has {len(rings_k) - 1} holes; this reader does not "
+                               "split holes (use `stratos-gcs map build --airspace`, or split the "
+                               "zone into hole-free polygons)")
+            rings.extend(split_holes(rings_k, w))
+        else:
+            rings.append(rings_k[0])
+    name = str(props.get("name", zid))
+    out = []
+    for k, ring in enumerate(rings):
+        sub_id = zid if len(rings) == 1 else f"{zid}#{k + 1}"
+        w = where if len(rings) == 1 else f"{where} part {k + 1}"
+        alt = limits[0].value_m if limits[0].ref == "amsl" else getattr(frame, "alt0_m", 0.0)
+        poly = ring_to_map(ring, frame, w, alt)
+        out.append(zone_with_limits(sub_id, name, poly, limits[0], limits[1], terrain, reach_m, w))
+    return out
+
+
+def ring_to_map(ring: Any, frame: MapFrame, where: str, alt_amsl_m: float = 0.0) -> np.ndarray:
+    """A GeoJSON ring (``[lon, lat(, alt)]`` positions, WGS84 degrees) -> map-frame `(K, 2)`
+    polygon, converted at ``alt_amsl_m`` (a geodetic vertical wall leans by ~3 m per km of
+    height at 20 km from the origin in the map frame; zones are converted at their floor),
+    validated by `clean_polygon`; errors name ``where``."""
     try:
         ll = np.array([[float(c[0]), float(c[1])] for c in ring], dtype=np.float64)
     except (TypeError, ValueError, IndexError, KeyError) as exc:
         raise MapError(f"{where}: coordinates must be [lon, lat] number pairs: {exc}") from exc
     if ll.ndim != 2 or len(ll) == 0:
         raise MapError(f"{where}: empty exterior ring")
+    if not np.all(np.isfinite(ll)):
+        raise MapError(f"{where}: coordinates must be finite numbers")
     if np.any(np.abs(ll[:, 1]) > 90) or np.any(np.abs(ll[:, 0]) > 180):
         raise MapError(f"{where}: coordinates out of range (lon in [-180, 180], lat in [-90, 90])")
-    xyz = np.asarray(frame.map_from_lla(ll[:, 1], ll[:, 0], np.full(len(ll), floor)))
-    poly = clean_polygon(xyz[:, :2], where)
-    name = str(props.get("name", zid))
-    return NoFlyZone(zid, name, poly, floor, ceiling)
+    xyz = np.asarray(frame.map_from_lla(ll[:, 1], ll[:, 0], np.full(len(ll), alt_amsl_m)))
+    return clean_polygon(xyz[:, :2], where)

@@ -4,12 +4,18 @@ File format, version 1 (a ZIP archive, members stored with DEFLATE, fixed timest
 content gives the same bytes; **no pickle anywhere**):
 
 ``manifest.json``
-    ``{"format": "stratos-map-bundle", "version": 1, "sha256": "<64 hex>", "payload": [names]}``.
+    ``{"format": "stratos-map-bundle", "version": 1, "sha256": "<64 hex>", "payload": [names],
+    "terrain_source": "...", "synthetic_terrain": bool, "wind_t0_utc": "...Z" | null}``; the last
+    three repeat, for a reader without numpy, what the checksummed payload says.
 ``meta.json`` (payload)
     ``{"frame": {"lat0_deg", "lon0_deg", "alt0_m"}, "box_deg": [S, W, N, E], "spacing_m",
     "margin_h_m", "margin_v_m", "layers": {"<layer>": {"class": "<ClassName>",
-    "arrays": [array names]}}}``. Layers: ``terrain`` (required, class `Terrain`), ``airspace``
-    (`Airspace`), ``wind`` (`WindMap`), ``pollution`` (`PollutionModel` or `PollutionGrid`).
+    "arrays": [array names]}}}``, and when set ``"wind_t0_utc"`` (the UTC instant of the wind
+    layer's ``t_s = 0``, ``YYYY-MM-DDTHH:MM:SSZ``: a forecast's mission time is seconds from it)
+    and ``"provenance"`` (what each layer was made from: files with their SHA-256, CRS, bounds,
+    valid times, the synthetic seeds and ``synthetic_terrain``). Layers: ``terrain`` (required,
+    class `Terrain`), ``airspace`` (`Airspace`), ``wind`` (`WindMap`), ``pollution``
+    (`PollutionModel` or `PollutionGrid`).
 ``layers/<layer>/<array>.npy`` (payload)
     Each array of the layer's ``to_npz_arrays()`` in ``.npy`` format (``allow_pickle=False``;
     strings are numpy unicode arrays). Terrain elevations are float32, axes float64.
@@ -106,7 +112,9 @@ class MapBundle:
     ``frame``: the map origin; ``box``: (S, W, N, E) degrees; ``terrain``: required; ``airspace``,
     ``wind``, ``pollution``: optional layers; ``spacing_m``: terrain grid spacing (defaults to
     the terrain's dx); ``margin_h_m`` / ``margin_v_m``: horizontal / vertical safety margins of
-    the obstacle map (defaults 100 m / 100 m, Tab. 5.5).
+    the obstacle map (defaults 100 m / 100 m, Tab. 5.5); ``wind_t0_utc``: the UTC instant of the
+    wind's ``t_s = 0`` (None for synthetic or constant wind); ``provenance``: plain-JSON record
+    of the sources (module docstring).
     """
 
     frame: LocalFrame
@@ -118,6 +126,8 @@ class MapBundle:
     spacing_m: float | None = None
     margin_h_m: float = 100.0
     margin_v_m: float = 100.0
+    wind_t0_utc: str | None = None
+    provenance: Mapping[str, Any] | None = None
     _payload_cache: dict[str, bytes] = field(init=False, repr=False, default_factory=dict)
     _derived: dict[str, Any] = field(init=False, repr=False, default_factory=dict)
 
@@ -131,6 +141,19 @@ class MapBundle:
         object.__setattr__(self, "spacing_m", _positive(sp, "spacing_m"))
         object.__setattr__(self, "margin_h_m", _positive(self.margin_h_m, "margin_h_m"))
         object.__setattr__(self, "margin_v_m", _positive(self.margin_v_m, "margin_v_m"))
+        if self.wind_t0_utc is not None:
+            from shared.utc import format_utc, parse_utc
+            try:
+                t0 = format_utc(parse_utc(self.wind_t0_utc, "MapBundle wind_t0_utc"))
+            except ValueError as exc:
+                raise MapError(str(exc)) from None
+            object.__setattr__(self, "wind_t0_utc", t0)
+        if self.provenance is not None:
+            try:
+                prov = json.loads(json.dumps(dict(self.provenance), allow_nan=False))
+            except (TypeError, ValueError) as exc:
+                raise MapError(f"MapBundle provenance must be plain JSON: {exc}") from None
+            object.__setattr__(self, "provenance", prov)
         for name in ("airspace", "wind", "pollution"):
             layer = getattr(self, name)
             if layer is not None and type(layer).__name__ not in LAYER_CLASSES:
@@ -142,6 +165,18 @@ class MapBundle:
     def margins_m(self) -> tuple[float, float]:
         """(horizontal, vertical) safety margins [m]."""
         return float(self.margin_h_m), float(self.margin_v_m)
+
+    @property
+    def synthetic_terrain(self) -> bool:
+        """True when the terrain is the project's synthetic terrain, not a real elevation model."""
+        return self.terrain.source.startswith("synthetic")
+
+    def wind_t0(self) -> Any:
+        """`wind_t0_utc` as an aware datetime, or None."""
+        if self.wind_t0_utc is None:
+            return None
+        from shared.utc import parse_utc
+        return parse_utc(self.wind_t0_utc, "wind_t0_utc")
 
     def layers(self) -> dict[str, Any]:
         """The present layers by name (terrain first)."""
@@ -170,6 +205,10 @@ class MapBundle:
                     "box_deg": list(self.box), "spacing_m": self.spacing_m,
                     "margin_h_m": self.margin_h_m, "margin_v_m": self.margin_v_m,
                     "layers": layers_meta}
+            if self.wind_t0_utc is not None:
+                meta["wind_t0_utc"] = self.wind_t0_utc
+            if self.provenance is not None:
+                meta["provenance"] = self.provenance
             payload[_META] = json.dumps(meta, sort_keys=True, indent=1).encode("utf-8")
             self._payload_cache.update(payload)
         return self._payload_cache
@@ -189,7 +228,10 @@ class MapBundle:
         """The whole bundle file as bytes (deterministic for the same content)."""
         payload = self._payload()
         manifest = {"format": BUNDLE_FORMAT, "version": BUNDLE_VERSION,
-                    "sha256": _checksum(payload), "payload": sorted(payload)}
+                    "sha256": _checksum(payload), "payload": sorted(payload),
+                    "terrain_source": self.terrain.source,
+                    "synthetic_terrain": self.synthetic_terrain,
+                    "wind_t0_utc": self.wind_t0_utc}
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w") as zf:
             for name, data in [(_MANIFEST, json.dumps(manifest, indent=1).encode("utf-8"))] + \
@@ -283,8 +325,12 @@ class MapBundle:
                 layers[name] = klass.from_npz_arrays(arrays)
             except MapError as exc:
                 raise MapError(f"{where}: {exc}") from exc
+        extra: dict[str, Any] = {}
+        for key in ("wind_t0_utc", "provenance"):
+            if meta.get(key) is not None:
+                extra[key] = meta[key]
         return cls(frame=frame, box=box, spacing_m=spacing, margin_h_m=mh,  # type: ignore[arg-type]
-                   margin_v_m=mv, **layers)
+                   margin_v_m=mv, **layers, **extra)
 
     # --- derived ------------------------------------------------------------------------------
     def obstacle_map(self) -> Any:
@@ -309,6 +355,9 @@ class MapBundle:
             "box_deg": list(self.box), "spacing_m": self.spacing_m,
             "margin_h_m": self.margin_h_m, "margin_v_m": self.margin_v_m,
             "size_bytes": sum(len(v) for v in self._payload().values()),
+            "synthetic_terrain": self.synthetic_terrain,
+            "wind_t0_utc": self.wind_t0_utc,
+            "provenance": self.provenance,
             "layers": {},
         }
         out["layers"]["terrain"] = {
@@ -336,7 +385,6 @@ class MapBundle:
                     info[f"{axis}_range"] = [float(values.min()), float(values.max())]
             zones = getattr(layer, "zones", None)
             if zones is not None:
-                info["zones"] = [{"id": z.id, "name": z.name, "floor_m": z.floor_m,
-                                  "ceiling_m": z.ceiling_m} for z in zones]
+                info["zones"] = [z.summary() for z in zones]
             out["layers"][name] = info
         return out

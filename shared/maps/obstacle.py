@@ -145,7 +145,7 @@ class ObstacleMap:
         if len(idx) and len(self.airspace):  # type: ignore[arg-type]
             sub = p[idx] if len(idx) < len(p) else p
             free[idx] = ~self.airspace.contains(sub, self.margin_h_m,  # type: ignore[union-attr]
-                                                self.margin_v_m)
+                                                self.margin_v_m, terrain=self.terrain)
         return free
 
     def count_collisions(self, points: ArrayLike) -> int:
@@ -166,7 +166,7 @@ class ObstacleMap:
         air_hit = np.zeros(len(p), dtype=bool)
         if len(self.airspace):  # type: ignore[arg-type]
             air_hit[inside] = self.airspace.contains(p[inside], self.margin_h_m,  # type: ignore
-                                                     self.margin_v_m)
+                                                     self.margin_v_m, terrain=self.terrain)
         colliding = ~inside | terrain_hit | air_hit
         return CollisionCounts(total=len(p), outside=int(np.count_nonzero(~inside)),
                                terrain=int(np.count_nonzero(terrain_hit)),

@@ -7,17 +7,22 @@ C0) or nearest-neighbour interpolation. ``is_free`` is the collision operator of
 free iff ``w_z > M_t^C(w_x, w_y) + margin``. Points outside the grid or with a NaN coordinate are
 **not free** and their elevation / clearance is NaN.
 
-SRTM tiles (``.hgt``): big-endian int16 metres AMSL, ``n x n`` samples with n = 3601 (1 arc-second)
-or 1201 (3 arc-second), detected from the file size; row 0 is the north edge; the name
-(``N49E019.hgt``) is the south-west corner; neighbouring tiles share their edge rows/columns. Void
-samples (-32768) are filled per tile by an iterative mean of the valid 8-neighbours (a Jacobi
-sweep over the remaining voids, so the result does not depend on any visiting order).
+SRTM tiles (``.hgt``, or ``.hgt.zip`` holding one ``.hgt`` as distributed): big-endian int16
+metres AMSL, ``n x n`` samples with n = 3601 (1 arc-second) or 1201 (3 arc-second), detected from
+the size; row 0 is the north edge; the name (``N49E019.hgt``) is the south-west corner;
+neighbouring tiles share their edge rows/columns. Void samples (-32768) are filled per tile by an
+iterative mean of the valid 8-neighbours (a Jacobi sweep over the remaining voids, so the result
+does not depend on any visiting order).
 
-Resampling (`Terrain.from_srtm`): the grid is the largest map-frame rectangle inside the lat/lon
-box, with nodes on multiples of ``spacing_m`` from the origin. Each node's lat/lon is found with
-`LocalFrame.lla_from_map` at the origin altitude, the mosaic is sampled bilinearly in lat/lon,
-then the lat/lon is recomputed at the sampled elevation and sampled once more (the map frame's
-horizontal position of a point depends slightly on its altitude: 3 m per km at 20 km).
+Resampling (`resample_to_grid`, used by `Terrain.from_srtm` and by the ground station's GeoTIFF
+importer): the grid is the largest map-frame rectangle inside the lat/lon box, with nodes on
+multiples of ``spacing_m`` from the origin. Each node's lat/lon is found with
+`LocalFrame.lla_from_map` at the origin altitude, the source is sampled bilinearly there, then the
+lat/lon is recomputed at the sampled elevation and sampled once more (the map frame's horizontal
+position of a point depends slightly on its altitude: 3 m per km at 20 km). A node the source
+does not cover is an error naming the uncovered part, and elevations outside
+[`PLAUSIBLE_MIN_M`, `PLAUSIBLE_MAX_M`] (below the Dead Sea shore, above Everest: an undeclared
+nodata value or a DEM in feet or centimetres) are refused (`check_plausible`).
 
 Threading: `Terrain` is immutable (read-only arrays); queries are safe from any thread.
 """
@@ -26,7 +31,8 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+import zipfile
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -37,15 +43,21 @@ from numpy.typing import ArrayLike, NDArray
 from shared.geo import LocalFrame
 from shared.maps.errors import MapError
 
-__all__ = ["Box", "HgtTile", "Terrain", "fill_voids", "grid_axes_in_box", "read_hgt",
-           "srtm_tile_name", "validate_box"]
+__all__ = ["Box", "HgtTile", "PLAUSIBLE_MAX_M", "PLAUSIBLE_MIN_M", "Terrain", "check_plausible",
+           "bilinear_rc", "fill_voids", "grid_axes_in_box", "read_hgt", "resample_to_grid", "srtm_tile_name",
+           "validate_box"]
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 Box = tuple[float, float, float, float]          # (south, west, north, east) degrees
 
 SRTM_VOID = -32768
 _HGT_SIZES = {1201 * 1201 * 2: 1201, 3601 * 3601 * 2: 3601}
-_HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})\.hgt$", re.IGNORECASE)
+_HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})\.hgt(\.zip)?$", re.IGNORECASE)
+#: Elevations AMSL outside this range are not terrain of this planet (Dead Sea shore -430 m,
+#: Everest 8849 m): an undeclared nodata value, or a DEM in feet / decimetres.
+PLAUSIBLE_MIN_M = -450.0
+PLAUSIBLE_MAX_M = 8900.0
 _MAX_NODES = 25_000_000
 _CHUNK = 16384                 # points per vectorised pass (see _chunks)
 _EDGE_TOL = 1e-9               # cells
@@ -69,6 +81,18 @@ class HgtTile:
     def n(self) -> int:
         return int(self.samples_m.shape[0])
 
+    @property
+    def bounds_deg(self) -> Box:
+        """(south, west, north, east) of the tile."""
+        return (float(self.lat_sw_deg), float(self.lon_sw_deg), float(self.lat_sw_deg + 1),
+                float(self.lon_sw_deg + 1))
+
+    def sample(self, lat_deg: FloatArray, lon_deg: FloatArray) -> tuple[FloatArray, BoolArray]:
+        """Bilinear elevation at WGS84 points and which of them the tile covers (a
+        `LatLonSampler`)."""
+        return _sample_latlon(self.samples_m, self.lat_sw_deg, self.lon_sw_deg, self.n - 1,
+                              np.asarray(lat_deg, float), np.asarray(lon_deg, float))
+
 
 def srtm_tile_name(lat_sw_deg: int, lon_sw_deg: int) -> str:
     """The SRTM file name of the tile whose south-west corner is (lat, lon), e.g. ``N49E019.hgt``."""
@@ -80,7 +104,8 @@ def srtm_tile_name(lat_sw_deg: int, lon_sw_deg: int) -> str:
 def _parse_tile_name(path: Path) -> tuple[int, int]:
     m = _HGT_NAME.match(path.name)
     if m is None:
-        raise MapError(f"{path}: SRTM file name must look like N49E019.hgt, got {path.name!r}")
+        raise MapError(f"{path}: SRTM file name must look like N49E019.hgt or N49E019.hgt.zip, "
+                       f"got {path.name!r}")
     lat = int(m.group(2)) * (1 if m.group(1).upper() == "N" else -1)
     lon = int(m.group(4)) * (1 if m.group(3).upper() == "E" else -1)
     if not (-90 <= lat < 90 and -180 <= lon < 180):
@@ -130,30 +155,53 @@ def fill_voids(samples: ArrayLike, void_value: float = SRTM_VOID,
 
 
 def read_hgt(path: str | Path) -> HgtTile:
-    """Read one SRTM ``.hgt`` tile, detect 1" / 3" from the size, fill its voids.
+    """Read one SRTM ``.hgt`` tile (or a ``.hgt.zip`` holding it), detect 1" / 3" from the size,
+    fill its voids.
 
-    Raises `MapError` naming the file for a bad name or a size that is neither 1201^2 nor 3601^2
-    int16 samples (e.g. a truncated download).
+    Raises `MapError` naming the file for a bad name, a zip without exactly one ``.hgt`` member,
+    or a size that is neither 1201^2 nor 3601^2 int16 samples (e.g. a truncated download).
     """
     p = Path(path)
     lat, lon = _parse_tile_name(p)
-    try:
-        size = p.stat().st_size
-    except OSError as exc:
-        raise MapError(f"{p}: cannot read SRTM tile: {exc}") from exc
-    n = _HGT_SIZES.get(size)
-    if n is None:
-        raise MapError(f"{p}: SRTM tile size {size} bytes is neither 1201x1201 (2884802) nor "
-                       f"3601x3601 (25934402) int16 samples (truncated or not an .hgt file?)")
-    raw = np.fromfile(p, dtype=">i2").reshape(n, n)[::-1]        # row 0 = south
+    data = _hgt_bytes(p)
+    n = _HGT_SIZES[len(data)]
+    raw = np.frombuffer(data, dtype=">i2").reshape(n, n)[::-1]        # row 0 = south
     filled, n_void = fill_voids(raw, SRTM_VOID, where=str(p))
     filled.setflags(write=False)
     return HgtTile(path=p, lat_sw_deg=lat, lon_sw_deg=lon, samples_m=filled, voids_filled=n_void)
 
 
+def _check_hgt_size(p: Path, size: int) -> None:
+    if size not in _HGT_SIZES:
+        raise MapError(f"{p}: SRTM tile size {size} bytes is neither 1201x1201 (2884802) nor "
+                       f"3601x3601 (25934402) int16 samples (truncated or not an .hgt file?)")
+
+
+def _hgt_bytes(p: Path) -> bytes:
+    """The raw samples of ``p`` (a ``.hgt``, or the single ``.hgt`` member of a ``.hgt.zip``),
+    read only once the size is a tile's (no unbounded read or decompression)."""
+    try:
+        if p.suffix.lower() != ".zip":
+            _check_hgt_size(p, p.stat().st_size)
+            return p.read_bytes()
+        with zipfile.ZipFile(p) as zf:
+            members = [i for i in zf.infolist() if i.filename.lower().endswith(".hgt")]
+            if len(members) != 1:
+                raise MapError(f"{p}: a .hgt.zip must hold exactly one .hgt tile, found "
+                               f"{[i.filename for i in members]}")
+            info = members[0]
+            _check_hgt_size(p, info.file_size)
+            with zf.open(info) as f:
+                data = f.read(info.file_size + 1)
+    except (OSError, zipfile.BadZipFile) as exc:
+        raise MapError(f"{p}: cannot read SRTM tile: {exc}") from exc
+    _check_hgt_size(p, len(data))
+    return data
+
+
 def _find_tile(srtm_dir: Path, lat: int, lon: int) -> Path | None:
     name = srtm_tile_name(lat, lon)
-    for candidate in (name, name.lower()):
+    for candidate in (name, name.lower(), name + ".zip", name.lower() + ".zip"):
         p = srtm_dir / candidate
         if p.is_file():
             return p
@@ -407,7 +455,7 @@ class Terrain:
         """
         d = Path(srtm_dir)
         s, w, n, e = validate_box(box)
-        x, y = grid_axes_in_box(frame, (s, w, n, e), spacing_m)
+        grid_axes_in_box(frame, (s, w, n, e), spacing_m)          # box / spacing errors first
         lat_tiles = range(math.floor(s), max(math.ceil(n), math.floor(s) + 1))
         lon_tiles = range(math.floor(w), max(math.ceil(e), math.floor(w) + 1))
         tiles: dict[tuple[int, int], HgtTile] = {}
@@ -428,14 +476,13 @@ class Terrain:
             r0, c0 = (lat - lat_s) * m, (lon - lon_w) * m
             mosaic[r0:r0 + m + 1, c0:c0 + m + 1] = t.samples_m
 
-        gx, gy = np.meshgrid(x, y)
-        pos = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, frame.alt0_m)], axis=1)
-        elev = _sample_latlon(mosaic, lat_s, lon_w, m, *frame.lla_from_map(pos)[:2])
-        pos[:, 2] = elev                           # refine at the sampled altitude
-        elev = _sample_latlon(mosaic, lat_s, lon_w, m, *frame.lla_from_map(pos)[:2])
+        def sampler(lat_deg: FloatArray, lon_deg: FloatArray) -> tuple[FloatArray, BoolArray]:
+            return _sample_latlon(mosaic, lat_s, lon_w, m, lat_deg, lon_deg)
+
         names = ",".join(srtm_tile_name(*k) for k in sorted(tiles))
-        return cls(x_m=x, y_m=y, elev_m=elev.reshape(gx.shape).astype(np.float32),
-                   source=f"srtm:{names}", voids_filled=sum(t.voids_filled for t in tiles.values()))
+        x, y, elev = resample_to_grid(frame, (s, w, n, e), spacing_m, sampler, f"SRTM tiles {names}")
+        return cls(x_m=x, y_m=y, elev_m=elev, source=f"srtm:{names}",
+                   voids_filled=sum(t.voids_filled for t in tiles.values()))
 
     @classmethod
     def synthetic(cls, frame: LocalFrame, box: Box, spacing_m: float = 90.0,
@@ -486,27 +533,83 @@ def _points(points: ArrayLike) -> FloatArray:
 
 
 def _sample_latlon(mosaic: NDArray[np.float32], lat_s: int, lon_w: int, m: int,
-                   lat_deg: FloatArray, lon_deg: FloatArray) -> FloatArray:
-    """Bilinear sample of a south-up lat/lon mosaic (m samples per degree) at lat/lon points."""
-    r = (lat_deg - lat_s) * m
-    c = (lon_deg - lon_w) * m
-    nr, nc = mosaic.shape
-    # Nodes are inside the box at the origin altitude; at their own elevation they can move a few
-    # metres, possibly past a box edge that is also the mosaic edge. Clamp up to half a sample.
-    tol = 0.5
-    if not (np.all(r >= -tol) and np.all(r <= nr - 1 + tol) and np.all(c >= -tol)
-            and np.all(c <= nc - 1 + tol)):
-        raise MapError(f"grid node outside the SRTM mosaic by more than {tol} sample "
-                       f"(lat {lat_deg.min()}..{lat_deg.max()}, lon {lon_deg.min()}..{lon_deg.max()})")
-    r = np.clip(r, 0.0, nr - 1)
-    c = np.clip(c, 0.0, nc - 1)
-    r0 = np.minimum(r.astype(np.intp), nr - 2)
-    c0 = np.minimum(c.astype(np.intp), nc - 2)
-    tr, tc = r - r0, c - c0
-    z00 = mosaic[r0, c0]
-    z01 = mosaic[r0, c0 + 1]
-    z10 = mosaic[r0 + 1, c0]
-    z11 = mosaic[r0 + 1, c0 + 1]
-    out: FloatArray = ((z00 * (1 - tc) + z01 * tc) * (1 - tr)
-                       + (z10 * (1 - tc) + z11 * tc) * tr).astype(np.float64)
-    return out
+                   lat_deg: FloatArray, lon_deg: FloatArray) -> tuple[FloatArray, BoolArray]:
+    """Bilinear sample of a south-up lat/lon mosaic (m samples per degree) at lat/lon points, and
+    which points it covers (inside, or outside by at most half a sample, then clamped: nodes
+    inside the box at the origin altitude move a few metres at their own elevation, possibly
+    past a box edge that is also the mosaic edge)."""
+    return bilinear_rc(mosaic, (lat_deg - lat_s) * m, (lon_deg - lon_w) * m, (0.5,) * 4)
+
+
+def bilinear_rc(a: ArrayLike, r: FloatArray, c: FloatArray,
+                tol: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+                ) -> tuple[FloatArray, BoolArray]:
+    """Bilinear interpolation of a 2D array at fractional (row, col) positions (nodes at
+    integers) and which positions are covered: inside the node grid, or beyond its first /
+    last row / first / last column by at most ``tol`` = (top, bottom, left, right) nodes
+    (clamped to the edge), with all four neighbours finite. Uncovered positions get 0."""
+    v = np.asarray(a)
+    nr, nc = v.shape
+    if nr < 2 or nc < 2:
+        return np.zeros(np.shape(r)), np.zeros(np.shape(r), dtype=bool)
+    top, bottom, left, right = tol
+    inside = (r >= -top) & (r <= nr - 1 + bottom) & (c >= -left) & (c <= nc - 1 + right)
+    rc = np.clip(np.where(inside, r, 0.0), 0.0, nr - 1)
+    cc = np.clip(np.where(inside, c, 0.0), 0.0, nc - 1)
+    r0 = np.minimum(rc.astype(np.intp), nr - 2)
+    c0 = np.minimum(cc.astype(np.intp), nc - 2)
+    tr, tc = rc - r0, cc - c0
+    z00, z01 = v[r0, c0], v[r0, c0 + 1]
+    z10, z11 = v[r0 + 1, c0], v[r0 + 1, c0 + 1]
+    z = ((z00 * (1 - tc) + z01 * tc) * (1 - tr) + (z10 * (1 - tc) + z11 * tc) * tr)
+    ok = inside & np.isfinite(z)
+    out: FloatArray = np.where(ok, z, 0.0).astype(np.float64)
+    return out, ok
+
+
+#: ``sampler(lat_deg (N,), lon_deg (N,)) -> (elevation_m (N,) float64, covered (N,) bool)``:
+#: elevation AMSL of a terrain source at WGS84 points; values where ``covered`` is False are
+#: ignored.
+LatLonSampler = Callable[[FloatArray, FloatArray], tuple[FloatArray, NDArray[np.bool_]]]
+
+
+def resample_to_grid(frame: LocalFrame, box: Box, spacing_m: float, sampler: LatLonSampler,
+                     where: str) -> tuple[FloatArray, FloatArray, NDArray[np.float32]]:
+    """``(x_m, y_m, elev_m (ny, nx) float32)``: a terrain source resampled onto the map grid of
+    ``box`` (module docstring: `grid_axes_in_box`, two passes, the second at each node's own
+    elevation). Raises `MapError` naming ``where`` when the source leaves nodes uncovered (how
+    many, and their lat/lon extent) or gives an implausible elevation (`check_plausible`)."""
+    x, y = grid_axes_in_box(frame, box, spacing_m)
+    gx, gy = np.meshgrid(x, y)
+    pos = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, frame.alt0_m)], axis=1)
+    lat, lon, _ = frame.lla_from_map(pos)
+    elev, covered = sampler(lat, lon)
+    if not np.all(covered):
+        bad = ~covered
+        raise MapError(f"{where} does not cover the box {tuple(box)}: {int(bad.sum())} of "
+                       f"{bad.size} grid nodes uncovered, lat {lat[bad].min():.5f}.."
+                       f"{lat[bad].max():.5f}, lon {lon[bad].min():.5f}..{lon[bad].max():.5f}")
+    check_plausible(elev, where, lat, lon)
+    pos[:, 2] = elev                                # refine at the sampled altitude
+    lat, lon, _ = frame.lla_from_map(pos)
+    elev2, covered2 = sampler(lat, lon)
+    elev = np.where(covered2, elev2, elev)          # a node pushed off an edge keeps pass one
+    check_plausible(elev, where, lat, lon)
+    return x, y, elev.reshape(gx.shape).astype(np.float32)
+
+
+def check_plausible(elev_m: ArrayLike, where: str, lat_deg: ArrayLike | None = None,
+                    lon_deg: ArrayLike | None = None) -> None:
+    """Refuse elevations outside [PLAUSIBLE_MIN_M, PLAUSIBLE_MAX_M] (or non-finite): the message
+    names ``where``, the value and (when given) where it is."""
+    z = np.asarray(elev_m, dtype=np.float64).ravel()
+    bad = ~((z >= PLAUSIBLE_MIN_M) & (z <= PLAUSIBLE_MAX_M))
+    if not bad.any():
+        return
+    i = int(np.flatnonzero(bad)[0])
+    at = ""
+    if lat_deg is not None and lon_deg is not None:
+        at = (f" at lat {float(np.ravel(lat_deg)[i]):.5f}, lon {float(np.ravel(lon_deg)[i]):.5f}")
+    raise MapError(f"{where}: elevation {z[i]!r} m{at} is outside the plausible range "
+                   f"[{PLAUSIBLE_MIN_M:g}, {PLAUSIBLE_MAX_M:g}] m AMSL ({int(bad.sum())} such "
+                   "samples): an undeclared nodata value, or a DEM not in metres?")

@@ -187,12 +187,12 @@ def test_geojson_reads_zones_in_the_map_frame(tmp_path: Path) -> None:
     (_feature(RING, id="bool", floor_m=0, ceiling_m=True), r"'bool'.*ceiling_m.*True"),
     (_feature(RING, id="numstr", floor_m="100", ceiling_m=500), r"'numstr'.*floor_m.*'100'"),
     (_feature(RING, id="nan", floor_m=0, ceiling_m=float("nan")), r"'nan'.*ceiling_m.*nan"),
-    ({"type": "Feature", "properties": {"id": "pt", "floor_m": 0, "ceiling_m": 1},
-      "geometry": {"type": "Point", "coordinates": [19.2, 49.7]}},
-     r"'pt'.*geometry type must be 'Polygon', got 'Point'"),
     ({"type": "Feature", "properties": {"id": "mp", "floor_m": 0, "ceiling_m": 1},
-      "geometry": {"type": "MultiPolygon", "coordinates": [[RING]]}},
-     r"'mp'.*'MultiPolygon'"),
+      "geometry": {"type": "MultiPolygon", "coordinates": [[RING], "x"]}},
+     r"'mp'\) part 2.*non-empty list of rings"),
+    (_feature(RING, id="ref", floor_m=0, ceiling_m=10, floor_ref="gnd"), r"'ref'.*floor_ref.*'gnd'"),
+    (_feature(RING, id="agl", floor_m=0, ceiling_m=10, ceiling_ref="agl"),
+     r"'agl'.*ground-referenced.*needs the terrain"),
     ({"type": "Feature", "properties": {"id": "hole", "floor_m": 0, "ceiling_m": 1},
       "geometry": {"type": "Polygon", "coordinates": [RING, RING]}}, r"'hole'.*holes"),
 ])
@@ -202,6 +202,20 @@ def test_geojson_bad_input_names_file_feature_and_field(tmp_path: Path, feature:
     with pytest.raises(MapError, match=pattern) as ei:
         Airspace.from_geojson(p, FRAME)
     assert str(p) in str(ei.value)
+
+
+def test_geojson_skips_non_polygons_with_a_warning_and_splits_multipolygons(tmp_path: Path) -> None:
+    other = [[19.30, 49.70], [19.32, 49.70], [19.32, 49.72], [19.30, 49.72], [19.30, 49.70]]
+    p = _write(tmp_path, [
+        {"type": "Feature", "properties": {"id": "pt", "floor_m": 0, "ceiling_m": 1},
+         "geometry": {"type": "Point", "coordinates": [19.2, 49.7]}},
+        {"type": "Feature", "properties": {"id": "mp", "floor_m": 0, "ceiling_m": 900},
+         "geometry": {"type": "MultiPolygon", "coordinates": [[RING], [other]]}}])
+    warnings: list[str] = []
+    a = Airspace.from_geojson(p, FRAME, warnings=warnings)
+    assert a.ids == ("mp#1", "mp#2")
+    assert len(warnings) == 1 and "'pt'" in warnings[0] and "'Point'" in warnings[0]
+    assert str(p) in warnings[0]
 
 
 def test_geojson_bad_second_feature_is_named_by_index(tmp_path: Path) -> None:

@@ -248,3 +248,32 @@ def test_grid_edges_and_corners_are_inside() -> None:
                        atol=1e-3)
     assert np.isfinite(t.elevation_m(t.x_m, np.full(t.x_m.size, y1))).all()
     assert np.isnan(t.elevation_m(np.array([x1 + 0.01, x0 - 0.01]), np.array([y0, y0]))).all()
+
+
+def test_hgt_zip_reads_like_the_hgt(tmp_path: Path) -> None:
+    import zipfile
+    _write_tile(tmp_path / "N49E019.hgt", 1201, 400)
+    with zipfile.ZipFile(tmp_path / "N49E020.hgt.zip", "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.write(tmp_path / "N49E019.hgt", "N49E020.hgt")
+    z = read_hgt(tmp_path / "N49E020.hgt.zip")
+    assert z.lon_sw_deg == 20 and np.array_equal(z.samples_m, read_hgt(tmp_path / "N49E019.hgt").samples_m)
+    # from_srtm finds a zipped tile by its name.
+    (tmp_path / "N49E019.hgt").unlink()
+    t = Terrain.from_srtm(tmp_path, LocalFrame(49.5, 20.5, 0.0), (49.4, 20.4, 49.6, 20.6), 500.0)
+    assert t.source == "srtm:N49E020.hgt" and np.allclose(t.elev_m, 400.0)
+    # A zip with no tile, or a truncated member, names the file.
+    with zipfile.ZipFile(tmp_path / "N48E020.hgt.zip", "w") as zf:
+        zf.writestr("readme.txt", "x")
+    with pytest.raises(MapError, match=r"N48E020.hgt.zip.*exactly one .hgt"):
+        read_hgt(tmp_path / "N48E020.hgt.zip")
+    with zipfile.ZipFile(tmp_path / "N47E020.hgt.zip", "w") as zf:
+        zf.writestr("N47E020.hgt", b"\0" * 1000)
+    with pytest.raises(MapError, match=r"N47E020.hgt.zip.*1000 bytes"):
+        read_hgt(tmp_path / "N47E020.hgt.zip")
+
+
+def test_implausible_elevations_are_refused(tmp_path: Path) -> None:
+    # A tile whose samples are centimetres (or an undeclared nodata of -9999) is not terrain.
+    _write_tile(tmp_path / "N49E019.hgt", 1201, -9999)
+    with pytest.raises(MapError, match=r"N49E019.hgt.*-9999.*plausible range"):
+        Terrain.from_srtm(tmp_path, LocalFrame(49.5, 19.5, 0.0), (49.4, 19.4, 49.6, 19.6), 500.0)
