@@ -1,17 +1,31 @@
-"""``stratos-gcs map``: build a map bundle from terrain / airspace / wind sources, inspect one.
+"""``stratos-gcs map``: build a map bundle from terrain / airspace / wind sources, inspect one,
+export one for GIS tools.
 
-    stratos-gcs map build --box S,W,N,E --origin LAT,LON,ALT [--srtm-dir DIR | --synthetic SEED]
-                          [--airspace FILE.geojson] [--wind FILE.npz | --synthetic-wind SEED]
+    stratos-gcs map build --box S,W,N,E --origin LAT,LON,ALT_AMSL
+                          [--dem FILE.tif|.hgt|.hgt.zip ... | --srtm-dir DIR | --synthetic SEED]
+                          [--airspace FILE.geojson|.json|.txt ...] [--airspace-skip-outside]
+                          [--wind FILE.npz | --wind-grib FILE.grib2 ... --launch-utc TIME
+                           | --synthetic-wind SEED]
                           [--spacing M] [--margin-h M] [--margin-v M] -o BUNDLE
     stratos-gcs map info BUNDLE [--at LAT,LON[,ALT_AMSL]] [--t-s S] [--json]
+    stratos-gcs map export BUNDLE [--geojson FILE] [--geotiff FILE]
     stratos-gcs map push BUNDLE --vehicle ID [--connect ENDPOINT] [--key FILE] [--timeout S]
 
-Without ``--srtm-dir`` or ``--synthetic`` the terrain is the synthetic world of seed 1 (the
-embedded default). ``--wind`` reads a `WindMap` ``.npz`` file (`shared.maps.wind`);
-``--synthetic-wind`` makes a seeded forecast-like field over the terrain grid, 0-8000 m AMSL and
-12 h. ``info --at`` reports the terrain elevation, and with an altitude also the wind vector (ENU,
-blowing towards, at ``--t-s``), the clearance and whether the point is free in the obstacle map
-(terrain + airspace with the bundle's margins).
+Terrain: ``--dem`` GeoTIFFs in any CRS or SRTM tiles (several files mosaic, the first wins where
+they overlap: `gcs.importers.dem`), else the SRTM tiles of ``--srtm-dir`` or
+``$STRATOS_SRTM_DIR``; synthetic terrain only with ``--synthetic SEED`` (and then every summary,
+plot title and the bundle's manifest say so). Without any terrain source ``build`` refuses.
+Airspace: OpenAir, ED-269 or GeoJSON files (`gcs.importers.airspace`); every zone must reach into
+the map box (the error hints at swapped latitude / longitude). Wind: a `WindMap` ``.npz`` file,
+GRIB2 forecasts (``--wind-grib``, one or many files / steps, mission time 0 = ``--launch-utc``,
+which the bundle records as ``wind_t0_utc``: `gcs.importers.grib`), or a seeded synthetic field
+over the terrain grid, 0-8000 m AMSL and 12 h. ``--origin`` needs its altitude (AMSL).
+
+``info --at`` reports the terrain elevation and which source gave it, and with an altitude also
+the wind vector (ENU, blowing towards, at ``--t-s``) and its source, the clearance and whether
+the point is free in the obstacle map (terrain + airspace with the bundle's margins).
+``export`` writes the airspace, box and origin as GeoJSON and the terrain as a GeoTIFF in
+EPSG:4326 (resampled from the map grid), both readable by QGIS (`gcs.adapters.map_export`).
 ``push`` verifies the bundle locally, then sends it to the vehicle over Zenoh in signed, resumable
 chunks (`gcs.adapters.uplink.ZenohUplink.push_map`) with a progress bar on stderr; the vehicle
 installs it and re-checks the path ahead. Exit 0 when installed, 1 when the vehicle rejects it,
@@ -23,14 +37,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from dataclasses import dataclass
+import os
+import sys
+from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 from shared.cli import CliError
 from shared.geo import LocalFrame
 from shared.maps.bundle import MapBundle
-from shared.maps.terrain import Box, Terrain, validate_box
+from shared.maps.terrain import Box, Terrain, hgt_bounds_deg, validate_box
+from shared.utc import format_utc, parse_utc
 
 DEFAULT_SPACING_M = 90.0
 WIND_TOP_AMSL_M = 8000.0
@@ -54,55 +72,145 @@ def _box_arg(text: str) -> Box:
 
 
 def _origin_arg(text: str) -> list[float]:
-    return _floats(text, 2, 3, "--origin LAT,LON[,ALT]")
+    vals = _floats(text, 2, 3, "--origin LAT,LON,ALT_AMSL")
+    if len(vals) != 3:
+        raise argparse.ArgumentTypeError(
+            f"--origin needs its altitude: LAT,LON,ALT_AMSL (the map frame's height reference, "
+            f"e.g. the ground at the origin), got {text!r}")
+    return vals
 
 
 def _at_arg(text: str) -> list[float]:
     return _floats(text, 2, 3, "--at LAT,LON[,ALT_AMSL]")
 
 
+def utc_arg(text: str) -> datetime:
+    """``--launch-utc`` as an aware UTC datetime (argparse type)."""
+    try:
+        return parse_utc(text, "--launch-utc")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 @dataclass(frozen=True)
 class MapSources:
-    """Where each layer of a new bundle comes from (None = absent / default)."""
+    """Where each layer of a new bundle comes from (None / empty = absent)."""
 
     srtm_dir: Path | None = None
     synthetic_seed: int | None = None
     airspace_geojson: Path | None = None
     wind_file: Path | None = None
     synthetic_wind_seed: int | None = None
+    dem_files: tuple[Path, ...] = ()
+    airspace_files: tuple[Path, ...] = ()
+    wind_gribs: tuple[Path, ...] = ()
+    launch_utc: datetime | None = None
+    airspace_skip_outside: bool = False
+
+
+@dataclass
+class BuildReport:
+    """What `build_bundle` noticed without refusing: skipped features, conversions."""
+
+    warnings: list[str] = field(default_factory=list)
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+    h = hashlib.sha256()
+    with Path(path).open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _terrain(box: Box, frame: LocalFrame, sources: MapSources,
+             spacing_m: float) -> tuple[Terrain, dict[str, Any]]:
+    given = [n for n, v in (("--dem", sources.dem_files), ("--srtm-dir", sources.srtm_dir),
+                            ("--synthetic", sources.synthetic_seed is not None)) if v]
+    if len(given) > 1:
+        raise CliError(f"give one terrain source, not {' and '.join(given)}")
+    if sources.dem_files:
+        from gcs.importers.dem import terrain_from_dems
+        terrain, dems = terrain_from_dems(list(sources.dem_files), frame, box, spacing_m)
+        return terrain, {"files": [dict(d.describe(), sha256=_sha256(d.path)) for d in dems]}
+    srtm = sources.srtm_dir
+    if srtm is None and sources.synthetic_seed is None and os.environ.get("STRATOS_SRTM_DIR"):
+        srtm = Path(os.environ["STRATOS_SRTM_DIR"])
+    if srtm is not None:
+        terrain = Terrain.from_srtm(srtm, frame, box, spacing_m)
+        tiles = [Path(srtm) / name for name in terrain.source.split(":", 1)[1].split(",")]
+        files = []
+        for t in tiles:
+            f = t if t.is_file() else Path(f"{t}.zip")
+            files.append({"file": f.name, "kind": "hgt", "crs": "EPSG:4326",
+                          "bounds_deg": list(hgt_bounds_deg(t)), "sha256": _sha256(f)})
+        return terrain, {"files": files}
+    if sources.synthetic_seed is None:
+        raise CliError("no terrain source: give --dem FILE (GeoTIFF / .hgt), --srtm-dir DIR (or "
+                       "set STRATOS_SRTM_DIR), or --synthetic SEED for the project's synthetic "
+                       "terrain (never real ground)")
+    terrain = Terrain.synthetic(frame, box, spacing_m, sources.synthetic_seed)
+    return terrain, {"synthetic_seed": int(sources.synthetic_seed)}
 
 
 def build_bundle(box: Box, frame: LocalFrame, sources: MapSources,
                  spacing_m: float = DEFAULT_SPACING_M, margin_h_m: float = 100.0,
-                 margin_v_m: float = 100.0) -> MapBundle:
-    """Assemble a `MapBundle` from the sources (synthetic terrain seed 1 when none is given)."""
+                 margin_v_m: float = 100.0, report: BuildReport | None = None) -> MapBundle:
+    """Assemble a `MapBundle` from the sources (module docstring); ``report`` collects the
+    warnings. Raises `CliError` / `MapError` naming the option, file, feature and field."""
+    report = report if report is not None else BuildReport()
     box = validate_box(box, "--box")
-    if sources.srtm_dir is not None and sources.synthetic_seed is not None:
-        raise CliError("give either --srtm-dir or --synthetic, not both")
-    if sources.wind_file is not None and sources.synthetic_wind_seed is not None:
-        raise CliError("give either --wind or --synthetic-wind, not both")
-    if sources.srtm_dir is not None:
-        terrain = Terrain.from_srtm(sources.srtm_dir, frame, box, spacing_m)
-    else:
-        seed = 1 if sources.synthetic_seed is None else sources.synthetic_seed
-        terrain = Terrain.synthetic(frame, box, spacing_m, seed)
+    if sum(x is not None and x != () for x in (sources.wind_file, sources.synthetic_wind_seed,
+                                               sources.wind_gribs or None)) > 1:
+        raise CliError("give one wind source: --wind, --wind-grib or --synthetic-wind")
+    if sources.wind_gribs and sources.launch_utc is None:
+        raise CliError("--wind-grib needs --launch-utc (the UTC instant of mission time 0)")
+    terrain, terrain_prov = _terrain(box, frame, sources, spacing_m)
+    prov: dict[str, Any] = {"synthetic_terrain": terrain.source.startswith("synthetic"),
+                            "terrain": dict(terrain_prov, source=terrain.source)}
     airspace = None
+    files = list(sources.airspace_files)
     if sources.airspace_geojson is not None:
+        files.insert(0, sources.airspace_geojson)
+    if files:
+        from gcs.importers.airspace import read_airspace_files
         from shared.maps.airspace import Airspace
-        airspace = Airspace.from_geojson(sources.airspace_geojson, frame)
+        zones, warns = read_airspace_files(files, frame, terrain, margin_h_m,
+                                           sources.airspace_skip_outside)
+        report.warnings.extend(warns)
+        airspace = Airspace(tuple(zones))
+        prov["airspace"] = {"files": [{"file": Path(f).name, "sha256": _sha256(Path(f))}
+                                      for f in files], "zones": len(zones)}
     wind = None
-    if sources.wind_file is not None or sources.synthetic_wind_seed is not None:
+    wind_t0 = None
+    if sources.wind_gribs:
+        from gcs.importers.grib import wind_from_gribs
+        assert sources.launch_utc is not None
+        wind, prov["wind"] = wind_from_gribs(list(sources.wind_gribs), frame, box, terrain.bounds_m,
+                                             sources.launch_utc,
+                                             ground_min_m=float(terrain.elev_m.min()))
+        wind_t0 = format_utc(sources.launch_utc)
+    elif sources.wind_file is not None or sources.synthetic_wind_seed is not None:
         from shared.maps.wind import WindMap
         if sources.wind_file is not None:
             wind = WindMap.load(sources.wind_file)
+            prov["wind"] = {"files": [{"file": sources.wind_file.name,
+                                       "sha256": _sha256(sources.wind_file)}], "kind": "npz"}
         else:
             x0, x1, y0, y1 = terrain.bounds_m
             ground = float(terrain.elev_m.min())
             wind = WindMap.synthetic((x0, x1), (y0, y1), (0.0, WIND_TOP_AMSL_M),
                                      (0.0, WIND_WINDOW_S), seed=int(sources.synthetic_wind_seed or 0),
                                      ground_amsl_m=ground)
+            prov["wind"] = {"synthetic_seed": int(sources.synthetic_wind_seed or 0)}
+        if sources.launch_utc is not None:
+            wind_t0 = format_utc(sources.launch_utc)
+    elif sources.launch_utc is not None:
+        wind_t0 = format_utc(sources.launch_utc)
     return MapBundle(frame=frame, box=box, terrain=terrain, airspace=airspace, wind=wind,
-                     spacing_m=spacing_m, margin_h_m=margin_h_m, margin_v_m=margin_v_m)
+                     spacing_m=spacing_m, margin_h_m=margin_h_m, margin_v_m=margin_v_m,
+                     wind_t0_utc=wind_t0, provenance=prov)
 
 
 def format_summary(summary: dict[str, Any]) -> str:
@@ -115,6 +223,10 @@ def format_summary(summary: dict[str, Any]) -> str:
              f"  origin     {o['lat0_deg']:.6f} N, {o['lon0_deg']:.6f} E, {o['alt0_m']:.1f} m",
              f"  box        S {s} W {w} N {n} E {e} (deg)",
              f"  margins    horizontal {summary['margin_h_m']:g} m, vertical {summary['margin_v_m']:g} m"]
+    if summary.get("synthetic_terrain"):
+        lines.append("  WARNING    SYNTHETIC TERRAIN: not real ground, do not fly this map")
+    if summary.get("wind_t0_utc"):
+        lines.append(f"  time       wind t = 0 s is {summary['wind_t0_utc']}")
     t = summary["layers"]["terrain"]
     x0, x1, y0, y1 = t["bounds_m"]
     lines.append(f"  terrain    {t['shape_ny_nx'][1]} x {t['shape_ny_nx'][0]} nodes at "
@@ -127,8 +239,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             lines.append(f"  {name:<10} -")
             continue
         if "zones" in info:
-            zones = ", ".join(f"{z['id']} [{z['floor_m']:g}..{z['ceiling_m']:g} m]"
-                              for z in info["zones"])
+            zones = ", ".join(f"{z['id']} [{_limits_text(z)}]" for z in info["zones"])
             lines.append(f"  {name:<10} {len(info['zones'])} zone(s): {zones or '-'}")
         elif name == "wind" and "shape" in info:
             nx, ny, nz, nt = info["shape"]
@@ -145,15 +256,38 @@ def format_summary(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _limits_text(z: dict[str, Any]) -> str:
+    lo = f"{z['floor_m']:g}" if z.get("floor_agl_m") is None else f"{z['floor_agl_m']:g} AGL"
+    hi = f"{z['ceiling_m']:g}" if z.get("ceiling_agl_m") is None else f"{z['ceiling_agl_m']:g} AGL"
+    return f"{lo}..{hi} m"
+
+
+def _source_at(records: Any, lat_deg: float, lon_deg: float) -> str | None:
+    """The first provenance file record whose WGS84 bounds hold the point (the mosaic order)."""
+    for r in records or ():
+        b = r.get("bounds_deg")
+        if b and b[0] <= lat_deg <= b[2] and b[1] <= lon_deg <= b[3]:
+            return str(r.get("file"))
+    return None
+
+
 def point_report(bundle: MapBundle, lat_deg: float, lon_deg: float, alt_amsl_m: float | None,
                  t_s: float = 0.0) -> dict[str, Any]:
-    """Terrain elevation (and with an altitude: wind, clearance, free) at a geodetic point."""
-    alt = 0.0 if alt_amsl_m is None else alt_amsl_m
+    """Terrain elevation and its source (and with an altitude: wind and its source, clearance,
+    free) at a geodetic point."""
+    alt = bundle.frame.alt0_m if alt_amsl_m is None else alt_amsl_m
     pos = bundle.frame.map_from_lla(lat_deg, lon_deg, alt)
     elev = float(bundle.terrain.elevation_m(pos[:, 0], pos[:, 1])[0])
+    prov = bundle.provenance or {}
+    terrain_prov = prov.get("terrain", {})
+    terrain_src = _source_at(terrain_prov.get("files"), lat_deg, lon_deg) or bundle.terrain.source
+    if bundle.synthetic_terrain:
+        terrain_src = f"SYNTHETIC ({bundle.terrain.source})"
     out: dict[str, Any] = {"lat_deg": lat_deg, "lon_deg": lon_deg,
                            "x_m": float(pos[0, 0]), "y_m": float(pos[0, 1]),
-                           "elevation_m": None if math.isnan(elev) else elev}
+                           "elevation_m": None if math.isnan(elev) else elev,
+                           "terrain_source": None if math.isnan(elev) else terrain_src,
+                           "synthetic_terrain": bundle.synthetic_terrain}
     if alt_amsl_m is None:
         return out
     out["alt_amsl_m"] = alt
@@ -161,19 +295,30 @@ def point_report(bundle: MapBundle, lat_deg: float, lon_deg: float, alt_amsl_m: 
     if bundle.wind is not None:
         out["wind_enu_mps"] = [float(v) for v in bundle.wind.wind_enu_mps_at(pos, t_s)[0]]
         out["t_s"] = t_s
+        out["wind_source"] = bundle.wind.source
+        if bundle.wind_t0_utc is not None:
+            from datetime import timedelta
+            out["utc"] = format_utc(bundle.wind_t0() + timedelta(seconds=t_s))
     else:
         out["wind_enu_mps"] = None
+        out["wind_source"] = None
     out["free"] = bool(bundle.obstacle_map().is_free(pos)[0])
     return out
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    origin = args.origin
-    frame = LocalFrame(origin[0], origin[1], origin[2] if len(origin) > 2 else 0.0)
+    lat, lon, alt = args.origin
+    frame = LocalFrame(lat, lon, alt)
     sources = MapSources(srtm_dir=args.srtm_dir, synthetic_seed=args.synthetic,
-                         airspace_geojson=args.airspace, wind_file=args.wind,
-                         synthetic_wind_seed=args.synthetic_wind)
-    bundle = build_bundle(args.box, frame, sources, args.spacing, args.margin_h, args.margin_v)
+                         wind_file=args.wind, synthetic_wind_seed=args.synthetic_wind,
+                         dem_files=tuple(args.dem or ()), airspace_files=tuple(args.airspace or ()),
+                         wind_gribs=tuple(args.wind_grib or ()), launch_utc=args.launch_utc,
+                         airspace_skip_outside=args.airspace_skip_outside)
+    report = BuildReport()
+    bundle = build_bundle(args.box, frame, sources, args.spacing, args.margin_h, args.margin_v,
+                          report)
+    for w in report.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     path = bundle.save(args.output)
     print(format_summary(bundle.summary()))
     print(f"wrote {path}")
@@ -191,7 +336,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
         doc = dict(summary)
         if point is not None:
             doc["point"] = point
-            doc.update({k: point[k] for k in ("elevation_m", "clearance_m", "wind_enu_mps", "free")
+            doc.update({k: point[k] for k in ("elevation_m", "clearance_m", "wind_enu_mps", "free",
+                                              "terrain_source", "wind_source")
                         if k in point})
         print(json.dumps(doc, indent=1, sort_keys=True))
         return 0
@@ -200,14 +346,27 @@ def _cmd_info(args: argparse.Namespace) -> int:
         elev = point["elevation_m"]
         line = (f"at {point['lat_deg']:.6f} N {point['lon_deg']:.6f} E "
                 f"(x {point['x_m']:.0f} m, y {point['y_m']:.0f} m): terrain "
-                + ("outside the map" if elev is None else f"{elev:.1f} m AMSL"))
+                + ("outside the map" if elev is None
+                   else f"{elev:.1f} m AMSL from {point['terrain_source']}"))
         if "free" in point:
             wind = point["wind_enu_mps"]
             wtxt = "no wind layer" if wind is None else \
-                "wind E {:.2f} N {:.2f} U {:.2f} m/s".format(*wind)
+                "wind E {:.2f} N {:.2f} U {:.2f} m/s".format(*wind) + f" ({point['wind_source']})"
             line += (f"; at {point['alt_amsl_m']:.1f} m AMSL: {wtxt}, "
                      f"{'FREE' if point['free'] else 'NOT FREE'}")
         print(line)
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from gcs.adapters.map_export import write_bundle_geojson, write_bundle_geotiff
+    if args.geojson is None and args.geotiff is None:
+        raise CliError("map export: give --geojson FILE and/or --geotiff FILE")
+    bundle = MapBundle.load(args.bundle)
+    if args.geojson is not None:
+        print(f"wrote {write_bundle_geojson(bundle, args.geojson)}")
+    if args.geotiff is not None:
+        print(f"wrote {write_bundle_geotiff(bundle, args.geotiff)}")
     return 0
 
 
@@ -258,29 +417,45 @@ def _cmd_push(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    """Add ``map build``, ``map info`` and ``map push``."""
+    """Add ``map build``, ``map info``, ``map export`` and ``map push``."""
     p = subparsers.add_parser("map", help="build or inspect a map bundle",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="map_command", metavar="SUBCOMMAND")
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
     b = sub.add_parser("build", help="build a map bundle file", formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog="examples:\n  stratos-gcs map build --box 49.65,19.13,49.82,19.28 --origin 49.685,19.19,0 "
-                              "--synthetic 35 --synthetic-wind 3 -o zywiec.stmap\n"
+                       epilog="examples:\n  stratos-gcs map build --box 49.65,19.13,49.82,19.28 --origin 49.685,19.19,347 "
+                              "--dem ../shared/data/dem/zywiec_srtm3_epsg4326.tif --airspace zones.txt "
+                              "--wind-grib gfs.grib2 --launch-utc 2011-01-15T12:00Z -o zywiec.stmap\n"
+                              "  stratos-gcs map build --box 46.80,9.80,46.835,9.855 --origin 46.8175,9.8275,1560 "
+                              "--dem ../shared/data/dem/davosdorf.tif --spacing 10 -o davos.stmap\n"
                               "  stratos-gcs map build --box 49.65,19.13,49.82,19.28 --origin 49.685,19.19,0 "
-                              "--srtm-dir ../shared/data/srtm --airspace zones.geojson --spacing 60 -o zywiec.stmap")
+                              "--synthetic 35 --synthetic-wind 3 -o synthetic.stmap")
     b.add_argument("--box", type=_box_arg, required=True, metavar="S,W,N,E",
                    help="lat/lon box in degrees")
-    b.add_argument("--origin", type=_origin_arg, required=True, metavar="LAT,LON,ALT",
-                   help="map origin (deg, deg, m AMSL)")
+    b.add_argument("--origin", type=_origin_arg, required=True, metavar="LAT,LON,ALT_AMSL",
+                   help="map origin (deg, deg, m AMSL; the altitude is required)")
     terr = b.add_mutually_exclusive_group()
-    terr.add_argument("--srtm-dir", type=Path, metavar="DIR", help="folder of SRTM .hgt tiles")
+    terr.add_argument("--dem", type=Path, action="append", metavar="FILE",
+                      help="terrain from a GeoTIFF (any CRS) or SRTM .hgt/.hgt.zip; repeat to "
+                           "mosaic (the first file wins where they overlap)")
+    terr.add_argument("--srtm-dir", type=Path, metavar="DIR",
+                      help="folder of SRTM .hgt/.hgt.zip tiles (default $STRATOS_SRTM_DIR)")
     terr.add_argument("--synthetic", type=int, metavar="SEED",
-                      help="synthetic terrain seed (default 1 when no --srtm-dir)")
-    b.add_argument("--airspace", type=Path, metavar="FILE.geojson", help="no-fly zones")
+                      help="the project's synthetic terrain of this seed (not real ground)")
+    b.add_argument("--airspace", type=Path, action="append", metavar="FILE",
+                   help="no-fly zones: OpenAir (.txt/.openair), ED-269 (.json) or GeoJSON "
+                        "(.geojson/.json); repeatable")
+    b.add_argument("--airspace-skip-outside", action="store_true",
+                   help="drop zones outside the box (a national file) instead of refusing them")
     wnd = b.add_mutually_exclusive_group()
     wnd.add_argument("--wind", type=Path, metavar="FILE.npz", help="WindMap .npz file")
+    wnd.add_argument("--wind-grib", type=Path, action="append", metavar="FILE.grib2",
+                     help="GRIB2 forecast (u, v, gh on pressure levels); repeat for more steps")
     wnd.add_argument("--synthetic-wind", type=int, metavar="SEED", help="synthetic wind seed")
+    b.add_argument("--launch-utc", type=utc_arg, metavar="TIME",
+                   help="UTC instant of mission time 0, e.g. 2011-01-15T12:00Z (required with "
+                        "--wind-grib; recorded in the bundle)")
     b.add_argument("--spacing", type=float, default=DEFAULT_SPACING_M, metavar="M",
                    help=f"terrain grid spacing in metres (default {DEFAULT_SPACING_M:g})")
     b.add_argument("--margin-h", type=float, default=100.0, metavar="M",
@@ -301,6 +476,17 @@ def register(subparsers: Any) -> None:
     i.add_argument("--json", action="store_true", help="print JSON")
     i.set_defaults(func=_cmd_info)
 
+    x = sub.add_parser("export", help="write a bundle as GeoJSON / GeoTIFF for QGIS",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="example:\n  stratos-gcs map export zywiec.stmap --geojson zywiec.geojson "
+                              "--geotiff zywiec.tif")
+    x.add_argument("bundle", type=Path, metavar="BUNDLE")
+    x.add_argument("--geojson", type=Path, metavar="FILE",
+                   help="no-fly zones (floor/ceiling/refs), map box and origin as GeoJSON")
+    x.add_argument("--geotiff", type=Path, metavar="FILE",
+                   help="terrain elevation as a GeoTIFF in EPSG:4326")
+    x.set_defaults(func=_cmd_export)
+
     from gcs.cli.cmd_vehicle import add_vehicle_args
     u = sub.add_parser("push", help="send a map bundle to the vehicle (resumable, signed)",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -313,4 +499,5 @@ def register(subparsers: Any) -> None:
     u.set_defaults(func=_cmd_push)
 
 
-__all__ = ["MapSources", "build_bundle", "format_summary", "point_report", "register"]
+__all__ = ["BuildReport", "MapSources", "build_bundle", "format_summary", "point_report",
+           "register", "utc_arg"]

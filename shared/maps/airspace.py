@@ -755,9 +755,10 @@ def _zones_from_feature(feat: Any, idx: int, frame: MapFrame, source: str, terra
     gtype = geom.get("type") if isinstance(geom, dict) else None
     if gtype not in ("Polygon", "MultiPolygon") or not isinstance(geom, dict):
         msg = f"{where}: geometry type {gtype!r} is not a Polygon or MultiPolygon; feature skipped"
-        _log.warning("%s", msg)
         if warnings is not None:
             warnings.append(msg)
+        else:
+            _log.warning("%s", msg)
         return []
     for name in ("floor_m", "ceiling_m"):
         if name not in props:

@@ -44,7 +44,7 @@ from shared.geo import LocalFrame
 from shared.maps.errors import MapError
 
 __all__ = ["Box", "HgtTile", "PLAUSIBLE_MAX_M", "PLAUSIBLE_MIN_M", "Terrain", "check_plausible",
-           "bilinear_rc", "fill_voids", "grid_axes_in_box", "read_hgt", "resample_to_grid", "srtm_tile_name",
+           "bilinear_rc", "fill_voids", "grid_axes_in_box", "hgt_bounds_deg", "read_hgt", "resample_to_grid", "srtm_tile_name",
            "validate_box"]
 
 FloatArray = NDArray[np.float64]
@@ -99,6 +99,12 @@ def srtm_tile_name(lat_sw_deg: int, lon_sw_deg: int) -> str:
     ns = "N" if lat_sw_deg >= 0 else "S"
     ew = "E" if lon_sw_deg >= 0 else "W"
     return f"{ns}{abs(lat_sw_deg):02d}{ew}{abs(lon_sw_deg):03d}.hgt"
+
+
+def hgt_bounds_deg(path: str | Path) -> Box:
+    """(south, west, north, east) of the SRTM tile named by ``path`` (``N49E019.hgt[.zip]``)."""
+    lat, lon = _parse_tile_name(Path(path))
+    return float(lat), float(lon), float(lat + 1), float(lon + 1)
 
 
 def _parse_tile_name(path: Path) -> tuple[int, int]:

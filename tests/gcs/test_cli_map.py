@@ -26,14 +26,43 @@ def _build(tmp_path: Path, *extra: str) -> Path:
     return out
 
 
-def test_build_default_is_synthetic_seed_1(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = _build(tmp_path)
+def test_no_terrain_source_is_refused_and_synthetic_says_so(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("STRATOS_SRTM_DIR", raising=False)
+    out = tmp_path / "none.stmap"
+    assert main(["map", "build", "--box", BOX, "--origin", ORIGIN, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no terrain source" in err and "--synthetic SEED" in err and not out.exists()
+    out = _build(tmp_path, "--synthetic", "1")
     text = capsys.readouterr().out
-    assert "synthetic:seed=1" in text and "wrote" in text
+    assert "synthetic:seed=1" in text and "SYNTHETIC TERRAIN" in text and "wrote" in text
     b = MapBundle.load(out)
     assert b.terrain.source == "synthetic:seed=1" and b.airspace is None and b.wind is None
     assert b.margins_m == (100.0, 100.0) and b.spacing_m == 200.0
-    assert b.bundle_id in text
+    assert b.bundle_id in text and b.synthetic_terrain
+    import zipfile
+    manifest = json.loads(zipfile.ZipFile(out).read("manifest.json"))
+    assert manifest["synthetic_terrain"] is True and b.provenance["synthetic_terrain"] is True
+    assert main(["map", "info", str(out), "--at", "49.69,19.20", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["synthetic_terrain"] is True and doc["terrain_source"].startswith("SYNTHETIC")
+
+
+def test_origin_needs_its_altitude(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["map", "build", "--box", BOX, "--origin", "49.685,19.19", "--synthetic", "1",
+              "-o", str(tmp_path / "o.stmap")])
+    assert "--origin needs its altitude" in capsys.readouterr().err
+
+
+@pytest.mark.srtm
+def test_build_honours_stratos_srtm_dir(srtm_tile_dir: Path, tmp_path: Path,
+                                        monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setenv("STRATOS_SRTM_DIR", str(srtm_tile_dir))
+    b = MapBundle.load(_build(tmp_path))
+    assert b.terrain.source == "srtm:N49E019.hgt" and not b.synthetic_terrain
+    assert b.provenance["terrain"]["files"][0]["sha256"].startswith("6e91ed59")
 
 
 def test_build_all_layers_and_info_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -56,7 +85,7 @@ def test_build_all_layers_and_info_json(tmp_path: Path, capsys: pytest.CaptureFi
 
 def test_info_at_point_with_altitude(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("shared.maps.obstacle")
-    out = _build(tmp_path, "--airspace", str(GEOJSON), "--synthetic-wind", "2")
+    out = _build(tmp_path, "--synthetic", "1", "--airspace", str(GEOJSON), "--synthetic-wind", "2")
     b = MapBundle.load(out)
     capsys.readouterr()
     # Above the city NFZ (ceiling 1200 m) but within the 100 m vertical margin: not free.
@@ -79,7 +108,7 @@ def test_bad_inputs_exit_2_with_message(tmp_path: Path, capsys: pytest.CaptureFi
     assert "bad.stmap" in capsys.readouterr().err
     # A box with north < south names the box.
     assert main(["map", "build", "--box", "49.8,19.1,49.7,19.2", "--origin", ORIGIN,
-                 "-o", str(tmp_path / "x.stmap")]) == 2
+                 "--synthetic", "1", "-o", str(tmp_path / "x.stmap")]) == 2
     assert "box" in capsys.readouterr().err
     assert not (tmp_path / "x.stmap").exists()
     # A missing SRTM tile names the tile.
@@ -118,7 +147,7 @@ def test_build_with_wind_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     from shared.maps.wind import WindMap
     wind_path = tmp_path / "wind.npz"
     WindMap.constant(np.array([4.0, 1.0, 0.0])).save(wind_path)
-    out = _build(tmp_path, "--wind", str(wind_path))
+    out = _build(tmp_path, "--synthetic", "1", "--wind", str(wind_path))
     b = MapBundle.load(out)
     assert np.allclose(b.wind.wind_enu_mps_at(np.array([[0.0, 0.0, 900.0]]), 0.0), [[4.0, 1.0, 0.0]])
     with pytest.raises(SystemExit):
