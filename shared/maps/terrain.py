@@ -616,6 +616,6 @@ def check_plausible(elev_m: ArrayLike, where: str, lat_deg: ArrayLike | None = N
     at = ""
     if lat_deg is not None and lon_deg is not None:
         at = (f" at lat {float(np.ravel(lat_deg)[i]):.5f}, lon {float(np.ravel(lon_deg)[i]):.5f}")
-    raise MapError(f"{where}: elevation {z[i]!r} m{at} is outside the plausible range "
+    raise MapError(f"{where}: elevation {z[i]:.1f} m{at} is outside the plausible range "
                    f"[{PLAUSIBLE_MIN_M:g}, {PLAUSIBLE_MAX_M:g}] m AMSL ({int(bad.sum())} such "
                    "samples): an undeclared nodata value, or a DEM not in metres?")

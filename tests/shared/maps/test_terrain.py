@@ -275,5 +275,5 @@ def test_hgt_zip_reads_like_the_hgt(tmp_path: Path) -> None:
 def test_implausible_elevations_are_refused(tmp_path: Path) -> None:
     # A tile whose samples are centimetres (or an undeclared nodata of -9999) is not terrain.
     _write_tile(tmp_path / "N49E019.hgt", 1201, -9999)
-    with pytest.raises(MapError, match=r"N49E019.hgt.*-9999.*plausible range"):
+    with pytest.raises(MapError, match=r"N49E019.hgt.*-9999.0 m.*plausible range"):
         Terrain.from_srtm(tmp_path, LocalFrame(49.5, 19.5, 0.0), (49.4, 19.4, 49.6, 19.6), 500.0)
