@@ -1,11 +1,11 @@
 """A map bundle as files a GIS opens (QGIS, GDAL): GeoJSON of its vector layers and a GeoTIFF of
 its terrain.
 
-GeoJSON (RFC 7946, ``[lon, lat]`` WGS84): one Polygon feature per no-fly zone with ``id``,
-``name``, ``floor_m`` / ``ceiling_m`` (the AMSL envelope), ``floor_ref`` / ``ceiling_ref`` and
-``floor_agl_m`` / ``ceiling_agl_m`` (the file reads back with `shared.maps.Airspace.from_geojson`:
-the same properties), a ``map_box`` Polygon, and an ``origin`` Point with the bundle id, the
-terrain source and ``synthetic_terrain``.
+GeoJSON (RFC 7946, ``[lon, lat]`` WGS84): one Polygon feature per no-fly zone with the
+properties `shared.maps.Airspace.from_geojson` reads back (``id``, ``name``, ``floor_m`` /
+``ceiling_m``, ``floor_ref`` / ``ceiling_ref`` for ground-referenced limits) plus ``limits``
+(text) and the AMSL envelope, a ``map_box`` Polygon, and an ``origin`` Point with the bundle id,
+the terrain source and ``synthetic_terrain``.
 
 GeoTIFF: the terrain is kept on the map frame's tangent-plane grid, which no EPSG code
 describes, so it is resampled (bilinear, eq. 3.3, through `Terrain.elevation_m` at each pixel
@@ -35,15 +35,9 @@ def bundle_geojson(bundle: MapBundle) -> dict[str, Any]:
     if bundle.airspace is not None:
         doc = bundle.airspace.to_geojson_dict(bundle.frame)
         for f, z in zip(doc["features"], bundle.airspace.zones):
-            props = z.summary()
-            props["floor_m"], props["ceiling_m"] = z.floor_m, z.ceiling_m
-            if z.floor_agl_m is not None:             # as from_geojson reads it back
-                props["floor_m"] = z.floor_agl_m
-            if z.ceiling_agl_m is not None:
-                props["ceiling_m"] = z.ceiling_agl_m
-            props["floor_envelope_amsl_m"], props["ceiling_envelope_amsl_m"] = z.floor_m, z.ceiling_m
-            props["layer"] = "no_fly_zone"
-            f["properties"] = props
+            f["properties"].update(layer="no_fly_zone", limits=z.limit_text(),
+                                   floor_envelope_amsl_m=z.floor_m,
+                                   ceiling_envelope_amsl_m=z.ceiling_m)
             feats.append(f)
     s, w, n, e = bundle.box
     feats.append({"type": "Feature", "id": "map_box",

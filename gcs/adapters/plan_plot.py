@@ -9,6 +9,15 @@ from typing import Any
 import numpy as np
 
 
+def plot_title(bundle: Any, title: str) -> str:
+    """``title`` with the terrain source, and a SYNTHETIC TERRAIN warning when it is synthetic
+    (every plot of a synthetic map says so)."""
+    t = bundle.terrain
+    head = "SYNTHETIC TERRAIN (not real ground) - " if bundle.synthetic_terrain else ""
+    when = f", wind t=0 {bundle.wind_t0_utc}" if getattr(bundle, "wind_t0_utc", None) else ""
+    return f"{head}{title}\nterrain {t.source}{when}".strip()
+
+
 def plot_plan(path: str | Path, bundle: Any, local_path_m: np.ndarray, control_poses_m: np.ndarray,
               polygon: Any = None, center_xy: np.ndarray | None = None, title: str = "",
               track_m: np.ndarray | None = None) -> Path:
@@ -30,7 +39,7 @@ def plot_plan(path: str | Path, bundle: Any, local_path_m: np.ndarray, control_p
             p = np.vstack([z.polygon_m, z.polygon_m[:1]]) * km
             ax.fill(p[:, 0], p[:, 1], color="red", alpha=0.3)
             ax.plot(p[:, 0], p[:, 1], color="red", lw=1)
-            ax.text(p[:, 0].mean(), p[:, 1].mean(), f"{z.id}\n<= {z.ceiling_m:.0f} m",
+            ax.text(p[:, 0].mean(), p[:, 1].mean(), f"{z.id}\n{z.limit_text()}",
                     color="darkred", fontsize=7, ha="center")
     if bundle.wind is not None:
         gx, gy = np.meshgrid(np.linspace(t.x_m[0], t.x_m[-1], 9)[1:-1],
@@ -39,7 +48,8 @@ def plot_plan(path: str | Path, bundle: Any, local_path_m: np.ndarray, control_p
         q = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
         w = bundle.wind.wind_enu_mps_at(q, 0.0)
         qv = ax.quiver(q[:, 0] * km, q[:, 1] * km, w[:, 0], w[:, 1], color="navy", alpha=0.7)
-        ax.quiverkey(qv, 0.85, 1.02, 5.0, f"wind 5 m/s at {z:.0f} m", labelpos="W")
+        ax.quiverkey(qv, 0.98, -0.06, 5.0, f"wind 5 m/s at {z:.0f} m", labelpos="W",
+                     fontproperties={"size": 7})
     if polygon is not None and center_xy is not None:
         v = polygon.vertices(center_xy)
         v = np.vstack([v, v[:1]]) * km
@@ -58,7 +68,7 @@ def plot_plan(path: str | Path, bundle: Any, local_path_m: np.ndarray, control_p
     ax.set_ylabel("north [km]")
     ax.set_aspect("equal")
     ax.legend(fontsize=7, loc="lower left")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(plot_title(bundle, title), fontsize=9)
     s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(lp[:, :2], axis=0), axis=1))] * km
     ground = t.elevation_m(lp[:, 0], lp[:, 1])
     bx.fill_between(s, np.nan_to_num(ground, nan=float(t.elev_m.min())), float(t.elev_m.min()) - 50,

@@ -67,7 +67,7 @@ def plot_map_png(bundle: MapBundle, path: str | Path, *, title: str | None = Non
             ax.fill(poly[:, 0], poly[:, 1], facecolor=(1.0, 0.0, 0.0, 0.15), edgecolor="red",
                     linewidth=1.6)
             top = (float(zone.polygon_m[:, 0].mean()) / 1e3, float(zone.polygon_m[:, 1].max()) / 1e3)
-            ax.annotate(f"{zone.id}\n{zone.floor_m:g}-{zone.ceiling_m:g} m", top, color="darkred",
+            ax.annotate(f"{zone.id}\n{zone.limit_text()}", top, color="darkred",
                         fontsize=7, ha="center", va="bottom")
 
     wind_note = ""
@@ -98,8 +98,9 @@ def plot_map_png(bundle: MapBundle, path: str | Path, *, title: str | None = Non
     ax.set_aspect("equal")
     ax.set_xlabel("x east [km]")
     ax.set_ylabel("y north [km]")
-    head = title or f"map {bundle.bundle_id}"
-    ax.set_title(f"{head}\n{t.source}{wind_note}", fontsize=9, loc="left")
+    from gcs.adapters.plan_plot import plot_title
+    ax.set_title(plot_title(bundle, (title or f"map {bundle.bundle_id}")) + wind_note, fontsize=9,
+                 loc="left")
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, format="png")

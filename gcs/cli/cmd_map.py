@@ -6,6 +6,7 @@ export one for GIS tools.
                           [--airspace FILE.geojson|.json|.txt ...] [--airspace-skip-outside]
                           [--wind FILE.npz | --wind-grib FILE.grib2 ... --launch-utc TIME
                            | --synthetic-wind SEED]
+                          [--pollution LAT,LON,ALT_AMSL[,RATE]]
                           [--spacing M] [--margin-h M] [--margin-v M] -o BUNDLE
     stratos-gcs map info BUNDLE [--at LAT,LON[,ALT_AMSL]] [--t-s S] [--json]
     stratos-gcs map export BUNDLE [--geojson FILE] [--geotiff FILE]
@@ -80,6 +81,10 @@ def _origin_arg(text: str) -> list[float]:
     return vals
 
 
+def _pollution_arg(text: str) -> list[float]:
+    return _floats(text, 3, 4, "--pollution LAT,LON,ALT_AMSL[,RATE]")
+
+
 def _at_arg(text: str) -> list[float]:
     return _floats(text, 2, 3, "--at LAT,LON[,ALT_AMSL]")
 
@@ -106,6 +111,7 @@ class MapSources:
     wind_gribs: tuple[Path, ...] = ()
     launch_utc: datetime | None = None
     airspace_skip_outside: bool = False
+    pollution: tuple[float, ...] | None = None           # lat, lon, alt AMSL[, growth per m]
 
 
 @dataclass
@@ -208,9 +214,15 @@ def build_bundle(box: Box, frame: LocalFrame, sources: MapSources,
             wind_t0 = format_utc(sources.launch_utc)
     elif sources.launch_utc is not None:
         wind_t0 = format_utc(sources.launch_utc)
+    pollution = None
+    if sources.pollution is not None:
+        from shared.maps.measurement import TAB_5_6_GROWTH_PER_M, PollutionModel
+        lat, lon, alt, *rate = sources.pollution
+        pollution = PollutionModel(frame.map_from_lla(lat, lon, alt)[0],
+                                   rate[0] if rate else TAB_5_6_GROWTH_PER_M)
     return MapBundle(frame=frame, box=box, terrain=terrain, airspace=airspace, wind=wind,
-                     spacing_m=spacing_m, margin_h_m=margin_h_m, margin_v_m=margin_v_m,
-                     wind_t0_utc=wind_t0, provenance=prov)
+                     pollution=pollution, spacing_m=spacing_m, margin_h_m=margin_h_m,
+                     margin_v_m=margin_v_m, wind_t0_utc=wind_t0, provenance=prov)
 
 
 def format_summary(summary: dict[str, Any]) -> str:
@@ -313,7 +325,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
                          wind_file=args.wind, synthetic_wind_seed=args.synthetic_wind,
                          dem_files=tuple(args.dem or ()), airspace_files=tuple(args.airspace or ()),
                          wind_gribs=tuple(args.wind_grib or ()), launch_utc=args.launch_utc,
-                         airspace_skip_outside=args.airspace_skip_outside)
+                         airspace_skip_outside=args.airspace_skip_outside,
+                         pollution=None if args.pollution is None else tuple(args.pollution))
     report = BuildReport()
     bundle = build_bundle(args.box, frame, sources, args.spacing, args.margin_h, args.margin_v,
                           report)
@@ -456,6 +469,9 @@ def register(subparsers: Any) -> None:
     b.add_argument("--launch-utc", type=utc_arg, metavar="TIME",
                    help="UTC instant of mission time 0, e.g. 2011-01-15T12:00Z (required with "
                         "--wind-grib; recorded in the bundle)")
+    b.add_argument("--pollution", type=_pollution_arg, metavar="LAT,LON,ALT_AMSL[,RATE]",
+                   help="explicit pollution model, eq. (3.14): the peak and the cost growth per "
+                        "metre (default 0.005, Tab. 5.6)")
     b.add_argument("--spacing", type=float, default=DEFAULT_SPACING_M, metavar="M",
                    help=f"terrain grid spacing in metres (default {DEFAULT_SPACING_M:g})")
     b.add_argument("--margin-h", type=float, default=100.0, metavar="M",

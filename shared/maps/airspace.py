@@ -416,16 +416,23 @@ class Airspace:
         return cls(tuple(unique_ids(zones, source)))
 
     def to_geojson_dict(self, frame: MapFrame) -> dict[str, Any]:
-        """The inverse of `from_geojson_dict` (closed rings, [lon, lat] degrees)."""
+        """The inverse of `from_geojson_dict` (closed rings, [lon, lat] degrees; a
+        ground-referenced limit is written as its AGL value with ``*_ref: "agl"``, and reads
+        back with the terrain)."""
         feats = []
         for z in self.zones:
-            pos = np.column_stack([z.polygon_m, np.full(len(z.polygon_m), z.floor_m)])
+            alt = z.floor_m if z.floor_agl_m is None else getattr(frame, "alt0_m", 0.0)
+            pos = np.column_stack([z.polygon_m, np.full(len(z.polygon_m), alt)])
             lat, lon, _ = frame.lla_from_map(pos)
             ring = [[float(a), float(b)] for a, b in zip(lon, lat)]
             ring.append(ring[0])
-            feats.append({"type": "Feature", "id": z.id,
-                          "properties": {"id": z.id, "name": z.name, "floor_m": z.floor_m,
-                                         "ceiling_m": z.ceiling_m},
+            props: dict[str, Any] = {"id": z.id, "name": z.name}
+            for name, amsl, agl in (("floor", z.floor_m, z.floor_agl_m),
+                                    ("ceiling", z.ceiling_m, z.ceiling_agl_m)):
+                props[f"{name}_m"] = amsl if agl is None else agl
+                if agl is not None:
+                    props[f"{name}_ref"] = "agl"
+            feats.append({"type": "Feature", "id": z.id, "properties": props,
                           "geometry": {"type": "Polygon", "coordinates": [ring]}})
         return {"type": "FeatureCollection", "features": feats}
 

@@ -178,6 +178,36 @@ class MapBundle:
         from shared.utc import parse_utc
         return parse_utc(self.wind_t0_utc, "wind_t0_utc")
 
+    def wind_valid_utc(self) -> Any:
+        """``(start, end)`` aware datetimes the wind layer describes, or None (no UTC time base):
+        a forecast's recorded coverage (its valid times widened by the importer's tolerance), else
+        ``wind_t0_utc`` plus the wind's time axis."""
+        t0 = self.wind_t0()
+        if t0 is None or self.wind is None:
+            return None
+        from datetime import timedelta
+        from shared.utc import parse_utc
+        cov = ((self.provenance or {}).get("wind") or {}).get("coverage_utc")
+        if isinstance(cov, list) and len(cov) == 2:
+            return parse_utc(cov[0], "coverage_utc"), parse_utc(cov[1], "coverage_utc")
+        t = self.wind.t_s
+        return t0 + timedelta(seconds=float(t[0])), t0 + timedelta(seconds=float(t[-1]))
+
+    def mission_time_offset_s(self, launch_utc: Any) -> float:
+        """Wind time [s] at mission time 0 for a launch at ``launch_utc`` (aware datetime):
+        ``launch - wind_t0_utc`` (0 without a UTC time base). Raises `MapError` when the launch
+        lies outside `wind_valid_utc` (a plan and a map whose times do not overlap)."""
+        from shared.utc import format_utc
+        window = self.wind_valid_utc()
+        if window is None:
+            return 0.0
+        start, end = window
+        if not start <= launch_utc <= end:
+            raise MapError(f"launch {format_utc(launch_utc)} is outside the wind of map "
+                           f"{self.bundle_id} ({format_utc(start)} .. {format_utc(end)}): plan "
+                           "with a map built for the launch time (map build --launch-utc)")
+        return float((launch_utc - self.wind_t0()).total_seconds())
+
     def layers(self) -> dict[str, Any]:
         """The present layers by name (terrain first)."""
         return {n: getattr(self, n) for n in _LAYER_NAMES if getattr(self, n) is not None}

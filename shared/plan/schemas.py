@@ -15,6 +15,10 @@ Choices written down here:
   digits of the SHA-256 of the canonical JSON without ``plan_id``), so the same file always names
   the same plan and a different plan never gets the same id.
 - Headings are accepted in [-360, 360] and stored wrapped to [0, 360).
+- ``launch_utc`` (optional): the planned launch, ``YYYY-MM-DDTHH:MM:SSZ``; mission time 0 of the
+  plan. With a forecast map, wind time = mission time + (launch_utc - the bundle's
+  ``wind_t0_utc``). Absent in plans made before it existed (then only part of the content id
+  when present).
 """
 
 from __future__ import annotations
@@ -121,7 +125,7 @@ class Waypoint:
 
 # ----------------------------------------------------------------------------------------- plan
 _PLAN_FIELDS = frozenset({"plan_id", "version", "scenario_id", "map_bundle_id", "map_checksum", "map",
-                          "global_waypoints", "local_path", "criteria", "mil_metrics"})
+                          "global_waypoints", "local_path", "criteria", "mil_metrics", "launch_utc"})
 
 
 @dataclass(frozen=True)
@@ -143,6 +147,7 @@ class Plan:
     criteria: Mapping[str, float | int | bool | str] = field(default_factory=dict)
     mil_metrics: Mapping[str, float | int | bool | str] = field(default_factory=dict)
     extras: Mapping[str, Any] = field(default_factory=dict)
+    launch_utc: str | None = None
 
     KIND: ClassVar[str] = "plan"
 
@@ -176,12 +181,21 @@ class Plan:
             canonical_json(extras)
         except (TypeError, ValueError) as exc:
             raise PlanError(f"{path or 'plan'}: extra fields are not plain JSON ({exc})") from None
-        plan = cls("", version, scenario_id, bundle_id, checksum, gws, lps, criteria, mil, extras)
+        launch = None
+        if d.get("launch_utc") is not None:
+            from shared.utc import format_utc, parse_utc
+            try:
+                launch = format_utc(parse_utc(d["launch_utc"], c.name(path, "launch_utc")))
+            except ValueError as exc:
+                raise PlanError(str(exc)) from None
+        plan = cls("", version, scenario_id, bundle_id, checksum, gws, lps, criteria, mil, extras,
+                   launch)
         if "plan_id" in d:
             plan_id = c.string(d, "plan_id", path, ident=True)
         else:
             plan_id = plan.content_id()
-        return cls(plan_id, version, scenario_id, bundle_id, checksum, gws, lps, criteria, mil, extras)
+        return cls(plan_id, version, scenario_id, bundle_id, checksum, gws, lps, criteria, mil, extras,
+                   launch)
 
     def _body(self) -> dict[str, Any]:
         out: dict[str, Any] = dict(self.extras)
@@ -192,6 +206,8 @@ class Plan:
             "local_path": [p.to_dict() for p in self.local_path],
             "criteria": dict(self.criteria), "mil_metrics": dict(self.mil_metrics),
         })
+        if self.launch_utc is not None:
+            out["launch_utc"] = self.launch_utc
         return out
 
     def content_id(self) -> str:

@@ -77,8 +77,13 @@ def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.Capt
     assert doc["gpp"]["algorithm"] == "aco_r" and doc["gpp"]["seed"] == 2
     assert png.stat().st_size > 10_000
     items = json.loads(qgc.read_text())["mission"]["items"]
-    assert [it["params"][4:] for it in items] == [[p["lat_deg"], p["lon_deg"], p["alt_amsl_m"]] for p in lp]
-    assert kml.read_text().count(",") == 2 * len(lp)
+    assert items[0]["command"] == 178                       # DO_CHANGE_SPEED, then the path
+    assert [it["params"][4:] for it in items[1:]] == [[p["lat_deg"], p["lon_deg"], p["alt_amsl_m"]]
+                                                      for p in lp]
+    import xml.etree.ElementTree as ET
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    line = ET.fromstring(kml.read_text()).find(".//k:LineString/k:coordinates", ns)
+    assert len(line.text.split()) == len(lp)
 
     assert main(["validate", str(plan), "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
@@ -92,6 +97,70 @@ def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.Capt
     bad.write_text(json.dumps(doc))
     assert main(["validate", str(bad)]) == 1
     assert "FAILED" in capsys.readouterr().out
+
+
+def test_plan_on_a_forecast_map_with_launch_time_and_safety_exports(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from shared.paths import shared_data_dir
+    grib = shared_data_dir() / "wind" / "gfs.t12z.pgrbf120.2p5deg.grib2"
+    if not grib.is_file():
+        pytest.skip(f"real GFS file not found at {grib}")
+    pymavlink_wp = pytest.importorskip("pymavlink.mavwp")
+    # Zones: a UAS zone 0-150 m AGL under the measurement area (the path flies over it: no
+    # geofence) and a restricted area in the box's north-east corner (a geofence).
+    (tmp_path / "uas.json").write_text(json.dumps({"features": [{
+        "identifier": "EPZ-UAS", "name": "UAS zone", "restriction": "PROHIBITED",
+        "geometry": [{"uomDimensions": "M", "lowerLimit": 0, "lowerVerticalReference": "AGL",
+                      "upperLimit": 150, "upperVerticalReference": "AGL",
+                      "horizontalProjection": {"type": "Circle", "center": [19.197, 49.694],
+                                               "radius": 400}}]}]}))
+    (tmp_path / "r.openair").write_text("AC R\nAN EPR-CORNER\nAL GND\nAH FL65\n"
+                                        "DP 49:44:30 N 019:15:30 E\nDP 49:44:30 N 019:16:30 E\n"
+                                        "DP 49:44:50 N 019:16:30 E\nDP 49:44:50 N 019:15:30 E\n")
+    bundle = tmp_path / "m.stmap"
+    assert main(["map", "build", "--box", "49.60,19.02,49.80,19.36", "--origin", "49.685,19.19,348",
+                 "--synthetic", "4", "--spacing", "200", "--airspace", str(tmp_path / "uas.json"),
+                 "--airspace", str(tmp_path / "r.openair"), "--wind-grib", str(grib),
+                 "--launch-utc", "2011-01-15T12:00Z", "--pollution", "49.694,19.197,1300",
+                 "-o", str(bundle)]) == 0
+    doc = dict(TINY, map={"bundle": str(bundle)}, id="TinyForecast")
+    doc["measurement"] = dict(TINY["measurement"], lane_spacing_m=1200.0)
+    sc = tmp_path / "forecast.yaml"
+    sc.write_text(yaml.safe_dump(doc))
+    capsys.readouterr()
+    plan = tmp_path / "plan.json"
+    # A launch the forecast does not cover is refused and writes nothing.
+    assert main(["plan", str(sc), "--launch-utc", "2011-01-17T12:00Z", "--max-cfe", "100",
+                 "-o", str(plan)]) == 2
+    err = capsys.readouterr().err
+    assert "--launch-utc: launch 2011-01-17T12:00:00Z is outside the wind of map" in err
+    assert not plan.exists()
+    qgc, kml, wpl = tmp_path / "p.plan", tmp_path / "p.kml", tmp_path / "p.waypoints"
+    rc = main(["plan", str(sc), "--launch-utc", "2011-01-15T12:30Z", "--seed", "2",
+               "--max-cfe", "1200", "-o", str(plan), "--qgc", str(qgc), "--kml", str(kml),
+               "--waypoints", str(wpl)])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.out + cap.err
+    assert "'EPZ-UAS'" in cap.err and "not written as a geofence" in cap.err
+    pdoc = json.loads(plan.read_text())
+    assert pdoc["launch_utc"] == "2011-01-15T12:30:00Z"
+    q = json.loads(qgc.read_text())
+    home = q["mission"]["plannedHomePosition"]
+    first = q["mission"]["items"][1]["params"][4:]
+    # Home is the ground under the start (the launch site), not the first airborne waypoint.
+    assert home[:2] == pytest.approx(first[:2]) and home[2] < first[2] - 100.0
+    assert q["mission"]["items"][0]["params"][1] == 22.0                 # cruise airspeed
+    fences = q["geoFence"]["polygons"]
+    assert len(fences) == 1 and fences[0]["inclusion"] is False
+    assert q["stratos"]["zones_not_fenced"] == ["EPZ-UAS"]
+    assert q["rallyPoints"]["points"][0][:2] == home[:2] and q["rallyPoints"]["points"][0][2] >= 100
+    text = kml.read_text()
+    for name in ("home", "start", "goal", "W1", "measurement polygon", "EPZ-UAS", "EPR-CORNER"):
+        assert f"<name>{name}</name>" in text
+    loader = pymavlink_wp.MAVWPLoader()
+    assert loader.load(str(wpl)) == len(pdoc["local_path"]) + 2
+    assert loader.wp(0).x == pytest.approx(home[0]) and loader.wp(1).command == 178
+    assert loader.wp(2).z == pytest.approx(pdoc["local_path"][0]["alt_amsl_m"], abs=1e-3)
 
 
 def test_plan_errors_are_reported(tmp_path: Path, tiny_path: Path,

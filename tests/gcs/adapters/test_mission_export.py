@@ -8,27 +8,31 @@ from pathlib import Path
 
 import pytest
 
-from gcs.adapters.mission_export import ExportError, kml_document, qgc_plan, write_kml, write_qgc_plan
+from gcs.adapters.mission_export import (ExportError, kml_document, qgc_plan, write_kml,
+                                        write_qgc_plan, write_wpl)
 
 PATH = [
     {"lat_deg": 49.685, "lon_deg": 19.19, "alt_amsl_m": 900.0},
     {"lat_deg": 49.686, "lon_deg": 19.191, "alt_amsl_m": 905.5},
     {"lat_deg": 49.687, "lon_deg": 19.193, "alt_amsl_m": 910.0},
 ]
+HOME = (49.684, 19.188, 347.0)
 
 
 def test_qgc_plan_items_are_amsl_waypoints_in_order(tmp_path: Path) -> None:
     out = tmp_path / "m.plan"
-    write_qgc_plan(out, PATH)
+    write_qgc_plan(out, PATH, home=HOME, cruise_speed_mps=24.0)
     doc = json.loads(out.read_text())
     assert doc["fileType"] == "Plan" and doc["version"] == 1
     items = doc["mission"]["items"]
-    assert [it["doJumpId"] for it in items] == [1, 2, 3]
-    for it, wp in zip(items, PATH):
+    assert [it["doJumpId"] for it in items] == [1, 2, 3, 4]
+    assert items[0]["command"] == 178 and items[0]["params"][:3] == [0, 24.0, -1]
+    for it, wp in zip(items[1:], PATH):
         assert it["command"] == 16 and it["frame"] == 0 and it["AltitudeMode"] == 2
         assert it["params"][4:] == [wp["lat_deg"], wp["lon_deg"], wp["alt_amsl_m"]]
         assert it["Altitude"] == wp["alt_amsl_m"]
-    assert doc["mission"]["plannedHomePosition"] == [49.685, 19.19, 900.0]
+    # Home is the launch point given, not the first waypoint.
+    assert doc["mission"]["plannedHomePosition"] == [49.684, 19.188, 347.0]
 
 
 def test_kml_coordinates_are_lon_lat_alt() -> None:
@@ -47,10 +51,13 @@ def test_kml_coordinates_are_lon_lat_alt() -> None:
     ([{"lat_deg": 1.0, "lon_deg": 2.0, "alt_amsl_m": float("nan")}], "alt_amsl_m: nan"),
 ])
 def test_bad_waypoints_name_the_field_and_write_nothing(tmp_path: Path, bad: list, needle: str) -> None:
-    for writer, name in ((write_qgc_plan, "x.plan"), (write_kml, "x.kml")):
+    for writer, name, kw in ((write_qgc_plan, "x.plan", {"home": HOME}), (write_kml, "x.kml", {}),
+                             (write_wpl, "x.waypoints", {"home": HOME})):
         with pytest.raises(ExportError, match=None) as err:
-            writer(tmp_path / name, bad)
+            writer(tmp_path / name, bad, **kw)
         assert needle in str(err.value)
         assert not (tmp_path / name).exists()
     with pytest.raises(ExportError):
-        qgc_plan(bad)
+        qgc_plan(bad, home=HOME)
+    with pytest.raises(ExportError, match=r"home.lat_deg: 95.0"):
+        qgc_plan(PATH, home=(95.0, 19.0, 300.0))

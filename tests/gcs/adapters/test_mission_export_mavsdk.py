@@ -6,11 +6,17 @@ from pathlib import Path
 
 import pytest
 
-from gcs.adapters.mission_export import write_qgc_plan
+from gcs.adapters.mission_export import ExportZone, SafetyContext, write_qgc_plan
 from shared.sil import SilAutopilot, SilConfig
 
 PATH = [{"lat_deg": 49.70 + 0.001 * i, "lon_deg": 19.20 + 0.002 * i, "alt_amsl_m": 900.0 + 5 * i}
         for i in range(12)]
+# One fenced zone beside the path and one the path crosses above its ceiling (no fence).
+CONTEXT = SafetyContext(home=(49.70, 19.20, 400.0), rally_alt_rel_m=300.0, zones=(
+    ExportZone("beside", "beside", ((49.72, 19.20), (49.72, 19.21), (49.73, 19.21)), 0.0, 1500.0,
+               "0..1500 m AMSL"),
+    ExportZone("under", "under", ((49.70, 19.21), (49.71, 19.21), (49.71, 19.22)), 0.0, 600.0,
+               "0..600 m AMSL", overflown=True)))
 
 
 async def test_mavsdk_imports_the_plan(tmp_path: Path, udp_port: int) -> None:
@@ -18,7 +24,7 @@ async def test_mavsdk_imports_the_plan(tmp_path: Path, udp_port: int) -> None:
     from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 
     plan = tmp_path / "m.plan"
-    write_qgc_plan(plan, PATH)
+    write_qgc_plan(plan, PATH, home=(49.70, 19.20, 400.0), context=CONTEXT)
     cfg = SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=49.70, home_lon_deg=19.20,
                     home_alt_amsl_m=400.0, start_lat_deg=49.70, start_lon_deg=19.20,
                     start_alt_amsl_m=900.0, start_heading_deg=90.0)
@@ -32,13 +38,27 @@ async def test_mavsdk_imports_the_plan(tmp_path: Path, udp_port: int) -> None:
             try:
                 imported = await mr.import_qgroundcontrol_mission(str(plan))
                 items = imported.mission_items
-                assert len(items) == len(PATH)
-                for item, wp in zip(items, PATH):
+                assert len(items) == len(PATH) + 1
+                assert items[0].command == 178 and items[0].param2 == pytest.approx(22.0)
+                for item, wp in zip(items[1:], PATH):
                     assert item.command == 16 and item.frame in (0, 5)
                     assert item.x == pytest.approx(wp["lat_deg"] * 1e7, abs=1)
                     assert item.y == pytest.approx(wp["lon_deg"] * 1e7, abs=1)
                     assert item.z == pytest.approx(wp["alt_amsl_m"])
-                # and the autopilot accepts it as a mission
-                await mr.upload_mission(items)
+                # The exclusion fence (only the zone the path never crosses) and the rally point.
+                fence = imported.geofence_items
+                assert {f.command for f in fence} == {5002}          # FENCE_POLYGON_VERTEX_EXCLUSION
+                assert len(fence) == 3
+                rally = imported.rally_items
+                assert len(rally) == 1 and rally[0].x == pytest.approx(49.70 * 1e7, abs=1)
+                # and the autopilot accepts its waypoints as a mission (the SIL does not implement
+                # DO_CHANGE_SPEED, which PX4 accepts: its item is left out here)
+                from mavsdk.asyncio.plugins.mission_raw import MissionItem
+                nav = [MissionItem(seq=k, frame=it.frame, command=it.command, current=int(k == 0),
+                                   autocontinue=it.autocontinue, param1=it.param1,
+                                   param2=it.param2, param3=it.param3, param4=it.param4, x=it.x,
+                                   y=it.y, z=it.z, mission_type=it.mission_type)
+                       for k, it in enumerate(items[1:])]
+                await mr.upload_mission(nav)
             finally:
                 mr.destroy()

@@ -3,6 +3,7 @@ vertical and bilinear interpolation), several steps, and every failure named."""
 
 from __future__ import annotations
 
+import json
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -199,3 +200,27 @@ def test_wind_naive_launch_is_refused(tmp_path: Path) -> None:
     with pytest.raises(MapError, match="--launch-utc"):
         wind_from_gribs([a], DAVOS, DBOX, DBOUNDS, datetime(2011, 1, 15, 12))
     assert timezone.utc  # (the aware form is what parse_utc returns)
+
+
+def test_map_build_and_info_report_the_forecast_wind(gfs: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    """The bundle's wind at 49.685 N 19.19 E against the independent eccodes reading, through
+    `map build --wind-grib ... --launch-utc` and `map info --at ... --json`."""
+    from gcs.cli import main
+    out = tmp_path / "z.stmap"
+    assert main(["map", "build", "--box", "49.65,19.13,49.82,19.28", "--origin", "49.685,19.19,348",
+                 "--synthetic", "4", "--spacing", "300", "--wind-grib", str(gfs),
+                 "--launch-utc", "2011-01-15T12:00Z", "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["map", "info", str(out), "--at", "49.685,19.19,1500", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert np.allclose(doc["wind_enu_mps"][:2], _hand_wind(gfs, 49.685, 19.19, 1500.0), atol=1e-6)
+    assert doc["wind_enu_mps"][2] == 0.0 and doc["elevation_m"] is not None
+    assert doc["wind_source"].startswith("grib:gfs.t12z.pgrbf120.2p5deg.grib2")
+    assert doc["terrain_source"].startswith("SYNTHETIC") and doc["wind_t0_utc"] == "2011-01-15T12:00:00Z"
+    assert doc["point"]["utc"] == "2011-01-15T12:00:00Z"
+    # Without --launch-utc a forecast is refused (its mission time would be undefined).
+    assert main(["map", "build", "--box", "49.65,19.13,49.82,19.28", "--origin", "49.685,19.19,348",
+                 "--synthetic", "4", "--wind-grib", str(gfs), "-o", str(tmp_path / "x.stmap")]) == 2
+    assert "--wind-grib needs --launch-utc" in capsys.readouterr().err
+    assert not (tmp_path / "x.stmap").exists()
