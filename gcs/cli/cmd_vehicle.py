@@ -80,6 +80,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                         epilog="example:\n  stratos-gcs upload zywiec.plan.json --vehicle ts1 --start")
     up.add_argument("plan", type=Path, metavar="PLAN.json")
     up.add_argument("--start", action="store_true", help="start the mission once accepted")
+    up.add_argument("--map", type=Path, metavar="BUNDLE",
+                    help="check first that the plan was made on this map and that its launch "
+                         "time lies within the map's forecast")
     add_vehicle_args(up)
     up.set_defaults(func=_upload)
 
@@ -109,6 +112,8 @@ def _upload(args: argparse.Namespace) -> int:
         plan = load_plan_file(args.plan)
     except (PlanError, OSError) as exc:
         raise CliError(f"plan file {args.plan}: {exc}") from None
+    if args.map is not None:
+        check_plan_against_map(plan, args.map)
     with open_uplink(args) as uplink:
         try:
             rc = report(uplink.send_plan(plan), f"plan {plan.plan_id}", args.json)
@@ -117,6 +122,25 @@ def _upload(args: argparse.Namespace) -> int:
         except UplinkError as exc:
             raise CliError(str(exc)) from None
     return rc
+
+
+def check_plan_against_map(plan: object, bundle_path: Path) -> None:
+    """Refuse a plan made on another map, or whose launch the map's forecast does not cover."""
+    from shared.maps import MapBundle, MapError
+    from shared.utc import parse_utc
+    try:
+        bundle = MapBundle.load(bundle_path)
+    except (MapError, OSError) as exc:
+        raise CliError(f"--map {bundle_path}: {exc}") from None
+    if plan.map_bundle_id != bundle.bundle_id:  # type: ignore[attr-defined]
+        raise CliError(f"--map {bundle_path}: plan {plan.plan_id} was made on map "  # type: ignore[attr-defined]
+                       f"{plan.map_bundle_id}, not {bundle.bundle_id}")  # type: ignore[attr-defined]
+    launch = getattr(plan, "launch_utc", None)
+    if launch is not None:
+        try:
+            bundle.mission_time_offset_s(parse_utc(launch, "launch_utc"))
+        except ValueError as exc:
+            raise CliError(f"plan {plan.plan_id}: {exc}") from None  # type: ignore[attr-defined]
 
 
 def _command(args: argparse.Namespace) -> int:

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 
@@ -193,3 +194,35 @@ def test_zywiec_on_the_real_tile(tmp_path: Path, srtm_tile_dir: Path,
     fig = json.loads(cap.out.strip().splitlines()[-1])
     assert fig["ncol"] == 0 and fig["ft_s"] > 1000
     assert json.loads(plan.read_text())["scenario"]["terrain_source"] == "srtm"
+
+
+def test_upload_checks_the_plan_against_its_map_before_connecting(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from shared.geo import LocalFrame
+    from shared.maps import MapBundle, Terrain, WindMap
+    from shared.plan.schemas import Plan
+    fr = LocalFrame(49.685, 19.19, 348.0)
+    box = (49.65, 19.13, 49.75, 19.28)
+    t = Terrain.synthetic(fr, box, 500.0, seed=4)
+    wind = WindMap(np.zeros(1), np.zeros(1), np.zeros(1), np.array([0.0, 3600.0]),
+                   np.zeros((1, 1, 1, 2, 3)))
+    b = MapBundle(fr, box, t, wind=wind, wind_t0_utc="2011-01-15T12:00Z")
+    bpath = b.save(tmp_path / "m.stmap")
+    doc = {"version": 1, "scenario_id": "x", "map_bundle_id": b.bundle_id,
+           "map_checksum": b.checksum, "launch_utc": "2011-01-15T18:00Z",
+           "global_waypoints": [{"lat_deg": 49.7, "lon_deg": 19.2, "alt_amsl_m": 900.0,
+                                 "heading_deg": 0.0}],
+           "local_path": [{"lat_deg": 49.7, "lon_deg": 19.2, "alt_amsl_m": 900.0},
+                          {"lat_deg": 49.71, "lon_deg": 19.2, "alt_amsl_m": 900.0}]}
+    late = tmp_path / "late.json"
+    late.write_text(json.dumps(doc))
+    assert Plan.from_dict(doc).launch_utc == "2011-01-15T18:00:00Z"
+    assert main(["upload", str(late), "--map", str(bpath), "--vehicle", "ts1",
+                 "--connect", "tcp/127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert "launch 2011-01-15T18:00:00Z is outside the wind of map" in err
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(dict(doc, map_bundle_id="0123456789abcdef", launch_utc=None)))
+    assert main(["upload", str(other), "--map", str(bpath), "--vehicle", "ts1",
+                 "--connect", "tcp/127.0.0.1:9"]) == 2
+    assert "was made on map 0123456789abcdef" in capsys.readouterr().err
