@@ -54,7 +54,7 @@ def read_airspace_files(paths: list[Path], frame: Any, terrain: Any, reach_m: fl
     for p in paths:
         kind = airspace_format(Path(p))
         if kind == "openair":
-            got = read_openair(p, terrain, reach_m, frame, warnings)
+            got = read_openair(p, frame, terrain, reach_m, warnings)
         elif kind == "ed269":
             got = read_ed269(p, frame, terrain, reach_m, warnings)
         else:

@@ -69,8 +69,8 @@ def parse_altitude(text: str | None, field: str, where: str) -> VerticalLimit:
     return limit_from(float(m.group(1)), unit, ref, f"{where}: {field} {text!r}")
 
 
-def read_openair(path: str | Path, terrain: Any = None, reach_m: float = 0.0,
-                 frame: Any = None, warnings: list[str] | None = None) -> list[NoFlyZone]:
+def read_openair(path: str | Path, frame: Any, terrain: Any = None, reach_m: float = 0.0,
+                 warnings: list[str] | None = None) -> list[NoFlyZone]:
     """The zones of an OpenAir file in the map ``frame`` (module docstring). ``terrain`` /
     ``reach_m`` as `shared.maps.airspace.zone_with_limits`; skipped records are appended to
     ``warnings``."""
@@ -104,8 +104,6 @@ def read_openair(path: str | Path, terrain: Any = None, reach_m: float = 0.0,
         if zid in seen:
             zid = f"{zid}@{line}"
         seen.add(zid)
-        if frame is None:
-            raise MapError("read_openair needs the map frame")
         poly = frame.map_from_lla(ring[:, 0], ring[:, 1],
                                   np.full(len(ring), floor.value_m if floor.ref == "amsl" else
                                           frame.alt0_m))[:, :2]

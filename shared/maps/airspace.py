@@ -664,6 +664,9 @@ def _padded_index(v: np.ndarray, v0: float, inv_cell: float, n: int) -> np.ndarr
 #: ``[lon, lat]``) whose union is the polygon (exterior ring + holes) given.
 SplitHoles = Callable[[list[Any], str], list[Any]]
 
+#: Added to the reach of a ground-referenced zone's AMSL envelope (`zone_with_limits`).
+ENVELOPE_EXTRA_REACH_M = 1000.0
+
 #: The references a vertical limit can have once read: metres AMSL or metres above the terrain.
 LIMIT_REFS = ("amsl", "agl")
 
@@ -690,9 +693,11 @@ def zone_with_limits(zone_id: str, name: str, polygon_m: Any, floor: VerticalLim
                      where: str | None = None) -> NoFlyZone:
     """A `NoFlyZone` from published limits. A ground-referenced limit needs ``terrain`` (a
     `Terrain`): its AMSL envelope is the lowest (floor) / highest (ceiling) terrain node within
-    ``reach_m`` + one cell diagonal of the polygon (every node of every cell the polygon grown
-    by ``reach_m`` touches: pass the horizontal safety margin) plus the AGL value; the whole
-    terrain's range when the zone lies outside the grid. Errors name ``where``."""
+    ``reach_m`` + `ENVELOPE_EXTRA_REACH_M` + one cell diagonal of the polygon (every node of
+    every cell the polygon grown by that distance touches: pass the horizontal safety margin;
+    the extra kilometre keeps the envelope conservative for a larger margin set later) plus the
+    AGL value; the whole terrain's range when the zone lies outside the grid. Errors name
+    ``where``."""
     where = where or f"no-fly zone {zone_id!r}"
     poly = clean_polygon(polygon_m, where)
     floor_m, ceiling_m = floor.value_m, ceiling.value_m
@@ -703,7 +708,8 @@ def zone_with_limits(zone_id: str, name: str, polygon_m: Any, floor: VerticalLim
         if terrain is None:
             raise MapError(f"{where}: a ground-referenced limit (AGL/GND/SFC) needs the terrain "
                            "layer to be evaluated")
-        lo, hi = _footprint_ground_range(poly, terrain, checked_margin("reach_m", reach_m))
+        lo, hi = _footprint_ground_range(poly, terrain, checked_margin("reach_m", reach_m)
+                                         + ENVELOPE_EXTRA_REACH_M)
         if floor.ref == "agl":
             floor_m = lo + floor.value_m
         if ceiling.ref == "agl":

@@ -105,7 +105,7 @@ def test_mosaic_first_file_wins_and_halves_join_seamlessly(tmp_path: Path) -> No
         tr = src.transform
     from rasterio.transform import Affine
     west = _write_tif(tmp_path / "west.tif", a[:, :150], tr, nodata=-32768)
-    east = _write_tif(tmp_path / "east.tif", a[:, 149:], tr * Affine.translation(149, 0),
+    east = _write_tif(tmp_path / "east.tif", a[:, 149:], tr @ Affine.translation(149, 0),
                       nodata=-32768)
     whole, _ = terrain_from_dems([tif], ZYWIEC, ZBOX, 180.0)
     joined, srcs = terrain_from_dems([west, east], ZYWIEC, ZBOX, 180.0)

@@ -30,9 +30,9 @@ def test_agl_ceiling_follows_the_terrain_and_the_envelope_is_conservative() -> N
                          VerticalLimit(120.0, "agl"), t, reach_m=0.0)
     assert (z.floor_ref, z.ceiling_ref) == ("agl", "agl")
     # Envelope: lowest floor and highest ceiling over the footprint (ground 600..1000 m) grown
-    # by one cell diagonal (141 m: the nodes at x = -2100 and +2100 m).
-    assert z.floor_m == pytest.approx(590.0)
-    assert z.ceiling_m == pytest.approx(1010.0 + 120.0)
+    # by the extra 1000 m reach and one cell diagonal (141 m: the nodes at x = -3100, +3100 m).
+    assert z.floor_m == pytest.approx(490.0)
+    assert z.ceiling_m == pytest.approx(1110.0 + 120.0)
     west, east = [-1500.0, 0.0], [1500.0, 0.0]        # ground 650 m and 950 m
     pts = np.array([west + [650.0 + 100.0], east + [950.0 + 100.0],    # 100 m AGL: inside
                     west + [650.0 + 150.0], east + [950.0 + 150.0],    # 150 m AGL: above
