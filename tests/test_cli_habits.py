@@ -85,7 +85,7 @@ def _gcs(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, dict
     (["command", "rth", "--vehicle", "ts1", "--timeout", "-1"], "--timeout", "must be > 0"),
     (["link", "--vehicle", "ts1", "--duration", "inf"], "--duration", "must be a finite number"),
     (["map", "info", "x.stmap", "--at", "91,0"], "--at", "LAT must be <= 90, got 91"),
-    (["map", "build", "--box", "49,19,50,20", "--origin", "49.5,19.5", "--spacing", "0", "-o", "m"],
+    (["map", "build", "--box", "49,19,50,20", "--origin", "49.5,19.5,300", "--spacing", "0", "-o", "m"],
      "--spacing", "must be >= 1"),
     (["demo", "--out", "d", "--speed", "1000"], "--speed", "must be <= 100"),
 ])
@@ -109,7 +109,7 @@ def test_plan_local_budget_and_negative_from(capsys: pytest.CaptureFixture[str],
 def test_negative_box_builds_a_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "south.stmap"
     rc, doc = _gcs(["map", "build", "--box", "-60.5,-70,-59.5,-69", "--origin", "-60,-69.5,0",
-                    "--spacing", "500", "-o", str(out)], capsys)
+                    "--synthetic", "1", "--spacing", "500", "-o", str(out)], capsys)
     assert rc == 0 and doc["box_deg"] == [-60.5, -70.0, -59.5, -69.0]
     assert doc["files"] == {"bundle": str(out)} and out.is_file()
 

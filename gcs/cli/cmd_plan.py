@@ -12,6 +12,11 @@ Phases, on stderr (a bar with ETA on a terminal, one line each otherwise):
    else the optimizer's own);
 4. MIL validation: the plan flown in the model-in-the-loop simulation (``--no-mil`` skips it).
 
+``--launch-utc`` records the planned launch in the plan (mission time 0); with a forecast map
+(``map build --wind-grib``) it must lie within the forecast, and the planner reads the wind at the
+launch's forecast time. The exports (``--qgc``, ``--kml``, ``--waypoints``) carry the safety
+context (`gcs.adapters.mission_export`).
+
 Repeatable: the optimizer stops by its evaluation budget or its own stall rule, never by the
 clock unless ``--timeout S`` asks for a deadline, so one seed on one input gives the same plan
 file, bit for bit (the file holds no run-specific figure: CT is only printed). The summary names
@@ -29,10 +34,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from dataclasses import replace
 from typing import Any
 
-from shared.cli import LazyChoices, add_json
+from shared.cli import CliError, LazyChoices, add_json
 from shared.cli.progress import Progress
 from shared.cli.values import integer, number, seed
 
@@ -47,6 +53,92 @@ STOPS = {"max_cfe": "the evaluation budget", "max_iterations": "the optimizer's 
 
 def srtm_dir_from(args: argparse.Namespace) -> str | None:
     return args.srtm_dir or os.environ.get("STRATOS_SRTM_DIR") or None
+
+
+def launch_time(sc: Any, bundle: Any, text: str | None) -> tuple[Any, Any]:
+    """``(launch datetime or None, scenario)``: the launch from ``--launch-utc`` (default: the
+    map's wind t = 0), checked against the map's forecast window, and the scenario with its
+    criteria's ``t0_s`` moved to the wind time of the launch (mission time 0 = launch)."""
+    import dataclasses
+    from shared.utc import parse_utc
+    if text is None:
+        return bundle.wind_t0(), sc
+    try:
+        launch = parse_utc(text, "--launch-utc")
+    except ValueError as exc:
+        raise CliError(str(exc), "--launch-utc") from None
+    try:
+        offset = bundle.mission_time_offset_s(launch)
+    except ValueError as exc:
+        raise CliError(f"--launch-utc: {exc}", "--launch-utc") from None
+    if bundle.wind_t0_utc is None and bundle.wind is not None:
+        print(f"note: map {bundle.bundle_id} has no UTC time base (synthetic or file wind): the "
+              "launch time is recorded but not checked against it", file=sys.stderr)
+    if offset:
+        sc = dataclasses.replace(sc, criteria=dataclasses.replace(
+            sc.criteria, t0_s=sc.criteria.t0_s + offset))
+    return launch, sc
+
+
+def with_launch(plan: Any, launch: Any) -> Any:
+    """The plan with ``launch_utc`` set (its content id recomputed)."""
+    if launch is None:
+        return plan
+    from shared.plan.schemas import Plan
+    from shared.utc import format_utc
+    doc = plan.to_dict()
+    doc.pop("plan_id", None)
+    doc["launch_utc"] = format_utc(launch)
+    return Plan.from_dict(doc)
+
+
+def mission_end_note(bundle: Any, launch: Any, ft_s: float) -> str | None:
+    """A note when the mission outlasts the map's forecast (its wind is then held)."""
+    from datetime import timedelta
+    from shared.utc import format_utc
+    window = bundle.wind_valid_utc()
+    if window is None or launch + timedelta(seconds=ft_s) <= window[1]:
+        return None
+    return (f"the mission ends at {format_utc(launch + timedelta(seconds=ft_s))}, after the map's "
+            f"forecast ({format_utc(window[1])}); the wind after it is held at the last step")
+
+
+def _home_arg(text: str | None) -> tuple[float, float, float] | None:
+    if text is None:
+        return None
+    try:
+        lat, lon, alt = (float(v) for v in text.split(","))
+    except ValueError:
+        raise CliError(f"--home: expected LAT,LON,ALT_AMSL, got {text!r}", "--home") from None
+    return lat, lon, alt
+
+
+def write_exports(args: argparse.Namespace, run_: Any, plan: Any, sc: Any) -> dict[str, str]:
+    """The QGC / KML / .waypoints exports of a plan with its safety context; ``{kind: path}``."""
+    from gcs.adapters.mission_export import safety_context, write_kml, write_qgc_plan, write_wpl
+    b = run_.built.bundle
+    poly = None
+    if run_.problem.polygon is not None:
+        poly = run_.problem.polygon.vertices(run_.result.x[-2:])
+    ctx = safety_context(b, run_.result.local_path, run_.result.control_poses,
+                         home_lla=_home_arg(args.home), measurement_polygon_m=poly,
+                         measurement_alt_amsl_m=float(sc.measurement.alt_amsl_m),
+                         loiter_radius_m=float(run_.problem.env.r_min_m))
+    for w in ctx.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    local_path = [p.to_dict() for p in plan.local_path]
+    speed = float(sc.kinematics.airspeed_mps)
+    files: dict[str, str] = {}
+    if args.qgc:
+        write_qgc_plan(args.qgc, local_path, home=ctx.home, cruise_speed_mps=speed, context=ctx)
+        files["qgc"] = str(args.qgc)
+    if args.kml:
+        write_kml(args.kml, local_path, name=f"{sc.full_id} {plan.plan_id}", context=ctx)
+        files["kml"] = str(args.kml)
+    if args.waypoints:
+        write_wpl(args.waypoints, local_path, home=ctx.home, cruise_speed_mps=speed)
+        files["waypoints"] = str(args.waypoints)
+    return files
 
 
 def _algorithms() -> tuple[str, ...]:
@@ -75,8 +167,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("-o", "--output", required=True, help="plan file to write (JSON)")
     p.add_argument("--plot", help="also write a PNG: top view and altitude profile")
     p.add_argument("--qgc", metavar="FILE.plan",
-                   help="also write the local path as a QGroundControl plan (AMSL waypoints)")
-    p.add_argument("--kml", metavar="FILE.kml", help="also write the local path as KML (Google Earth)")
+                   help="also write a QGroundControl plan: AMSL waypoints, cruise speed, home, "
+                        "no-fly geofences, rally point")
+    p.add_argument("--kml", metavar="FILE.kml",
+                   help="also write KML (Google Earth): path, no-fly prisms, home, start, goal, "
+                        "control waypoints, measurement polygon")
+    p.add_argument("--waypoints", metavar="FILE.waypoints",
+                   help="also write an ArduPilot / Mission Planner mission (QGC WPL 110, AMSL)")
+    p.add_argument("--home", metavar="LAT,LON,ALT_AMSL",
+                   help="home / launch point of the exports (default: the ground under the start)")
+    p.add_argument("--launch-utc", metavar="TIME",
+                   help="planned launch, e.g. 2011-01-15T12:00Z (default: the map's wind t = 0); "
+                        "must lie within the map's forecast")
     p.add_argument("--no-mil", action="store_true", help="skip the model-in-the-loop validation")
     add_json(p, "the plan's figures and files")
     p.set_defaults(func=run)
@@ -115,6 +217,7 @@ def run(args: argparse.Namespace) -> int:
     with Progress(phases=3 if args.no_mil else 4) as progress:
         progress.phase(f"map: {sc.full_id}")
         built = build_map(sc, srtm_dir_from(args))
+        launch, sc = launch_time(sc, built.bundle, args.launch_utc)
         problem = build_problem(sc, built.bundle)
         progress.end(f"{built.terrain_source} terrain, bundle {built.bundle.bundle_id}")
         for note in built.notes:
@@ -132,17 +235,14 @@ def run(args: argparse.Namespace) -> int:
         progress.end(f"COST {r.cost:.3f}, stop: {STOPS.get(r.stop_reason.value, r.stop_reason.value)}")
         if not args.no_mil:
             run_ = replace(run_, mil=mil_phase(progress, sc, built, r))
-    plan = plan_document(run_)
+        if launch is not None and run_.mil is not None:
+            end_note = mission_end_note(built.bundle, launch, run_.mil.ft_s)
+            if end_note:
+                progress.line(f"note: {end_note}")
+    plan = with_launch(plan_document(run_), launch)
     files: dict[str, str] = {"plan": str(write_plan(args.output, plan))}
-    if args.qgc or args.kml:
-        from gcs.adapters.mission_export import write_kml, write_qgc_plan
-        local_path = [p.to_dict() for p in plan.local_path]
-        if args.qgc:
-            write_qgc_plan(args.qgc, local_path)
-            files["qgc"] = str(args.qgc)
-        if args.kml:
-            write_kml(args.kml, local_path, name=f"{sc.full_id} {plan.plan_id}")
-            files["kml"] = str(args.kml)
+    if args.qgc or args.kml or args.waypoints:
+        files.update(write_exports(args, run_, plan, sc))
     if args.plot:
         from gcs.adapters.plan_plot import plot_plan
         plot_plan(args.plot, run_.built.bundle, r.local_path, r.control_poses, run_.problem.polygon,
