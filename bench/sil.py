@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from shared.geo import LocalFrame  # noqa: E402
 from shared.sil import LinkFaults, SilConfig  # noqa: E402
-from shared.sil.runner import SilAutopilot  # noqa: E402
+from sil.runner import SilAutopilot  # noqa: E402
 
 HOME = (49.70, 19.20, 400.0)
 FRAME = LocalFrame(*HOME)

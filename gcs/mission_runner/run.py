@@ -58,7 +58,7 @@ def _script(name: str) -> list[str]:
     p = Path(sys.executable).parent / name
     if p.is_file() and os.access(p, os.X_OK):
         return [str(p)]
-    module = {"stratos-gcs": "gcs.cli", "stratos-onboard": "onboard.cli", "stratos-sil": "shared.sil"}[name]
+    module = {"stratos-gcs": "gcs.cli", "stratos-onboard": "onboard.cli", "stratos-sil": "sil"}[name]
     if name == "stratos-sil":
         return python_cli(module)
     return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())"]

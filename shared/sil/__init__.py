@@ -1,27 +1,24 @@
-"""SIL autopilot: a PX4-compatible MAVLink 2 fixed-wing simulator that MAVSDK can fly.
+"""The SIL autopilot's pure core: a PX4-compatible fixed-wing autopilot as messages and time in,
+messages out (no sockets, threads, files or clocks).
 
-The plant is `shared.flight.sim.FlightSim`. Layers (inner to outer): `protocol` (mission
-protocol state machine) and `mission` (modes, mission progress, guidance) are sans-I/O;
-`vehicle` wraps the plant; `core.AutopilotCore` composes them around MAVLink messages and time;
-`link` is the UDP edge with fault injection; `runner.SilAutopilot` runs it all on a thread;
-`cli` is the `stratos-sil` console script and `process.SilProcess` runs that as a subprocess.
+Layers (inner to outer): `items` / `protocol` (PX4's mission protocol), `params` (parameter
+protocol and the PX4 parameter subset), `mission` (the navigator: modes, mission progress,
+guidance), `failsafe` (datalink-loss and geofence failsafes), `vehicle` (the
+`shared.flight.sim.FlightSim` plant, battery, terrain contact), `telemetry` (snapshot ->
+MAVLink messages, stream schedule), `core.AutopilotCore` (composes them). The I/O part that runs
+it (UDP link, loop thread, subprocess, CLI, record files) is the top-level package `sil`.
 """
 
 from shared.sil.config import FAULT_KINDS, ScheduledFault, SilConfig
 from shared.sil.errors import SilError
-from shared.sil.link import LinkFaults
+from shared.sil.faults import LinkFaults
 from shared.sil.modes import FlightMode
 
-__all__ = ["FAULT_KINDS", "FlightMode", "LinkFaults", "ScheduledFault", "SilAutopilot",
-           "SilConfig", "SilError", "SilProcess"]
+__all__ = ["FAULT_KINDS", "FlightMode", "LinkFaults", "ScheduledFault", "SilConfig", "SilError"]
 
 
 def __getattr__(name: str) -> object:
-    # The runner and the process helper import pymavlink; load them on first use.
-    if name == "SilAutopilot":
-        from shared.sil.runner import SilAutopilot
-        return SilAutopilot
-    if name == "SilProcess":
-        from shared.sil.process import SilProcess
-        return SilProcess
+    if name in ("SilAutopilot", "SilProcess"):
+        raise AttributeError(f"shared.sil.{name} moved to the I/O package: "
+                             f"`from sil import {name}` (see shared/sil/README.md)")
     raise AttributeError(name)

@@ -8,12 +8,32 @@ from pathlib import Path
 from typing import Any
 
 from shared.sil.errors import SilError
-from shared.sil.link import LinkFaults, parse_address
+from shared.sil.faults import LinkFaults
 
 #: Fault kinds accepted by `SilAutopilot.apply_fault`, `--fault KIND[=VALUE]@T` and the stdin
 #: control channel of the CLI.
 FAULT_KINDS = ("cut", "restore", "loss", "burst", "latency", "freeze", "unfreeze", "gps-loss",
-               "gps-restore")
+               "gps-restore", "drop-final-ack", "datalink-loss", "datalink-restore",
+               "geofence-breach", "geofence-clear")
+
+
+def parse_address(text: str) -> tuple[str, str, int]:
+    """'udpout:HOST:PORT' / 'udpin://HOST:PORT' -> (mode, host, port)."""
+    if not isinstance(text, str):
+        raise SilError(f"link address must be a string like udpout:127.0.0.1:14540, got {text!r}")
+    mode, sep, rest = text.partition(":")
+    rest = rest[2:] if rest.startswith("//") else rest
+    host, sep2, port_s = rest.rpartition(":")
+    if mode not in ("udpout", "udpin") or not sep or not sep2 or not host:
+        raise SilError(f"link address must be udpout:HOST:PORT or udpin:HOST:PORT, got {text!r}")
+    try:
+        port = int(port_s)
+    except ValueError:
+        raise SilError(f"link address port must be an integer, got {port_s!r} in {text!r}") \
+            from None
+    if not 0 <= port <= 65535 or (mode == "udpout" and port == 0):
+        raise SilError(f"link address port out of range, got {port} in {text!r}")
+    return mode, host, port
 
 
 @dataclass(frozen=True)
@@ -78,6 +98,10 @@ class SilConfig:
       `terrain` / `wind` / `frame` objects directly from Python.
     events_path / log_path: JSON-lines events; trajectory (.csv or .npz) at log_rate_hz (sim).
     faults: initial link faults; scheduled_faults: faults applied at simulation times.
+    params: PX4 parameter overrides ((NAME, value), ...) on top of the airframe file
+      (`shared.sil.params`), as `--param NAME=VALUE`.
+    dataman_path: PX4's dataman file (mission, fence, rally, current item): read at start when it
+      exists, written when they change, so a restarted SIL keeps its mission.
     park_until_mission: the plant stays at the start pose (telemetry flowing, simulation time
       running) until a mission is first started, so a scenario's flight begins exactly at the
       start pose and heading (instead of wherever the start loiter has taken the aircraft).
@@ -108,14 +132,11 @@ class SilConfig:
     log_path: str | Path | None = None
     log_rate_hz: float = 1.0
     battery_capacity_wh: float = 600.0
-    loiter_radius_m: float = 500.0
-    acceptance_m: float = 50.0
-    rtl_alt_m: float = 150.0
     max_items: int = 1000
-    retry_timeout_s: float = 0.1
-    max_retries: int = 20
     dt_s: float = 0.05
     park_until_mission: bool = False
+    params: tuple[tuple[str, float], ...] = ()
+    dataman_path: str | Path | None = None
 
     def __post_init__(self) -> None:
         parse_address(self.link)
@@ -132,13 +153,8 @@ class SilConfig:
         _finite("heartbeat_hz", self.heartbeat_hz, 0.5, 50)
         _finite("log_rate_hz", self.log_rate_hz, 0.001, 100)
         _finite("battery_capacity_wh", self.battery_capacity_wh, 1e-3, 1e6)
-        _finite("loiter_radius_m", self.loiter_radius_m, 1, 1e5)
-        _finite("acceptance_m", self.acceptance_m, 0.1, 1e5)
-        _finite("rtl_alt_m", self.rtl_alt_m, -1e4, 3e4)
-        _finite("retry_timeout_s", self.retry_timeout_s, 0.01, 10)
         _finite("dt_s", self.dt_s, 1e-3, 1.0)
-        for name, lo, hi in (("sysid", 1, 255), ("compid", 1, 255), ("max_items", 1, 65535),
-                             ("max_retries", 0, 1000)):
+        for name, lo, hi in (("sysid", 1, 255), ("compid", 1, 255), ("max_items", 1, 65535)):
             v = getattr(self, name)
             if not (isinstance(v, int) and lo <= v <= hi):
                 raise SilError(f"SilConfig.{name} must be an int in [{lo}, {hi}], got {v!r}")
@@ -146,6 +162,12 @@ class SilConfig:
             raise SilError(f"SilConfig.seed must be an int, got {self.seed!r}")
         if not isinstance(self.faults, LinkFaults):
             raise SilError(f"SilConfig.faults must be a LinkFaults, got {self.faults!r}")
+        from shared.sil.params import param_def
+        for entry in self.params:
+            if not (isinstance(entry, tuple) and len(entry) == 2):
+                raise SilError(f"SilConfig.params entries must be (NAME, value), got {entry!r}")
+            param_def(entry[0])
+            _finite(f"params[{entry[0]}]", entry[1])
         if self.map_path is not None and not Path(self.map_path).exists():
             raise SilError(f"SilConfig.map_path does not exist: {str(self.map_path)!r}")
         if self.log_path is not None and Path(self.log_path).suffix.lower() not in (".csv",

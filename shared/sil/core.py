@@ -1,20 +1,32 @@
 """The SIL autopilot without I/O: MAVLink messages and time in, MAVLink messages and records out.
 
-`AutopilotCore` composes the mission protocol (`protocol.MissionProtocol`), the flight logic
-(`mission.Navigator`) and the plant (`vehicle.Vehicle`, i.e. `shared.flight.sim.FlightSim`).
-The owner (`runner.SilAutopilot`) feeds it decoded messages with `handle(msg, wall_s)`, advances
-simulation time with `advance(dt_s)`, asks for due telemetry with `telemetry(wall_s)` and drains
-`take_outbox()` / `take_records()`.
+`AutopilotCore` composes PX4's micro-services as the SIL implements them: the mission protocol
+(`protocol.MissionProtocol`), the parameter protocol (`params.ParamProtocol`), the navigator
+(`mission.Navigator`), the failsafes (`failsafe.FailsafeMonitor`), the commands
+(`commands.run_command`) and the plant (`vehicle.Vehicle`, i.e. `shared.flight.sim.FlightSim`).
+The owner (`sil.runner.SilAutopilot`) feeds it decoded messages with `handle(msg, wall_s)`,
+calls `poll(wall_s)`, advances simulation time with `advance(dt_s)`, asks for due telemetry with
+`telemetry(wall_s)` and drains `take_outbox()` / `take_records()`. Nothing here reads a clock,
+a file or a socket: the map (`Environment`), the UTC at start and the dataman contents are
+handed in.
 
 Time bases: `t_s` (simulation seconds since boot; MAVLink `time_boot_ms`), `wall_s` (monotonic
-seconds; mission-protocol retries and the wall-rate caps of telemetry).
+seconds; mission-protocol timeouts, GCS heartbeat silence, the wall-rate caps of telemetry).
 
-Commands (COMMAND_LONG / COMMAND_INT, each answered by COMMAND_ACK addressed to the sender):
-COMPONENT_ARM_DISARM 400 (disarm only on the ground), DO_SET_MODE 176 (PX4 AUTO LOITER /
-MISSION / RTL), DO_REPOSITION 192 (loiter at the point), NAV_RETURN_TO_LAUNCH 20,
-MISSION_START 300, DO_SET_MISSION_CURRENT 224, REQUEST_MESSAGE 512, SET_MESSAGE_INTERVAL 511,
-GET_MESSAGE_INTERVAL 510, REQUEST_AUTOPILOT_CAPABILITIES 520, GET_HOME_POSITION 410; anything else
-MAV_RESULT_UNSUPPORTED. Fence and rally lists are stored and served but not enforced.
+Messages handled besides the mission and parameter protocols and the commands:
+HEARTBEAT of type MAV_TYPE_GCS (the datalink-loss failsafe's input), TIMESYNC (a request,
+tc1 = 0, is answered with tc1 = our boot time in ns and the request's ts1:
+src/modules/mavlink/mavlink_timesync.cpp), PING (a request, target 0/0, is echoed to its
+sender: MavlinkReceiver::handle_message_ping), SET_MODE (as DO_SET_MODE, no ACK).
+
+PX4 behaviours kept here (mavlink_mission.cpp `send`): MISSION_CURRENT at 1 Hz and on every
+change, with total = 65535 when there is no mission and PX4's mission_state
+(`get_mission_state`: UNKNOWN without a valid mission, NOT_STARTED until an item is reached,
+COMPLETE when finished, ACTIVE in Mission mode, PAUSED in Hold); MISSION_ITEM_REACHED once when
+an item is reached and then again with each 1 Hz MISSION_CURRENT, 10 more times.
+
+Dataman (PX4's mission storage, src/modules/dataman): `dataman_state()` is what a restart keeps
+(the three lists and the current item); `dataman_dirty` tells the owner to store it.
 
 Threading: not thread safe; one owner.
 """
@@ -22,24 +34,27 @@ Threading: not thread safe; one owner.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from shared.flight.energy import power_required_w
 from shared.flight.params import TWIN_STRATOS, G_MPS2, AircraftParams
+from shared.flight.energy import power_required_w
+from shared.sil import telemetry as tm
 from shared.sil.config import SilConfig
 from shared.sil.errors import SilError
+from shared.sil.failsafe import FailsafeMonitor, FailsafeOutput
+from shared.sil.geofence import Geofence
+from shared.sil.items import MissionItem, MissionType
 from shared.sil.mavlink import MAVLinkMessage, mavlink2 as M
-from shared.sil.mission import Navigator, NavEvent, nav_items_from_mission
-from shared.sil.modes import FlightMode
-from shared.sil.protocol import MissionProtocol, MissionStore, MissionType
-from shared.sil import telemetry as tm
-from shared.sil.vehicle import Battery, Vehicle
+from shared.sil.mission import NavEvent, Navigator, feasibility, nav_items_from_mission
+from shared.sil.modes import AUTO_BASE_FLAGS, PX4_MAIN_MANUAL, FlightMode
+from shared.sil.params import ParamProtocol, ParamStore, airframe_defaults
+from shared.sil.protocol import MissionProtocol, MissionStore
 
-_INT32_MAX = 2**31 - 1
-_FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255   # reports "1.15.0 official"
+UINT16_MAX = 65535
+REACHED_REPEATS = 10        # "send the reached message another 10 times" (mavlink_mission.cpp)
 
 
 @dataclass(frozen=True)
@@ -51,79 +66,82 @@ class Environment:
     wind: Any
 
 
-def load_environment(config: SilConfig) -> Environment:
-    """Frame / terrain / wind: from `config.map_path` (a MapBundle) overridden by the objects in
-    the config; without a bundle the frame is a `LocalFrame` at home."""
-    frame, terrain, wind = None, None, None
-    if config.map_path is not None:
-        from shared.maps.bundle import MapBundle
-        try:
-            bundle = MapBundle.load(config.map_path)
-        except ValueError as exc:
-            raise SilError(f"map bundle {str(config.map_path)!r} cannot be loaded: {exc}") \
-                from exc
-        frame, terrain, wind = bundle.frame, bundle.terrain, bundle.wind
-    frame = config.frame if config.frame is not None else frame
-    terrain = config.terrain if config.terrain is not None else terrain
-    wind = config.wind if config.wind is not None else wind
-    if frame is None:
-        from shared.geo import LocalFrame
-        frame = LocalFrame(config.home_lat_deg, config.home_lon_deg, config.home_alt_amsl_m)
-    return Environment(frame, terrain, wind)
-
-
 class AutopilotCore:
-    """A PX4-like fixed-wing autopilot around `FlightSim` (see the module docstring)."""
+    """A PX4-like fixed-wing autopilot around `FlightSim` (see the module docstring).
 
-    def __init__(self, config: SilConfig, env: Environment | None = None,
-                 params: AircraftParams = TWIN_STRATOS) -> None:
+    `dataman`: a `dataman_state()` of an earlier run to start from (a restart), or None.
+    `utc_start_s`: UTC (Unix seconds) at simulation time 0, the GPS time SYSTEM_TIME reports.
+    """
+
+    def __init__(self, config: SilConfig, env: Environment, aircraft: AircraftParams = TWIN_STRATOS,
+                 *, dataman: dict[str, Any] | None = None,
+                 utc_start_s: float = math.nan) -> None:
         self.config = config
-        self.env = env or load_environment(config)
-        self.params = params
+        self.env = env
+        self.aircraft = aircraft
         self.sysid, self.compid = config.sysid, config.compid
-        frame = self.env.frame
+        self.utc_start_s = float(utc_start_s)
         self.home_m = self._to_map(config.home_lat_deg, config.home_lon_deg,
                                    config.home_alt_amsl_m)
+        self.home_lla = (config.home_lat_deg, config.home_lon_deg, config.home_alt_amsl_m)
         start_m = self._to_map(config.start_lat_deg, config.start_lon_deg,
                                config.start_alt_amsl_m)
-        self.vehicle = Vehicle(start_m, math.radians(config.start_heading_deg), params=params,
-                               wind=self.env.wind, terrain=self.env.terrain,
-                               battery=Battery(config.battery_capacity_wh), dt_s=config.dt_s)
+        self.params = ParamStore(airframe_defaults(aircraft), dict(config.params))
+        self.param_protocol = ParamProtocol(self.params, sysid=self.sysid, compid=self.compid)
+        trim = self._clamp_airspeed(self.params["FW_AIRSPD_TRIM"])
+        from shared.sil.vehicle import Battery, Vehicle
+        self.vehicle = Vehicle(start_m, math.radians(config.start_heading_deg),
+                               params=replace(aircraft, va_cmd_mps=trim), wind=env.wind,
+                               terrain=env.terrain, battery=Battery(config.battery_capacity_wh),
+                               dt_s=config.dt_s)
         elev = self.vehicle.terrain_elevation_m(start_m)
         if math.isfinite(elev) and start_m[2] <= elev:
             raise SilError(f"start altitude {config.start_alt_amsl_m!r} m AMSL is not above the "
                            f"terrain ({elev:.1f} m) at the start position")
         self.store = MissionStore()
-        self.protocol = MissionProtocol(self.store, max_items=config.max_items,
-                                        retry_timeout_s=config.retry_timeout_s,
-                                        max_retries=config.max_retries)
-        self.nav = Navigator(home_m=self.home_m, r_min_m=params.r_min_m, va_mps=params.va_cmd_mps,
-                             loiter_radius_m=config.loiter_radius_m,
-                             acceptance_m=config.acceptance_m, rtl_alt_m=config.rtl_alt_m)
+        self.protocol = MissionProtocol(self.store, sysid=self.sysid, compid=self.compid,
+                                        max_items=config.max_items,
+                                        current_seq=self._download_current_seq)
+        self.nav = Navigator(home_m=self.home_m, r_min_m=self.vehicle.params.r_min_m,
+                             va_mps=trim, descent_gamma_rad=aircraft.gamma_min_rad,
+                             ground_alt_m=self._ground_alt_m)
+        self.failsafe = FailsafeMonitor(self.params)
+        self._apply_params()
+        self.params.on_change = self._param_changed
         self.nav.set_mode(FlightMode.LOITER, start_m)
         self.scheduler = tm.TelemetryScheduler(tm.default_rates_hz(config.telemetry_rate_hz),
                                                config.max_wall_rate_hz)
         self.t_s = 0.0
+        self.wall_s = 0.0
         self.heartbeat_due = False
         self.armed = True
         self.mission_started = False
         self.parked = bool(config.park_until_mission)      # held at the start pose (SilConfig)
         self.frozen: tm.Snapshot | None = None
         self.gps_lost_at: tm.Snapshot | None = None
+        self.dataman_dirty = False
         self._outbox: list[MAVLinkMessage] = []
         self._records: list[dict[str, Any]] = []
         self._battery_warned = 1.0
-        lat, lon, alt = frame.lla_from_map(self.home_m.reshape(1, 3))
-        self.home_lla = (float(lat[0]), float(lon[0]), float(alt[0]))
-        self._p_max_w = float(power_required_w(params.va_cmd_mps, config.start_alt_amsl_m,
-                                               params.gamma_max_rad, params))
+        self._reached_repeats = 0
+        self._p_max_w = float(power_required_w(aircraft.va_cmd_mps, config.start_alt_amsl_m,
+                                               aircraft.gamma_max_rad, aircraft))
         self._snapshot = self._make_snapshot()
         self.record("started", mode=self.nav.mode.value, lat_deg=config.start_lat_deg,
                     lon_deg=config.start_lon_deg, alt_amsl_m=config.start_alt_amsl_m)
+        if dataman:
+            self._restore(dataman)
 
     # -- frames --------------------------------------------------------------------------------
     def _to_map(self, lat: float, lon: float, alt: float) -> np.ndarray:
         return np.asarray(self.env.frame.map_from_lla(lat, lon, alt), dtype=float).reshape(3)
+
+    def _to_lla(self, pos_m: np.ndarray) -> tuple[float, float, float]:
+        lat, lon, alt = self.env.frame.lla_from_map(np.asarray(pos_m, dtype=float).reshape(1, 3))
+        return float(lat[0]), float(lon[0]), float(alt[0])
+
+    def _ground_alt_m(self, pos_m: np.ndarray) -> float:
+        return self.vehicle.terrain_elevation_m(pos_m)
 
     # -- state ---------------------------------------------------------------------------------
     @property
@@ -153,6 +171,42 @@ class AutopilotCore:
     def statustext(self, severity: int, text: str) -> None:
         self._outbox.append(M.MAVLink_statustext_message(severity, text[:50].encode(), 0, 0))
 
+    def send(self, msg: MAVLinkMessage) -> None:
+        self._outbox.append(msg)
+
+    # -- parameters ----------------------------------------------------------------------------
+    def _clamp_airspeed(self, va_mps: float) -> float:
+        lo = max(self.params["FW_AIRSPD_MIN"], 0.5)
+        hi = max(self.params["FW_AIRSPD_MAX"], lo)
+        return min(max(va_mps, lo), hi)
+
+    def _apply_params(self) -> None:
+        """Parameters take effect in the navigator at once (PX4 modules `updateParams()`)."""
+        p, nav = self.params, self.nav
+        nav.loiter_radius_m = p["NAV_LOITER_RAD"]
+        nav.acceptance_m = max(p["NAV_ACC_RAD"], self.vehicle.params.l1_m, 0.1)
+        nav.alt_acceptance_m = max(p["NAV_FW_ALT_RAD"], 0.05)
+        nav.rtl_return_alt_m = p["RTL_RETURN_ALT"]
+        nav.rtl_descend_alt_m = p["RTL_DESCEND_ALT"]
+        nav.takeoff_alt_m = p["MIS_TAKEOFF_ALT"]
+
+    def _param_changed(self, name: str, value: float) -> None:
+        self.record("param_set", name=name, value=value)
+        self._apply_params()
+        if name == "FW_AIRSPD_TRIM":
+            self.set_airspeed(math.nan)
+
+    def set_airspeed(self, va_mps: float) -> None:
+        """Cruise airspeed (NaN: FW_AIRSPD_TRIM), clamped to [FW_AIRSPD_MIN, FW_AIRSPD_MAX]."""
+        target = self.params["FW_AIRSPD_TRIM"] if not math.isfinite(va_mps) else va_mps
+        v = self._clamp_airspeed(target)
+        if abs(v - self.vehicle.airspeed_cmd_mps) < 1e-9:
+            return
+        self.vehicle.set_airspeed(v)
+        self.nav.va_mps = v
+        self.nav.r_min_m = self.vehicle.params.r_min_m
+        self.record("speed_changed", airspeed_mps=v)
+
     # -- simulation ----------------------------------------------------------------------------
     def advance(self, dt_s: float) -> None:
         """Fly `dt_s` of simulation time (one guidance step)."""
@@ -161,12 +215,18 @@ class AutopilotCore:
             self._snapshot = self._make_snapshot()
             return
         pos = self.vehicle.pos_m
+        self.nav.course_rad = float(self.vehicle.state.chi_rad)
         self._apply_nav_events(self.nav.update(pos, self.t_s))
         if not self.vehicle.stopped:
             self.vehicle.fly(self.nav.guidance(self.vehicle.pos_m), dt_s)
         self.t_s += dt_s
+        if self.vehicle.landed and not self.nav.landed:
+            self._apply_nav_events(self.nav.touched_down())
         if self.vehicle.crashed:
             self._on_crash()
+        elif not self.vehicle.stopped:
+            self._apply_failsafe(self.failsafe.step(self.t_s, self.wall_s, self.nav.mode,
+                                                    self.vehicle.pos_m, self.home_m))
         self._check_battery()
         self._snapshot = self._make_snapshot()
 
@@ -177,6 +237,16 @@ class AutopilotCore:
         self.record("crash", lat_deg=p[0], lon_deg=p[1], alt_amsl_m=p[2],
                     terrain_elevation_m=self.vehicle.crash_elevation_m, mode=self.nav.mode.value)
 
+    def terminate(self, reason: str) -> None:
+        """Flight termination (PX4 NAVIGATION_STATE_TERMINATION): the flight ends here."""
+        if self.vehicle.stopped:
+            return
+        self.vehicle.terminate()
+        self.armed = False
+        self.heartbeat_due = True
+        self.statustext(M.MAV_SEVERITY_EMERGENCY, "Flight termination active")
+        self.record("terminated", reason=reason)
+
     def _check_battery(self) -> None:
         frac = self.vehicle.battery.remaining_frac
         for level in (0.2, 0.1, 0.0):
@@ -186,53 +256,182 @@ class AutopilotCore:
                                 f"battery {int(level * 100)}% remaining")
                 self.record("battery_low", remaining_frac=frac)
 
+    def _apply_failsafe(self, outputs: list[FailsafeOutput]) -> None:
+        for o in outputs:
+            if o.kind == "record":
+                fields = dict(o.fields)
+                self.record(fields.pop("event"), **fields)
+            elif o.kind == "text":
+                self.statustext(o.severity, o.text)
+            elif o.kind == "terminate":
+                self.terminate("failsafe")
+            elif o.kind == "mode" and o.mode is not None:
+                try:
+                    self.set_mode(o.mode)
+                except SilError as exc:
+                    self.statustext(M.MAV_SEVERITY_CRITICAL, f"failsafe mode denied: {exc}")
+
     def _apply_nav_events(self, events: list[NavEvent]) -> None:
         for ev in events:
             if ev.kind == "item_reached":
                 self._outbox.append(M.MAVLink_mission_item_reached_message(ev.seq))
+                self._reached_repeats = 0
                 self.record("item_reached", seq=ev.seq)
             elif ev.kind == "current_changed":
-                self._outbox.append(self._mission_current())
+                self.dataman_dirty = True
+                self._outbox.append(self.mission_current())
             elif ev.kind == "mission_finished":
-                self.statustext(M.MAV_SEVERITY_INFO, "mission finished, loitering")
+                self.statustext(M.MAV_SEVERITY_INFO, ev.text)
                 self.record("mission_finished", seq=ev.seq)
-                self._outbox.append(self._mission_current())
+                self._outbox.append(self.mission_current())
             elif ev.kind == "mode_changed":
-                self._announce_mode()
+                self.heartbeat_due = True   # tell the client at once, not at the next 1 Hz beat
+                self.statustext(M.MAV_SEVERITY_INFO, f"mode {self.nav.mode.value}")
+                self.record("mode_changed", mode=self.nav.mode.value)
             elif ev.kind == "rtl_home":
                 self.statustext(M.MAV_SEVERITY_INFO, ev.text)
                 self.record("rtl_home")
             elif ev.kind == "landed":
                 self.vehicle.touch_down()
-                self.armed = False
-                self.statustext(M.MAV_SEVERITY_INFO, "landed")
+                self.statustext(M.MAV_SEVERITY_INFO, "Landing detected")
                 self.record("landed", seq=ev.seq)
+            elif ev.kind == "speed":
+                self.set_airspeed(ev.value)
+            elif ev.kind == "home":
+                if ev.lla is not None:
+                    self.set_home(*ev.lla)
+                elif ev.pos_m is not None:
+                    self.set_home(*self._to_lla(ev.pos_m))
+            elif ev.kind == "text":
+                self.statustext(ev.seq, ev.text)
 
-    def _announce_mode(self) -> None:
-        self.heartbeat_due = True    # tell the client at once, not at the next 1 Hz beat
-        self.statustext(M.MAV_SEVERITY_INFO, f"mode {self.nav.mode.value}")
-        self.record("mode_changed", mode=self.nav.mode.value)
+    def set_home(self, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> None:
+        """New home (DO_SET_HOME): RTL and relative altitudes follow it."""
+        self.home_lla = (float(lat_deg), float(lon_deg), float(alt_amsl_m))
+        self.home_m = self._to_map(lat_deg, lon_deg, alt_amsl_m)
+        self.nav.home_m = self.home_m
+        self.record("home_set", lat_deg=lat_deg, lon_deg=lon_deg, alt_amsl_m=alt_amsl_m)
+        self._outbox.append(self.home_position())
 
     def set_mode(self, mode: FlightMode, hold_center_m: np.ndarray | None = None,
-                 hold_radius_m: float = 0.0) -> None:
-        """Switch mode (raises SilError if impossible, e.g. MISSION without items)."""
+                 hold_radius_m: float = 0.0, hold_clockwise: bool | None = None,
+                 target_alt_m: float | None = None) -> None:
+        """Switch mode (raises SilError if impossible, e.g. MISSION without a valid mission)."""
         if self.vehicle.stopped:
-            raise SilError(f"mode {mode.value} impossible: the aircraft is on the ground")
+            raise SilError(f"mode {mode.value} impossible: the aircraft is not flying")
         before = self.nav.mode
         self._apply_nav_events(self.nav.set_mode(mode, self.vehicle.pos_m, hold_center_m,
-                                                 hold_radius_m))
+                                                 hold_radius_m, hold_clockwise, target_alt_m))
         if mode is FlightMode.MISSION and (before is not FlightMode.MISSION
                                            or not self.mission_started):
             self.mission_started = True
             self.parked = False
             self.record("mission_started", seq=self.nav.current_seq,
                         count=len(self.nav.items))
-            self._outbox.append(self._mission_current())
+        if mode is FlightMode.MISSION:
+            self._outbox.append(self.mission_current())
+
+    def user_mode(self, mode: FlightMode, **kw: Any) -> int:
+        """A mode change a client asked for: the MAV_RESULT (user takeover ends a failsafe)."""
+        if self.vehicle.stopped:
+            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
+        if not self.failsafe.allows_mode_change():
+            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
+        try:
+            self.set_mode(mode, **kw)
+        except SilError as exc:
+            self.statustext(M.MAV_SEVERITY_CRITICAL, f"Switching to {mode.value} is currently "
+                                                     "not possible")
+            self.record("mode_denied", mode=mode.value, reason=str(exc))
+            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
+        self._apply_failsafe(self.failsafe.user_mode_change())
+        return int(M.MAV_RESULT_ACCEPTED)
+
+    # -- mission lists -------------------------------------------------------------------------
+    def _download_current_seq(self) -> int:
+        return self.nav.current_seq if self.nav.items else -1
+
+    def _install_mission(self, current_seq: int) -> None:
+        items = self.store.get(MissionType.MISSION)
+        nav_items = nav_items_from_mission(items, self.home_lla[2], self._to_map)
+        self._apply_nav_events(self.nav.set_items(nav_items, self.vehicle.pos_m, current_seq,
+                                                  feasibility(items)))
+        self._reached_repeats = REACHED_REPEATS
+        if not items:
+            self.mission_started = False
+        self.dataman_dirty = True
+        self._outbox.append(self.mission_current())
+
+    def _install_fence(self) -> None:
+        self.failsafe.fence = Geofence.from_items(self.store.get(MissionType.FENCE), self._to_map)
+        self.dataman_dirty = True
+
+    def set_current(self, seq: int) -> bool:
+        if not self.nav.set_current(int(seq), self.vehicle.pos_m):
+            return False
+        self.record("current_set", seq=int(seq))
+        self.dataman_dirty = True
+        self._outbox.append(self.mission_current())
+        return True
+
+    def _protocol_events(self) -> None:
+        for ev in self.protocol.pop_events():
+            name = MissionType(ev.mission_type).name.lower()
+            if ev.kind in ("uploaded", "unchanged"):
+                changed = ev.kind == "uploaded"
+                self.record("mission_uploaded", mission_type=name, count=ev.count,
+                            current_seq=ev.current_seq, changed=changed)
+                if not changed:
+                    continue
+                if ev.mission_type == MissionType.MISSION:
+                    self._install_mission(ev.current_seq)
+                elif ev.mission_type == MissionType.FENCE:
+                    self._install_fence()
+                else:
+                    self.dataman_dirty = True
+            elif ev.kind == "cleared":
+                self.record("mission_cleared", mission_type=name)
+                if ev.mission_type == MissionType.MISSION:
+                    self._install_mission(-1)
+                elif ev.mission_type == MissionType.FENCE:
+                    self._install_fence()
+                else:
+                    self.dataman_dirty = True
+            elif ev.kind == "set_current":
+                if not self.set_current(ev.current_seq):
+                    self.statustext(M.MAV_SEVERITY_WARNING,
+                                    f"mission item {ev.current_seq} cannot be set")
+            elif ev.kind == "final_ack_dropped":
+                self.record("final_ack_dropped", mission_type=name, count=ev.count)
+            else:
+                self.record("mission_upload_failed", mission_type=name, count=ev.count,
+                            result=int(ev.result), reason=ev.kind)
+
+    # -- dataman -------------------------------------------------------------------------------
+    def dataman_state(self) -> dict[str, Any]:
+        """The lists and the current item, as PX4's dataman keeps them across a restart."""
+        self.dataman_dirty = False
+        lists = {t.name.lower(): [_item_dict(it) for it in self.store.get(t)] for t in MissionType}
+        return {"version": 1, **lists, "current_seq": int(self.nav.current_seq)}
+
+    def _restore(self, state: dict[str, Any]) -> None:
+        try:
+            lists = {t: [MissionItem(**d) for d in state.get(t.name.lower(), [])]
+                     for t in MissionType}
+            current = int(state.get("current_seq", 0))
+        except (TypeError, ValueError) as exc:
+            raise SilError(f"dataman state is malformed: {exc}") from None
+        for t, items in lists.items():
+            self.store.replace(t, items)
+        self._install_fence()
+        self._install_mission(current if lists[MissionType.MISSION] else -1)
+        self.record("dataman_restored", mission=len(lists[MissionType.MISSION]),
+                    fence=len(lists[MissionType.FENCE]), rally=len(lists[MissionType.RALLY]),
+                    current_seq=self.nav.current_seq)
 
     # -- telemetry -----------------------------------------------------------------------------
     def _snapshot_lla(self) -> tuple[float, float, float]:
-        lat, lon, alt = self.env.frame.lla_from_map(self.vehicle.pos_m.reshape(1, 3))
-        return float(lat[0]), float(lon[0]), float(alt[0])
+        return self._to_lla(self.vehicle.pos_m)
 
     def _make_snapshot(self) -> tm.Snapshot:
         v = self.vehicle
@@ -247,9 +446,11 @@ class AutopilotCore:
         phi = float(s.phi_rad) if flying else 0.0
         b = v.battery
         power = b.power_w if flying else 0.0
+        rel = v.pos_m - self.home_m
+        wind = v.sim.wind_enu_mps
         return tm.Snapshot(
             t_s=self.t_s, lat_deg=lat, lon_deg=lon, alt_amsl_m=alt,
-            alt_rel_home_m=alt - self.config.home_alt_amsl_m,
+            alt_rel_home_m=alt - self.home_lla[2],
             vel_ned_mps=(float(vel[1]), float(vel[0]), float(-vel[2])),
             heading_rad=psi, course_rad=chi, roll_rad=phi,
             pitch_rad=float(s.gamma_rad) if flying else 0.0,
@@ -263,7 +464,11 @@ class AutopilotCore:
             battery_remaining_frac=b.remaining_frac,
             battery_time_remaining_s=(b.capacity_wh - b.used_wh) / power * 3600.0
             if power > 0 else math.inf,
-            gps_ok=True, in_air=flying)
+            gps_ok=True, in_air=flying,
+            local_ned_m=(float(rel[1]), float(rel[0]), float(-rel[2])),
+            wind_ned_mps=(float(wind[1]), float(wind[0]), float(-wind[2])),
+            terrain_alt_m=v.terrain_elevation_m(),
+            utc_s=self.utc_start_s + self.t_s)
 
     def reported_snapshot(self) -> tm.Snapshot:
         """What telemetry reports: frozen values, or the last GPS position during GPS loss."""
@@ -272,10 +477,10 @@ class AutopilotCore:
         s = self._snapshot
         g = self.gps_lost_at
         if g is not None:
-            from dataclasses import replace
             s = replace(s, lat_deg=g.lat_deg, lon_deg=g.lon_deg, alt_amsl_m=g.alt_amsl_m,
                         alt_rel_home_m=g.alt_rel_home_m, vel_ned_mps=g.vel_ned_mps,
-                        groundspeed_mps=g.groundspeed_mps, course_rad=g.course_rad, gps_ok=False)
+                        groundspeed_mps=g.groundspeed_mps, course_rad=g.course_rad, gps_ok=False,
+                        local_ned_m=g.local_ned_m)
         return s
 
     def set_frozen(self, frozen: bool) -> None:
@@ -289,12 +494,23 @@ class AutopilotCore:
             self.statustext(M.MAV_SEVERITY_CRITICAL, "GPS fix lost")
 
     def heartbeat(self) -> MAVLinkMessage:
+        """HEARTBEAT as PX4 builds it (mavlink_messages.cpp get_mavlink_navigation_mode /
+        get_mavlink_mode_state)."""
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (M.MAV_MODE_FLAG_SAFETY_ARMED
                                                       if self.armed else 0)
-        status = (M.MAV_STATE_EMERGENCY if self.crashed else
-                  M.MAV_STATE_STANDBY if self.landed else M.MAV_STATE_ACTIVE)
+        if self.vehicle.terminated:
+            base |= M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+            custom = PX4_MAIN_MANUAL << 16
+            status = M.MAV_STATE_FLIGHT_TERMINATION
+        else:
+            base |= AUTO_BASE_FLAGS
+            custom = self.nav.mode.custom_mode
+            status = (M.MAV_STATE_EMERGENCY if self.crashed else
+                      M.MAV_STATE_STANDBY if not self.armed else
+                      M.MAV_STATE_CRITICAL if self.failsafe.active is not None else
+                      M.MAV_STATE_ACTIVE)
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_PX4, base,
-                                           self.nav.mode.custom_mode, status, 3)
+                                           custom, status, 3)
 
     def telemetry(self, wall_s: float) -> list[MAVLinkMessage]:
         """The streams due now (simulation-time intervals, wall-time caps)."""
@@ -302,232 +518,117 @@ class AutopilotCore:
         if not names:
             return []
         s = self.reported_snapshot()
-        return [self.stream_message(n, s) for n in names]
+        out = [self.stream_message(n, s) for n in names]
+        if "MISSION_CURRENT" in names and self.nav.items and self.nav.seq_reached >= 0 \
+                and self._reached_repeats < REACHED_REPEATS:
+            self._reached_repeats += 1
+            out.append(M.MAVLink_mission_item_reached_message(self.nav.seq_reached))
+        return out
 
     def stream_message(self, name: str, s: tm.Snapshot | None = None) -> MAVLinkMessage:
         s = s or self.reported_snapshot()
-        if name == "GLOBAL_POSITION_INT":
-            return tm.global_position_int(s)
-        if name == "ATTITUDE":
-            return tm.attitude(s)
-        if name == "VFR_HUD":
-            return tm.vfr_hud(s)
+        builder = _STREAMS.get(name)
+        if builder is not None:
+            return builder(s)
         if name == "SYS_STATUS":
             return tm.sys_status(s, self.crashed)
-        if name == "BATTERY_STATUS":
-            return tm.battery_status(s)
-        if name == "EXTENDED_SYS_STATE":
-            return tm.extended_sys_state(s)
         if name == "HOME_POSITION":
-            return self._home_position()
-        if name == "GPS_RAW_INT":
-            return tm.gps_raw_int(s)
+            return self.home_position()
         if name == "MISSION_CURRENT":
-            return self._mission_current()
+            return self.mission_current()
         raise SilError(f"unknown telemetry stream {name!r}")
 
-    def _home_position(self) -> MAVLinkMessage:
+    def home_position(self) -> MAVLinkMessage:
         h = self.home_m
         return tm.home_position(*self.home_lla, (float(h[0]), float(h[1]),
                                                  -(float(h[2]) - float(self.env.frame.alt0_m))),
                                 self.t_s)
 
-    def _mission_current(self) -> MAVLinkMessage:
-        n = len(self.nav.items)
-        if n == 0:
-            state = M.MISSION_STATE_NO_MISSION
-        elif self.nav.finished:
+    def mission_current(self) -> MAVLinkMessage:
+        """MISSION_CURRENT as MavlinkMissionManager::send_mission_current builds it."""
+        nav = self.nav
+        n = len(nav.items)
+        if n == 0 or not nav.valid:
+            state = M.MISSION_STATE_UNKNOWN
+        elif nav.finished:
             state = M.MISSION_STATE_COMPLETE
-        elif self.nav.mode is FlightMode.MISSION:
+        elif nav.seq_reached < 0:
+            state = M.MISSION_STATE_NOT_STARTED
+        elif nav.mode is FlightMode.MISSION:
             state = M.MISSION_STATE_ACTIVE
-        elif self.mission_started:
+        elif nav.mode is FlightMode.LOITER:
             state = M.MISSION_STATE_PAUSED
         else:
-            state = M.MISSION_STATE_NOT_STARTED
-        return M.MAVLink_mission_current_message(
-            self.nav.current_seq if n else 0, n, state,
-            1 if self.nav.mode is FlightMode.MISSION else 2)
-
-    def autopilot_version(self) -> MAVLinkMessage:
-        caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-                | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-                | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
-                | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
-        return M.MAVLink_autopilot_version_message(
-            caps, _FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
-            0x5354524154530001, [0] * 18)
+            state = M.MISSION_STATE_UNKNOWN
+        return M.MAVLink_mission_current_message(max(nav.current_seq, 0) if n else 0,
+                                                 n if n else UINT16_MAX, state, 0)
 
     # -- inputs --------------------------------------------------------------------------------
-    def addressed_to_us(self, msg: Any) -> bool:
-        ts = getattr(msg, "target_system", 0)
-        tc = getattr(msg, "target_component", 0)
-        return ts in (0, self.sysid) and tc in (0, self.compid)
-
     def handle(self, msg: Any, wall_s: float) -> None:
         """Consume one decoded message; replies go to the outbox."""
+        self.wall_s = wall_s
         kind = msg.get_type()
-        if kind == "BAD_DATA" or not self.addressed_to_us(msg):
+        if kind == "BAD_DATA":
             return
-        if kind.startswith("MISSION_") and kind not in ("MISSION_SET_CURRENT",):
+        if kind.startswith("MISSION_"):
             self._outbox += self.protocol.handle(msg, wall_s)
             self._protocol_events()
-        elif kind == "MISSION_SET_CURRENT":
-            self._set_current(msg.seq)
+        elif kind.startswith("PARAM_"):
+            self._outbox += self.param_protocol.handle(msg)
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
-            self._command(msg)
+            from shared.sil.commands import handle_command
+            handle_command(self, msg)
+        elif kind == "HEARTBEAT":
+            if msg.type == M.MAV_TYPE_GCS and msg.get_srcSystem() != self.sysid:
+                self.failsafe.gcs_heartbeat(wall_s)
+        elif kind == "TIMESYNC":
+            if msg.tc1 == 0:
+                self._outbox.append(M.MAVLink_timesync_message(int(self.t_s * 1e9), msg.ts1))
+        elif kind == "PING":
+            if msg.target_system == 0 and msg.target_component == 0:
+                self._outbox.append(M.MAVLink_ping_message(msg.time_usec, msg.seq,
+                                                           msg.get_srcSystem(),
+                                                           msg.get_srcComponent()))
+        elif kind == "SET_MODE":
+            from shared.sil.commands import set_mode_result
+            if msg.target_system == self.sysid:
+                set_mode_result(self, float(msg.base_mode), float((msg.custom_mode >> 16) & 0xFF),
+                                float((msg.custom_mode >> 24) & 0xFF))
 
     def poll(self, wall_s: float) -> None:
+        self.wall_s = wall_s
         self._outbox += self.protocol.poll(wall_s)
         self._protocol_events()
 
-    def _protocol_events(self) -> None:
-        for ev in self.protocol.pop_events():
-            name = MissionType(ev.mission_type).name.lower()
-            if ev.kind == "uploaded":
-                self.record("mission_uploaded", mission_type=name, count=ev.count)
-                if ev.mission_type == MissionType.MISSION:
-                    self._install_mission()
-                    self.statustext(M.MAV_SEVERITY_INFO, f"mission uploaded: {ev.count} items")
-            elif ev.kind == "cleared":
-                self.record("mission_cleared", mission_type=name)
-                if ev.mission_type == MissionType.MISSION:
-                    self._install_mission()
-            else:
-                self.record("mission_upload_failed", mission_type=name, count=ev.count,
-                            result=int(ev.result), reason=ev.kind)
-                self.statustext(M.MAV_SEVERITY_WARNING, f"mission upload failed ({ev.result})")
+    def autopilot_version(self) -> MAVLinkMessage:
+        """AUTOPILOT_VERSION with the fields PX4 fills (Mavlink::send_autopilot_capabilities):
+        the capabilities the SIL implements, firmware 1.15.0 official for flight stack and
+        middleware, board / vendor / product 0 as in SITL, a fixed custom version and uid."""
+        caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+                | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+                | M.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION)
+        custom = list(b"5354524154")[:8]
+        return M.MAVLink_autopilot_version_message(
+            caps, FLIGHT_SW_VERSION, FLIGHT_SW_VERSION, 0, 0, custom, custom, [0] * 8, 0, 0,
+            0x5354524154530001, [0] * 18)
 
-    def _install_mission(self) -> None:
-        items = nav_items_from_mission(self.store.get(MissionType.MISSION),
-                                       self.config.home_alt_amsl_m, self._to_map)
-        self._apply_nav_events(self.nav.set_items(items, self.vehicle.pos_m))
-        if not items:
-            self.mission_started = False
 
-    def _set_current(self, seq: int) -> bool:
-        if not self.nav.set_current(int(seq), self.vehicle.pos_m):
-            self.statustext(M.MAV_SEVERITY_WARNING, f"mission item {seq} does not exist")
-            return False
-        self.record("current_set", seq=int(seq))
-        self._outbox.append(self._mission_current())
-        return True
+FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255   # "1.15.0 official" (px4_firmware_version)
 
-    # -- commands ------------------------------------------------------------------------------
-    def _command(self, msg: Any) -> None:
-        cmd = msg.command
-        result = self._run_command(msg)
-        self._outbox.append(M.MAVLink_command_ack_message(
-            cmd, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+_STREAMS = {
+    "GLOBAL_POSITION_INT": tm.global_position_int, "ATTITUDE": tm.attitude,
+    "ATTITUDE_QUATERNION": tm.attitude_quaternion, "VFR_HUD": tm.vfr_hud,
+    "BATTERY_STATUS": tm.battery_status, "EXTENDED_SYS_STATE": tm.extended_sys_state,
+    "GPS_RAW_INT": tm.gps_raw_int, "LOCAL_POSITION_NED": tm.local_position_ned,
+    "ALTITUDE": tm.altitude, "WIND_COV": tm.wind_cov, "SYSTEM_TIME": tm.system_time,
+}
 
-    def _run_command(self, msg: Any) -> int:
-        cmd = msg.command
-        p = (msg.param1, msg.param2, msg.param3, msg.param4)
-        if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
-            if p[0] >= 0.5:
-                if self.crashed:
-                    return int(M.MAV_RESULT_DENIED)
-                self._set_armed(True)
-                return int(M.MAV_RESULT_ACCEPTED)
-            if not self.vehicle.stopped:
-                self.statustext(M.MAV_SEVERITY_WARNING, "disarm denied: in air")
-                return int(M.MAV_RESULT_DENIED)
-            self._set_armed(False)
-            return int(M.MAV_RESULT_ACCEPTED)
-        if cmd == M.MAV_CMD_DO_SET_MODE:
-            if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return int(M.MAV_RESULT_UNSUPPORTED)
-            mode = FlightMode.from_px4(int(p[1]), int(p[2]))
-            if mode is None:
-                self.statustext(M.MAV_SEVERITY_WARNING,
-                                f"mode {int(p[1])}/{int(p[2])} not supported")
-                return int(M.MAV_RESULT_UNSUPPORTED)
-            return self._try_mode(mode)
-        if cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            return self._try_mode(FlightMode.RTL)
-        if cmd == M.MAV_CMD_MISSION_START:
-            first = int(p[0])
-            if self.nav.items and 0 < first < len(self.nav.items):
-                self.nav.set_current(first, self.vehicle.pos_m)
-            return self._try_mode(FlightMode.MISSION)
-        if cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:
-            return int(M.MAV_RESULT_ACCEPTED if self._set_current(int(p[0])) else M.MAV_RESULT_DENIED)
-        if cmd == M.MAV_CMD_DO_REPOSITION:
-            return self._reposition(msg)
-        if cmd == M.MAV_CMD_REQUEST_MESSAGE:
-            reply = self._requested_message(int(p[0]))
-            if reply is None:
-                return int(M.MAV_RESULT_UNSUPPORTED)
-            self._outbox.append(reply)
-            return int(M.MAV_RESULT_ACCEPTED)
-        if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
-            ok = self.scheduler.set_interval_us(int(p[0]), p[1])
-            return int(M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_UNSUPPORTED)
-        if cmd == M.MAV_CMD_GET_MESSAGE_INTERVAL:
-            if int(p[0]) not in tm.STREAM_NAMES:
-                return int(M.MAV_RESULT_UNSUPPORTED)
-            self._outbox.append(M.MAVLink_message_interval_message(
-                int(p[0]), self.scheduler.interval_us(int(p[0]))))
-            return int(M.MAV_RESULT_ACCEPTED)
-        if cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-            self._outbox.append(self.autopilot_version())
-            return int(M.MAV_RESULT_ACCEPTED)
-        if cmd == M.MAV_CMD_GET_HOME_POSITION:
-            self._outbox.append(self._home_position())
-            return int(M.MAV_RESULT_ACCEPTED)
-        return int(M.MAV_RESULT_UNSUPPORTED)
 
-    def _set_armed(self, armed: bool) -> None:
-        if armed != self.armed:
-            self.armed = armed
-            self.heartbeat_due = True
-            self.record("armed" if armed else "disarmed")
-            self.statustext(M.MAV_SEVERITY_INFO, "armed" if armed else "disarmed")
-
-    def _try_mode(self, mode: FlightMode) -> int:
-        if self.vehicle.stopped:
-            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
-        try:
-            self.set_mode(mode)
-        except SilError as exc:
-            self.statustext(M.MAV_SEVERITY_WARNING, f"mode denied: {exc}")
-            return int(M.MAV_RESULT_DENIED)
-        return int(M.MAV_RESULT_ACCEPTED)
-
-    def _reposition(self, msg: Any) -> int:
-        if self.vehicle.stopped:
-            return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
-        cur = self._snapshot
-        if msg.get_type() == "COMMAND_INT":
-            frame = msg.frame
-            lat = cur.lat_deg if msg.x == _INT32_MAX else msg.x * 1e-7
-            lon = cur.lon_deg if msg.y == _INT32_MAX else msg.y * 1e-7
-            z = msg.z
-        else:
-            frame = M.MAV_FRAME_GLOBAL
-            lat = msg.param5 if math.isfinite(msg.param5) else cur.lat_deg
-            lon = msg.param6 if math.isfinite(msg.param6) else cur.lon_deg
-            z = msg.param7
-        if frame not in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT,
-                         M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-            return int(M.MAV_RESULT_UNSUPPORTED)
-        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-            return int(M.MAV_RESULT_DENIED)
-        if not math.isfinite(z):
-            alt = cur.alt_amsl_m
-        elif frame in (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-            alt = z + self.config.home_alt_amsl_m
-        else:
-            alt = z
-        radius = msg.param3 if math.isfinite(msg.param3) else 0.0
-        self.set_mode(FlightMode.LOITER, hold_center_m=self._to_map(lat, lon, alt),
-                      hold_radius_m=radius)
-        self.record("reposition", lat_deg=lat, lon_deg=lon, alt_amsl_m=alt)
-        return int(M.MAV_RESULT_ACCEPTED)
-
-    def _requested_message(self, msg_id: int) -> MAVLinkMessage | None:
-        if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            return self.autopilot_version()
-        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
-            return self.heartbeat()
-        name = tm.STREAM_NAMES.get(msg_id)
-        return self.stream_message(name) if name is not None else None
+def _item_dict(it: MissionItem) -> dict[str, Any]:
+    return {"seq": it.seq, "frame": it.frame, "command": it.command, "current": it.current,
+            "autocontinue": it.autocontinue, "param1": it.param1, "param2": it.param2,
+            "param3": it.param3, "param4": it.param4, "x": it.x, "y": it.y, "z": it.z,
+            "mission_type": it.mission_type}

@@ -1,31 +1,41 @@
-"""The MAVLink mission protocol (upload, download, clear) as a sans-I/O state machine.
+"""The MAVLink mission protocol of PX4 as a sans-I/O state machine (upload, download, clear).
 
-`MissionProtocol` is driven by decoded MAVLink messages and a clock; it returns the messages to
-send and records `ProtocolEvent`s. It never touches a socket or reads a clock itself, so it is
-deterministic and testable without a network. Behaviour follows https://mavlink.io/en/services/mission.html:
+`MissionProtocol` follows `MavlinkMissionManager` (src/modules/mavlink/mavlink_mission.cpp and
+mavlink_mission.h) and https://mavlink.io/en/services/mission.html. It is driven by decoded
+MAVLink messages and a clock, returns the messages to send and records `ProtocolEvent`s; it
+never touches a socket or reads a clock itself.
 
-- Upload: MISSION_COUNT -> MISSION_REQUEST_INT(seq) for each item -> MISSION_ITEM_INT(seq) ->
-  MISSION_ACK. The receiver (this side) owns the timeout: a request not answered within the
-  retry timeout is sent again; after `max_retries` re-requests of the same item the upload is
-  abandoned with MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED). The retry timeout is
-  max(`retry_timeout_s`, 4 x smoothed round-trip time), capped at 2 s, with the RTT measured on
-  items answered at the first request (Karn's rule), like TCP's RTO. Measured with MAVSDK 4.1 on
-  loopback at 20 % loss both ways: a 0.25 s fixed timeout failed about 1 upload in 3 (MAVSDK's
-  own transfer timer gives up when requests pause too long) while 0.1 s passed 8 of 8; a fixed
-  short timeout on a slow link would instead send duplicate requests, which MAVSDK also counts
-  as retries, hence the adaptive timeout with a 0.1 s floor by default. The new list replaces the stored one
-  only when every item arrived and passed validation, so a rejected upload keeps the old mission.
-- The final MISSION_ACK of an upload is sent `ack_copies` times back to back (default 3).
-  Measured with MAVSDK 4.1: a lost final ACK is never recovered by the sender (it does not
-  re-send the last item, it just times out), so one lost packet would fail a whole upload; the
-  copies make that a 1-in-125 event at 20 % independent loss. The copies leave together, before
-  the sender can start another transfer, so they cannot be mistaken for the ACK of a later one.
-  A duplicate of the last item after the ACK (a sender that does retry) is answered with the
-  same ACK again.
-- Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT -> MISSION_ITEM_INT and the
-  legacy MISSION_REQUEST -> MISSION_ITEM (float lat/lon). Serving is stateless.
-- Clear: MISSION_CLEAR_ALL(type or MAV_MISSION_TYPE_ALL) -> MISSION_ACK(ACCEPTED).
-- Mission, fence and rally lists are stored separately (`MissionStore`).
+States IDLE, GETLIST (receiving an upload) and SENDLIST (serving a download), one transfer at a
+time, with one partner (system, component):
+
+- Addressing: only messages whose target_system is ours and whose target_component is ours,
+  MAV_COMP_ID_MISSIONPLANNER (190) or 0 are handled (CHECK_SYSID_COMPID_MISSION).
+- Upload: MISSION_COUNT -> MISSION_REQUEST_INT(seq) per item -> MISSION_ITEM_INT -> one
+  MISSION_ACK. The receiver owns the timeouts: the awaited item is requested again every
+  0.25 s after the last request (MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT) for as long as the
+  transfer lives; a transfer that hears nothing from its partner for 5 s
+  (MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT) is abandoned with STATUSTEXT "Operation timeout"
+  and no MISSION_ACK. MISSION_COUNT again before the first item re-sends request 0; from
+  another partner, or after items arrived, it is answered MAV_MISSION_ERROR. An item with an
+  unexpected seq is ignored; an item of another mission type gets MAV_MISSION_ERROR. A rejected
+  item (`items.item_result`) ends the transfer with its result; the stored list changes only
+  when every item arrived, so a failed upload keeps the old list. A copy of the last item after
+  the final ACK (the sender missed our ACK) is answered ACCEPTED again; other items outside a
+  transfer get MAV_MISSION_ERROR.
+- Current item on upload: the item flagged `current` becomes the current item; with none
+  flagged the event carries -1 and the navigator keeps its index (`mission.Navigator`). An
+  upload whose checksum (`items.mission_crc32`) equals the stored list's changes nothing
+  ("Only need to update if the mission actually changed"), not even the current item.
+- COUNT 0 clears the list (ACCEPTED); more than `max_items` is MAV_MISSION_NO_SPACE.
+- Download: MISSION_REQUEST_LIST -> MISSION_COUNT; requests must come in order (the next seq or
+  the previous one again), anything else ends the transfer with MAV_MISSION_ERROR; MISSION_ACK
+  from the partner ends it; requests outside a download are silently ignored. MISSION_REQUEST
+  (float) is answered with MISSION_ITEM, MISSION_REQUEST_INT with MISSION_ITEM_INT. The
+  `current` flag of a downloaded mission item is 1 on the navigator's current item
+  (`current_seq`), not what the uploader flagged.
+- MISSION_CLEAR_ALL (one type or MAV_MISSION_TYPE_ALL) -> MISSION_ACK(ACCEPTED); ignored with a
+  STATUSTEXT while a transfer runs. MISSION_SET_CURRENT -> event "set_current" (the navigator
+  answers with MISSION_CURRENT); out of range: STATUSTEXT "WPM: WP CURR CMD: Not in list".
 
 Threading: not thread safe; one owner calls `handle` / `poll`. Time is seconds of any monotonic
 clock (the SIL uses wall time, because the peer's own timeouts are wall time).
@@ -33,177 +43,47 @@ clock (the SIL uses wall time, because the peer's own timeouts are wall time).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from enum import IntEnum
+from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
-from shared.sil.mavlink import MAVLinkMessage, mavlink2
+from shared.sil.items import (MISSION_TYPE_ALL, MissionItem, MissionType, fits_list,
+                              item_result, mission_crc32)
+from shared.sil.mavlink import MAVLinkMessage, mavlink2 as M
 
-M = mavlink2
-
-
-class MissionType(IntEnum):
-    """MAV_MISSION_TYPE: the three separately stored lists."""
-
-    MISSION = M.MAV_MISSION_TYPE_MISSION
-    FENCE = M.MAV_MISSION_TYPE_FENCE
-    RALLY = M.MAV_MISSION_TYPE_RALLY
-
-
-MISSION_TYPE_ALL = M.MAV_MISSION_TYPE_ALL
-
-#: Frames with latitude/longitude in x/y (float degrees in MISSION_ITEM, degE7 in MISSION_ITEM_INT).
-GLOBAL_FRAMES = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                           M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
-#: Frames whose z is relative to the home altitude.
-RELATIVE_ALT_FRAMES = frozenset({M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                                 M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
-_INT_FRAMES = frozenset({M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
-
-#: Navigation commands the SIL flies (need a global frame).
-NAV_COMMANDS = frozenset({M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM,
-                          M.MAV_CMD_NAV_LOITER_TURNS, M.MAV_CMD_NAV_LOITER_TIME,
-                          M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_TAKEOFF})
-#: Mission commands without a position (frame MAV_FRAME_MISSION or a global frame accepted).
-MARKER_COMMANDS = frozenset({M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_DO_LAND_START})
-FENCE_COMMANDS = frozenset({M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-                            M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
-                            M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-                            M.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
-                            M.MAV_CMD_NAV_FENCE_RETURN_POINT})
-RALLY_COMMANDS = frozenset({M.MAV_CMD_NAV_RALLY_POINT})
-
-
-@dataclass(frozen=True)
-class MissionItem:
-    """One stored mission item, in MISSION_ITEM_INT form (x/y degE7 in global frames)."""
-
-    seq: int
-    frame: int
-    command: int
-    current: int
-    autocontinue: int
-    param1: float
-    param2: float
-    param3: float
-    param4: float
-    x: int
-    y: int
-    z: float
-    mission_type: int = MissionType.MISSION
-
-    @property
-    def lat_deg(self) -> float:
-        return self.x * 1e-7
-
-    @property
-    def lon_deg(self) -> float:
-        return self.y * 1e-7
-
-    @classmethod
-    def from_msg(cls, msg: Any) -> MissionItem:
-        """From a decoded MISSION_ITEM_INT or (legacy, float) MISSION_ITEM."""
-        x, y = msg.x, msg.y
-        if msg.get_type() == "MISSION_ITEM":
-            if msg.frame in GLOBAL_FRAMES:
-                x, y = _deg_to_e7(msg.x), _deg_to_e7(msg.y)
-            else:
-                x, y = _float_to_int(msg.x), _float_to_int(msg.y)
-        frame = msg.frame
-        # Store float-frame global items in their INT twin so downloads are uniform.
-        if frame == M.MAV_FRAME_GLOBAL:
-            frame = M.MAV_FRAME_GLOBAL_INT
-        elif frame == M.MAV_FRAME_GLOBAL_RELATIVE_ALT:
-            frame = M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-        return cls(seq=msg.seq, frame=frame, command=msg.command, current=msg.current,
-                   autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
-                   param3=msg.param3, param4=msg.param4, x=int(x), y=int(y), z=msg.z,
-                   mission_type=getattr(msg, "mission_type", 0))
-
-    def to_item_int(self, target_system: int, target_component: int) -> MAVLinkMessage:
-        return M.MAVLink_mission_item_int_message(
-            target_system, target_component, self.seq, self.frame, self.command, self.current,
-            self.autocontinue, self.param1, self.param2, self.param3, self.param4, self.x, self.y,
-            self.z, self.mission_type)
-
-    def to_item(self, target_system: int, target_component: int) -> MAVLinkMessage:
-        """Legacy float MISSION_ITEM (lat/lon in degrees, INT frames mapped to float frames)."""
-        frame = self.frame
-        if frame == M.MAV_FRAME_GLOBAL_INT:
-            frame = M.MAV_FRAME_GLOBAL
-        elif frame == M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT:
-            frame = M.MAV_FRAME_GLOBAL_RELATIVE_ALT
-        scale = 1e-7 if self.frame in GLOBAL_FRAMES else 1.0
-        return M.MAVLink_mission_item_message(
-            target_system, target_component, self.seq, frame, self.command, self.current,
-            self.autocontinue, self.param1, self.param2, self.param3, self.param4,
-            self.x * scale, self.y * scale, self.z, self.mission_type)
-
-
-def _deg_to_e7(v: float) -> int:
-    if not math.isfinite(v):
-        return 2**31 - 1  # INT32_MAX: out of range, rejected by validation
-    return int(round(v * 1e7))
-
-
-def _float_to_int(v: float) -> int:
-    return int(round(v)) if math.isfinite(v) else 0
-
-
-def validate_item(item: MissionItem) -> int:
-    """The MAV_MISSION_RESULT for one item (MAV_MISSION_ACCEPTED if the SIL can store and fly it).
-
-    Checks, in order: command supported for the list type (MAV_MISSION_UNSUPPORTED), frame
-    (MAV_MISSION_UNSUPPORTED_FRAME; terrain-relative frames are not supported), latitude in
-    [-90, 90] (MAV_MISSION_INVALID_PARAM5_X), longitude in [-180, 180]
-    (MAV_MISSION_INVALID_PARAM6_Y), a finite altitude (MAV_MISSION_INVALID_PARAM7), and
-    non-negative loiter time / turns (MAV_MISSION_INVALID_PARAM1).
-    """
-    allowed = {MissionType.MISSION: NAV_COMMANDS | MARKER_COMMANDS,
-               MissionType.FENCE: FENCE_COMMANDS,
-               MissionType.RALLY: RALLY_COMMANDS}.get(MissionType(item.mission_type))
-    if allowed is None or item.command not in allowed:
-        return int(M.MAV_MISSION_UNSUPPORTED)
-    positional = item.command not in MARKER_COMMANDS
-    if positional:
-        if item.frame not in GLOBAL_FRAMES:
-            return int(M.MAV_MISSION_UNSUPPORTED_FRAME)
-    elif item.frame not in GLOBAL_FRAMES | {M.MAV_FRAME_MISSION}:
-        return int(M.MAV_MISSION_UNSUPPORTED_FRAME)
-    if positional:
-        if not -90.0 <= item.lat_deg <= 90.0:
-            return int(M.MAV_MISSION_INVALID_PARAM5_X)
-        if not -180.0 <= item.lon_deg <= 180.0:
-            return int(M.MAV_MISSION_INVALID_PARAM6_Y)
-        if not math.isfinite(item.z):
-            return int(M.MAV_MISSION_INVALID_PARAM7)
-    if item.command in (M.MAV_CMD_NAV_LOITER_TIME, M.MAV_CMD_NAV_LOITER_TURNS) and not (
-            math.isfinite(item.param1) and item.param1 >= 0.0):
-        return int(M.MAV_MISSION_INVALID_PARAM1)
-    return int(M.MAV_MISSION_ACCEPTED)
+RETRY_TIMEOUT_S = 0.25          # MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT (mavlink_mission.h)
+PROTOCOL_TIMEOUT_S = 5.0        # MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
+MISSION_PLANNER_COMPID = 190    # MAV_COMP_ID_MISSIONPLANNER
 
 
 class MissionStore:
-    """The three stored lists (mission, fence, rally), each an immutable tuple of items."""
+    """The three stored lists (mission, fence, rally), each an immutable tuple, and their CRCs."""
 
     def __init__(self) -> None:
         self._lists: dict[MissionType, tuple[MissionItem, ...]] = {t: () for t in MissionType}
+        self._crc: dict[MissionType, int] = {t: 0 for t in MissionType}
 
     def get(self, mission_type: int) -> tuple[MissionItem, ...]:
         return self._lists[MissionType(mission_type)]
 
+    def crc32(self, mission_type: int) -> int:
+        return self._crc[MissionType(mission_type)]
+
     def replace(self, mission_type: int, items: Sequence[MissionItem]) -> None:
-        self._lists[MissionType(mission_type)] = tuple(items)
+        t = MissionType(mission_type)
+        self._lists[t] = tuple(items)
+        self._crc[t] = mission_crc32(items) if items else 0
 
 
 @dataclass(frozen=True)
 class ProtocolEvent:
     """Something the owner of the protocol must react to.
 
-    kind: "uploaded" (a new list replaced the old one; `count` items), "cleared",
-    "upload_rejected" (`result` = MAV_MISSION_RESULT, the old list kept) or "upload_timeout".
+    kind: "uploaded" (a new list replaced the old one; `count` items; `current_seq` the flagged
+    item or -1), "unchanged" (an identical list was uploaded), "cleared", "upload_failed"
+    (`result` = MAV_MISSION_RESULT, the old list kept), "upload_timeout", "set_current" (`seq`),
+    "final_ack_dropped" (the injected loss of an upload's final ACK).
     """
 
     kind: str
@@ -211,194 +91,294 @@ class ProtocolEvent:
     count: int = 0
     result: int = M.MAV_MISSION_ACCEPTED
     partner: tuple[int, int] = (0, 0)
+    current_seq: int = -1
+
+
+class _State(Enum):
+    IDLE = "idle"
+    GETLIST = "getlist"
+    SENDLIST = "sendlist"
 
 
 @dataclass
-class _Upload:
-    partner: tuple[int, int]
-    mission_type: int
-    count: int
-    items: list[MissionItem]
-    deadline_s: float
-    retries: int = 0
-    sent_s: float = 0.0
+class _Transfer:
+    """What MavlinkMissionManager keeps of the transfer under way (or the last one)."""
+
+    partner: tuple[int, int] = (0, 0)
+    mission_type: int = MissionType.MISSION
+    count: int = 0
+    seq: int = 0
+    current_seq: int = -1
+    items: list[MissionItem] = field(default_factory=list)
+    last_sent_s: float = 0.0
+    last_recv_s: float = 0.0
 
 
 class MissionProtocol:
-    """Mission micro-service of one vehicle (sans-I/O).
+    """Mission micro-service of one vehicle (sans-I/O, see the module docstring).
 
-    `handle(msg, now_s)` consumes one decoded message addressed to this vehicle and returns the
-    replies; `poll(now_s)` returns re-requests whose timeout expired. Events accumulate until
-    `pop_events()`.
+    `handle(msg, now_s)` consumes one decoded message and returns the replies; `poll(now_s)`
+    returns re-requests and ends timed-out transfers. `current_seq()` is asked for the current
+    item when a mission is downloaded. Events accumulate until `pop_events()`.
     """
 
-    def __init__(self, store: MissionStore, *, max_items: int = 1000,
-                 retry_timeout_s: float = 0.1, max_retries: int = 20, ack_copies: int = 3,
-                 validator: Callable[[MissionItem], int] = validate_item) -> None:
+    def __init__(self, store: MissionStore, *, sysid: int = 1, compid: int = 1,
+                 max_items: int = 1000, current_seq: Callable[[], int] = lambda: -1) -> None:
         self.store = store
+        self.sysid, self.compid = int(sysid), int(compid)
         self.max_items = int(max_items)
-        self.retry_timeout_s = float(retry_timeout_s)
-        self.max_retries = int(max_retries)
-        self.ack_copies = max(1, int(ack_copies))
-        self._validator = validator
-        self._upload: _Upload | None = None
-        self._last_ack: dict[tuple[tuple[int, int], int], tuple[int, int]] = {}
+        self._current_seq = current_seq
+        self._state = _State.IDLE
+        self._t = _Transfer()
         self._events: list[ProtocolEvent] = []
-        self._srtt_s: float | None = None
-
-    @property
-    def timeout_s(self) -> float:
-        """The current re-request timeout (s)."""
-        if self._srtt_s is None:
-            return self.retry_timeout_s
-        return min(max(self.retry_timeout_s, 4.0 * self._srtt_s), max(2.0, self.retry_timeout_s))
+        self._drop_final_ack = False
 
     # -- queries -------------------------------------------------------------------------------
     @property
+    def state(self) -> str:
+        return self._state.value
+
+    @property
     def upload_in_progress(self) -> bool:
-        return self._upload is not None
+        return self._state is _State.GETLIST
 
     def next_deadline_s(self) -> float | None:
-        return self._upload.deadline_s if self._upload is not None else None
+        """When `poll` next has something to do (None when idle)."""
+        if self._state is _State.IDLE:
+            return None
+        end = self._t.last_recv_s + PROTOCOL_TIMEOUT_S
+        if self._state is _State.GETLIST:
+            return min(end, self._t.last_sent_s + RETRY_TIMEOUT_S)
+        return end
 
     def pop_events(self) -> list[ProtocolEvent]:
         events, self._events = self._events, []
         return events
 
+    def drop_next_final_ack(self) -> None:
+        """Fault injection: the final MISSION_ACK of the next successful upload is not sent
+        (as if the link lost exactly that packet); the list is stored all the same."""
+        self._drop_final_ack = True
+
     # -- inputs --------------------------------------------------------------------------------
     def handle(self, msg: Any, now_s: float) -> list[MAVLinkMessage]:
-        """Replies to one mission-protocol message (others return [])."""
+        """Replies to one mission-protocol message (others, or not addressed to us, return [])."""
         kind = msg.get_type()
-        partner = (msg.get_srcSystem(), msg.get_srcComponent())
-        mtype = getattr(msg, "mission_type", 0)
-        if kind == "MISSION_COUNT":
-            return self._on_count(partner, msg.count, mtype, now_s)
-        if kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-            return self._on_item(partner, msg, now_s)
-        if kind == "MISSION_REQUEST_LIST":
-            if mtype not in MissionType._value2member_map_:
-                return [self._ack(partner, M.MAV_MISSION_UNSUPPORTED, mtype)]
-            return [M.MAVLink_mission_count_message(partner[0], partner[1],
-                                                    len(self.store.get(mtype)), mtype)]
-        if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            return self._on_request(partner, msg, kind == "MISSION_REQUEST_INT")
-        if kind == "MISSION_CLEAR_ALL":
-            return self._on_clear(partner, mtype)
-        if kind == "MISSION_ACK":
-            up = self._upload
-            if up is not None and up.partner == partner and up.mission_type == mtype:
-                # The sender cancelled its upload; keep the old list.
-                self._upload = None
-                self._events.append(ProtocolEvent("upload_rejected", mtype, up.count,
-                                                  M.MAV_MISSION_OPERATION_CANCELLED, partner))
+        handler = self._HANDLERS.get(kind)
+        if handler is None or not self._addressed(msg):
             return []
-        return []
+        return handler(self, msg, (msg.get_srcSystem(), msg.get_srcComponent()), now_s)
 
     def poll(self, now_s: float) -> list[MAVLinkMessage]:
-        """Re-request the awaited item if its timeout expired; give up after `max_retries`."""
-        up = self._upload
-        if up is None or now_s < up.deadline_s:
-            return []
-        up.retries += 1
-        if up.retries > self.max_retries:
-            self._upload = None
-            self._events.append(ProtocolEvent("upload_timeout", up.mission_type, up.count,
-                                              M.MAV_MISSION_OPERATION_CANCELLED, up.partner))
-            return [self._ack(up.partner, M.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)]
-        return [self._request(up, now_s)]
+        """Re-request the awaited item every 0.25 s; abandon a transfer silent for 5 s
+        (MavlinkMissionManager::send, "check for timed-out operations")."""
+        t = self._t
+        if self._state is _State.GETLIST and now_s - t.last_sent_s > RETRY_TIMEOUT_S:
+            return [self._request(now_s)]
+        if self._state is not _State.IDLE and now_s - t.last_recv_s > PROTOCOL_TIMEOUT_S:
+            if self._state is _State.GETLIST:
+                self._events.append(ProtocolEvent("upload_timeout", t.mission_type, t.count,
+                                                  M.MAV_MISSION_OPERATION_CANCELLED, t.partner))
+            self._state = _State.IDLE
+            return [_text(M.MAV_SEVERITY_CRITICAL, "Operation timeout")]
+        return []
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _addressed(self, msg: Any) -> bool:
+        return (getattr(msg, "target_system", -1) == self.sysid
+                and getattr(msg, "target_component", -1) in (self.compid, MISSION_PLANNER_COMPID,
+                                                             0))
+
+    def _ack(self, to: tuple[int, int], result: int, mtype: int | None = None) -> MAVLinkMessage:
+        return M.MAVLink_mission_ack_message(to[0], to[1], result,
+                                             self._t.mission_type if mtype is None else mtype)
+
+    def _request(self, now_s: float) -> MAVLinkMessage:
+        t = self._t
+        t.last_sent_s = now_s
+        return M.MAVLink_mission_request_int_message(t.partner[0], t.partner[1], t.seq,
+                                                     t.mission_type)
 
     # -- upload --------------------------------------------------------------------------------
-    def _on_count(self, partner: tuple[int, int], count: int, mtype: int,
-                  now_s: float) -> list[MAVLinkMessage]:
+    def _on_count(self, msg: Any, partner: tuple[int, int], now_s: float) -> list[MAVLinkMessage]:
+        mtype = getattr(msg, "mission_type", 0)
+        t = self._t
+        if self._state is _State.GETLIST:
+            t.last_recv_s = now_s
+            if partner != t.partner:
+                return [self._ack(partner, M.MAV_MISSION_ERROR, mtype)]
+            if t.seq != 0:
+                return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: REJ. CMD: Busy"),
+                        self._ack(partner, M.MAV_MISSION_ERROR)]
+            return [self._request(now_s)]           # our first MISSION_REQUEST was lost
+        if self._state is _State.SENDLIST:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: IGN MISSION_COUNT: Busy"),
+                    self._ack(partner, M.MAV_MISSION_ERROR, mtype)]
         if mtype not in MissionType._value2member_map_:
-            return [self._ack(partner, M.MAV_MISSION_UNSUPPORTED, mtype)]
-        up = self._upload
-        if up is not None and up.partner != partner:
-            return [self._ack(partner, M.MAV_MISSION_DENIED, mtype)]
-        if up is not None and up.mission_type == mtype and up.count == count and not up.items:
-            # The sender repeated MISSION_COUNT because our first request was lost.
-            return [self._request(up, now_s)]
-        self._upload = None
-        if count > self.max_items:
-            self._reject(partner, mtype, count, M.MAV_MISSION_NO_SPACE)
-            return [self._ack(partner, M.MAV_MISSION_NO_SPACE, mtype)] * self.ack_copies
-        if count == 0:
+            return [self._ack(partner, M.MAV_MISSION_INVALID, mtype)]
+        self._t = t = _Transfer(partner=partner, mission_type=mtype, count=msg.count,
+                                last_recv_s=now_s, last_sent_s=now_s)
+        if msg.count > self.max_items:
+            self._events.append(ProtocolEvent("upload_failed", mtype, msg.count,
+                                              M.MAV_MISSION_NO_SPACE, partner))
+            return [self._ack(partner, M.MAV_MISSION_NO_SPACE)]
+        if msg.count == 0:
             self.store.replace(mtype, ())
-            self._events.append(ProtocolEvent("uploaded", mtype, 0, partner=partner))
-            return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)] * self.ack_copies
-        self._last_ack.pop((partner, mtype), None)
-        self._upload = _Upload(partner, mtype, count, [], now_s + self.timeout_s)
-        return [self._request(self._upload, now_s)]
+            self._events.append(ProtocolEvent("cleared", mtype, partner=partner))
+            return [self._ack(partner, M.MAV_MISSION_ACCEPTED)]
+        self._state = _State.GETLIST
+        return [self._request(now_s)]
 
-    def _on_item(self, partner: tuple[int, int], msg: Any, now_s: float) -> list[MAVLinkMessage]:
-        mtype = getattr(msg, "mission_type", 0)
-        up = self._upload
-        if up is None or up.partner != partner or up.mission_type != mtype:
-            done = self._last_ack.get((partner, mtype))
-            if done is not None and msg.seq == done[0] - 1:
-                return [self._ack(partner, done[1], mtype)]  # our ACK was lost
+    def _on_item(self, msg: Any, partner: tuple[int, int], now_s: float) -> list[MAVLinkMessage]:
+        t = self._t
+        if partner != t.partner:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "REJ. MIS ITEM: partner id mismatch")]
+        if getattr(msg, "mission_type", 0) != t.mission_type:
+            return [self._ack(partner, M.MAV_MISSION_ERROR)]
+        if self._state is _State.IDLE:
+            if t.count > 0 and t.seq == msg.seq + 1:
+                return [self._ack(partner, M.MAV_MISSION_ACCEPTED)]   # our final ACK was lost
+            return [_text(M.MAV_SEVERITY_CRITICAL, "IGN MISSION_ITEM: No transfer"),
+                    self._ack(partner, M.MAV_MISSION_ERROR)]
+        if self._state is _State.SENDLIST:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "IGN MISSION_ITEM: Busy"),
+                    self._ack(partner, M.MAV_MISSION_ERROR)]
+        t.last_recv_s = now_s
+        if msg.seq != t.seq:
             return []
-        expected = len(up.items)
-        if msg.seq != expected:
-            if msg.seq > expected:  # we missed one: ask for it again at once
-                return [self._request(up, now_s)]
-            return []  # a stale duplicate
         item = MissionItem.from_msg(msg)
-        result = self._validator(item)
+        result = item_result(msg, item)
+        if result == M.MAV_MISSION_ACCEPTED and not fits_list(item):
+            result = int(M.MAV_MISSION_ERROR)
         if result != M.MAV_MISSION_ACCEPTED:
-            self._upload = None
-            self._reject(partner, mtype, up.count, result)
-            return [self._ack(partner, result, mtype)] * self.ack_copies
-        if up.retries == 0:
-            rtt = max(now_s - up.sent_s, 0.0)
-            self._srtt_s = rtt if self._srtt_s is None else 0.875 * self._srtt_s + 0.125 * rtt
-        up.items.append(item)
-        up.retries = 0
-        if len(up.items) < up.count:
-            return [self._request(up, now_s)]
-        self._upload = None
-        self.store.replace(mtype, up.items)
-        self._last_ack[(partner, mtype)] = (up.count, M.MAV_MISSION_ACCEPTED)
-        self._events.append(ProtocolEvent("uploaded", mtype, up.count, partner=partner))
-        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)] * self.ack_copies
+            self._state = _State.IDLE
+            self._events.append(ProtocolEvent("upload_failed", t.mission_type, t.count, result,
+                                              partner))
+            t.count = 0                              # no "duplicate of the last item" ACK
+            return [_text(M.MAV_SEVERITY_CRITICAL, "IGN MISSION_ITEM: Invalid item"),
+                    self._ack(partner, result)]
+        t.items.append(item)
+        if item.current and t.mission_type == MissionType.MISSION:
+            t.current_seq = item.seq
+        t.seq = msg.seq + 1
+        if t.seq < t.count:
+            return [self._request(now_s)]
+        self._state = _State.IDLE
+        if mission_crc32(t.items) == self.store.crc32(t.mission_type) and self.store.get(
+                t.mission_type):
+            self._events.append(ProtocolEvent("unchanged", t.mission_type, t.count,
+                                              partner=partner, current_seq=t.current_seq))
+        else:
+            self.store.replace(t.mission_type, t.items)
+            self._events.append(ProtocolEvent("uploaded", t.mission_type, t.count,
+                                              partner=partner, current_seq=t.current_seq))
+        if self._drop_final_ack:
+            self._drop_final_ack = False
+            self._events.append(ProtocolEvent("final_ack_dropped", t.mission_type, t.count,
+                                              partner=partner))
+            return []
+        return [self._ack(partner, M.MAV_MISSION_ACCEPTED)]
 
-    def _reject(self, partner: tuple[int, int], mtype: int, count: int, result: int) -> None:
-        self._last_ack[(partner, mtype)] = (count, result)
-        self._events.append(ProtocolEvent("upload_rejected", mtype, count, result, partner))
-
-    # -- download / clear ----------------------------------------------------------------------
-    def _on_request(self, partner: tuple[int, int], msg: Any,
-                    as_int: bool) -> list[MAVLinkMessage]:
+    # -- download ------------------------------------------------------------------------------
+    def _on_request_list(self, msg: Any, partner: tuple[int, int],
+                         now_s: float) -> list[MAVLinkMessage]:
         mtype = getattr(msg, "mission_type", 0)
+        t = self._t
+        if self._state is _State.SENDLIST and t.seq == t.count:
+            self._state = _State.IDLE                # the last download's ACK never came
+        busy = self._state is _State.GETLIST or (
+            self._state is _State.SENDLIST and (t.mission_type != mtype or t.partner != partner))
+        if busy:
+            return [_text(M.MAV_SEVERITY_INFO, "Mission download request ignored, already active")]
         if mtype not in MissionType._value2member_map_:
             return [self._ack(partner, M.MAV_MISSION_UNSUPPORTED, mtype)]
-        items = self.store.get(mtype)
-        if not 0 <= msg.seq < len(items):
-            return [self._ack(partner, M.MAV_MISSION_INVALID_SEQUENCE, mtype)]
-        item = items[msg.seq]
-        return [item.to_item_int(*partner) if as_int else item.to_item(*partner)]
+        count = len(self.store.get(mtype))
+        self._state = _State.SENDLIST
+        self._t = _Transfer(partner=partner, mission_type=mtype, count=count, last_recv_s=now_s,
+                            last_sent_s=now_s)
+        return [M.MAVLink_mission_count_message(partner[0], partner[1], count, mtype)]
 
-    def _on_clear(self, partner: tuple[int, int], mtype: int) -> list[MAVLinkMessage]:
+    def _on_request(self, msg: Any, partner: tuple[int, int],
+                    now_s: float) -> list[MAVLinkMessage]:
+        t = self._t
+        if self._state is _State.IDLE:
+            return []                                # silently ignored, as PX4 does
+        if partner != t.partner:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: REJ. CMD: partner id mismatch")]
+        if self._state is _State.GETLIST:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: REJ. CMD: Busy")]
+        if getattr(msg, "mission_type", 0) != t.mission_type:
+            return []
+        t.last_recv_s = now_s
+        if msg.seq == t.seq and t.seq < t.count:
+            t.seq += 1
+        elif msg.seq != t.seq - 1:
+            self._state = _State.IDLE
+            return [self._ack(partner, M.MAV_MISSION_ERROR),
+                    _text(M.MAV_SEVERITY_CRITICAL, "WPM: REJ. CMD: Req. WP was unexpected")]
+        items = self.store.get(t.mission_type)
+        if not 0 <= msg.seq < len(items):
+            self._state = _State.IDLE
+            return [self._ack(partner, M.MAV_MISSION_ERROR)]
+        item = items[msg.seq]
+        current = int(t.mission_type == MissionType.MISSION and msg.seq == self._current_seq())
+        t.last_sent_s = now_s
+        if msg.get_type() == "MISSION_REQUEST_INT":
+            return [item.to_item_int(partner, current)]
+        return [item.to_item(partner, current)]
+
+    def _on_ack(self, msg: Any, partner: tuple[int, int], now_s: float) -> list[MAVLinkMessage]:
+        t = self._t
+        if partner != t.partner:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "REJ. WP CMD: partner id mismatch")]
+        mtype = getattr(msg, "mission_type", 0)
+        if self._state is _State.SENDLIST and mtype == t.mission_type:
+            self._state = _State.IDLE
+        elif self._state is _State.GETLIST and msg.type == M.MAV_MISSION_OPERATION_CANCELLED:
+            self._state = _State.IDLE               # the sender gave up; keep the old list
+            self._events.append(ProtocolEvent("upload_failed", t.mission_type, t.count,
+                                              M.MAV_MISSION_OPERATION_CANCELLED, partner))
+            t.count = 0
+        return []
+
+    # -- clear / set current -------------------------------------------------------------------
+    def _on_clear(self, msg: Any, partner: tuple[int, int], now_s: float) -> list[MAVLinkMessage]:
+        if self._state is not _State.IDLE:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: IGN CLEAR CMD: Busy")]
+        mtype = getattr(msg, "mission_type", 0)
         if mtype == MISSION_TYPE_ALL:
             types = list(MissionType)
         elif mtype in MissionType._value2member_map_:
             types = [MissionType(mtype)]
         else:
-            return [self._ack(partner, M.MAV_MISSION_UNSUPPORTED, mtype)]
-        if self._upload is not None and self._upload.mission_type in types:
-            self._upload = None
-        for t in types:
-            self.store.replace(t, ())
-            self._events.append(ProtocolEvent("cleared", int(t), partner=partner))
-        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)] * self.ack_copies
+            return [self._ack(partner, M.MAV_MISSION_ERROR, mtype)]
+        for mt in types:
+            self.store.replace(mt, ())
+            self._events.append(ProtocolEvent("cleared", int(mt), partner=partner))
+        return [self._ack(partner, M.MAV_MISSION_ACCEPTED, mtype)]
 
-    # -- builders ------------------------------------------------------------------------------
-    @staticmethod
-    def _ack(partner: tuple[int, int], result: int, mtype: int) -> MAVLinkMessage:
-        return M.MAVLink_mission_ack_message(partner[0], partner[1], result, mtype)
+    def _on_set_current(self, msg: Any, partner: tuple[int, int],
+                        now_s: float) -> list[MAVLinkMessage]:
+        if self._state is not _State.IDLE:
+            return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: IGN WP CURR CMD: Busy")]
+        if not 0 <= msg.seq < len(self.store.get(MissionType.MISSION)):
+            return [_text(M.MAV_SEVERITY_CRITICAL, "WPM: WP CURR CMD: Not in list")]
+        self._events.append(ProtocolEvent("set_current", MissionType.MISSION,
+                                          partner=partner, current_seq=int(msg.seq)))
+        return []
 
-    def _request(self, up: _Upload, now_s: float) -> MAVLinkMessage:
-        up.sent_s = now_s
-        up.deadline_s = now_s + self.timeout_s
-        return M.MAVLink_mission_request_int_message(up.partner[0], up.partner[1],
-                                                     len(up.items), up.mission_type)
+    _HANDLERS: dict[str, Callable[[MissionProtocol, Any, tuple[int, int], float],
+                                  list[MAVLinkMessage]]] = {
+        "MISSION_COUNT": _on_count,
+        "MISSION_ITEM_INT": _on_item, "MISSION_ITEM": _on_item,
+        "MISSION_REQUEST_LIST": _on_request_list,
+        "MISSION_REQUEST_INT": _on_request, "MISSION_REQUEST": _on_request,
+        "MISSION_ACK": _on_ack,
+        "MISSION_CLEAR_ALL": _on_clear,
+        "MISSION_SET_CURRENT": _on_set_current,
+    }
+
+
+def _text(severity: int, text: str) -> MAVLinkMessage:
+    """A STATUSTEXT (at most 50 characters)."""
+    return M.MAVLink_statustext_message(severity, text[:50].encode(), 0, 0)

@@ -62,6 +62,10 @@ class Snapshot:
     battery_time_remaining_s: float
     gps_ok: bool
     in_air: bool
+    local_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    terrain_alt_m: float = math.nan
+    utc_s: float = math.nan
 
 
 def _e7(deg: float) -> int:
@@ -88,6 +92,43 @@ def attitude(s: Snapshot) -> MAVLinkMessage:
     yaw = math.atan2(math.sin(s.heading_rad), math.cos(s.heading_rad))
     return M.MAVLink_attitude_message(_time_boot_ms(s.t_s), s.roll_rad, s.pitch_rad, yaw,
                                       s.roll_rate_rad_s, 0.0, s.yaw_rate_rad_s)
+
+
+def attitude_quaternion(s: Snapshot) -> MAVLinkMessage:
+    """ATTITUDE_QUATERNION: q = (w, x, y, z) of the ZYX Euler angles (roll, pitch, heading)."""
+    cr, sr = math.cos(0.5 * s.roll_rad), math.sin(0.5 * s.roll_rad)
+    cp, sp = math.cos(0.5 * s.pitch_rad), math.sin(0.5 * s.pitch_rad)
+    cy, sy = math.cos(0.5 * s.heading_rad), math.sin(0.5 * s.heading_rad)
+    q = (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+         cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+    return M.MAVLink_attitude_quaternion_message(_time_boot_ms(s.t_s), *q, s.roll_rate_rad_s, 0.0,
+                                                 s.yaw_rate_rad_s, [0.0, 0.0, 0.0, 0.0])
+
+
+def local_position_ned(s: Snapshot) -> MAVLinkMessage:
+    """LOCAL_POSITION_NED relative to home (PX4's local origin is where the estimator started)."""
+    x, y, z = s.local_ned_m
+    return M.MAVLink_local_position_ned_message(_time_boot_ms(s.t_s), x, y, z, *s.vel_ned_mps)
+
+
+def altitude(s: Snapshot) -> MAVLinkMessage:
+    """ALTITUDE: AMSL (also the monotonic baro altitude), local (-z), above home, above terrain
+    (NaN without terrain), no range sensor (bottom clearance NaN)."""
+    return M.MAVLink_altitude_message(int(s.t_s * 1e6), s.alt_amsl_m, s.alt_amsl_m,
+                                      -s.local_ned_m[2], s.alt_rel_home_m,
+                                      s.alt_amsl_m - s.terrain_alt_m, math.nan)
+
+
+def wind_cov(s: Snapshot) -> MAVLinkMessage:
+    """WIND_COV from the plant's wind (PX4's wind_cov stream: north, east, down; variances 0)."""
+    n, e, d = s.wind_ned_mps
+    return M.MAVLink_wind_cov_message(int(s.t_s * 1e6), n, e, d, 0.0, 0.0, s.alt_amsl_m, 0.0, 0.0)
+
+
+def system_time(s: Snapshot) -> MAVLinkMessage:
+    """SYSTEM_TIME: UTC from GPS time (0 until known) and the boot time."""
+    utc_us = int(s.utc_s * 1e6) if math.isfinite(s.utc_s) else 0
+    return M.MAVLink_system_time_message(utc_us, _time_boot_ms(s.t_s))
 
 
 def vfr_hud(s: Snapshot) -> MAVLinkMessage:
@@ -167,15 +208,26 @@ STREAM_IDS = {
     "HOME_POSITION": M.MAVLINK_MSG_ID_HOME_POSITION,
     "GPS_RAW_INT": M.MAVLINK_MSG_ID_GPS_RAW_INT,
     "MISSION_CURRENT": M.MAVLINK_MSG_ID_MISSION_CURRENT,
+    "ATTITUDE_QUATERNION": M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    "LOCAL_POSITION_NED": M.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    "ALTITUDE": M.MAVLINK_MSG_ID_ALTITUDE,
+    "WIND_COV": M.MAVLINK_MSG_ID_WIND_COV,
+    "SYSTEM_TIME": M.MAVLINK_MSG_ID_SYSTEM_TIME,
 }
 STREAM_NAMES = {v: k for k, v in STREAM_IDS.items()}
 
 
 def default_rates_hz(fast_hz: float = 10.0) -> dict[str, float]:
-    """Default stream rates (simulation time): position/attitude/GPS at `fast_hz`, the rest slower."""
-    return {"GLOBAL_POSITION_INT": fast_hz, "ATTITUDE": fast_hz, "VFR_HUD": min(fast_hz, 4.0),
-            "GPS_RAW_INT": min(fast_hz, 5.0), "SYS_STATUS": 1.0, "BATTERY_STATUS": 1.0,
-            "EXTENDED_SYS_STATE": 1.0, "MISSION_CURRENT": 1.0, "HOME_POSITION": 0.5}
+    """Default stream rates (simulation time), after PX4's MAVLINK_MODE_NORMAL set
+    (Mavlink::configure_streams_to_default, src/modules/mavlink/mavlink_main.cpp) with the fast
+    streams (position, attitude) at `fast_hz`: VFR_HUD 4, GPS_RAW_INT 5, LOCAL_POSITION_NED 5,
+    SYS_STATUS / BATTERY_STATUS / EXTENDED_SYS_STATE / ALTITUDE / SYSTEM_TIME 1, WIND_COV and
+    HOME_POSITION 0.5; MISSION_CURRENT 1 (the mission manager's 1 Hz slow rate)."""
+    return {"GLOBAL_POSITION_INT": fast_hz, "ATTITUDE": fast_hz, "ATTITUDE_QUATERNION": fast_hz,
+            "VFR_HUD": min(fast_hz, 4.0), "GPS_RAW_INT": min(fast_hz, 5.0),
+            "LOCAL_POSITION_NED": min(fast_hz, 5.0), "SYS_STATUS": 1.0, "BATTERY_STATUS": 1.0,
+            "EXTENDED_SYS_STATE": 1.0, "ALTITUDE": 1.0, "SYSTEM_TIME": 1.0, "WIND_COV": 0.5,
+            "MISSION_CURRENT": 1.0, "HOME_POSITION": 0.5}
 
 
 class TelemetryScheduler:

@@ -12,6 +12,11 @@ An empty battery only raises warnings; the flight model does not stall.
 
 Terrain: touching it (altitude AMSL <= elevation, checked after every `chunk_s` of simulation,
 about 5 m of flight) is a crash; the plant stops. Outside the terrain grid (NaN) no contact.
+A line with a touchdown altitude (Land) ends in a touchdown when the aircraft descends to it.
+
+Airspeed: Tab. 5.4 disables the airspeed loop (b_va = 0: the model holds its airspeed), so a new
+cruise airspeed (DO_CHANGE_SPEED, FW_AIRSPD_TRIM) is a step: the plant continues from the same
+state at the new airspeed, clamped to [v_min, ...] by the caller.
 
 Threading: not thread safe; one owner.
 """
@@ -90,7 +95,7 @@ class Vehicle:
 
         if not (math.isfinite(chunk_s) and chunk_s >= dt_s > 0.0):
             raise SilError(f"Vehicle.chunk_s must be >= dt_s > 0, got {chunk_s!r} / {dt_s!r}")
-        self.params = params
+        self.sim_wind = wind
         self.sim = FlightSim(params, AircraftState.initial(np.asarray(pos_m, dtype=float),
                                                            float(chi_rad), va_mps=params.va_cmd_mps),
                              wind=wind, dt_s=dt_s)
@@ -99,7 +104,13 @@ class Vehicle:
         self.chunk_s = float(chunk_s)
         self.crashed = False
         self.landed = False
+        self.terminated = False
         self.crash_elevation_m = math.nan
+
+    @property
+    def params(self) -> AircraftParams:
+        """The plant's parameters (the cruise airspeed follows `set_airspeed`)."""
+        return self.sim.params
 
     @property
     def state(self) -> Any:
@@ -116,7 +127,29 @@ class Vehicle:
 
     @property
     def stopped(self) -> bool:
-        return self.crashed or self.landed
+        return self.crashed or self.landed or self.terminated
+
+    @property
+    def airspeed_cmd_mps(self) -> float:
+        return float(self.sim.params.va_cmd_mps)
+
+    def set_airspeed(self, va_mps: float) -> None:
+        """Fly on at `va_mps` from the same state (see the module docstring)."""
+        from dataclasses import replace
+        from shared.flight.sim import FlightSim
+
+        if not (math.isfinite(va_mps) and va_mps > 0.0):
+            raise SilError(f"airspeed must be a finite number > 0 m/s, got {va_mps!r}")
+        if abs(va_mps - self.airspeed_cmd_mps) < 1e-9:
+            return
+        s = replace(self.sim.state, va_mps=float(va_mps))
+        self.sim = FlightSim(replace(self.sim.params, va_cmd_mps=float(va_mps)), s,
+                             wind=self.sim_wind, dt_s=self.sim.dt_s)
+
+    def terminate(self) -> None:
+        """Flight termination: motors off, the flight ends where the aircraft is."""
+        self.terminated = True
+        self.battery.power_w = 0.0
 
     def ground_velocity_enu_mps(self) -> np.ndarray:
         if self.stopped:
@@ -159,6 +192,10 @@ class Vehicle:
             left -= step
             s = self.sim.state
             self.battery.drain(self._power_w(s), step)
+            if isinstance(guidance, LineGuidance) and guidance.touchdown_alt_m is not None \
+                    and s.pos_m[2] <= guidance.touchdown_alt_m + 0.5:
+                self.touch_down()
+                return False
             elev = self.terrain_elevation_m()
             if math.isfinite(elev) and s.pos_m[2] <= elev:
                 self.crashed = True

@@ -54,7 +54,7 @@ async def status_until(gcs, pred, timeout_s: float):
 @pytest.mark.timeout(90)
 async def test_kill_restart_resumes_and_sigterm(tmp_path, tcp_port, udp_port) -> None:
     from shared.sil.config import SilConfig
-    from shared.sil.runner import SilAutopilot
+    from sil.runner import SilAutopilot
     key = generate_private_key()
     signer = Signer(key, "ts1")
     bundle = flat_bundle()

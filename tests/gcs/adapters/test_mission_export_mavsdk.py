@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from gcs.adapters.mission_export import write_qgc_plan
-from shared.sil import SilAutopilot, SilConfig
+from sil import SilAutopilot, SilConfig
 
 PATH = [{"lat_deg": 49.70 + 0.001 * i, "lon_deg": 19.20 + 0.002 * i, "alt_amsl_m": 900.0 + 5 * i}
         for i in range(12)]

@@ -46,7 +46,7 @@ async def autopilot(request, udp_port):
             yield ap, None
         return
     from shared.sil.config import SilConfig
-    from shared.sil.runner import SilAutopilot
+    from sil.runner import SilAutopilot
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
     sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
                                  home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
@@ -83,7 +83,7 @@ async def test_ensure_after_restart_keeps_the_autopilots_progress(udp_port) -> N
     """A daemon restarted mid-mission with a stale saved seq must not send the aircraft back to a
     waypoint it already passed: ensure_mission waits for the autopilot's MISSION_CURRENT first."""
     from shared.sil.config import SilConfig
-    from shared.sil.runner import SilAutopilot
+    from sil.runner import SilAutopilot
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
     sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
                                  home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
@@ -107,7 +107,7 @@ async def test_upload_starts_at_the_first_point_ahead_of_the_aircraft(udp_port) 
     """A path whose first points the aircraft has already passed (planning + upload took longer
     than the look-ahead) is started at the first point ahead, not flown back to item 0."""
     from shared.sil.config import SilConfig
-    from shared.sil.runner import SilAutopilot
+    from sil.runner import SilAutopilot
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
     sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
                                  home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
@@ -165,7 +165,7 @@ async def test_mavsdk_reconnects_after_link_cut(udp_port) -> None:
     """MAVSDK flags the SIL disconnected 3 s after the last HEARTBEAT and reconnects the same
     System on the next one; the adapter's subscriptions survive and commands work again."""
     from shared.sil.config import SilConfig
-    from shared.sil.runner import SilAutopilot
+    from sil.runner import SilAutopilot
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
     sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
                                  home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,

@@ -6,7 +6,7 @@ from typing import Any
 
 import pytest
 
-from shared.sil.runner import SilAutopilot
+from sil.runner import SilAutopilot
 from sil_testkit import RawGcs, sil_config
 
 

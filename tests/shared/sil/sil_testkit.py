@@ -26,6 +26,15 @@ def sil_config(port: int, **overrides: Any) -> SilConfig:
     return SilConfig(**kw)
 
 
+def core_for(**overrides: Any) -> Any:
+    """A sans-I/O `AutopilotCore` near Zywiec (flat world), no socket and no thread."""
+    from shared.geo import LocalFrame
+    from shared.sil.core import AutopilotCore, Environment
+    cfg = sil_config(9, **overrides)
+    return AutopilotCore(cfg, Environment(LocalFrame(*HOME), cfg.terrain, cfg.wind),
+                         utc_start_s=1.7e9)
+
+
 @dataclass
 class Client:
     system: Any

@@ -150,7 +150,8 @@ async def test_rtl_returns_home_and_loiters(make_sil, udp_port):
                                       ev["t_sim_s"] + 260.0)
         pos = await c.tel.position()
     assert len(dists) > 5 and all(400.0 < d < 600.0 for d in dists), dists
-    assert abs(pos.absolute_altitude_m - 700.0) < 5.0    # max(current 700, home 400 + 150)
+    # returned at max(current 700, home 400 + RTL_RETURN_ALT 150), loiters at home + RTL_DESCEND_ALT
+    assert abs(pos.absolute_altitude_m - 550.0) < 5.0
     assert sil.mode == "AUTO.RTL"
 
 

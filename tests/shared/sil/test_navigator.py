@@ -77,16 +77,31 @@ def test_rtl_line_at_fixed_altitude_then_orbit_home():
     assert isinstance(nav.guidance(veh.pos_m), OrbitGuidance)
 
 
-def test_mission_mode_needs_items_and_finished_mission_restarts():
+def test_mission_mode_needs_items_and_finished_mission_stays_finished():
+    """PX4 (mission_base.cpp): re-entering Mission after the end loiters at the Hold point
+    ("No valid mission available, loitering") until the current item is set; only a disarm
+    while not in Mission (checkMissionRestart) restarts at item 0."""
     veh = Vehicle(np.array([0.0, 0.0, 800.0]), 0.0)
     nav = Navigator(home_m=np.zeros(3), r_min_m=469.0, va_mps=22.0)
     with pytest.raises(SilError, match="AUTO.MISSION"):
         nav.set_mode(FlightMode.MISSION, veh.pos_m)
-    nav.set_items([NavItem(0, M.MAV_CMD_NAV_WAYPOINT, np.array([0.0, 1000.0, 800.0]))], veh.pos_m)
+    wps = [NavItem(i, M.MAV_CMD_NAV_WAYPOINT, np.array([0.0, 1000.0 * (i + 1), 800.0]))
+           for i in range(2)]
+    nav.set_items(wps, veh.pos_m)
     nav.set_mode(FlightMode.MISSION, veh.pos_m)
-    events = fly(nav, veh, 200.0)
-    assert nav.finished and kinds(events, "mission_finished") == [0]
+    events = fly(nav, veh, 300.0)
+    assert nav.finished and kinds(events, "mission_finished") == [1]
     nav.set_mode(FlightMode.LOITER, veh.pos_m)
+    hold = nav.guidance(veh.pos_m)
+    events = nav.set_mode(FlightMode.MISSION, veh.pos_m)
+    assert nav.finished and nav.current_seq == 1
+    assert any("No valid mission" in e.text for e in events)
+    assert nav.guidance(veh.pos_m) == hold                      # keeps circling the Hold point
+    assert nav.set_current(0, veh.pos_m) and not nav.finished
+    assert isinstance(nav.guidance(veh.pos_m), LineGuidance)
+    fly(nav, veh, 300.0)
+    nav.set_mode(FlightMode.LOITER, veh.pos_m)
+    nav.note_disarmed()
     nav.set_mode(FlightMode.MISSION, veh.pos_m)
     assert not nav.finished and nav.current_seq == 0
 

@@ -16,7 +16,7 @@ from shared.geo import LocalFrame
 from shared.maps.bundle import MapBundle
 from shared.maps.terrain import Terrain
 from shared.maps.wind import WindMap
-from shared.sil.process import SilProcess
+from sil.process import SilProcess
 
 FRAME = LocalFrame(*HOME)
 
@@ -73,11 +73,11 @@ async def test_cli_map_wind_crash_records_and_sigterm(tmp_path, udp_port):
 
 
 def test_cli_bad_arguments_exit_2():
-    r = subprocess.run([sys.executable, "-m", "shared.sil", "--connect", "udpout:127.0.0.1:1",
+    r = subprocess.run([sys.executable, "-m", "sil", "--connect", "udpout:127.0.0.1:1",
                         "--home", "49.7,19.2,400", "--start", "49.7,19.2,900,90",
                         "--speed", "-3"], capture_output=True, text=True, timeout=30)
     assert r.returncode == 2 and "speed" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "shared.sil", "--connect", "tcp:1:2",
+    r = subprocess.run([sys.executable, "-m", "sil", "--connect", "tcp:1:2",
                         "--home", "49.7,19.2,400", "--start", "49.7,19.2,900,90"],
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 2 and "udpout:HOST:PORT" in r.stderr

@@ -6,16 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sil_testkit import sil_config
+from sil_testkit import core_for
 from shared.sil import FlightMode
-from shared.sil.core import AutopilotCore
 from shared.sil.mavlink import mavlink2 as M
 from shared.sil.mission import NavItem
 
 
 @pytest.mark.parametrize("park", [True, False])
 def test_parked_at_the_start_pose_until_the_mission_starts(park: bool) -> None:
-    core = AutopilotCore(sil_config(9, park_until_mission=park))
+    core = core_for(park_until_mission=park)
     p0 = core.vehicle.pos_m.copy()
     for _ in range(40):
         core.advance(0.25)

@@ -40,13 +40,10 @@ def test_bad_items_rejected_old_mission_kept(make_sil, raw_gcs, udp_port):
     good = [item_int(i, 49.70 + 0.01 * i, 19.2) for i in range(3)]
     assert raw_gcs.upload(good) == M.MAV_MISSION_ACCEPTED
     cases = [(dict(frame=M.MAV_FRAME_LOCAL_NED), M.MAV_MISSION_UNSUPPORTED_FRAME),
-             (dict(command=M.MAV_CMD_NAV_VTOL_TAKEOFF), M.MAV_MISSION_UNSUPPORTED),
-             (dict(lat=95.0), M.MAV_MISSION_INVALID_PARAM5_X),
-             (dict(lon=200.0), M.MAV_MISSION_INVALID_PARAM6_Y)]
+             (dict(command=M.MAV_CMD_NAV_LOITER_TURNS, param1=2.0), M.MAV_MISSION_UNSUPPORTED),
+             (dict(command=M.MAV_CMD_DO_SET_ROI, param1=4.0), M.MAV_MISSION_INVALID_PARAM1)]
     for kw, code in cases:
-        lat = kw.pop("lat", 49.8)
-        lon = kw.pop("lon", 19.3)
-        bad = [item_int(0, 49.8, 19.3), item_int(1, lat, lon, **kw)]
+        bad = [item_int(0, 49.8, 19.3), item_int(1, 49.81, 19.3, **kw)]
         assert raw_gcs.upload(bad) == code, kw
     # too many items: NO_SPACE without a single request
     raw_gcs.drain()
@@ -55,10 +52,16 @@ def test_bad_items_rejected_old_mission_kept(make_sil, raw_gcs, udp_port):
     assert ack.type == M.MAV_MISSION_NO_SPACE and ack.target_system == 255
     back = raw_gcs.download()
     assert [m.x for m in back] == [m.x for m in good]
-    assert len(sil.events("mission_upload_failed")) == 5
+    assert len(sil.events("mission_upload_failed")) == 4
+    # PX4 checks coordinates in the navigator, not on upload: accepted, then Mission refused
+    assert raw_gcs.upload([item_int(0, 49.8, 19.3), item_int(1, 95.0, 19.3)]) == 0
+    raw_gcs.send(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 4, 4, 0, 0,
+                                                0, 0))
+    assert raw_gcs.recv("COMMAND_ACK").result == M.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "feasibility" in sil.events("mode_denied")[-1]["reason"]
 
 
-def test_commands_acked_to_sender_unknown_unsupported(make_sil, raw_gcs, udp_port):
+def test_commands_acked_to_sender_as_px4_answers(make_sil, raw_gcs, udp_port):
     make_sil(udp_port)
     raw_gcs.wait_peer()
 
@@ -70,19 +73,24 @@ def test_commands_acked_to_sender_unknown_unsupported(make_sil, raw_gcs, udp_por
         assert (ack.target_system, ack.target_component) == (255, 190)
         return ack.result
 
-    assert command(M.MAV_CMD_DO_FLIGHTTERMINATION, 1) == M.MAV_RESULT_UNSUPPORTED
-    assert command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0) == M.MAV_RESULT_DENIED   # in air
+    assert command(M.MAV_CMD_DO_FLIGHTTERMINATION, 0) == M.MAV_RESULT_DENIED
+    assert command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0) == M.MAV_RESULT_TEMPORARILY_REJECTED
     assert command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
-    assert command(M.MAV_CMD_DO_SET_MODE, 1, 4, 4) == M.MAV_RESULT_DENIED      # no mission
-    assert command(M.MAV_CMD_DO_SET_MODE, 1, 1, 0) == M.MAV_RESULT_UNSUPPORTED  # MANUAL
+    assert command(M.MAV_CMD_DO_SET_MODE, 1, 4, 4) == M.MAV_RESULT_TEMPORARILY_REJECTED  # no mission
+    assert command(M.MAV_CMD_DO_SET_MODE, 1, 1, 0) == M.MAV_RESULT_TEMPORARILY_REJECTED  # MANUAL
+    assert command(M.MAV_CMD_DO_PAUSE_CONTINUE, 0) == M.MAV_RESULT_UNSUPPORTED
+    assert command(31000) == M.MAV_RESULT_UNSUPPORTED                                  # unknown
     assert command(M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == M.MAV_RESULT_ACCEPTED
     hb = raw_gcs.recv("HEARTBEAT", timeout_s=3.0, pred=lambda h: h.custom_mode >> 24 == 5)
     assert hb.custom_mode == (4 << 16) | (5 << 24)
+    assert hb.base_mode & M.MAV_MODE_FLAG_AUTO_ENABLED and hb.base_mode & M.MAV_MODE_FLAG_GUIDED_ENABLED
     assert command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == 0
     av = raw_gcs.recv("AUTOPILOT_VERSION", timeout_s=1.0)
     assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    assert command(M.MAV_CMD_REQUEST_MESSAGE, 9999) == M.MAV_RESULT_DENIED
     assert command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 500000) == 0
-    assert command(M.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 100000) == M.MAV_RESULT_UNSUPPORTED
+    assert command(M.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 100000) == M.MAV_RESULT_FAILED
     assert command(M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE) == 0
     assert raw_gcs.recv("MESSAGE_INTERVAL").interval_us == 500000
     # MISSION_START with a mission; MISSION_SET_CURRENT answered by MISSION_CURRENT
@@ -90,7 +98,7 @@ def test_commands_acked_to_sender_unknown_unsupported(make_sil, raw_gcs, udp_por
     assert command(M.MAV_CMD_MISSION_START, 0, 2) == M.MAV_RESULT_ACCEPTED
     raw_gcs.send(M.MAVLink_mission_set_current_message(1, 1, 2))
     cur = raw_gcs.recv("MISSION_CURRENT", pred=lambda m: m.seq == 2)
-    assert cur.total == 3 and cur.mission_state == M.MISSION_STATE_ACTIVE
+    assert cur.total == 3 and cur.mission_state == M.MISSION_STATE_NOT_STARTED   # nothing reached yet
 
 
 def test_faults_cut_restore_gps_freeze(make_sil, raw_gcs, udp_port):
@@ -185,7 +193,7 @@ async def test_crash_into_terrain_detected(make_sil, udp_port):
 
 def test_start_below_terrain_rejected(udp_port):
     from sil_testkit import sil_config
-    from shared.sil.runner import SilAutopilot
+    from sil.runner import SilAutopilot
     cfg = sil_config(udp_port, terrain=_ridge_terrain(), start_alt_amsl_m=250.0)
     with pytest.raises(SilError, match="start altitude"):
         SilAutopilot(cfg).start()

@@ -1,6 +1,7 @@
 """`SilAutopilot`: the SIL autopilot running in a background thread on a UDP link.
 
-Usage from tests and other packages::
+The autopilot is the pure `shared.sil.core.AutopilotCore`; this module gives it a socket, a
+clock, the map file, the dataman file and a thread. Usage from tests and other packages::
 
     cfg = SilConfig(link=f"udpout:127.0.0.1:{port}", home_lat_deg=49.7, home_lon_deg=19.2,
                     home_alt_amsl_m=400, start_lat_deg=49.7, start_lon_deg=19.2,
@@ -41,10 +42,13 @@ from typing import Any
 from shared.sil.config import ScheduledFault, SilConfig, check_fault
 from shared.sil.core import AutopilotCore, Environment
 from shared.sil.errors import SilError
-from shared.sil.link import FaultInjector, UdpLink
+from shared.sil.faults import FaultInjector, LinkFaults
 from shared.sil.mavlink import MAVLinkMessage, mavlink2, new_codec
-from shared.sil.records import EventLog, TrajectoryLog
 from shared.sil.telemetry import Snapshot
+from sil.environment import load_environment
+from sil.link import UdpLink
+from sil.records import EventLog, TrajectoryLog
+from sil.storage import load_dataman, store_dataman
 
 log = logging.getLogger(__name__)
 
@@ -82,7 +86,9 @@ class SilAutopilot:
             raise SilError("SilAutopilot is closed")
         if self._thread is not None:
             raise SilError("SilAutopilot already started")
-        self._core = AutopilotCore(self.config, self._env)
+        env = self._env or load_environment(self.config)
+        self._core = AutopilotCore(self.config, env, dataman=load_dataman(self.config.dataman_path),
+                                   utc_start_s=time.time())
         try:
             self._link = UdpLink(self.config.link, self._injector)
             self._event_log = EventLog(self.config.events_path)
@@ -202,13 +208,16 @@ class SilAutopilot:
     def apply_fault(self, kind: str, value: float | None = None) -> None:
         """Apply a fault now: cut / restore (silent total link loss both ways), loss=P,
         burst=N (drop the next N packets), latency=S (one-way, s), freeze / unfreeze (telemetry
-        repeats stale values), gps-loss / gps-restore (fix_type 0, position not updated)."""
+        repeats stale values), gps-loss / gps-restore (fix_type 0, position not updated),
+        drop-final-ack (the final MISSION_ACK of the next upload is lost), datalink-loss /
+        datalink-restore (GCS heartbeats stop being heard: PX4's datalink-loss failsafe fires
+        after COM_DL_LOSS_T), geofence-breach / geofence-clear (the geofence reports a breach
+        wherever the aircraft is: GF_ACTION)."""
         check_fault(kind, value)
         self._commands.put(lambda core: self._do_fault(core, kind, value))
 
     def set_link_faults(self, **settings: Any) -> None:
         """Change `LinkFaults` settings (loss, burst_prob, burst_len, latency_s, cut) now."""
-        from shared.sil.link import LinkFaults
         LinkFaults(**{**self._injector.faults.__dict__, **settings})   # validate here
         self._commands.put(lambda core: self._set_link(core, settings))
 
@@ -232,6 +241,12 @@ class SilAutopilot:
             core.set_frozen(kind == "freeze")
         elif kind in ("gps-loss", "gps-restore"):
             core.set_gps_lost(kind == "gps-loss")
+        elif kind == "drop-final-ack":
+            core.protocol.drop_next_final_ack()
+        elif kind in ("datalink-loss", "datalink-restore"):
+            core.failsafe.set_datalink_deaf(kind == "datalink-loss", time.monotonic())
+        elif kind in ("geofence-breach", "geofence-clear"):
+            core.failsafe.set_forced_breach(kind == "geofence-breach")
         core.record("fault", kind=kind, value=value)
 
     # -- the loop ------------------------------------------------------------------------------
@@ -301,6 +316,8 @@ class SilAutopilot:
             for msg in out:
                 link.send(_encode(codec, msg), now)
             link.flush(now)
+            if core.dataman_dirty and cfg.dataman_path is not None:
+                store_dataman(cfg.dataman_path, core.dataman_state())
             self._flush_records(core)
             self._publish(core, now)
             # sleep until the next thing to do (or a packet arrives)

@@ -4,15 +4,17 @@
                 --home LAT,LON,ALT_AMSL --start LAT,LON,ALT_AMSL,HEADING_DEG
                 [--map BUNDLE] [--speed X] [--rate HZ] [--packet-loss P] [--burst-prob P
                 --burst-len N] [--latency-ms MS] [--seed N] [--fault KIND[=V]@T_SIM_S ...]
-                [--events FILE] [--log FILE.csv|FILE.npz]
+                [--param NAME=VALUE ...] [--dataman FILE] [--events FILE]
+                [--log FILE.csv|FILE.npz]
 
 Once the socket is bound it prints one line to stdout and flushes it::
 
     READY {"local": "127.0.0.1:40123", "link": "udpout:127.0.0.1:14540", "sysid": 1, ...}
 
 Control channel: lines on stdin apply faults at once (``cut``, ``restore``, ``loss 0.2``,
-``burst 20``, ``latency 0.3``, ``freeze``, ``unfreeze``, ``gps-loss``, ``gps-restore``) and
-``status`` prints ``STATUS {json}``; ``quit`` stops. SIGTERM / SIGINT stop cleanly with exit
+``burst 20``, ``latency 0.3``, ``freeze``, ``unfreeze``, ``gps-loss``, ``gps-restore``,
+``drop-final-ack``, ``datalink-loss``, ``datalink-restore``, ``geofence-breach``,
+``geofence-clear``) and ``status`` prints ``STATUS {json}``; ``quit`` stops. SIGTERM / SIGINT stop cleanly with exit
 code 0 after printing ``STOPPED {json}``. Bad arguments: a message naming the option, exit 2.
 """
 
@@ -28,7 +30,8 @@ from typing import Any
 
 from shared.sil.config import FAULT_KINDS, ScheduledFault, SilConfig
 from shared.sil.errors import SilError
-from shared.sil.link import LinkFaults
+from shared.sil.faults import LinkFaults
+from shared.sil.params import NAMES, parse_assignment
 
 
 def _floats(text: str, n: int, option: str) -> list[float]:
@@ -71,11 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--log", metavar="FILE", help="trajectory log, .csv or .npz")
     p.add_argument("--log-rate", type=float, default=1.0, help="trajectory rows per sim second")
     p.add_argument("--battery-wh", type=float, default=600.0, help="battery capacity (Wh)")
-    p.add_argument("--rtl-alt", type=float, default=150.0,
-                   help="RTL altitude above home (m); RTL flies at max(current, home + this)")
-    p.add_argument("--loiter-radius", type=float, default=500.0, help="default loiter radius (m)")
-    p.add_argument("--acceptance", type=float, default=50.0,
-                   help="default waypoint acceptance radius (m)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help=f"PX4 parameter at start (e.g. NAV_DLL_ACT=2); repeatable; one of "
+                        f"{', '.join(NAMES)}")
+    p.add_argument("--dataman", metavar="FILE",
+                   help="PX4 dataman file: missions kept across a restart (read at start if it "
+                        "exists, written on change)")
     p.add_argument("--park", action="store_true",
                    help="hold the aircraft still at --start until a mission is started (the flight "
                         "then begins exactly at the start pose)")
@@ -96,9 +100,8 @@ def config_from_args(args: argparse.Namespace) -> SilConfig:
                           burst_len=args.burst_len, latency_s=args.latency_ms / 1000.0),
         seed=args.seed, scheduled_faults=tuple(ScheduledFault.parse(f) for f in args.fault),
         events_path=args.events, log_path=args.log, log_rate_hz=args.log_rate,
-        battery_capacity_wh=args.battery_wh, rtl_alt_m=args.rtl_alt,
-        loiter_radius_m=args.loiter_radius, acceptance_m=args.acceptance, sysid=args.sysid,
-        park_until_mission=args.park)
+        battery_capacity_wh=args.battery_wh, sysid=args.sysid, park_until_mission=args.park,
+        params=tuple(parse_assignment(a) for a in args.param), dataman_path=args.dataman)
 
 
 def _status(sil: Any) -> dict[str, Any]:
@@ -133,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         config = config_from_args(args)
-        from shared.sil.runner import SilAutopilot
+        from sil.runner import SilAutopilot
         sil = SilAutopilot(config).start()
     except SilError as exc:
         parser.exit(2, f"stratos-sil: error: {exc}\n")

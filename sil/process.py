@@ -27,7 +27,7 @@ from shared.sil.errors import SilError
 
 
 class SilProcess:
-    """A `python -m shared.sil ARGS` child process (see the module docstring)."""
+    """A `python -m sil ARGS` child process (see the module docstring)."""
 
     def __init__(self, args: Sequence[str], *, ready_timeout_s: float = 15.0,
                  stop_timeout_s: float = 10.0, stderr: IO[Any] | int | None = None,
@@ -53,7 +53,7 @@ class SilProcess:
     def start(self) -> SilProcess:
         env = dict(os.environ if self._env is None else self._env)
         env.setdefault("PYTHONUNBUFFERED", "1")
-        self._proc = subprocess.Popen([sys.executable, "-m", "shared.sil", *self.args],
+        self._proc = subprocess.Popen([sys.executable, "-m", "sil", *self.args],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                       stderr=self._stderr, text=True, env=env, bufsize=1)
         self._reader = threading.Thread(target=self._read, name="sil-stdout", daemon=True)

@@ -1,8 +1,8 @@
 """The network edge of the SIL: one UDP socket with fault injection (loss, bursts, latency, cut).
 
-`FaultInjector` decides, per packet and direction, whether it is dropped (seeded, so a run is
-reproducible for a given packet sequence) and when it is delivered (added latency).
-`UdpLink` owns the non-blocking socket and the delay queues.
+`UdpLink` owns the non-blocking socket and the delay queues; `shared.sil.faults.FaultInjector`
+decides, per packet and direction, whether it is dropped (seeded, so a run is reproducible for a
+given packet sequence).
 
 Addresses: ``udpout:HOST:PORT`` (send to a listening ground station; replies come back to our
 ephemeral port) or ``udpin:HOST:PORT`` (bind and reply to the last sender). ``udpout://`` and
@@ -17,106 +17,14 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import random
 import socket
-from dataclasses import dataclass, replace
 from typing import Any
 
+from shared.sil.config import parse_address
 from shared.sil.errors import SilError
+from shared.sil.faults import FaultInjector
 
 _MAX_DATAGRAM = 65535
-
-
-@dataclass(frozen=True)
-class LinkFaults:
-    """Fault settings, applied to both directions.
-
-    loss: probability in [0, 1] that a packet is dropped (independently per packet).
-    burst_prob: probability per packet in [0, 1] that a burst of losses starts.
-    burst_len: packets dropped in a row once a burst starts (counted over both directions).
-    latency_s: added one-way delay, >= 0 s, each direction.
-    cut: drop everything both ways (a silent total link loss) until restored.
-    """
-
-    loss: float = 0.0
-    burst_prob: float = 0.0
-    burst_len: int = 0
-    latency_s: float = 0.0
-    cut: bool = False
-
-    def __post_init__(self) -> None:
-        for name in ("loss", "burst_prob"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and 0.0 <= v <= 1.0):
-                raise SilError(f"LinkFaults.{name} must be a probability in [0, 1], got {v!r}")
-        if not (isinstance(self.burst_len, int) and self.burst_len >= 0):
-            raise SilError(f"LinkFaults.burst_len must be an int >= 0, got {self.burst_len!r}")
-        if not (isinstance(self.latency_s, (int, float)) and 0.0 <= self.latency_s <= 60.0):
-            raise SilError(f"LinkFaults.latency_s must be in [0, 60] s, got {self.latency_s!r}")
-
-
-class FaultInjector:
-    """Seeded drop / delay decisions (sans-I/O). One RNG for both directions."""
-
-    def __init__(self, faults: LinkFaults | None = None, seed: int = 0) -> None:
-        self._faults = faults or LinkFaults()
-        self._rng = random.Random(seed)
-        self._burst_left = 0
-        self.dropped = {"tx": 0, "rx": 0}
-        self.passed = {"tx": 0, "rx": 0}
-
-    @property
-    def faults(self) -> LinkFaults:
-        return self._faults
-
-    def set(self, **changes: Any) -> LinkFaults:
-        """Change some settings (keywords of `LinkFaults`); returns the new settings."""
-        try:
-            self._faults = replace(self._faults, **changes)
-        except TypeError as exc:
-            raise SilError(f"unknown link fault setting in {sorted(changes)!r}: {exc}") from None
-        return self._faults
-
-    def start_burst(self, packets: int) -> None:
-        """Drop the next `packets` packets (both directions together)."""
-        if packets < 0:
-            raise SilError(f"burst length must be >= 0 packets, got {packets!r}")
-        self._burst_left = max(self._burst_left, int(packets))
-
-    def admit(self, direction: str) -> bool:
-        """True if a packet in `direction` ("tx" or "rx") gets through."""
-        f = self._faults
-        drop = f.cut
-        if not drop and self._burst_left > 0:
-            self._burst_left -= 1
-            drop = True
-        if not drop and f.burst_prob > 0.0 and f.burst_len > 0 and \
-                self._rng.random() < f.burst_prob:
-            self._burst_left = f.burst_len - 1
-            drop = True
-        if not drop and f.loss > 0.0 and self._rng.random() < f.loss:
-            drop = True
-        (self.dropped if drop else self.passed)[direction] += 1
-        return not drop
-
-
-def parse_address(text: str) -> tuple[str, str, int]:
-    """'udpout:HOST:PORT' / 'udpin://HOST:PORT' -> (mode, host, port)."""
-    if not isinstance(text, str):
-        raise SilError(f"link address must be a string like udpout:127.0.0.1:14540, got {text!r}")
-    mode, sep, rest = text.partition(":")
-    rest = rest[2:] if rest.startswith("//") else rest
-    host, sep2, port_s = rest.rpartition(":")
-    if mode not in ("udpout", "udpin") or not sep or not sep2 or not host:
-        raise SilError(f"link address must be udpout:HOST:PORT or udpin:HOST:PORT, got {text!r}")
-    try:
-        port = int(port_s)
-    except ValueError:
-        raise SilError(f"link address port must be an integer, got {port_s!r} in {text!r}") \
-            from None
-    if not 0 <= port <= 65535 or (mode == "udpout" and port == 0):
-        raise SilError(f"link address port out of range, got {port} in {text!r}")
-    return mode, host, port
 
 
 class UdpLink:

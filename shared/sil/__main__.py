@@ -1,7 +1,0 @@
-"""`python -m shared.sil` = `stratos-sil`."""
-
-import sys
-
-from shared.sil.cli import main
-
-sys.exit(main())
