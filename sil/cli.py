@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import select
 import signal
 import sys
@@ -109,7 +110,9 @@ def _status(sil: Any) -> dict[str, Any]:
     return {"t_sim_s": round(sil.t_sim_s, 3), "mode": sil.mode, "crashed": sil.crashed,
             "realtime_factor": round(sil.realtime_factor, 2),
             "lat_deg": s.lat_deg if s else None, "lon_deg": s.lon_deg if s else None,
-            "alt_amsl_m": round(s.alt_amsl_m, 2) if s else None, "link": sil.link_stats,
+            "alt_amsl_m": round(s.alt_amsl_m, 2) if s else None,
+            "heading_deg": round(math.degrees(s.course_rad) % 360.0, 2) if s else None,
+            "link": sil.link_stats,
             "error": repr(sil.error) if sil.error else None}
 
 
