@@ -582,8 +582,9 @@ class AutopilotCore:
             if msg.type == M.MAV_TYPE_GCS and msg.get_srcSystem() != self.sysid:
                 self.failsafe.gcs_heartbeat(wall_s)
         elif kind == "TIMESYNC":
-            if msg.tc1 == 0:
-                self._outbox.append(M.MAVLink_timesync_message(int(self.t_s * 1e9), msg.ts1))
+            if msg.tc1 == 0:            # a request; tc1 0 would read as one, so at least 1 ns
+                self._outbox.append(M.MAVLink_timesync_message(max(int(self.t_s * 1e9), 1),
+                                                               msg.ts1))
         elif kind == "PING":
             if msg.target_system == 0 and msg.target_component == 0:
                 self._outbox.append(M.MAVLink_ping_message(msg.time_usec, msg.seq,
