@@ -1,4 +1,4 @@
-"""Benchmark of the SIL autopilot (shared.sil) with MAVSDK as the client, on loopback.
+"""Benchmark of the SIL autopilot (shared.sil core run by sil.runner) with MAVSDK as the client.
 
     .venv/bin/python bench/sil.py [--json] [--hours H] [--speed X]
 
@@ -9,8 +9,12 @@ Figures:
   (`--speed`, default 1000, i.e. as fast as the CPU allows). Target >= 50.
 - upload_500_s: median wall time of MAVSDK `upload_mission` with 500 items (5 runs). Target <= 0.5.
 - upload_500_loss20_s: the same under 20 % random loss both ways (seeded); `attempts` counts
-  MAVSDK uploads needed (MAVSDK gives up after sending one item 5 times, so a 500-item upload at
-  20 % loss fails with probability ~500 x 0.2^5 = 15 % whatever the receiver does).
+  MAVSDK uploads tried until one succeeded (at most 20; None: none did). MAVSDK gives up after
+  sending one item 5 times, and its transfer timer when requests pause; with PX4's 0.25 s
+  re-request timeout (which the SIL follows) a 500-item upload at 20 % loss often fails on
+  the MAVSDK side, as it would against PX4.
+- back_to_back_failures: MAVSDK uploads of 20 items, 30 in a row on a clean link, that failed.
+  Target 0 (one final MISSION_ACK per transfer, as PX4).
 """
 
 from __future__ import annotations
@@ -64,7 +68,7 @@ async def _client(port: int):
             raise RuntimeError("MAVSDK did not discover the SIL")
         tel, mr = TelemetryAsync(system), MissionRawAsync(system)
         try:
-            yield tel, mr
+            yield tel, mr, system
         finally:
             tel.destroy()
             mr.destroy()
@@ -81,7 +85,7 @@ async def bench_realtime(hours: float, speed: float) -> dict:
     side = 22.0 * 3600.0 * hours / 4.0
     square = np.array([[side, 0, 900], [side, side, 900], [0, side, 900], [0, 0, 900]], float)
     with SilAutopilot(_config(port, speed=speed, telemetry_rate_hz=10.0)) as sil:
-        async with _client(port) as (tel, mr):
+        async with _client(port) as (tel, mr, _):
             await mr.upload_mission(_items(square))
             positions = 0
 
@@ -112,36 +116,54 @@ async def bench_upload(n: int, runs: int, loss: float) -> dict:
     items = _items(pts)
     times, attempts = [], 0
     with SilAutopilot(_config(port, faults=LinkFaults(loss=loss), seed=1)):
-        async with _client(port) as (_, mr):
+        async with _client(port) as (_, mr, _s):
             for _ in range(runs):
-                while True:
+                while attempts < 20 * runs:
                     attempts += 1
                     t0 = time.perf_counter()
                     try:
                         await mr.upload_mission(items)
                     except MissionRawError:
-                        if attempts > 10 * runs:
-                            raise
                         continue
                     times.append(time.perf_counter() - t0)
                     break
+    if not times:
+        return {"median_s": None, "min_s": None, "max_s": None, "runs": runs,
+                "attempts": None}
     return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times),
             "runs": runs, "attempts": attempts}
+
+
+async def bench_back_to_back(n_uploads: int = 30) -> dict:
+    port = _free_port()
+    failures = 0
+    with SilAutopilot(_config(port)):
+        async with _client(port) as (_, mr, _s):
+            for k in range(n_uploads):
+                pts = np.array([[300.0 * i, 50.0 * k, 900.0] for i in range(20)])
+                try:
+                    await mr.upload_mission(_items(pts))
+                except Exception:       # noqa: BLE001 - any failure counts
+                    failures += 1
+    return {"failures": failures, "uploads": n_uploads}
 
 
 async def main_async(args: argparse.Namespace) -> dict:
     rt = await bench_realtime(args.hours, args.speed)
     up = await bench_upload(500, 5, 0.0)
     lossy = await bench_upload(500, 1, 0.2)
+    b2b = await bench_back_to_back()
     return {"realtime_factor": round(rt["realtime_factor"], 1),
             "realtime_detail": {k: round(v, 2) if isinstance(v, float) else v
                                 for k, v in rt.items()},
             "upload_500_s": round(up["median_s"], 4),
             "upload_500_detail": {k: round(v, 4) if isinstance(v, float) else v
                                   for k, v in up.items()},
-            "upload_500_loss20_s": round(lossy["median_s"], 3),
+            "upload_500_loss20_s": None if lossy["median_s"] is None else round(lossy["median_s"], 3),
             "upload_500_loss20_attempts": lossy["attempts"],
-            "targets": {"realtime_factor": ">= 50", "upload_500_s": "<= 0.5"}}
+            "back_to_back_failures": b2b["failures"],
+            "targets": {"realtime_factor": ">= 50", "upload_500_s": "<= 0.5",
+                        "back_to_back_failures": "0 of 30"}}
 
 
 def main() -> int:
@@ -159,8 +181,10 @@ def main() -> int:
           f"({res['realtime_detail']['sim_s']:.0f} s sim in "
           f"{res['realtime_detail']['wall_s']:.1f} s wall, telemetry 10 Hz sim)")
     print(f"{'upload_500_s':28s} {res['upload_500_s']:10.3f}  <= 0.5 (median of 5)")
-    print(f"{'upload_500_loss20_s':28s} {res['upload_500_loss20_s']:10.3f}  "
+    lossy = res['upload_500_loss20_s']
+    print(f"{'upload_500_loss20_s':28s} {'-' if lossy is None else f'{lossy:10.3f}':>10s}  "
           f"(attempts {res['upload_500_loss20_attempts']})")
+    print(f"{'back_to_back_failures':28s} {res['back_to_back_failures']:10d}  0 of 30")
     return 0
 
 

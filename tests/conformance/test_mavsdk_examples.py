@@ -15,7 +15,6 @@ from pathlib import Path
 import pytest
 
 from conformance_kit import HOME, START, connect, distance_m, first, running_sil, sim_sleep
-from shared.sil.params import NAMES, ParamStore, airframe_defaults, param_def, INT32
 from shared.flight.params import TWIN_STRATOS
 
 pytestmark = pytest.mark.timeout(120)
@@ -169,6 +168,7 @@ async def test_geofence_example_then_px4_geofence_action(udp_port):
 async def test_all_params_example(udp_port):
     """examples/all_params.py: every int and float parameter prints "NAME: value" with the
     PX4 type and the airframe's value; one set each way reads back."""
+    from shared.sil.params import INT32, NAMES, ParamStore, airframe_defaults, param_def
     with running_sil(udp_port) as sil:
         async with connect(udp_port) as drone:
             all_params = await drone.param.get_all_params()
@@ -206,7 +206,7 @@ async def test_goto_example(udp_port):
             pos = await first(drone.telemetry.position())
             mode = await first(drone.telemetry.flight_mode())
     d = distance_m(pos.latitude_deg, pos.longitude_deg, *target)
-    r = abs(ParamStore(airframe_defaults(TWIN_STRATOS))["NAV_LOITER_RAD"])
+    r = 500.0                                       # NAV_LOITER_RAD of the airframe file
     assert mode.name == "HOLD" and abs(d - r) < 0.25 * r, d
     assert sil.events("reposition")[-1]["alt_amsl_m"] == pytest.approx(flying_alt, abs=0.01)
     assert [e["mode"] for e in sil.events("mode_changed")][:2] == ["AUTO.TAKEOFF", "AUTO.LOITER"]
