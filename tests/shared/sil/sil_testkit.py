@@ -26,6 +26,15 @@ def sil_config(port: int, **overrides: Any) -> SilConfig:
     return SilConfig(**kw)
 
 
+_CODECS: dict[tuple[int, int], Any] = {}
+
+
+def wire(msg: Any, src: tuple[int, int] = (255, 190)) -> Any:
+    """`msg` packed and parsed again, so it carries `src` as its sender (for sans-I/O tests)."""
+    codec = _CODECS.setdefault(src, new_codec(*src))
+    return codec.parse_buffer(msg.pack(codec))[0]
+
+
 def core_for(**overrides: Any) -> Any:
     """A sans-I/O `AutopilotCore` near Zywiec (flat world), no socket and no thread."""
     from shared.geo import LocalFrame

@@ -6,18 +6,12 @@ import random
 
 import pytest
 
-from shared.sil.mavlink import mavlink2 as M, new_codec
+from sil_testkit import wire
+from shared.sil.mavlink import mavlink2 as M
 from shared.sil.protocol import MissionProtocol, MissionStore, MissionType
 
 GCS = (255, 190)
 OTHER = (254, 1)
-_codecs = {GCS: new_codec(*GCS), OTHER: new_codec(*OTHER)}
-
-
-def wire(msg, src=GCS):
-    """Round-trip through bytes so the message carries `src` as its source."""
-    c = _codecs[src]
-    return c.parse_buffer(msg.pack(c))[0]
 
 
 def item(seq, lat=49.7, lon=19.2, alt=500.0, command=16, frame=6, mtype=0, current=None,

@@ -106,3 +106,56 @@ def test_listen_mode_and_npz_log(tmp_path, udp_port, ext):
     assert sil.returncode == 0
     arr = np.load(log)
     assert arr["t_s"].size > 5 and set(arr["mode"].tolist()) == {"AUTO.LOITER"}
+
+
+def test_cli_param_errors_exit_2():
+    base = [sys.executable, "-m", "sil", "--connect", "udpout:127.0.0.1:1", "--home",
+            "49.7,19.2,400", "--start", "49.7,19.2,900,90"]
+    r = subprocess.run(base + ["--param", "NAV_NO_SUCH=1"], capture_output=True, text=True,
+                       timeout=30)
+    assert r.returncode == 2 and "NAV_NO_SUCH" in r.stderr and "NAV_DLL_ACT" in r.stderr
+    r = subprocess.run(base + ["--param", "NAV_DLL_ACT=1.5"], capture_output=True, text=True,
+                       timeout=30)
+    assert r.returncode == 2 and "int32" in r.stderr
+
+
+async def _mission_seen(port: int) -> tuple[int, int]:
+    """(items, current) the restarted autopilot reports (MAVSDK: download + progress)."""
+    async with mavsdk_client(port) as c:
+        items = await c.mr.download_mission()
+        if not items:
+            return 0, -1
+        progress = await first(c.mr.subscribe_mission_progress(), timeout_s=10.0)
+        return len(items), progress.current
+
+
+@pytest.mark.parametrize("keep", [True, False])
+async def test_restart_mid_mission_keeps_or_loses_the_mission(tmp_path, udp_port, keep):
+    """`SilProcess.restart`: kill -9 and start again where the aircraft was. With its dataman
+    the autopilot comes back with the mission and the current item (PX4's dataman), in Hold,
+    at the pose it had; without it, with no mission."""
+    dataman = tmp_path / "dataman.json"
+    args = ["--connect", f"udpout:127.0.0.1:{udp_port}", "--home", ",".join(map(str, HOME)),
+            "--start", f"{HOME[0]},{HOME[1]},900,90", "--speed", "50", "--dataman", str(dataman),
+            "--param", "NAV_LOITER_RAD=600"]
+    with SilProcess(args) as sil:
+        async with mavsdk_client(udp_port) as c:
+            pts = FRAME.lla_from_map(np.array([[3000.0 * (i + 1), 0.0, 900.0] for i in range(4)]))
+            await c.mr.upload_mission(waypoint_items(list(zip(*(a.tolist() for a in pts)))))
+            await c.mr.start_mission()
+            await first(c.mr.subscribe_mission_progress(), timeout_s=30.0,
+                        pred=lambda p: p.current >= 2)
+        before = sil.status()
+        pid = sil.pid
+        sil.restart(keep_mission=keep)
+        assert sil.pid != pid and sil.restarts == 1
+        after = sil.status()
+        assert after["mode"] == "AUTO.LOITER" and after["t_sim_s"] < before["t_sim_s"]
+        assert abs(after["lat_deg"] - before["lat_deg"]) < 1e-3
+        assert abs(after["alt_amsl_m"] - before["alt_amsl_m"]) < 20.0
+        n, current = await _mission_seen(udp_port)
+    if keep:
+        assert n == 4 and current >= 2
+    else:
+        assert n == 0
+    assert sil.returncode == 0
