@@ -31,7 +31,9 @@ changed, speed changed, landed). It never steps the plant. PX4 behaviours, by so
   airspeed (param2 > 0; else back to FW_AIRSPD_TRIM). DO_JUMP jumps to item param1 param2 times
   (mission_base.cpp `getNonJumpItem`; jumps are not reported reached). DO_SET_HOME sets home
   (param1 = 1: here; else x / y degE7, z AMSL). NAV_RETURN_TO_LAUNCH switches to RTL. Every
-  other accepted item (camera, gimbal, ROI, DO_LAND_START, ...) completes at once.
+  other accepted item (camera, gimbal, ROI, DO_LAND_START, ...) completes at once. An item
+  with autocontinue 0 is reached and then held (an orbit about it) until the current item is
+  set (mission_base.cpp: "switch to next waypoint if 'autocontinue' flag set").
 - After the last item the aircraft orbits the last positional item (`setEndOfMissionItems`).
 - Mission feasibility (MissionFeasibility/FeasibilityChecker.cpp): a position outside
   [-90, 90] x [-180, 180] or a non-finite altitude makes the mission invalid; Mission mode is
@@ -198,6 +200,7 @@ class Navigator:
     _land: LineGuidance | None = None
     _takeoff: OrbitGuidance | None = None
     _jumps: dict[int, int] = field(default_factory=dict)
+    _held_at: np.ndarray | None = None
     _activated: bool = False
     _disarmed_while_inactive: bool = False
 
@@ -230,6 +233,7 @@ class Navigator:
         self.valid = invalid_reason is None
         self._jumps = {}
         self._end_orbit = None
+        self._held_at = None
         self._activated = self._activated and self.mode is FlightMode.MISSION
         self._leg = _Leg(np.array(pos_m, dtype=float))
         events = [NavEvent("current_changed", self.current_seq)]
@@ -249,6 +253,7 @@ class Navigator:
         self.current_seq = seq
         self.finished = False
         self._end_orbit = None
+        self._held_at = None
         if self.mode is FlightMode.MISSION:
             self.seq_reached = -1
         self._leg = _Leg(np.array(pos_m, dtype=float))
@@ -347,6 +352,8 @@ class Navigator:
                 return self._end_orbit
             return OrbitGuidance(self._last_position(pos_m), self._radius(0.0),
                                  self.loiter_radius_m >= 0.0)
+        if self._held_at is not None:
+            return OrbitGuidance(self._held_at, self._radius(0.0), self.loiter_radius_m >= 0.0)
         item = self.items[self.current_seq]
         assert self._leg is not None
         if item.pos_m is None:          # a delay (or a marker not yet passed): orbit here
@@ -378,7 +385,7 @@ class Navigator:
                 return self.set_mode(FlightMode.LOITER, pos, hold_center_m=hold.center_m,
                                      hold_radius_m=hold.radius_m, hold_clockwise=hold.clockwise)
             return []
-        if self.mode is not FlightMode.MISSION or self.finished:
+        if self.mode is not FlightMode.MISSION or self.finished or self._held_at is not None:
             return []
         events: list[NavEvent] = []
         for _ in range(len(self.items) + 1):    # markers may complete several items at once
@@ -386,7 +393,8 @@ class Navigator:
             if done is None:
                 break
             events += done
-            if self.mode is not FlightMode.MISSION or self.finished or self.landed:
+            if (self.mode is not FlightMode.MISSION or self.finished or self.landed
+                    or self._held_at is not None):
                 break
         return events
 
@@ -439,13 +447,21 @@ class Navigator:
                     return None
             elif t_s - leg.loiter_start_s < item.param1:
                 return None
-            return [self._reached(item.seq)] + self._advance(item.pos_m)
+            return [self._reached(item.seq)] + self._advance_or_hold(item)
         accept = item.param2 if (cmd in _LINE_COMMANDS and item.param2 > 0.0) else self.acceptance_m
         if not self._passed(pos, leg.from_m, item.pos_m, accept):
             return None
         if cmd in _LAND_COMMANDS:
             return self.touched_down()
-        return [self._reached(item.seq)] + self._advance(item.pos_m)
+        return [self._reached(item.seq)] + self._advance_or_hold(item)
+
+    def _advance_or_hold(self, item: NavItem) -> list[NavEvent]:
+        """Go on to the next item, or (autocontinue 0) hold at this one."""
+        assert item.pos_m is not None
+        if item.raw is not None and not item.raw.autocontinue:
+            self._held_at = item.pos_m
+            return []
+        return self._advance(item.pos_m)
 
     def _do_item(self, item: NavItem, pos: np.ndarray) -> list[NavEvent]:
         """The effect of an item without a place (DO_CHANGE_SPEED, DO_SET_HOME)."""

@@ -113,3 +113,17 @@ def test_battery_drains_with_flightsim_power():
     assert 8.0 < veh.battery.used_wh < 13.0
     assert 0.87 < veh.battery.remaining_frac < 0.92
     assert veh.battery.voltage_v < 6 * 4.2
+
+
+def test_autocontinue_zero_holds_at_the_item_until_set_current():
+    from shared.sil.items import MissionItem
+    raw = MissionItem(0, 5, 16, 1, 0, 0, 0, 0, 0, 0, 0, 0.0)        # autocontinue 0
+    items = [NavItem(0, M.MAV_CMD_NAV_WAYPOINT, np.array([3000.0, 0.0, 800.0]), raw=raw),
+             NavItem(1, M.MAV_CMD_NAV_WAYPOINT, np.array([6000.0, 0.0, 800.0]))]
+    nav, veh = setup(items)
+    events = fly(nav, veh, 400.0)
+    assert kinds(events, "item_reached") == [0] and nav.current_seq == 0
+    g = nav.guidance(veh.pos_m)
+    assert isinstance(g, OrbitGuidance) and g.center_m[0] == 3000.0
+    assert nav.set_current(1, veh.pos_m)
+    assert kinds(fly(nav, veh, 400.0), "item_reached") == [1]
