@@ -169,8 +169,11 @@ class RawGcs:
                 if m.get_type() == "MISSION_REQUEST_INT" and m.mission_type == mission_type:
                     self.send(items[m.seq])
                 elif m.get_type() == "MISSION_ACK" and m.mission_type == mission_type:
-                    time.sleep(0.05)
-                    self.drain()    # the SIL repeats its final ACK
+                    # A request re-sent (every 0.25 s) while our answer was in flight makes us
+                    # send an item twice; its late copy is answered after the ACK. Let those
+                    # answers arrive and forget them before the next transfer.
+                    time.sleep(0.3)
+                    self.drain()
                     return int(m.type)
         raise TimeoutError("upload did not finish")
 
