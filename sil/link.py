@@ -18,7 +18,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import socket
-from typing import Any
 
 from shared.sil.config import parse_address
 from shared.sil.errors import SilError
