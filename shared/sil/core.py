@@ -295,6 +295,10 @@ class AutopilotCore:
                 self.vehicle.touch_down()
                 self.statustext(M.MAV_SEVERITY_INFO, "Landing detected")
                 self.record("landed", seq=ev.seq)
+                self.armed = False               # PX4 disarms after landing (COM_DISARM_LAND)
+                self.heartbeat_due = True
+                self.nav.note_disarmed()
+                self.record("disarmed")
             elif ev.kind == "speed":
                 self.set_airspeed(ev.value)
             elif ev.kind == "home":
