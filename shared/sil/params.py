@@ -16,7 +16,8 @@ The protocol (`ParamProtocol`) follows `MavlinkParametersManager`
   param_count and param_index.
 - PARAM_REQUEST_READ by name (param_index -1) or by index; unknown: PARAM_ERROR
   MAV_PARAM_ERROR_DOES_NOT_EXIST.
-- PARAM_SET: unknown name -> PARAM_ERROR MAV_PARAM_ERROR_DOES_NOT_EXIST; a param_type other
+- PARAM_SET: `_HASH_CHECK` (a GCS that has the hash cached) is not answered; an unknown name
+  -> PARAM_ERROR MAV_PARAM_ERROR_DOES_NOT_EXIST; a param_type other
   than the parameter's (MAV_PARAM_TYPE_INT32 for int32, MAV_PARAM_TYPE_REAL32 for float) is
   ignored without an answer, as PX4 does; otherwise the value is set (PX4 does not enforce the
   metadata's min / max) and echoed in a PARAM_VALUE.
@@ -214,6 +215,8 @@ class ParamProtocol:
             if name not in _BY_NAME:
                 return [self._error(sender, name, -1)]
             return [self.value_message(name)]
+        if name == HASH_PARAM:
+            return []                                   # "we're being told to stop sending"
         if name not in _BY_NAME:
             return [self._error(sender, name, -1)]
         d = _BY_NAME[name]
