@@ -59,15 +59,18 @@ async def test_upload_500_download_compare(make_sil, udp_port):
     assert ev["count"] == 500 and ev["mission_type"] == "mission"
 
 
-async def test_upload_under_20_percent_loss(make_sil, udp_port):
+async def test_upload_under_5_percent_loss(make_sil, udp_port):
+    """A lossy radio: the receiver's re-requests (PX4's, every 0.25 s) recover every loss.
+    MAVSDK 4.1 gives up on its own rules (an item sent 5 times; its transfer timer) and, with
+    PX4's timing, a 100-item upload at 20 % loss succeeded 1 time in 8 (10 %: 7 in 8, 5 %: 8 in
+    8; measured, see bench/sil.py); the protocol itself recovers 20 % loss
+    (test_protocol.test_500_items_under_20_percent_loss_sans_io)."""
     from shared.sil import LinkFaults
     from mavsdk.asyncio.plugins.mission_raw import MissionRawError
-    sil = make_sil(udp_port, faults=LinkFaults(loss=0.2), seed=7)
+    sil = make_sil(udp_port, faults=LinkFaults(loss=0.05), seed=7)
     items = waypoint_items(grid_points(100))
     async with mavsdk_client(udp_port, timeout_s=15.0) as c:
-        # MAVSDK 4.1 sends an item at most 5 times (then TIMEOUT, by its own rule), so even a
-        # perfect receiver fails ~100 x 0.2^5 = 3 % of 100-item uploads at 20 % loss; a client
-        # retries once, as the onboard daemon does.
+        # a client retries once, as the onboard daemon does
         for attempt in range(2):
             try:
                 await c.mr.upload_mission(items)

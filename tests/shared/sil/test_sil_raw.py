@@ -52,13 +52,15 @@ def test_bad_items_rejected_old_mission_kept(make_sil, raw_gcs, udp_port):
     assert ack.type == M.MAV_MISSION_NO_SPACE and ack.target_system == 255
     back = raw_gcs.download()
     assert [m.x for m in back] == [m.x for m in good]
+    # records reach `events()` just after the answers leave the SIL: wait for the fourth
+    sil.wait_for_event("mission_upload_failed", 2.0, lambda e: e["result"] == M.MAV_MISSION_NO_SPACE)
     assert len(sil.events("mission_upload_failed")) == 4
     # PX4 checks coordinates in the navigator, not on upload: accepted, then Mission refused
     assert raw_gcs.upload([item_int(0, 49.8, 19.3), item_int(1, 95.0, 19.3)]) == 0
     raw_gcs.send(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 4, 4, 0, 0,
                                                 0, 0))
     assert raw_gcs.recv("COMMAND_ACK").result == M.MAV_RESULT_TEMPORARILY_REJECTED
-    assert "feasibility" in sil.events("mode_denied")[-1]["reason"]
+    assert "feasibility" in sil.wait_for_event("mode_denied", 2.0)["reason"]
 
 
 def test_commands_acked_to_sender_as_px4_answers(make_sil, raw_gcs, udp_port):
