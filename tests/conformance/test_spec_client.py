@@ -237,8 +237,8 @@ def test_timesync_ping_system_time(udp_port):
 def test_current_item_rules_on_upload(udp_port):
     """Issue 16 item 2: an identical re-upload changes nothing (the aircraft flies on); with no
     item flagged the index is kept; the flagged item becomes current (mission_base.cpp)."""
-    with session(udp_port, speed=100.0) as (sil, gcs):
-        m = mission(4)
+    with session(udp_port, speed=50.0) as (sil, gcs):     # 5 s of wall time per 6 km leg
+        m = mission(4, step_m=6000.0)
         assert gcs.upload(m).type == 0
         assert gcs.command_long(M.MAV_CMD_MISSION_START, 0, 3).result == 0
         gcs.recv("MISSION_ITEM_REACHED", 30.0, lambda r: r.seq == 0)
@@ -248,12 +248,12 @@ def test_current_item_rules_on_upload(udp_port):
         gcs.forget()
         assert gcs.recv("MISSION_CURRENT", 3.0).seq == 1
         assert sil.events("mission_uploaded")[-1]["changed"] is False
-        moved = mission(4, step_m=2100.0, current=-1)                     # no item flagged
+        moved = mission(4, step_m=6100.0, current=-1)                     # no item flagged
         assert gcs.upload(moved).type == 0
         time.sleep(0.3)
         gcs.forget()
         assert gcs.recv("MISSION_CURRENT", 3.0).seq == 1
-        assert gcs.upload(mission(4, current=3)).type == 0
+        assert gcs.upload(mission(4, step_m=6000.0, current=3)).type == 0
         gcs.recv("MISSION_CURRENT", 3.0, lambda c: c.seq == 3)
         assert 0 not in [e["seq"] for e in sil.events("item_reached")][1:]
 
