@@ -11,7 +11,9 @@ clock, the map file, the dataman file and a thread. Usage from tests and other p
         sil.apply_fault("cut"); sil.apply_fault("restore")
         sil.wait_for_event("item_reached", timeout_s=30)
 
-Threading: one loop thread owns the `AutopilotCore`, the socket and the record files. Public
+Threading: one loop thread owns the `AutopilotCore`, the socket and the record files. Each loop
+iteration publishes its records (and stores the dataman) before it sends that iteration's
+messages, so a client that got an answer finds the records behind it in `events()`. Public
 methods may be called from any thread: mutations (faults, telemetry freeze, GPS loss) are queued
 to the loop and applied within one loop iteration; queries read values the loop publishes
 atomically. Blocking: `start()` returns once the socket is bound (a few ms); `close()` joins
@@ -313,12 +315,13 @@ class SilAutopilot:
                 next_hb += hb_period
                 if next_hb <= now:
                     next_hb = now + hb_period
+            # records and the dataman first: whoever receives an answer finds what led to it
+            self._flush_records(core)
+            if core.dataman_dirty and cfg.dataman_path is not None:
+                store_dataman(cfg.dataman_path, core.dataman_state())
             for msg in out:
                 link.send(_encode(codec, msg), now)
             link.flush(now)
-            if core.dataman_dirty and cfg.dataman_path is not None:
-                store_dataman(cfg.dataman_path, core.dataman_state())
-            self._flush_records(core)
             self._publish(core, now)
             # sleep until the next thing to do (or a packet arrives)
             wake = min(next_hb, wall0 + (core.t_s + chunk - sim0) / speed)
