@@ -115,7 +115,7 @@ def test_negative_box_builds_a_map(tmp_path: Path, capsys: pytest.CaptureFixture
 
 
 def test_sil_takes_negative_coordinates() -> None:
-    from shared.sil.cli import build_parser, config_from_args
+    from sil.cli import build_parser, config_from_args
     args = build_parser().parse_args(["--connect", "udpout:127.0.0.1:14540", "--home", "-33.9,151.2,10",
                                       "--start", "-33.8,151.1,1000,-90"])
     cfg = config_from_args(args)

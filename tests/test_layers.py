@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("shared", "onboard", "gcs")
+PACKAGES = ("shared", "onboard", "gcs", "sil")
 IO_MODULES = ("asyncio", "socket", "threading", "subprocess", "multiprocessing", "selectors")
 ADAPTER_LIBS = ("mavsdk", "zenoh")
 
@@ -24,13 +24,6 @@ ADAPTER_LIBS = ("mavsdk", "zenoh")
 EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("gcs-not-onboard", "gcs.mission_runner.scenarios", "onboard.lpp.scenarios"):
         "the LPP experiment scenarios live in the flight package; issue 19.4 moves them where both sides may import",
-    ("shared-pure", "shared.sil.cli", "threading"):
-        "the SIL autopilot's I/O half (threads, sockets, processes); issue 19.4 splits shared/sil into pure + io",
-    ("shared-pure", "shared.sil.link", "socket"): "shared/sil I/O half (issue 19.4)",
-    ("shared-pure", "shared.sil.process", "subprocess"): "shared/sil I/O half (issue 19.4)",
-    ("shared-pure", "shared.sil.process", "threading"): "shared/sil I/O half (issue 19.4)",
-    ("shared-pure", "shared.sil.runner", "asyncio"): "shared/sil I/O half (issue 19.4)",
-    ("shared-pure", "shared.sil.runner", "threading"): "shared/sil I/O half (issue 19.4)",
 }
 
 
@@ -74,6 +67,9 @@ def _rules() -> dict[str, tuple[str, Callable[[str, str], bool]]]:
     return {
         "shared-not-onboard-gcs": ("shared imports neither onboard nor gcs",
                                    lambda a, b: within(a, "shared") and within(b, "onboard", "gcs")),
+        "sil-apart": ("the SIL's I/O half (sil/) imports only shared; nothing imports sil/",
+                      lambda a, b: (within(a, "sil") and within(b, "onboard", "gcs"))
+                      or (within(b, "sil") and not within(a, "sil"))),
         "onboard-not-gcs": ("onboard never imports gcs", lambda a, b: within(a, "onboard") and within(b, "gcs")),
         "gcs-not-onboard": ("gcs never imports onboard", lambda a, b: within(a, "gcs") and within(b, "onboard")),
         "shared-pure": ("shared does no I/O (no asyncio, sockets, threads, processes, MAVSDK, Zenoh)",
@@ -97,8 +93,8 @@ def _rules() -> dict[str, tuple[str, Callable[[str, str], bool]]]:
         "ompl-only-lpp": ("only onboard/lpp imports ompl", lambda a, b: within(b, "ompl") and not within(a, "onboard.lpp")),
         "adapters-only": ("only adapters import mavsdk / zenoh",
                           lambda a, b: within(b, *ADAPTER_LIBS) and not within(a, "onboard.adapters", "gcs.adapters")),
-        "pymavlink-only-sil": ("only the SIL autopilot (shared/sil) imports pymavlink",
-                               lambda a, b: within(b, "pymavlink") and not within(a, "shared.sil")),
+        "pymavlink-only-sil": ("only the SIL autopilot (shared/sil, sil/) imports pymavlink",
+                               lambda a, b: within(b, "pymavlink") and not within(a, "shared.sil", "sil")),
     }
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from gcs.adapters.mission_export import ExportZone, SafetyContext, write_qgc_plan
-from shared.sil import SilAutopilot, SilConfig
+from sil import SilAutopilot, SilConfig
 
 PATH = [{"lat_deg": 49.70 + 0.001 * i, "lon_deg": 19.20 + 0.002 * i, "alt_amsl_m": 900.0 + 5 * i}
         for i in range(12)]
@@ -51,14 +51,11 @@ async def test_mavsdk_imports_the_plan(tmp_path: Path, udp_port: int) -> None:
                 assert len(fence) == 3
                 rally = imported.rally_items
                 assert len(rally) == 1 and rally[0].x == pytest.approx(49.70 * 1e7, abs=1)
-                # and the autopilot accepts its waypoints as a mission (the SIL does not implement
-                # DO_CHANGE_SPEED, which PX4 accepts: its item is left out here)
-                from mavsdk.asyncio.plugins.mission_raw import MissionItem
-                nav = [MissionItem(seq=k, frame=it.frame, command=it.command, current=int(k == 0),
-                                   autocontinue=it.autocontinue, param1=it.param1,
-                                   param2=it.param2, param3=it.param3, param4=it.param4, x=it.x,
-                                   y=it.y, z=it.z, mission_type=it.mission_type)
-                       for k, it in enumerate(items[1:])]
-                await mr.upload_mission(nav)
+                # and the autopilot takes the whole mission, DO_CHANGE_SPEED included (PX4
+                # accepts it), with its fence and rally point, as QGC would upload them.
+                await mr.upload_mission(items)
+                await mr.upload_geofence(fence)
+                await mr.upload_rally_points(rally)
+                assert len(await mr.download_mission()) == len(items)
             finally:
                 mr.destroy()

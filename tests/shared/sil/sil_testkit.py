@@ -26,6 +26,24 @@ def sil_config(port: int, **overrides: Any) -> SilConfig:
     return SilConfig(**kw)
 
 
+_CODECS: dict[tuple[int, int], Any] = {}
+
+
+def wire(msg: Any, src: tuple[int, int] = (255, 190)) -> Any:
+    """`msg` packed and parsed again, so it carries `src` as its sender (for sans-I/O tests)."""
+    codec = _CODECS.setdefault(src, new_codec(*src))
+    return codec.parse_buffer(msg.pack(codec))[0]
+
+
+def core_for(**overrides: Any) -> Any:
+    """A sans-I/O `AutopilotCore` near Zywiec (flat world), no socket and no thread."""
+    from shared.geo import LocalFrame
+    from shared.sil.core import AutopilotCore, Environment
+    cfg = sil_config(9, **overrides)
+    return AutopilotCore(cfg, Environment(LocalFrame(*HOME), cfg.terrain, cfg.wind),
+                         utc_start_s=1.7e9)
+
+
 @dataclass
 class Client:
     system: Any
@@ -151,8 +169,11 @@ class RawGcs:
                 if m.get_type() == "MISSION_REQUEST_INT" and m.mission_type == mission_type:
                     self.send(items[m.seq])
                 elif m.get_type() == "MISSION_ACK" and m.mission_type == mission_type:
-                    time.sleep(0.05)
-                    self.drain()    # the SIL repeats its final ACK
+                    # A request re-sent (every 0.25 s) while our answer was in flight makes us
+                    # send an item twice; its late copy is answered after the ACK. Let those
+                    # answers arrive and forget them before the next transfer.
+                    time.sleep(0.3)
+                    self.drain()
                     return int(m.type)
         raise TimeoutError("upload did not finish")
 
