@@ -82,11 +82,6 @@ def write_plan(path: str | Path, plan: Plan) -> Path:
 
 
 def read_plan(path: str | Path) -> Plan:
-    """Read and validate a plan file (raises `PlanError` / `OSError`)."""
-    p = Path(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        from shared.plan.errors import PlanError
-        raise PlanError(f"plan file {str(p)!r}: not JSON ({exc})") from None
-    return Plan.from_dict(doc)
+    """Read and validate a plan file (raises `PlanError` naming the file and the field)."""
+    from shared.plan.codec import load_plan_file     # the bounded reader: size, depth, numbers
+    return load_plan_file(path)

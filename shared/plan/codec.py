@@ -1,4 +1,9 @@
-"""JSON codec for the plain (unsigned) messages: `encode`, `decode`, plan files."""
+"""JSON codec for the plain (unsigned) messages: `encode`, `decode`, plan files.
+
+Decoding goes through the bounded JSON reader (`shared.bounded.load_json`) with `DOCUMENT_LIMITS`,
+so a plan file or a reply of any content gives a `PlanError` naming the problem, never a
+traceback (100,000-deep nesting, 6,000-digit numbers, ``1e999``, duplicate keys).
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,13 @@ import json
 from pathlib import Path
 from typing import Any
 
+from shared.bounded import BoundedInputError, JsonLimits, load_json
 from shared.plan.errors import PlanError
 from shared.plan.schemas import MESSAGE_TYPES, Plan
+
+MAX_PLAN_FILE_BYTES = 64 * 1024 * 1024
+DOCUMENT_LIMITS = JsonLimits(max_bytes=MAX_PLAN_FILE_BYTES, max_depth=16, max_nodes=2_000_000,
+                             max_string_chars=1 << 20, max_number_chars=40)
 
 
 def encode(message: Any) -> bytes:
@@ -17,23 +27,36 @@ def encode(message: Any) -> bytes:
     return json.dumps(message.to_dict(), separators=(",", ":"), allow_nan=False).encode("utf-8")
 
 
-def decode(kind: str, data: bytes | str) -> Any:
+def decode(kind: str, data: bytes | str, limits: JsonLimits = DOCUMENT_LIMITS) -> Any:
     """Decode the JSON of a message of ``kind`` (``plan``, ``command``, ``status``, ``reply``, ...)."""
     cls = MESSAGE_TYPES.get(kind)
     if cls is None:
         raise PlanError(f"kind: {kind!r} is not one of {', '.join(MESSAGE_TYPES)}")
     try:
-        obj = json.loads(data)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PlanError(f"{kind}: not JSON ({exc})") from None
+        obj = load_json(data, limits, kind)
+    except BoundedInputError as exc:
+        raise PlanError(str(exc)) from None
     return cls.from_dict(obj)
+
+
+def read_bounded(path: str | Path, max_bytes: int) -> bytes:
+    """The bytes of a file of at most ``max_bytes`` (checked before reading); `PlanError` otherwise."""
+    p = Path(path)
+    try:
+        with open(p, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise PlanError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    if len(data) > max_bytes:
+        raise PlanError(f"{p}: larger than the limit of {max_bytes} bytes")
+    return data
 
 
 def load_plan_file(path: str | Path) -> Plan:
     """Read a GCS plan file (JSON); errors name the file and the field."""
     p = Path(path)
     try:
-        plan: Plan = decode("plan", p.read_bytes())
+        plan: Plan = decode("plan", read_bounded(p, MAX_PLAN_FILE_BYTES))
         return plan
     except PlanError as exc:
         raise PlanError(f"{p}: {exc}") from None

@@ -32,6 +32,11 @@ from shared.plan.errors import PlanError
 
 ALT_MIN_M = -500.0
 ALT_MAX_M = 30_000.0
+MAX_MISSION_ITEMS = 65_535
+"""A MAVLink mission holds at most 65,535 items (``MISSION_COUNT.count`` is a uint16); a plan's
+``local_path`` never has more points (the vehicle may report a smaller capacity:
+`onboard.core.checker.mission_capacity_problem`)."""
+MAX_GLOBAL_WAYPOINTS = 10_000
 
 
 def canonical_json(obj: Any) -> bytes:
@@ -165,10 +170,11 @@ class Plan:
             checksum = c.hexdigest(d, "map_checksum", path)
         gw_path = c.name(path, "global_waypoints")
         gws = tuple(Waypoint.from_dict(w, c.name(gw_path, i))
-                    for i, w in enumerate(c.array(d, "global_waypoints", path, min_len=1)))
+                    for i, w in enumerate(c.array(d, "global_waypoints", path, min_len=1,
+                                                    max_len=MAX_GLOBAL_WAYPOINTS)))
         lp_path = c.name(path, "local_path")
         lps = tuple(GeoPoint.from_dict(p, c.name(lp_path, i))
-                    for i, p in enumerate(c.array(d, "local_path", path, min_len=2)))
+                    for i, p in enumerate(c.array(d, "local_path", path, min_len=2, max_len=MAX_MISSION_ITEMS)))
         criteria = c.metrics(d, "criteria", path)
         mil = c.metrics(d, "mil_metrics", path)
         extras = {k: v for k, v in d.items() if k not in _PLAN_FIELDS}
@@ -342,6 +348,34 @@ class Command:
         return cls(kind)
 
 
+# ------------------------------------------------------------------------------------- heartbeat
+@dataclass(frozen=True)
+class Heartbeat:
+    """The ground station's presence beacon, signed and sent every ``interval_ms`` (key ``gcs/heartbeat``).
+
+    The vehicle counts the link as up only while verified heartbeats (or other verified requests)
+    keep arriving; ``leaving`` marks the last one of a session ended on purpose, so the vehicle
+    starts its grace time at once instead of after the heartbeat timeout.
+    """
+
+    interval_ms: int
+    leaving: bool = False
+
+    KIND: ClassVar[str] = "heartbeat"
+
+    def __post_init__(self) -> None:
+        c.check_num(self.interval_ms, "heartbeat.interval_ms", lo=10, hi=60_000)
+
+    @classmethod
+    def from_dict(cls, d: Any, path: str = "") -> Heartbeat:
+        d = c.obj(d, path or "heartbeat")
+        c.no_unknown(d, {"interval_ms", "leaving"}, path)
+        return cls(c.integer(d, "interval_ms", path, lo=10, hi=60_000), c.boolean(d, "leaving", path, default=False))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"interval_ms": self.interval_ms, "leaving": self.leaving}
+
+
 # ---------------------------------------------------------------------------------------- status
 @dataclass(frozen=True)
 class Pose:
@@ -389,12 +423,13 @@ class Status:
     map_bundle_id: str
     autopilot_connected: bool
     gcs_link: str
+    time_source: str = "system"      # where the daemon's UTC comes from (`onboard.core.clock.TimeSource`)
 
     KIND: ClassVar[str] = "status"
     FIELDS: ClassVar[frozenset[str]] = frozenset({
         "vehicle_id", "t_unix_ns", "state", "reason", "pose", "flight_mode", "armed",
         "mission_current_seq", "mission_total", "plan_id", "plan_version", "map_bundle_id",
-        "autopilot_connected", "gcs_link"})
+        "autopilot_connected", "gcs_link", "time_source"})
 
     @classmethod
     def from_dict(cls, d: Any, path: str = "") -> Status:
@@ -407,7 +442,8 @@ class Status:
                    c.integer(d, "mission_current_seq", path, lo=-1), c.integer(d, "mission_total", path, lo=0),
                    c.string(d, "plan_id", path, max_len=128), c.integer(d, "plan_version", path, lo=0),
                    c.string(d, "map_bundle_id", path, max_len=128),
-                   c.boolean(d, "autopilot_connected", path), c.string(d, "gcs_link", path, max_len=32))
+                   c.boolean(d, "autopilot_connected", path), c.string(d, "gcs_link", path, max_len=32),
+                   c.string(d, "time_source", path, max_len=32, default="system"))
 
     def to_dict(self) -> dict[str, Any]:
         return {"vehicle_id": self.vehicle_id, "t_unix_ns": self.t_unix_ns, "state": self.state,
@@ -416,7 +452,7 @@ class Status:
                 "mission_current_seq": self.mission_current_seq, "mission_total": self.mission_total,
                 "plan_id": self.plan_id, "plan_version": self.plan_version,
                 "map_bundle_id": self.map_bundle_id, "autopilot_connected": self.autopilot_connected,
-                "gcs_link": self.gcs_link}
+                "gcs_link": self.gcs_link, "time_source": self.time_source}
 
 
 # ----------------------------------------------------------------------------------------- reply
@@ -450,4 +486,5 @@ class Reply:
         return cls(False, reason, detail)
 
 
-MESSAGE_TYPES: dict[str, Any] = {t.KIND: t for t in (Plan, MapTransferBegin, MapChunk, Command, Status, Reply)}
+MESSAGE_TYPES: dict[str, Any] = {t.KIND: t for t in (Plan, MapTransferBegin, MapChunk, Command, Heartbeat, Status,
+                                                    Reply)}

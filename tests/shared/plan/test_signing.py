@@ -148,3 +148,129 @@ def test_bad_key_files(tmp_path) -> None:
     (tmp_path / "bad.pem").write_bytes(b"-----BEGIN PUBLIC KEY-----\nAAAA\n-----END PUBLIC KEY-----\n")
     with pytest.raises(PlanError, match="bad.pem"):
         load_public_key(tmp_path / "bad.pem")
+
+
+# ----------------------------------------------------------------- issue 15: bounded, authenticated first
+def _envelope(body: bytes, sig: bytes = bytes(64), kid: str | None = None) -> bytes:
+    env = {"v": 1, "body": body.decode("latin-1"), "sig": base64.b64encode(sig).decode()}
+    if kid is not None:
+        env["kid"] = kid
+    return json.dumps(env).encode()
+
+
+@pytest.mark.parametrize("wire, words", [
+    (b'{"v":1,"body":"' + b"7" * 6000 + b'","sig":"' + base64.b64encode(bytes(64)) + b'"}', "bad_signature"),
+    (b"[" * 100_000, "envelope: expected a JSON object"),
+    (b'{"v":1,"body":"[' + b"[" * 100_000 + b'","sig":"' + base64.b64encode(bytes(64)) + b'"}', "bad_signature"),
+    (b'{"v":1,"body":"\\ud800","sig":"' + base64.b64encode(bytes(64)) + b'"}', "envelope.body: not ASCII"),
+    (b'{"v":1,"body":"x","sig":"\\ud800"}', "envelope.sig"),
+    (b'{"v":1,"v":1,"body":"x","sig":"x"}', "envelope.v: given twice"),
+    (b'{"v":' + b"9" * 6000 + b',"body":"x","sig":"x"}', "envelope"),
+    (b'{"v":1e999,"body":"x","sig":"x"}', "envelope"),
+    (b'{"v":1,"body":"\\x","sig":"x"}', "envelope: not JSON"),
+    (b'{"v":1,"body":"x","sig":"x"', "envelope"),
+    ("{\"v\":1,\"body\":\"\ud800\",\"sig\":\"x\"}", "envelope"),
+    (b'{"v":1,"kid":"k-\xc3\xa9","body":"x","sig":"x"}', "not ASCII"),
+])
+def test_hostile_unsigned_envelopes_rejected_without_decoding_the_body(setup, wire, words) -> None:
+    """Row 1: 6,000-digit numbers, 100,000-deep nesting, lone surrogates: a reason, never an exception."""
+    _, _, _, verifier = setup
+    v = verifier.verify(wire)
+    assert not v.accepted and words in v.reason, v.reason
+
+
+def test_size_limit_of_the_key_first(setup) -> None:
+    _, _, signer, verifier = setup
+    wire = signer.sign(Command("rth"))
+    v = verifier.verify(wire, max_bytes=len(wire) - 1)
+    assert v.code is RejectCode.MALFORMED and f"{len(wire)} bytes, more than the limit" in v.reason
+    assert verifier.verify(wire, max_bytes=len(wire)).accepted
+
+
+def test_unknown_kid_costs_no_cryptography(setup, monkeypatch) -> None:
+    _, _, signer, verifier = setup
+    calls = []
+    monkeypatch.setattr(verifier, "_trusted", {k: _Spy(p, calls) for k, p in verifier._trusted.items()})
+    v = verifier.verify(_envelope(b"{}", kid="k-0000000000000000"))
+    assert v.code is RejectCode.UNKNOWN_KEY and calls == []
+    assert verifier.verify(_envelope(b"{}")).code is RejectCode.BAD_SIGNATURE and len(calls) == 1
+
+
+class _Spy:
+    def __init__(self, pub, calls) -> None:
+        self.pub, self.calls = pub, calls
+
+    def verify(self, sig, data) -> None:
+        self.calls.append(len(data))
+        self.pub.verify(sig, data)
+
+
+def test_signed_body_bounded_after_authentication(setup) -> None:
+    key, clock, signer, verifier = setup
+    deep = b"[" * 5000 + b"]" * 5000
+    body = b'{"kind":"command","key_id":"' + signer.key_id.encode() + b'","payload":' + deep + \
+        b',"seq":1,"t_unix_ns":1,"vehicle_id":"ts1"}'
+    v = verifier.verify(_envelope(body, key.sign(body)))
+    assert v.code is RejectCode.MALFORMED and "envelope.body: nested deeper" in v.reason
+    body = canonical_json({"vehicle_id": "ts1", "key_id": "k-other", "seq": 1, "t_unix_ns": clock.t_ns,
+                           "kind": "command", "payload": {"kind": "rth"}})
+    v = verifier.verify(_envelope(body, key.sign(body), kid=signer.key_id))
+    assert v.code is RejectCode.MALFORMED and "is not the signing key" in v.reason
+
+
+def test_sequence_far_ahead_refused_not_adopted(setup) -> None:
+    """Row 12: seq 2^62 is refused, and every later command is still accepted."""
+    key, clock, signer, verifier = setup
+    body = {"vehicle_id": "ts1", "key_id": signer.key_id, "seq": 2**62, "t_unix_ns": clock.t_ns,
+            "kind": "command", "payload": {"kind": "hold"}}
+    v = verifier.verify(_resign(key, body))
+    assert v.code is RejectCode.SEQ_OUT_OF_RANGE and "refused, not adopted" in v.reason
+    assert verifier.last_seq == {}
+    assert verifier.verify(signer.sign(Command("hold"))).accepted
+    explicit = Signer(key, "ts1", clock_ns=clock, first_seq=1)      # counters far below the clock: fine
+    fresh = Verifier({signer.key_id: key.public_key()}, "ts1", clock_ns=clock)
+    assert fresh.verify(explicit.sign(Command("hold"))).accepted
+
+
+def test_no_trusted_time_sequence_still_protects() -> None:
+    """Issue 18.5: a receiver with no trusted time accepts fresh commands and refuses replays."""
+    key = generate_private_key()
+    gcs = Signer(key, "ts1")                                        # the GCS clock is right
+    v = Verifier({key_id_of(key): key.public_key()}, "ts1", clock_ns=lambda: None)
+    wire = gcs.sign(Command("hold"))
+    assert v.verify(wire).accepted
+    assert v.verify(wire).code is RejectCode.REPLAYED_SEQ
+    assert v.verify(gcs.sign(Command("rth"))).accepted
+
+
+def test_lost_replay_table_refuses_until_a_fresh_window() -> None:
+    """Row 8 (verifier half): after a lost table no captured request is ever accepted."""
+    key = generate_private_key()
+    clock = Clock()
+    gcs = Signer(key, "ts1", clock_ns=clock)
+    captured = gcs.sign(Command("hold"))
+    clock.t_ns += 5 * 10**9
+    no_time = Verifier({gcs.key_id: key.public_key()}, "ts1", window_s=30, clock_ns=lambda: None, table_lost=True)
+    v = no_time.verify(gcs.sign(Command("rth")))
+    assert v.code is RejectCode.REPLAY_TABLE_LOST and "no trusted time" in v.reason
+    v = Verifier({gcs.key_id: key.public_key()}, "ts1", window_s=30, clock_ns=clock, table_lost=True)
+    assert v.verify(captured).code is RejectCode.REPLAY_TABLE_LOST
+    assert v.floor_unix_ns == clock.t_ns + 30 * 10**9
+    clock.t_ns += 25 * 10**9
+    during = gcs.sign(Command("rth"))
+    assert v.verify(during).code is RejectCode.REPLAY_TABLE_LOST
+    clock.t_ns += 6 * 10**9
+    assert v.verify(captured).code is RejectCode.STALE_TIMESTAMP
+    assert v.verify(during).code is RejectCode.REPLAY_TABLE_LOST          # signed inside the lock-out
+    assert v.verify(gcs.sign(Command("resume"))).accepted and not v.table_lost
+
+
+def test_heartbeats_have_their_own_sequence_space(setup) -> None:
+    from shared.plan import Heartbeat
+    key, clock, signer, verifier = setup
+    cmd = signer.sign(Command("hold"))
+    hb = signer.sign(Heartbeat(250))                                 # signed after, delivered first
+    assert verifier.verify(hb, expect_kinds=("heartbeat",)).accepted
+    assert verifier.verify(cmd).accepted
+    assert verifier.verify(hb).code is RejectCode.REPLAYED_SEQ
+    assert set(verifier.last_seq) == {signer.key_id, f"{signer.key_id}/heartbeat"}
