@@ -12,10 +12,21 @@ zenoh:
   connect: []                          # optional endpoints to dial
   lease_ms: 1000                       # Zenoh transport lease: silent-loss detection in about 1 s
   tls: {root_ca: ca.pem, certificate: uav.pem, private_key: uav.key, mtls: true}   # optional
-link: {grace_s: 10}                    # LOST after this long without the GCS
+link: {grace_s: 10,                    # LOST after this long without the GCS
+       presence: signed_heartbeats,    # or liveliness: test configs / mTLS only (onboard.core.link)
+       heartbeat_timeout_s: 1.5}       # SUSPECT this long after the last verified heartbeat
 security:
   trusted_keys: [{path: gcs.pub}, {path: backup.pub, key_id: backup}]
   replay_window_s: 30
+  trusted_time: auto                   # auto | system | autopilot | none (onboard.core.clock)
+limits:                                # optional; defaults in onboard.core.intake / transfer
+  max_request_bytes: {cmd: 8192, heartbeat: 1024, plan: 12582912, map: 5596504}
+  max_mission_items: 65535             # or what the autopilot holds, if less
+  max_map_bytes: 134217728             # one map bundle (transfer and file)
+  max_transfer_bytes: 268435456        # all map transfers in flight
+  transfer_timeout_s: 600              # an idle transfer is deleted
+  max_terrain_nodes: 4194304
+test_config: false                     # true: a test/SIL config (liveliness presence allowed)
 cache_dir: /var/lib/stratos-onboard
 home: {lat_deg: 49.685, lon_deg: 19.19, alt_amsl_m: 900, heading_deg: 270}
 planner: {name: rrtstar, budget_s: 10, lookahead_s: 5, max_attempts: 3, retry_s: 5,
@@ -36,7 +47,8 @@ from typing import Any
 
 import yaml
 
-from shared.plan import PlanError, Waypoint, key_id_of, load_public_key, public_key_raw
+from shared.plan import MAX_MISSION_ITEMS, PlanError, Waypoint, key_id_of, load_public_key, public_key_raw
+from shared.plan.keys import MAX_REQUEST_BYTES
 
 
 class ConfigError(ValueError):
@@ -76,6 +88,19 @@ class TrustedKey:
 class SecurityConfig:
     trusted_keys: tuple[TrustedKey, ...]
     replay_window_s: float = 30.0
+    trusted_time: str = "auto"
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """Resource limits of everything the ground link can send (issue 15)."""
+
+    max_request_bytes: Mapping[str, int] = field(default_factory=lambda: dict(MAX_REQUEST_BYTES))
+    max_mission_items: int = MAX_MISSION_ITEMS
+    max_map_bytes: int = 128 * 1024 * 1024
+    max_transfer_bytes: int = 256 * 1024 * 1024
+    transfer_timeout_s: float = 600.0
+    max_terrain_nodes: int = 4 * 1024 * 1024
 
 
 @dataclass(frozen=True)
@@ -114,6 +139,10 @@ class OnboardConfig:
     map_bundle: Path | None
     log_level: str
     source: Path | None = None
+    presence: str = "signed_heartbeats"
+    heartbeat_timeout_s: float = 1.5
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
+    test_config: bool = False
 
 
 _LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
@@ -184,7 +213,7 @@ def _j(path: str, k: str | int) -> str:
 def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> OnboardConfig:
     r = _Reader(base_dir)
     top = r.section(data, "", {"vehicle_id", "mavlink", "zenoh", "link", "security", "cache_dir", "home", "planner",
-                               "telemetry", "map_bundle", "log"},
+                               "telemetry", "map_bundle", "log", "limits", "test_config"},
                     {"vehicle_id", "mavlink", "zenoh", "security", "cache_dir", "home"})
     vid = r.str_(top, "vehicle_id", "")
     try:
@@ -219,10 +248,22 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
                         r.path(t, "private_key", "zenoh.tls"), mtls)
     zen = ZenohConfig(listen, connect, r.int_(z, "lease_ms", "zenoh", 1000, lo=100), tls)
 
-    link = r.section(top.get("link", {}), "link", {"grace_s"})
+    test_config = top.get("test_config", False)
+    if not isinstance(test_config, bool):
+        raise ConfigError(f"test_config: expected true/false, got {test_config!r}")
+    link = r.section(top.get("link", {}), "link", {"grace_s", "presence", "heartbeat_timeout_s"})
     grace_s = r.num(link, "grace_s", "link", 10.0, lo=0)
+    presence = r.str_(link, "presence", "link", "signed_heartbeats")
+    if presence not in ("signed_heartbeats", "liveliness"):
+        raise ConfigError(f"link.presence: {presence!r} is not one of signed_heartbeats, liveliness")
+    if presence == "liveliness" and not test_config and not (tls is not None and tls.mtls):
+        raise ConfigError("link.presence: liveliness lets any peer on the network keep the link up; use "
+                          "signed_heartbeats (or zenoh.tls with mtls: true, or mark a test config with "
+                          "test_config: true)")
+    hb_timeout = r.num(link, "heartbeat_timeout_s", "link", 1.5, gt=0, hi=60)
 
-    s = r.section(top["security"], "security", {"trusted_keys", "replay_window_s"}, {"trusted_keys"})
+    s = r.section(top["security"], "security", {"trusted_keys", "replay_window_s", "trusted_time"},
+                  {"trusted_keys"})
     keys_raw = s["trusted_keys"]
     if not isinstance(keys_raw, list) or not keys_raw:
         raise ConfigError(f"security.trusted_keys: expected a non-empty list, got {keys_raw!r}")
@@ -241,7 +282,11 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
         if any(t.key_id == kid for t in keys):
             raise ConfigError(f"{kp}.key_id: {kid!r} is used twice")
         keys.append(TrustedKey(kid, p, public_key_raw(pub)))
-    sec = SecurityConfig(tuple(keys), r.num(s, "replay_window_s", "security", 30.0, gt=0))
+    trusted_time = r.str_(s, "trusted_time", "security", "auto")
+    if trusted_time not in ("auto", "system", "autopilot", "none"):
+        raise ConfigError(f"security.trusted_time: {trusted_time!r} is not one of auto, system, autopilot, none")
+    sec = SecurityConfig(tuple(keys), r.num(s, "replay_window_s", "security", 30.0, gt=0), trusted_time)
+    limits = _limits(r, top.get("limits", {}))
 
     cache_dir = r.path(top, "cache_dir", "", must_exist=False)
 
@@ -280,7 +325,23 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     if level not in _LEVELS:
         raise ConfigError(f"log.level: {lg.get('level')!r} is not one of {', '.join(_LEVELS)}")
 
-    return OnboardConfig(vid, mav, zen, grace_s, sec, cache_dir, home, planner, rate, bundle, level, source)
+    return OnboardConfig(vid, mav, zen, grace_s, sec, cache_dir, home, planner, rate, bundle, level, source,
+                         presence, hb_timeout, limits, test_config)
+
+
+def _limits(r: _Reader, d: Any) -> LimitsConfig:
+    lm = r.section(d, "limits", {"max_request_bytes", "max_mission_items", "max_map_bytes", "max_transfer_bytes",
+                                 "transfer_timeout_s", "max_terrain_nodes"})
+    req = dict(MAX_REQUEST_BYTES)
+    given = r.section(lm.get("max_request_bytes", {}), "limits.max_request_bytes", set(MAX_REQUEST_BYTES))
+    for k in given:
+        req[k] = r.int_(given, k, "limits.max_request_bytes", lo=64)
+    d0 = LimitsConfig()
+    return LimitsConfig(req, r.int_(lm, "max_mission_items", "limits", d0.max_mission_items, lo=2),
+                        r.int_(lm, "max_map_bytes", "limits", d0.max_map_bytes, lo=1024),
+                        r.int_(lm, "max_transfer_bytes", "limits", d0.max_transfer_bytes, lo=1024),
+                        r.num(lm, "transfer_timeout_s", "limits", d0.transfer_timeout_s, gt=0),
+                        r.int_(lm, "max_terrain_nodes", "limits", d0.max_terrain_nodes, lo=4))
 
 
 def load_config(path: str | Path) -> OnboardConfig:

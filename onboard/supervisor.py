@@ -13,7 +13,14 @@ Start-up: the persisted snapshot (plan, mission, progress, map) is restored firs
 services start, READY=1 is sent as soon as they run (the autopilot may still be absent: the status
 says "waiting for the autopilot"); the LPP worker and the map load in the background. On the first
 autopilot connection after a restart the persisted mission is *ensured* (kept when the autopilot
-already has it), never replaced by another one.
+already has it), never replaced by another one. A corrupt or unusable snapshot never stops the
+start (it is logged and moved aside); a lost replay table makes the verifier refuse every request
+until a full window of trusted time has passed (`shared.plan.signing`).
+
+Trust: the ground link's presence comes from signed heartbeats (`onboard.core.link.Presence`),
+the verifier's time window from `onboard.adapters.system_clock.TrustedClock` (synchronised
+system clock, else the autopilot's GPS time, else none: sequence numbers only), and the
+resource limits of requests, map transfers, bundles and missions from the config's ``limits``.
 
 Shutdown (``stop`` event, SIGTERM in the CLI): STOPPING=1, cancel the task group, flush the state,
 close link/planner/autopilot concurrently, bounded by ``shutdown_timeout_s`` (< 5 s).
@@ -33,19 +40,26 @@ from typing import Any
 
 from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PublicKey
 
+from shared.maps.bundle import BundleLimits
 from shared.plan import Verifier
 from onboard.adapters.autopilot import Autopilot
 from onboard.adapters.ground import GroundLink
 from onboard.adapters.planner import Planner
 from onboard.adapters.sdnotify import SdNotifier
-from onboard.adapters.store import FileMapStore
+from onboard.adapters.store import FileMapStore, LoadStatus
+from onboard.adapters.system_clock import TrustedClock, system_synced
 from onboard.config import OnboardConfig
-from onboard.core import CoreConfig, LinkMonitor, MissionCore
+from onboard.core import AIRBORNE, CoreConfig, LinkMonitor, MissionCore
+from onboard.core.checker import map_coverage_problem
+from onboard.core.clock import ClockPolicy
+from onboard.core.intake import IntakeLimits
+from onboard.core.link import Presence
+from onboard.core.transfer import TransferLimits
 from onboard.services.autopilot import AutopilotService
 from onboard.services.ground import GroundService
 from onboard.services.maps import MapService
 from onboard.services.mission import MissionService
-from onboard.services.persist import PersistService
+from onboard.services.persist import PersistService, restore_heartbeat_margin
 from onboard.services.planner import PlannerService
 from onboard.services.telemetry import TelemetryService
 
@@ -77,32 +91,41 @@ def real_adapters(cfg: OnboardConfig) -> Adapters:
     from onboard.adapters.planner import LppPlanner
     from onboard.adapters.zenoh_link import ZenohGroundLink
     return Adapters(MavsdkAutopilot(cfg.mavlink.url, cfg.mavlink.connect_timeout_s),
-                    ZenohGroundLink(cfg.vehicle_id, cfg.zenoh), LppPlanner(config=cfg.planner.lpp_config()),
-                    SdNotifier())
+                    ZenohGroundLink(cfg.vehicle_id, cfg.zenoh, IntakeLimits(max_bytes=cfg.limits.max_request_bytes)),
+                    LppPlanner(config=cfg.planner.lpp_config()), SdNotifier())
 
 
 class Supervisor:
     def __init__(self, cfg: OnboardConfig, adapters: Adapters, *, clock_ns: Callable[[], int] = time.monotonic_ns,
-                 shutdown_timeout_s: float = 4.0) -> None:
+                 shutdown_timeout_s: float = 4.0, unix_clock_ns: Callable[[], int] = time.time_ns,
+                 clock_synced: Callable[[], bool | None] = system_synced) -> None:
         self.cfg = cfg
         self.ad = adapters
         self._clock = clock_ns
         self.shutdown_timeout_s = shutdown_timeout_s
-        self.store = FileMapStore(cfg.cache_dir)
+        lim = cfg.limits
+        self.store = FileMapStore(cfg.cache_dir, TransferLimits(max_bundle_bytes=lim.max_map_bytes,
+                                                                max_total_bytes=max(lim.max_transfer_bytes,
+                                                                                    lim.max_map_bytes),
+                                                                timeout_s=lim.transfer_timeout_s))
         now = clock_ns()
-        snap = self.store.load_state()
         ccfg = core_config(cfg)
-        self.core = MissionCore(ccfg, now)
-        if snap is not None:
-            try:
-                self.core = MissionCore.restore(ccfg, now, snap)
-            except (KeyError, ValueError, TypeError) as exc:
-                log.error("persisted state unusable (%s); starting idle", exc,
-                          extra={"event": "restore_failed", "error": str(exc)})
-        self.monitor = LinkMonitor(now, lease_s=max(cfg.zenoh.lease_ms / 1000.0, 1.0), grace_s=cfg.grace_s)
+        self.core = self._restore_core(ccfg, now)
+        presence = Presence(cfg.presence)
+        lease_s = cfg.heartbeat_timeout_s if presence is Presence.SIGNED_HEARTBEATS else \
+            max(cfg.zenoh.lease_ms / 1000.0, 1.0)
+        self.monitor = LinkMonitor(now, lease_s=lease_s, grace_s=cfg.grace_s, presence=presence)
+        self.trusted_clock = TrustedClock(ClockPolicy(cfg.security.trusted_time), adapters.autopilot,
+                                          unix_ns=unix_clock_ns, mono_ns=clock_ns, synced=clock_synced)
         trusted = {k.key_id: Ed25519PublicKey.from_public_bytes(k.raw) for k in cfg.security.trusted_keys}
+        replay = self.store.load_replay()
+        lost = replay.status is LoadStatus.CORRUPT
+        if lost:
+            log.error("replay table lost: every request is refused until %.0f s of trusted time have passed",
+                      cfg.security.replay_window_s, extra={"event": "replay_table_lost"})
         self.verifier = Verifier(trusted, cfg.vehicle_id, cfg.security.replay_window_s,
-                                 last_seq=self.store.load_replay())
+                                 clock_ns=self.trusted_clock.now_ns, last_seq=restore_heartbeat_margin(replay.last_seq),
+                                 table_lost=lost, floor_unix_ns=replay.floor_unix_ns)
         self.persist = PersistService(self.store)
         self.ap_service = AutopilotService(adapters.autopilot, self._post)
         self.planner_service = PlannerService(adapters.planner, self._post)
@@ -110,14 +133,41 @@ class Supervisor:
                                       on_planning=self.planner_service.submit,
                                       on_cancel_planning=self.planner_service.cancel,
                                       on_persist=self.persist.save_state, clock_ns=clock_ns)
-        self.maps = MapService(self.store, adapters.planner, self._post)
+        self.maps = MapService(self.store, adapters.planner, self._post,
+                               limits=BundleLimits(max_file_bytes=lim.max_map_bytes,
+                                                   max_terrain_nodes=lim.max_terrain_nodes),
+                               guard=self._map_guard)
         self.ground = GroundService(adapters.link, self.verifier, self.store, self.maps,
                                     post_link=self.mission.post, ask=self.mission.ask,
-                                    save_replay=self.persist.save_replay)
+                                    save_replay=self.persist.save_replay, mission_capacity=self._mission_capacity)
         self.telemetry = TelemetryService(cfg.vehicle_id, self.core, self.monitor, adapters.link, adapters.notifier,
-                                          cfg.telemetry_rate_hz)
+                                          cfg.telemetry_rate_hz, time_source=lambda: self.trusted_clock.source.value)
         self.ready = asyncio.Event()
         self.map_ready = asyncio.Event()
+
+    def _restore_core(self, ccfg: CoreConfig, now: int) -> MissionCore:
+        """The persisted core, or an idle one when the state is missing, corrupt or unusable (logged)."""
+        status, snap = self.store.load_state_status()
+        if status is LoadStatus.CORRUPT:
+            log.error("persisted state corrupt; starting idle (hook: adopt the autopilot's truth, "
+                      "onboard.core.recovery)", extra={"event": "state_lost"})
+        if snap is not None:
+            try:
+                return MissionCore.restore(ccfg, now, snap)
+            except Exception as exc:          # any content: never a crash loop under systemd
+                log.error("persisted state unusable (%s: %s); starting idle", type(exc).__name__, exc,
+                          extra={"event": "restore_failed", "error": str(exc)})
+        return MissionCore(ccfg, now)
+
+    def _map_guard(self, bundle: Any) -> str | None:
+        """A map uploaded in flight must contain the aircraft and home (`map_coverage_problem`)."""
+        v = self.core.vehicle
+        return map_coverage_problem(bundle, v.pose, self.cfg.home, v.in_air or self.core.state in AIRBORNE)
+
+    def _mission_capacity(self) -> int | None:
+        reported = getattr(self.ad.autopilot, "mission_capacity", None)
+        caps = [c for c in (self.cfg.limits.max_mission_items, reported) if isinstance(c, int)]
+        return min(caps) if caps else None
 
     def _post(self, event: Any) -> None:
         self.mission.post(event)

@@ -2,12 +2,22 @@
 
 `ZenohUplink` opens a peer-mode session that connects to the vehicle's listen endpoint(s), signs
 every request with the ground-station key (`shared.plan.Signer`) and waits for the vehicle's
-`Reply`. It can also hold the ground link: declaring the GCS liveliness token is what tells the
-vehicle the ground station is there; closing the session (or the process stopping) is how an
-operator "loses the link" on purpose.
+`Reply`.
+
+Presence: the vehicle counts the ground link as up only while *signed* messages arrive: the
+heartbeats (`shared.plan.Heartbeat` on ``gcs/heartbeat``, every ``heartbeat_interval_s``; see
+`onboard.core.link` for why not the unauthenticated liveliness token) and the requests
+themselves. Every session with a signing key sends heartbeats while one of its requests is in
+flight (a command session keeps the link up while it waits for a slow reply, but an idle
+session is no presence); ``hold_link`` is the explicit link holder (`stratos-gcs link`): it sends
+them all the time, also declares the liveliness token (what test configurations of the vehicle
+still count) and, on ``release_link`` or ``close``, sends a last ``leaving`` heartbeat, so the
+vehicle starts its grace time at once. A holder stopped without a word (SIGSTOP, radio loss) is
+noticed after the vehicle's heartbeat timeout.
 
 Threading / blocking: every method blocks the calling thread (Zenoh ``get`` waits for the reply up
-to ``timeout_s``); status callbacks run on a Zenoh thread and must not block. Not for use from an
+to ``timeout_s``); status callbacks run on a Zenoh thread and must not block; heartbeats are sent
+by a daemon thread of this object (the signer is shared under a lock). Not for use from an
 asyncio event loop thread without an executor. ``close()`` is idempotent; a closed uplink raises
 `UplinkError`.
 """
@@ -25,8 +35,10 @@ from typing import Any
 
 import zenoh
 
-from shared.plan import Command, MapChunk, MapTransferBegin, Plan, Reply, Signer, Status
-from shared.plan.keys import DEFAULT_CHUNK_SIZE, command_key, gcs_alive_key, map_key, plan_key, status_key
+from shared.plan import Command, Heartbeat, MapChunk, MapTransferBegin, Plan, PlanError, Reply, Signer, Status
+from shared.plan.codec import decode
+from shared.plan.keys import (DEFAULT_CHUNK_SIZE, command_key, gcs_alive_key, heartbeat_key, map_key, plan_key,
+                              status_key)
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +55,7 @@ class UplinkConfig:
     connect: tuple[str, ...]
     timeout_s: float = 5.0
     lease_ms: int = 1000
+    heartbeat_interval_s: float = 0.25
     root_ca_certificate: str | None = None
     connect_certificate: str | None = None
     connect_private_key: str | None = None
@@ -72,26 +85,37 @@ def zenoh_peer_config(cfg: UplinkConfig) -> dict[str, Any]:
 
 
 class ZenohUplink:
-    """Signed requests to one vehicle and, optionally, the GCS liveliness token."""
+    """Signed requests to one vehicle, signed heartbeats while open, optionally the link holder."""
 
     def __init__(self, cfg: UplinkConfig, signer: Signer | None) -> None:
         self.cfg = cfg
         self._signer = signer
+        self._sign_lock = threading.Lock()
         self._session = zenoh.open(zenoh.Config.from_json5(json.dumps(zenoh_peer_config(cfg))))
         self._token: Any = None
         self._subscriber: Any = None
         self._closed = False
         self._lock = threading.Lock()
+        self._holding = False
+        self._stop_beats = threading.Event()
+        self._beats: threading.Thread | None = None
+        self._busy = 0                     # requests in flight
+        self.heartbeats_sent = 0
         self.latest_status: Status | None = None
+        if signer is not None:
+            self._start_heartbeats()
 
     # ------------------------------------------------------------------ resource handling
     def close(self) -> None:
-        """Undeclare the token and subscriber and close the session (idempotent)."""
+        """Stop the heartbeats (a holder sends its ``leaving`` one), undeclare, close the session (idempotent)."""
         with self._lock:
             if self._closed:
                 return
+        self.release_link()
+        self._stop_heartbeats()
+        with self._lock:
             self._closed = True
-        for obj in (self._token, self._subscriber):
+        for obj in (self._subscriber,):
             if obj is not None:
                 try:
                     obj.undeclare()
@@ -125,17 +149,67 @@ class ZenohUplink:
             done.wait(0.05)
         return self.connected_peers() > 0
 
+    def _sign(self, payload: Any) -> bytes:
+        if self._signer is None:
+            raise UplinkError("no signing key: requests and heartbeats to the vehicle must be signed")
+        with self._sign_lock:
+            return self._signer.sign(payload)
+
+    def _put_heartbeat(self, leaving: bool = False) -> None:
+        wire = self._sign(Heartbeat(max(10, int(self.cfg.heartbeat_interval_s * 1000)), leaving=leaving))
+        self._session.put(heartbeat_key(self.cfg.vehicle_id), wire, congestion_control=zenoh.CongestionControl.DROP,
+                          priority=zenoh.Priority.INTERACTIVE_HIGH)
+        self.heartbeats_sent += 1
+
+    def _start_heartbeats(self) -> None:
+        if self._beats is not None:
+            return
+        self._stop_beats.clear()
+
+        def beat() -> None:
+            while not self._stop_beats.is_set():
+                try:
+                    if self._holding or self._busy:
+                        self._put_heartbeat()
+                except Exception as exc:  # noqa: BLE001 - a closed session at exit; keep the thread quiet
+                    log.debug("heartbeat not sent: %s", exc)
+                self._stop_beats.wait(self.cfg.heartbeat_interval_s)
+
+        self._beats = threading.Thread(target=beat, name="uplink-heartbeat", daemon=True)
+        self._beats.start()
+
+    def _stop_heartbeats(self) -> None:
+        beats, self._beats = self._beats, None
+        if beats is not None:
+            self._stop_beats.set()
+            beats.join(timeout=2.0)
+
     def hold_link(self) -> None:
-        """Declare the GCS liveliness token: the vehicle sees the ground station as present."""
+        """Hold the ground link: signed heartbeats (what the vehicle trusts) plus the liveliness token."""
         self._check_open()
+        if self._signer is None:
+            raise UplinkError("no signing key: the vehicle counts the link as up only while signed "
+                              "heartbeats arrive (give the ground-station key)")
+        self._holding = True
+        self._start_heartbeats()
         if self._token is None:
             self._token = self._session.liveliness().declare_token(gcs_alive_key(self.cfg.vehicle_id))
 
     def release_link(self) -> None:
-        """Undeclare the liveliness token (the vehicle sees the link as lost after its grace time)."""
-        if self._token is not None:
-            self._token.undeclare()
-            self._token = None
+        """Stop the heartbeats with a last ``leaving`` one and undeclare the token (the vehicle
+        starts its grace time at once, then flies home)."""
+        if self._holding:
+            self._holding = False
+            try:
+                self._put_heartbeat(leaving=True)
+            except Exception as exc:  # noqa: BLE001 - the vehicle then notices by timeout
+                log.debug("leaving heartbeat not sent: %s", exc)
+        token, self._token = self._token, None
+        if token is not None:
+            try:
+                token.undeclare()
+            except Exception:  # noqa: BLE001 - a closed session: nothing left to undeclare
+                pass
 
     def on_status(self, callback: Callable[[Status], None] | None = None) -> None:
         """Subscribe to the vehicle's status; ``latest_status`` always holds the newest one."""
@@ -143,8 +217,8 @@ class ZenohUplink:
 
         def handle(sample: Any) -> None:
             try:
-                status = Status.from_dict(json.loads(sample.payload.to_bytes()))
-            except (ValueError, TypeError) as exc:
+                status: Status = decode("status", sample.payload.to_bytes())
+            except (PlanError, TypeError) as exc:
                 log.warning("bad status from vehicle: %s", exc)
                 return
             self.latest_status = status
@@ -157,16 +231,24 @@ class ZenohUplink:
     # ------------------------------------------------------------------ requests
     def _request(self, key: str, payload: Any) -> Reply:
         self._check_open()
-        if self._signer is None:
-            raise UplinkError("no signing key: requests to the vehicle must be signed")
-        wire = self._signer.sign(payload)
-        replies = self._session.get(key, payload=wire, timeout=self.cfg.timeout_s)
+        wire = self._sign(payload)
+        with self._lock:
+            self._busy += 1
+        try:
+            replies = []
+            for reply in self._session.get(key, payload=wire, timeout=self.cfg.timeout_s):
+                replies.append(reply)
+                break                     # the vehicle answers once
+        finally:
+            with self._lock:
+                self._busy -= 1
         for reply in replies:
             if reply.ok is None:
                 raise UplinkError(f"{key}: the vehicle answered with an error: {reply.err.payload.to_string()}")
             try:
-                return Reply.from_dict(json.loads(reply.ok.payload.to_bytes()))
-            except (ValueError, TypeError) as exc:
+                out: Reply = decode("reply", reply.ok.payload.to_bytes())
+                return out
+            except (PlanError, TypeError) as exc:
                 raise UplinkError(f"{key}: malformed reply from the vehicle ({exc})") from None
         raise UplinkError(f"{key}: no reply within {self.cfg.timeout_s:g} s "
                           f"(is vehicle {self.cfg.vehicle_id!r} reachable at {', '.join(self.cfg.connect)}?)")

@@ -95,11 +95,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     link = sub.add_parser("link", help="hold the ground link and show the vehicle's live status",
                           formatter_class=fmt,
-                          description="Declare the ground station present (liveliness) and print the "
-                                      "vehicle's status. Stopping it (Ctrl-C) is how an operator loses the "
-                                      "link on purpose: the vehicle flies home after its grace time.",
+                          description="Hold the ground link (signed heartbeats) and print the vehicle's "
+                                      "status. Stopping it (Ctrl-C) is how an operator loses the link on "
+                                      "purpose: the vehicle flies home after its grace time.",
                           epilog="example:\n  stratos-gcs link --vehicle ts1 --connect tcp/127.0.0.1:7501")
-    add_vehicle_args(link, needs_key=False)
+    add_vehicle_args(link)                    # the key signs the heartbeats that hold the link
     link.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
     link.set_defaults(func=_link)
 
@@ -148,7 +148,7 @@ def _link(args: argparse.Namespace) -> int:
     def show(s: Status) -> None:
         print(json.dumps(s.to_dict()) if args.json else _status_line(s), flush=True)
 
-    with open_uplink(args, needs_key=False) as uplink:
+    with open_uplink(args) as uplink:
         uplink.hold_link()
         uplink.on_status(show)
         print(f"holding the ground link to {args.vehicle} (Ctrl-C to release)", file=sys.stderr, flush=True)

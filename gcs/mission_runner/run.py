@@ -5,7 +5,7 @@
    keys + onboard.yaml  ------------------> keys/, onboard.yaml, cache/ (daemon state)
    stratos-sil --connect udpout:P  -------> sil.out/err, sil_events.jsonl, trajectory.csv
    stratos-onboard run --config    -------> daemon.out/err (JSON log lines)
-   stratos-gcs link (liveliness token) ---> link.out/err       <- SIGSTOP = silent link loss
+   stratos-gcs link (signed heartbeats) --> link.out/err       <- SIGSTOP = silent link loss
    stratos-gcs map push / upload --start -> push*.out, upload.out
    timed actions (set_goal, replan, map push, link loss) by mission time of the SIL
 ```
@@ -468,8 +468,7 @@ class Vehicle:
                                                         str(cfg_path)], run_dir, env=self.env))
         self.daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
         if self.hold_link:
-            self.link = self.procs.start(Child("link", [*_script("stratos-gcs"), "link", "--vehicle", spec.vehicle_id,
-                                                        "--connect", self.endpoint, "--timeout", "20"],
+            self.link = self.procs.start(Child("link", [*_script("stratos-gcs"), "link", *self.vehicle_args()],
                                                run_dir, env=self.env))
             self.link.wait_for(lambda ln: ln.startswith("holding the ground link"), 60, "the link holder",
                                which="err")

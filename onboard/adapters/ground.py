@@ -1,4 +1,4 @@
-"""The ground-link role: requests from the GCS in, replies and status out, GCS liveliness.
+"""The ground-link role: requests from the GCS in, replies and status out, GCS presence.
 
 `GroundLink` is what the services use; `ZenohGroundLink` (``zenoh_link.py``) is the real adapter
 and `LoopbackGroundLink` below is the in-process fake with the same contract (one contract test
@@ -6,11 +6,16 @@ suite runs over both). Payloads are bytes: verification and decoding happen in t
 
 Contract:
 
-- ``await open()`` starts receiving; ``await recv()`` returns the next `GroundRequest` or
-  `GroundLinkEvent` in arrival order (FIFO, unbounded but small: requests are replied to before the
-  GCS sends the next chunk).
-- ``request.respond(data)`` sends the reply exactly once (a second call raises); if the service
-  never responds the request is answered ``{"accepted": false, "reason": "dropped"}`` on close.
+- Every arriving request passes the link's `IntakeGate` first (`onboard.core.intake`): one over
+  its key's size limit or over its lane's budget is answered at once with a refusal (its bytes
+  are not even copied) and never reaches the services.
+- ``await open()`` starts receiving; ``await recv(lane)`` returns the next admitted request of
+  that lane in arrival order: `Lane.SMALL` (commands, heartbeats, and the `GroundLinkEvent`s of
+  the GCS liveliness token), `Lane.BULK` (plans, map chunks). The service must call
+  ``gate.release(request, verified)`` once it has verified a request.
+- ``request.respond(data)`` sends the reply exactly once (a second call raises); heartbeats have
+  no reply (``respond`` is a no-op); if the service never responds the request is answered
+  ``{"accepted": false, "reason": "dropped"}`` on close.
 - ``publish_status(data)`` never blocks (a slow link drops status samples, never requests).
 - ``await close()`` is idempotent; after it ``recv`` and ``publish_status`` raise `LinkClosedError`.
 """
@@ -20,9 +25,13 @@ from __future__ import annotations
 import asyncio
 import enum
 import json
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
+
+from onboard.core.intake import LANE_OF, Admission, Intake, IntakeLimits, Lane
 
 REQUEST_KINDS = ("plan", "map", "cmd")
 
@@ -43,10 +52,11 @@ class GroundLinkEvent:
 
 @dataclass(eq=False)
 class GroundRequest:
-    kind: str                                   # "plan" | "map" | "cmd"
+    kind: str                                   # "plan" | "map" | "cmd" | "heartbeat"
     payload: bytes
-    _reply: Callable[[bytes], None] = field(repr=False)
+    _reply: Callable[[bytes], None] | None = field(repr=False)
     _done: bool = False
+    lane: Lane = Lane.SMALL
 
     @property
     def responded(self) -> bool:
@@ -56,15 +66,56 @@ class GroundRequest:
         if self._done:
             raise RuntimeError("request already responded")
         self._done = True
-        self._reply(data)
+        if self._reply is not None:
+            self._reply(data)
 
 
 DROPPED_REPLY = json.dumps({"accepted": False, "reason": "dropped: daemon shutting down", "detail": {}}).encode()
 
 
+def refusal(reason: str) -> bytes:
+    """The reply bytes of a request refused before it was read (`shared.plan.Reply` JSON)."""
+    return json.dumps({"accepted": False, "reason": reason, "detail": {}}).encode()
+
+
+class IntakeGate:
+    """`onboard.core.intake.Intake` made safe for the transport threads, with the lanes' queue depth.
+
+    ``admit`` is called on the thread the request arrives on (before its bytes are copied);
+    ``release`` by the service once the request is verified (or refused by verification).
+    """
+
+    def __init__(self, limits: IntakeLimits | None = None, clock_s: Callable[[], float] = time.monotonic) -> None:
+        self.limits = limits or IntakeLimits()
+        self._clock = clock_s
+        self._intake = Intake(self.limits, clock_s())
+        self._lock = threading.Lock()
+        self._pending = {lane: 0 for lane in Lane}
+
+    def admit(self, kind: str, size: int) -> Admission:
+        with self._lock:
+            lane = LANE_OF.get(kind)
+            a = self._intake.admit(kind, size, self._pending[lane] if lane else 0, self._clock())
+            if a.ok and a.lane is not None:
+                self._pending[a.lane] += 1
+            return a
+
+    def release(self, req: GroundRequest, verified: bool) -> None:
+        with self._lock:
+            self._pending[req.lane] = max(0, self._pending[req.lane] - 1)
+            self._intake.settle(req.kind, len(req.payload), verified, self._clock())
+
+    @property
+    def shed_counts(self) -> dict[str, int]:
+        with self._lock:
+            return {k.value: v for k, v in self._intake.shed_counts.items()}
+
+
 class GroundLink(Protocol):
+    gate: IntakeGate
+
     async def open(self) -> None: ...
-    async def recv(self) -> GroundRequest | GroundLinkEvent: ...
+    async def recv(self, lane: Lane = Lane.SMALL) -> GroundRequest | GroundLinkEvent: ...
     def publish_status(self, data: bytes) -> None: ...
     async def close(self) -> None: ...
 
@@ -72,8 +123,10 @@ class GroundLink(Protocol):
 class LoopbackGroundLink:
     """In-process ground link; the test/GCS side is `LoopbackGcs` from ``gcs_side()``."""
 
-    def __init__(self) -> None:
-        self._queue: asyncio.Queue[GroundRequest | GroundLinkEvent] = asyncio.Queue()
+    def __init__(self, limits: IntakeLimits | None = None) -> None:
+        self.gate = IntakeGate(limits)
+        self._queues: dict[Lane, asyncio.Queue[GroundRequest | GroundLinkEvent]] = \
+            {lane: asyncio.Queue() for lane in Lane}
         self._open = False
         self._closed = False
         self._pending: set[GroundRequest] = set()
@@ -86,10 +139,10 @@ class LoopbackGroundLink:
             raise LinkClosedError("loopback ground link is closed")
         self._open = True
 
-    async def recv(self) -> GroundRequest | GroundLinkEvent:
+    async def recv(self, lane: Lane = Lane.SMALL) -> GroundRequest | GroundLinkEvent:
         if self._closed:
             raise LinkClosedError("loopback ground link is closed")
-        return await self._queue.get()
+        return await self._queues[lane].get()
 
     def publish_status(self, data: bytes) -> None:
         if self._closed:
@@ -114,14 +167,20 @@ class LoopbackGroundLink:
         return LoopbackGcs(self)
 
     # ---- GCS side
-    def _inject(self, kind: str, payload: bytes, fut: asyncio.Future[bytes]) -> None:
+    def _inject(self, kind: str, payload: bytes, fut: asyncio.Future[bytes] | None) -> None:
         def reply(data: bytes) -> None:
             self._pending.discard(req)
-            if not fut.done():
+            if fut is not None and not fut.done():
                 fut.set_result(bytes(data))
-        req = GroundRequest(kind, bytes(payload), reply)
-        self._pending.add(req)
-        self._queue.put_nowait(req)
+        a = self.gate.admit(kind, len(payload))
+        if not a.ok or a.lane is None:
+            if fut is not None:
+                fut.set_result(refusal(a.reason))
+            return
+        req = GroundRequest(kind, bytes(payload), reply if fut is not None else None, lane=a.lane)
+        if fut is not None:
+            self._pending.add(req)
+        self._queues[a.lane].put_nowait(req)
 
 
 class LoopbackGcs:
@@ -138,10 +197,14 @@ class LoopbackGcs:
         async with asyncio.timeout(timeout_s):
             return await fut
 
+    async def heartbeat(self, wire: bytes) -> None:
+        """Put one (signed) heartbeat envelope; it has no reply."""
+        self._link._inject("heartbeat", wire, None)
+
     async def set_alive(self, alive: bool) -> None:
         if alive != self._link._gcs_alive:
             self._link._gcs_alive = alive
-            self._link._queue.put_nowait(GroundLinkEvent(GcsPresence.UP if alive else GcsPresence.DOWN))
+            self._link._queues[Lane.SMALL].put_nowait(GroundLinkEvent(GcsPresence.UP if alive else GcsPresence.DOWN))
 
     async def next_status(self, timeout_s: float = 5.0) -> bytes:
         fut: asyncio.Future[bytes] = asyncio.get_running_loop().create_future()

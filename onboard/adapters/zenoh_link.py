@@ -1,7 +1,11 @@
 """`ZenohGroundLink`: the ground link over Zenoh (peer mode, no router), see `ground.GroundLink`.
 
-- Queryables on ``stratos/<vid>/{plan,map,cmd}``; each query becomes a `GroundRequest` whose
+- Queryables on ``stratos/<vid>/{plan,map,cmd}``; each query is first judged by the link's
+  `IntakeGate` from its key and size alone (``len`` of the payload, nothing copied): too large or
+  over budget, it is answered at once on the Zenoh thread; else it becomes a `GroundRequest` whose
   ``respond`` calls ``query.reply`` and then drops the query (finalises it).
+- A subscriber on ``stratos/<vid>/gcs/heartbeat`` takes the ground station's signed heartbeats
+  (same gate, no reply).
 - A liveliness subscriber (with history) on ``stratos/<vid>/gcs/alive`` gives UP/DOWN events; the
   daemon declares its own token ``stratos/<vid>/onboard/alive``.
 - Status is put on ``stratos/<vid>/status`` with congestion control DROP and priority
@@ -24,8 +28,10 @@ from typing import Any
 import zenoh
 
 from shared.plan import keys
-from onboard.adapters.ground import (DROPPED_REPLY, GcsPresence, GroundLinkEvent, GroundRequest, LinkClosedError)
+from onboard.adapters.ground import (DROPPED_REPLY, GcsPresence, GroundLinkEvent, GroundRequest, IntakeGate,
+                                     LinkClosedError, refusal)
 from onboard.config import ZenohConfig
+from onboard.core.intake import IntakeLimits, Lane
 
 log = logging.getLogger(__name__)
 
@@ -57,11 +63,13 @@ def zenoh_config(cfg: ZenohConfig, mode: str = "peer") -> zenoh.Config:
 
 
 class ZenohGroundLink:
-    def __init__(self, vehicle_id: str, cfg: ZenohConfig) -> None:
+    def __init__(self, vehicle_id: str, cfg: ZenohConfig, limits: IntakeLimits | None = None) -> None:
         self.vehicle_id = vehicle_id
         self._cfg = cfg
+        self.gate = IntakeGate(limits)
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._queue: asyncio.Queue[GroundRequest | GroundLinkEvent] = asyncio.Queue()
+        self._queues: dict[Lane, asyncio.Queue[GroundRequest | GroundLinkEvent]] = \
+            {lane: asyncio.Queue() for lane in Lane}
         self._session: Any = None
         self._decls: list[Any] = []
         self._publisher: Any = None
@@ -77,6 +85,7 @@ class ZenohGroundLink:
         s, vid = self._session, self.vehicle_id
         for kind, key in (("plan", keys.plan_key(vid)), ("map", keys.map_key(vid)), ("cmd", keys.command_key(vid))):
             self._decls.append(s.declare_queryable(key, self._query_callback(kind)))
+        self._decls.append(s.declare_subscriber(keys.heartbeat_key(vid), self._on_heartbeat))
         self._decls.append(s.liveliness().declare_subscriber(keys.gcs_alive_key(vid), self._on_liveliness,
                                                              history=True))
         self._decls.append(s.liveliness().declare_token(keys.onboard_alive_key(vid)))
@@ -86,11 +95,10 @@ class ZenohGroundLink:
         log.info("zenoh ground link open on %s", ",".join(self._cfg.listen),
                  extra={"event": "zenoh_open", "listen": list(self._cfg.listen), "zid": str(s.info.zid())})
 
-    # ---- Zenoh threads: copy and hand over, never block.
+    # ---- Zenoh threads: judge by size and budget, copy, hand over; never block.
     def _query_callback(self, kind: str):  # type: ignore[no-untyped-def]
         def on_query(query: Any) -> None:
             payload = query.payload
-            data = payload.to_bytes() if payload is not None else b""
             key = str(query.key_expr)
 
             def reply(out: bytes, q: Any = query, k: str = key) -> None:
@@ -100,9 +108,18 @@ class ZenohGroundLink:
                 except Exception as exc:   # the GCS may have timed out / gone
                     log.warning("zenoh reply on %s failed: %s", k, exc, extra={"event": "zenoh_reply_failed"})
 
-            req = GroundRequest(kind, data, reply)
-            self._hand_over(req)
+            admission = self.gate.admit(kind, len(payload) if payload is not None else 0)
+            if not admission.ok or admission.lane is None:
+                reply(refusal(admission.reason))
+                return
+            data = payload.to_bytes() if payload is not None else b""
+            self._hand_over(GroundRequest(kind, data, reply, lane=admission.lane))
         return on_query
+
+    def _on_heartbeat(self, sample: Any) -> None:
+        admission = self.gate.admit("heartbeat", len(sample.payload))
+        if admission.ok and admission.lane is not None:
+            self._hand_over(GroundRequest("heartbeat", sample.payload.to_bytes(), None, lane=admission.lane))
 
     def _on_liveliness(self, sample: Any) -> None:
         up = sample.kind == zenoh.SampleKind.PUT
@@ -122,7 +139,7 @@ class ZenohGroundLink:
             if isinstance(item, GroundRequest):
                 item.respond(DROPPED_REPLY)
             return
-        if isinstance(item, GroundRequest):
+        if isinstance(item, GroundRequest) and item._reply is not None:
             self._pending.add(item)
             inner = item._reply
 
@@ -130,13 +147,14 @@ class ZenohGroundLink:
                 self._pending.discard(r)
                 inner(out)
             item._reply = reply
-        self._queue.put_nowait(item)
+        lane = item.lane if isinstance(item, GroundRequest) else Lane.SMALL
+        self._queues[lane].put_nowait(item)
 
     # ---- event loop side
-    async def recv(self) -> GroundRequest | GroundLinkEvent:
+    async def recv(self, lane: Lane = Lane.SMALL) -> GroundRequest | GroundLinkEvent:
         if self._closed:
             raise LinkClosedError("zenoh ground link is closed")
-        return await self._queue.get()
+        return await self._queues[lane].get()
 
     def publish_status(self, data: bytes) -> None:
         if self._closed or self._publisher is None:
@@ -151,10 +169,11 @@ class ZenohGroundLink:
             if not r.responded:
                 r.respond(DROPPED_REPLY)
         self._pending.clear()
-        while not self._queue.empty():
-            item = self._queue.get_nowait()
-            if isinstance(item, GroundRequest) and not item.responded:
-                item.respond(DROPPED_REPLY)
+        for q in self._queues.values():
+            while not q.empty():
+                item = q.get_nowait()
+                if isinstance(item, GroundRequest) and not item.responded:
+                    item.respond(DROPPED_REPLY)
         session, self._session = self._session, None
         if session is not None:
             for d in reversed(self._decls):

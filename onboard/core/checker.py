@@ -12,6 +12,13 @@ Plan acceptance (``check_plan``), with the reason naming the field and index:
   only absorbs rounding of AMSL altitudes in the plan file);
 - the horizontal turn radius through every three consecutive points at least ``radius_slack``
   (0.9) x R_min (points closer than 5 m are skipped).
+
+Resource checks (issue 15), pure functions for the services and the mission core:
+
+- `mission_capacity_problem`: a mission never has more items than the autopilot holds (65,535
+  for MAVLink, or the smaller capacity the vehicle reports);
+- `map_coverage_problem`: mid-flight, a new map bundle must contain the aircraft's position and
+  home (inside its terrain grid and its box), or the return home would start outside the map.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from shared.flight import Envelope
-from shared.plan import GeoPoint, Plan, Pose, Waypoint
+from shared.plan import MAX_MISSION_ITEMS, GeoPoint, Plan, Pose, Waypoint
 
 
 def _lla(points: Sequence[GeoPoint | Waypoint | Pose]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -107,3 +114,34 @@ class ObstacleChecker:
                 return (f"plan.local_path[{i + 1}]: turn radius {r[i]:.0f} m below the minimum "
                         f"{self.envelope.r_min_m:.0f} m")
         return None
+
+
+def mission_capacity_problem(n_items: int, capacity: int | None = None, field: str = "plan.local_path") -> str | None:
+    """None when ``n_items`` fit the autopilot (``capacity`` it reports, at most `MAX_MISSION_ITEMS`)."""
+    cap = MAX_MISSION_ITEMS if capacity is None else max(0, min(int(capacity), MAX_MISSION_ITEMS))
+    if n_items > cap:
+        who = "a MAVLink mission" if capacity is None or capacity >= MAX_MISSION_ITEMS else "this autopilot"
+        return f"{field}: {n_items} points, more than the {cap} mission items {who} can hold"
+    return None
+
+
+def map_coverage_problem(bundle: Any, aircraft: GeoPoint | Pose | None, home: Waypoint | GeoPoint,
+                         airborne: bool) -> str | None:
+    """None unless ``airborne`` and the aircraft or home lies outside ``bundle``'s terrain grid or box.
+
+    On the ground any map may be loaded (a new area); in flight a map that does not cover where
+    the aircraft is and where it must return to would make every plan start or end off the map.
+    An unknown aircraft position (autopilot not reporting) checks home only.
+    """
+    if not airborne:
+        return None
+    s, w, n, e = bundle.box
+    x0, x1, y0, y1 = bundle.terrain.bounds_m
+    points = [("home", home)] + ([("the aircraft", aircraft)] if aircraft is not None else [])
+    for what, p in points:
+        xy = bundle.frame.map_from_lla(np.array([p.lat_deg]), np.array([p.lon_deg]), np.array([p.alt_amsl_m]))[0]
+        inside = s <= p.lat_deg <= n and w <= p.lon_deg <= e and x0 <= xy[0] <= x1 and y0 <= xy[1] <= y1
+        if not inside:
+            return (f"map_begin.bundle_id: map {bundle.bundle_id} (box S {s:.4f} W {w:.4f} N {n:.4f} E {e:.4f}) "
+                    f"does not contain {what} at {p.lat_deg:.5f},{p.lon_deg:.5f}; refused in flight")
+    return None

@@ -1,8 +1,13 @@
 """`MapService`: makes a map bundle current: load + verify, install in the cache, give it to the
 planner, build the obstacle checker and tell the mission core (`MapUpdated`).
 
-Loading (zip + numpy, seconds for tens of MB) runs in a worker thread. At start the latest valid
-bundle in the cache is used, else the configured fallback file; a bad file is logged and skipped.
+Loading (zip + numpy, seconds for tens of MB) runs in a worker thread, within the daemon's
+`shared.maps.BundleLimits` (sizes, member names, array headers, terrain nodes: nothing is
+allocated for a bundle that would not fit). An uploaded bundle must also pass ``guard`` (the
+supervisor's `onboard.core.checker.map_coverage_problem` on the current aircraft position and
+home: a map of another place is refused in flight) before anything is installed or replaced.
+At start the latest valid bundle in the cache is used, else the configured fallback file; a bad
+file is logged and skipped.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Any
 
 from shared.flight import TWIN_STRATOS_ENVELOPE, Envelope
 from shared.maps import MapBundle, MapError
+from shared.maps.bundle import BundleLimits
 from onboard.adapters.planner import Planner
 from onboard.adapters.store import FileMapStore
 from onboard.core import MapUpdated
@@ -26,11 +32,14 @@ log = logging.getLogger(__name__)
 
 class MapService:
     def __init__(self, store: FileMapStore, planner: Planner, post: Callable[[Event], None],
-                 envelope: Envelope = TWIN_STRATOS_ENVELOPE) -> None:
+                 envelope: Envelope = TWIN_STRATOS_ENVELOPE, limits: BundleLimits | None = None,
+                 guard: Callable[[MapBundle], str | None] | None = None) -> None:
         self.store = store
         self.planner = planner
         self._post = post
         self.envelope = envelope
+        self.limits = limits or BundleLimits()
+        self._guard = guard
         self.bundle: Any = None
         self._lock = asyncio.Lock()
         self._planner_started = asyncio.Event()
@@ -40,14 +49,18 @@ class MapService:
         await self.planner.start()
         self._planner_started.set()
 
-    async def activate(self, path: Path, expect_bundle_id: str | None = None, install: bool = True) -> MapBundle:
-        """Load ``path``, check it, install it (moving it into the cache) and make it current."""
+    async def activate(self, path: Path, expect_bundle_id: str | None = None, install: bool = True,
+                       guarded: bool = True) -> MapBundle:
+        """Load ``path``, check it (and, when ``guarded``, the guard), install it and make it current."""
         await self._planner_started.wait()
         async with self._lock:
-            bundle = await asyncio.to_thread(MapBundle.load, path)
+            bundle = await asyncio.to_thread(MapBundle.load, path, self.limits)
             if expect_bundle_id is not None and bundle.bundle_id != expect_bundle_id:
                 raise MapError(f"map_begin.bundle_id: {expect_bundle_id!r} announced, but the file is "
                                f"bundle {bundle.bundle_id!r}")
+            problem = self._guard(bundle) if guarded and self._guard is not None else None
+            if problem is not None:
+                raise MapError(problem)
             if install and Path(path).resolve() != self.store.bundle_path(bundle.bundle_id).resolve():
                 if Path(path).parent.resolve() == self.store.transfers_dir.resolve():
                     final = await asyncio.to_thread(self.store.install_bundle_file, bundle.bundle_id, Path(path))
@@ -70,7 +83,7 @@ class MapService:
         cur = await asyncio.to_thread(self.store.current_bundle)
         for path, install in ([(cur[0], False)] if cur else []) + ([(fallback, True)] if fallback else []):
             try:
-                return await self.activate(path, install=install)
+                return await self.activate(path, install=install, guarded=False)
             except (MapError, OSError, ValueError, RuntimeError) as exc:   # incl. LppError from the planner
                 log.error("map %s unusable: %s", path, exc, extra={"event": "map_unusable", "path": str(path),
                                                                  "error": str(exc)})

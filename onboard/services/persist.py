@@ -1,7 +1,12 @@
 """`PersistService`: writes the latest mission snapshot and replay table off the event loop.
 
 Latest-wins: if snapshots arrive faster than the disk (fsync) takes, intermediate ones are skipped;
-the last one is always written. ``flush()`` writes what is pending (used at shutdown).
+the last one is always written. A replay table changed by a request is written at once (before
+the next request could be replayed after a crash); one changed only by heartbeats is written at
+most every ``heartbeat_persist_s`` (restored with that margin, see `HEARTBEAT_MARGIN_US`), so a
+4 Hz heartbeat does not fsync the companion computer's SD card four times a second. ``flush()``
+writes what is pending (used at shutdown). A failed write (full disk, read-only folder) is logged
+and retried with the next change; it never stops the daemon.
 """
 
 from __future__ import annotations
@@ -14,27 +19,46 @@ from onboard.adapters.store import FileMapStore
 
 log = logging.getLogger(__name__)
 
+HEARTBEAT_PERSIST_S = 2.0
+HEARTBEAT_MARGIN_US = int(HEARTBEAT_PERSIST_S * 1e6)
+"""Added to a restored heartbeat sequence: heartbeats accepted after the last write (at most
+``HEARTBEAT_PERSIST_S`` of them, with a `shared.plan.Signer`'s microsecond clock sequence) stay refused."""
+
+
+def restore_heartbeat_margin(table: dict[str, int], margin_us: int = HEARTBEAT_MARGIN_US) -> dict[str, int]:
+    """The table with every heartbeat slot (``key/heartbeat``) raised by ``margin_us``."""
+    return {k: v + margin_us if k.endswith("/heartbeat") else v for k, v in table.items()}
+
 
 class PersistService:
-    def __init__(self, store: FileMapStore) -> None:
+    def __init__(self, store: FileMapStore, heartbeat_persist_s: float = HEARTBEAT_PERSIST_S) -> None:
         self.store = store
         self._state: dict[str, Any] | None = None
-        self._replay: dict[str, int] | None = None
+        self._replay: tuple[dict[str, int], int | None] | None = None
+        self._replay_urgent = False
         self._wake = asyncio.Event()
         self._inflight: asyncio.Future[None] | None = None
+        self._heartbeat_persist_s = heartbeat_persist_s
         self.writes = 0
+        self.failures = 0
 
     def save_state(self, snapshot: dict[str, Any]) -> None:
         self._state = snapshot
         self._wake.set()
 
-    def save_replay(self, table: dict[str, int]) -> None:
-        self._replay = table
-        self._wake.set()
+    def save_replay(self, table: dict[str, int], floor_unix_ns: int | None = None, urgent: bool = True) -> None:
+        self._replay = (table, floor_unix_ns)
+        if urgent:
+            self._replay_urgent = True
+            self._wake.set()
 
     async def run(self) -> None:
         while True:
-            await self._wake.wait()
+            try:
+                async with asyncio.timeout(self._heartbeat_persist_s):
+                    await self._wake.wait()
+            except TimeoutError:
+                pass
             self._wake.clear()
             await self.flush()
 
@@ -45,6 +69,7 @@ class PersistService:
             await asyncio.shield(self._inflight)
         state, self._state = self._state, None
         replay, self._replay = self._replay, None
+        self._replay_urgent = False
         if state is None and replay is None:
             return
         self._inflight = asyncio.get_running_loop().run_in_executor(None, self._write, state, replay)
@@ -54,12 +79,17 @@ class PersistService:
             if self._inflight.done():
                 self._inflight = None
 
-    def _write(self, state: dict[str, Any] | None, replay: dict[str, int] | None) -> None:
+    def _write(self, state: dict[str, Any] | None, replay: tuple[dict[str, int], int | None] | None) -> None:
         try:
             if state is not None:
                 self.store.save_state(state)
                 self.writes += 1
             if replay is not None:
-                self.store.save_replay(replay)
-        except OSError as exc:
+                self.store.save_replay(*replay)
+        except (OSError, ValueError) as exc:
+            self.failures += 1
+            if state is not None and self._state is None:
+                self._state = state              # keep it for the next attempt
+            if replay is not None and self._replay is None:
+                self._replay = replay
             log.error("persisting state failed: %s", exc, extra={"event": "persist_failed", "error": str(exc)})

@@ -43,8 +43,16 @@ class NpyHeader:
         return math.prod(self.shape)
 
 
-def check_npy_header(data: bytes, limits: NpyLimits | None = None, what: str = "array") -> NpyHeader:
-    """The validated header of ``.npy`` bytes (nothing of the data is read or allocated)."""
+#: enough leading bytes of any ``.npy`` to hold its header (numpy's own limit is 10,000 characters)
+NPY_HEAD_BYTES = 10_000 + 64
+
+
+def check_npy_header(data: bytes, limits: NpyLimits | None = None, what: str = "array",
+                     data_len: int | None = None) -> NpyHeader:
+    """The validated header of ``.npy`` bytes (nothing of the data is read or allocated).
+
+    ``data`` may be only the first `NPY_HEAD_BYTES` of the file when ``data_len`` gives the
+    length of the whole file (e.g. a zip member's declared size)."""
     lim = limits if limits is not None else NpyLimits()
     fp = io.BytesIO(data)
     try:
@@ -71,9 +79,10 @@ def check_npy_header(data: bytes, limits: NpyLimits | None = None, what: str = "
     if nbytes > lim.max_bytes:
         raise BoundedInputError(f"{what}: {nbytes} bytes of data, more than {lim.max_bytes}")
     offset = fp.tell()
-    if len(data) - offset != nbytes:
+    total = len(data) if data_len is None else data_len
+    if total - offset != nbytes:
         raise BoundedInputError(f"{what}: header says {nbytes} bytes of data ({shape} {dtype.str}), "
-                                f"the file holds {len(data) - offset}")
+                                f"the file holds {total - offset}")
     return NpyHeader(shape, dtype, bool(fortran), offset)
 
 

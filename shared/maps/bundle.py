@@ -20,6 +20,15 @@ the origin and margins cannot change without changing the checksum. ``bundle_id`
 hex digits. ``load`` rejects an unknown format or version, a member set different from the
 manifest, or a checksum mismatch, with `MapError` naming the file and the offending value.
 
+Reading is bounded (`BundleLimits`; a bundle may come from the network): the file size, the
+member count, names (only ``manifest.json``, ``meta.json`` and ``layers/<known layer>/<name>.npy``;
+no ``..``, no absolute or odd names), the uncompressed size of each member and of all of them
+(read with a hard cap, so a member lying about its size inflates no further) are checked
+before anything is decompressed; the JSON members go through the bounded JSON reader; every
+``.npy`` header is checked (plain dtype, element count) before its array is allocated; then the
+terrain grid: at most ``max_terrain_nodes`` nodes, spacing within ``[min_spacing_m,
+max_spacing_m]``, and its corners inside the bundle's box (to within `GRID_SLACK_M`).
+
 ``save`` is atomic: it writes a temporary file in the target folder, fsyncs it, renames it over
 the target and fsyncs the folder, so a failed or interrupted write never damages the previous
 file. ``load`` builds a new object; nothing already loaded is touched when it fails.
@@ -35,6 +44,7 @@ import importlib
 import io
 import json
 import math
+import re
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -43,12 +53,14 @@ from typing import Any
 
 import numpy as np
 
+from shared.bounded import (NPY_HEAD_BYTES, BoundedInputError, JsonLimits, NpyLimits, check_npy_header, load_json,
+                            load_npy)
 from shared.geo import LocalFrame
 from shared.files import atomic_write
 from shared.maps.errors import MapError
 from shared.maps.terrain import Box, Terrain, validate_box
 
-__all__ = ["BUNDLE_FORMAT", "BUNDLE_VERSION", "LAYER_CLASSES", "MapBundle"]
+__all__ = ["BUNDLE_FORMAT", "BUNDLE_VERSION", "BundleLimits", "LAYER_CLASSES", "MapBundle"]
 
 BUNDLE_FORMAT = "stratos-map-bundle"
 BUNDLE_VERSION = 1
@@ -65,6 +77,96 @@ LAYER_CLASSES: dict[str, str] = {
     "PollutionGrid": "shared.maps.measurement",
 }
 _LAYER_NAMES = ("terrain", "airspace", "wind", "pollution")
+_MEMBER = re.compile(r"^layers/(terrain|airspace|wind|pollution)/[A-Za-z0-9_]{1,64}\.npy$")
+
+
+@dataclass(frozen=True)
+class BundleLimits:
+    """What a bundle file may hold before it is refused (defaults fit any map the GCS builds)."""
+
+    max_file_bytes: int = 256 * 1024 * 1024
+    max_members: int = 256
+    max_member_bytes: int = 256 * 1024 * 1024
+    max_total_bytes: int = 512 * 1024 * 1024
+    max_array_elements: int = 64 * 1024 * 1024
+    max_terrain_nodes: int = 16 * 1024 * 1024
+    min_spacing_m: float = 1.0
+    max_spacing_m: float = 10_000.0
+
+
+GRID_SLACK_M = 1000.0
+_JSON_MEMBER_LIMITS = JsonLimits(max_bytes=16 * 1024 * 1024, max_depth=16, max_nodes=1_000_000)
+
+
+def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, cap: int, source: str) -> bytes:
+    """The member's bytes, never more than ``cap`` (its declared size is not trusted)."""
+    with zf.open(info) as f:
+        data = f.read(cap + 1)
+    if len(data) > cap or len(data) != info.file_size:
+        raise MapError(f"{source}: member {info.filename!r} inflates beyond its declared "
+                       f"{info.file_size} bytes (limit {cap})")
+    return data
+
+
+def _check_members(zf: zipfile.ZipFile, limits: BundleLimits, source: str) -> dict[str, zipfile.ZipInfo]:
+    infos = zf.infolist()
+    if len(infos) > limits.max_members:
+        raise MapError(f"{source}: {len(infos)} members, more than {limits.max_members}")
+    out: dict[str, zipfile.ZipInfo] = {}
+    total = 0
+    for info in infos:
+        name = info.filename
+        if name not in (_MANIFEST, _META) and not _MEMBER.match(name):
+            raise MapError(f"{source}: member name {name[:120]!r} is not manifest.json, meta.json or "
+                           "layers/<terrain|airspace|wind|pollution>/<name>.npy")
+        if name in out:
+            raise MapError(f"{source}: member {name!r} is stored twice")
+        if info.file_size > limits.max_member_bytes:
+            raise MapError(f"{source}: member {name!r} declares {info.file_size} bytes, more than "
+                           f"{limits.max_member_bytes}")
+        total += info.file_size
+        out[name] = info
+    if total > limits.max_total_bytes:
+        raise MapError(f"{source}: members declare {total} bytes uncompressed, more than {limits.max_total_bytes}")
+    return out
+
+
+def _check_headers(zf: zipfile.ZipFile, infos: Mapping[str, zipfile.ZipInfo], limits: BundleLimits,
+                   source: str) -> None:
+    """Every ``.npy`` header (and the terrain's node count) from the member's first bytes only."""
+    npy = NpyLimits(max_elements=limits.max_array_elements, max_bytes=limits.max_member_bytes)
+    for name, info in infos.items():
+        if not name.endswith(".npy"):
+            continue
+        with zf.open(info) as f:
+            head = f.read(NPY_HEAD_BYTES)
+        try:
+            h = check_npy_header(head, npy, f"{source}: {name}", data_len=info.file_size)
+        except BoundedInputError as exc:
+            raise MapError(str(exc)) from None
+        if name == "layers/terrain/elev_m.npy" and h.n_elements > limits.max_terrain_nodes:
+            raise MapError(f"{source}: layer terrain: {h.n_elements} terrain nodes {h.shape}, more than the "
+                           f"limit of {limits.max_terrain_nodes}")
+
+
+def _check_grid(terrain: Terrain, box: tuple[float, ...], frame: LocalFrame, limits: BundleLimits,
+                source: str) -> None:
+    """Terrain spacing within the limits and its four corners inside the box (``GRID_SLACK_M`` or two
+    spacings of slack: a grid a little larger than its box is harmless, outside the box is not free)."""
+    dx, dy = terrain.spacing_m
+    for name, d in (("dx", dx), ("dy", dy)):
+        if not limits.min_spacing_m <= d <= limits.max_spacing_m:
+            raise MapError(f"{source}: terrain spacing {name} {d!r} m is outside "
+                           f"[{limits.min_spacing_m}, {limits.max_spacing_m}] m")
+    x0, x1, y0, y1 = terrain.bounds_m
+    lat, lon, _ = frame.lla_from_map(np.array([[x0, y0, 0.0], [x0, y1, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]]))
+    s, w, n, e = box
+    slack_lat = math.degrees(max(2.0 * max(dx, dy), GRID_SLACK_M) / 6_356_752.0)
+    slack_lon = slack_lat / max(math.cos(math.radians(max(abs(s), abs(n)))), 1e-6)
+    if np.min(lat) < s - slack_lat or np.max(lat) > n + slack_lat or np.min(lon) < w - slack_lon or \
+            np.max(lon) > e + slack_lon:
+        raise MapError(f"{source}: the terrain grid (lat {np.min(lat):.5f}..{np.max(lat):.5f}, lon "
+                       f"{np.min(lon):.5f}..{np.max(lon):.5f}) is not inside the box {list(box)}")
 
 
 def _layer_class(class_name: str, where: str) -> Any:
@@ -205,86 +307,117 @@ class MapBundle:
         return atomic_write(path, data)
 
     @classmethod
-    def load(cls, path: str | Path) -> MapBundle:
+    def load(cls, path: str | Path, limits: BundleLimits | None = None) -> MapBundle:
         """Read and verify a bundle file; `MapError` names the file and the offending value."""
         p = Path(path)
+        lim = limits or BundleLimits()
         try:
-            data = p.read_bytes()
+            with open(p, "rb") as f:
+                data = f.read(lim.max_file_bytes + 1)
         except OSError as exc:
             raise MapError(f"{p}: cannot read map bundle: {exc}") from exc
-        return cls.from_bytes(data, source=str(p))
+        if len(data) > lim.max_file_bytes:
+            raise MapError(f"{p}: map bundle larger than the limit of {lim.max_file_bytes} bytes")
+        return cls.from_bytes(data, source=str(p), limits=lim)
 
     @classmethod
-    def from_bytes(cls, data: bytes, source: str = "<bytes>") -> MapBundle:
-        """Parse and verify bundle bytes; errors name ``source``."""
+    def from_bytes(cls, data: bytes, source: str = "<bytes>", limits: BundleLimits | None = None) -> MapBundle:
+        """Parse and verify bundle bytes within ``limits``; errors name ``source``."""
+        lim = limits or BundleLimits()
+        if len(data) > lim.max_file_bytes:
+            raise MapError(f"{source}: map bundle of {len(data)} bytes, more than the limit of {lim.max_file_bytes}")
         try:
             zf = zipfile.ZipFile(io.BytesIO(data))
-        except zipfile.BadZipFile as exc:
+        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
             raise MapError(f"{source}: not a map bundle (not a zip archive: {exc})") from exc
         with zf:
-            names = set(zf.namelist())
+            infos = _check_members(zf, lim, source)
+            names = set(infos)
             if _MANIFEST not in names:
                 raise MapError(f"{source}: not a map bundle (no {_MANIFEST})")
             try:
-                manifest = json.loads(zf.read(_MANIFEST))
+                manifest = load_json(_read_member(zf, infos[_MANIFEST], _JSON_MEMBER_LIMITS.max_bytes, source),
+                                     _JSON_MEMBER_LIMITS, f"{source}: {_MANIFEST}")
                 fmt, version = manifest.get("format"), manifest.get("version")
                 listed, stored_sum = manifest.get("payload"), manifest.get("sha256")
-            except (ValueError, AttributeError, zipfile.BadZipFile) as exc:
+            except BoundedInputError as exc:
+                raise MapError(str(exc)) from None
+            except (ValueError, AttributeError, zipfile.BadZipFile, OSError, EOFError) as exc:
                 raise MapError(f"{source}: unreadable {_MANIFEST}: {exc}") from exc
             if fmt != BUNDLE_FORMAT:
                 raise MapError(f"{source}: format {fmt!r} is not {BUNDLE_FORMAT!r}")
             if version != BUNDLE_VERSION:
                 raise MapError(f"{source}: unknown map bundle version {version!r} "
                                f"(this software reads version {BUNDLE_VERSION})")
-            if not isinstance(listed, list) or set(listed) != names - {_MANIFEST}:
+            if not isinstance(listed, list) or not all(isinstance(n, str) for n in listed) or \
+                    set(listed) != names - {_MANIFEST}:
                 raise MapError(f"{source}: members {sorted(names - {_MANIFEST})} do not match the "
                                f"manifest payload {listed!r}")
             try:
-                payload = {n: zf.read(n) for n in listed}
-            except (zipfile.BadZipFile, OSError, ValueError) as exc:   # CRC errors included
+                _check_headers(zf, {n: infos[n] for n in listed}, lim, source)
+                payload = {n: _read_member(zf, infos[n], lim.max_member_bytes, source) for n in listed}
+            except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError) as exc:  # CRC errors
                 raise MapError(f"{source}: corrupt member: {exc}") from exc
         actual = _checksum(payload)
         if actual != stored_sum:
             raise MapError(f"{source}: checksum mismatch: manifest sha256 {stored_sum!r}, "
                            f"content sha256 {actual!r}")
-        bundle = cls._from_payload(payload, source)
+        bundle = cls._from_payload(payload, source, lim)
         bundle._payload_cache.update(payload)
         return bundle
 
     @classmethod
-    def _from_payload(cls, payload: Mapping[str, bytes], source: str) -> MapBundle:
+    def _from_payload(cls, payload: Mapping[str, bytes], source: str,
+                      limits: BundleLimits | None = None) -> MapBundle:
+        lim = limits or BundleLimits()
+        if _META not in payload:
+            raise MapError(f"{source}: malformed bundle: no {_META}")
         try:
-            meta = json.loads(payload[_META])
+            meta = load_json(payload[_META], _JSON_MEMBER_LIMITS, f"{source}: {_META}")
             fr = meta["frame"]
             frame = LocalFrame(float(fr["lat0_deg"]), float(fr["lon0_deg"]), float(fr["alt0_m"]))
             layers_meta = meta["layers"]
             box = tuple(float(v) for v in meta["box_deg"])
             spacing, mh, mv = meta["spacing_m"], meta["margin_h_m"], meta["margin_v_m"]
-        except (KeyError, TypeError, ValueError) as exc:
+        except BoundedInputError as exc:
+            raise MapError(str(exc)) from None
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise MapError(f"{source}: malformed {_META}: {exc!r}") from exc
+        if not isinstance(layers_meta, dict):
+            raise MapError(f"{source}: malformed {_META}: layers is not an object")
         if "terrain" not in layers_meta:
             raise MapError(f"{source}: bundle has no terrain layer (layers {sorted(layers_meta)})")
         layers: dict[str, Any] = {}
+        npy = NpyLimits(max_elements=lim.max_array_elements, max_bytes=lim.max_member_bytes)
         for name, info in layers_meta.items():
             if name not in _LAYER_NAMES:
-                raise MapError(f"{source}: unknown layer {name!r} (known: {list(_LAYER_NAMES)})")
+                raise MapError(f"{source}: unknown layer {name!r:.80} (known: {list(_LAYER_NAMES)})")
             where = f"{source} layer {name}"
+            if not isinstance(info, dict) or not isinstance(info.get("arrays", []), list):
+                raise MapError(f"{where}: malformed layer entry in {_META}")
             klass = _layer_class(str(info.get("class")), where)
             arrays: dict[str, np.ndarray] = {}
             for key in info.get("arrays", []):
                 member = f"layers/{name}/{key}.npy"
                 if member not in payload:
-                    raise MapError(f"{where}: missing array member {member!r}")
+                    raise MapError(f"{where}: missing array member {member!r:.120}")
                 try:
-                    arrays[key] = np.load(io.BytesIO(payload[member]), allow_pickle=False)
-                except ValueError as exc:
-                    raise MapError(f"{where}: array {key!r} unreadable: {exc}") from exc
+                    arrays[key] = load_npy(payload[member], npy, f"{where}: array {key!r}")
+                except BoundedInputError as exc:
+                    raise MapError(str(exc)) from None
+            if name == "terrain" and "elev_m" in arrays and arrays["elev_m"].size > lim.max_terrain_nodes:
+                raise MapError(f"{where}: {arrays['elev_m'].size} terrain nodes, more than the limit of "
+                               f"{lim.max_terrain_nodes}")
             try:
                 layers[name] = klass.from_npz_arrays(arrays)
             except MapError as exc:
                 raise MapError(f"{where}: {exc}") from exc
-        return cls(frame=frame, box=box, spacing_m=spacing, margin_h_m=mh,  # type: ignore[arg-type]
-                   margin_v_m=mv, **layers)
+            except (ValueError, TypeError, KeyError, IndexError) as exc:     # malformed arrays of a layer
+                raise MapError(f"{where}: malformed arrays ({type(exc).__name__}: {exc})") from exc
+        bundle = cls(frame=frame, box=box, spacing_m=spacing, margin_h_m=mh,  # type: ignore[arg-type]
+                     margin_v_m=mv, **layers)
+        _check_grid(bundle.terrain, bundle.box, bundle.frame, lim, source)
+        return bundle
 
     # --- derived ------------------------------------------------------------------------------
     def obstacle_map(self) -> Any:

@@ -218,6 +218,8 @@ class Plan:
 # ---------------------------------------------------------------------------------- map transfer
 MAX_MAP_SIZE = 512 * 1024 * 1024
 MAX_CHUNK_SIZE = 4 * 1024 * 1024
+MAX_CHUNKS = 65_536
+"""A transfer has at most this many chunks (so the list of missing ones stays small)."""
 
 
 @dataclass(frozen=True)
@@ -245,10 +247,14 @@ class MapTransferBegin:
     def from_dict(cls, d: Any, path: str = "") -> MapTransferBegin:
         d = c.obj(d, path or "map_begin")
         c.no_unknown(d, cls.FIELDS, path)
-        return cls(c.string(d, "transfer_id", path, ident=True), c.string(d, "bundle_id", path, ident=True),
-                   c.integer(d, "total_size", path, lo=1, hi=MAX_MAP_SIZE),
-                   c.hexdigest(d, "sha256", path, length=64),
-                   c.integer(d, "chunk_size", path, lo=1, hi=MAX_CHUNK_SIZE))
+        out = cls(c.string(d, "transfer_id", path, ident=True), c.string(d, "bundle_id", path, ident=True),
+                  c.integer(d, "total_size", path, lo=1, hi=MAX_MAP_SIZE),
+                  c.hexdigest(d, "sha256", path, length=64),
+                  c.integer(d, "chunk_size", path, lo=1, hi=MAX_CHUNK_SIZE))
+        if out.n_chunks > MAX_CHUNKS:
+            raise PlanError(f"{c.name(path, 'chunk_size')}: {out.chunk_size} bytes makes {out.n_chunks} chunks of "
+                            f"{out.total_size} bytes, more than {MAX_CHUNKS}")
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         return {"transfer_id": self.transfer_id, "bundle_id": self.bundle_id, "total_size": self.total_size,

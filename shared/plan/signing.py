@@ -35,7 +35,10 @@ heartbeat signed after a command but delivered before it never makes the command
   has trusted time and then every request signed before one full window after that moment: any
   captured request is then stale, so none is ever accepted twice.
 
-Threading: `Signer` and `Verifier` are not thread safe; use each from one thread/task.
+Threading: a `Signer` is not thread safe (use it from one thread). ``Verifier.verify`` may run
+on several threads at once (the daemon verifies plans in a worker thread while commands are
+verified on the event loop): the expensive work runs unlocked, the sequence check and commit
+under a lock, so a sequence number is never accepted twice.
 """
 from __future__ import annotations
 
@@ -45,6 +48,7 @@ import enum
 import hashlib
 import json
 import re
+import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -307,11 +311,13 @@ class Verifier:
         self._last_seq: dict[str, int] = dict(last_seq or {})
         self._table_lost = table_lost
         self._floor_ns = floor_unix_ns
+        self._lock = threading.Lock()
 
     @property
     def last_seq(self) -> dict[str, int]:
         """A copy of the replay table (persist it to survive restarts)."""
-        return dict(self._last_seq)
+        with self._lock:
+            return dict(self._last_seq)
 
     @property
     def floor_unix_ns(self) -> int | None:
@@ -325,8 +331,9 @@ class Verifier:
 
     def _trusted_now(self) -> int | None:
         now = self._clock_ns()
-        if now is not None and self._table_lost and self._floor_ns is None:
-            self._floor_ns = int(now) + self._window_ns      # the lock-out starts at the first trusted time
+        with self._lock:
+            if now is not None and self._table_lost and self._floor_ns is None:
+                self._floor_ns = int(now) + self._window_ns      # the lock-out starts at the first trusted time
         return None if now is None else int(now)
 
     def verify(self, wire: bytes | str, expect_kinds: tuple[str, ...] = (),
@@ -434,6 +441,10 @@ class Verifier:
             payload = MESSAGE_TYPES[kind].from_dict(c.get(body, "payload", "body"), "payload")
         except PlanError as exc:
             return _reject(RejectCode.MALFORMED, str(exc))
-        self._last_seq[slot] = seq
-        self._table_lost = False
+        with self._lock:        # check again and commit: another thread may have accepted meanwhile
+            last = self._last_seq.get(slot)
+            if last is not None and seq <= last:
+                return _reject(RejectCode.REPLAYED_SEQ, f"body.seq: {seq} is not above the last accepted {last}")
+            self._last_seq[slot] = seq
+            self._table_lost = False
         return Verdict(True, SignedMessage(vehicle_id, key_id, seq, t_ns, kind, payload))

@@ -23,7 +23,7 @@ def test_state_roundtrip_and_corrupt(tmp_path) -> None:
     (tmp_path / "state.json").write_bytes(b'{"format": "stratos-onb')     # torn by hand
     assert s.load_state() is None and (tmp_path / "state.json.corrupt").exists()
     s.save_replay({"k-1": 5})
-    assert s.load_replay() == {"k-1": 5}
+    assert s.load_replay().last_seq == {"k-1": 5}
     assert not list(tmp_path.glob(".*.tmp"))
 
 
@@ -88,3 +88,103 @@ def test_changed_announcement_restarts(tmp_path) -> None:
     assert s.begin_transfer(b2).missing() == [0, 1, 2, 3]
     with pytest.raises(StoreError, match="bundle_id"):
         s.bundle_path("../x")
+
+
+# ------------------------------------------------------------------ issue 15: corruption and limits
+from onboard.adapters.store import LoadStatus  # noqa: E402
+from onboard.core.transfer import TransferLimits  # noqa: E402
+
+HOSTILE = [b"[" * 100_000, b'{"format": "stratos-onboard-state", "version": 1, "snapshot": {"current_seq": 1e999}}',
+           b'{"current_seq": ' + b"9" * 6000 + b"}", os.urandom(4096), b"", b'{"a": "\\ud800"}',
+           b'{"format": "stratos-onboard-state", "version": 1, "snapshot": [1, 2]}']
+
+
+@pytest.mark.parametrize("content", HOSTILE)
+def test_state_and_replay_readers_never_raise(tmp_path, content: bytes) -> None:
+    """Rows 6 and 8: nesting 100,000 deep, 1e999, garbage: reported corrupt, moved aside, no exception."""
+    FileMapStore(tmp_path).save_state({"state": "IDLE"})
+    for name in ("state.json", "replay.json", "replay.mirror.json", "maps/current.json"):
+        (tmp_path / name).write_bytes(content)
+    s = FileMapStore(tmp_path)
+    assert s.load_state_status() == (LoadStatus.CORRUPT, None)
+    r = s.load_replay()
+    assert r.status is LoadStatus.CORRUPT and r.last_seq == {}
+    assert s.current_bundle() is None
+    assert (tmp_path / "state.json.corrupt").read_bytes() == content
+
+
+def test_checksum_detects_a_hand_edit(tmp_path) -> None:
+    s = FileMapStore(tmp_path)
+    s.save_state({"state": "MISSION", "current_seq": 4})
+    p = tmp_path / "state.json"
+    p.write_text(p.read_text().replace('"current_seq":4', '"current_seq":40'))
+    assert s.load_state_status() == (LoadStatus.CORRUPT, None)
+
+
+def test_previous_version_files_still_read(tmp_path) -> None:
+    import json
+    (tmp_path / "state.json").write_text(json.dumps({"format": "stratos-onboard-state", "version": 1,
+                                                     "snapshot": {"state": "HOLD"}}))
+    (tmp_path / "replay.json").write_text(json.dumps({"k-1": 7}))
+    s = FileMapStore(tmp_path)
+    assert s.load_state() == {"state": "HOLD"}
+    assert s.load_replay().last_seq == {"k-1": 7}
+
+
+def test_replay_mirror_and_loss(tmp_path) -> None:
+    s = FileMapStore(tmp_path)
+    assert s.load_replay().status is LoadStatus.MISSING            # first boot: nothing to lose
+    s.save_replay({"k-1": 5, "k-1/heartbeat": 9}, floor_unix_ns=123)
+    (tmp_path / "replay.json").write_bytes(b"garbage")
+    r = s.load_replay()                                           # the mirror holds it
+    assert (r.status, r.last_seq, r.floor_unix_ns) == (LoadStatus.OK, {"k-1": 5, "k-1/heartbeat": 9}, 123)
+    (tmp_path / "replay.mirror.json").write_bytes(b"garbage")
+    assert s.load_replay().status is LoadStatus.CORRUPT
+    s.save_state({"state": "IDLE"})
+    for p in tmp_path.glob("replay*"):
+        p.unlink()
+    assert s.load_replay().status is LoadStatus.CORRUPT           # deleted while a state exists: lost
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.t = 1000.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_transfer_limits_one_per_key_size_cap_and_expiry(tmp_path) -> None:
+    """Row 5: never-completed 512 MiB announcements neither pile up nor stay."""
+    clock = Clock()
+    lim = TransferLimits(max_bundle_bytes=8 << 20, max_total_bytes=12 << 20, timeout_s=60)
+    s = FileMapStore(tmp_path, limits=lim, clock_s=clock)
+    with pytest.raises(StoreError, match="total_size: 536870912 bytes is above the onboard limit"):
+        s.begin_transfer(MapTransferBegin("big", "b1", 512 << 20, "00" * 32, 4 << 20), owner="k-1")
+    for i in range(20):
+        s.begin_transfer(MapTransferBegin(f"t{i}", "b1", 6 << 20, f"{i:02x}" * 32, 1 << 20), owner="k-1")
+    assert list(s.transfers()) == ["t19"]
+    assert sorted(p.name for p in (tmp_path / "transfers").iterdir()) == ["t19.json", "t19.part"]
+    s.begin_transfer(MapTransferBegin("o1", "b1", 6 << 20, "ab" * 32, 1 << 20), owner="k-2")
+    with pytest.raises(StoreError, match="with 12582912 bytes of other transfers in flight"):
+        s.begin_transfer(MapTransferBegin("o2", "b1", 1 << 20, "cd" * 32, 1 << 20), owner="k-3")
+    clock.t += 61
+    assert sorted(s.expire_transfers()) == ["o1", "t19"]
+    assert not list((tmp_path / "transfers").iterdir())
+
+
+def test_stale_partial_files_cleaned_at_start(tmp_path) -> None:
+    data = os.urandom(5000)
+    b = MapTransferBegin("t1", "bundle1", len(data), hashlib.sha256(data).hexdigest(), 1000)
+    s = FileMapStore(tmp_path)
+    s.begin_transfer(b, owner="k-1")
+    s.write_chunk(chunks(data, 1000)[0])
+    (tmp_path / "transfers" / "orphan.part").write_bytes(b"x")
+    (tmp_path / "transfers" / "junk.json").write_bytes(b"[" * 10_000)
+    s2 = FileMapStore(tmp_path)                                   # fresh: t1 resumes, the rest goes
+    assert sorted(p.name for p in (tmp_path / "transfers").iterdir()) == ["t1.json", "t1.part"]
+    assert s2.begin_transfer(b, owner="k-1").missing() == [1, 2, 3, 4]
+    old = (tmp_path / "transfers" / "t1.json").stat().st_mtime - 3600
+    os.utime(tmp_path / "transfers" / "t1.json", (old, old))
+    FileMapStore(tmp_path, limits=TransferLimits(timeout_s=600))
+    assert not list((tmp_path / "transfers").iterdir())

@@ -47,6 +47,10 @@ class ZenohGcs:
                 raise TimeoutError(f"no reply on {key}")
             await asyncio.sleep(0.1)
 
+    async def heartbeat(self, wire: bytes) -> None:
+        """Put one (signed) heartbeat envelope on ``gcs/heartbeat`` (no reply)."""
+        await asyncio.to_thread(self.session.put, keys.heartbeat_key(self.vid), wire)
+
     async def set_alive(self, alive: bool) -> None:
         if alive and self._token is None:
             self._token = self.session.liveliness().declare_token(keys.gcs_alive_key(self.vid))

@@ -48,3 +48,27 @@ def test_bad_parameters() -> None:
         LinkMonitor(0, lease_s=0, grace_s=1)
     with pytest.raises(ValueError, match="grace_s"):
         LinkMonitor(0, lease_s=1, grace_s=-1)
+
+
+# ---------------------------------------------------------------- issue 15.2: authenticated presence
+from onboard.core.link import Presence  # noqa: E402
+
+
+def test_signed_heartbeats_only_token_ignored() -> None:
+    """Row 2 (core): a keyless peer's token keeps nothing alive and ends nothing."""
+    m = LinkMonitor(0, lease_s=1.0, grace_s=2.0, presence=Presence.SIGNED_HEARTBEATS)
+    assert m.step(0, LinkEvent.TOKEN_UP).state is LinkState.SUSPECT
+    assert m.step(1 * S, LinkEvent.MESSAGE).state is LinkState.UP
+    assert m.step(int(1.5 * S), LinkEvent.TOKEN_DOWN).state is LinkState.UP      # a forged DELETE: nothing
+    assert m.step(int(2.5 * S), LinkEvent.TOKEN_UP).state is LinkState.SUSPECT  # heartbeats stopped at 1 s
+    assert m.step(4 * S).state is LinkState.LOST                                # 2 s + 2 s grace
+    assert m.ignored_token_events == 3
+
+
+def test_leaving_heartbeat_starts_the_grace_at_once() -> None:
+    m = LinkMonitor(0, lease_s=5.0, grace_s=2.0, presence=Presence.SIGNED_HEARTBEATS)
+    m.step(0, LinkEvent.MESSAGE)
+    assert m.step(1 * S, LinkEvent.LEAVING).state is LinkState.SUSPECT
+    assert m.step(int(2.9 * S)).state is LinkState.SUSPECT
+    assert m.step(3 * S).state is LinkState.LOST
+    assert m.step(4 * S, LinkEvent.MESSAGE).state is LinkState.UP

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import yaml
 
-from shared.plan import (Command, MapChunk, MapTransferBegin, Plan, Pose, Reply, Signer, generate_private_key,
-                         save_public_key)
+from shared.plan import (Command, Heartbeat, MapChunk, MapTransferBegin, Plan, Pose, Reply, Signer,
+                         generate_private_key, save_public_key)
 from shared.plan.codec import decode
 from onboard.adapters.autopilot import FakeAutopilot
 from onboard.adapters.ground import LoopbackGroundLink
@@ -43,6 +43,26 @@ class Gcs:
     def __init__(self, link: LoopbackGroundLink, signer: Signer) -> None:
         self.side = link.gcs_side()
         self.signer = signer
+        self._beating: asyncio.Task | None = None
+
+    def hold_link(self, interval_s: float = 0.1) -> None:
+        """Send signed heartbeats every ``interval_s`` (the ground station holding the link)."""
+        async def beat() -> None:
+            while True:
+                await self.side.heartbeat(self.signer.sign(Heartbeat(int(interval_s * 1000))))
+                await asyncio.sleep(interval_s)
+        if self._beating is None:
+            self._beating = asyncio.ensure_future(beat())
+
+    async def release_link(self, leaving: bool = True) -> None:
+        """Stop the heartbeats (``leaving``: with a last signed "leaving" one, as `stratos-gcs link` does)."""
+        if self._beating is not None:
+            self._beating.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._beating
+            self._beating = None
+        if leaving:
+            await self.side.heartbeat(self.signer.sign(Heartbeat(100, leaving=True)))
 
     async def send(self, kind: str, payload) -> Reply:
         return decode("reply", await self.side.request(kind, self.signer.sign(payload)))

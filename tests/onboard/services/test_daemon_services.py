@@ -117,9 +117,9 @@ async def test_link_loss_flies_planned_rth(setup) -> None:
     tmp, key, cfg, bundle, bpath, pose = setup
     async with Daemon(cfg, pose) as d:
         gcs = make_gcs(d, key)
-        await gcs.side.set_alive(True)
+        gcs.hold_link()
         await fly_plan(d, gcs, bundle, bpath)
-        await gcs.side.set_alive(False)
+        await gcs.release_link()
         await until(lambda: d.sup.core.state.value == "RTH", timeout_s=5, what="RTH")
         goal = d.planner.requests[-1][1]
         assert goal == d.cfg.home
@@ -186,9 +186,9 @@ async def test_link_loss_rth_with_real_lpp(tmp_path) -> None:
     async with Daemon(cfg, Pose(start.lat_deg, start.lon_deg, CRUISE_M, 90.0, 22.0), planner=LppPlanner(),
                       time_scale=5.0) as d:
         gcs = make_gcs(d, key)
-        await gcs.side.set_alive(True)
+        gcs.hold_link()
         await fly_plan(d, gcs, bundle, bpath, plan=east_plan(bundle, x1=-1500.0))
-        await gcs.side.set_alive(False)
+        await gcs.release_link()
         await until(lambda: d.sup.core.state.value == "RTH", timeout_s=25, what="RTH planned by the LPP")
         path = d.sup.core.mission.points
         checker = ObstacleChecker.from_bundle(bundle, TWIN_STRATOS_ENVELOPE)
