@@ -13,6 +13,8 @@ contract suite runs over both, the real one against the SIL):
 - ``hold(alt_amsl_m)`` loiters here (at ``alt_amsl_m`` if given); ``start_mission()`` continues
   the mission; ``return_to_launch()`` is the autopilot's own RTL.
 - Failures raise `AutopilotError` with the reason. Calls while disconnected raise at once.
+- ``utc_sample`` (optional): the autopilot's UTC in ns (GPS time) and the monotonic ns it arrived
+  at, or None when the autopilot gives none.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ class AutopilotError(RuntimeError):
 class Autopilot(Protocol):
     vehicle: VehicleState
     updated: asyncio.Event
+    utc_sample: tuple[int, int] | None
 
     async def run(self) -> None: ...
     async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None: ...
@@ -66,6 +69,7 @@ class FakeAutopilot:
         self._hold_target: GeoPoint | None = None
         self._closed = False
         self.fail_next: str | None = None
+        self.utc_sample: tuple[int, int] | None = None       # tests set a GPS time here
 
     def set_connected(self, connected: bool) -> None:
         self.vehicle = replace(self.vehicle, connected=connected)

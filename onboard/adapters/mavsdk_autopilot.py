@@ -11,6 +11,12 @@ SIL accepts it, `shared.sil.protocol.GLOBAL_FRAMES`), current=1 on the first ite
 ``start_mission`` is PX4's DO_SET_MODE(AUTO, MISSION); ``hold`` is DO_SET_MODE(AUTO, LOITER),
 with an altitude it is ``goto_location`` (DO_REPOSITION) at the current position.
 
+Time: ``utc_sample`` is the autopilot's UTC (MAVLink SYSTEM_TIME.time_unix_usec, its GPS time,
+through MAVSDK's ``subscribe_unix_epoch_time``) with the monotonic time it arrived, for
+`onboard.adapters.system_clock.TrustedClock`. An autopilot that sends no SYSTEM_TIME, or zero
+(no GPS fix yet), leaves it None; the daemon then falls back (its own clock if synchronised,
+else sequence numbers only) and says so in its status (``time_source``).
+
 Resource handling: ``run()`` owns the MAVSDK instance; cancelling it closes the subscriptions,
 destroys the plugins and the instance. ``close()`` is idempotent.
 Blocking: MAVSDK calls run in its executor threads (the asyncio wrapper); nothing blocks the loop.
@@ -21,6 +27,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+import time
 from collections.abc import AsyncIterator, Callable, Sequence
 from dataclasses import replace
 from typing import Any
@@ -94,6 +101,7 @@ class MavsdkAutopilot:
         self._closed = False
         self._heading_deg = 0.0
         self._ground = (0.0, 0.0)
+        self.utc_sample: tuple[int, int] | None = None     # (autopilot UTC ns, monotonic ns at arrival)
 
     def _set(self, **kw: Any) -> None:
         self.vehicle = replace(self.vehicle, **kw)
@@ -132,6 +140,7 @@ class MavsdkAutopilot:
                     tg.create_task(self._watch(self._tel.subscribe_armed(), lambda a: self._set(armed=bool(a))))
                     tg.create_task(self._watch(self._tel.subscribe_in_air(), lambda a: self._set(in_air=bool(a))))
                     tg.create_task(self._watch(self._mr.subscribe_mission_progress(), self._on_progress))
+                    tg.create_task(self._watch_utc(self._tel))
             finally:
                 for plugin in (self._tel, self._act, self._mr):
                     try:
@@ -149,6 +158,25 @@ class MavsdkAutopilot:
                     await r
         finally:
             await gen.aclose()  # type: ignore[attr-defined]
+
+    async def _watch_utc(self, tel: TelemetryAsync) -> None:
+        """The autopilot's UTC, optional: a failing subscription is logged, never fatal."""
+        try:
+            await self._watch(tel.subscribe_unix_epoch_time(), self._on_unix_epoch)
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:
+            log.warning("no UTC from the autopilot (%s); the daemon falls back to its own clock or none", exc,
+                        extra={"event": "autopilot_utc_unavailable", "error": str(exc)})
+
+    def _on_unix_epoch(self, time_us: Any) -> None:
+        us = int(time_us)
+        if us <= 0:
+            return                          # SYSTEM_TIME without a GPS fix
+        first = self.utc_sample is None
+        self.utc_sample = (us * 1000, time.monotonic_ns())
+        if first:
+            log.info("UTC from the autopilot: %d us", us, extra={"event": "autopilot_utc", "unix_us": us})
 
     def _on_connected(self, connected: bool) -> None:
         if connected != self.vehicle.connected:
