@@ -139,7 +139,8 @@ class Supervisor:
                                guard=self._map_guard)
         self.ground = GroundService(adapters.link, self.verifier, self.store, self.maps,
                                     post_link=self.mission.post, ask=self.mission.ask,
-                                    save_replay=self.persist.save_replay, mission_capacity=self._mission_capacity)
+                                    save_replay=self.persist.save_replay, mission_capacity=self._mission_capacity,
+                                    housekeeping_s=min(10.0, lim.transfer_timeout_s / 2))
         self.telemetry = TelemetryService(cfg.vehicle_id, self.core, self.monitor, adapters.link, adapters.notifier,
                                           cfg.telemetry_rate_hz, time_source=lambda: self.trusted_clock.source.value)
         self.ready = asyncio.Event()

@@ -31,7 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from onboard.core.intake import LANE_OF, Admission, Intake, IntakeLimits, Lane
+from onboard.core.intake import Admission, Intake, IntakeLimits, Lane, LaneQueue
 
 REQUEST_KINDS = ("plan", "map", "cmd")
 
@@ -79,10 +79,12 @@ def refusal(reason: str) -> bytes:
 
 
 class IntakeGate:
-    """`onboard.core.intake.Intake` made safe for the transport threads, with the lanes' queue depth.
+    """`onboard.core.intake.Intake` made safe for the transport threads, plus the small lane's prefilter.
 
     ``admit`` is called on the thread the request arrives on (before its bytes are copied);
-    ``release`` by the service once the request is verified (or refused by verification).
+    ``prefilter`` (set by the service: `shared.plan.Verifier.prefilter`) then refuses small-lane
+    envelopes that are malformed or name an unknown key before they are queued; ``release`` is
+    called by the service once a request is verified (or refused by verification).
     """
 
     def __init__(self, limits: IntakeLimits | None = None, clock_s: Callable[[], float] = time.monotonic) -> None:
@@ -90,25 +92,74 @@ class IntakeGate:
         self._clock = clock_s
         self._intake = Intake(self.limits, clock_s())
         self._lock = threading.Lock()
-        self._pending = {lane: 0 for lane in Lane}
+        self._bulk_pending = 0
+        self.prefilter: Callable[[bytes], str | None] | None = None
+        self.prefiltered = 0
 
     def admit(self, kind: str, size: int) -> Admission:
         with self._lock:
-            lane = LANE_OF.get(kind)
-            a = self._intake.admit(kind, size, self._pending[lane] if lane else 0, self._clock())
-            if a.ok and a.lane is not None:
-                self._pending[a.lane] += 1
+            a = self._intake.admit(kind, size, self._bulk_pending, self._clock())
+            if a.ok and a.lane is Lane.BULK:
+                self._bulk_pending += 1
             return a
+
+    def refuse_early(self, req: GroundRequest) -> str | None:
+        """The prefilter's reason to refuse a small-lane request before queueing it, or None."""
+        if req.lane is not Lane.SMALL or self.prefilter is None:
+            return None
+        reason = self.prefilter(req.payload)
+        if reason is not None:
+            with self._lock:
+                self.prefiltered += 1
+        return reason
 
     def release(self, req: GroundRequest, verified: bool) -> None:
         with self._lock:
-            self._pending[req.lane] = max(0, self._pending[req.lane] - 1)
+            if req.lane is Lane.BULK:
+                self._bulk_pending = max(0, self._bulk_pending - 1)
             self._intake.settle(req.kind, len(req.payload), verified, self._clock())
+
+    def evicted(self) -> None:
+        with self._lock:
+            self._intake.evicted()
 
     @property
     def shed_counts(self) -> dict[str, int]:
         with self._lock:
-            return {k.value: v for k, v in self._intake.shed_counts.items()}
+            return {**{k.value: v for k, v in self._intake.shed_counts.items()}, "prefiltered": self.prefiltered}
+
+
+class LaneBuffers:
+    """The lanes' queues on the event-loop side (`onboard.core.intake.LaneQueue` + a wake-up each).
+
+    ``put`` (event loop thread) queues a request or link event; a small-lane request dropped as
+    the oldest of a full queue is answered ``busy`` at once. ``get`` waits for the next item.
+    """
+
+    def __init__(self, gate: IntakeGate) -> None:
+        self.gate = gate
+        self._queues = {lane: LaneQueue(lane, gate.limits.max_pending[lane]) for lane in Lane}
+        self._wake = {lane: asyncio.Event() for lane in Lane}
+
+    def put(self, item: GroundRequest | GroundLinkEvent, lane: Lane) -> None:
+        dropped = self._queues[lane].push(item)
+        if isinstance(dropped, GroundRequest):
+            self.gate.evicted()
+            if not dropped.responded:
+                dropped.respond(refusal(f"busy: dropped as the oldest of {self._queues[lane].max_pending} "
+                                        f"waiting {lane.value}-lane requests; retry"))
+        self._wake[lane].set()
+
+    async def get(self, lane: Lane) -> GroundRequest | GroundLinkEvent:
+        q = self._queues[lane]
+        while not len(q):
+            self._wake[lane].clear()
+            await self._wake[lane].wait()
+        item: GroundRequest | GroundLinkEvent = q.pop()
+        return item
+
+    def drain(self) -> list[GroundRequest | GroundLinkEvent]:
+        return [x for q in self._queues.values() for x in q.drain()]
 
 
 class GroundLink(Protocol):
@@ -125,8 +176,7 @@ class LoopbackGroundLink:
 
     def __init__(self, limits: IntakeLimits | None = None) -> None:
         self.gate = IntakeGate(limits)
-        self._queues: dict[Lane, asyncio.Queue[GroundRequest | GroundLinkEvent]] = \
-            {lane: asyncio.Queue() for lane in Lane}
+        self._lanes = LaneBuffers(self.gate)
         self._open = False
         self._closed = False
         self._pending: set[GroundRequest] = set()
@@ -142,7 +192,7 @@ class LoopbackGroundLink:
     async def recv(self, lane: Lane = Lane.SMALL) -> GroundRequest | GroundLinkEvent:
         if self._closed:
             raise LinkClosedError("loopback ground link is closed")
-        return await self._queues[lane].get()
+        return await self._lanes.get(lane)
 
     def publish_status(self, data: bytes) -> None:
         if self._closed:
@@ -178,9 +228,13 @@ class LoopbackGroundLink:
                 fut.set_result(refusal(a.reason))
             return
         req = GroundRequest(kind, bytes(payload), reply if fut is not None else None, lane=a.lane)
+        reason = self.gate.refuse_early(req)
+        if reason is not None:
+            req.respond(refusal(reason))
+            return
         if fut is not None:
             self._pending.add(req)
-        self._queues[a.lane].put_nowait(req)
+        self._lanes.put(req, a.lane)
 
 
 class LoopbackGcs:
@@ -204,7 +258,7 @@ class LoopbackGcs:
     async def set_alive(self, alive: bool) -> None:
         if alive != self._link._gcs_alive:
             self._link._gcs_alive = alive
-            self._link._queues[Lane.SMALL].put_nowait(GroundLinkEvent(GcsPresence.UP if alive else GcsPresence.DOWN))
+            self._link._lanes.put(GroundLinkEvent(GcsPresence.UP if alive else GcsPresence.DOWN), Lane.SMALL)
 
     async def next_status(self, timeout_s: float = 5.0) -> bytes:
         fut: asyncio.Future[bytes] = asyncio.get_running_loop().create_future()

@@ -2,6 +2,7 @@
 
 Layout under ``root``::
 
+    .initialised               written at the first start: a used folder without replay table lost it
     state.json                 mission snapshot (plan, mission, progress, map version)
     replay.json                highest accepted signature sequence number per key (and a mirror,
     replay.mirror.json         written second: the table is lost only if both are unreadable)
@@ -107,6 +108,13 @@ class FileMapStore:
             stale.unlink(missing_ok=True)
         self._transfers: dict[str, TransferProgress] = {}
         self._recover_transfers()
+        marker = self.root / ".initialised"
+        self.fresh = not marker.exists()          # True only the first time this folder is used
+        if self.fresh:
+            try:
+                atomic_write(marker, b"stratos-onboard cache\n")
+            except OSError as exc:
+                log.error("cannot mark %s as used: %s", self.root, exc, extra={"event": "store_marker_failed"})
 
     # ------------------------------------------------------------------------------- JSON files
     def _save_doc(self, path: Path, fmt: str, key: str, content: Any) -> None:
@@ -181,7 +189,8 @@ class FileMapStore:
 
     def load_replay(self) -> ReplayRecord:
         """The newest of the two copies (per slot); ``status`` CORRUPT when neither is readable but
-        one existed, or when both are gone while a mission state exists (the table was deleted)."""
+        one existed, or when both are gone from a folder used before (the table was deleted).
+        A new, empty cache folder is a first start: MISSING (nothing to protect yet)."""
         def v1(d: Any) -> Any:
             t = _int_table(d)
             return None if t is None else {"last_seq": t, "floor_unix_ns": None}
@@ -204,8 +213,8 @@ class FileMapStore:
                     floor = f if floor is None else max(floor, f)
         if LoadStatus.OK in statuses:
             return ReplayRecord(last, floor, LoadStatus.OK)
-        had_state = (self.root / "state.json").exists() or (self.root / "state.json.corrupt").exists()
-        lost = LoadStatus.CORRUPT in statuses or had_state
+        used = not self.fresh or (self.root / "state.json").exists() or (self.root / "state.json.corrupt").exists()
+        lost = LoadStatus.CORRUPT in statuses or used
         return ReplayRecord({}, None, LoadStatus.CORRUPT if lost else LoadStatus.MISSING)
 
     # ---------------------------------------------------------------------------------- bundles

@@ -29,7 +29,7 @@ import zenoh
 
 from shared.plan import keys
 from onboard.adapters.ground import (DROPPED_REPLY, GcsPresence, GroundLinkEvent, GroundRequest, IntakeGate,
-                                     LinkClosedError, refusal)
+                                     LaneBuffers, LinkClosedError, refusal)
 from onboard.config import ZenohConfig
 from onboard.core.intake import IntakeLimits, Lane
 
@@ -68,8 +68,7 @@ class ZenohGroundLink:
         self._cfg = cfg
         self.gate = IntakeGate(limits)
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._queues: dict[Lane, asyncio.Queue[GroundRequest | GroundLinkEvent]] = \
-            {lane: asyncio.Queue() for lane in Lane}
+        self._lanes = LaneBuffers(self.gate)
         self._session: Any = None
         self._decls: list[Any] = []
         self._publisher: Any = None
@@ -113,13 +112,20 @@ class ZenohGroundLink:
                 reply(refusal(admission.reason))
                 return
             data = payload.to_bytes() if payload is not None else b""
-            self._hand_over(GroundRequest(kind, data, reply, lane=admission.lane))
+            req = GroundRequest(kind, data, reply, lane=admission.lane)
+            reason = self.gate.refuse_early(req)
+            if reason is not None:
+                reply(refusal(reason))
+                return
+            self._hand_over(req)
         return on_query
 
     def _on_heartbeat(self, sample: Any) -> None:
         admission = self.gate.admit("heartbeat", len(sample.payload))
         if admission.ok and admission.lane is not None:
-            self._hand_over(GroundRequest("heartbeat", sample.payload.to_bytes(), None, lane=admission.lane))
+            req = GroundRequest("heartbeat", sample.payload.to_bytes(), None, lane=admission.lane)
+            if self.gate.refuse_early(req) is None:
+                self._hand_over(req)
 
     def _on_liveliness(self, sample: Any) -> None:
         up = sample.kind == zenoh.SampleKind.PUT
@@ -147,14 +153,13 @@ class ZenohGroundLink:
                 self._pending.discard(r)
                 inner(out)
             item._reply = reply
-        lane = item.lane if isinstance(item, GroundRequest) else Lane.SMALL
-        self._queues[lane].put_nowait(item)
+        self._lanes.put(item, item.lane if isinstance(item, GroundRequest) else Lane.SMALL)
 
     # ---- event loop side
     async def recv(self, lane: Lane = Lane.SMALL) -> GroundRequest | GroundLinkEvent:
         if self._closed:
             raise LinkClosedError("zenoh ground link is closed")
-        return await self._queues[lane].get()
+        return await self._lanes.get(lane)
 
     def publish_status(self, data: bytes) -> None:
         if self._closed or self._publisher is None:
@@ -169,11 +174,9 @@ class ZenohGroundLink:
             if not r.responded:
                 r.respond(DROPPED_REPLY)
         self._pending.clear()
-        for q in self._queues.values():
-            while not q.empty():
-                item = q.get_nowait()
-                if isinstance(item, GroundRequest) and not item.responded:
-                    item.respond(DROPPED_REPLY)
+        for item in self._lanes.drain():
+            if isinstance(item, GroundRequest) and not item.responded:
+                item.respond(DROPPED_REPLY)
         session, self._session = self._session, None
         if session is not None:
             for d in reversed(self._decls):

@@ -6,26 +6,32 @@ not even copied yet), in this order:
 1. **size**: more than the key's limit (`IntakeLimits.max_bytes`, `shared.plan.keys.MAX_REQUEST_BYTES`
    by default) is refused as ``too_large``;
 2. **lane**: heartbeats and commands travel in the *small* lane, plans and map chunks in the
-   *bulk* lane; each lane has its own queue and worker, so a plan being verified never delays a
-   command, and a lane with ``max_pending`` requests waiting sheds new ones (``busy``);
-3. **budget**: a token bucket per lane over bytes (bulk) or messages (small) bounds the
-   verification work a flood can cause; over budget the request is shed (``busy``).
+   *bulk* lane; each lane has its own queue (`LaneQueue`) and worker, so a plan being verified
+   never delays a command;
+3. **bulk budget**: a token bucket over bytes bounds the verification work (parse + signature
+   over up to 12 MB each) that plans and map chunks can cause; over budget, or with
+   ``max_pending`` bulk requests already waiting, a new one is shed (``busy``). `Intake.settle`
+   refunds a bulk request that verified (the ground station's own uploads cost nothing in the
+   long run) and charges one that did not ``failure_cost`` times over, so forged and unsigned
+   bulk traffic exhausts the budget first.
 
-After verification `Intake.settle` settles the bill: a request that verified is refunded (the
-ground station's own traffic costs nothing in the long run), one that failed (unsigned, unknown
-key, bad signature, malformed) is charged ``failure_cost`` times over, so unsigned and forged
-traffic exhausts the budget first and is the first to be shed, while the budget left for genuine
-traffic refills at the lane's rate.
+The small lane has no rate limit to shed genuine commands with: its requests are at most a few
+KB and cost one signature check (~0.1-0.2 ms); before even that, the link's prefilter refuses an
+envelope that is malformed or names an unknown key (microseconds, on arrival). Its queue is
+served newest first and, when ``max_pending`` are waiting, drops the *oldest*: under a flood of
+forged commands a genuine one (which its sender sends only after the previous reply) is verified
+next instead of behind the backlog, and stale heartbeats are the ones dropped.
 
-Times are seconds of a monotonic clock, injected. Not thread safe (used from the event loop;
-the Zenoh callbacks hand over to it).
+Times are seconds of a monotonic clock, injected. Not thread safe (callers lock).
 """
 
 from __future__ import annotations
 
 import enum
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from shared.plan.keys import MAX_REQUEST_BYTES
 
@@ -49,9 +55,7 @@ class IntakeLimits:
     max_bytes: Mapping[str, int] = field(default_factory=lambda: dict(MAX_REQUEST_BYTES))
     bulk_bytes_per_s: float = 32.0 * 1024 * 1024      # pre-authentication bytes of plans + map chunks
     bulk_burst_bytes: float = 48.0 * 1024 * 1024
-    small_per_s: float = 2000.0                       # commands + heartbeats per second
-    small_burst: float = 500.0
-    max_pending: Mapping[Lane, int] = field(default_factory=lambda: {Lane.SMALL: 256, Lane.BULK: 3})
+    max_pending: Mapping[Lane, int] = field(default_factory=lambda: {Lane.SMALL: 64, Lane.BULK: 2})
     failure_cost: float = 4.0                         # a failed request is charged this many times
 
     def __post_init__(self) -> None:
@@ -59,7 +63,7 @@ class IntakeLimits:
             v = self.max_bytes.get(k)
             if isinstance(v, bool) or not isinstance(v, int) or v < 64:
                 raise ValueError(f"max_bytes.{k}: expected an integer >= 64, got {v!r}")
-        for name in ("bulk_bytes_per_s", "bulk_burst_bytes", "small_per_s", "small_burst"):
+        for name in ("bulk_bytes_per_s", "bulk_burst_bytes"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
         if self.bulk_burst_bytes < max(self.max_bytes[k] for k in ("plan", "map")):
@@ -109,40 +113,68 @@ class Admission:
 class Intake:
     def __init__(self, limits: IntakeLimits, now_s: float) -> None:
         self.limits = limits
-        self._buckets = {Lane.SMALL: TokenBucket(limits.small_per_s, limits.small_burst, now_s),
-                         Lane.BULK: TokenBucket(limits.bulk_bytes_per_s, limits.bulk_burst_bytes, now_s)}
+        self._bulk = TokenBucket(limits.bulk_bytes_per_s, limits.bulk_burst_bytes, now_s)
         self.shed_counts: dict[Shed, int] = {s: 0 for s in Shed}
-
-    @staticmethod
-    def _cost(lane: Lane, size: int) -> float:
-        return 1.0 if lane is Lane.SMALL else float(size)
 
     def _shed(self, shed: Shed, reason: str, lane: Lane | None = None) -> Admission:
         self.shed_counts[shed] += 1
         return Admission(False, lane, shed, f"{shed.value}: {reason}")
 
     def admit(self, key: str, size: int, pending: int, now_s: float) -> Admission:
-        """Whether a request of ``size`` bytes on ``key`` may be queued (``pending`` already wait)."""
+        """Whether a request of ``size`` bytes on ``key`` may be queued (``pending`` bulk ones wait)."""
         lane = LANE_OF.get(key)
         if lane is None:
             return self._shed(Shed.UNKNOWN_KEY, f"key {key!r:.40} takes no requests")
         limit = self.limits.max_bytes[key]
         if size > limit:
             return self._shed(Shed.TOO_LARGE, f"{size} bytes on {key}, more than its limit of {limit}", lane)
-        if pending >= self.limits.max_pending[lane]:
-            return self._shed(Shed.BUSY, f"{pending} {lane.value} requests already waiting; retry", lane)
-        if not self._buckets[lane].take(self._cost(lane, size), now_s):
-            return self._shed(Shed.BUSY, f"the {lane.value} lane's verification budget is spent "
-                                         "(mostly by refused requests); retry", lane)
+        if lane is Lane.BULK:
+            if pending >= self.limits.max_pending[lane]:
+                return self._shed(Shed.BUSY, f"{pending} bulk requests already waiting; retry", lane)
+            if not self._bulk.take(float(size), now_s):
+                return self._shed(Shed.BUSY, "the bulk lane's verification budget is spent (mostly by refused "
+                                             "requests); retry", lane)
         return Admission(True, lane)
 
+    def evicted(self) -> None:
+        """Count a small-lane request dropped as the oldest of a full queue."""
+        self.shed_counts[Shed.BUSY] += 1
+
     def settle(self, key: str, size: int, verified: bool, now_s: float) -> None:
-        """Refund a request that verified; charge one that did not ``failure_cost - 1`` more times."""
-        lane = LANE_OF.get(key)
-        if lane is None:
+        """Bulk: refund a request that verified; charge one that did not ``failure_cost - 1`` more times."""
+        if LANE_OF.get(key) is not Lane.BULK:
             return
-        cost = self._cost(lane, size)
         if verified:
-            self._buckets[lane].refund(cost, now_s)
+            self._bulk.refund(float(size), now_s)
         else:
-            self._buckets[lane].charge(cost * (self.limits.failure_cost - 1.0), now_s)
+            self._bulk.charge(size * (self.limits.failure_cost - 1.0), now_s)
+
+
+class LaneQueue:
+    """The waiting requests of one lane: bulk first-in first-out; small newest first, dropping the oldest.
+
+    ``push`` returns the item dropped to make room (small lane), if any; ``pop`` the next to serve.
+    Items are opaque (requests, link events).
+    """
+
+    def __init__(self, lane: Lane, max_pending: int) -> None:
+        self.lane = lane
+        self.max_pending = max_pending
+        self._items: deque[Any] = deque()
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def push(self, item: Any) -> Any | None:
+        self._items.append(item)
+        if self.lane is Lane.SMALL and len(self._items) > self.max_pending:
+            return self._items.popleft()
+        return None
+
+    def pop(self) -> Any:
+        return self._items.pop() if self.lane is Lane.SMALL else self._items.popleft()
+
+    def drain(self) -> list[Any]:
+        out = list(self._items)
+        self._items.clear()
+        return out

@@ -90,6 +90,7 @@ class GroundService:
         self.requests = 0
         self.rejected = 0
         self.heartbeats = 0
+        link.gate.prefilter = verifier.prefilter       # malformed / unknown-key small requests: refused on arrival
 
     async def run(self) -> None:
         async with asyncio.TaskGroup() as tg:
@@ -109,12 +110,20 @@ class GroundService:
             await asyncio.sleep(0)           # one request at a time: let status / watchdog run between
 
     async def _housekeeping(self) -> None:
+        """Expire idle map transfers; log what the intake gate shed since the last time (if anything)."""
+        last: dict[str, int] = {}
         while True:
             await asyncio.sleep(self._housekeeping_s)
             try:
                 await asyncio.to_thread(self.store.expire_transfers)
             except OSError as exc:
                 log.error("transfer clean-up failed: %s", exc, extra={"event": "housekeeping_failed"})
+            counts = self.link.gate.shed_counts
+            delta = {k: v - last.get(k, 0) for k, v in counts.items() if v - last.get(k, 0)}
+            last = counts
+            if delta:
+                log.warning("intake shed %d requests before verification", sum(delta.values()),
+                            extra={"event": "intake_shed", "by_reason": delta})
 
     async def _contained(self, req: GroundRequest) -> Reply | None:
         try:

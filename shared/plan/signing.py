@@ -336,6 +336,28 @@ class Verifier:
                 self._floor_ns = int(now) + self._window_ns      # the lock-out starts at the first trusted time
         return None if now is None else int(now)
 
+    def prefilter(self, wire: bytes) -> str | None:
+        """The rejection reason of an envelope that is malformed outside or names an unknown key,
+        from the outer object alone (no cryptography, microseconds for a command); None when it
+        deserves a full `verify`. Never raises. For the transport threads, before queueing."""
+        try:
+            if not wire.isascii():
+                return _reject(RejectCode.MALFORMED, "envelope: not ASCII JSON").reason
+            fields = _envelope_fields(wire.decode("ascii"))
+            if fields.get("v") != ENVELOPE_VERSION:
+                return _reject(RejectCode.MALFORMED, f"envelope.v: {fields.get('v')!r:.20} is not version "
+                                                     f"{ENVELOPE_VERSION}").reason
+            kid = fields.get("kid")
+            if kid is not None and (not isinstance(kid, str) or kid not in self._trusted):
+                return _reject(RejectCode.UNKNOWN_KEY, f"envelope.kid: {kid!r:.80} is not a trusted key").reason
+            if not isinstance(fields.get("body"), str) or not isinstance(fields.get("sig"), str):
+                return _reject(RejectCode.MALFORMED, "envelope: body and sig must be strings").reason
+            return None
+        except PlanError as exc:
+            return _reject(RejectCode.MALFORMED, str(exc)).reason
+        except Exception as exc:
+            return _reject(RejectCode.MALFORMED, f"envelope: not JSON ({type(exc).__name__})").reason
+
     def verify(self, wire: bytes | str, expect_kinds: tuple[str, ...] = (),
                max_bytes: int = MAX_ENVELOPE_BYTES) -> Verdict:
         """Check ``wire`` (at most ``max_bytes``, the limit of the key it came on); never raises."""

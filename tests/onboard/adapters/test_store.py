@@ -140,10 +140,9 @@ def test_replay_mirror_and_loss(tmp_path) -> None:
     assert (r.status, r.last_seq, r.floor_unix_ns) == (LoadStatus.OK, {"k-1": 5, "k-1/heartbeat": 9}, 123)
     (tmp_path / "replay.mirror.json").write_bytes(b"garbage")
     assert s.load_replay().status is LoadStatus.CORRUPT
-    s.save_state({"state": "IDLE"})
     for p in tmp_path.glob("replay*"):
         p.unlink()
-    assert s.load_replay().status is LoadStatus.CORRUPT           # deleted while a state exists: lost
+    assert FileMapStore(tmp_path).load_replay().status is LoadStatus.CORRUPT     # deleted from a used folder
 
 
 class Clock:

@@ -25,7 +25,7 @@ from onboard_fixtures import CRUISE_M, lla
 
 
 def write_config(tmp: Path, key, home_xy_m: tuple[float, float] = (-8000.0, 0.0), home_heading_deg: float = 270.0,
-                 **planner) -> Path:
+                 extra: dict | None = None, **planner) -> Path:
     save_public_key(key, tmp / "gcs.pub")
     home = lla(home_xy_m[0], home_xy_m[1], CRUISE_M)
     d = {"vehicle_id": "ts1", "mavlink": {"url": "udpin://127.0.0.1:14540"},
@@ -34,6 +34,8 @@ def write_config(tmp: Path, key, home_xy_m: tuple[float, float] = (-8000.0, 0.0)
          "home": {**home.to_dict(), "heading_deg": home_heading_deg},
          "planner": {"budget_s": 2, "lookahead_s": 3, "retry_s": 0.5, "max_attempts": 2, **planner},
          "telemetry": {"rate_hz": 10}}
+    for k, v in (extra or {}).items():                 # one level deep: {"security": {"trusted_time": ...}}
+        d[k] = {**d[k], **v} if isinstance(v, dict) and isinstance(d.get(k), dict) else v
     f = tmp / "onboard.yaml"
     f.write_text(yaml.safe_dump(d))
     return f
@@ -90,12 +92,13 @@ class Gcs:
 
 class Daemon:
     def __init__(self, cfg_path: Path, pose: Pose, planner: FakePlanner | None = None, time_scale: float = 20.0,
-                 link=None):
+                 link=None, **supervisor):
         self.cfg = load_config(cfg_path)
         self.link = link if link is not None else LoopbackGroundLink()
         self.autopilot = FakeAutopilot(pose, time_scale=time_scale)
         self.planner = planner or FakePlanner()
-        self.sup = Supervisor(self.cfg, Adapters(self.autopilot, self.link, self.planner, SdNotifier({})))
+        self.sup = Supervisor(self.cfg, Adapters(self.autopilot, self.link, self.planner, SdNotifier({})),
+                              **supervisor)
         self.stop = asyncio.Event()
         self.task: asyncio.Future | None = None
 
