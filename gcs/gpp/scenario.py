@@ -23,11 +23,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from gcs.gpp.errors import GppError
+from shared.bounded import BoundedInputError, YamlLimits, load_yaml, read_limited
 
 SCENARIO_VERSION = 1
+SCENARIO_LIMITS = YamlLimits(max_bytes=4 * 1024 * 1024, max_depth=32, max_nodes=1_000_000, max_aliases=0)
 CRITERIA = ("obstacle", "length", "wind", "energy", "pollution")
 
 
@@ -515,10 +515,13 @@ def resolve_scenario_path(name_or_path: str) -> tuple[Path, int | None]:
 def load_scenario(name_or_path: str, case: int | None = None) -> Scenario:
     """Load and validate a shipped scenario (``zywiec``, ``algorithms_comparison:3``) or a file."""
     path, c = resolve_scenario_path(name_or_path)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise GppError(f"scenario {str(path)!r}: not valid YAML ({exc})") from None
+    try:      # bounded: size, no aliases (billion laughs), no key given twice, depth, finite numbers
+        doc = load_yaml(read_limited(path, SCENARIO_LIMITS.max_bytes), SCENARIO_LIMITS,
+                        f"scenario {str(path)!r}")
+    except BoundedInputError as exc:
+        raise GppError(str(exc)) from None
+    except OSError as exc:
+        raise GppError(f"scenario {str(path)!r}: cannot read ({exc.strerror or exc})") from None
     shipped = path.parent == _shipped_dir()
     sc = parse_scenario(doc, source=path.stem if shipped else str(path.resolve()),
                         base_dir=str(path.parent))

@@ -9,10 +9,11 @@ reason: malformed or hostile input never raises anything else (no `RecursionErro
 `OverflowError`, `UnicodeError` or `MemoryError` escapes).
 """
 
+from shared.bounded._common import read_limited
 from shared.bounded.errors import BoundedInputError
 from shared.bounded.json_reader import JsonLimits, load_json
 from shared.bounded.npy_reader import NPY_HEAD_BYTES, NpyLimits, check_npy_header, load_npy
 from shared.bounded.yaml_reader import YamlLimits, load_yaml
 
 __all__ = ["NPY_HEAD_BYTES", "BoundedInputError", "JsonLimits", "NpyLimits", "YamlLimits", "check_npy_header",
-           "load_json", "load_npy", "load_yaml"]
+           "load_json", "load_npy", "load_yaml", "read_limited"]

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Iterator
 from contextlib import contextmanager
+
+from pathlib import Path
 
 from shared.bounded.errors import BoundedInputError
 
@@ -42,3 +45,15 @@ def contained(what: str, max_depth: int) -> Iterator[None]:
         raise BoundedInputError(f"{what}: too large to hold in memory") from None
     except Exception as exc:
         raise BoundedInputError(f"{what}: unreadable ({type(exc).__name__}: {str(exc)[:200]})") from None
+
+
+def read_limited(path: str | os.PathLike[str], max_bytes: int) -> bytes:
+    """The bytes of a file of at most ``max_bytes``, never reading more than one byte past the limit.
+
+    `BoundedInputError` when the file is larger; `OSError` when it cannot be read."""
+    p = Path(path)
+    with open(p, "rb") as f:
+        data = f.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise BoundedInputError(f"{p}: larger than the limit of {max_bytes} bytes")
+    return data

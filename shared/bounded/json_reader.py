@@ -7,8 +7,10 @@ Order of the checks (cheapest first, nothing is parsed before it is bounded):
 2. strict UTF-8 decoding (``bytes``);
 3. the standard library's C parser with hooks: integers and floats of at most
    ``max_number_chars`` characters (so no 6,000-digit integer is ever converted), floats finite
-   (``1e999`` is refused, not turned into ``inf``), no ``NaN`` / ``Infinity`` literals, no key given
-   twice in one object. Nesting beyond the interpreter's recursion limit is reported as too deep;
+   (``1e999`` is refused, not turned into ``inf``), no ``NaN`` / ``Infinity`` literals (unless
+   ``non_finite``: for formats whose reader checks every number itself and names the field), no
+   key given twice in one object. Nesting beyond the interpreter's recursion limit is reported
+   as too deep;
 4. a walk of the result, only when a cheap upper bound from the raw text cannot exclude a
    violation: nesting depth <= ``max_depth`` (containers; the top level is depth 1), values and
    keys <= ``max_nodes``, strings <= ``max_string_chars``, no lone surrogate (``"\\ud800"``) in a
@@ -42,6 +44,7 @@ class JsonLimits:
     max_nodes: int = 200_000
     max_string_chars: int = 1 << 20
     max_number_chars: int = 40
+    non_finite: bool = False          # True: NaN / Infinity / 1e999 pass, for the caller to refuse by field
 
     def __post_init__(self) -> None:
         for name in ("max_bytes", "max_depth", "max_nodes", "max_string_chars", "max_number_chars"):
@@ -67,6 +70,7 @@ class _Hooks:
 
     def __init__(self, limits: JsonLimits, what: str) -> None:
         self.max_chars = limits.max_number_chars
+        self.non_finite = limits.non_finite
         self.what = what
 
     def _length(self, s: str) -> None:
@@ -81,11 +85,13 @@ class _Hooks:
     def parse_float(self, s: str) -> float:
         self._length(s)
         f = float(s)
-        if not math.isfinite(f):
+        if not math.isfinite(f) and not self.non_finite:
             raise BoundedInputError(f"{self.what}: number {s} is not finite")
         return f
 
     def parse_constant(self, s: str) -> float:
+        if self.non_finite:
+            return float(s)
         raise BoundedInputError(f"{self.what}: {s} is not a JSON number (NaN and Infinity are refused)")
 
     def pairs(self, pairs: list[tuple[str, Any]]) -> dict[str, Any]:

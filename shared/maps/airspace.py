@@ -35,7 +35,6 @@ rejected), `properties`: `floor_m`, `ceiling_m` (AMSL metres, numbers, floor < c
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -44,9 +43,13 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from shared.bounded import BoundedInputError, JsonLimits, load_json, read_limited
 from shared.maps.errors import MapError
 from shared.maps.grid import as_points, checked_margin
 from shared.maps.geometry import BOUNDARY_TOL_M, clean_polygon, points_within_margin
+
+GEOJSON_LIMITS = JsonLimits(max_bytes=64 * 1024 * 1024, max_depth=32, max_nodes=20_000_000,
+                            non_finite=True)    # every number is checked below, naming feature and field
 
 __all__ = ["NoFlyZone", "Airspace", "MapFrame"]
 
@@ -304,12 +307,12 @@ class Airspace:
     def from_geojson(cls, path: str | Path, frame: MapFrame) -> Airspace:
         """Read a GeoJSON FeatureCollection file (format in the module docstring)."""
         p = Path(path)
-        try:
-            doc = json.loads(p.read_text(encoding="utf-8"))
+        try:        # bounded: size, depth, numbers, duplicate keys (shared.bounded)
+            doc = load_json(read_limited(p, GEOJSON_LIMITS.max_bytes), GEOJSON_LIMITS, str(p))
         except OSError as exc:
             raise MapError(f"{p}: cannot read airspace file: {exc}") from exc
-        except json.JSONDecodeError as exc:
-            raise MapError(f"{p}: not valid JSON: {exc}") from exc
+        except BoundedInputError as exc:
+            raise MapError(f"not valid JSON: {exc}") from None
         return cls.from_geojson_dict(doc, frame, source=str(p))
 
     @classmethod

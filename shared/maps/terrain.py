@@ -88,13 +88,34 @@ def _parse_tile_name(path: Path) -> tuple[int, int]:
     return lat, lon
 
 
+#: a tile needs at least this fraction of valid samples (else it is refused, not flattened)
+MIN_VALID_FRACTION = 0.5
+#: a void farther than this many samples from any valid one is refused (the fill is bounded)
+MAX_FILL_SWEEPS = 256
+
+
+def _any_neighbour(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """True where at least one of the 8 neighbours is True (edges: neighbours inside only)."""
+    out = np.zeros_like(mask)
+    ny, nx = mask.shape
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if (dr, dc) != (0, 0):
+                out[max(0, -dr):ny - max(0, dr), max(0, -dc):nx - max(0, dc)] |= \
+                    mask[max(0, dr):ny - max(0, -dr), max(0, dc):nx - max(0, -dc)]
+    return out
+
+
 def fill_voids(samples: ArrayLike, void_value: float = SRTM_VOID,
                where: str = "elevation grid") -> tuple[NDArray[np.float32], int]:
     """Fill void samples by the iterative mean of their valid 8-neighbours.
 
     Returns ``(filled float32 copy, number of voids filled)``. Each sweep fills, simultaneously,
     every void that has at least one valid neighbour (from the values before the sweep), so the
-    result is independent of the order. Raises `MapError` naming ``where`` if no sample is valid.
+    result is independent of the order. Only the voids next to the cells filled in the previous
+    sweep are visited (the work is proportional to the voids, not to the tile times the sweeps).
+    Raises `MapError` naming ``where`` if no sample is valid, if fewer than `MIN_VALID_FRACTION`
+    are, or if a void lies more than `MAX_FILL_SWEEPS` samples from valid data.
     """
     a = np.asarray(samples)
     out = a.astype(np.float32)                     # a copy
@@ -104,11 +125,23 @@ def fill_voids(samples: ArrayLike, void_value: float = SRTM_VOID,
         return out, 0
     if n_void == a.size:
         raise MapError(f"{where}: all {a.size} samples are voids ({void_value}), nothing to fill from")
+    if a.size - n_void < MIN_VALID_FRACTION * a.size:
+        raise MapError(f"{where}: only {a.size - n_void} of {a.size} samples are valid "
+                       f"({(a.size - n_void) / a.size:.1%}); at least {MIN_VALID_FRACTION:.0%} are needed "
+                       "(use a void-filled SRTM product)")
     ny, nx = a.shape
-    rows, cols = np.nonzero(void)
     valid = ~void
+    rows, cols = np.nonzero(void & _any_neighbour(valid))
     offsets = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
-    while rows.size:
+    dr_all = np.array([o[0] for o in offsets])
+    dc_all = np.array([o[1] for o in offsets])
+    owner = np.empty(ny * nx, dtype=np.int64)      # de-duplicates the next frontier without sorting
+    remaining, sweeps = n_void, 0
+    while remaining:
+        sweeps += 1
+        if sweeps > MAX_FILL_SWEEPS:
+            raise MapError(f"{where}: {remaining} voids lie more than {MAX_FILL_SWEEPS} samples from valid "
+                           "data; refused (use a void-filled SRTM product)")
         total = np.zeros(rows.size, dtype=np.float64)
         count = np.zeros(rows.size, dtype=np.int64)
         for dr, dc in offsets:                      # 8 vectorised gathers per sweep
@@ -122,10 +155,26 @@ def fill_voids(samples: ArrayLike, void_value: float = SRTM_VOID,
             count += ok
         done = count > 0
         if not done.any():                          # cannot happen with >= 1 valid sample
-            raise MapError(f"{where}: void filling made no progress with {rows.size} voids left")
-        out[rows[done], cols[done]] = (total[done] / count[done]).astype(np.float32)
-        valid[rows[done], cols[done]] = True
-        rows, cols = rows[~done], cols[~done]
+            raise MapError(f"{where}: void filling made no progress with {remaining} voids left")
+        fr, fc = rows[done], cols[done]
+        out[fr, fc] = (total[done] / count[done]).astype(np.float32)
+        valid[fr, fc] = True
+        remaining -= fr.size
+        if remaining == 0:
+            break
+        if remaining <= 8 * fr.size:                # few voids left: visit them all (as many sweeps do)
+            rows, cols = np.nonzero(~valid)
+            continue
+        r = (fr[:, None] + dr_all).ravel()          # else only the voids next to what was just filled
+        c = (fc[:, None] + dc_all).ravel()
+        keep = (r >= 0) & (r < ny) & (c >= 0) & (c < nx)
+        r, c = r[keep], c[keep]
+        keep = ~valid[r, c]
+        flat = r[keep] * nx + c[keep]
+        idx = np.arange(flat.size)
+        owner[flat] = idx                           # the last writer of each cell owns it
+        flat = flat[owner[flat] == idx]
+        rows, cols = flat // nx, flat % nx
     return out, n_void
 
 

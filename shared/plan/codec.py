@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from shared.bounded import BoundedInputError, JsonLimits, load_json
+from shared.bounded import BoundedInputError, JsonLimits, load_json, read_limited
 from shared.plan.errors import PlanError
 from shared.plan.schemas import MESSAGE_TYPES, Plan
 
@@ -39,25 +39,16 @@ def decode(kind: str, data: bytes | str, limits: JsonLimits = DOCUMENT_LIMITS) -
     return cls.from_dict(obj)
 
 
-def read_bounded(path: str | Path, max_bytes: int) -> bytes:
-    """The bytes of a file of at most ``max_bytes`` (checked before reading); `PlanError` otherwise."""
-    p = Path(path)
-    try:
-        with open(p, "rb") as f:
-            data = f.read(max_bytes + 1)
-    except OSError as exc:
-        raise PlanError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    if len(data) > max_bytes:
-        raise PlanError(f"{p}: larger than the limit of {max_bytes} bytes")
-    return data
-
-
 def load_plan_file(path: str | Path) -> Plan:
     """Read a GCS plan file (JSON); errors name the file and the field."""
     p = Path(path)
     try:
-        plan: Plan = decode("plan", read_bounded(p, MAX_PLAN_FILE_BYTES))
+        plan: Plan = decode("plan", read_limited(p, MAX_PLAN_FILE_BYTES))
         return plan
+    except BoundedInputError as exc:
+        raise PlanError(str(exc)) from None
+    except OSError as exc:
+        raise PlanError(f"{p}: cannot read ({exc.strerror or exc})") from None
     except PlanError as exc:
         raise PlanError(f"{p}: {exc}") from None
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import json
-import time
 
 import numpy as np
 import pytest
@@ -16,12 +15,12 @@ BILLION_LAUGHS = "\n".join(
     [f'a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]'] +
     [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 9)]) + "\n"
 
+pytestmark = pytest.mark.timeout(60)      # a hang guard; speed is measured in bench/fuzz.py
+
 
 def refused(fn, *args, **kw) -> str:
-    t0 = time.perf_counter()
     with pytest.raises(BoundedInputError) as e:
         fn(*args, **kw)
-    assert time.perf_counter() - t0 < 2.0
     return str(e.value)
 
 
@@ -60,15 +59,13 @@ def test_json_valid_unicode_and_numbers_kept() -> None:
     assert "lone surrogate" in refused(load_json, "[\"\ud800\"]")        # a str holding one already
 
 
-def test_json_big_flat_document_fast() -> None:
+def test_json_big_flat_document_read() -> None:
     doc = {"local_path": [{"lat_deg": 49.0 + i * 1e-6, "lon_deg": 19.0, "alt_amsl_m": 1000.0} for i in range(65_535)]}
     data = json.dumps(doc).encode()
-    t0 = time.perf_counter()
     assert load_json(data, JsonLimits(max_bytes=len(data), max_nodes=500_000)) == doc
-    assert time.perf_counter() - t0 < 3.0
 
 
-def test_yaml_billion_laughs_refused_fast() -> None:
+def test_yaml_billion_laughs_refused() -> None:
     assert "YAML alias *a0 refused" in refused(load_yaml, BILLION_LAUGHS, what="scenario")
     msg = refused(load_yaml, BILLION_LAUGHS, YamlLimits(max_aliases=100))
     assert "more than 100000 values (aliases count what they expand to)" in msg

@@ -6,7 +6,6 @@ import hashlib
 import io
 import json
 import resource
-import time
 import zipfile
 
 import numpy as np
@@ -19,6 +18,8 @@ from shared.maps.terrain import Terrain
 
 FRAME = LocalFrame(49.685, 19.19, 0.0)
 BOX = (49.65, 19.13, 49.82, 19.28)
+
+pytestmark = pytest.mark.timeout(60)      # a hang guard; speed is measured in bench/fuzz.py
 
 
 def _small() -> MapBundle:
@@ -44,10 +45,8 @@ def _payload(b: MapBundle) -> dict[str, bytes]:
 
 
 def _refused(data: bytes, words: str, limits: BundleLimits | None = None) -> None:
-    t0 = time.perf_counter()
     with pytest.raises(MapError) as e:
         MapBundle.from_bytes(data, source="hostile.stmap", limits=limits)
-    assert time.perf_counter() - t0 < 2.0
     assert words in str(e.value) and "hostile.stmap" in str(e.value), str(e.value)
 
 
