@@ -147,7 +147,7 @@ def _load(data: Any, limits: JsonLimits, what: str) -> Any:
         value = json.loads(text, parse_int=hooks.parse_int, parse_float=hooks.parse_float,
                            parse_constant=hooks.parse_constant, object_pairs_hook=hooks.pairs)
     except json.JSONDecodeError as exc:
-        raise BoundedInputError(f"{what}: not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+        raise BoundedInputError(f"{what}: not JSON ({exc.msg}: line {exc.lineno} column {exc.colno})") from None
     except RecursionError:
         raise BoundedInputError(f"{what}: nested deeper than {limits.max_depth} levels") from None
     opens = text.count("[") + text.count("{")

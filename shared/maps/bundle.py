@@ -46,6 +46,7 @@ import json
 import math
 import re
 import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -98,10 +99,22 @@ GRID_SLACK_M = 1000.0
 _JSON_MEMBER_LIMITS = JsonLimits(max_bytes=16 * 1024 * 1024, max_depth=16, max_nodes=1_000_000)
 
 
+#: what a corrupt zip member can raise while it is inflated (CRC, deflate stream, encryption, truncation)
+_ZIP_ERRORS = (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, NotImplementedError, RuntimeError)
+
+
+def _open_read(zf: zipfile.ZipFile, info: zipfile.ZipInfo, n: int, source: str) -> bytes:
+    """At most ``n`` inflated bytes of a member; any failure of a corrupt member is a `MapError`."""
+    try:
+        with zf.open(info) as f:
+            return f.read(n)
+    except _ZIP_ERRORS as exc:
+        raise MapError(f"{source}: corrupt member {info.filename!r}: {type(exc).__name__}: {exc}") from None
+
+
 def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, cap: int, source: str) -> bytes:
     """The member's bytes, never more than ``cap`` (its declared size is not trusted)."""
-    with zf.open(info) as f:
-        data = f.read(cap + 1)
+    data = _open_read(zf, info, cap + 1, source)
     if len(data) > cap or len(data) != info.file_size:
         raise MapError(f"{source}: member {info.filename!r} inflates beyond its declared "
                        f"{info.file_size} bytes (limit {cap})")
@@ -138,8 +151,7 @@ def _check_headers(zf: zipfile.ZipFile, infos: Mapping[str, zipfile.ZipInfo], li
     for name, info in infos.items():
         if not name.endswith(".npy"):
             continue
-        with zf.open(info) as f:
-            head = f.read(NPY_HEAD_BYTES)
+        head = _open_read(zf, info, NPY_HEAD_BYTES, source)
         try:
             h = check_npy_header(head, npy, f"{source}: {name}", data_len=info.file_size)
         except BoundedInputError as exc:
@@ -328,7 +340,7 @@ class MapBundle:
             raise MapError(f"{source}: map bundle of {len(data)} bytes, more than the limit of {lim.max_file_bytes}")
         try:
             zf = zipfile.ZipFile(io.BytesIO(data))
-        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        except _ZIP_ERRORS as exc:
             raise MapError(f"{source}: not a map bundle (not a zip archive: {exc})") from exc
         with zf:
             infos = _check_members(zf, lim, source)
@@ -356,7 +368,7 @@ class MapBundle:
             try:
                 _check_headers(zf, {n: infos[n] for n in listed}, lim, source)
                 payload = {n: _read_member(zf, infos[n], lim.max_member_bytes, source) for n in listed}
-            except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError) as exc:  # CRC errors
+            except _ZIP_ERRORS as exc:  # CRC errors
                 raise MapError(f"{source}: corrupt member: {exc}") from exc
         actual = _checksum(payload)
         if actual != stored_sum:

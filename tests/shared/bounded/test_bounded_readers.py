@@ -111,3 +111,12 @@ def test_npy_header_checked_before_allocation() -> None:
     assert "more than 100" in refused(check_npy_header, _npy(np.zeros(200)), NpyLimits(max_elements=100))
     f = load_npy(_npy(np.asfortranarray(np.arange(6).reshape(2, 3))))
     assert f.tolist() == [[0, 1, 2], [3, 4, 5]] and f.flags.writeable
+
+
+@pytest.mark.parametrize("text, words", [(BILLION_LAUGHS, "alias *a0 refused"), ("a: 1\na: 2\n", "given twice"),
+                                         ("[" * 5000, "nested deeper than 32"), ("a: .inf\n", "not a finite")])
+def test_yaml_without_libyaml_same_refusals(monkeypatch, text: str, words: str) -> None:
+    import shared.bounded.yaml_reader as yr
+    monkeypatch.setattr(yr, "_LIBYAML", False)
+    assert words in refused(load_yaml, text)
+    assert load_yaml("a: [1, {b: x}]\n") == {"a": [1, {"b": "x"}]}
