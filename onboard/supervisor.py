@@ -142,7 +142,7 @@ class Supervisor:
                                     save_replay=self.persist.save_replay, mission_capacity=self._mission_capacity,
                                     housekeeping_s=min(10.0, lim.transfer_timeout_s / 2))
         self.telemetry = TelemetryService(cfg.vehicle_id, self.core, self.monitor, adapters.link, adapters.notifier,
-                                          cfg.telemetry_rate_hz, time_source=lambda: self.trusted_clock.source.value)
+                                          cfg.telemetry_rate_hz, time_source=lambda: self.trusted_clock.current_source().value)
         self.ready = asyncio.Event()
         self.map_ready = asyncio.Event()
 

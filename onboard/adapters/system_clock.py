@@ -82,4 +82,10 @@ class TrustedClock:
 
     @property
     def source(self) -> TimeSource:
+        """Where the last answer of ``now_ns`` came from."""
+        return self._clock.source
+
+    def current_source(self) -> TimeSource:
+        """Where UTC comes from right now (evaluates ``now_ns``; for the status)."""
+        self.now_ns()
         return self._clock.source

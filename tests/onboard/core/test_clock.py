@@ -46,3 +46,17 @@ def test_forced_modes(mode, expect) -> None:
 def test_bad_policy() -> None:
     with pytest.raises(ValueError, match="mode"):
         ClockPolicy(mode="ntp")
+
+
+def test_trusted_clock_adapter_reports_its_source_without_traffic() -> None:
+    from onboard.adapters.system_clock import TrustedClock
+
+    class Ap:
+        utc_sample = None
+    ap = Ap()
+    tc = TrustedClock(ClockPolicy(), ap, unix_ns=lambda: NOW, mono_ns=lambda: 5 * S, synced=lambda: False)
+    assert tc.current_source() is TimeSource.NONE and tc.now_ns() is None
+    ap.utc_sample = (NOW + 7 * S, 5 * S)
+    assert tc.current_source() is TimeSource.AUTOPILOT_GPS and tc.now_ns() == NOW + 7 * S
+    synced = TrustedClock(ClockPolicy(), Ap(), unix_ns=lambda: NOW, mono_ns=lambda: 0, synced=lambda: True)
+    assert synced.current_source() is TimeSource.SYSTEM
