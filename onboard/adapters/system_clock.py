@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import logging
 import time
 from collections.abc import Callable
@@ -37,10 +38,22 @@ class _Timex(ctypes.Structure):
                 ("_pad", ctypes.c_int * 11)]
 
 
+@functools.lru_cache(maxsize=1)
+def _libc() -> Any:
+    """The C library, loaded once (``find_library`` may run ``ldconfig``: only if the usual name fails)."""
+    try:
+        return ctypes.CDLL("libc.so.6", use_errno=True)
+    except OSError:
+        name = ctypes.util.find_library("c")
+        return ctypes.CDLL(name, use_errno=True) if name else None
+
+
 def system_synced() -> bool | None:
     """True / False from the kernel's NTP state; None when ``adjtimex`` cannot be asked."""
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc = _libc()
+        if libc is None:
+            return None
         tx = _Timex()
         if libc.adjtimex(ctypes.byref(tx)) < 0:
             return None
