@@ -5,11 +5,11 @@ SYSTEM_TIME; the SIL (which sends no SYSTEM_TIME) is the absent case of every ot
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import threading
 import time
 
 import pytest
+from test_autopilot_contract import running
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -36,18 +36,9 @@ def _autopilot_peer(port: int, unix_us: list[int | None], stop: threading.Event)
     return t
 
 
-@contextlib.asynccontextmanager
-async def adapter(port: int):
+def adapter(port: int):
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
-    ap = MavsdkAutopilot(f"udpin://127.0.0.1:{port}", first_autopilot_timeout_s=5)
-    task = asyncio.ensure_future(ap.run())
-    try:
-        yield ap
-    finally:
-        await ap.close()
-        task.cancel()
-        with contextlib.suppress(asyncio.CancelledError):
-            await task
+    return running(MavsdkAutopilot(f"udpin://127.0.0.1:{port}", first_autopilot_timeout_s=5))
 
 
 async def test_system_time_becomes_the_utc_sample(udp_port) -> None:
