@@ -401,6 +401,7 @@ class Verifier:
             return _reject(RejectCode.MALFORMED, str(exc) if isinstance(exc, PlanError)
                            else f"envelope: not JSON ({exc})")
         body_bytes = body_text.encode("ascii")
+        del body_text, fields                      # a 12 MB plan must not be held three times over
         if kid is not None:
             pub = self._trusted.get(kid)
             if pub is None:

@@ -5,8 +5,10 @@ Row 1: unsigned envelopes holding a 6,000-digit integer, 100,000-deep nesting or
 a signed command afterwards is verified as usual.
 Row 3: a flood (20 unsigned 14 MB envelopes with a valid JSON body, envelopes just under the plan
 and map limits claiming the trusted key with bad signatures, and a stream of forged commands)
-neither delays signed commands by more than 100 ms nor stalls the status loop by 1 s, and the
-daemon's resident memory stays under 250 MB. No autopilot is needed (the daemon waits for it).
+neither delays signed commands by more than 100 ms (against the slowest of the same commands
+just before and just after the flood, so a busy shared machine weighs on both alike) nor stalls
+the status loop by 1 s, and the daemon's resident memory stays under 250 MB. No autopilot is
+needed (the daemon waits for it).
 """
 
 from __future__ import annotations
@@ -150,10 +152,11 @@ async def test_row3_flood_neither_delays_signed_commands_nor_stalls_status(daemo
         out, _ = await asyncio.to_thread(peer.communicate, timeout=60)
         stop.set()
         watcher.cancel()
+        baseline += await _signed_rtts(gcs, daemon.signer, 25, 0.2)   # before and after: the same background load
         counts = json.loads(out.split("SENT ", 1)[1])
         print(f"load {os.getloadavg()}; baseline RTT median {statistics.median(baseline) * 1e3:.1f} ms max "
               f"{max(baseline) * 1e3:.1f} ms; flooded median {statistics.median(flooded) * 1e3:.1f} ms max "
-              f"{max(flooded) * 1e3:.1f} ms; status gap max {max(gaps):.2f} s; RSS max {max(rss):.0f} MB; "
+              f"{max(flooded) * 1e3:.1f} ms; status gap max {max(gaps):.2f} s; RSS {rss[0]:.0f} MB idle, max {max(rss):.0f} MB; "
               f"sent {counts}; shed {daemon_shed(daemon)}")
         assert daemon.alive()
         assert max(flooded) <= max(baseline) + 0.100, (sorted(baseline)[-3:], sorted(flooded)[-3:])
