@@ -9,7 +9,8 @@ document only once they passed; without it, the pure-Python loader checks while 
   refused), and every alias counts the whole node it expands to, so a "billion laughs" document
   exceeds ``max_nodes`` after a few aliases instead of expanding;
 - nesting depth <= ``max_depth``, scalars <= ``max_string_chars``, nodes <= ``max_nodes``;
-- a key given twice in one mapping is refused (PyYAML silently keeps the last one);
+- a key given twice in one mapping is refused (PyYAML silently keeps the last one), and so is a
+  key that is not a string (``string_keys``: our documents, like JSON, only have string keys);
 - integers of at most ``max_number_chars`` characters; floats finite (``.inf`` / ``.nan`` refused).
 
 Errors name the input and the line: `BoundedInputError` only. Pure; thread safe.
@@ -37,6 +38,7 @@ class YamlLimits:
     max_aliases: int = 0
     max_string_chars: int = 65_536
     max_number_chars: int = 40
+    string_keys: bool = True
 
 
 class _Bounded:
@@ -55,6 +57,8 @@ class _Bounded:
                 if key_node.tag == _MERGE_TAG:
                     continue
                 key = self.construct_object(key_node, deep=True)
+                if self.limits.string_keys and not isinstance(key, str):
+                    raise BoundedInputError(f"{self._where(key_node.start_mark)}: key {key!r:.80} is not a string")
                 try:
                     dup = key in seen
                 except TypeError:

@@ -120,3 +120,9 @@ def test_yaml_without_libyaml_same_refusals(monkeypatch, text: str, words: str) 
     monkeypatch.setattr(yr, "_LIBYAML", False)
     assert words in refused(load_yaml, text)
     assert load_yaml("a: [1, {b: x}]\n") == {"a": [1, {"b": "x"}]}
+
+
+def test_yaml_keys_must_be_strings() -> None:
+    """Found by bench/fuzz.py: a float key in a scenario crashed its schema reader (sorted() of mixed keys)."""
+    assert "line 2: key 1.5 is not a string" in refused(load_yaml, "a:\n  1.5: x\n  y: 2\n")
+    assert load_yaml("1.5: x\n", YamlLimits(string_keys=False)) == {1.5: "x"}
