@@ -70,15 +70,19 @@ def run_mutate(t: Target, runs: int, seed: int, max_crashes: int = 20) -> dict:
 
 
 _ATHERIS_CHILD = """
-import logging, sys
+import logging, sys, warnings
 sys.path.insert(0, {root!r}); sys.path.append({tests!r})
 logging.disable(logging.CRITICAL)
+warnings.simplefilter("ignore", RuntimeWarning)
 import atheris
+with atheris.instrument_imports(include=["shared", "onboard", "gcs.gpp.scenario"]):
+    import shared.bounded, shared.plan, shared.maps.bundle, shared.maps.airspace, onboard.adapters.store
+    import gcs.gpp.scenario
 from fuzz_targets import targets
 t = targets()[{name!r}]
 def one(data):
     t.run(bytes(data))
-atheris.Setup([sys.argv[0], "-runs={runs}", "-seed={seed}", "-rss_limit_mb=2048", {corpus!r}], one)
+atheris.Setup(["fuzz", "-runs={runs}", "-seed={seed}", "-rss_limit_mb=2048", "-max_len=1048576", {corpus!r}], one)
 atheris.Fuzz()
 """
 
