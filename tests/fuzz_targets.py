@@ -10,10 +10,12 @@ deterministic byte mutator both use on the seeds.
 
 from __future__ import annotations
 
+import atexit
 import base64
 import io
 import json
 import random
+import shutil
 import tempfile
 import time
 import zipfile
@@ -203,6 +205,7 @@ class _StoreTarget:
     def __init__(self) -> None:
         from onboard.adapters.store import FileMapStore
         self._dir = tempfile.mkdtemp(prefix="stratos-fuzz-", dir="/dev/shm" if Path("/dev/shm").is_dir() else None)
+        atexit.register(shutil.rmtree, self._dir, True)
         self.store = FileMapStore(self._dir)
 
     def __call__(self, data: bytes) -> None:
