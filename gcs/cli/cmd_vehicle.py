@@ -121,11 +121,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     cmd.set_defaults(func=_command)
 
     link = sub.add_parser("link", help="hold the ground link and show the vehicle's live status",
-                          description="Declare the ground station present (liveliness) and print the "
-                                      "vehicle's status. Stopping it (Ctrl-C) is how an operator loses the "
-                                      "link on purpose: the vehicle flies home after its grace time.",
+                          description="Hold the ground link (signed heartbeats) and print the vehicle's "
+                                      "status. Stopping it (Ctrl-C) is how an operator loses the link on "
+                                      "purpose: the vehicle flies home after its grace time.",
                           epilog="example:\n  stratos-gcs link --vehicle ts1 --connect tcp/127.0.0.1:7501")
-    add_vehicle_args(link, needs_key=False, prints="each status of the vehicle (one JSON object a line)")
+    # the key signs the heartbeats that hold the link
+    add_vehicle_args(link, prints="each status of the vehicle (one JSON object a line)")
     link.add_argument("--duration", type=number(lo=0.0, lo_open=True, hi=1e7), metavar="S",
                       help="stop after S seconds (default: until Ctrl-C)")
     link.set_defaults(func=_link)
@@ -191,7 +192,7 @@ def _link(args: argparse.Namespace) -> int:
     def show(s: Any) -> None:
         print(json.dumps(s.to_dict()) if args.json else _status_line(s), flush=True)
 
-    with open_uplink(args, needs_key=False) as uplink:
+    with open_uplink(args) as uplink:
         uplink.hold_link()
         uplink.on_status(show)
         print(f"holding the ground link to {args.vehicle} (Ctrl-C to release)", file=sys.stderr, flush=True)

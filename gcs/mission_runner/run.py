@@ -5,7 +5,7 @@
    keys + onboard.yaml  ------------------> keys/, onboard.yaml, cache/ (daemon state)
    stratos-sil --connect udpout:P  -------> sil.out/err, sil_events.jsonl, trajectory.csv
    stratos-onboard run --config    -------> daemon.out/err (JSON log lines)
-   stratos-gcs link (liveliness token) ---> link.out/err       <- SIGSTOP = silent link loss
+   stratos-gcs link (signed heartbeats) --> link.out/err       <- SIGSTOP = silent link loss
    stratos-gcs map push / upload --start -> push*.out, upload.out
    timed actions (set_goal, replan, map push, link loss) by mission time of the SIL
 ```
@@ -168,7 +168,10 @@ class MissionRunner:
                "mavlink": {"url": f"udpin://127.0.0.1:{mav_port}", "connect_timeout_s": 10},
                "zenoh": {"listen": [f"tcp/127.0.0.1:{zenoh_port}"], "lease_ms": spec.lease_ms},
                "link": {"grace_s": spec.grace_s},
-               "security": {"trusted_keys": [{"path": str(pub)}], "replay_window_s": 30},
+               # trusted_time system: the SIL's GPS time (SYSTEM_TIME) runs at the simulation
+               # speed (x30-x100), not real UTC, while the ground station signs with the real clock.
+               "security": {"trusted_keys": [{"path": str(pub)}], "replay_window_s": 30,
+                            "trusted_time": "system"},
                "cache_dir": str(run_dir / "cache"),
                "home": {"lat_deg": h.lat_deg, "lon_deg": h.lon_deg, "alt_amsl_m": h.alt_amsl_m,
                         "heading_deg": h.heading_deg},
@@ -493,8 +496,7 @@ class Vehicle:
         self.procs.on_stop(self.daemon.stop)
         self.daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
         if self.hold_link:
-            self.link = self.procs.start(Child("link", [*_script("stratos-gcs"), "link", "--vehicle", spec.vehicle_id,
-                                                        "--connect", self.endpoint, "--timeout", "20"],
+            self.link = self.procs.start(Child("link", [*_script("stratos-gcs"), "link", *self.vehicle_args()],
                                                run_dir, env=self.env))
             self.link.wait_for(lambda ln: ln.startswith("holding the ground link"), 60, "the link holder",
                                which="err")

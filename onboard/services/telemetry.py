@@ -40,8 +40,9 @@ class StatusSource(Protocol):
     def changed(self) -> asyncio.Event: ...     # set when the state or the mission changed
 
 
-def build_status(vehicle_id: str, s: MissionStatus, t_unix_ns: int) -> Status:
-    """The wire `Status` of a published `MissionStatus` (the reason says when the autopilot is absent)."""
+def build_status(vehicle_id: str, s: MissionStatus, t_unix_ns: int, time_source: str = "system") -> Status:
+    """The wire `Status` of a published `MissionStatus` (the reason says when the autopilot is absent;
+    ``time_source`` where the daemon's UTC comes from, `onboard.core.clock.TimeSource`)."""
     v = s.vehicle
     reason = s.reason if v.connected else f"waiting for the autopilot; {s.reason}"
     kind = s.mission_kind
@@ -49,7 +50,8 @@ def build_status(vehicle_id: str, s: MissionStatus, t_unix_ns: int) -> Status:
                   pose=v.pose, flight_mode=v.flight_mode, armed=v.armed, mission_current_seq=s.current_seq,
                   mission_total=len(s.mission.points) if s.mission else 0, plan_id=s.plan_id,
                   plan_version=s.plan_version, map_bundle_id=s.map_bundle_id, autopilot_connected=v.connected,
-                  gcs_link=s.link.value, mission_id=s.mission_id, mission_kind=kind.value if kind else "")
+                  gcs_link=s.link.value, mission_id=s.mission_id, mission_kind=kind.value if kind else "",
+                  time_source=time_source)
 
 
 def build_mission_report(vehicle_id: str, s: MissionStatus, t_unix_ns: int) -> MissionReport | None:
@@ -63,7 +65,7 @@ def build_mission_report(vehicle_id: str, s: MissionStatus, t_unix_ns: int) -> M
 class TelemetryService:
     def __init__(self, vehicle_id: str, source: StatusSource, link: GroundLink, notifier: SdNotifier,
                  rate_hz: float, clock_unix_ns: Callable[[], int] = time.time_ns,
-                 mission_period_s: float = 5.0) -> None:
+                 mission_period_s: float = 5.0, time_source: Callable[[], str] = lambda: "system") -> None:
         self.vehicle_id = vehicle_id
         self.source = source
         self.link = link
@@ -71,12 +73,14 @@ class TelemetryService:
         self.period_s = 1.0 / rate_hz
         self.mission_period_s = mission_period_s
         self._clock = clock_unix_ns
+        self._time_source = time_source
         self._last_line = ""
         self.published = 0
 
     def status_line(self, s: Status) -> str:
         ap = "autopilot ok" if s.autopilot_connected else "waiting for autopilot"
-        return f"{s.state} {ap}, gcs {s.gcs_link}, plan {s.plan_id or '-'}, map {s.map_bundle_id or '-'}"
+        return (f"{s.state} {ap}, gcs {s.gcs_link}, plan {s.plan_id or '-'}, map {s.map_bundle_id or '-'}, "
+                f"time {s.time_source}")
 
     async def run(self) -> None:
         loop = asyncio.get_running_loop()
@@ -86,7 +90,7 @@ class TelemetryService:
             changed.clear()
             ms = self.source.status
             now_unix = self._clock()
-            s = build_status(self.vehicle_id, ms, now_unix)
+            s = build_status(self.vehicle_id, ms, now_unix, self._time_source())
             try:
                 self.link.publish_status(encode(s))
                 self.published += 1

@@ -48,7 +48,6 @@ parts, `gcs.importers.geojson`); without one it is refused.
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from collections.abc import Callable, Iterable, Mapping
@@ -58,9 +57,13 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from shared.bounded import BoundedInputError, JsonLimits, load_json, read_limited
 from shared.maps.errors import MapError
 from shared.maps.grid import as_points, checked_margin
 from shared.maps.geometry import BOUNDARY_TOL_M, clean_polygon, points_within_margin
+
+GEOJSON_LIMITS = JsonLimits(max_bytes=64 * 1024 * 1024, max_depth=32, max_nodes=20_000_000,
+                            non_finite=True)    # every number is checked below, naming feature and field
 
 __all__ = ["LIMIT_REFS", "NoFlyZone", "Airspace", "MapFrame", "SplitHoles", "VerticalLimit",
            "ring_to_map", "unique_ids", "zone_with_limits"]
@@ -385,12 +388,12 @@ class Airspace:
         """Read a GeoJSON FeatureCollection file (format in the module docstring; ``options``
         as `from_geojson_dict`)."""
         p = Path(path)
-        try:
-            doc = json.loads(p.read_text(encoding="utf-8"))
+        try:        # bounded: size, depth, numbers, duplicate keys (shared.bounded)
+            doc = load_json(read_limited(p, GEOJSON_LIMITS.max_bytes), GEOJSON_LIMITS, str(p))
         except OSError as exc:
             raise MapError(f"{p}: cannot read airspace file: {exc}") from exc
-        except json.JSONDecodeError as exc:
-            raise MapError(f"{p}: not valid JSON: {exc}") from exc
+        except BoundedInputError as exc:
+            raise MapError(f"{p}: not valid JSON: {exc}") from None
         return cls.from_geojson_dict(doc, frame, source=str(p), **options)
 
     @classmethod
