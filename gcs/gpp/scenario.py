@@ -195,8 +195,8 @@ class PollutionSpec:
 class Kinematics:
     airspeed_mps: float = 22.0
     roll_max_deg: float = 6.0              # pi/30
-    gamma_min_deg: float = -2.0            # -pi/90
-    gamma_max_deg: float = 15.0            # pi/12
+    gamma_min_deg: float = -15.0           # steepest descent, -pi/12
+    gamma_max_deg: float = 2.0             # steepest climb, pi/90
 
 
 @dataclass(frozen=True)
@@ -424,8 +424,12 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
     k = _obj(k, "kinematics", set(), {"airspeed_mps", "roll_max_deg", "gamma_min_deg", "gamma_max_deg"})
     kin = Kinematics(_num(k, "airspeed_mps", "kinematics", lo=5, hi=100, default=22.0),
                      _num(k, "roll_max_deg", "kinematics", lo=0.5, hi=60, default=6.0),
-                     _num(k, "gamma_min_deg", "kinematics", lo=-45, hi=-0.1, default=-2.0),
-                     _num(k, "gamma_max_deg", "kinematics", lo=0.1, hi=45, default=15.0))
+                     _num(k, "gamma_min_deg", "kinematics", lo=-45, hi=-0.1, default=-15.0),
+                     _num(k, "gamma_max_deg", "kinematics", lo=0.1, hi=45, default=2.0))
+    if (kin.gamma_min_deg, kin.gamma_max_deg) == (-2.0, 15.0):
+        raise GppError(f"{source}: kinematics (gamma_min_deg, gamma_max_deg) = (-2, 15) is the inverted "
+                       "Twin Stratos envelope (climb 15 deg, descend 2 deg); the aircraft climbs at most "
+                       "2 deg and descends at most 15 deg (Tab. 5.3 / 5.13): use (-15, 2)")
     m = _obj(d.get("margins", {}) or {}, "margins", set(),
              {"horizontal_m", "vertical_m", "planning_buffer_h_m", "planning_buffer_v_m"})
     margins = Margins(_num(m, "horizontal_m", "margins", lo=0, hi=10000, default=100.0),

@@ -51,8 +51,8 @@ def count_collisions(bundle: MapBundle, pos_m: np.ndarray) -> int:
 
 def validate(local_path_m: np.ndarray, global_waypoints_m: np.ndarray, bundle: MapBundle, *,
              s_m: float = 2.5, ft_max_s: float | None = None, t0_s: float = 0.0,
-             va_mps: float = 22.0, gamma_min_rad: float = -math.pi / 90,
-             gamma_max_rad: float = math.pi / 12) -> MilReport:
+             va_mps: float = 22.0, gamma_min_rad: float = -math.pi / 12,
+             gamma_max_rad: float = math.pi / 90) -> MilReport:
     """Simulate ``local_path_m (N, 3)`` and measure it; blocking (seconds for an hour of flight)."""
     traj = simulate(np.asarray(local_path_m, dtype=float)[:, :3], wind=bundle.wind, t0_s=t0_s)
     pos = traj.pos_m

@@ -2,8 +2,8 @@
 
 The envelope is the set of constraints Omega_k of eq. (4.17): constant airspeed, a minimum turn
 radius that follows from the maximum roll angle under the coordinated-turn condition, and an
-**asymmetric** flight-path-angle range (the Twin Stratos climbs at up to 15 deg but may descend at
-no more than 2 deg, Tab. 5.3).
+**asymmetric** flight-path-angle range (the Twin Stratos climbs at no more than 2 deg but may
+dive at up to 15 deg, Tab. 5.3 / 5.13).
 """
 
 from __future__ import annotations
@@ -100,6 +100,6 @@ class Envelope:
         return math.tan(-self.gamma_min_rad)
 
 
-#: Twin Stratos planner constraints (Tab. 5.3): 22 m/s, roll <= pi/30, gamma in [-pi/90, pi/12].
+#: Twin Stratos planner constraints (Tab. 5.3): 22 m/s, roll <= pi/30, gamma in [-pi/12, pi/90].
 #: R = 22^2 / (9.80665 tan(pi/30)) = 469.57 m (the thesis rounds to 469 m in 5.2 and 470 m in 5.6).
-TWIN_STRATOS_ENVELOPE = Envelope.from_airspeed(22.0, math.pi / 30, -math.pi / 90, math.pi / 12)
+TWIN_STRATOS_ENVELOPE = Envelope.from_airspeed(22.0, math.pi / 30, -math.pi / 12, math.pi / 90)

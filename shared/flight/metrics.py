@@ -94,17 +94,16 @@ def ft_bound_s(start_m: np.ndarray, goal_m: np.ndarray, s_m: float,
 
 
 def ft_bound_eq511_s(waypoints_m: np.ndarray, s_m: float, va_mps: float = 22.0,
-                     gamma_min_rad: float = -math.pi / 90.0,
-                     gamma_max_rad: float = math.pi / 12.0) -> float:
+                     gamma_min_rad: float = -math.pi / 12.0,
+                     gamma_max_rad: float = math.pi / 90.0) -> float:
     """Flight-time bound of eq. (5.11) for paths that change altitude.
 
     FT <= s_m / v_a sum_n (horizontal_n + (w_n^z - w_{n+1}^z) / sin(gamma_n)).
     The thesis prints the case without its comparison ("gamma_min if w_n^z - w_{n+1}^z,
-    gamma_max otherwise"). The only reading that makes every vertical term positive is
-    gamma_n = gamma_min when climbing (w_n^z - w_{n+1}^z < 0) and gamma_max otherwise; it agrees
-    with the labels of Tab. 5.3 ("gamma_min: limit when ascending") and with the text's "slow
-    climb rate". So a climb counts |dz| / sin(pi/90) (28.7 |dz|) and a descent |dz| / sin(pi/12)
-    (3.9 |dz|): conservative for climbs, which the Dubins envelope allows at up to 15 deg.
+    gamma_max otherwise"). The reading that makes every vertical term positive and agrees with the
+    text's "slow climb rate" (5.7.2): a climb counts |dz| / sin(climb limit) (pi/90: 28.7 |dz|),
+    a descent |dz| / sin(descent limit) (pi/12: 3.9 |dz|). ``gamma_min_rad`` is the steepest
+    descent (< 0), ``gamma_max_rad`` the steepest climb (> 0).
     """
     w = validate_waypoints(waypoints_m)
     va = _check_pos("va_mps", va_mps)
@@ -115,6 +114,6 @@ def ft_bound_eq511_s(waypoints_m: np.ndarray, s_m: float, va_mps: float = 22.0,
     d = np.diff(w, axis=0)
     horiz = np.hypot(d[:, 0], d[:, 1])
     dz_down = w[:-1, 2] - w[1:, 2]                      # w_n^z - w_{n+1}^z
-    gamma = np.where(dz_down < 0.0, gamma_min_rad, gamma_max_rad)
-    vert = dz_down / np.sin(gamma)
+    vert = np.where(dz_down < 0.0, -dz_down / math.sin(gamma_max_rad),
+                    dz_down / math.sin(-gamma_min_rad))
     return sm / va * float(np.sum(horiz + vert))

@@ -21,9 +21,10 @@ G_MPS2 = 9.80665
 class AircraftParams:
     """Everything the plant, the L1 follower and the energy model need. SI units, radians.
 
-    Gains are the symbols of eq. (5.9) / Tab. 5.4. Tab. 5.3 labels its flight-path limits the
-    wrong way round ("gamma_min ... when ascending"); the values mean: descend at most pi/90
-    (2 deg), climb at most pi/12 (15 deg). Its "theta_max" is the roll limit pi/30.
+    Gains are the symbols of eq. (5.9) / Tab. 5.4. Flight-path limits per Tab. 5.3 / 5.13: climb
+    at most pi/90 (2 deg, "when ascending"), descend at most pi/12 (15 deg, "when descending");
+    ``gamma_min_rad`` is the steepest descent (negative), ``gamma_max_rad`` the steepest climb.
+    Its "theta_max" is the roll limit pi/30.
     """
 
     # Tab. 5.4, eq. (5.9)
@@ -34,8 +35,8 @@ class AircraftParams:
     b_p_phi: float = 40.0       # 1/s^2, roll PD proportional
     b_d_phi: float = 3.9        # 1/s, roll PD derivative
     # Tab. 5.3
-    gamma_min_rad: float = -math.pi / 90.0
-    gamma_max_rad: float = math.pi / 12.0
+    gamma_min_rad: float = -math.pi / 12.0   # steepest descent, 15 deg
+    gamma_max_rad: float = math.pi / 90.0    # steepest climb, 2 deg
     phi_max_rad: float = math.pi / 30.0
     va_cmd_mps: float = 22.0
     # L1 follower (Park, Deyst & How 2004). 100 m: the L1 loop's straight-line natural
