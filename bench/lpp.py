@@ -41,8 +41,9 @@ import numpy as np
 from onboard.lpp import scenarios
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.planner import plan_local
-from onboard.lpp.problem import LocalProblem, PlanStatus
+from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
+from shared.planning import PlannerStatus
 
 METRICS = ("ct_s", "len_m", "smoo", "ntree", "nrrt", "npts", "ncol")
 GRADE_WEIGHTS = {"ct_s": 3, "len_m": 5, "smoo": 4, "ntree": 1, "nrrt": 2}   # Tab. 5.16
@@ -66,22 +67,22 @@ def run_planner(world: PlanningWorld, pairs: list[tuple[np.ndarray, np.ndarray]]
             t = time.monotonic()
             r = plan_local(LocalProblem(s, g, budget), c, world=world)
             wall = time.monotonic() - t
-            d = {"pair": i, "seed": seed + 1, "status": r.status.value, "wall_s": wall,
+            d = {"pair": i, "seed": seed + 1, "status": r.status, "wall_s": wall,
                  **{k: getattr(r.metrics, k) for k in METRICS},
                  "first_solution_s": r.metrics.first_solution_s, "reason": r.reason}
             runs.append(d)
         done = (seed + 1) * len(pairs)
-        ok = sum(r["status"] == "EXACT" for r in runs)
+        ok = sum(r["status"] is PlannerStatus.EXACT for r in runs)
         log(f"  {cfg.planner.value}: {done} queries, {ok} EXACT, worst CT "
             f"{max(r['wall_s'] for r in runs):.3f} s")
     return runs
 
 
 def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
-    good = [r for r in runs if r["status"] == "EXACT"]
+    good = [r for r in runs if r["status"] is PlannerStatus.EXACT]
     out: dict[str, Any] = {
         "queries": len(runs), "success_rate": len(good) / len(runs) if runs else 0.0,
-        "statuses": {s.value: sum(r["status"] == s.value for r in runs) for s in PlanStatus},
+        "statuses": {s.value: sum(r["status"] is s for r in runs) for s in PlannerStatus},
         "worst_wall_s": max(r["wall_s"] for r in runs),
         "first_solution_s": _stats([r["first_solution_s"] for r in good
                                     if math.isfinite(r["first_solution_s"])]),
@@ -122,7 +123,7 @@ def reference(world: PlanningWorld, pairs: list[tuple[np.ndarray, np.ndarray]], 
     for i, (s, g) in enumerate(pairs):
         r = plan_local(LocalProblem(s, g, budget), cfg.replace(post_reserve_s=2.0, max_candidates=64),
                        world=world)
-        lens.append(r.metrics.len_m if r.status is PlanStatus.EXACT else math.inf)
+        lens.append(r.metrics.len_m if r.status is PlannerStatus.EXACT else math.inf)
         log(f"  reference pair {i}: {r.status.value} LEN {lens[-1]:.0f} m")
     if path is not None:
         path.write_text(json.dumps({"budget_s": budget, "planner": cfg.planner.value,
@@ -136,13 +137,13 @@ def targets(runs: list[dict[str, Any]], ref: list[float], best_seen: list[float]
     ``ratio_best_seen``: / the shortest verified path of any run (reference or bench)."""
     per_pair = []
     for i, r30 in enumerate(ref):
-        lens = [r["len_m"] for r in runs if r["pair"] == i and r["status"] == "EXACT"]
+        lens = [r["len_m"] for r in runs if r["pair"] == i and r["status"] is PlannerStatus.EXACT]
         med = statistics.median(lens) if lens else math.inf
         per_pair.append({"pair": i, "median_len_m": med, "reference_len_m": r30,
                          "best_seen_len_m": best_seen[i],
                          "ratio": med / r30 if math.isfinite(r30) and r30 > 0 else math.inf,
                          "ratio_best_seen": med / best_seen[i] if best_seen[i] > 0 else math.inf})
-    ok = [r for r in runs if r["status"] == "EXACT"]
+    ok = [r for r in runs if r["status"] is PlannerStatus.EXACT]
     res = {
         "success_rate": len(ok) / len(runs),
         "worst_ct_s": max(r["wall_s"] for r in runs),
@@ -217,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_reference:
         ref = reference(world, pairs, default, args.reference_budget, args.reference_json, log)
         best = [min([r["len_m"] for runs in all_runs.values() for r in runs
-                     if r["pair"] == i and r["status"] == "EXACT"] + [ref[i]]) for i in range(len(pairs))]
+                     if r["pair"] == i and r["status"] is PlannerStatus.EXACT] + [ref[i]]) for i in range(len(pairs))]
         out["reference_len_m"] = ref
         out["best_seen_len_m"] = best
         out["targets"] = {n: targets(all_runs[n], ref, best, args.budget) for n in all_runs}

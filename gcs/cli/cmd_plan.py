@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from gcs.adapters.plan_file import write_plan
     from gcs.gpp.build import build_map
     from gcs.gpp.pipeline import plan_document, plan_scenario
-    from gcs.gpp.planner import GppStatus
+    from shared.planning import PlannerStatus
     from gcs.gpp.scenario import load_scenario
     if args.max_cfe is not None and args.max_cfe < 1:
         raise CliError(f"--max-cfe: {args.max_cfe!r} must be >= 1")
@@ -119,5 +119,5 @@ def run(args: argparse.Namespace) -> int:
                   f"SMOO {m.smoo:.3f}, EEE {m.eee_wh:.2f} Wh, NCOL {m.ncol}: "
                   f"{'passed' if m.passed else 'FAILED'}")
         print(f"plan written to {args.output}")
-    ok = run_.result.status is not GppStatus.INFEASIBLE and (run_.mil is None or run_.mil.passed)
+    ok = run_.result.status is not PlannerStatus.INFEASIBLE and (run_.mil is None or run_.mil.passed)
     return 0 if ok else 1

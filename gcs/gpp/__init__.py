@@ -12,14 +12,14 @@ or all at once: ``plan_scenario(sc, srtm_dir=...)`` (`gcs.gpp.pipeline`).
 
 from gcs.gpp.build import BuiltMap, build_map, build_problem, for_case
 from gcs.gpp.errors import GppError
-from gcs.gpp.optim import ALGORITHMS, Termination
+from gcs.gpp.optim import ALGORITHMS, PlannerStatus, Termination
 from gcs.gpp.pipeline import PlanRun, mil_validate, plan_scenario
-from gcs.gpp.planner import GlobalPathPlanner, GppResult, GppStatus
+from gcs.gpp.planner import GlobalPathPlanner, GppResult
 from gcs.gpp.problem import Criteria, GppProblem
 from gcs.gpp.scenario import Scenario, load_scenario, shipped_scenarios
 from gcs.gpp.validation import MilReport
 
 __all__ = ["ALGORITHMS", "BuiltMap", "Criteria", "GlobalPathPlanner", "GppError", "GppProblem",
-           "GppResult", "GppStatus", "MilReport", "PlanRun", "Scenario", "Termination",
+           "GppResult", "MilReport", "PlanRun", "PlannerStatus", "Scenario", "Termination",
            "build_map", "build_problem", "for_case", "load_scenario", "mil_validate",
            "plan_scenario", "shipped_scenarios"]

@@ -1,22 +1,22 @@
 """The Global Path Planner: ``GlobalPathPlanner.solve(problem, termination) -> GppResult``.
 
 The same protocol as the LPP (`onboard.lpp`): the problem is data, the termination condition
-(deadline, CFE budget, cancel event) is polled once per optimizer iteration, and the expected
-outcomes are a `GppStatus`, not exceptions. Seeds make runs reproducible: the optimizer's
-generator is ``numpy.random.default_rng(seed)``.
+(`shared.planning.Termination`: deadline, CFE budget, cancel event) is polled once per optimizer
+iteration, and the expected outcomes are a `shared.planning.PlannerStatus`, not exceptions. Seeds
+make runs reproducible: the optimizer's generator is ``numpy.random.default_rng(seed)``.
 
-Outcomes:
+Outcomes (``GppResult.status``; the best plan so far is returned in every case):
 
-* ``SOLVED``: the optimizer stopped by its own rule (stall + tolerance or its iteration limit)
-  and the best plan has no colliding sampled point;
-* ``TERMINATED``: stopped by the deadline or the CFE budget, plan collision free;
-* ``CANCELLED``: the termination's event was set (the best plan so far is still returned);
+* ``EXACT``: the best plan has no colliding sampled point;
 * ``INFEASIBLE``: the best plan found still collides (c_o > 0): do not fly it.
+
+``GppResult.stop_reason`` says why the optimizer stopped: ``CONVERGED`` (its stall rule),
+``ITERATION_LIMIT`` (its own iteration limit), ``BUDGET_EXHAUSTED`` (the termination's CFE
+budget), ``TIMEOUT`` (the deadline) or ``CANCELLED`` (the event).
 """
 
 from __future__ import annotations
 
-import enum
 import logging
 import time
 from dataclasses import dataclass, field
@@ -24,21 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from gcs.gpp.optim import OptimResult, StopReason, Termination, make_optimizer
+from gcs.gpp.optim import OptimResult, make_optimizer
 from gcs.gpp.optim.base import Progress
 from gcs.gpp.problem import GppProblem
 from gcs.gpp.scenario import DEFAULT_ALGORITHM
+from shared.planning import PlannerStatus, Termination
 
 log = logging.getLogger(__name__)
 
 LOCAL_PATH_STEP_M = 100.0      # local waypoint spacing of 5.6.4 (500 m was too sparse)
-
-
-class GppStatus(enum.Enum):
-    SOLVED = "solved"
-    TERMINATED = "terminated"
-    CANCELLED = "cancelled"
-    INFEASIBLE = "infeasible"
 
 
 @dataclass(frozen=True)
@@ -49,7 +43,7 @@ class GppResult:
     (M, 4) the dense initial local path every <= 100 m; ``history`` rows (iteration, cfe, best).
     """
 
-    status: GppStatus
+    status: PlannerStatus               # EXACT or INFEASIBLE (module docstring)
     algorithm: str
     seed: int
     x: np.ndarray
@@ -58,7 +52,7 @@ class GppResult:
     cfe: int
     ct_s: float
     iterations: int
-    stop_reason: StopReason
+    stop_reason: PlannerStatus          # why the optimizer stopped
     control_poses: np.ndarray
     local_path: np.ndarray
     history: np.ndarray = field(repr=False)
@@ -101,16 +95,10 @@ class GlobalPathPlanner:
         poses = problem.control_poses(res.x)
         local = problem.path(res.x, self.local_step_m)
         ct = time.perf_counter() - t0
-        if crit["planned_ncol"] > 0:
-            status = GppStatus.INFEASIBLE
-        elif res.stop_reason is StopReason.CANCELLED:
-            status = GppStatus.CANCELLED
-        elif res.stop_reason in (StopReason.DEADLINE, StopReason.MAX_CFE):
-            status = GppStatus.TERMINATED
-        else:
-            status = GppStatus.SOLVED
-        log.info("gpp solved scenario=%s algo=%s seed=%d status=%s cost=%.3f cfe=%d ct=%.2fs",
-                 problem.scenario_id, self.algorithm, self.seed, status.value, res.cost, res.cfe, ct)
+        status = PlannerStatus.INFEASIBLE if crit["planned_ncol"] > 0 else PlannerStatus.EXACT
+        log.info("gpp solved scenario=%s algo=%s seed=%d status=%s stop=%s cost=%.3f cfe=%d ct=%.2fs",
+                 problem.scenario_id, self.algorithm, self.seed, status, res.stop_reason, res.cost,
+                 res.cfe, ct)
         return GppResult(status=status, algorithm=self.algorithm, seed=self.seed, x=res.x,
                          cost=float(res.cost), criteria=crit, cfe=res.cfe, ct_s=ct,
                          iterations=res.iterations, stop_reason=res.stop_reason,

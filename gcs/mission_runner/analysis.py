@@ -37,6 +37,7 @@ import numpy as np
 
 from gcs.mission_runner.run import RunRecord, _read_jsonl
 from gcs.mission_runner.scenarios import Prepared
+from shared.planning import PlannerStatus
 
 OWN_CT_MAX_S = 1.0
 VA_MPS = 22.0
@@ -59,7 +60,7 @@ class RunMetrics:
     ncol_flown: int
     ncol_flown_no_margin: int
     lpp_ct_s: list[float]
-    lpp_statuses: list[str]
+    lpp_statuses: list[PlannerStatus]
     gpp: dict[str, Any]
     rth_detect_s: float | None = None
     rth_reaction_s: float | None = None       # wall seconds: silence -> return path on the autopilot
@@ -214,7 +215,7 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
     outcomes = [r for r in log if r.get("event") == "planner_outcome"]
     cts = [float(r["ct_s"]) for r in outcomes if isinstance(r.get("ct_s"), (int, float))
            and math.isfinite(float(r["ct_s"]))]
-    statuses = [str(r.get("status")) for r in outcomes]
+    statuses = [PlannerStatus(r.get("status")) for r in outcomes]    # the log carries the value
 
     # ---- link loss: detection and reaction
     detect = react = react_sim = None
@@ -261,7 +262,8 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
         failures.append(f"LPP CT {max(cts):.2f} s > our {OWN_CT_MAX_S:g} s")
     # A failed request the daemon recovered from (hold + retry) is reported, not a failure: the
     # criteria judge the flight (end state, FT, NCOL, CT).
-    extra["lpp_failed_requests"] = [s for s in statuses if s not in ("EXACT", "APPROXIMATE", "CANCELLED")]
+    extra["lpp_failed_requests"] = [s.value for s in statuses
+                                    if not (s.has_path or s is PlannerStatus.CANCELLED)]
     failures = list(dict.fromkeys(failures))
     return RunMetrics(prep.name, prep.spec.seed, not failures, failures, rec.end_state, ft, bound_v,
                       flown_len, flown_smoo, flown_eee, ncol_planned, ncol_flown, ncol_free, cts, statuses,

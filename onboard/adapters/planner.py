@@ -1,11 +1,16 @@
 """The planner role: LLA start/goal poses in, a status and an LLA path out.
 
-`LppPlanner` wraps the LPP worker process (`onboard.lpp.worker.LocalPlanner`, OMPL RRT* off the
+`LppPlanner` wraps the LPP worker process (`onboard.lpp.worker.LocalPlanner`, OMPL off the
 event loop) and converts between WGS84 waypoints and the bundle's map frame (x east, y north, z
 AMSL, heading clockwise from north). `FakePlanner` draws a straight line (or replays scripted
 statuses) for tests. Both: ``await update_map(path, bundle)``, ``await plan(start, goal,
 budget_s) -> PlanOutcome``, ``cancel()`` (the running query resolves CANCELLED soon after),
 ``await close()`` (idempotent).
+
+``plan`` never raises for a planning outcome: ``PlanOutcome.status`` is a
+`shared.planning.PlannerStatus` (the LPP's; CRASH when its worker died and was restarted;
+ABORTED, with the reason, when the query could not run: no map loaded yet, the planner closed,
+or the worker refused the request with an `LppError`).
 """
 
 from __future__ import annotations
@@ -21,12 +26,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from shared.plan import GeoPoint, Waypoint
+from shared.planning import PlannerStatus
 from onboard.core.geometry import distance_m
 
 
 @dataclass(frozen=True)
 class PlanOutcome:
-    status: str
+    status: PlannerStatus
     path: tuple[GeoPoint, ...] = ()
     reason: str = ""
     ct_s: float = float("nan")
@@ -62,20 +68,20 @@ class LppPlanner:
         from onboard.lpp.errors import LppError
         from onboard.lpp.problem import LocalProblem
         if self._frame is None:
-            return PlanOutcome("INVALID_START", reason="no map loaded in the planner")
+            return PlanOutcome(PlannerStatus.ABORTED, reason="no map loaded in the planner")
         try:
             problem = LocalProblem(self._pose(start), self._pose(goal), budget_s)
             self._handle = await self._lpp.submit(problem)
             res = await self._handle
         except LppError as exc:
-            return PlanOutcome("ERROR", reason=str(exc))
+            return PlanOutcome(PlannerStatus.ABORTED, reason=str(exc))
         finally:
             self._handle = None
         path: tuple[GeoPoint, ...] = ()
         if res.ok and len(res.waypoints):
             lat, lon, alt = self._frame.lla_from_map(np.asarray(res.waypoints)[:, :3])
             path = tuple(GeoPoint(float(a), float(b), float(c)) for a, b, c in zip(lat, lon, alt))
-        return PlanOutcome(res.status.value, path, res.reason, float(res.metrics.ct_s))
+        return PlanOutcome(res.status, path, res.reason, float(res.metrics.ct_s))
 
     def cancel(self) -> None:
         if self._handle is not None:
@@ -88,10 +94,11 @@ class LppPlanner:
 class FakePlanner:
     """Straight line start -> goal every ``spacing_m``; ``script`` statuses are returned first."""
 
-    def __init__(self, spacing_m: float = 100.0, delay_s: float = 0.05, script: Iterable[str] = ()) -> None:
+    def __init__(self, spacing_m: float = 100.0, delay_s: float = 0.05,
+                 script: Iterable[PlannerStatus] = ()) -> None:
         self.spacing_m = spacing_m
         self.delay_s = delay_s
-        self.script: deque[str] = deque(script)
+        self.script: deque[PlannerStatus] = deque(script)
         self.requests: list[tuple[Waypoint, Waypoint, float]] = []
         self.maps: list[Path] = []
         self._cancel = asyncio.Event()
@@ -109,7 +116,7 @@ class FakePlanner:
         try:
             async with asyncio.timeout(min(self.delay_s, budget_s)):
                 await self._cancel.wait()
-            return PlanOutcome("CANCELLED", reason="cancelled")
+            return PlanOutcome(PlannerStatus.CANCELLED, reason="cancelled")
         except TimeoutError:
             pass
         if self.script:
@@ -119,7 +126,7 @@ class FakePlanner:
                               start.lon_deg + (goal.lon_deg - start.lon_deg) * k / (n - 1),
                               start.alt_amsl_m + (goal.alt_amsl_m - start.alt_amsl_m) * k / (n - 1))
                      for k in range(n))
-        return PlanOutcome("EXACT", path, ct_s=self.delay_s)
+        return PlanOutcome(PlannerStatus.EXACT, path, ct_s=self.delay_s)
 
     def cancel(self) -> None:
         self._cancel.set()

@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 
 from onboard.lpp.config import PlannerConfig, PlannerName
-from onboard.lpp.problem import LocalProblem, PlanStatus
+from onboard.lpp.problem import LocalProblem
 from shared.cli import CliError
+from shared.planning import PlannerStatus
 
 
 def _four(text: str, flag: str) -> list[float]:
@@ -85,7 +86,7 @@ def _run(args: argparse.Namespace) -> int:
                  f"NPTS={m.npts} NCOL={m.ncol}" if res.ok else res.reason))
         for a, o, h in zip(lat, lon, alt):
             print(f"  {a:.6f} {o:.6f} {h:.1f}")
-    return 0 if res.status is PlanStatus.EXACT else 1
+    return 0 if res.status is PlannerStatus.EXACT else 1
 
 
 def register(subparsers: Any) -> None:

@@ -38,6 +38,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from shared.plan import Command, GeoPoint, Plan, Pose, Reply, Waypoint
+from shared.planning import PlannerStatus
 from onboard.core import geometry as geo
 from onboard.core.link import LinkState
 from onboard.core.model import (AIRBORNE, Action, ActionDone, AutopilotAction, CancelPlanning, CommandReceived,
@@ -49,7 +50,7 @@ from onboard.core.model import (AIRBORNE, Action, ActionDone, AutopilotAction, C
 log = logging.getLogger(__name__)
 
 S = MissionState
-_OK_STATUSES = ("EXACT", "APPROXIMATE")
+_OK_STATUSES = (PlannerStatus.EXACT, PlannerStatus.APPROXIMATE)
 
 
 @dataclass(frozen=True)
@@ -560,7 +561,7 @@ class MissionCore:
         if problem is None:
             self._accept_path(p, ev.path)
             return
-        if ev.status == "INVALID_GOAL" and p.kind is PlanKind.REPLAN and p.goal_index is not None:
+        if ev.status is PlannerStatus.INVALID_GOAL and p.kind is PlanKind.REPLAN and p.goal_index is not None:
             nxt = self._next_goal(after_index=p.goal_index)
             if nxt is not None:
                 self._request(PlanKind.REPLAN, nxt[0], nxt[1], 0, "invalid_goal")

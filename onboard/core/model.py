@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from shared.plan import Command, GeoPoint, Plan, Pose, Reply, Waypoint, canonical_json
+from shared.planning import PlannerStatus
 from onboard.core.link import LinkState
 
 
@@ -132,7 +133,7 @@ class CommandReceived:
 @dataclass(frozen=True)
 class PlannerResult:
     request_id: int
-    status: str                         # EXACT | APPROXIMATE | TIMEOUT | INVALID_START | INVALID_GOAL | ...
+    status: PlannerStatus               # shared.planning: EXACT, APPROXIMATE, TIMEOUT, INVALID_GOAL, ...
     path: tuple[GeoPoint, ...] = ()
     reason: str = ""
 

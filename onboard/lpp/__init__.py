@@ -8,11 +8,12 @@ Entry points: `plan_local` (synchronous, in-process, for the CLI and the bench) 
 
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
-from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
+from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
+from shared.planning import PlannerStatus, Termination
 
 __all__ = [
     "LocalPlanResult", "LocalPlanner", "LocalProblem", "LppError", "PlanHandle", "PlanMetrics",
-    "PlanStatus", "PlannerConfig", "PlannerName", "PlannerWorker", "PlanningWorld", "Termination",
+    "PlannerConfig", "PlannerStatus", "PlannerName", "PlannerWorker", "PlanningWorld", "Termination",
     "plan_local",
 ]
 

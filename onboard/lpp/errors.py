@@ -7,5 +7,5 @@ class LppError(ValueError):
     """Misuse of the local planner: bad input, unknown planner, closed worker.
 
     The message names the field and the value. Expected planning outcomes (no path, timeout,
-    start inside terrain) are *not* errors: they are `PlanStatus` values of the result.
+    start inside terrain) are *not* errors: they are `shared.planning.PlannerStatus` values of the result.
     """

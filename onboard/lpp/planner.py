@@ -85,12 +85,13 @@ from onboard.lpp.floor_grid import FloorGrid
 from onboard.lpp.goal_lift import GoalLifts, LiftedQuery
 from onboard.lpp.postprocess import (VerifiedPath, fit_altitudes, refine_headings, refine_positions,
                                      segment_free, smooth_algorithm6, verify_through)
-from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
+from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
 from onboard.lpp.world import PlanningWorld
 from shared.flight import FlightError
 from shared.flight.dubins import dubins_airplane_lengths, dubins_path_through
 from shared.flight.metrics import len_m as _len_m
 from shared.flight.metrics import smoo as _smoo
+from shared.planning import PlannerStatus, Termination
 
 log = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
@@ -189,22 +190,21 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
         raise LppError(f"termination: expected a Termination, got {type(termination).__name__}")
     # Internal deadline: the budget minus a small margin for preemption and the return path, so
     # the caller sees CT <= budget even when the process loses the CPU for tens of ms.
-    term = Termination(t0 + problem.budget_s - min(cfg.safety_margin_s, 0.1 * problem.budget_s))
-    if termination is not None:
-        term = termination.sooner(term.deadline_s)
+    hard_s = t0 + problem.budget_s - min(cfg.safety_margin_s, 0.1 * problem.budget_s)
+    term = termination.sooner(hard_s) if termination is not None else Termination(deadline_s=hard_s)
     env = world.envelope
 
-    def result(status: PlanStatus, reason: str, **kw: object) -> LocalPlanResult:
+    def result(status: PlannerStatus, reason: str, **kw: object) -> LocalPlanResult:
         metrics = kw.pop("metrics", None) or PlanMetrics(ct_s=time.monotonic() - t0)
         return LocalPlanResult(status=status, metrics=metrics, reason=reason,  # type: ignore[arg-type]
                                planner=cfg.planner.value, seed=cfg.seed, **kw)  # type: ignore[arg-type]
 
     why = world.blocked_reason(problem.start)
     if why is not None:
-        return result(PlanStatus.INVALID_START, f"start {why}")
+        return result(PlannerStatus.INVALID_START, f"start {why}")
     why = world.blocked_reason(problem.goal)
     if why is not None:
-        return result(PlanStatus.INVALID_GOAL, f"goal {why}")
+        return result(PlannerStatus.INVALID_GOAL, f"goal {why}")
 
     seed_process(cfg.seed)
     grid = world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)
@@ -225,7 +225,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
     # (Tatra pairs 1 and 9: the same lengths with and without it), and the fit only costs time.
     fit_on = cfg.fit_altitudes and not (steep_descent or steep_climb)
     reserve = min(cfg.post_reserve_s, 0.4 * problem.budget_s)
-    plan_stop = term.sooner(term.deadline_s - reserve)
+    plan_stop = term.sooner(hard_s - reserve)
     step = cfg.verify_step_m
 
     def feasible(a: FloatArray, b: FloatArray) -> bool:
@@ -445,10 +445,10 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             best = _Best(vp, best.cand)
 
     if best is not None:
-        chosen, cand, status, gdist, reason = best.path, best.cand, PlanStatus.EXACT, 0.0, ""
+        chosen, cand, status, gdist, reason = best.path, best.cand, PlannerStatus.EXACT, 0.0, ""
     elif best_approx is not None:
         gdist, chosen, cand = best_approx
-        status = PlanStatus.APPROXIMATE
+        status = PlannerStatus.APPROXIMATE
         reason = f"goal not reached; path ends {gdist:.0f} m from the goal (closest reachable)"
     else:
         ct = time.monotonic() - t0
@@ -456,7 +456,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
             why = f"{rejected} of {tried} candidate paths failed exact verification (last: {last_reject})"
         else:
             why = f"no path found by {cfg.planner.value} (OMPL: {ompl_status})"
-        st = PlanStatus.CANCELLED if term.cancelled() else PlanStatus.TIMEOUT
+        st = PlannerStatus.CANCELLED if term.cancelled() else PlannerStatus.TIMEOUT
         return result(st, f"{why} within {ct:.3f} s",
                       metrics=PlanMetrics(ct_s=ct, ntree=ntree, candidates=tried, rejected=rejected,
                                           first_solution_s=first_s))
@@ -471,7 +471,7 @@ def plan_local(problem: LocalProblem, config: PlannerConfig | None = None,
                           npts=len(waypoints), ncol=ncol, ft_s=length / AIRSPEED_MPS,
                           first_solution_s=first_s, candidates=tried, rejected=rejected)
     if ncol:   # cannot happen after verify_through at a finer step; never return it as valid
-        return result(PlanStatus.TIMEOUT, f"internal: verified path has {ncol} colliding waypoints",
+        return result(PlannerStatus.TIMEOUT, f"internal: verified path has {ncol} colliding waypoints",
                       metrics=metrics)
     return result(status, reason, metrics=metrics, waypoints=waypoints, vertices=chosen.vertices,
                   goal_distance_m=gdist)

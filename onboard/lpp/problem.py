@@ -1,22 +1,21 @@
-"""The local planning problem (eq. 4.16), its termination condition and its result.
+"""The local planning problem (eq. 4.16) and its result.
 
-Poses are ``(x east m, y north m, z AMSL m, heading_rad clockwise from north)`` in the map frame of
+The termination condition and the status are the shared planning vocabulary
+(`shared.planning.Termination`, `shared.planning.PlannerStatus`). Poses are ``(x east m, y north m, z AMSL m, heading_rad clockwise from north)`` in the map frame of
 `docs/interfaces.md`. Pure data: no OMPL, no I/O.
 """
 
 from __future__ import annotations
 
-import enum
 import math
-import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from onboard.lpp.errors import LppError
+from shared.planning import PlannerStatus
 
 FloatArray = NDArray[np.float64]
 
@@ -62,72 +61,6 @@ class LocalProblem:
         return cls(start=d["start"], goal=d["goal"], budget_s=d.get("budget_s", 1.0))
 
 
-class PlanStatus(str, enum.Enum):
-    """Outcome of a query. Only EXACT and APPROXIMATE carry a path, and that path is verified."""
-
-    EXACT = "EXACT"                  # verified path to the goal
-    APPROXIMATE = "APPROXIMATE"      # verified path to the closest reachable pose
-    TIMEOUT = "TIMEOUT"              # no verified path within the budget
-    CANCELLED = "CANCELLED"          # the cancel event was set before a verified path existed
-    INVALID_START = "INVALID_START"  # start outside the map, in terrain margin or in an NFZ
-    INVALID_GOAL = "INVALID_GOAL"    # goal likewise
-
-    @property
-    def has_path(self) -> bool:
-        return self in (PlanStatus.EXACT, PlanStatus.APPROXIMATE)
-
-
-class CancelEvent(Protocol):
-    def is_set(self) -> bool: ...
-
-
-class Termination:
-    """Deadline OR cancel event, the planner's termination condition (OMPL's vocabulary).
-
-    ``deadline_s`` is an absolute ``time.monotonic()`` instant. Calling the object returns True
-    once the deadline passed or the event is set; the OMPL side polls it from its termination
-    condition and from its motion validator, so it is honoured within one motion check.
-    Thread/process safe as long as the event is (``threading.Event``, ``multiprocessing.Event``).
-    """
-
-    __slots__ = ("deadline_s", "event", "_clock")
-
-    def __init__(self, deadline_s: float, event: CancelEvent | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
-        if not isinstance(deadline_s, (int, float)) or math.isnan(deadline_s):
-            raise LppError(f"deadline_s: expected a monotonic time in seconds, got {deadline_s!r}")
-        self.deadline_s = float(deadline_s)
-        self.event = event
-        self._clock = clock
-
-    @classmethod
-    def after(cls, budget_s: float, event: CancelEvent | None = None,
-              clock: Callable[[], float] = time.monotonic) -> Termination:
-        if isinstance(budget_s, bool) or not isinstance(budget_s, (int, float)) \
-                or not math.isfinite(budget_s) or budget_s <= 0:
-            raise LppError(f"budget_s: must be a positive finite number of seconds, got {budget_s!r}")
-        return cls(clock() + float(budget_s), event, clock)
-
-    def cancelled(self) -> bool:
-        return self.event is not None and self.event.is_set()
-
-    def expired(self) -> bool:
-        return self._clock() >= self.deadline_s
-
-    def __call__(self) -> bool:
-        return self.cancelled() or self._clock() >= self.deadline_s
-
-    def remaining_s(self) -> float:
-        return self.deadline_s - self._clock()
-
-    def sooner(self, deadline_s: float) -> Termination:
-        """The same event with the earlier of the two deadlines."""
-        return Termination(min(self.deadline_s, deadline_s), self.event, self._clock)
-
-    def now(self) -> float:
-        return self._clock()
-
-
 @dataclass(frozen=True)
 class PlanMetrics:
     """Thesis 5.2 metrics of one query: CT (s), LEN (5.1, m), SMOO (5.2), NTREE (5.7),
@@ -149,16 +82,26 @@ class PlanMetrics:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
+def _status(value: Any) -> PlannerStatus:
+    try:
+        return PlannerStatus(value)
+    except ValueError:
+        raise LppError(f"status: unknown planner status {value!r}") from None
+
+
 @dataclass(frozen=True)
 class LocalPlanResult:
-    """Result of `plan_local`: a status, the verified path (if any) and the metrics.
+    """Result of `LocalPathPlanner.solve`: a status, the verified path (if any) and the metrics.
 
     ``waypoints`` ``(N, 4)`` are the local waypoints every ``waypoint_spacing_m`` along the Dubins
     airplane path through ``vertices`` ``(K, 4)`` (poses after smoothing). Both are empty arrays
-    when ``status.has_path`` is False. ``reason`` explains non-EXACT outcomes.
+    when ``status.has_path`` is False. ``reason`` explains non-EXACT outcomes. Statuses of the
+    LPP: EXACT, APPROXIMATE, TIMEOUT, CANCELLED, INVALID_START, INVALID_GOAL (from the planner),
+    CRASH and ABORTED (from the worker front, `onboard.lpp.worker`). ``to_dict`` carries the
+    status's value; ``from_dict`` decodes it back to the enum (an unknown value raises LppError).
     """
 
-    status: PlanStatus
+    status: PlannerStatus
     metrics: PlanMetrics
     waypoints: FloatArray = field(default_factory=lambda: np.zeros((0, 4)))
     vertices: FloatArray = field(default_factory=lambda: np.zeros((0, 4)))
@@ -187,7 +130,7 @@ class LocalPlanResult:
     def from_dict(cls, d: dict[str, Any]) -> LocalPlanResult:
         names = PlanMetrics.__dataclass_fields__
         return cls(
-            status=PlanStatus(d["status"]),
+            status=_status(d.get("status")),
             metrics=PlanMetrics(**{k: d[k] for k in names if k in d}),
             waypoints=np.asarray(d.get("waypoints", []), dtype=np.float64).reshape(-1, 4),
             vertices=np.asarray(d.get("vertices", []), dtype=np.float64).reshape(-1, 4),

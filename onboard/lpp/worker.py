@@ -14,7 +14,18 @@ so the single event always refers to the query in flight.
 Resource handling: `LocalPlanner` owns the process. `close()` is idempotent, stops the worker (kills
 it if it does not exit within 2 s) and fails pending handles with `LppError`; a closed planner
 raises on use. A watchdog kills and respawns a worker that has not answered a query within its
-budget + ``watchdog_grace_s`` (the query then resolves as TIMEOUT, and the last map is re-sent).
+budget + ``watchdog_grace_s``; a worker whose pipe closes (it died) is respawned the same way.
+
+Outcomes: a query resolves with a `LocalPlanResult` whose status is a
+`shared.planning.PlannerStatus`: the planner's own, CANCELLED for a query cancelled before it
+started, CRASH when the worker died or missed the watchdog (it is restarted and the last map
+re-sent; a worker crash is a status, not an error, because the daemon must go on). Misuse is an
+error: a closed or unstarted planner, no map loaded, or a request the worker refused (it replies
+with the error and keeps serving) raise `LppError` from the call or from the handle.
+
+Wire format (a `multiprocessing` pipe, parent and worker of the same build): tuples
+``(kind, request_id, payload...)``; a result travels as ``LocalPlanResult.to_dict()`` (the status
+as its value) and is decoded back to the enum by ``LocalPlanResult.from_dict``.
 
 Threading: all `LocalPlanner` methods must be called from the event-loop thread that started it.
 """
@@ -36,7 +47,8 @@ from typing import Any
 
 from onboard.lpp.config import PlannerConfig
 from onboard.lpp.errors import LppError
-from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics, PlanStatus, Termination
+from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
+from shared.planning import PlannerStatus, Termination
 
 log = logging.getLogger(__name__)
 
@@ -81,7 +93,7 @@ def _serve(conn: Connection, cancel: Any, seed: int) -> None:  # pragma: no cove
                     raise LppError("no map loaded: call update_map() first")
                 problem = LocalProblem.from_dict(msg[2])
                 cfg = PlannerConfig.from_mapping(msg[3])
-                res = plan_local(problem, cfg, Termination(time.monotonic() + problem.budget_s, cancel),
+                res = plan_local(problem, cfg, Termination(deadline_s=time.monotonic() + problem.budget_s, event=cancel),
                                  world=world)
                 conn.send(("result", rid, res.to_dict()))
             else:
@@ -321,7 +333,7 @@ class LocalPlanner:
             if j.handle is handle:
                 self._queue.remove(j)
                 j.future.set_result(LocalPlanResult(
-                    status=PlanStatus.CANCELLED, metrics=PlanMetrics(ct_s=0.0),
+                    status=PlannerStatus.CANCELLED, metrics=PlanMetrics(ct_s=0.0),
                     reason="cancelled before it started"))
                 return
 
@@ -388,7 +400,7 @@ class LocalPlanner:
         if job is not None and not job.future.done():
             if job.kind == "plan":
                 job.future.set_result(LocalPlanResult(
-                    status=PlanStatus.TIMEOUT, metrics=PlanMetrics(ct_s=job.budget_s),
+                    status=PlannerStatus.CRASH, metrics=PlanMetrics(ct_s=job.budget_s),
                     reason=f"{why}; worker restarted"))
             else:
                 job.future.set_exception(LppError(why))

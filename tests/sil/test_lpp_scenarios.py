@@ -24,7 +24,7 @@ def _check(m, rec, n_lpp_min: int) -> None:
     assert m.ft_s <= m.ft_bound_s
     assert len(m.lpp_ct_s) >= n_lpp_min, m.lpp_ct_s
     assert max(m.lpp_ct_s) <= 1.0
-    assert any(s in ("EXACT", "APPROXIMATE") for s in m.lpp_statuses)
+    assert any(s.has_path for s in m.lpp_statuses)
 
 
 def test_adaptive_lpp1_goal_change(fly, srtm_tile_dir) -> None:

@@ -14,14 +14,14 @@ from typing import Any
 
 from gcs.gpp.errors import GppError
 from gcs.gpp.optim.aco_r import AcoR, AcoRSettings
-from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Optimizer, StopReason, Termination,
-                                with_overrides)
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Optimizer, with_overrides
 from gcs.gpp.optim.cmaes import CmaEs, CmaEsSettings
 from gcs.gpp.optim.ga import Ga, GaSettings
 from gcs.gpp.optim.igwo import IGwo, IGwoSettings
 from gcs.gpp.optim.pso import Pso, PsoSettings
 from gcs.gpp.optim.pso_cma import PsoCma, PsoCmaSettings
 from gcs.gpp.optim.pso_pockets import PsoPockets, PsoPocketsSettings
+from shared.planning import PlannerStatus, Termination
 
 _REGISTRY: dict[str, tuple[type, Any]] = {
     "aco_r": (AcoR, AcoRSettings()),
@@ -43,6 +43,6 @@ def make_optimizer(name: str, overrides: dict[str, Any] | None = None) -> Optimi
     return cls(with_overrides(default, overrides, f"optimizer.settings[{name}]"))  # type: ignore[no-any-return]
 
 
-__all__ = ["ALGORITHMS", "Bounds", "Objective", "OptimResult", "Optimizer", "StopReason",
+__all__ = ["ALGORITHMS", "Bounds", "Objective", "OptimResult", "Optimizer", "PlannerStatus",
            "Termination", "make_optimizer", "AcoRSettings", "PsoSettings", "GaSettings",
            "IGwoSettings", "CmaEsSettings", "PsoCmaSettings", "PsoPocketsSettings"]

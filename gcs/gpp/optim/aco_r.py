@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Termination, Tracker
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Tracker
+from shared.planning import Termination
 
 
 @dataclass(frozen=True)

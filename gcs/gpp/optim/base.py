@@ -1,10 +1,12 @@
 """What every GPP optimizer shares: bounds, the termination condition, the stall rule, results.
 
 An optimizer minimises a *batch* objective ``f(X (P, D)) -> (P,)`` (one call per population)
-inside box bounds. It polls a `Termination` (deadline, CFE budget, cancel event) once per
-iteration, so cancelling is cooperative and never abandons a worker. Stopping on stall follows
+inside box bounds. It polls the shared `shared.planning.Termination` (deadline, CFE budget, cancel
+event) once per iteration, so cancelling is cooperative and never abandons a worker. Stopping on stall follows
 Tab. 5.7: the run ends after ``max_stall`` consecutive iterations whose best cost improved by less
-than ``function_tolerance``.
+than ``function_tolerance``. Why a run ended is a `shared.planning.PlannerStatus`: CONVERGED (the
+stall rule), ITERATION_LIMIT (the optimizer's own iteration / CFE limit), BUDGET_EXHAUSTED (the
+termination's CFE budget), TIMEOUT (its deadline) or CANCELLED (its event).
 
 Threading: an optimizer instance holds only its frozen settings; `minimize` keeps its state on the
 stack and may run in any thread. Blocking: `minimize` runs to completion in the caller's thread.
@@ -12,8 +14,6 @@ stack and may run in any thread. Blocking: `minimize` runs to completion in the 
 
 from __future__ import annotations
 
-import enum
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
@@ -22,19 +22,10 @@ from typing import Any, Protocol, TypeVar
 import numpy as np
 
 from gcs.gpp.errors import GppError
+from shared.planning import PlannerStatus, Termination
 
 Objective = Callable[[np.ndarray], np.ndarray]
 Progress = Callable[[int, int, float], None]   # (iteration, cfe, best cost)
-
-
-class StopReason(enum.Enum):
-    """Why an optimizer run ended."""
-
-    STALLED = "stalled"              # max_stall iterations without a gain > function_tolerance
-    MAX_ITERATIONS = "max_iterations"
-    MAX_CFE = "max_cfe"              # the termination's evaluation budget
-    DEADLINE = "deadline"
-    CANCELLED = "cancelled"
 
 
 @dataclass(frozen=True)
@@ -73,53 +64,6 @@ class Bounds:
         return self.lo + rng.random((n, self.dim)) * self.span
 
 
-class Termination:
-    """When to stop, polled by the optimizer once per iteration (cooperative cancellation).
-
-    ``deadline_s`` is an absolute value of ``clock()`` (monotonic seconds); ``max_cfe`` a budget of
-    cost-function evaluations; ``event`` a `threading.Event` set from another thread to cancel.
-    ``clock`` is injectable for tests.
-    """
-
-    def __init__(self, *, deadline_s: float | None = None, max_cfe: int | None = None,
-                 event: threading.Event | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
-        if max_cfe is not None and max_cfe < 1:
-            raise GppError(f"max_cfe: {max_cfe!r} must be >= 1")
-        self.deadline_s = deadline_s
-        self.max_cfe = max_cfe
-        self.event = event
-        self.clock = clock
-
-    @classmethod
-    def after(cls, timeout_s: float, **kw: Any) -> Termination:
-        clock = kw.get("clock", time.monotonic)
-        return cls(deadline_s=clock() + timeout_s, **kw)
-
-    def reason(self, cfe: int) -> StopReason | None:
-        """The reason to stop now, or None to go on."""
-        if self.event is not None and self.event.is_set():
-            return StopReason.CANCELLED
-        if self.max_cfe is not None and cfe >= self.max_cfe:
-            return StopReason.MAX_CFE
-        if self.deadline_s is not None and self.clock() >= self.deadline_s:
-            return StopReason.DEADLINE
-        return None
-
-    def budget(self, cfe: int) -> int | None:
-        """Evaluations still allowed (None: unlimited)."""
-        return None if self.max_cfe is None else max(0, self.max_cfe - cfe)
-
-    def phase(self, used: int, own: int) -> Termination:
-        """This condition for one phase of a multi-phase run that has used ``used``
-        evaluations and may spend ``own`` more of its own budget: the same deadline and cancel
-        event, the CFE budget the smaller of ``own`` and what is left of this one."""
-        b = self.budget(used)
-        cap = own if b is None else min(own, b)
-        return Termination(deadline_s=self.deadline_s, max_cfe=max(1, cap), event=self.event,
-                           clock=self.clock)
-
-
 @dataclass(frozen=True)
 class OptimResult:
     """Outcome of one run: best point and cost, CFE, CT (wall s), stop reason and the history.
@@ -132,7 +76,7 @@ class OptimResult:
     cfe: int
     iterations: int
     ct_s: float
-    stop_reason: StopReason
+    stop_reason: PlannerStatus
     history: np.ndarray = field(repr=False)
 
 
@@ -166,19 +110,19 @@ class PhaseRun:
         it0, cfe0 = self.iterations, self.cfe
         return lambda it, cfe, best: progress(it0 + it, cfe0 + cfe, min(best, self.cost))
 
-    def reason(self, term: Termination, own: int, last: StopReason | None) -> StopReason:
+    def reason(self, term: Termination, own: int, last: PlannerStatus | None) -> PlannerStatus:
         """Why the whole run ended: the caller's condition first, then the run's own budget
         ``own``, else its last phase stalled."""
         r = term.reason(self.cfe)
         if r is not None:
             return r
-        if last in (StopReason.CANCELLED, StopReason.DEADLINE):
+        if last in (PlannerStatus.CANCELLED, PlannerStatus.TIMEOUT):
             return last
-        if self.cfe >= own or last is StopReason.MAX_CFE:   # the own budget (the caller's is None)
-            return StopReason.MAX_ITERATIONS
-        return StopReason.STALLED
+        if self.cfe >= own or last is PlannerStatus.BUDGET_EXHAUSTED:   # the own budget (the caller's is None)
+            return PlannerStatus.ITERATION_LIMIT
+        return PlannerStatus.CONVERGED
 
-    def result(self, t0: float, reason: StopReason) -> OptimResult:
+    def result(self, t0: float, reason: PlannerStatus) -> OptimResult:
         assert self.x is not None
         return OptimResult(x=self.x, cost=self.cost, cfe=self.cfe, iterations=self.iterations,
                            ct_s=time.perf_counter() - t0, stop_reason=reason,
@@ -214,7 +158,7 @@ class Tracker:
         self._stall = 0
         self._history: list[tuple[int, int, float]] = []
         self._t0 = time.perf_counter()
-        self.stop_reason: StopReason | None = None
+        self.stop_reason: PlannerStatus | None = None
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Cost of a population (one batch call), updating the best-so-far."""
@@ -255,10 +199,10 @@ class Tracker:
             self.progress(self.iteration, self.cfe, self.best_cost)
         reason = self.termination.reason(self.cfe)
         if reason is None and self._stall >= self.max_stall:
-            reason = StopReason.STALLED
+            reason = PlannerStatus.CONVERGED
         if reason is None and (self.iteration >= self.max_iterations or (
                 self.max_evaluations is not None and self.cfe >= self.max_evaluations)):
-            reason = StopReason.MAX_ITERATIONS
+            reason = PlannerStatus.ITERATION_LIMIT
         self.stop_reason = reason
         return reason is not None
 
@@ -266,7 +210,7 @@ class Tracker:
         assert self.best_x is not None
         return OptimResult(x=self.best_x, cost=self.best_cost, cfe=self.cfe,
                            iterations=self.iteration, ct_s=time.perf_counter() - self._t0,
-                           stop_reason=self.stop_reason or StopReason.MAX_ITERATIONS,
+                           stop_reason=self.stop_reason or PlannerStatus.ITERATION_LIMIT,
                            history=np.asarray(self._history, dtype=float).reshape(-1, 3))
 
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import cma
 import numpy as np
 
-from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination,
-                                Tracker)
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Tracker
+from shared.planning import PlannerStatus, Termination
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ class CmaEs:
             if tr.end_iteration(best_before):
                 break
             if es.stop():                              # cma's own tolerances: a stall
-                tr.stop_reason = StopReason.STALLED
+                tr.stop_reason = PlannerStatus.CONVERGED
                 break
         res = tr.result()
         assert res.x is not None

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, Progress, StopReason, Termination,
-                                Tracker)
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, Progress, Tracker
+from shared.planning import PlannerStatus, Termination
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ class Pso:
                 start = np.vstack([seeds[:1], block])
             if k:
                 tr.restart()
-            if not self._swarm(tr, bounds, rng, start) or tr.stop_reason is not StopReason.STALLED:
+            if not self._swarm(tr, bounds, rng, start) or tr.stop_reason is not PlannerStatus.CONVERGED:
                 break
         return tr.result()
 

@@ -50,8 +50,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, PhaseRun, Progress, StopReason,
-                                Termination)
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, PhaseRun, Progress
+from shared.planning import PlannerStatus, Termination
 from gcs.gpp.optim.cmaes import CmaEs, CmaEsSettings
 from gcs.gpp.optim.pso import Pso, PsoSettings
 
@@ -114,10 +114,10 @@ class PsoCma:
                                     function_tolerance=s.local_tolerance))
         ends: list[tuple[float, np.ndarray]] = []
         refined: list[np.ndarray] = []
-        stop: StopReason | None = None
+        stop: PlannerStatus | None = None
 
         def over() -> bool:
-            return stop in (StopReason.CANCELLED, StopReason.DEADLINE) or \
+            return stop in (PlannerStatus.CANCELLED, PlannerStatus.TIMEOUT) or \
                 run.cfe >= s.max_evaluations or termination.reason(run.cfe) is not None
 
         def swarm(k: int) -> None:

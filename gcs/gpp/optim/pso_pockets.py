@@ -61,8 +61,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from gcs.gpp.optim.base import (Bounds, Objective, OptimResult, PhaseRun, Progress, StopReason,
-                                Termination)
+from gcs.gpp.optim.base import Bounds, Objective, OptimResult, PhaseRun, Progress
+from shared.planning import PlannerStatus, Termination
 from gcs.gpp.optim.pso import Pso, PsoSettings
 
 
@@ -121,10 +121,10 @@ class PsoPockets:
         s = self.settings
         run = PhaseRun()
         seeds = None if x0 is None else bounds.clip(np.atleast_2d(np.asarray(x0, dtype=float)))
-        stop: StopReason | None = None
+        stop: PlannerStatus | None = None
 
         def over() -> bool:
-            return stop in (StopReason.CANCELLED, StopReason.DEADLINE) or \
+            return stop in (PlannerStatus.CANCELLED, PlannerStatus.TIMEOUT) or \
                 run.cfe >= s.max_evaluations or termination.reason(run.cfe) is not None
 
         def phase(settings: PsoSettings, g: Objective, b: Bounds, own: int,

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from gcs.gpp.errors import GppError
-from gcs.gpp.optim import ALGORITHMS, Bounds, StopReason, Termination, make_optimizer
+from gcs.gpp.optim import ALGORITHMS, Bounds, make_optimizer
+from shared.planning import PlannerStatus, Termination
 
 D = 6
 BOUNDS = Bounds(np.full(D, -5.0), np.full(D, 5.0))
@@ -50,9 +51,9 @@ def test_stalls_on_a_flat_function(algo: str) -> None:
     opt = make_optimizer(algo, FAST[algo])
     r = opt.minimize(lambda X: np.zeros(len(X)), BOUNDS, np.random.default_rng(1), Termination())
     if algo == "pso_cma":                  # stalled swarms restart until its own budget is spent
-        assert r.stop_reason is StopReason.MAX_ITERATIONS and r.cfe == 6000
+        assert r.stop_reason is PlannerStatus.ITERATION_LIMIT and r.cfe == 6000
         return
-    assert r.stop_reason is StopReason.STALLED
+    assert r.stop_reason is PlannerStatus.CONVERGED
     if algo != "cmaes":                    # cma's own flat-fitness rule stops it sooner
         assert r.iterations == opt.settings.max_stall  # type: ignore[attr-defined]
 
@@ -60,14 +61,14 @@ def test_stalls_on_a_flat_function(algo: str) -> None:
 def test_pso_restarts_after_each_stall_and_keeps_the_best() -> None:
     opt = make_optimizer("pso", {"swarm_size": 50, "swarms": 3, "max_stall": 5})
     r = opt.minimize(lambda X: np.zeros(len(X)), BOUNDS, np.random.default_rng(1), Termination())
-    assert r.stop_reason is StopReason.STALLED and r.iterations == 3 * 5
+    assert r.stop_reason is PlannerStatus.CONVERGED and r.iterations == 3 * 5
     assert r.cfe == 3 * 50 * 6                    # each swarm: initial population + 5 iterations
     # the own evaluation budget ends the run as a stop rule, and the seeds start the swarms
     opt = make_optimizer("pso", {"swarm_size": 50, "swarms": 4, "max_evaluations": 1000,
                                  "seeded_fraction": 0.1})
     x0 = np.tile(np.full(D, 1.3), (opt.starting_points, 1))  # type: ignore[attr-defined]
     r = opt.minimize(sphere, BOUNDS, np.random.default_rng(2), Termination(), x0=x0)
-    assert r.cfe <= 1000 and r.stop_reason in (StopReason.MAX_ITERATIONS, StopReason.STALLED)
+    assert r.cfe <= 1000 and r.stop_reason in (PlannerStatus.ITERATION_LIMIT, PlannerStatus.CONVERGED)
     assert r.cost == 0.0
 
 
@@ -77,10 +78,10 @@ def test_budget_cancel_and_x0(algo: str) -> None:
     ev = threading.Event()
     ev.set()
     r = opt.minimize(sphere, BOUNDS, np.random.default_rng(1), Termination(event=ev))
-    assert r.stop_reason is StopReason.CANCELLED and r.iterations == 1
+    assert r.stop_reason is PlannerStatus.CANCELLED and r.iterations == 1
     r = opt.minimize(sphere, BOUNDS, np.random.default_rng(1), Termination(max_cfe=1),
                      x0=np.full(D, 1.3))
-    assert r.stop_reason is StopReason.MAX_CFE
+    assert r.stop_reason is PlannerStatus.BUDGET_EXHAUSTED
     assert r.cost == pytest.approx(0.0, abs=1e-9)     # the seeded point is kept
 
 
@@ -93,7 +94,7 @@ def test_deadline_with_an_injected_clock() -> None:
         return sphere(X)
 
     r = make_optimizer("aco_r").minimize(f, BOUNDS, np.random.default_rng(1), term)
-    assert r.stop_reason is StopReason.DEADLINE and r.iterations == 4
+    assert r.stop_reason is PlannerStatus.TIMEOUT and r.iterations == 4
 
 
 def test_bad_settings_and_names_are_named() -> None:

@@ -11,8 +11,8 @@ import pytest
 
 from gcs.gpp.build import build_map, build_problem
 from gcs.gpp.errors import GppError
-from gcs.gpp.planner import GlobalPathPlanner, GppStatus
-from gcs.gpp.optim import Termination
+from gcs.gpp.planner import GlobalPathPlanner
+from shared.planning import PlannerStatus, Termination
 from gcs.gpp.scenario import parse_scenario
 
 
@@ -121,7 +121,7 @@ def test_planner_solves_and_is_reproducible(problem: Any) -> None:
     a = GlobalPathPlanner("aco_r", seed=3).solve(problem, Termination(max_cfe=1500))
     b = GlobalPathPlanner("aco_r", seed=3).solve(problem, Termination(max_cfe=1500))
     assert a.cost == b.cost and np.array_equal(a.x, b.x)
-    assert a.status in (GppStatus.SOLVED, GppStatus.TERMINATED)
+    assert a.status is PlannerStatus.EXACT
     assert a.cfe <= 1500
     assert a.cost <= problem.evaluate(problem.template()[None]).total[0] + 1e-9
     steps = np.linalg.norm(np.diff(a.local_path[:, :3], axis=0), axis=1)

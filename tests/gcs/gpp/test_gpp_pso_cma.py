@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.gpp.optim import Bounds, StopReason, Termination, make_optimizer
+from gcs.gpp.optim import Bounds, make_optimizer
+from shared.planning import PlannerStatus, Termination
 from gcs.gpp.optim.pso_cma import PsoCma, PsoCmaSettings
 
 D = 6
@@ -39,7 +40,7 @@ def test_reaches_the_optimum_of_a_shifted_sphere() -> None:
     r = make_optimizer("pso_cma", SMALL).minimize(sphere, BOUNDS, np.random.default_rng(3),
                                                   Termination())
     assert r.cost < 0.05 and np.allclose(r.x, 1.3, atol=0.03)
-    assert r.cfe == 6000 and r.stop_reason is StopReason.MAX_ITERATIONS   # its own budget
+    assert r.cfe == 6000 and r.stop_reason is PlannerStatus.ITERATION_LIMIT   # its own budget
     h = r.history
     assert np.all(np.diff(h[:, 2]) <= 1e-12) and np.all(np.diff(h[:, 1]) > 0)
     assert h[-1, 1] == r.cfe and h[-1, 2] == r.cost and h[-1, 0] == r.iterations
@@ -76,7 +77,7 @@ def test_same_seed_same_run() -> None:
 def test_the_callers_budget_is_never_exceeded(max_cfe: int) -> None:
     r = make_optimizer("pso_cma", SMALL).minimize(sphere, BOUNDS, np.random.default_rng(1),
                                                   Termination(max_cfe=max_cfe))
-    assert r.cfe == max_cfe and r.stop_reason is StopReason.MAX_CFE
+    assert r.cfe == max_cfe and r.stop_reason is PlannerStatus.BUDGET_EXHAUSTED
 
 
 def test_every_swarm_gets_its_starting_points() -> None:
@@ -99,7 +100,7 @@ def test_cancel_from_another_thread_mid_run() -> None:
 
     r = make_optimizer("pso_cma", SMALL).minimize(f, BOUNDS, np.random.default_rng(1),
                                                   Termination(event=ev))
-    assert r.stop_reason is StopReason.CANCELLED and calls[0] == 30
+    assert r.stop_reason is PlannerStatus.CANCELLED and calls[0] == 30
 
 
 @pytest.mark.parametrize("deadline", [5.0, 40.0, 100.0])
@@ -114,7 +115,7 @@ def test_deadline_with_an_injected_clock(deadline: float) -> None:
         return sphere(X)
 
     r = make_optimizer("pso_cma", SMALL).minimize(f, BOUNDS, np.random.default_rng(1), term)
-    assert r.stop_reason is StopReason.DEADLINE
+    assert r.stop_reason is PlannerStatus.TIMEOUT
     assert now[0] == deadline       # polled after every call: no call after the deadline
     assert r.cfe < 6000
 

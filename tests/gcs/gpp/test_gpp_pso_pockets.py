@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 
 from gcs.gpp.build import build_map, build_problem
-from gcs.gpp.optim import Bounds, StopReason, Termination, make_optimizer
+from gcs.gpp.optim import Bounds, make_optimizer
+from shared.planning import PlannerStatus, Termination
 from gcs.gpp.optim.pso_pockets import PsoPockets, PsoPocketsSettings
 from gcs.gpp.scenario import parse_scenario
 
@@ -71,7 +72,7 @@ def test_deadline_and_budget_are_honoured() -> None:
                                         function_tolerance=0.0, max_stall=10**6,
                                         max_iterations=10**6))
     r = opt.minimize(f, _bounds(), np.random.default_rng(3), Termination(max_cfe=900))
-    assert r.cfe <= 900 and r.stop_reason is StopReason.MAX_CFE
+    assert r.cfe <= 900 and r.stop_reason is PlannerStatus.BUDGET_EXHAUSTED
     t = [0.0]
 
     def clock() -> float:
@@ -79,7 +80,7 @@ def test_deadline_and_budget_are_honoured() -> None:
         return t[0]
     r = opt.minimize(f, _bounds(), np.random.default_rng(3),
                      Termination(deadline_s=0.5, clock=clock))
-    assert r.stop_reason is StopReason.DEADLINE and r.cfe < 50_000
+    assert r.stop_reason is PlannerStatus.TIMEOUT and r.cfe < 50_000
 
 
 def test_gpp_problem_pockets_are_distinct_refined_and_cached(tiny_doc: dict[str, Any]) -> None:

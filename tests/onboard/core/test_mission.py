@@ -7,6 +7,7 @@ import logging
 import pytest
 
 from shared.plan import Command, GeoPoint, Waypoint
+from shared.planning import PlannerStatus
 from onboard.core import (ActionDone, CancelPlanning, CommandReceived, EnsureMission, HoldPosition, LinkChanged,
                           LinkState, MapUpdated, MissionCore, MissionKind, MissionState as S, NaiveRtl, Persist,
                           PlanKind, PlannerResult, PlanReceived, RequestPlanning, StartMission, Telemetry, Tick,
@@ -103,7 +104,7 @@ def test_map_update_blocks_path_replans_to_next_free_waypoint(core, clock) -> No
     assert 105 < ahead < 115                       # 5 s at 22 m/s ahead of the pose
     assert not of(st, UploadMission)               # keeps flying the old mission meanwhile
     path = path_to(req.goal, req.start.lon_deg)
-    st = core.step(clock(2), PlannerResult(req.request_id, "EXACT", path))
+    st = core.step(clock(2), PlannerResult(req.request_id, PlannerStatus.EXACT, path))
     (up,) = of(st, UploadMission)
     assert up.start and up.mission.kind is MissionKind.REPLAN
     assert up.mission.points[:5] == path and len(up.mission.points) == 5 + 19   # + plan after index 30
@@ -122,7 +123,7 @@ def test_link_lost_plans_rth_and_flies_it(core, clock) -> None:
     st = core.step(clock(), LinkChanged(LinkState.LOST))
     (req,) = of(st, RequestPlanning)
     assert req.kind is PlanKind.RTH and req.goal == HOME and core.state is S.RTH_PLANNING
-    st = core.step(clock(3), PlannerResult(req.request_id, "EXACT", path_to(HOME, req.start.lon_deg)))
+    st = core.step(clock(3), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(HOME, req.start.lon_deg)))
     (up,) = of(st, UploadMission)
     assert up.mission.kind is MissionKind.RTH and up.start and core.state is S.RTH
     core.step(clock(1), LinkChanged(LinkState.UP))
@@ -140,17 +141,17 @@ def test_link_lost_on_ground_does_nothing(core, clock) -> None:
 def test_planner_failure_holds_retries_then_naive_rtl(core, clock) -> None:
     flying(core, clock)
     req = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)[0]
-    st = core.step(clock(8), PlannerResult(req.request_id, "TIMEOUT"))
+    st = core.step(clock(8), PlannerResult(req.request_id, PlannerStatus.TIMEOUT))
     (hold,) = of(st, HoldPosition)
     assert hold.alt_amsl_m == 2000.0 and core.state is S.HOLD and "retry" in core.reason
     assert not of(core.step(clock(4), Tick()), RequestPlanning)           # before retry_s
     st = core.step(clock(1), Tick())
     (req2,) = of(st, RequestPlanning)
     assert req2.kind is PlanKind.RTH and core.state is S.HOLD
-    st = core.step(clock(8), PlannerResult(req2.request_id, "INVALID_START"))
+    st = core.step(clock(8), PlannerResult(req2.request_id, PlannerStatus.INVALID_START))
     assert not of(st, HoldPosition)                                      # already holding: no spam
     req3 = of(core.step(clock(5), Tick()), RequestPlanning)[0]
-    st = core.step(clock(8), PlannerResult(req3.request_id, "TIMEOUT"))
+    st = core.step(clock(8), PlannerResult(req3.request_id, PlannerStatus.TIMEOUT))
     assert of(st, NaiveRtl) and core.state is S.NAIVE_RTL and "last resort" in core.reason
 
 
@@ -165,10 +166,10 @@ def test_replan_failures_escalate_to_rth(core, clock) -> None:
     flying(core, clock)
     req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
     for _ in range(2):
-        core.step(clock(8), PlannerResult(req.request_id, "TIMEOUT"))
+        core.step(clock(8), PlannerResult(req.request_id, PlannerStatus.TIMEOUT))
         req = of(core.step(clock(5), Tick()), RequestPlanning)[0]
         assert req.kind is PlanKind.REPLAN
-    st = core.step(clock(8), PlannerResult(req.request_id, "TIMEOUT"))
+    st = core.step(clock(8), PlannerResult(req.request_id, PlannerStatus.TIMEOUT))
     (rth,) = of(st, RequestPlanning)
     assert rth.kind is PlanKind.RTH and core.state is S.RTH_PLANNING
 
@@ -177,7 +178,7 @@ def test_invalid_goal_moves_to_next_waypoint(core, clock) -> None:
     flying(core, clock)
     req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
     assert req.goal.lon_deg == LON0 + 10 * DLON
-    st = core.step(clock(1), PlannerResult(req.request_id, "INVALID_GOAL"))
+    st = core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.INVALID_GOAL))
     (req2,) = of(st, RequestPlanning)
     assert req2.goal.lon_deg == LON0 + 20 * DLON and not of(st, HoldPosition)
 
@@ -186,11 +187,11 @@ def test_bad_paths_are_failures(core, clock) -> None:
     flying(core, clock)
     req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
     far = path_to(Waypoint(LAT, req.goal.lon_deg - 5 * DLON, 2000, 90), req.start.lon_deg)
-    st = core.step(clock(1), PlannerResult(req.request_id, "APPROXIMATE", far))
+    st = core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.APPROXIMATE, far))
     assert of(st, HoldPosition) and "m from the goal" in core.reason
     req = of(core.step(clock(5), Tick()), RequestPlanning)[0]
     core.checker = BoxChecker([(req.start.lon_deg + DLON, req.start.lon_deg + 2 * DLON)])
-    core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(req.goal, req.start.lon_deg, 20)))
+    core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(req.goal, req.start.lon_deg, 20)))
     assert "collides" in core.reason and core.state is S.HOLD
 
 
@@ -199,7 +200,7 @@ def test_stale_result_ignored_and_new_request_cancels_old(core, clock) -> None:
     req = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)[0]
     st = core.step(clock(), CommandReceived(Command("rth")))
     assert of(st, CancelPlanning)[0].request_id == req.request_id
-    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(req.goal, req.start.lon_deg)))
+    st = core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(req.goal, req.start.lon_deg)))
     assert st.actions == () and core.state is S.RTH_PLANNING
 
 
@@ -213,7 +214,7 @@ def test_hold_resume_goto_set_goal(core, clock) -> None:
     st = core.step(clock(), CommandReceived(Command("goto", target)))
     req = of(st, RequestPlanning)[0]
     assert req.kind is PlanKind.GOTO and req.goal == target
-    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(target, req.start.lon_deg)))
+    st = core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(target, req.start.lon_deg)))
     assert core.state is S.GOTO and of(st, UploadMission)[0].mission.kind is MissionKind.GOTO
     core.step(clock(30), Telemetry(vehicle(seq=4, total=5, finished=True)))
     assert core.state is S.HOLD
@@ -222,7 +223,7 @@ def test_hold_resume_goto_set_goal(core, clock) -> None:
     req = of(st, RequestPlanning)[0]
     assert req.kind is PlanKind.REPLAN and req.goal == goal and st.reply.accepted
     path = path_to(goal, req.start.lon_deg)
-    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path))
+    st = core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.EXACT, path))
     assert of(st, UploadMission)[0].mission.points == path        # nothing of the old mission appended
     assert core.state is S.MISSION
     blocked = BoxChecker([(LON0 + 39 * DLON, LON0 + 41 * DLON)])
@@ -260,7 +261,7 @@ def test_autopilot_absent_defers_without_spam(core, clock, caplog) -> None:
     core.step(clock(), Telemetry(vehicle(seq=6, connected=False)))
     assert core.state is S.MISSION
     req = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)[0]
-    st = core.step(clock(1), PlannerResult(req.request_id, "EXACT", path_to(HOME, req.start.lon_deg)))
+    st = core.step(clock(1), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(HOME, req.start.lon_deg)))
     assert not of(st, UploadMission) and core.state is S.RTH
     for _ in range(5):
         assert not [a for a in core.step(clock(1), Tick()).actions if not isinstance(a, Persist)]

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from onboard.lpp import PlannerConfig, PlanStatus, plan_local, scenarios
+from onboard.lpp import PlannerConfig, PlannerStatus, plan_local, scenarios
 from onboard.lpp.detour import LENGTH_SLACK, detour_chains, required_length_m
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
@@ -59,6 +59,6 @@ def test_adaptive_lpp1_after_the_goal_change_flies_the_shortest_descent(srtm_til
     l_req = required_length_m(start, goal, ENV)
     for seed in (1, 2, 3):
         r = plan_local(LocalProblem(start, goal, 0.95), PlannerConfig(seed=seed), world=world)
-        assert r.status is PlanStatus.EXACT, r.reason
+        assert r.status is PlannerStatus.EXACT, r.reason
         assert r.metrics.len_m <= 1.05 * l_req, (seed, r.metrics.len_m, l_req)
         assert world.obstacle_map.count_collisions(r.waypoints[:, :3]) == 0

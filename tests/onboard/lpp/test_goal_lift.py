@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from onboard.lpp import PlannerConfig, PlanStatus, plan_local, scenarios
+from onboard.lpp import PlannerConfig, PlannerStatus, plan_local, scenarios
 from onboard.lpp.goal_lift import GoalLifts, lift_height_m, lifted_pose, turn_height_m
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
@@ -89,7 +89,7 @@ def test_adaptive_lpp1_first_leg_is_solved_within_the_budget(srtm_tile_dir) -> N
     for k, i in enumerate((0, 1, 3, 5, 7, 8, 9, 10, 12, 13)):
         s, g = sc.pairs[i]
         r = plan_local(LocalProblem(s, g, budget), PlannerConfig(seed=k + 1), world=world)
-        if r.status is PlanStatus.EXACT:
+        if r.status is PlannerStatus.EXACT:
             exact += 1
             assert r.metrics.ncol == 0
             assert world.obstacle_map.count_collisions(r.waypoints[:, :3]) == 0

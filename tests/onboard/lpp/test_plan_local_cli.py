@@ -7,13 +7,14 @@ import pytest
 
 from onboard.cli import main
 from shared.maps import MapBundle
+from shared.planning import PlannerStatus
 
 
 def test_plan_local_json_enu(bundle_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc = main(["plan-local", "--map", str(bundle_path), "--from", "2000,7500,1200,90",
                "--to", "18000,7500,1300,90", "--budget", "0.5", "--seed", "4", "--json"])
     doc = json.loads(capsys.readouterr().out)
-    assert rc == 0 and doc["status"] == "EXACT" and doc["ncol"] == 0
+    assert rc == 0 and PlannerStatus(doc["status"]) is PlannerStatus.EXACT and doc["ncol"] == 0
     assert {"ct_s", "len_m", "smoo", "ntree", "nrrt", "npts", "waypoints"} <= doc.keys()
     wp = doc["waypoints"]
     assert len(wp) == doc["npts"] and {"lat_deg", "lon_deg", "alt_amsl_m"} == set(wp[0])
@@ -27,7 +28,8 @@ def test_plan_local_lla_frame_and_invalid_goal(bundle_path: Path, capsys: pytest
                "--from", f"{lat[0]},{lon[0]},1200,90", "--to", f"{lat[0]},{lon[0]},300,90",
                "--budget", "0.3", "--json"])
     doc = json.loads(capsys.readouterr().out)
-    assert rc == 1 and doc["status"] == "INVALID_GOAL" and "below terrain" in doc["reason"]
+    assert rc == 1 and PlannerStatus(doc["status"]) is PlannerStatus.INVALID_GOAL
+    assert "below terrain" in doc["reason"]
     assert doc["waypoints"] == [] and doc["len_m"] is None
 
 

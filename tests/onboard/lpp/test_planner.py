@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from lpp_testkit import GOAL, POCKET_GOAL, START
 
-from onboard.lpp import LppError, PlannerConfig, PlannerName, PlanStatus, plan_local
-from onboard.lpp.problem import LocalProblem, Termination
+from onboard.lpp import LppError, PlannerConfig, PlannerName, PlannerStatus, plan_local
+from onboard.lpp.problem import LocalProblem
+from shared.planning import Termination
 from shared.flight import TWIN_STRATOS_ENVELOPE
 from shared.flight.dubins import dubins_path_through
 
@@ -40,7 +41,7 @@ def _independent_check(world, res) -> None:  # type: ignore[no-untyped-def]
 @pytest.mark.parametrize("name", [p.value for p in PlannerName])
 def test_every_planner_returns_a_verified_exact_path(world, name: str) -> None:  # type: ignore[no-untyped-def]
     res = plan_local(LocalProblem(START, GOAL, 1.0), PlannerConfig(planner=name), world=world)
-    assert res.status is PlanStatus.EXACT, res.reason
+    assert res.status is PlannerStatus.EXACT, res.reason
     assert res.metrics.ct_s <= 1.0 + SLACK_S
     np.testing.assert_allclose(res.vertices[0], START)
     np.testing.assert_allclose(res.vertices[-1], GOAL)
@@ -55,21 +56,21 @@ def test_every_planner_returns_a_verified_exact_path(world, name: str) -> None: 
 
 def test_invalid_start_reasons(world) -> None:  # type: ignore[no-untyped-def]
     r = plan_local(LocalProblem([2000, 7500, 400, 0], GOAL, 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_START and "below terrain" in r.reason
+    assert r.status is PlannerStatus.INVALID_START and "below terrain" in r.reason
     r = plan_local(LocalProblem([5500, 10500, 1200, 0], GOAL, 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_START and "no-fly zone 'test box'" in r.reason
+    assert r.status is PlannerStatus.INVALID_START and "no-fly zone 'test box'" in r.reason
     r = plan_local(LocalProblem([-500, 7500, 1200, 0], GOAL, 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_START and "outside the map" in r.reason
+    assert r.status is PlannerStatus.INVALID_START and "outside the map" in r.reason
     assert not r.ok and r.waypoints.shape == (0, 4)
 
 
 def test_invalid_goal_reasons(world) -> None:  # type: ignore[no-untyped-def]
     r = plan_local(LocalProblem(START, [10000, 7500, 1500, 0], 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_GOAL and "below terrain" in r.reason
+    assert r.status is PlannerStatus.INVALID_GOAL and "below terrain" in r.reason
     r = plan_local(LocalProblem(START, [16000, 1300, 1200, 0], 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_GOAL and "wall S" in r.reason
+    assert r.status is PlannerStatus.INVALID_GOAL and "wall S" in r.reason
     r = plan_local(LocalProblem(START, [21000, 7500, 1200, 0], 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_GOAL and "outside the map" in r.reason
+    assert r.status is PlannerStatus.INVALID_GOAL and "outside the map" in r.reason
 
 
 def test_misuse_raises(world) -> None:  # type: ignore[no-untyped-def]
@@ -86,9 +87,9 @@ def test_unreachable_goal_times_out_on_budget(world, name: str) -> None:  # type
     t = time.monotonic()
     r = plan_local(LocalProblem(START, POCKET_GOAL, 0.5), PlannerConfig(planner=name), world=world)
     ct = time.monotonic() - t
-    assert r.status in (PlanStatus.TIMEOUT, PlanStatus.APPROXIMATE), r.reason
+    assert r.status in (PlannerStatus.TIMEOUT, PlannerStatus.APPROXIMATE), r.reason
     assert ct <= 0.5 + SLACK_S
-    if r.status is PlanStatus.APPROXIMATE:        # a verified path to the closest pose, not the goal
+    if r.status is PlannerStatus.APPROXIMATE:        # a verified path to the closest pose, not the goal
         assert r.goal_distance_m > 100.0
         _independent_check(world, r)
 
@@ -110,11 +111,11 @@ def test_cancel_event_is_honoured_within_50_ms(world, name: str) -> None:  # typ
         timer.start()
         try:
             r = plan_local(LocalProblem(START, POCKET_GOAL, 10.0), PlannerConfig(planner=name),
-                           Termination.after(10.0, ev), world=world)
+                           Termination.after(10.0, event=ev), world=world)
         finally:
             timer.cancel()
         latencies.append(time.monotonic() - fired[0])
-        assert r.status in (PlanStatus.CANCELLED, PlanStatus.APPROXIMATE), r.reason
+        assert r.status in (PlannerStatus.CANCELLED, PlannerStatus.APPROXIMATE), r.reason
     assert sorted(latencies)[1] <= 0.05, latencies
     assert max(latencies) <= 0.05 + SLACK_S, latencies
 
@@ -140,7 +141,7 @@ def test_motion_validator_rejects_everything_after_termination(world) -> None:  
 
 def test_anytime_first_solution_fast_and_budget_used(world) -> None:  # type: ignore[no-untyped-def]
     r = plan_local(LocalProblem(START, GOAL, 1.0), PlannerConfig(), world=world)
-    assert r.status is PlanStatus.EXACT
+    assert r.status is PlannerStatus.EXACT
     assert r.metrics.first_solution_s < 0.2 and r.metrics.candidates >= 2
     assert 0.5 <= r.metrics.ct_s <= 1.0 + SLACK_S
 

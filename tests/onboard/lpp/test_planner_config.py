@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from onboard.lpp import LppError, PlannerConfig, PlannerName
-from onboard.lpp.problem import LocalProblem, Termination
+from onboard.lpp.problem import LocalProblem
 
 
 def test_defaults_are_inside_their_declared_ranges() -> None:
@@ -51,8 +51,6 @@ def test_from_mapping_rejects_unknown_keys_and_round_trips() -> None:
 def test_budget_must_be_positive_and_finite(budget: float) -> None:
     with pytest.raises(LppError, match="budget_s"):
         LocalProblem([0, 0, 1000, 0], [5000, 0, 1000, 0], budget)
-    with pytest.raises(LppError, match="budget_s"):
-        Termination.after(budget)
 
 
 @pytest.mark.parametrize("pose", [[0, 0, math.nan, 0], [0, math.inf, 1000, 0], [0, 0, 1000],
@@ -60,24 +58,3 @@ def test_budget_must_be_positive_and_finite(budget: float) -> None:
 def test_bad_poses_raise_naming_start(pose: object) -> None:
     with pytest.raises(LppError, match="start"):
         LocalProblem(pose, [5000, 0, 1000, 0])  # type: ignore[arg-type]
-
-
-def test_termination_fires_on_deadline_or_event() -> None:
-    now = [0.0]
-
-    class Ev:
-        flag = False
-
-        def is_set(self) -> bool:
-            return self.flag
-
-    ev = Ev()
-    t = Termination(10.0, ev, clock=lambda: now[0])
-    assert not t()
-    ev.flag = True
-    assert t() and t.cancelled() and not t.expired()
-    ev.flag = False
-    now[0] = 10.0
-    assert t() and t.expired()
-    assert t.sooner(5.0).deadline_s == 5.0 and t.sooner(50.0).deadline_s == 10.0
-    assert np.isclose(Termination(3.0, clock=lambda: 1.0).remaining_s(), 2.0)

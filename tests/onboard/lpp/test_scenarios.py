@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from onboard.lpp import LppError, PlannerConfig, PlanStatus, plan_local, scenarios
+from onboard.lpp import LppError, PlannerConfig, PlannerStatus, plan_local, scenarios
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
 
@@ -78,7 +78,7 @@ def test_default_planner_solves_scenarios(worlds, name: str, pair: int, budget: 
     sc, w, _ = worlds[name]
     s, g = sc.pairs[pair]
     r = plan_local(LocalProblem(s, g, budget), PlannerConfig(), world=w)
-    assert r.status is PlanStatus.EXACT, r.reason
+    assert r.status is PlannerStatus.EXACT, r.reason
     assert r.metrics.ncol == 0 and r.metrics.ct_s <= budget + 0.5
 
 
@@ -93,7 +93,7 @@ def test_default_planner_pair_4_is_not_lengthened_by_descent_loops(worlds) -> No
     lens = []
     for seed in range(1, 6):
         r = plan_local(LocalProblem(s, g, 1.0), PlannerConfig(seed=seed), world=w)
-        assert r.status is PlanStatus.EXACT, r.reason
+        assert r.status is PlannerStatus.EXACT, r.reason
         assert r.metrics.ncol == 0 and r.metrics.ct_s <= 1.0 + 0.5
         lens.append(r.metrics.len_m)
     assert float(np.median(lens)) <= 13400.0, lens
@@ -104,5 +104,5 @@ def test_adaptive_lpp3_replans_around_the_new_zone(worlds) -> None:  # type: ign
     _, g = sc.pairs[0]
     here = np.array([9000.0, 2700.0, 2000.0, -np.pi / 2])     # roughly 150 s after the start
     r = plan_local(LocalProblem(here, g, 1.0), PlannerConfig(), world=w_after)
-    assert r.status is PlanStatus.EXACT, r.reason
+    assert r.status is PlannerStatus.EXACT, r.reason
     assert w_after.obstacle_map.count_collisions(r.waypoints[:, :3]) == 0

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from lpp_testkit import GOAL, POCKET_GOAL, START
 
-from onboard.lpp import LocalPlanner, LppError, PlannerConfig, PlanStatus
+from onboard.lpp import LocalPlanner, LppError, PlannerConfig, PlannerStatus
 from onboard.lpp.problem import LocalProblem
 
 
@@ -39,7 +39,7 @@ async def test_plan_cancel_update_close(bundle_path: Path, blocked_bundle_path: 
         res = await handle
         stop.set()
         await tick
-        assert res.status is PlanStatus.EXACT, res.reason
+        assert res.status is PlannerStatus.EXACT, res.reason
         assert res.metrics.ncol == 0 and len(res.waypoints) > 10
         assert max(gaps) < 0.25          # no 1 s freeze (OMPL holds the GIL in the worker only)
 
@@ -50,19 +50,19 @@ async def test_plan_cancel_update_close(bundle_path: Path, blocked_bundle_path: 
         handle.cancel()
         res = await handle
         assert time.monotonic() - t < 0.3
-        assert res.status in (PlanStatus.CANCELLED, PlanStatus.APPROXIMATE)
+        assert res.status in (PlannerStatus.CANCELLED, PlannerStatus.APPROXIMATE)
 
         # queued requests run in order; a queued one can be cancelled before it starts
         h1 = await planner.submit(LocalProblem(START, GOAL, 0.3))
         h2 = await planner.submit(LocalProblem(START, GOAL, 0.3))
         h2.cancel()
         r1, r2 = await h1, await h2
-        assert r1.status is PlanStatus.EXACT and r2.status is PlanStatus.CANCELLED
+        assert r1.status is PlannerStatus.EXACT and r2.status is PlannerStatus.CANCELLED
 
         # a map update replaces the map: the goal is now inside a new zone
         await planner.update_map(blocked_bundle_path)
         res = await planner.plan(LocalProblem(START, GOAL, 0.5))
-        assert res.status is PlanStatus.INVALID_GOAL and "covers GOAL" in res.reason
+        assert res.status is PlannerStatus.INVALID_GOAL and "covers GOAL" in res.reason
         with pytest.raises(LppError, match="MapError|No such file|not found|bundle"):
             await planner.update_map(bundle_path.parent / "missing.stratosmap")
     finally:
@@ -82,12 +82,12 @@ async def test_watchdog_restarts_a_stuck_worker(bundle_path: Path) -> None:
         assert planner._worker is not None
         planner._worker.process.kill()         # simulate a worker that died mid-query
         res = await asyncio.wait_for(handle.result(), 5.0)
-        assert res.status is PlanStatus.TIMEOUT and "restarted" in res.reason
+        assert res.status is PlannerStatus.CRASH and "restarted" in res.reason
         for _ in range(200):                   # respawned, map re-sent, serving again
             if planner._worker is not None:
                 break
             await asyncio.sleep(0.05)
         res = await asyncio.wait_for(planner.plan(LocalProblem(START, GOAL, 0.5)), 30.0)
-        assert res.status is PlanStatus.EXACT and planner.restarts == 1
+        assert res.status is PlannerStatus.EXACT and planner.restarts == 1
     finally:
         await planner.close()

@@ -7,6 +7,7 @@ import json
 import pytest
 
 from shared.plan import Command, Pose, generate_private_key
+from shared.planning import PlannerStatus
 from onboard.adapters.planner import FakePlanner
 
 from daemon_harness import Daemon, make_gcs, until, write_config
@@ -89,7 +90,7 @@ class DetourPlanner(FakePlanner):
             pts += [lla(x0 + (x1 - x0) * k / 20, y0 + (y1 - y0) * k / 20, CRUISE_M) for k in range(20)]
         pts.append(goal.point)
         pts[-1] = goal.point
-        return PlanOutcome("EXACT", tuple(pts))
+        return PlanOutcome(PlannerStatus.EXACT, tuple(pts))
 
 
 async def test_map_update_replans_around_new_nfz(setup) -> None:
@@ -129,7 +130,7 @@ async def test_link_loss_flies_planned_rth(setup) -> None:
 
 async def test_planner_failure_holds_then_naive_rtl(setup) -> None:
     tmp, key, cfg, bundle, bpath, pose = setup
-    planner = FakePlanner(script=["TIMEOUT"] * 10)
+    planner = FakePlanner(script=[PlannerStatus.TIMEOUT] * 10)
     async with Daemon(cfg, pose, planner=planner) as d:
         gcs = make_gcs(d, key)
         await fly_plan(d, gcs, bundle, bpath)
