@@ -1,5 +1,5 @@
 """Local Path Planner benchmark: the 10-random-pairs experiment of section 5.6.1 on the Western
-Tatras (onboard/lpp/scenarios/tatra_pairs.yaml), every planner, N seeds per pair.
+Tatras (shared/scenarios/tatra_pairs.yaml), every planner, N seeds per pair.
 
     .venv/bin/python bench/lpp.py [--seeds 30] [--planners rrtstar,rrtconnect_anytime,...]
         [--budget 1.0] [--reference-budget 30] [--reference-json PATH] [--scenario NAME] [--json]
@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from onboard.lpp import scenarios
+from shared import scenarios
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.planner import plan_local
 from onboard.lpp.problem import LocalProblem

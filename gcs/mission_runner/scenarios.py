@@ -5,7 +5,7 @@ GPP missions (``zywiec``, ``zywiec_linkloss``, ``kongsvegen``): the GCS plans th
 bundle and the plan file, and the daemon gets both over Zenoh. Home (the RTH goal) is the mission's
 goal pose, the landing approach of Tabs. 5.24 / 5.27.
 
-LPP missions (``adaptive_lpp1/2/3``, SPEC placements shipped in `onboard.lpp.scenarios`, real SRTM
+LPP missions (``adaptive_lpp1/2/3``, SPEC placements shipped in `shared.scenarios`, real SRTM
 terrain): the thesis's LPP plans from the start pose to the goal. Our vehicle only flies plans it
 accepted, so the GCS uploads a short *lead-in* plan (the start pose and a straight, checked
 segment along its heading) and at flight time 0 sends ``set_goal GOAL``: the daemon's LPP plans
@@ -140,14 +140,14 @@ def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, ou
     plan = make_plan(scenario_id=f"{sc.name}-lead-in", bundle_id=bundle.bundle_id, checksum=bundle.checksum,
                      frame=bundle.frame, control_poses_m=np.stack([start_m, end]), local_path_m=pts,
                      criteria={}, mil_metrics={}, gpp={"algorithm": "lead-in"},
-                     scenario={"source": f"onboard.lpp.scenarios:{sc.name}", "case": None,
+                     scenario={"source": f"shared.scenarios:{sc.name}", "case": None,
                                "terrain_source": "srtm"})
     return write_plan(out / f"{sc.name}.plan.json", plan)
 
 
 def prepare_lpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
                 speed: float = 30.0, budget_s: float = 0.95) -> Prepared:
-    from onboard.lpp.scenarios import load as load_lpp
+    from shared.scenarios import load as load_lpp
     from shared.flight.metrics import ft_bound_s
 
     sc = load_lpp(name)

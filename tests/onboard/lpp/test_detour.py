@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from onboard.lpp import PlannerConfig, PlannerStatus, plan_local, scenarios
+from onboard.lpp import PlannerConfig, PlannerStatus, plan_local
+from shared import scenarios
 from onboard.lpp.detour import LENGTH_SLACK, detour_chains, required_length_m
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from onboard.lpp import PlannerConfig, PlannerStatus, plan_local, scenarios
+from onboard.lpp import PlannerConfig, PlannerStatus, plan_local
+from shared import scenarios
 from onboard.lpp.goal_lift import GoalLifts, lift_height_m, lifted_pose, turn_height_m
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from onboard.lpp import LppError, PlannerConfig, PlannerStatus, plan_local, scenarios
+from onboard.lpp import PlannerConfig, PlannerStatus, plan_local
+from shared import scenarios
+from shared.scenarios import ScenarioError
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
 
@@ -33,7 +35,7 @@ def _line_blocked(world: PlanningWorld, a: np.ndarray, b: np.ndarray) -> bool:
 
 def test_names_and_unknown_name() -> None:
     assert {"tatra_pairs", "adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3"} <= set(scenarios.names())
-    with pytest.raises(LppError, match="unknown name 'nope'"):
+    with pytest.raises(ScenarioError, match="unknown name 'nope'"):
         scenarios.load("nope")
 
 

@@ -1,6 +1,6 @@
 # The 10-random-pairs LPP experiment of section 5.6.1 (Tab. 5.12, Fig. 5.16), on the real Western
 # Tatras (SRTM N49E019) instead of Mt. Everest (tile not available). Abstract no-fly zones stand
-# for law-enforced NFZs or clouds (5.6.1). Pairs: onboard.lpp.scenarios.generate_pairs(world,
+# for law-enforced NFZs or clouds (5.6.1). Pairs: shared.scenarios.generate_pairs(world,
 # n=10, d_m=10000, seed=512, clearance_m=150) on this map; coordinates map-frame metres (x east,
 # y north, z AMSL), heading rad clockwise from north.
 name: tatra_pairs

@@ -1,6 +1,8 @@
-"""LPP scenarios as package data (section 5.6): the 10-random-pairs experiment (5.6.1, Tab. 5.12)
-on the real Western Tatras terrain with abstract no-fly zones, and AdaptiveLPP1/2/3 (5.6.5,
+"""The LPP experiment scenarios (section 5.6): the 10-random-pairs experiment (5.6.1, Tab. 5.12) on
+the real Western Tatras terrain with abstract no-fly zones, and AdaptiveLPP1/2/3 (5.6.5,
 Tabs. 5.18, 5.20, 5.22) with the placements adapted to the available SRTM tile (SPEC.md).
+Package data of `shared.scenarios`, read by the LPP tests and bench (onboard) and by the
+end-to-end runner (gcs).
 
 A scenario file (``<name>.yaml``) holds the map frame, box (S, W, N, E deg), terrain spacing,
 margins, no-fly zones in map metres and the poses ``(x_m, y_m, z_amsl_m, heading_rad)``.
@@ -27,9 +29,10 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from onboard.lpp.errors import LppError
+from shared.scenarios.errors import ScenarioError
 
 FloatArray = NDArray[np.float64]
+_PACKAGE = "shared.scenarios"
 
 
 @dataclass(frozen=True)
@@ -86,7 +89,7 @@ class Scenario:
 def _pose(v: Any, where: str) -> FloatArray:
     a = np.asarray(v, dtype=float).reshape(-1)
     if a.shape != (4,) or not np.all(np.isfinite(a)):
-        raise LppError(f"{where}: expected 4 finite numbers (x_m, y_m, z_amsl_m, heading_rad), got {v!r}")
+        raise ScenarioError(f"{where}: expected 4 finite numbers (x_m, y_m, z_amsl_m, heading_rad), got {v!r}")
     return a
 
 
@@ -95,7 +98,7 @@ def _heading(v: Any) -> float:
     if isinstance(v, str):
         expr = v.replace("pi", repr(math.pi))
         if not set(expr) <= set("0123456789.+-*/() e"):
-            raise LppError(f"heading: cannot parse {v!r}")
+            raise ScenarioError(f"heading: cannot parse {v!r}")
         return float(eval(expr, {"__builtins__": {}}))  # noqa: S307 - digits and operators only
     return float(v)
 
@@ -128,19 +131,19 @@ def parse(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
                 "margin_v_m", "nfz", "pairs", "events"}},
         )
     except (KeyError, TypeError, ValueError) as exc:
-        raise LppError(f"{source}: malformed scenario ({exc!r})") from None
+        raise ScenarioError(f"{source}: malformed scenario ({exc!r})") from None
 
 
 def names() -> list[str]:
-    return sorted(p.name[:-5] for p in resources.files(__name__).iterdir()
+    return sorted(p.name[:-5] for p in resources.files(_PACKAGE).iterdir()
                   if p.name.endswith(".yaml"))
 
 
 def load(name: str) -> Scenario:
     """A packaged scenario by name (see `names()`)."""
-    f = resources.files(__name__) / f"{name}.yaml"
+    f = resources.files(_PACKAGE) / f"{name}.yaml"
     if not f.is_file():
-        raise LppError(f"scenario: unknown name {name!r} (known: {', '.join(names())})")
+        raise ScenarioError(f"scenario: unknown name {name!r} (known: {', '.join(names())})")
     return parse(yaml.safe_load(f.read_text()), f"{name}.yaml")
 
 
