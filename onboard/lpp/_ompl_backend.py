@@ -1,11 +1,17 @@
 """The OMPL side of the Local Path Planner (the only module of the project that imports ompl).
 
-Space: `ob.OwenStateSpace(R_min, gamma_max)`, the Dubins airplane of Owen, Beard & McLain (the
-dissertation's ref. [24], section 2.6). OMPL's Owen space takes one symmetric pitch limit, so it is
-built with the climb limit (+pi/12) and a motion validator rejects every descent steeper than the
-envelope's -pi/90 (measured on the horizontal 2D Dubins length, the low-altitude case of Owen et
-al.); accepted motions are then exactly the ones the asymmetric envelope admits. (ompl.md: the
-asymmetric constructors of Vana/VanaOwen are not reachable from Python.)
+Spaces: `ob.OwenStateSpace(R_min, pitch)`, the Dubins airplane of Owen, Beard & McLain (the
+dissertation's ref. [24], section 2.6), takes one symmetric pitch limit, and the envelope is
+asymmetric (Twin Stratos: climb <= pi/90, descent <= pi/12). Two spaces, both admissible:
+
+* the **ramp space**: pitch = the steeper limit (pi/12) and a motion validator that rejects
+  every climb steeper than ``gamma_max`` (pi/90, measured on the horizontal 2D Dubins length,
+  the low-altitude case); its motions are straight ramps that descend at up to 15 deg and climb
+  at up to 2 deg, exactly the low-altitude paths of the envelope. (ompl.md: the asymmetric
+  constructors of Vana/VanaOwen are not reachable from Python.)
+* the **helix space**: pitch = the shallower limit (pi/90) for both directions; its
+  high-altitude paths climb in helices, the only way to gain much height over a short horizontal
+  distance; its descents are shallower than needed but admissible.
 
 Validity: the conservative `FloorGrid`, scalar lookups per state, start and goal whitelisted (they
 are checked against the exact obstacle map before planning). Motions are checked about every
@@ -102,14 +108,18 @@ class _OwenLength(ob.OptimizationObjective):
 
 
 class _GuardedMotionValidator(ob.MotionValidator):
-    """Owen motion validator + descent limit + termination guard (see the module docstring)."""
+    """Owen motion validator + climb / descent caps + termination guard (module docstring).
+
+    A motion climbing more than ``tan_climb`` (descending more than ``tan_descent``) times its
+    horizontal 2D Dubins length is rejected; ``math.inf`` leaves that direction to the space."""
 
     def __init__(self, si: ob.SpaceInformation, inner: ob.MotionValidator, r_min_m: float,
-                 tan_descent: float, stop: Callable[[], bool]) -> None:
+                 tan_climb: float, tan_descent: float, stop: Callable[[], bool]) -> None:
         super().__init__(si)
         self._inner = inner
         self._stop = stop
-        self._tan = tan_descent
+        self._tan_up = tan_climb
+        self._tan_down = tan_descent
         self._d2 = ob.DubinsStateSpace(r_min_m)
         self._a = self._d2.allocState()
         self._b = self._d2.allocState()
@@ -120,11 +130,12 @@ class _GuardedMotionValidator(ob.MotionValidator):
             self.stopped += 1
             return False
         dz = s2[2] - s1[2]
-        if dz < 0.0:
+        cap = self._tan_up if dz > 0.0 else self._tan_down
+        if cap != math.inf:
             a, b = self._a, self._b
             a.setX(s1[0]); a.setY(s1[1]); a.setYaw(s1.getYaw())   # noqa: E702
             b.setX(s2[0]); b.setY(s2[1]); b.setYaw(s2.getYaw())   # noqa: E702
-            if -dz > self._d2.distance(a, b) * self._tan + 1e-6:
+            if abs(dz) > self._d2.distance(a, b) * cap + 1e-6:
                 return False
         return bool(self._inner.checkMotion(s1, s2))
 
@@ -161,26 +172,24 @@ class OwenQuery(_Query):
 
     def __init__(self, grid: FloorGrid, r_min_m: float, gamma_min_rad: float, gamma_max_rad: float,
                  start: FloatArray, goal: FloatArray, config: PlannerConfig,
-                 stop: Callable[[], bool], descent_space: bool = False,
+                 stop: Callable[[], bool], helix_space: bool = False,
                  range_m: float | None = None) -> None:
         quiet_ompl()
-        self.descent_space = descent_space
+        self.helix_space = helix_space
         self.range_m = float(range_m if range_m is not None else config.max_connection_distance_m)
         self.grid = grid
         self.config = config
         self._stop = stop
         x_lo, x_hi, y_lo, y_hi = grid.bounds_m
         # Altitude band of the samples: within z_headroom_m of the start/goal altitudes. Uniform
-        # samples over the whole column (terrain min .. max) mostly land where the -2 deg descent
-        # limit cannot reach the goal from; the band keeps the tree reachable.
+        # samples over the whole column (terrain min .. max) mostly land far above what a 2 deg
+        # climb reaches from the start; the band keeps the tree reachable.
         z_lo = max(grid.terrain_min_m, min(start[2], goal[2]) - config.z_headroom_m)
         z_hi = max(start[2], goal[2]) + config.z_headroom_m + 1.0
-        # Climb space: pitch limit gamma_max + descent validator. Descent space: the symmetric
-        # limit |gamma_min| (pi/90), whose high-altitude helices are the only way to lose much
-        # altitude over a short horizontal distance; its climbs are shallower than needed but
-        # admissible. `run_portfolio` alternates both.
-        pitch = -gamma_min_rad if descent_space else gamma_max_rad
-        self.space = ob.OwenStateSpace(r_min_m, pitch)
+        # Ramp space: the steeper limit + caps on the other direction; helix space: the shallower
+        # limit both ways (module docstring). `run_portfolio` alternates both.
+        steep, shallow = max(-gamma_min_rad, gamma_max_rad), min(-gamma_min_rad, gamma_max_rad)
+        self.space = ob.OwenStateSpace(r_min_m, shallow if helix_space else steep)
         b = ob.RealVectorBounds(3)
         for i, (lo, hi) in enumerate(((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))):
             b.setLow(i, lo)
@@ -204,9 +213,11 @@ class OwenQuery(_Query):
         self.si.setStateValidityCheckingResolution(
             min(1.0, grid.cell_m / self.space.getMaximumExtent()))
         self.si.setup()
+        caps = (math.inf, math.inf) if helix_space else (
+            math.tan(gamma_max_rad) if gamma_max_rad < steep else math.inf,
+            math.tan(-gamma_min_rad) if -gamma_min_rad < steep else math.inf)
         self.motion_validator = _GuardedMotionValidator(
-            self.si, self.si.getMotionValidator(), r_min_m,
-            math.inf if descent_space else math.tan(-gamma_min_rad), stop)
+            self.si, self.si.getMotionValidator(), r_min_m, caps[0], caps[1], stop)
         self.si.setMotionValidator(self.motion_validator)
         self.start_state = self._state(start)
         self.goal_state = self._state(goal)
@@ -322,24 +333,22 @@ class OwenQuery(_Query):
 class RouteQuery(_Query):
     """A horizontal route query (2.5D): RRTConnect in OMPL's planar `DubinsStateSpace(R_min)`.
 
-    Why: in the Owen space every tree vertex carries a random altitude, and the -2 deg descent
-    limit then makes most shortcuts between vertices infeasible or long (medium/high-altitude
-    Dubins legs); but what the aircraft needs from the tree is a horizontal route whose altitude
-    profile can be flown. A planar state (x, y, heading) is valid when some admissible altitude
-    exists there: the floor of its `FloorGrid` cell (terrain + margins) is at most what the
-    aircraft can reach from the start (climbing at gamma_max over the straight distance) and
-    still lose before the goal (descending at |gamma_min| over the straight distance), and that
-    altitude is not inside a no-fly band (else above the band, if reachable). These are
-    necessary conditions for a flyable 3D path through the point, so routes over terrain too high
-    to reach, or too high to descend from in time (a hill near a low goal), are pruned in the
-    tree. Candidates carry only (x, y, heading); the planner gives them altitudes with
-    `postprocess.fit_altitudes` and verifies them exactly like every other candidate.
+    Why: in the Owen spaces every tree vertex carries a random altitude, and a 2 deg climb limit
+    makes most shortcuts between vertices infeasible or long; but what the aircraft needs from
+    the tree is a horizontal route whose altitude profile can be flown, and
+    `onboard.lpp.profile.fit_altitudes` gives a route its lowest profile, with a loiter climb where
+    the route climbs faster than 2 deg allows. A planar state (x, y, heading) is valid when some
+    admissible altitude exists there below the ceiling ``max(start z, goal z) + z_headroom_m``:
+    the floor of its `FloorGrid` cell (terrain + margins) is below the ceiling and that altitude
+    is not inside a no-fly band (else the band's top is below the ceiling). Routes over terrain
+    higher than the ceiling are pruned in the tree. Candidates carry only (x, y, heading); the
+    planner fits their altitudes and verifies them exactly like every other candidate.
 
     Same interface as `OwenQuery` for `run_portfolio` (``route_only`` marks its candidates).
     """
 
     route_only = True
-    descent_space = False
+    helix_space = False
     #: a turn without a route is abandoned after this (s); a connected planar space gives
     #: RRTConnect its route in a few ms
     restart_cap_s = 0.1
@@ -360,9 +369,8 @@ class RouteQuery(_Query):
         self.si = ob.SpaceInformation(self.space)
         sx, sy, sz = float(start[0]), float(start[1]), float(start[2])
         gx, gy, gz = float(goal[0]), float(goal[1]), float(goal[2])
-        up, down = math.tan(gamma_max_rad), math.tan(-gamma_min_rad)
+        top = max(sz, gz) + config.z_headroom_m
         column = grid.column
-        hypot = math.hypot
 
         def valid(s: ob.State) -> bool:
             x, y = s.getX(), s.getY()
@@ -373,15 +381,13 @@ class RouteQuery(_Query):
             if col is None:
                 return False
             floor, lo, hi = col
-            top = min(sz + up * hypot(x - sx, y - sy), gz + down * hypot(x - gx, y - gy))
             if floor > top:
                 return False
             return floor < lo or floor > hi or hi < top      # at the floor, or above the band
 
         self._valid = valid
         self._column = column
-        self._top = lambda x, y: min(sz + up * hypot(x - sx, y - sy),
-                                     gz + down * hypot(x - gx, y - gy))
+        self._top = top
         self.si.setStateValidityChecker(valid)
         self.si.setStateValidityCheckingResolution(
             min(1.0, grid.cell_m / self.space.getMaximumExtent()))
@@ -417,7 +423,7 @@ class RouteQuery(_Query):
         for k, s in enumerate(states):
             x, y = s.getX(), s.getY()
             col = self._column(x, y)
-            z = min(col[0], self._top(x, y)) if col is not None else self.start_pose[2]
+            z = min(col[0], self._top) if col is not None else self.start_pose[2]
             out[k] = (x, y, z, chi_from_yaw(s.getYaw()))
         out[0] = self.start_pose
         out[-1, 2] = self.goal_pose[2]
@@ -444,7 +450,7 @@ class _StopMotionValidator(ob.MotionValidator):
 def run_portfolio(queries: list[OwenQuery | RouteQuery], plan_stop: Callable[[], bool],
                   on_candidate: Callable[[RawCandidate], None], t0: float) -> tuple[int, str]:
     """``rrtconnect_anytime``: RRTConnect restarted until ``plan_stop()``, cycling through the
-    given queries (climb and descent spaces, planar routes); every solution is a candidate
+    given queries (ramp and helix spaces, planar routes); every solution is a candidate
     (ompl.md's recipe that met < 1 s worst case, with the pitch variants in one process instead of
     two). A turn ends at its solution or after ``restart_s`` (a `RouteQuery`: its own shorter
     ``restart_cap_s``); a route query whose planar space showed no route in two consecutive turns

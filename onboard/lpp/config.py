@@ -21,7 +21,7 @@ Thesis parameters and how they map onto OMPL (section 5.6.3, Tab. 5.13; tuning 5
 
 The default planner and its settings are the ones `bench/lpp.py` measured best against the
 targets (success 100 %, worst CT <= 1 s with a 1 s budget, NCOL = 0, median LEN within 10 % of a
-30 s run); see the module docstring of `onboard.lpp.planner` for the figures.
+30 s run); the figures and the tuning history are in `docs/lpp.md`.
 """
 
 from __future__ import annotations
@@ -88,30 +88,30 @@ class PlannerConfig:
         0.0, 60.0, "part of the budget kept for smoothing + verification (at most 40 %)"))
     safety_margin_s: float = field(default=0.07, metadata=_rng(
         0.0, 10.0, "internal deadline = budget - this (at most 10 %): slack for preemption"))
+    construct_share: float = field(default=0.4, metadata=_rng(
+        0.0, 1.0, "share of the planning time the deterministic constructors may use at most"))
     chunk_s: float = field(default=0.05, metadata=_rng(
         0.001, 10.0, "anytime slice: a candidate path is collected after each slice"))
     long_range_m: float = field(default=10000.0, metadata=_rng(
-        1000.0, 50000.0, "rrtconnect_anytime: range of every third restart (Tab. 5.17's MCD)"))
+        1000.0, 50000.0, "rrtconnect_anytime: range of the long-range ramp tree (Tab. 5.17's MCD)"))
     restart_s: float = field(default=0.3, metadata=_rng(
         0.005, 60.0, "rrtconnect_anytime: a restart without a solution is abandoned after this"))
     altitude_clearance_m: float = field(default=10.0, metadata=_rng(
-        0.0, 500.0, "fit_altitudes: clearance over terrain + margin the fitted profile keeps (m)"))
+        0.0, 500.0, "profile.fit_altitudes: clearance over terrain + margins it keeps (m)"))
     max_candidates: int = field(default=8, metadata=_rng(
         1, 1000, "distinct raw paths kept for post-processing, shortest first"))
-    goal_lift_max_turns: int = field(default=8, metadata=_rng(
-        0, 64, "goal_lift: highest lifted goal, in helix turns (~103 m each) above the goal"))
-    goal_lift_trees: int = field(default=2, metadata=_rng(
-        0, 8, "goal_lift: rrtconnect_anytime trees rooted at lifted goals (goal in a hole)"))
-    goal_lift_direct: int = field(default=4, metadata=_rng(
-        0, 64, "goal_lift: start -> lifted goal -> goal chains tried before the trees"))
-    detour_chains: int = field(default=8, metadata=_rng(
-        0, 64, "detour: start -> via -> goal chains of the length a steep goal needs, tried first"))
-    goal_lift: bool = True           # plan to a lifted goal + helix descent (onboard.lpp.goal_lift)
+    ramp_chains: int = field(default=8, metadata=_rng(
+        0, 64, "climb.ramp_chains: start -> via -> goal ramps a steep goal needs, tried first"))
+    loiter_points: int = field(default=6, metadata=_rng(
+        1, 64, "profile.fit_altitudes: route samples tried for a loiter climb, per fit"))
+    loiter_sites: int = field(default=4, metadata=_rng(
+        0, 64, "climb.LoiterSites: loiter sites off the straight route tried (x 2 sides)"))
+    direct_fit: bool = True          # the straight start-goal route fitted (with loiters) first
     simplify_ompl: bool = True       # reduceVertices + collapseCloseVertices (safe ones, ompl.md)
     smooth_algorithm6: bool = True   # Algorithm 6 with exact Dubins checks
     refine_headings: bool = True     # re-choose intermediate headings (postprocess.refine_headings)
     refine_positions: bool = True    # local descent on vertex positions in the remaining reserve
-    fit_altitudes: bool = True       # re-profile altitudes over the route (postprocess.fit_altitudes)
+    fit_altitudes: bool = True       # re-profile altitudes over the route (profile.fit_altitudes)
     route_queries: bool = True       # rrtconnect_anytime: planar route trees (RouteQuery) too
     seed: int = field(default=1, metadata=_rng(0, 2**31 - 1, "seed of OMPL's RNG and of restarts"))
 

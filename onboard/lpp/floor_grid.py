@@ -181,6 +181,12 @@ class FloorGrid:
         k = i * self._nx + j
         return self._floor[k], self._lo[k], self._hi[k]
 
+    def centres_m(self) -> tuple[FloatArray, FloatArray]:
+        """The cell centres: ``x (nx,)`` and ``y (ny,)`` map metres (rows of the arrays are y)."""
+        ny, nx = self.shape
+        return (self._ox + (np.arange(nx) + 0.5) * self._sx,
+                self._oy + (np.arange(ny) + 0.5) * self._sy)
+
     def is_valid_many(self, points: NDArray[np.floating]) -> NDArray[np.bool_]:
         """Vectorised `is_valid` over ``(N, 3)`` points."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)

@@ -60,7 +60,7 @@ log = logging.getLogger(__name__)
 def _serve(conn: Connection, cancel: Any, seed: int) -> None:  # pragma: no cover - child process
     """Worker main loop: map / plan / close messages in, replies out."""
     from onboard.lpp._ompl_backend import quiet_ompl, seed_process
-    from onboard.lpp.planner import plan_local
+    from onboard.lpp.planner import LocalPathPlanner
     from onboard.lpp.world import PlanningWorld
 
     quiet_ompl()
@@ -93,8 +93,8 @@ def _serve(conn: Connection, cancel: Any, seed: int) -> None:  # pragma: no cove
                     raise LppError("no map loaded: call update_map() first")
                 problem = LocalProblem.from_dict(msg[2])
                 cfg = PlannerConfig.from_mapping(msg[3])
-                res = plan_local(problem, cfg, Termination(deadline_s=time.monotonic() + problem.budget_s, event=cancel),
-                                 world=world)
+                term = Termination(deadline_s=time.monotonic() + problem.budget_s, event=cancel)
+                res = LocalPathPlanner(world, cfg).solve(problem, term)
                 conn.send(("result", rid, res.to_dict()))
             else:
                 raise LppError(f"worker: unknown message kind {kind!r}")

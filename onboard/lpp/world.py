@@ -3,6 +3,12 @@
 `PlanningWorld` holds the exact obstacle map (terrain + airspace + margins + box, eq. 3.5/3.13) used
 for every verification, the local frame for LLA conversions, the Twin Stratos envelope, and caches
 the conservative `FloorGrid` the OMPL validity checker reads. A map update builds a new world.
+
+Terrain margins: an obstacle map that models the horizontal terrain margin (Tab. 5.5 #4: a point
+beside a cliff is not free) exposes ``terrain_floor_m(x, y)`` (the lowest free altitude over the
+terrain, both margins included) and ``terrain_envelope`` (a terrain-like grid of that surface
+minus the vertical margin); the world then reads both, so the altitude fit and the floor grid
+keep the horizontal margin too. Without them the floor is the elevation + the vertical margin.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from onboard.lpp.climb import LoiterSites
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid, ZonePrism
 from shared.flight import TWIN_STRATOS_ENVELOPE, Envelope
@@ -48,6 +55,10 @@ class PlanningWorld:
             box = (float(x[0]), float(x[-1]), float(y[0]), float(y[-1]))
         self.bounds_m: tuple[float, float, float, float] = tuple(float(v) for v in box)  # type: ignore[assignment]
         self._grids: dict[tuple[float, float], FloorGrid] = {}
+        self._sites: dict[tuple[float, float], LoiterSites] = {}
+        # the terrain surface the floor grid is built on (module docstring: terrain margins)
+        self._grid_terrain = getattr(obstacle_map, "terrain_envelope", None) or terrain
+        self._floor_fn = getattr(obstacle_map, "terrain_floor_m", None)
         # build the obstacle map's lazy acceleration structures now, not in the first query
         self.is_free(np.array([[x[0], y[0], 0.0]]))
 
@@ -80,18 +91,29 @@ class PlanningWorld:
         if g is None:
             zones = [ZonePrism(np.asarray(z.polygon_m, dtype=np.float64), float(z.floor_m),
                                float(z.ceiling_m)) for z in self.zones]
-            # Horizontal terrain margin: the grid's one-cell dilation covers up to one cell; grow
-            # the terrain floor further if the obstacle map's horizontal margin is larger.
-            g = FloorGrid(self.terrain.x_m, self.terrain.y_m, self.terrain.elev_m, zones,
+            t = self._grid_terrain
+            g = FloorGrid(t.x_m, t.y_m, t.elev_m, zones,
                           self.margin_h_m, self.margin_v_m, cell_m=cell_m,
                           extra_margin_m=extra_margin_m, bounds_m=self.bounds_m)
             self._grids[key] = g
         return g
 
+    def loiter_sites(self, cell_m: float, extra_margin_m: float) -> LoiterSites:
+        """Where loiter climbs fit on the floor grid of these settings, built on first use."""
+        key = (float(cell_m), float(extra_margin_m))
+        sites = self._sites.get(key)
+        if sites is None:
+            sites = LoiterSites(self.grid(cell_m, extra_margin_m), self.envelope.r_min_m)
+            self._sites[key] = sites
+        return sites
+
     def terrain_floor_m(self, x_m: FloatArray, y_m: FloatArray) -> FloatArray:
-        """Lowest free altitude over the terrain at map-frame (x, y): elevation + vertical margin
-        (m AMSL; NaN outside the terrain grid). No-fly zones are not included (their floors and
-        ceilings make free space non-monotonic in z); the exact check `is_free` covers them."""
+        """Lowest free altitude over the terrain at map-frame (x, y), m AMSL (NaN outside the
+        terrain grid): the obstacle map's own (both margins) when it has one, else elevation +
+        vertical margin. No-fly zones are not included (their floors and ceilings make free space
+        non-monotonic in z); the exact check `is_free` covers them."""
+        if self._floor_fn is not None:
+            return np.asarray(self._floor_fn(x_m, y_m), dtype=np.float64)
         return np.asarray(self.terrain.elevation_m(x_m, y_m), dtype=np.float64) + self.margin_v_m
 
     def is_free(self, points: NDArray[np.floating]) -> NDArray[np.bool_]:
@@ -114,6 +136,11 @@ class PlanningWorld:
         if z < elev + self.margin_v_m:
             return (f"z = {z:.0f} m AMSL is below terrain {elev:.0f} m + margin "
                     f"{self.margin_v_m:.0f} m")
+        floor = float(self.terrain_floor_m(np.array([x]), np.array([y]))[0])
+        if z <= floor:
+            return (f"z = {z:.0f} m AMSL is below the terrain floor {floor:.0f} m (terrain within "
+                    f"the horizontal margin {self.margin_h_m:.0f} m + vertical margin "
+                    f"{self.margin_v_m:.0f} m)")
         for zone in self.zones:
             if bool(np.asarray(zone.contains(p, self.margin_h_m, self.margin_v_m))[0]):
                 name = getattr(zone, "name", "") or getattr(zone, "id", "")

@@ -180,3 +180,75 @@ def generate_pairs(world: Any, n: int, d_m: float, seed: int, clearance_m: float
         pairs.append((s, cand[k].copy()))
         cand = np.delete(cand, k, axis=0)
     return pairs
+
+
+def disc_floor_m(terrain: Any, x_m: Any, y_m: Any, margin_h_m: float, margin_v_m: float) -> Any:
+    """The terrain + margins floor at points (x, y) (scalars or (N,) arrays): the highest
+    elevation within ``margin_h_m`` (the centre and two rings of 16 points) plus ``margin_v_m``
+    (NaN outside the terrain)."""
+    x, y = np.atleast_1d(np.asarray(x_m, dtype=float)), np.atleast_1d(np.asarray(y_m, dtype=float))
+    ang = np.linspace(0.0, 2.0 * math.pi, 16, endpoint=False)
+    r = np.concatenate([[0.0], np.full(16, 0.5 * margin_h_m), np.full(16, margin_h_m)])
+    a = np.concatenate([[0.0], ang, ang + math.pi / 16])
+    e = terrain.elevation_m((x[:, None] + r * np.sin(a)).ravel(), (y[:, None] + r * np.cos(a)).ravel())
+    out = np.max(np.asarray(e, dtype=float).reshape(x.size, a.size), axis=1) + margin_v_m
+    return float(out[0]) if np.ndim(x_m) == 0 else out
+
+
+def has_loiter_room(terrain: Any, pose: FloatArray, r_m: float, margin_h_m: float,
+                    margin_v_m: float) -> bool:
+    """True when a circle of radius ``r_m`` tangent to ``pose`` (on its right or its left) lies
+    above terrain + margins at the pose's altitude: the aircraft can hold (loiter) there."""
+    x, y, z, chi = (float(v) for v in pose[:4])
+    ang = np.linspace(0.0, 2.0 * math.pi, 36, endpoint=False)
+    for side in (1, -1):
+        cx, cy = x + side * r_m * math.cos(chi), y - side * r_m * math.sin(chi)
+        f = disc_floor_m(terrain, cx + r_m * np.sin(ang), cy + r_m * np.cos(ang), margin_h_m,
+                         margin_v_m)
+        if np.all(np.isfinite(f)) and float(np.max(f)) < z:
+            return True
+    return False
+
+
+def generate_climb_pairs(world: Any, n: int, d_m: float, dz_m: tuple[float, float], seed: int,
+                         clearance_m: float = 150.0, ridge_m: float = 50.0, r_hold_m: float = 470.0,
+                         max_draws: int = 100_000) -> list[tuple[FloatArray, FloatArray]]:
+    """Draw ``n`` pairs whose goal lies ``dz_m[0]..dz_m[1]`` above the start, ``d_m`` away
+    horizontally, behind a ridge: terrain + vertical margin somewhere on the straight segment
+    between them is at least ``ridge_m`` above the goal. The start is uniform in the box (1.5 km
+    from its edges) at ``clearance_m`` to ``clearance_m + 250 m`` above terrain + margins, the
+    direction and the climb uniform, headings uniform; every pose is at least ``clearance_m``
+    above the terrain within the horizontal margin + the vertical margin (`disc_floor_m`), has
+    room to hold (a loiter circle of radius ``r_hold_m`` tangent to it is clear,
+    `has_loiter_room`: a flying aircraft is never where it could not hold), is free in ``world``
+    (``bounds_m``, ``terrain``, ``margin_h_m``, ``margin_v_m``, ``blocked_reason``: an
+    `onboard.lpp.PlanningWorld`) and below the highest point of the map. Deterministic for a
+    seed; raises `ScenarioError` if ``max_draws`` draws do not give ``n`` pairs."""
+    rng = np.random.default_rng(seed)
+    x_lo, x_hi, y_lo, y_hi = world.bounds_m
+    edge = 1500.0
+    top = float(np.max(world.terrain.elev_m))
+    mh, mv = float(world.margin_h_m), float(world.margin_v_m)
+    pairs: list[tuple[FloatArray, FloatArray]] = []
+    for _ in range(max_draws):
+        if len(pairs) == n:
+            return pairs
+        sx, sy = rng.uniform(x_lo + edge, x_hi - edge), rng.uniform(y_lo + edge, y_hi - edge)
+        bearing, climb = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(*dz_m)
+        heads = rng.uniform(-math.pi, math.pi, 2)
+        lift = rng.uniform(clearance_m, clearance_m + 250.0)
+        gx, gy = sx + d_m * math.sin(bearing), sy + d_m * math.cos(bearing)
+        if not (x_lo + edge < gx < x_hi - edge and y_lo + edge < gy < y_hi - edge):
+            continue
+        s = np.array([sx, sy, disc_floor_m(world.terrain, sx, sy, mh, mv) + lift, heads[0]])
+        g = np.array([gx, gy, s[2] + climb, heads[1]])
+        if not (g[2] <= top and g[2] >= disc_floor_m(world.terrain, gx, gy, mh, mv) + clearance_m):
+            continue
+        t = np.linspace(0.02, 0.98, 200)
+        line = np.asarray(world.terrain.elevation_m(sx + t * (gx - sx), sy + t * (gy - sy)))
+        if float(np.max(line)) + mv < g[2] + ridge_m:
+            continue
+        if (world.blocked_reason(s) is None and world.blocked_reason(g) is None
+                and all(has_loiter_room(world.terrain, p, r_hold_m, mh, mv) for p in (s, g))):
+            pairs.append((s, g))
+    raise ScenarioError(f"generate_climb_pairs: {max_draws} draws gave {len(pairs)} of {n} pairs")

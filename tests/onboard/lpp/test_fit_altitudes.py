@@ -1,4 +1,5 @@
-"""postprocess.fit_altitudes: the altitude profile fitted over a fixed horizontal route."""
+"""profile.fit_altitudes: the altitude profile over a fixed horizontal route, with loiter climbs
+(and loiter descents) where the 2 deg climb limit (15 deg descent limit) cannot keep up."""
 
 from __future__ import annotations
 
@@ -7,7 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from onboard.lpp.postprocess import fit_altitudes, verify_through
+from onboard.lpp.climb import loiter_exit
+from onboard.lpp.postprocess import segment_free, verify_through
+from onboard.lpp.profile import FitSettings, climb_deficit_m, fit_altitudes, loiter_chain
 from shared.flight import TWIN_STRATOS_ENVELOPE as ENV
 from shared.flight.dubins import dubins_airplane_lengths, dubins_airplane_path, dubins_path_through
 
@@ -30,71 +33,128 @@ def _free_over(floor):  # type: ignore[no-untyped-def]
     return lambda p: p[:, 2] > floor(p[:, 0], p[:, 1])
 
 
-def _legs_cases(poses: np.ndarray) -> list[str]:
-    return [dubins_airplane_path(a, b, ENV).case for a, b in zip(poses[:-1], poses[1:])]
+def _legs(poses: np.ndarray):  # type: ignore[no-untyped-def]
+    return [dubins_airplane_path(a, b, ENV) for a, b in zip(poses[:-1], poses[1:])]
 
 
 def _chain_len(poses: np.ndarray) -> float:
     return float(np.sum(dubins_airplane_lengths(poses[:-1], poses[1:], ENV)))
 
 
-def test_a_too_high_vertex_is_lowered_and_the_descent_loops_vanish() -> None:
-    # start and goal at 1000 m, one tree vertex 500 m higher half-way: at -2 deg its 500 m
-    # cannot be lost in 5 km, so the second leg is a long medium/high-altitude path
+def _check_within_envelope(w: np.ndarray) -> None:
+    for p in _legs(w):
+        assert ENV.gamma_min_rad - 1e-9 <= p.gamma_rad <= ENV.gamma_max_rad + 1e-9
+
+
+def test_a_too_high_vertex_is_lowered_and_the_climb_loops_vanish() -> None:
+    # start and goal at 1000 m, one tree vertex 500 m higher half-way: at 2 deg its 500 m cannot
+    # be climbed in 5 km, so the first leg is a long high-altitude path (helices)
     poses = np.array([[0.0, 0.0, 1000.0, math.pi / 2],
                       [5000.0, 0.0, 1500.0, math.pi / 2],
                       [10000.0, 0.0, 1000.0, math.pi / 2]])
-    assert _legs_cases(poses)[1] != "low"
-    floor = _flat(500.0)
-    fits = fit_altitudes(poses, ENV, floor, STEP_M)
+    assert _legs(poses)[0].case == "high"
+    fits = fit_altitudes(poses, ENV, _flat(500.0))
     assert len(fits) == 1
     w = fits[0]
-    assert set(_legs_cases(w)) == {"low"}
+    assert {p.case for p in _legs(w)} == {"low"}
     assert _chain_len(w) == pytest.approx(10000.0, abs=1.0)      # the straight route itself
-    assert _chain_len(w) < _chain_len(poses) - 1000.0
-    # the original vertices keep position and heading; the ends keep everything
     np.testing.assert_array_equal(w[0], poses[0])
     np.testing.assert_array_equal(w[-1], poses[-1])
     k = int(np.argmin(np.hypot(w[:, 0] - 5000.0, w[:, 1])))
     np.testing.assert_allclose(w[k, [0, 1, 3]], poses[1, [0, 1, 3]])
 
 
-def test_the_profile_clears_a_ridge_within_the_slope_limits() -> None:
-    floor = _ridge(900.0, 1500.0, 6000.0, 1500.0)
+def test_a_ridge_the_climb_limit_reaches_is_crossed_by_a_ramp() -> None:
+    # 300 m up over 12 km of route at 2 deg (420 m possible): no loiter, lowest crossing
+    floor = _ridge(900.0, 1290.0, 12000.0, 1500.0)
     poses = np.array([[0.0, 0.0, 1000.0, math.pi / 2],
                       [6000.0, 0.0, 1900.0, math.pi / 2],   # a tree vertex far above the ridge
-                      [16000.0, 0.0, 1250.0, math.pi / 2]])
-    fits = fit_altitudes(poses, ENV, floor, STEP_M, clearance_m=10.0)
-    assert fits
-    w = fits[0]
-    assert set(_legs_cases(w)) == {"low"}
+                      [20000.0, 0.0, 1050.0, math.pi / 2]])
+    assert climb_deficit_m(poses, ENV, floor) <= 0.0
+    w = fit_altitudes(poses, ENV, floor)[0]
+    assert {p.case for p in _legs(w)} == {"low"}
     pts = dubins_path_through(w, ENV, STEP_M)
     assert np.all(pts[:, 2] > floor(pts[:, 0], pts[:, 1]))
-    # lowest admissible: the crest is crossed within a few metres of floor + clearance
-    assert float(np.max(pts[:, 2])) < 1500.0 + 10.0 + 15.0
+    assert float(np.max(pts[:, 2])) < 1290.0 + 10.0 + 15.0      # floor + clearance + tolerance
     vp, why = verify_through(w, ENV, _free_over(floor), STEP_M)
     assert vp is not None, why
     assert vp.length_m < _chain_len(poses)
-    # every leg within the envelope's asymmetric flight-path-angle range
-    for a, b in zip(w[:-1], w[1:]):
-        g = dubins_airplane_path(a, b, ENV).gamma_rad
-        assert ENV.gamma_min_rad <= g <= ENV.gamma_max_rad
+    _check_within_envelope(w)
 
 
-def test_a_goal_too_low_after_the_ridge_gets_one_lengthened_last_leg() -> None:
-    # the ridge 3 km before a goal 500 m below its crest: no profile over this route reaches
-    # the goal at -2 deg, so the last leg (from a sample on the route) must be lengthened
-    floor = _ridge(500.0, 1500.0, 7000.0, 800.0)
-    poses = np.array([[0.0, 0.0, 1200.0, math.pi / 2],
-                      [5000.0, 0.0, 1700.0, math.pi / 2],
-                      [10000.0, 0.0, 1100.0, math.pi / 2]])
-    fits = fit_altitudes(poses, ENV, floor, STEP_M)
-    assert 1 <= len(fits) <= 2
+def test_a_ridge_too_high_for_the_climb_limit_gets_one_loiter_before_it() -> None:
+    # 510 m up before x = 6 km: a 2 deg ramp reaches 210 m there, so the route needs a loiter
+    floor = _ridge(900.0, 1500.0, 6000.0, 1500.0)
+    poses = np.array([[0.0, 0.0, 1000.0, math.pi / 2],
+                      [16000.0, 0.0, 1250.0, math.pi / 2]])
+    deficit = climb_deficit_m(poses, ENV, floor)
+    assert deficit > 250.0
+    free = _free_over(floor)
+    calls: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def leg_free(a: np.ndarray, b: np.ndarray) -> bool:
+        calls.append((a, b))
+        return segment_free(a, b, ENV, free, STEP_M)
+
+    fits = fit_altitudes(poses, ENV, floor, FitSettings(), leg_free)
+    assert len(fits) >= 2 and calls
+    loiters = 0
     for w in fits:
-        cases = _legs_cases(w)
-        assert cases[-1] in ("medium", "high")
-        assert set(cases[:-1]) <= {"low"}
+        legs = _legs(w)
+        cases = [p.case for p in legs]
+        if cases.count("high") == 1 and set(cases) == {"low", "high"}:
+            loiter = legs[cases.index("high")]
+            loiters += loiter.segments[0].kind == "helix"
+            assert loiter.gamma_rad == pytest.approx(ENV.gamma_max_rad)
+        # the loiter, or the lengthened legs of the climb, all before the ridge's crest
+        assert all(w[i + 1, 0] <= 6000.0 for i, c in enumerate(cases) if c != "low")
+        vp, why = verify_through(w, ENV, free, STEP_M)
+        assert vp is not None, why
+        # the shortest climb: the whole path is hardly longer than the climb at the limit needs
+        bound = (1500.0 + 10.0 - 1000.0) / math.sin(ENV.gamma_max_rad) + (16000.0 - 6000.0)
+        assert vp.length_m < 1.15 * bound
+        _check_within_envelope(w)
+        np.testing.assert_array_equal(w[0], poses[0])
         np.testing.assert_array_equal(w[-1], poses[-1])
+    assert loiters >= 1
+
+
+def test_a_goal_far_below_a_ridge_gets_a_loiter_descent_after_it() -> None:
+    # a narrow 2000 m ridge 1 km before a goal at 1100 m: 900 m down at 15 deg needs 3.4 km;
+    # the mirrored loiter (less than one 790 m turn at 15 deg: a medium-altitude lengthening)
+    floor = _ridge(500.0, 2000.0, 9000.0, 300.0)
+    poses = np.array([[0.0, 0.0, 2100.0, math.pi / 2],
+                      [10000.0, 0.0, 1100.0, math.pi / 2]])
+    fits = fit_altitudes(poses, ENV, floor, FitSettings(), None)
+    assert fits
+    w = fits[0]
+    legs = _legs(w)
+    i = [p.case != "low" for p in legs].index(True)
+    assert legs[i].gamma_rad < 0 and legs[i].length_2d_m > 3000.0    # a lengthened descent
+    assert w[i, 0] > 9000.0                                    # after the ridge
+    vp, why = verify_through(w, ENV, _free_over(floor), STEP_M)
+    assert vp is not None, why
+    _check_within_envelope(w)
+    np.testing.assert_array_equal(w[-1], poses[-1])
+
+
+def test_loiter_chain_climbs_at_a_given_site_and_respects_leg_free() -> None:
+    floor = _ridge(900.0, 1700.0, 12000.0, 1000.0)
+    start = np.array([0.0, 0.0, 1000.0, math.pi / 2])
+    goal = np.array([16000.0, 0.0, 1300.0, math.pi / 2])
+    entry = np.array([3000.0, 2000.0, 0.0, math.pi / 2])       # the altitude comes from the ramp
+    w = loiter_chain(start, entry, 1, goal, ENV, floor)
+    assert w is not None
+    np.testing.assert_allclose(w[1, :2], entry[:2])
+    assert w[1, 2] == pytest.approx(1000.0 + ENV.tan_gamma_max * 0.98 * _legs(w[:2])[0].length_2d_m,
+                                    abs=1.0)
+    np.testing.assert_allclose(w[2], loiter_exit(w[1], w[2, 2] - w[1, 2], 1, ENV.r_min_m))
+    assert _legs(w)[1].case == "high"
+    vp, why = verify_through(w, ENV, _free_over(floor), STEP_M)
+    assert vp is not None, why
+    assert loiter_chain(start, entry, 1, goal, ENV, floor, leg_free=lambda a, b: False) is None
+    # a ramp to the entry that would hit the ridge itself is refused
+    assert loiter_chain(start, np.array([12000.0, 0.0, 0.0, math.pi / 2]), 1, goal, ENV, floor) is None
 
 
 def test_degenerate_input_fits_nothing() -> None:

@@ -1,4 +1,4 @@
-"""plan_local on the synthetic world: every planner, statuses, bad input, termination."""
+"""LocalPathPlanner on the synthetic world: every planner, statuses, bad input, termination."""
 
 from __future__ import annotations
 
@@ -133,10 +133,16 @@ def test_motion_validator_rejects_everything_after_termination(world) -> None:  
     assert q.si.checkMotion(a, b)
     stop[0] = True
     assert not q.si.checkMotion(a, b)
-    # a descent steeper than -2 deg is rejected even in the climb space (gamma +pi/12)
+    # the ramp space (pitch pi/12): a 2.9 deg climb is rejected, a 2.9 deg descent is not
     stop[0] = False
-    c = q._state(np.array([4000.0, 7500.0, 1100.0, math.pi / 2]))
-    assert not q.si.checkMotion(a, c)
+    up = q._state(np.array([4000.0, 7500.0, 1300.0, math.pi / 2]))
+    down = q._state(np.array([4000.0, 7500.0, 1100.0, math.pi / 2]))
+    assert not q.si.checkMotion(a, up) and q.si.checkMotion(a, down)
+    # the helix space (pitch pi/90 both ways) rejects neither by the cap: OMPL's own geometry
+    # turns both into helices
+    h = OwenQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                  START, GOAL, PlannerConfig(), stop=lambda: False, helix_space=True)
+    assert h.motion_validator._tan_up == math.inf and h.motion_validator._tan_down == math.inf
 
 
 def test_anytime_first_solution_fast_and_budget_used(world) -> None:  # type: ignore[no-untyped-def]
@@ -146,33 +152,36 @@ def test_anytime_first_solution_fast_and_budget_used(world) -> None:  # type: ig
     assert 0.5 <= r.metrics.ct_s <= 1.0 + SLACK_S
 
 
-def test_route_query_validity_is_the_reachable_altitude_band(world) -> None:  # type: ignore[no-untyped-def]
-    """RouteQuery (planar Dubins, 2.5D): a point is valid only when its floor can be reached from
-    the start at +15 deg and left for the goal at -2 deg over the straight distances."""
+def test_route_query_validity_is_the_ceiling_and_the_nfz_bands(world) -> None:  # type: ignore[no-untyped-def]
+    """RouteQuery (planar Dubins, 2.5D): a point is valid when its floor lies below the ceiling
+    max(start, goal) + z_headroom_m and outside a no-fly band (loiters reach any altitude)."""
     from onboard.lpp._ompl_backend import RouteQuery
 
     env = TWIN_STRATOS_ENVELOPE
-    q = RouteQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
-                   START, GOAL, PlannerConfig(), stop=lambda: False)
 
-    def valid(x: float, y: float) -> bool:
+    def query(headroom_m: float) -> RouteQuery:
+        return RouteQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad,
+                          env.gamma_max_rad, START, GOAL, PlannerConfig(z_headroom_m=headroom_m),
+                          stop=lambda: False)
+
+    def valid(q: RouteQuery, x: float, y: float) -> bool:
         s = q.space.allocState()
         s.setX(x); s.setY(y); s.setYaw(0.0)       # noqa: E702
         return bool(q.si.isValid(s))
 
-    assert valid(START[0], START[1]) and valid(GOAL[0], GOAL[1])
-    # the hill top: floor 2000 + 120 m, but at most 1300 + 8 km x tan 2 deg = 1579 m is reachable
-    assert not valid(10000.0, 7500.0)
-    # the valley floor south of the hill (about 670 m) is below both reach cones
-    assert valid(10000.0, 1000.0)
-    # inside the full-height NFZ box
-    assert not valid(5500.0, 10500.0)
+    q = query(600.0)
+    assert valid(q, START[0], START[1]) and valid(q, GOAL[0], GOAL[1])
+    # the hill top: floor 2000 + 120 m, above the 1300 + 600 m ceiling; under a higher one, valid
+    assert not valid(q, 10000.0, 7500.0) and valid(query(900.0), 10000.0, 7500.0)
+    assert valid(q, 10000.0, 1000.0)                  # the valley floor south of the hill
+    assert not valid(q, 5500.0, 10500.0)              # inside the full-height NFZ box
 
 
 def test_route_candidates_are_fitted_and_verified(world) -> None:  # type: ignore[no-untyped-def]
     """Planar route candidates get a fitted altitude profile and pass the exact verification."""
     from onboard.lpp._ompl_backend import RouteQuery, run_portfolio
-    from onboard.lpp.postprocess import fit_altitudes, verify_through
+    from onboard.lpp.postprocess import verify_through
+    from onboard.lpp.profile import fit_altitudes
 
     env = TWIN_STRATOS_ENVELOPE
     stop = Termination.after(0.5)
@@ -184,7 +193,7 @@ def test_route_candidates_are_fitted_and_verified(world) -> None:  # type: ignor
     verified = 0
     for c in cands[:10]:
         np.testing.assert_array_equal(c.poses[0], START)
-        for w in fit_altitudes(c.poses, env, world.terrain_floor_m, 15.0):
+        for w in fit_altitudes(c.poses, env, world.terrain_floor_m):
             vp, _ = verify_through(w, env, world.is_free, 15.0)
             if vp is not None:
                 verified += 1
