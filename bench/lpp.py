@@ -202,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         overrides[key.strip()] = (val.strip().lower() == "true") if val.strip().lower() in (
             "true", "false") else (int(val) if val.strip().lstrip("-").isdigit() else float(val))
     default = PlannerConfig.from_mapping({**PlannerConfig().to_dict(), **overrides})
-    world.grid(default.grid_cell_m, default.grid_extra_margin_m)
+    world.prepare(default.grid_cell_m, default.grid_extra_margin_m)
     log(f"{sc.name}: {len(pairs)} pairs, {args.seeds} seeds, budget {args.budget} s, "
         f"planners {[n.value for n in names]}")
     results: dict[str, Any] = {}

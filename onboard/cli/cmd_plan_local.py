@@ -60,7 +60,7 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--map {path}: no such file")
     cfg = PlannerConfig(planner=PlannerName.parse(args.planner), seed=args.seed)
     world = PlanningWorld.load(path)
-    world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)      # map preparation, outside the budget
+    world.prepare(cfg.grid_cell_m, cfg.grid_extra_margin_m)   # map preparation, outside the budget
     start = _pose(args.from_, "--from", args.frame, world.frame)
     goal = _pose(args.to, "--to", args.frame, world.frame)
     res = plan_local(LocalProblem(start, goal, args.budget), cfg, world=world)

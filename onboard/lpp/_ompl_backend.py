@@ -87,7 +87,7 @@ class RawCandidate:
     ntree: int
     nrrt: int
     t_found_s: float
-    triage_m: float = math.inf      # our own length estimate, set by the planner
+    triage_m: float = math.nan      # our own length estimate, set by the planner
     route_only: bool = False        # a RouteQuery path: (x, y, heading) only, altitudes to fit
 
 
@@ -338,10 +338,16 @@ class RouteQuery(_Query):
     the tree is a horizontal route whose altitude profile can be flown, and
     `onboard.lpp.profile.fit_altitudes` gives a route its lowest profile, with a loiter climb where
     the route climbs faster than 2 deg allows. A planar state (x, y, heading) is valid when some
-    admissible altitude exists there below the ceiling ``max(start z, goal z) + z_headroom_m``:
-    the floor of its `FloorGrid` cell (terrain + margins) is below the ceiling and that altitude
-    is not inside a no-fly band (else the band's top is below the ceiling). Routes over terrain
-    higher than the ceiling are pruned in the tree. Candidates carry only (x, y, heading); the
+    admissible altitude exists there below its ``top``: the floor of its `FloorGrid` cell
+    (terrain + margins) is below the top and that altitude is not inside a no-fly band (else the
+    band's top is below the top). The top is the lowest of the ceiling ``max(start z, goal z) +
+    z_headroom_m`` and two reach cones widened by ``climb_extra_m``: what a climb at gamma_max
+    from the start reaches over the straight distance, and what a descent at gamma_min to the goal
+    leaves. With ``climb_extra_m = 0`` the tree finds routes that need no loiter (round the
+    terrain); a larger allowance admits routes over terrain that a loiter of about that height
+    makes reachable (``inf``: the ceiling only). The planner cycles several allowances, because a
+    single one returns the same route every time when the straight line is valid. Routes over
+    terrain above the top are pruned in the tree. Candidates carry only (x, y, heading); the
     planner fits their altitudes and verifies them exactly like every other candidate.
 
     Same interface as `OwenQuery` for `run_portfolio` (``route_only`` marks its candidates).
@@ -355,9 +361,11 @@ class RouteQuery(_Query):
 
     def __init__(self, grid: FloorGrid, r_min_m: float, gamma_min_rad: float, gamma_max_rad: float,
                  start: FloatArray, goal: FloatArray, config: PlannerConfig,
-                 stop: Callable[[], bool], range_m: float | None = None) -> None:
+                 stop: Callable[[], bool], range_m: float | None = None,
+                 climb_extra_m: float = math.inf) -> None:
         quiet_ompl()
         self.range_m = float(range_m if range_m is not None else config.max_connection_distance_m)
+        self.climb_extra_m = float(climb_extra_m)
         self.grid = grid
         self.config = config
         x_lo, x_hi, y_lo, y_hi = grid.bounds_m
@@ -369,8 +377,17 @@ class RouteQuery(_Query):
         self.si = ob.SpaceInformation(self.space)
         sx, sy, sz = float(start[0]), float(start[1]), float(start[2])
         gx, gy, gz = float(goal[0]), float(goal[1]), float(goal[2])
-        top = max(sz, gz) + config.z_headroom_m
+        ceiling = max(sz, gz) + config.z_headroom_m
+        up, down = math.tan(gamma_max_rad), math.tan(-gamma_min_rad)
+        extra = self.climb_extra_m
         column = grid.column
+        hypot = math.hypot
+
+        def top_at(x: float, y: float) -> float:
+            if extra == math.inf:
+                return ceiling
+            return min(ceiling, sz + up * hypot(x - sx, y - sy) + extra,
+                       gz + down * hypot(x - gx, y - gy) + extra)
 
         def valid(s: ob.State) -> bool:
             x, y = s.getX(), s.getY()
@@ -381,13 +398,14 @@ class RouteQuery(_Query):
             if col is None:
                 return False
             floor, lo, hi = col
+            top = top_at(x, y)
             if floor > top:
                 return False
             return floor < lo or floor > hi or hi < top      # at the floor, or above the band
 
         self._valid = valid
         self._column = column
-        self._top = top
+        self._top = top_at
         self.si.setStateValidityChecker(valid)
         self.si.setStateValidityCheckingResolution(
             min(1.0, grid.cell_m / self.space.getMaximumExtent()))
@@ -423,7 +441,7 @@ class RouteQuery(_Query):
         for k, s in enumerate(states):
             x, y = s.getX(), s.getY()
             col = self._column(x, y)
-            z = min(col[0], self._top) if col is not None else self.start_pose[2]
+            z = min(col[0], self._top(x, y)) if col is not None else self.start_pose[2]
             out[k] = (x, y, z, chi_from_yaw(s.getYaw()))
         out[0] = self.start_pose
         out[-1, 2] = self.goal_pose[2]

@@ -14,10 +14,13 @@ returned, the next one is tried. Returns within the budget plus at most one exac
 Phases (the methods of the same names; `TimeBudget` holds the deadlines and the cost book):
 
 1. ``_check_ends``: start and goal against the exact obstacle map.
-2. ``_construct``: deterministic candidates: ramp chains when the goal is steeper than a straight
-   climb or descent reaches (`onboard.lpp.climb`), and the straight route with its altitude
-   profile fitted, with a loiter climb where it must climb faster than 2 deg allows
-   (`onboard.lpp.profile`).
+2. ``_construct`` (``rrtconnect_anytime`` only; the thesis's planners are compared by their
+   trees): deterministic candidates: ramp chains when the goal is steeper than a straight climb
+   or descent reaches (`onboard.lpp.climb`); the straight route and the geodesic routes a 2 deg
+   climb can follow (`onboard.lpp.routes`), each with its altitude profile fitted and a loiter
+   climb where it must climb faster than 2 deg allows (`onboard.lpp.profile`); and, when the
+   straight route needs a loiter, loiters at sites clear of terrain off it
+   (`climb.LoiterSites`). At most ``construct_share`` of the planning time.
 3. ``_search``: OMPL trees until the planning deadline (`_ompl_backend`): for
    ``rrtconnect_anytime`` RRTConnect restarted over a cycle of planar route trees, the ramp
    space, the helix space and the ramp space with Tab. 5.17's 10 km range; the thesis's planners
@@ -34,7 +37,9 @@ Phases (the methods of the same names; `TimeBudget` holds the deadlines and the 
 Anytime: a verified path exists as soon as the first candidate passes (a few ms on open terrain);
 the rest of the budget only improves it. Blocking: runs on the calling thread and holds the GIL
 inside OMPL's solve; the daemon uses `onboard.lpp.worker` (a persistent process) instead. Not
-thread safe (one query at a time per planner). Figures and tuning history: `docs/lpp.md`.
+thread safe (one query at a time per planner). Call ``world.prepare(grid_cell_m,
+grid_extra_margin_m)`` once per map before the first query (the worker does at map load), or the
+first query spends its budget building the grids. Figures and tuning history: `docs/lpp.md`.
 """
 
 from __future__ import annotations
@@ -55,7 +60,9 @@ from onboard.lpp.floor_grid import FloorGrid
 from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
                                      smooth_algorithm6, verify_many, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
-from onboard.lpp.profile import FitSettings, climb_deficit_m, fit_altitudes, loiter_chain
+from onboard.lpp.profile import (FitSettings, climb_deficit_m, fit_altitudes, loiter_chain,
+                                 route_estimate_m)
+from onboard.lpp.routes import GeodesicRoutes
 from onboard.lpp.world import PlanningWorld
 from shared.flight import FlightError
 from shared.flight.dubins import dubins_airplane_lengths, dubins_path_through
@@ -70,6 +77,11 @@ SMOO_STEP_M = 500.0          # SMOO is computed on a 500 m resampling (5.6.3, 5.
 #: a candidate is post-processed only if its length bound is below this factor times the best
 #: verified length (smoothing and refinement shorten a raw chain by 5-30 %)
 TRIAGE_SLACK = 1.15
+#: the climb allowances (m) of the planar route trees, one tree each (`RouteQuery`): routes that
+#: need no loiter, routes over terrain a loiter of ~one turn reaches, any route under the ceiling
+ROUTE_CLIMB_EXTRA_M = (0.0, 150.0, math.inf)
+#: the loiter allowances (m) of the geodesic routes the constructor fits (`routes.GeodesicRoutes`)
+GEODESIC_CLIMB_EXTRA_M = (0.0, 150.0, 400.0)
 
 
 @dataclass
@@ -81,6 +93,7 @@ class _Query:
     budget: TimeBudget
     grid: FloorGrid
     sites: LoiterSites
+    geodesic: GeodesicRoutes
     best: VerifiedPath | None = None
     best_cand: RawCandidate | None = None
     approx: tuple[float, VerifiedPath, RawCandidate] | None = None
@@ -125,8 +138,10 @@ class LocalPathPlanner:
             return invalid
         seed_process(self.config.seed)
         key = (self.config.grid_cell_m, self.config.grid_extra_margin_m)
-        q = _Query(problem, budget, self.world.grid(*key), self.world.loiter_sites(*key))
-        self._construct(q)
+        q = _Query(problem, budget, self.world.grid(*key), self.world.loiter_sites(*key),
+                   self.world.geodesic_routes(*key))
+        if self.config.planner is PlannerName.RRTCONNECT_ANYTIME:
+            self._construct(q)      # the thesis's planners (Tab. 5.16) are compared by their trees
         self._search(q)
         self._drain(q)
         self._refine(q)
@@ -154,13 +169,30 @@ class LocalPathPlanner:
             self._consider(q, self._candidate(q, poses))
         if not (self.config.direct_fit and self.config.fit_altitudes) or stop():
             return
+        # the straight route first (a path at once on open terrain), then the shortest routes a
+        # 2 deg climb can follow with growing loiter allowances (routes.GeodesicRoutes), fitted
+        # in the order of their estimated length
         direct = np.vstack([s, g])
         self._consider(q, self._candidate(q, direct, route_only=True))
+        up = self.env.tan_gamma_max * self.fit.slope_factor
+        ceiling = max(s[2], g[2]) + self.config.z_headroom_m
+        routes = [direct]
+        for extra in GEODESIC_CLIMB_EXTRA_M:
+            if stop():
+                break
+            r = q.geodesic.route(s, g, up, extra, ceiling)
+            if r is not None and not any(np.array_equal(r, x) for x in routes):
+                routes.append(r)
+        for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(routes[1:])):
+            if stop():
+                return
+            c = self._candidate(q, r, route_only=True)
+            c.triage_m = est
+            self._consider(q, c)
         if stop() or climb_deficit_m(direct, self.env, self.world.terrain_floor_m, self.fit) <= 0.0:
             return
         # the straight route must climb faster than the limit: loiter climbs at sites clear of
         # terrain (onboard.lpp.climb.LoiterSites), ranked by their detour
-        up = self.env.tan_gamma_max * self.fit.slope_factor
         for e in q.sites.entries(s, g, up, self.config.loiter_sites):
             if stop():
                 break
@@ -187,9 +219,11 @@ class LocalPathPlanner:
             if cfg.long_range_m > cfg.max_connection_distance_m:
                 trees.append(owen(False, cfg.long_range_m))
             if cfg.route_queries and cfg.fit_altitudes:
-                route = RouteQuery(q.grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad, s, g,
-                                   cfg, stop=stop)
-                trees = [t for tree in trees for t in (route, tree)]
+                routes = [RouteQuery(q.grid, env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                                     s, g, cfg, stop=stop, climb_extra_m=x)
+                          for x in ROUTE_CLIMB_EXTRA_M]
+                trees = [t for i in range(max(len(routes), len(trees)))
+                         for t in (routes[i:i + 1] + trees[i:i + 1])]
             q.ntree, q.ompl_status = run_portfolio(trees, stop, take, t0)
         else:
             # one space: the helix space when the goal climbs faster than a straight path can
@@ -263,13 +297,19 @@ class LocalPathPlanner:
                 if vp is not None:
                     q.approx = (d, vp, c)
             return
-        c.triage_m = self._bound_m(q, c.poses, flat=self.config.fit_altitudes)
+        if math.isnan(c.triage_m):
+            c.triage_m = (self._estimate_m(c.poses) if c.route_only
+                          else self._bound_m(q, c.poses, flat=self.config.fit_altitudes))
         if q.best is not None and c.triage_m >= q.best.length_m * TRIAGE_SLACK:
             return
         if not q.budget.fits(q.budget.worst_s["candidate"]):
             q.pending.append(c)
             return
         q.offer(self._process(q, c), c)
+
+    def _estimate_m(self, poses: FloatArray) -> float:
+        """A planar route's length once fitted, roughly (`profile.route_estimate_m`)."""
+        return route_estimate_m(poses, self.env, self.world.terrain_floor_m, self.fit)
 
     def _bound_m(self, q: _Query, poses: FloatArray, flat: bool) -> float:
         """A cheap length estimate of a chain from the start to the goal, our own Dubins lengths

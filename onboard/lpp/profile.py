@@ -195,15 +195,30 @@ def climb_deficit_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
                     settings: FitSettings = FitSettings()) -> float:
     """How much higher than a climb at the limit from ``poses[0]`` reaches the route of ``poses``
     must go somewhere (floor + clearance, or the goal), m; <= 0 when no loiter is needed."""
+    return _deficit_and_length(poses, env, floor_m, settings)[0]
+
+
+def route_estimate_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
+                     settings: FitSettings = FitSettings()) -> float:
+    """The horizontal length a fit of the route of ``poses`` will have, roughly: the route's own
+    length plus the loiter its climb deficit needs at the limit (inf if nothing can be fitted).
+    One Dubins sampling call: what to fit first."""
+    deficit, length = _deficit_and_length(poses, env, floor_m, settings)
+    up = env.tan_gamma_max * settings.slope_factor
+    return length + max(0.0, deficit) / up
+
+
+def _deficit_and_length(poses: FloatArray, env: Envelope, floor_m: FloorFn,
+                        settings: FitSettings) -> tuple[float, float]:
     p = np.asarray(poses, dtype=np.float64)
     route = _route(p, env, settings.step_m)
     raw = None if route is None else _floor(route, floor_m)
     if route is None or raw is None:
-        return math.inf
+        return math.inf, math.inf
     need = raw + settings.clearance_m
     need[0], need[-1] = p[0, 2], p[-1, 2]
     up = env.tan_gamma_max * settings.slope_factor
-    return float(np.max(need - up * route.s)) - float(p[0, 2])
+    return float(np.max(need - up * route.s)) - float(p[0, 2]), float(route.s[-1])
 
 
 class _Fitter:

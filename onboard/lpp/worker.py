@@ -86,7 +86,7 @@ def _serve(conn: Connection, cancel: Any, seed: int) -> None:  # pragma: no cove
                 world = PlanningWorld.load(src) if isinstance(src, (str, Path)) else \
                     PlanningWorld.from_bundle(src)
                 cfg = PlannerConfig.from_mapping(msg[3]) if msg[3] else PlannerConfig()
-                world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)   # build the grid now
+                world.prepare(cfg.grid_cell_m, cfg.grid_extra_margin_m)   # the grids, now
                 conn.send(("ok", rid, {"map_id": world.map_id, "load_s": time.monotonic() - t}))
             elif kind == "plan":
                 if world is None:

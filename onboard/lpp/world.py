@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from onboard.lpp.climb import LoiterSites
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid, ZonePrism
+from onboard.lpp.routes import GeodesicRoutes
 from shared.flight import TWIN_STRATOS_ENVELOPE, Envelope
 
 log = logging.getLogger(__name__)
@@ -56,6 +57,7 @@ class PlanningWorld:
         self.bounds_m: tuple[float, float, float, float] = tuple(float(v) for v in box)  # type: ignore[assignment]
         self._grids: dict[tuple[float, float], FloorGrid] = {}
         self._sites: dict[tuple[float, float], LoiterSites] = {}
+        self._routes: dict[tuple[float, float], GeodesicRoutes] = {}
         # the terrain surface the floor grid is built on (module docstring: terrain margins)
         self._grid_terrain = getattr(obstacle_map, "terrain_envelope", None) or terrain
         self._floor_fn = getattr(obstacle_map, "terrain_floor_m", None)
@@ -84,6 +86,12 @@ class PlanningWorld:
 
         return cls.from_bundle(MapBundle.load(path), envelope)
 
+    def prepare(self, cell_m: float, extra_margin_m: float) -> None:
+        """Build the floor grid, the loiter site map and the route grid now (map preparation,
+        outside any query's budget: about 0.1-0.4 s for 400 km^2)."""
+        self.loiter_sites(cell_m, extra_margin_m)
+        self.geodesic_routes(cell_m, extra_margin_m)
+
     def grid(self, cell_m: float, extra_margin_m: float) -> FloorGrid:
         """The floor grid for these settings, built on first use (about 0.1 s for 400 km^2)."""
         key = (float(cell_m), float(extra_margin_m))
@@ -106,6 +114,15 @@ class PlanningWorld:
             sites = LoiterSites(self.grid(cell_m, extra_margin_m), self.envelope.r_min_m)
             self._sites[key] = sites
         return sites
+
+    def geodesic_routes(self, cell_m: float, extra_margin_m: float) -> GeodesicRoutes:
+        """The coarse route grid on the floor grid of these settings, built on first use."""
+        key = (float(cell_m), float(extra_margin_m))
+        routes = self._routes.get(key)
+        if routes is None:
+            routes = GeodesicRoutes(self.grid(cell_m, extra_margin_m))
+            self._routes[key] = routes
+        return routes
 
     def terrain_floor_m(self, x_m: FloatArray, y_m: FloatArray) -> FloatArray:
         """Lowest free altitude over the terrain at map-frame (x, y), m AMSL (NaN outside the

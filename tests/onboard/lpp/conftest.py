@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from lpp_testkit import make_bundle
+from onboard.lpp.config import PlannerConfig
 from onboard.lpp.world import PlanningWorld
 from shared.maps import MapBundle
 
@@ -18,7 +19,9 @@ def bundle() -> MapBundle:
 
 @pytest.fixture(scope="session")
 def world(bundle: MapBundle) -> PlanningWorld:
-    return PlanningWorld.from_bundle(bundle)
+    w = PlanningWorld.from_bundle(bundle)
+    w.prepare(PlannerConfig().grid_cell_m, PlannerConfig().grid_extra_margin_m)
+    return w
 
 
 @pytest.fixture(scope="session")

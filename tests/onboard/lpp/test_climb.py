@@ -95,6 +95,7 @@ def test_adaptive_lpp1_after_the_goal_change_is_well_under_the_old_descent_bound
     off, heading away), our verified paths are far below that bound."""
     sc = scenarios.load("adaptive_lpp1")
     world = PlanningWorld.from_bundle(sc.build_bundle(srtm_tile_dir))
+    world.prepare(PlannerConfig().grid_cell_m, PlannerConfig().grid_extra_margin_m)
     goal2 = sc.events[0]["goal"]
     bound_m = 500.0 / math.sin(math.pi / 90)
     assert bound_m == pytest.approx(14326.0, abs=1.0)

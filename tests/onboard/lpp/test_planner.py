@@ -50,7 +50,9 @@ def test_every_planner_returns_a_verified_exact_path(world, name: str) -> None: 
     m = res.metrics
     straight = float(np.linalg.norm(GOAL[:3] - START[:3]))
     assert straight * 0.99 <= m.len_m <= straight * 2.0
-    assert 0.0 < m.smoo <= 1.0 and m.ntree >= 2 and m.nrrt >= 2 and m.npts == len(res.waypoints)
+    assert 0.0 < m.smoo <= 1.0 and m.nrrt >= 2 and m.npts == len(res.waypoints)
+    # a tree's path (the anytime planner's may come from its constructors: NTREE 0)
+    assert m.ntree >= 2 or name == PlannerName.RRTCONNECT_ANYTIME.value
     assert m.first_solution_s <= m.ct_s
 
 

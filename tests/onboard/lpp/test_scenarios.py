@@ -21,6 +21,8 @@ def worlds(srtm_tile_dir):  # type: ignore[no-untyped-def]
         sc = scenarios.load(name)
         out[name] = (sc, PlanningWorld.from_bundle(sc.build_bundle(srtm_tile_dir)),
                      PlanningWorld.from_bundle(sc.build_bundle(srtm_tile_dir, include_events=True)))
+        for w in out[name][1:]:
+            w.prepare(PlannerConfig().grid_cell_m, PlannerConfig().grid_extra_margin_m)
     return out
 
 
