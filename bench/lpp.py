@@ -1,26 +1,26 @@
 """Local Path Planner benchmark: the 10-random-pairs experiment of section 5.6.1 on the Western
-Tatras (shared/scenarios/tatra_pairs.yaml), every planner, N seeds per pair.
+Tatras (shared/scenarios/tatra_pairs.yaml: 6 pairs by the thesis's procedure, 4 climbing 400-900 m
+to a goal behind a ridge), every planner, N seeds per pair.
 
     .venv/bin/python bench/lpp.py [--seeds 30] [--planners rrtstar,rrtconnect_anytime,...]
-        [--budget 1.0] [--reference-budget 30] [--reference-json PATH] [--scenario NAME] [--json]
-
-``--scenario adaptive_lpp1_leg``: AdaptiveLPP1's first leg from the 14 lead-in poses the daemon
-asked for in the end-to-end benchmark (a goal in a valley behind a ridge; 0.95 s budget, the
-scenario's ``budget_s``), the case `onboard.lpp.goal_lift` exists for.
+        [--budget 1.0] [--reference-budget 30] [--reference-json PATH | --no-reference]
+        [--rebuild-reference] [--scenario NAME] [--set FIELD=VALUE] [--json]
 
 Per planner: mean / stdev / min / max of CT, LEN, SMOO, NTREE, NRRT, NPTS, NCOL (Tab. 5.15; path
 metrics over the successful runs, CT over all runs) and the success rate (a verified EXACT path);
 then the point-based grading of Tab. 5.16 (weights CT 3, LEN 5, SMOO 4, NTREE 1, NRRT 2; the best
 of k planners gets k-1 points per metric, the worst 0, so k = 3 reproduces the thesis's 2/1/0) and
-the targets of the default planner: success 100 %, worst CT <= budget, NCOL = 0, per-pair median
-LEN within 10 % of the best verified path a ``--reference-budget`` run of the default planner
-found for that pair (or shorter paths seen in the bench itself).
+the targets of the default planner, per pair: success 100 %, worst CT <= budget, NCOL = 0, median
+LEN within 10 % of the best path a ``--reference-budget`` run of the default planner found for that
+pair (or a shorter path seen in the bench itself).
 
-All queries run in this process, one after the other (OMPL is seeded once, so the sequence is
-reproducible up to the timing of budget-bounded anytime planning; each query's ``seed`` field is
-recorded). CT is wall-clock on this machine and is pessimistic when other jobs share the CPU.
-Needs the SRTM tile N49E019 (``shared.paths.srtm_dir()``). Takes about
-``pairs x seeds x planners x budget`` plus ``pairs x reference-budget`` seconds.
+The reference lengths are read from ``--reference-json`` (default bench/lpp_reference.json) when
+it holds the same scenario, pairs and reference budget, else (or with ``--rebuild-reference``)
+computed (pairs x reference-budget seconds) and written there with the date, the commit and the
+load average. All queries run in this process, one after the other (OMPL is seeded once, so the
+sequence is reproducible up to the timing of budget-bounded anytime planning; each query's
+``seed`` field is recorded). CT is wall-clock and pessimistic when other jobs share the CPU: the
+load average is printed with the figures. Needs the SRTM tile N49E019 (``shared.paths.srtm_dir()``).
 """
 
 from __future__ import annotations
@@ -112,22 +112,48 @@ def grade(summaries: dict[str, dict[str, Any]]) -> dict[str, Any]:
     return table
 
 
-def reference(world: PlanningWorld, pairs: list[tuple[np.ndarray, np.ndarray]], cfg: PlannerConfig,
-              budget: float, path: Path | None, log: Any) -> list[float]:
-    if path is not None and path.is_file():
+def _load_average() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split(" ")[:3])
+    except OSError:
+        return "unknown"
+
+
+def _commit() -> str:
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).resolve().parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def reference(world: PlanningWorld, sc: Any, pairs: list[tuple[np.ndarray, np.ndarray]],
+              cfg: PlannerConfig, budget: float, path: Path | None, rebuild: bool,
+              log: Any) -> list[float]:
+    """The best verified LEN a ``budget`` s run of ``cfg`` finds per pair (from ``path`` when it
+    holds this scenario's pairs at this budget, unless ``rebuild``)."""
+    key = [[p.tolist() for p in pair] for pair in pairs]
+    if path is not None and path.is_file() and not rebuild:
         doc = json.loads(path.read_text())
-        if doc.get("budget_s") == budget and len(doc["len_m"]) == len(pairs):
-            log(f"reference LEN from {path}")
+        if doc.get("budget_s") == budget and doc.get("scenario") == sc.name and doc.get("pairs") == key:
+            log(f"reference LEN from {path} ({doc.get('date')}, {doc.get('commit')}, "
+                f"load {doc.get('load_average')})")
             return [float(v) for v in doc["len_m"]]
     lens = []
+    load0 = _load_average()
     for i, (s, g) in enumerate(pairs):
         r = plan_local(LocalProblem(s, g, budget), cfg.replace(post_reserve_s=2.0, max_candidates=64),
                        world=world)
         lens.append(r.metrics.len_m if r.status is PlannerStatus.EXACT else math.inf)
         log(f"  reference pair {i}: {r.status.value} LEN {lens[-1]:.0f} m")
     if path is not None:
-        path.write_text(json.dumps({"budget_s": budget, "planner": cfg.planner.value,
-                                    "len_m": lens}))
+        path.write_text(json.dumps({
+            "scenario": sc.name, "budget_s": budget, "planner": cfg.planner.value,
+            "date": time.strftime("%Y-%m-%d"), "commit": _commit(),
+            "load_average": f"{load0} -> {_load_average()}", "len_m": lens, "pairs": key},
+            indent=1) + "\n")
     return lens
 
 
@@ -176,8 +202,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=None,
                     help="seconds per query (default: the scenario's budget_s, else 1.0)")
     ap.add_argument("--reference-budget", type=float, default=30.0)
-    ap.add_argument("--reference-json", type=Path, default=None,
+    ap.add_argument("--reference-json", type=Path,
+                    default=Path(__file__).resolve().parent / "lpp_reference.json",
                     help="read/write the reference lengths here (skip the 30 s runs when present)")
+    ap.add_argument("--rebuild-reference", action="store_true", help="run the reference again")
     ap.add_argument("--no-reference", action="store_true")
     ap.add_argument("--scenario", default="tatra_pairs")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
@@ -207,16 +235,18 @@ def main(argv: list[str] | None = None) -> int:
         f"planners {[n.value for n in names]}")
     results: dict[str, Any] = {}
     all_runs: dict[str, list[dict[str, Any]]] = {}
+    load0 = _load_average()
     for n in names:
         runs = run_planner(world, pairs, default.replace(planner=n), args.seeds, args.budget, log)
         all_runs[n.value] = runs
         results[n.value] = summarise(runs)
     out: dict[str, Any] = {"scenario": sc.name, "pairs": len(pairs), "seeds": args.seeds,
-                           "overrides": overrides,
+                           "overrides": overrides, "load_average": f"{load0} -> {_load_average()}",
                            "budget_s": args.budget, "default_planner": default.planner.value,
                            "planners": results, "grading_tab_5_16": grade(results)}
     if not args.no_reference:
-        ref = reference(world, pairs, default, args.reference_budget, args.reference_json, log)
+        ref = reference(world, sc, pairs, default, args.reference_budget, args.reference_json,
+                        args.rebuild_reference, log)
         best = [min([r["len_m"] for runs in all_runs.values() for r in runs
                      if r["pair"] == i and r["status"] is PlannerStatus.EXACT] + [ref[i]]) for i in range(len(pairs))]
         out["reference_len_m"] = ref
@@ -233,10 +263,22 @@ def main(argv: list[str] | None = None) -> int:
         print("  ".join(f"{c:>18}" for c in row))
         print("  ".join(f"{'':>18}" for _ in range(2)) + "  " + "  ".join(
             f"{'[' + _fmt(s[m]['min']) + ', ' + _fmt(s[m]['max']) + ']':>18}" for m in METRICS))
+    print(f"\nload average {out['load_average']} (CT is wall time on a shared machine)")
     print("\nTab. 5.16 grading (fitness):")
     for n, g in out["grading_tab_5_16"].items():
         print(f"  {n:>20}: {g['weighted_sum']:.0f} / {g['max_points']:.0f} = {100 * g['fitness']:.1f} %")
     if "targets" in out:
+        print("\nper pair (default planner): median / min / max LEN, reference LEN, median / reference:")
+        t = out["targets"].get(default.planner.value)
+        if t is not None:
+            runs = all_runs[default.planner.value]
+            for p in t["per_pair"]:
+                lens = [r["len_m"] for r in runs if r["pair"] == p["pair"] and r["status"] is PlannerStatus.EXACT]
+                cts = [r["wall_s"] for r in runs if r["pair"] == p["pair"]]
+                print(f"  pair {p['pair']}: {p['median_len_m']:.0f} / {min(lens, default=math.inf):.0f} / "
+                      f"{max(lens, default=math.inf):.0f} m, reference {p['reference_len_m']:.0f} m, "
+                      f"ratio {p['ratio']:.3f} (best seen {p['ratio_best_seen']:.3f}), "
+                      f"EXACT {len(lens)}/{len(cts)}, CT max {max(cts):.3f} s")
         print("\ntargets (success 100 %, worst CT <= budget, NCOL 0, median LEN <= 1.10 x reference):")
         for n, t in out["targets"].items():
             print(f"  {n:>20}: success {100 * t['success_rate']:.1f} %, worst CT {t['worst_ct_s']:.3f} s, "

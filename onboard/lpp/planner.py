@@ -169,27 +169,27 @@ class LocalPathPlanner:
             self._consider(q, self._candidate(q, poses))
         if not (self.config.direct_fit and self.config.fit_altitudes) or stop():
             return
-        # the straight route first (a path at once on open terrain), then the shortest routes a
-        # 2 deg climb can follow with growing loiter allowances (routes.GeodesicRoutes), fitted
-        # in the order of their estimated length
+        # the straight route at once when a 2 deg climb clears it (open terrain: a path in a few
+        # ms), then the shortest routes such a climb can follow with growing loiter allowances
+        # (routes.GeodesicRoutes), all fitted in the order of their estimated length
         direct = np.vstack([s, g])
-        self._consider(q, self._candidate(q, direct, route_only=True))
+        deficit = climb_deficit_m(direct, self.env, self.world.terrain_floor_m, self.fit)
+        if deficit <= 0.0:
+            self._consider(q, self._candidate(q, direct, route_only=True))
         up = self.env.tan_gamma_max * self.fit.slope_factor
         ceiling = max(s[2], g[2]) + self.config.z_headroom_m
         routes = [direct]
-        for extra in GEODESIC_CLIMB_EXTRA_M:
-            if stop():
-                break
-            r = q.geodesic.route(s, g, up, extra, ceiling)
+        for r in q.geodesic.routes(s, g, up, GEODESIC_CLIMB_EXTRA_M, ceiling):
             if r is not None and not any(np.array_equal(r, x) for x in routes):
                 routes.append(r)
-        for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(routes[1:])):
+        todo = routes[1:] if deficit <= 0.0 else routes
+        for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(todo)):
             if stop():
                 return
             c = self._candidate(q, r, route_only=True)
             c.triage_m = est
             self._consider(q, c)
-        if stop() or climb_deficit_m(direct, self.env, self.world.terrain_floor_m, self.fit) <= 0.0:
+        if stop() or deficit <= 0.0:
             return
         # the straight route must climb faster than the limit: loiter climbs at sites clear of
         # terrain (onboard.lpp.climb.LoiterSites), ranked by their detour

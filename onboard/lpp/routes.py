@@ -11,7 +11,9 @@ where the allowance is the extra height loiters may add (0: routes that need non
 terrain and up the valleys; larger: routes over terrain a loiter makes reachable). A cell with a
 no-fly band counts with the band's top (routes pass over a zone or round it, never under it).
 D is the fixed point of ``D = min(D, min over the 8 neighbours (D_n + step))`` restricted to the
-reachable cells, computed by vectorised relaxation sweeps; the route backtracks from the goal
+cells whose floor the shortest way in has climbed above, computed by vectorised relaxation
+sweeps. (A heuristic, on purpose: a longer, winding way in could climb above more cells, but it
+wanders to climb, which a loiter does more compactly; the allowance is that loiter.) the route backtracks from the goal
 along decreasing D and is pulled taut (line of sight over reachable cells). Its vertices get the
 bisector headings; the altitudes are the fit's job, the exact verification the judge's.
 
@@ -56,49 +58,64 @@ class GeodesicRoutes:
         ny, nx = self.floor_m.shape
         return (i, j) if 0 <= i < ny and 0 <= j < nx else None
 
-    def distances_m(self, start: FloatArray, tan_climb: float, allowance_m: float,
+    def distances_m(self, start: FloatArray, tan_climb: float, allowances_m: tuple[float, ...],
                     ceiling_m: float, goal: FloatArray | None = None,
                     max_sweeps: int = 400) -> NDArray[np.float64]:
-        """D (ny, nx): the route distance from ``start`` of every reachable cell (inf where the
-        terrain stays out of reach); see the module docstring. With ``goal``, the sweeps stop
-        once the goal's cell (or a neighbour) has been reached and a third as many sweeps again
-        have run (sweep k settles every route of k cells; later ones rarely shorten the goal's)."""
+        """D (A, ny, nx): per allowance, the route distance from ``start`` of every reachable cell
+        (inf where the terrain stays out of reach); see the module docstring. The allowances
+        share each sweep (one numpy call for all). With ``goal``, the sweeps stop once every
+        allowance that reaches the goal's cell (or a neighbour) has done so and a third as many
+        sweeps again have run (sweep k settles every route of k cells; later ones rarely shorten
+        the goal's)."""
         ny, nx = self.floor_m.shape
-        d = np.full((ny, nx), np.inf)
+        na = len(allowances_m)
+        d = np.full((na, ny, nx), np.inf)
         c = self._cell(float(start[0]), float(start[1]))
         if c is None:
             return d
-        d[c] = 0.0
+        d[:, c[0], c[1]] = 0.0
         sx, sy = self.step_x_m, self.step_y_m
-        z0 = float(start[2]) + allowance_m
-        floor = self.floor_m
+        reach0 = float(start[2]) + np.asarray(allowances_m, dtype=np.float64)[:, None, None]
+        floor = self.floor_m[None]
         below_ceiling = floor < ceiling_m
-        pad = np.full((ny + 2, nx + 2), np.inf)
+        pad = np.full((na, ny + 2, nx + 2), np.inf)
         cg = None if goal is None else self._cell(float(goal[0]), float(goal[1]))
-        near = None if cg is None else (slice(max(cg[0] - 1, 0), cg[0] + 2),
+        near = None if cg is None else (slice(None), slice(max(cg[0] - 1, 0), cg[0] + 2),
                                         slice(max(cg[1] - 1, 0), cg[1] + 2))
-        stop_at = max_sweeps
+        reached_at = -1
         for sweep in range(max_sweeps):
-            pad[1:-1, 1:-1] = d
+            pad[:, 1:-1, 1:-1] = d
             best = d.copy()
             for di, dj in _STEPS:
                 step = math.hypot(di * sy, dj * sx)
-                np.minimum(best, pad[1 + di:1 + di + ny, 1 + dj:1 + dj + nx] + step, out=best)
-            best = np.where(below_ceiling & (floor < z0 + tan_climb * best), best, np.inf)
-            best[c] = 0.0
-            if np.array_equal(best, d) or sweep >= stop_at:
+                np.minimum(best, pad[:, 1 + di:1 + di + ny, 1 + dj:1 + dj + nx] + step, out=best)
+            best = np.where(below_ceiling & (floor < reach0 + tan_climb * best), best, np.inf)
+            best[:, c[0], c[1]] = 0.0
+            if np.array_equal(best, d):
                 break
             d = best
-            if near is not None and stop_at == max_sweeps and np.isfinite(d[near]).any():
-                stop_at = sweep + 1 + sweep // 3
+            if near is not None:
+                if reached_at < 0 and np.isfinite(d[near]).any(axis=(1, 2)).all():
+                    reached_at = sweep
+                if reached_at >= 0 and sweep >= reached_at + 1 + reached_at // 3:
+                    break
         return d
+
+    def routes(self, start: FloatArray, goal: FloatArray, tan_climb: float,
+               allowances_m: tuple[float, ...], ceiling_m: float) -> list[FloatArray | None]:
+        """Per allowance, the taut route ``[start, v_1, ..., goal]`` (K, 4) through reachable
+        cells, vertex altitudes a placeholder (the start's), headings the bisectors; None where
+        the goal's cell is out of reach."""
+        dist = self.distances_m(start, tan_climb, allowances_m, ceiling_m, goal)
+        return [self._route(start, goal, d) for d in dist]
 
     def route(self, start: FloatArray, goal: FloatArray, tan_climb: float, allowance_m: float,
               ceiling_m: float) -> FloatArray | None:
-        """The taut route ``[start, v_1, ..., goal]`` (K, 4) through reachable cells, vertex
-        altitudes a placeholder (the start's), headings the bisectors; None if the goal's cell is
-        out of reach."""
-        d = self.distances_m(start, tan_climb, allowance_m, ceiling_m, goal)
+        """`routes` for one allowance."""
+        return self.routes(start, goal, tan_climb, (allowance_m,), ceiling_m)[0]
+
+    def _route(self, start: FloatArray, goal: FloatArray, d: NDArray[np.float64]) -> FloatArray | None:
+        """Backtrack from the goal along decreasing D (each cell's shortest way in), pull taut."""
         cg = self._cell(float(goal[0]), float(goal[1]))
         cs = self._cell(float(start[0]), float(start[1]))
         if cg is None or cs is None:
@@ -114,10 +131,12 @@ class GeodesicRoutes:
             cells = [cg, min(nb, key=lambda n: d[n])]
         else:
             cells = [cg]
+        sx, sy = self.step_x_m, self.step_y_m
         while cells[-1] != cs:
             i, j = cells[-1]
             nxt = min(((i + di, j + dj) for di, dj in _STEPS
-                       if 0 <= i + di < ny and 0 <= j + dj < nx), key=lambda n: d[n])
+                       if 0 <= i + di < ny and 0 <= j + dj < nx),
+                      key=lambda n: d[n] + math.hypot((n[0] - i) * sy, (n[1] - j) * sx))
             if not d[nxt] < d[i, j] or len(cells) > ny * nx:
                 return None
             cells.append(nxt)

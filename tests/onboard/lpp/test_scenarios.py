@@ -8,6 +8,7 @@ import pytest
 from onboard.lpp import PlannerConfig, PlannerStatus, plan_local
 from shared import scenarios
 from shared.scenarios import ScenarioError
+from shared.scenarios.local import disc_floor_m, has_loiter_room
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
 
@@ -63,17 +64,40 @@ def test_adaptive_placements_match_spec(worlds) -> None:  # type: ignore[no-unty
 def test_tatra_pairs_are_ten_free_pairs_about_10_km_apart(worlds) -> None:  # type: ignore[no-untyped-def]
     sc, w, _ = worlds["tatra_pairs"]
     assert len(sc.pairs) == 10
-    blocked = 0
+    blocked = climbs_behind_ridges = 0
     for s, g in sc.pairs:
-        assert w.blocked_reason(s) is None and w.blocked_reason(g) is None
-        assert abs(np.linalg.norm(g[:3] - s[:3]) - 10000.0) < 500.0
+        for p in (s, g):
+            assert w.blocked_reason(p) is None
+            # clear of terrain + both margins (the horizontal one too), with room to hold
+            assert p[2] > disc_floor_m(w.terrain, p[0], p[1], w.margin_h_m, w.margin_v_m) + 100.0
+            assert has_loiter_room(w.terrain, p, w.envelope.r_min_m, w.margin_h_m, w.margin_v_m)
+        assert abs(np.linalg.norm(g[:2] - s[:2]) - 10000.0) < 500.0
         assert max(s[2], g[2]) <= float(np.max(w.terrain.elev_m))   # below the highest point
         blocked += _line_blocked(w, s, g)
-    assert blocked >= 5                                   # most pairs need a detour
+        t = np.linspace(0.02, 0.98, 400)
+        ridge = float(np.max(w.terrain_floor_m(s[0] + t * (g[0] - s[0]), s[1] + t * (g[1] - s[1]))))
+        climbs_behind_ridges += 400.0 <= g[2] - s[2] <= 900.0 and ridge > g[2]
+    assert blocked >= 8                                   # most pairs need a detour
+    assert climbs_behind_ridges >= 4                      # issue 14: the 2 deg climb's hard case
+
+
+def test_a_climb_behind_a_ridge_is_near_its_climb_bound(worlds) -> None:  # type: ignore[no-untyped-def]
+    """Tatra pair 7: the goal 482 m up, 10 km off, behind a ridge 116 m higher than itself. No
+    path is shorter than 482 m / sin(2 deg) = 13.8 km; a route round the ridge that climbs at the
+    limit all the way meets that bound (the 30 s reference: 13.8 km), and 1 s paths are within
+    10 % of it (the straight line over the ridge needs a loiter and 19-20 km)."""
+    sc, w, _ = worlds["tatra_pairs"]
+    s, g = sc.pairs[7]
+    bound = (g[2] - s[2]) / np.sin(w.envelope.gamma_max_rad)
+    for seed in (1, 2, 3):
+        r = plan_local(LocalProblem(s, g, 1.0), PlannerConfig(seed=seed), world=w)
+        assert r.status is PlannerStatus.EXACT, r.reason
+        assert r.metrics.ncol == 0 and r.metrics.ct_s <= 1.0 + 0.5
+        assert bound - 30.0 <= r.metrics.len_m <= 1.10 * bound, (seed, r.metrics.len_m, bound)
 
 
 @pytest.mark.parametrize("name,pair,budget", [
-    ("tatra_pairs", 0, 1.0), ("tatra_pairs", 9, 1.0), ("adaptive_lpp2", 0, 1.0),
+    ("tatra_pairs", 0, 1.0), ("tatra_pairs", 8, 1.0), ("adaptive_lpp2", 0, 1.0),
     # the goal of AdaptiveLPP1 sits in a valley 1.5 km wide that must be entered heading south:
     # first solutions took 0.01-1.4 s; the scenario's own criterion is max CT <= 4.55 s (Tab. 5.18)
     ("adaptive_lpp1", 0, 4.5),
@@ -84,23 +108,6 @@ def test_default_planner_solves_scenarios(worlds, name: str, pair: int, budget: 
     r = plan_local(LocalProblem(s, g, budget), PlannerConfig(), world=w)
     assert r.status is PlannerStatus.EXACT, r.reason
     assert r.metrics.ncol == 0 and r.metrics.ct_s <= budget + 0.5
-
-
-def test_default_planner_pair_4_is_not_lengthened_by_descent_loops(worlds) -> None:  # type: ignore[no-untyped-def]
-    """Tatra pair 4 climbs over a ridge and then loses 250-350 m at -2 deg. Before the altitude
-    fit and the planar route trees, 1 s paths had a median 1.12-1.13 x the 30 s reference
-    (13.2-13.7 km then, 14.0-15.4 km at 1 s): vertices too high for the descent limit cost
-    1.8-2.2 km of medium/high-altitude loops. Now the 30 s reference is 12.4 km and 1 s paths
-    12.5-13.1 km even on a loaded machine (median of 5)."""
-    sc, w, _ = worlds["tatra_pairs"]
-    s, g = sc.pairs[4]
-    lens = []
-    for seed in range(1, 6):
-        r = plan_local(LocalProblem(s, g, 1.0), PlannerConfig(seed=seed), world=w)
-        assert r.status is PlannerStatus.EXACT, r.reason
-        assert r.metrics.ncol == 0 and r.metrics.ct_s <= 1.0 + 0.5
-        lens.append(r.metrics.len_m)
-    assert float(np.median(lens)) <= 13400.0, lens
 
 
 def test_adaptive_lpp3_replans_around_the_new_zone(worlds) -> None:  # type: ignore[no-untyped-def]
