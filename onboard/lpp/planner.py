@@ -9,7 +9,10 @@ CANCELLED (nothing verified), INVALID_START / INVALID_GOAL (with the reason). Mi
 `LppError`. A returned path always passed the exact verification: the Dubins airplane path
 through its vertices (shared.flight, the asymmetric envelope), sampled every ``verify_step_m``,
 is free in the exact obstacle map (``ObstacleMap.is_free``); a candidate failing it is never
-returned, the next one is tried. Returns within the budget plus at most one exact check.
+returned, the next one is tried. Among verified paths, one that is still free ``follow_buffer_m``
+lower (room for the follower's altitude error; the buffer fades out within 1 km of the start and
+the goal) beats one that is not, then the shorter one wins. Returns within the budget plus at
+most one exact check.
 
 Phases (the methods of the same names; `TimeBudget` holds the deadlines and the cost book):
 
@@ -44,6 +47,7 @@ first query spends its budget building the grids. Figures and tuning history: `d
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from dataclasses import dataclass, field
@@ -58,7 +62,7 @@ from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid
 from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
-                                     smooth_algorithm6, verify_many, verify_through)
+                                     segments_free, smooth_algorithm6, verify_many, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
 from onboard.lpp.profile import (FitSettings, climb_deficit_m, fit_altitudes, loiter_chain,
                                  route_estimate_m)
@@ -82,6 +86,9 @@ TRIAGE_SLACK = 1.15
 ROUTE_CLIMB_EXTRA_M = (0.0, 150.0, math.inf)
 #: the loiter allowances (m) of the geodesic routes the constructor fits (`routes.GeodesicRoutes`)
 GEODESIC_CLIMB_EXTRA_M = (0.0, 150.0, 400.0)
+#: the follower's altitude buffer (``follow_buffer_m``) fades in over this distance from the
+#: start and the goal, which are checked against the margins only
+FOLLOW_BUFFER_FADE_M = 1000.0
 
 
 @dataclass
@@ -106,7 +113,7 @@ class _Query:
     ompl_status: str = "no solve"
 
     def offer(self, vp: VerifiedPath | None, cand: RawCandidate) -> None:
-        if vp is not None and (self.best is None or vp.length_m < self.best.length_m):
+        if vp is not None and vp.beats(self.best):
             self.best, self.best_cand = vp, cand
 
 
@@ -124,6 +131,8 @@ class LocalPathPlanner:
         self.env = world.envelope
         self.fit = FitSettings(step_m=cfg.verify_step_m, clearance_m=cfg.altitude_clearance_m,
                                n_loiter_points=cfg.loiter_points)
+        self._buffer_m = cfg.follow_buffer_m
+        self._ends: FloatArray | None = None       # (2, 2) start and goal (x, y) of the query
 
     # -- the query ------------------------------------------------------------------------------
 
@@ -133,6 +142,7 @@ class LocalPathPlanner:
         if termination is not None and not isinstance(termination, Termination):
             raise LppError(f"termination: expected a Termination, got {type(termination).__name__}")
         budget = TimeBudget(problem.budget_s, self.config, termination)
+        self._ends = np.vstack([problem.start[:2], problem.goal[:2]])
         invalid = self._check_ends(problem, budget)
         if invalid is not None:
             return invalid
@@ -169,21 +179,22 @@ class LocalPathPlanner:
             self._consider(q, self._candidate(q, poses))
         if not (self.config.direct_fit and self.config.fit_altitudes) or stop():
             return
-        # the straight route at once when a 2 deg climb clears it (open terrain: a path in a few
-        # ms), then the shortest routes such a climb can follow with growing loiter allowances
-        # (routes.GeodesicRoutes), all fitted in the order of their estimated length
+        # the straight route first (anytime: on open terrain a path in a few ms, elsewhere a
+        # path with a loiter), then the shortest routes a 2 deg climb can follow with growing
+        # loiter allowances (routes.GeodesicRoutes), fitted in the order of their estimated length
         direct = np.vstack([s, g])
+        self._consider(q, self._candidate(q, direct, route_only=True))
         deficit = climb_deficit_m(direct, self.env, self.world.terrain_floor_m, self.fit)
-        if deficit <= 0.0:
-            self._consider(q, self._candidate(q, direct, route_only=True))
         up = self.env.tan_gamma_max * self.fit.slope_factor
         ceiling = max(s[2], g[2]) + self.config.z_headroom_m
         routes = [direct]
-        for r in q.geodesic.routes(s, g, up, GEODESIC_CLIMB_EXTRA_M, ceiling):
+        # the allowances count above the fit's clearance; the routes leave and enter straight
+        # along the start's and the goal's headings for two turn radii where they can
+        extra = tuple(x - self.fit.clearance_m for x in GEODESIC_CLIMB_EXTRA_M)
+        for r in q.geodesic.routes(s, g, up, extra, ceiling, lead_m=2.0 * self.env.r_min_m):
             if r is not None and not any(np.array_equal(r, x) for x in routes):
                 routes.append(r)
-        todo = routes[1:] if deficit <= 0.0 else routes
-        for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(todo)):
+        for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(routes[1:])):
             if stop():
                 return
             c = self._candidate(q, r, route_only=True)
@@ -197,7 +208,7 @@ class LocalPathPlanner:
             if stop():
                 break
             chain = loiter_chain(s, e[:4], int(e[4]), g, self.env, self.world.terrain_floor_m,
-                                 self.fit, self._free, q.sites)
+                                 self.fit, self._free_many, q.sites)
             if chain is not None:
                 self._consider(q, self._candidate(q, chain))
 
@@ -364,8 +375,8 @@ class LocalPathPlanner:
         if not self.config.fit_altitudes or not q.budget.fits(cost_s):
             return vp
         with q.budget.timed("fit"):
-            fits = fit_altitudes(poses, self.env, self.world.terrain_floor_m, self.fit, self._free,
-                                 q.sites)
+            fits = fit_altitudes(poses, self.env, self.world.terrain_floor_m, self.fit,
+                                 self._free_many, q.sites)
         fits = [w for w in fits
                 if vp is None or self._bound_m(q, w, flat=False) < vp.length_m - 1.0]
         if not fits or not q.budget.fits(q.budget.worst_s["verify"]):
@@ -374,16 +385,34 @@ class LocalPathPlanner:
             checked = verify_many(fits, self.env, self.world.is_free, self.config.verify_step_m)
         best = vp
         for wp, _ in checked:
-            if wp is not None and (best is None or wp.length_m < best.length_m):
-                best = wp
+            if wp is not None:
+                wp = self._buffer_checked(wp)
+                if wp.beats(best):
+                    best = wp
         return best
 
     def _verify(self, q: _Query, poses: FloatArray) -> tuple[VerifiedPath | None, str]:
         with q.budget.timed("verify"):
-            return verify_through(poses, self.env, self.world.is_free, self.config.verify_step_m)
+            vp, why = verify_through(poses, self.env, self.world.is_free, self.config.verify_step_m)
+            return (None if vp is None else self._buffer_checked(vp)), why
+
+    def _buffer_checked(self, vp: VerifiedPath) -> VerifiedPath:
+        """``vp`` with ``buffered`` set: its samples are still free ``follow_buffer_m`` lower
+        (the buffer fading out within ``FOLLOW_BUFFER_FADE_M`` of the query's start and goal)."""
+        if self._buffer_m <= 0.0 or self._ends is None:
+            return vp
+        p = vp.samples[:, :3]
+        d = np.min(np.hypot(p[:, None, 0] - self._ends[None, :, 0],
+                            p[:, None, 1] - self._ends[None, :, 1]), axis=1)
+        low = p.copy()
+        low[:, 2] -= self._buffer_m * np.minimum(1.0, d / FOLLOW_BUFFER_FADE_M)
+        return dataclasses.replace(vp, buffered=bool(np.all(self.world.is_free(low))))
 
     def _free(self, a: FloatArray, b: FloatArray) -> bool:
         return segment_free(a, b, self.env, self.world.is_free, self.config.verify_step_m)
+
+    def _free_many(self, a: FloatArray, b: FloatArray) -> NDArray[np.bool_]:
+        return segments_free(a, b, self.env, self.world.is_free, self.config.verify_step_m)
 
     # -- the answer -----------------------------------------------------------------------------
 

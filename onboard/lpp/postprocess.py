@@ -33,6 +33,23 @@ def segment_free(a: FloatArray, b: FloatArray, env: Envelope, is_free: FreeFn, s
     return bool(np.all(is_free(pts[:, :3])))
 
 
+def segments_free(a: FloatArray, b: FloatArray, env: Envelope, is_free: FreeFn,
+                  step_m: float) -> NDArray[np.bool_]:
+    """`segment_free` for N legs ``a[i] -> b[i]`` ((N, 4) each) with one Dubins sampling and one
+    ``is_free`` call; a leg that cannot be built is not free."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
+    if len(a) == 0:
+        return np.zeros(0, dtype=bool)
+    try:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            pts, off = dubins_airplane_sample(a, b, env, step_m)
+    except FlightError:
+        return np.array([segment_free(x, y, env, is_free, step_m) for x, y in zip(a, b)], dtype=bool)
+    bad = ~(np.asarray(is_free(pts[:, :3]), dtype=bool) & np.all(np.isfinite(pts), axis=1))
+    return np.add.reduceat(bad, off[:-1]) == 0
+
+
 def smooth_algorithm6(poses: FloatArray, feasible: Callable[[FloatArray, FloatArray], bool],
                       stop: Callable[[], bool] | None = None) -> FloatArray:
     """Algorithm 6 (RRT smoothing, Beard & McLain [20]): keep w_start; from the current kept node
@@ -160,11 +177,19 @@ def refine_positions(poses: FloatArray, env: Envelope,
 
 @dataclass(frozen=True)
 class VerifiedPath:
-    """A path that passed the exact check: vertices (K,4), dense samples (M,4), length (m)."""
+    """A path that passed the exact check: vertices (K,4), dense samples (M,4), length (m);
+    ``buffered``: it also keeps the caller's follower buffer (`LocalPathPlanner`), set by it."""
 
     vertices: FloatArray
     samples: FloatArray
     length_m: float
+    buffered: bool = True
+
+    def beats(self, other: VerifiedPath | None) -> bool:
+        """Better than ``other``: a path that keeps the buffer beats one that does not, then the
+        shorter one wins."""
+        return other is None or (not self.buffered, self.length_m) < (not other.buffered,
+                                                                       other.length_m)
 
 
 def verify_through(vertices: FloatArray, env: Envelope, is_free: FreeFn,

@@ -29,9 +29,10 @@ lengthening is a loiter to altitude (a helix, `onboard.lpp.climb.loiter_exit`).
    fitted again from the loiter's exit (recursively, so a later descent deficit is handled too).
    Up to ``n_loiter_points`` samples from the start to the last admissible one are tried with both
    sides. A loiter is screened on the site map first (``sites``, `LoiterSites.clear`: its helix
-   circle clear at the entry altitude), then ``leg_free(entry, exit)`` (the caller's exact check
-   of the helix against terrain + margins); one that fails with the exact climb (a helix radius
-   in [R, 2R)) is tried with whole turns of radius R (at most one turn more).
+   circle clear at the entry altitude), then ``legs_free(entries, exits)`` (the caller's exact
+   check of the helices against terrain + margins, one call for all survivors); one that fails
+   with the exact climb (a helix radius in [R, 2R)) is tried with whole turns of radius R (at
+   most one turn more).
 4. **Descent deficit** (the goal is lower than the descent limit reaches after the last high
    point): the reversed problem (chain reversed, headings turned by pi, climb and descent limits
    swapped) has a climb deficit; it is solved as in 3 and reversed back, so the loiter descends
@@ -42,7 +43,7 @@ best first; empty when nothing can be fitted (a leg cannot be built, the floor i
 route, or no loiter point is usable). They are not verified: the caller verifies them against the
 exact obstacle map and keeps the shortest that passes. Our addition (the thesis's smoothing never
 changes altitudes). Pure numpy; blocking, about a millisecond per 10 km of route plus the
-``leg_free`` checks.
+``legs_free`` checks.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from onboard.lpp.climb import LOITER_ARC_RAD, LoiterSites, loiter_exit
+from onboard.lpp.climb import LOITER_ARC_RAD, LoiterSites, helix_radius_m, loiter_exit
 from shared.flight import Envelope, FlightError
 from shared.flight.dubins import dubins_airplane_sample
 
@@ -62,8 +63,8 @@ FloatArray = NDArray[np.float64]
 #: ``floor_m(x (N,), y (N,)) -> (N,)`` the lowest free altitude over the terrain, m AMSL (NaN
 #: outside the map)
 FloorFn = Callable[[FloatArray, FloatArray], FloatArray]
-#: ``leg_free(a (4,), b (4,)) -> bool``: the exact check of one Dubins airplane leg
-LegFn = Callable[[FloatArray, FloatArray], bool]
+#: ``legs_free(a (N, 4), b (N, 4)) -> (N,) bool``: the exact check of N Dubins airplane legs
+LegsFn = Callable[[FloatArray, FloatArray], NDArray[np.bool_]]
 #: a loiter climbs this much more than the deficit (m), so rounding never leaves it short
 LOITER_SPARE_M = 2.0
 
@@ -134,11 +135,16 @@ def _knots_on(s: FloatArray, env_z: FloatArray, tol_m: float, max_knots: int) ->
     return kz
 
 
-def _reverse(poses: FloatArray) -> FloatArray:
-    """The chain flown backwards: vertices in reverse order, headings turned by pi."""
-    r = np.array(poses[::-1], dtype=np.float64)
+def _flip(poses: FloatArray) -> FloatArray:
+    """The poses with their headings turned by pi (the same order)."""
+    r = np.array(poses, dtype=np.float64)
     r[:, 3] = np.mod(r[:, 3] + math.pi, 2.0 * math.pi)
     return r
+
+
+def _reverse(poses: FloatArray) -> FloatArray:
+    """The chain flown backwards: vertices in reverse order, headings turned by pi."""
+    return _flip(poses[::-1])
 
 
 @dataclass(frozen=True)
@@ -152,11 +158,11 @@ class FitSettings:
     max_knots: int = 64
     n_alternatives: int = 2
     n_loiter_points: int = 6
-    n_stretched: int = 3
+    n_stretched: int = 2
 
 
 def fit_altitudes(poses: FloatArray, env: Envelope, floor_m: FloorFn,
-                  settings: FitSettings = FitSettings(), leg_free: LegFn | None = None,
+                  settings: FitSettings = FitSettings(), legs_free: LegsFn | None = None,
                   sites: LoiterSites | None = None) -> list[FloatArray]:
     """Candidate vertex chains with the altitudes fitted over the route of ``poses`` (K, 4); see
     the module docstring. ``poses[0]`` and ``poses[-1]`` are kept exactly. ``sites`` screens
@@ -164,12 +170,12 @@ def fit_altitudes(poses: FloatArray, env: Envelope, floor_m: FloorFn,
     p = np.asarray(poses, dtype=np.float64)
     if p.ndim != 2 or p.shape[0] < 2:
         return []
-    return _Fitter(env, floor_m, settings, leg_free, sites).fit(p)
+    return _Fitter(env, floor_m, settings, legs_free, sites).fit(p)
 
 
 def loiter_chain(start: FloatArray, entry: FloatArray, side: int, goal: FloatArray, env: Envelope,
                  floor_m: FloorFn, settings: FitSettings = FitSettings(),
-                 leg_free: LegFn | None = None,
+                 legs_free: LegsFn | None = None,
                  sites: LoiterSites | None = None) -> FloatArray | None:
     """``[start, entry, exit, ..., goal]``: a ramp at the climb limit from ``start`` to the loiter
     ``entry`` (its altitude is set by the ramp; None if the ramp does not clear floor +
@@ -177,7 +183,7 @@ def loiter_chain(start: FloatArray, entry: FloatArray, side: int, goal: FloatArr
     profile (`fit_altitudes` from the loiter's exit). For loiter sites chosen off any route
     (`onboard.lpp.climb.LoiterSites.entries`). None if the loiter fails its checks or nothing
     fits."""
-    f = _Fitter(env, floor_m, settings, leg_free, sites)
+    f = _Fitter(env, floor_m, settings, legs_free, sites)
     head = np.vstack([start, entry[:4]])
     route = _route(head, env, settings.step_m)
     if route is None:
@@ -188,7 +194,14 @@ def loiter_chain(start: FloatArray, entry: FloatArray, side: int, goal: FloatArr
         return None
     e = np.array(entry[:4], dtype=np.float64)
     e[2] = float(ramp[-1])
-    return f.loiter(head[:1], e, side, np.asarray(goal, dtype=np.float64)[None])
+    g = np.asarray(goal, dtype=np.float64)[None]
+    # the climb the rest needs from the loiter's exit (the exit at the entry's altitude)
+    deficit = climb_deficit_m(np.vstack([loiter_exit(e, 0.0, side, env.r_min_m), g[0]]), env,
+                              floor_m, settings)
+    if not 0.0 < deficit < math.inf:
+        return None
+    chains = f._loiters([(head[:1], e, g)], deficit, sides=(side,))
+    return chains[0] if chains else None
 
 
 def climb_deficit_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
@@ -224,18 +237,18 @@ def _deficit_and_length(poses: FloatArray, env: Envelope, floor_m: FloorFn,
 class _Fitter:
     """One fit's settings and callbacks (``mirrored``: the reversed problem of step 4)."""
 
-    def __init__(self, env: Envelope, floor_m: FloorFn, cfg: FitSettings, leg_free: LegFn | None,
+    def __init__(self, env: Envelope, floor_m: FloorFn, cfg: FitSettings, legs_free: LegsFn | None,
                  sites: LoiterSites | None, mirrored: bool = False) -> None:
         self.env, self.floor_m, self.cfg = env, floor_m, cfg
-        self.leg_free, self.sites, self.mirrored = leg_free, sites, mirrored
+        self.legs_free, self.sites, self.mirrored = legs_free, sites, mirrored
         self.up = env.tan_gamma_max * cfg.slope_factor
         self.down = env.tan_gamma_min_abs * cfg.slope_factor
 
     def mirror(self) -> _Fitter:
         """The fitter of the reversed problem: limits swapped, legs checked the forward way."""
         env = Envelope(self.env.r_min_m, -self.env.gamma_max_rad, -self.env.gamma_min_rad)
-        lf = self.leg_free
-        back = None if lf is None else (lambda a, b: lf(_reverse(b[None])[0], _reverse(a[None])[0]))
+        lf = self.legs_free
+        back = None if lf is None else (lambda a, b: lf(_flip(b), _flip(a)))
         return _Fitter(env, self.floor_m, self.cfg, back, self.sites, mirrored=True)
 
     def fit(self, p: FloatArray, route: _Route | None = None) -> list[FloatArray]:
@@ -271,23 +284,17 @@ class _Fitter:
         lack = req - up * s - z0                       # > 0: the limit cannot reach it from z0
         first = 1 + int(np.argmax(lack[1:] > 1e-6))    # the first such sample
         deficit = float(np.max(lack))
-        cand = np.unique(np.linspace(0, first - 1, cfg.n_loiter_points).round().astype(np.intp))
-        out: list[FloatArray] = []
-        for h in cand:
+        options = []
+        for h in np.unique(np.linspace(0, first - 1, cfg.n_loiter_points).round().astype(np.intp)):
             j = int(np.searchsorted(vidx, h, side="right"))   # vertices 0..j-1 at or before h
             at_vertex = bool(vidx[j - 1] == h)                # the loiter starts at that vertex
             head = p[:j - 1 if at_vertex else j].copy()
             head[1:, 2] = z0 + up * s[vidx[1:len(head)]]       # the ramp at the limit up to h
             entry = (p[j - 1] if at_vertex else pts[h]).copy()
             entry[2] = z0 + up * float(s[h])
-            for side in (1, -1):
-                chain = self.loiter(head, entry, side, p[j:], deficit)
-                if chain is not None:
-                    out.append(chain)
-                    break
-            if len(out) >= cfg.n_alternatives:
-                break
-        return out + self._stretched(p, route, req, lack)
+            options.append((head, entry, p[j:]))
+        # the climb from any h before the first unreachable sample is the same: the deficit
+        return self._loiters(options, deficit) + self._stretched(p, route, req, lack)
 
     def _stretched(self, p: FloatArray, route: _Route, req: FloatArray,
                    lack: FloatArray) -> list[FloatArray]:
@@ -313,47 +320,53 @@ class _Fitter:
             out.append(np.vstack([p[:1], mid, rest[0]]))
         return out
 
-    def loiter(self, head: FloatArray, entry: FloatArray, side: int, rest: FloatArray,
-               deficit_m: float | None = None) -> FloatArray | None:
-        """``[head..., entry, exit, rest fitted...]`` with the loiter exit just high enough that
-        the climb limit reaches every later requirement (floor + clearance, and the goal) from
-        it. ``deficit_m`` (the climb the route showed it lacks) screens the loiter on the site
-        map before any Dubins path is built; a loiter whose exact-height helix (radius up to 2R)
-        fails its checks is tried again with whole turns of radius R (up to one turn higher)."""
-        tan_up = self.env.tan_gamma_max
-        if (self.sites is not None and deficit_m is not None
-                and not self.sites.clear(entry, deficit_m, side, tan_up)
-                and not self.sites.clear(entry, _whole_turns(deficit_m, tan_up, self.env), side, tan_up)):
-            return None
-        probe = loiter_exit(entry, 0.0, side, self.env.r_min_m)
-        chain = np.vstack([probe[None], rest])
-        route = _route(chain, self.env, self.cfg.step_m)
-        raw = None if route is None else _floor(route, self.floor_m)
-        if route is None or raw is None:
-            return None
-        need = raw + self.cfg.clearance_m
-        need[-1] = float(rest[-1, 2])
-        dz = float(np.max(need - self.up * route.s)) - float(entry[2]) + LOITER_SPARE_M
-        if dz <= LOITER_SPARE_M:
-            return None                # no climb needed after all: the plain fit handles it
-        for climb in (dz, _whole_turns(dz, tan_up, self.env)):
-            if self.sites is not None and not self.sites.clear(entry, climb, side, tan_up):
+    def _loiters(self, options: list[tuple[FloatArray, FloatArray, FloatArray]],
+                 deficit_m: float, sides: tuple[int, ...] = (1, -1)) -> list[FloatArray]:
+        """``[head..., entry, exit, rest fitted...]`` for up to ``n_alternatives`` of the
+        ``(head, entry, rest)`` options, in order: a loiter at the entry that climbs the deficit
+        (plus ``LOITER_SPARE_M``), on the right or the left, with the exact height (a helix radius
+        in [R, 2R)) or whole turns of radius R. Every loiter is screened on the site map, the
+        survivors' legs checked with one ``legs_free`` call; the first free one of an option gets
+        the rest of its route fitted from the exit."""
+        env, tan_up = self.env, self.env.tan_gamma_max
+        dz = deficit_m + LOITER_SPARE_M
+        whole = _whole_turns(dz, tan_up, env)
+        # under one turn the exact height is a medium-altitude leg (a costly root search and no
+        # helix): one whole turn instead
+        climbs = (dz, whole) if whole != dz and not math.isnan(
+            helix_radius_m(dz, tan_up, env.r_min_m)) else (whole,)
+        tries: list[tuple[int, FloatArray, FloatArray]] = []       # (option, entry, exit)
+        for k, (_, entry, _) in enumerate(options):
+            for side in sides:
+                for c in climbs:
+                    if self.sites is None or self.sites.clear(entry, c, side, tan_up):
+                        tries.append((k, entry, loiter_exit(entry, c, side, env.r_min_m)))
+        if not tries:
+            return []
+        if self.legs_free is not None:
+            free = self.legs_free(np.array([t[1] for t in tries]), np.array([t[2] for t in tries]))
+        else:
+            free = np.ones(len(tries), dtype=bool)
+        out: list[FloatArray] = []
+        done: set[int] = set()
+        for (k, entry, exit_), ok in zip(tries, free):
+            if not ok or k in done:
                 continue
-            chain[0] = loiter_exit(entry, climb, side, self.env.r_min_m)
-            if self.leg_free is not None and not self.leg_free(entry, chain[0]):
-                continue
-            fitted = self.fit(chain, route)
-            return np.vstack([head, entry[None], fitted[0]]) if fitted else None
-        return None
+            head, _, rest = options[k]
+            fitted = self.fit(np.vstack([exit_[None], rest]))
+            if fitted:
+                done.add(k)
+                out.append(np.vstack([head, entry[None], fitted[0]]))
+                if len(out) >= self.cfg.n_alternatives:
+                    break
+        return out
 
 
 def _whole_turns(dz_m: float, tan_climb: float, env: Envelope) -> float:
     """The smallest climb >= ``dz_m`` whose loiter leg is whole helix turns of radius R_min
-    (after the `loiter_exit` arc); ``dz_m`` itself when under one turn."""
+    (after the `loiter_exit` arc), at least one turn."""
     r = env.r_min_m
-    turns = math.ceil((abs(dz_m) / tan_climb / r - LOITER_ARC_RAD) / (2.0 * math.pi))
-    if turns < 1:
-        return dz_m
+    turns = max(1, math.ceil((abs(dz_m) / tan_climb / r - LOITER_ARC_RAD) / (2.0 * math.pi)))
     return (LOITER_ARC_RAD + 2.0 * math.pi * turns) * r * tan_climb * (1.0 + 1e-6)
 
 

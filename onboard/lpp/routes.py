@@ -82,7 +82,7 @@ class GeodesicRoutes:
         cg = None if goal is None else self._cell(float(goal[0]), float(goal[1]))
         near = None if cg is None else (slice(None), slice(max(cg[0] - 1, 0), cg[0] + 2),
                                         slice(max(cg[1] - 1, 0), cg[1] + 2))
-        reached_at = -1
+        reached_at = np.full(na, -1)
         for sweep in range(max_sweeps):
             pad[:, 1:-1, 1:-1] = d
             best = d.copy()
@@ -91,23 +91,57 @@ class GeodesicRoutes:
                 np.minimum(best, pad[:, 1 + di:1 + di + ny, 1 + dj:1 + dj + nx] + step, out=best)
             best = np.where(below_ceiling & (floor < reach0 + tan_climb * best), best, np.inf)
             best[:, c[0], c[1]] = 0.0
-            if np.array_equal(best, d):
-                break
+            settled = np.all(best == d, axis=(1, 2))         # a layer that no longer changes
             d = best
             if near is not None:
-                if reached_at < 0 and np.isfinite(d[near]).any(axis=(1, 2)).all():
-                    reached_at = sweep
-                if reached_at >= 0 and sweep >= reached_at + 1 + reached_at // 3:
-                    break
+                hit = np.isfinite(d[near]).any(axis=(1, 2))
+                reached_at = np.where((reached_at < 0) & hit, sweep, reached_at)
+                settled |= (reached_at >= 0) & (sweep >= reached_at + 1 + reached_at // 3)
+            if settled.all():
+                break
         return d
 
     def routes(self, start: FloatArray, goal: FloatArray, tan_climb: float,
-               allowances_m: tuple[float, ...], ceiling_m: float) -> list[FloatArray | None]:
+               allowances_m: tuple[float, ...], ceiling_m: float,
+               lead_m: float = 0.0) -> list[FloatArray | None]:
         """Per allowance, the taut route ``[start, v_1, ..., goal]`` (K, 4) through reachable
         cells, vertex altitudes a placeholder (the start's), headings the bisectors; None where
-        the goal's cell is out of reach."""
-        dist = self.distances_m(start, tan_climb, allowances_m, ceiling_m, goal)
-        return [self._route(start, goal, d) for d in dist]
+        the goal's cell is out of reach. With ``lead_m`` the route leaves the start straight along
+        its heading for that distance and enters the goal straight along the goal's, where those
+        legs are clear of the coarse floor (a turn at the start, in a valley, sweeps 2 R_min of
+        terrain the route does not see)."""
+        s, g = np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64)
+        head, tail = s, g
+        if lead_m > 0.0:
+            out_ = s.copy()
+            out_[:2] += lead_m * np.array([math.sin(s[3]), math.cos(s[3])])
+            out_[2] = s[2] + tan_climb * lead_m
+            if self._clear(s, out_, float(s[2])):
+                head = out_
+            in_ = g.copy()
+            in_[:2] -= lead_m * np.array([math.sin(g[3]), math.cos(g[3])])
+            if self._clear(in_, g, float(g[2])):
+                tail = in_
+        dist = self.distances_m(head, tan_climb, allowances_m, ceiling_m, tail)
+        out: list[FloatArray | None] = []
+        for d in dist:
+            r = self._route(head, tail, d)
+            if r is not None:
+                r = np.vstack(([s] if head is not s else []) + [r] + ([g] if tail is not g else []))
+                r[0], r[-1] = s, g
+            out.append(r)
+        return out
+
+    def _clear(self, a: FloatArray, b: FloatArray, z_m: float) -> bool:
+        """The straight segment a -> b stays over coarse cells whose floor is below ``z_m``."""
+        n = max(2, int(math.hypot(*(b[:2] - a[:2])) / (0.5 * self.step_x_m)) + 1)
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        p = a[:2] + t * (b[:2] - a[:2])
+        j = np.rint((p[:, 0] - self.x0_m) / self.step_x_m).astype(int)
+        i = np.rint((p[:, 1] - self.y0_m) / self.step_y_m).astype(int)
+        ny, nx = self.floor_m.shape
+        inside = (i >= 0) & (i < ny) & (j >= 0) & (j < nx)
+        return bool(np.all(inside) and np.all(self.floor_m[i, j] < z_m))
 
     def route(self, start: FloatArray, goal: FloatArray, tan_climb: float, allowance_m: float,
               ceiling_m: float) -> FloatArray | None:

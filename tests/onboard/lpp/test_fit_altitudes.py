@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from onboard.lpp.climb import loiter_exit
-from onboard.lpp.postprocess import segment_free, verify_through
+from onboard.lpp.postprocess import segments_free, verify_through
 from onboard.lpp.profile import FitSettings, climb_deficit_m, fit_altitudes, loiter_chain
 from shared.flight import TWIN_STRATOS_ENVELOPE as ENV
 from shared.flight.dubins import dubins_airplane_lengths, dubins_airplane_path, dubins_path_through
@@ -92,11 +92,11 @@ def test_a_ridge_too_high_for_the_climb_limit_gets_one_loiter_before_it() -> Non
     free = _free_over(floor)
     calls: list[tuple[np.ndarray, np.ndarray]] = []
 
-    def leg_free(a: np.ndarray, b: np.ndarray) -> bool:
+    def legs_free(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         calls.append((a, b))
-        return segment_free(a, b, ENV, free, STEP_M)
+        return segments_free(a, b, ENV, free, STEP_M)
 
-    fits = fit_altitudes(poses, ENV, floor, FitSettings(), leg_free)
+    fits = fit_altitudes(poses, ENV, floor, FitSettings(), legs_free)
     assert len(fits) >= 2 and calls
     loiters = 0
     for w in fits:
@@ -138,7 +138,7 @@ def test_a_goal_far_below_a_ridge_gets_a_loiter_descent_after_it() -> None:
     np.testing.assert_array_equal(w[-1], poses[-1])
 
 
-def test_loiter_chain_climbs_at_a_given_site_and_respects_leg_free() -> None:
+def test_loiter_chain_climbs_at_a_given_site_and_respects_legs_free() -> None:
     floor = _ridge(900.0, 1700.0, 12000.0, 1000.0)
     start = np.array([0.0, 0.0, 1000.0, math.pi / 2])
     goal = np.array([16000.0, 0.0, 1300.0, math.pi / 2])
@@ -152,7 +152,8 @@ def test_loiter_chain_climbs_at_a_given_site_and_respects_leg_free() -> None:
     assert _legs(w)[1].case == "high"
     vp, why = verify_through(w, ENV, _free_over(floor), STEP_M)
     assert vp is not None, why
-    assert loiter_chain(start, entry, 1, goal, ENV, floor, leg_free=lambda a, b: False) is None
+    assert loiter_chain(start, entry, 1, goal, ENV, floor,
+                        legs_free=lambda a, b: np.zeros(len(a), dtype=bool)) is None
     # a ramp to the entry that would hit the ridge itself is refused
     assert loiter_chain(start, np.array([12000.0, 0.0, 0.0, math.pi / 2]), 1, goal, ENV, floor) is None
 
