@@ -96,10 +96,10 @@ class PlannerConfig:
         1000.0, 50000.0, "rrtconnect_anytime: range of the long-range ramp tree (Tab. 5.17's MCD)"))
     restart_s: float = field(default=0.3, metadata=_rng(
         0.005, 60.0, "rrtconnect_anytime: a restart without a solution is abandoned after this"))
-    altitude_clearance_m: float = field(default=30.0, metadata=_rng(
+    altitude_clearance_m: float = field(default=20.0, metadata=_rng(
         0.0, 500.0, "profile.fit_altitudes: clearance over terrain + margins it keeps (m): room "
         "for the follower's altitude error (docs/lpp.md)"))
-    follow_buffer_m: float = field(default=20.0, metadata=_rng(
+    follow_buffer_m: float = field(default=15.0, metadata=_rng(
         0.0, 500.0, "verified paths stay this much above terrain + margins too, except near the "
         "start and goal: room for the follower's altitude error (m)"))
     max_candidates: int = field(default=8, metadata=_rng(

@@ -188,10 +188,7 @@ class LocalPathPlanner:
         up = self.env.tan_gamma_max * self.fit.slope_factor
         ceiling = max(s[2], g[2]) + self.config.z_headroom_m
         routes = [direct]
-        # the allowances count above the fit's clearance; the routes leave and enter straight
-        # along the start's and the goal's headings for two turn radii where they can
-        extra = tuple(x - self.fit.clearance_m for x in GEODESIC_CLIMB_EXTRA_M)
-        for r in q.geodesic.routes(s, g, up, extra, ceiling, lead_m=2.0 * self.env.r_min_m):
+        for r in q.geodesic.routes(s, g, up, GEODESIC_CLIMB_EXTRA_M, ceiling):
             if r is not None and not any(np.array_equal(r, x) for x in routes):
                 routes.append(r)
         for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(routes[1:])):

@@ -32,7 +32,7 @@ lengthening is a loiter to altitude (a helix, `onboard.lpp.climb.loiter_exit`).
    circle clear at the entry altitude), then ``legs_free(entries, exits)`` (the caller's exact
    check of the helices against terrain + margins, one call for all survivors); one that fails
    with the exact climb (a helix radius in [R, 2R)) is tried with whole turns of radius R (at
-   most one turn more).
+   most one turn more); a climb under one turn is one whole turn.
 4. **Descent deficit** (the goal is lower than the descent limit reaches after the last high
    point): the reversed problem (chain reversed, headings turned by pi, climb and descent limits
    swapped) has a climb deficit; it is solved as in 3 and reversed back, so the loiter descends
@@ -331,10 +331,10 @@ class _Fitter:
         env, tan_up = self.env, self.env.tan_gamma_max
         dz = deficit_m + LOITER_SPARE_M
         whole = _whole_turns(dz, tan_up, env)
-        # under one turn the exact height is a medium-altitude leg (a costly root search and no
-        # helix): one whole turn instead
-        climbs = (dz, whole) if whole != dz and not math.isnan(
-            helix_radius_m(dz, tan_up, env.r_min_m)) else (whole,)
+        # under one turn the exact height would be a medium-altitude leg between two poses 94 m
+        # apart: no helix, and a root search that took up to 187 s on Tatra pair 6: one whole
+        # turn instead
+        climbs = (dz, whole) if not math.isnan(helix_radius_m(dz, tan_up, env.r_min_m)) else (whole,)
         tries: list[tuple[int, FloatArray, FloatArray]] = []       # (option, entry, exit)
         for k, (_, entry, _) in enumerate(options):
             for side in sides:

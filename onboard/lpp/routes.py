@@ -102,46 +102,12 @@ class GeodesicRoutes:
         return d
 
     def routes(self, start: FloatArray, goal: FloatArray, tan_climb: float,
-               allowances_m: tuple[float, ...], ceiling_m: float,
-               lead_m: float = 0.0) -> list[FloatArray | None]:
+               allowances_m: tuple[float, ...], ceiling_m: float) -> list[FloatArray | None]:
         """Per allowance, the taut route ``[start, v_1, ..., goal]`` (K, 4) through reachable
         cells, vertex altitudes a placeholder (the start's), headings the bisectors; None where
-        the goal's cell is out of reach. With ``lead_m`` the route leaves the start straight along
-        its heading for that distance and enters the goal straight along the goal's, where those
-        legs are clear of the coarse floor (a turn at the start, in a valley, sweeps 2 R_min of
-        terrain the route does not see)."""
-        s, g = np.asarray(start, dtype=np.float64), np.asarray(goal, dtype=np.float64)
-        head, tail = s, g
-        if lead_m > 0.0:
-            out_ = s.copy()
-            out_[:2] += lead_m * np.array([math.sin(s[3]), math.cos(s[3])])
-            out_[2] = s[2] + tan_climb * lead_m
-            if self._clear(s, out_, float(s[2])):
-                head = out_
-            in_ = g.copy()
-            in_[:2] -= lead_m * np.array([math.sin(g[3]), math.cos(g[3])])
-            if self._clear(in_, g, float(g[2])):
-                tail = in_
-        dist = self.distances_m(head, tan_climb, allowances_m, ceiling_m, tail)
-        out: list[FloatArray | None] = []
-        for d in dist:
-            r = self._route(head, tail, d)
-            if r is not None:
-                r = np.vstack(([s] if head is not s else []) + [r] + ([g] if tail is not g else []))
-                r[0], r[-1] = s, g
-            out.append(r)
-        return out
-
-    def _clear(self, a: FloatArray, b: FloatArray, z_m: float) -> bool:
-        """The straight segment a -> b stays over coarse cells whose floor is below ``z_m``."""
-        n = max(2, int(math.hypot(*(b[:2] - a[:2])) / (0.5 * self.step_x_m)) + 1)
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        p = a[:2] + t * (b[:2] - a[:2])
-        j = np.rint((p[:, 0] - self.x0_m) / self.step_x_m).astype(int)
-        i = np.rint((p[:, 1] - self.y0_m) / self.step_y_m).astype(int)
-        ny, nx = self.floor_m.shape
-        inside = (i >= 0) & (i < ny) & (j >= 0) & (j < nx)
-        return bool(np.all(inside) and np.all(self.floor_m[i, j] < z_m))
+        the goal's cell is out of reach."""
+        dist = self.distances_m(start, tan_climb, allowances_m, ceiling_m, goal)
+        return [self._route(start, goal, d) for d in dist]
 
     def route(self, start: FloatArray, goal: FloatArray, tan_climb: float, allowance_m: float,
               ceiling_m: float) -> FloatArray | None:
@@ -149,7 +115,7 @@ class GeodesicRoutes:
         return self.routes(start, goal, tan_climb, (allowance_m,), ceiling_m)[0]
 
     def _route(self, start: FloatArray, goal: FloatArray, d: NDArray[np.float64]) -> FloatArray | None:
-        """Backtrack from the goal along decreasing D (each cell's shortest way in), pull taut."""
+        """Backtrack from the goal to the neighbour of least D until the start, pull taut."""
         cg = self._cell(float(goal[0]), float(goal[1]))
         cs = self._cell(float(start[0]), float(start[1]))
         if cg is None or cs is None:
@@ -165,12 +131,10 @@ class GeodesicRoutes:
             cells = [cg, min(nb, key=lambda n: d[n])]
         else:
             cells = [cg]
-        sx, sy = self.step_x_m, self.step_y_m
         while cells[-1] != cs:
             i, j = cells[-1]
             nxt = min(((i + di, j + dj) for di, dj in _STEPS
-                       if 0 <= i + di < ny and 0 <= j + dj < nx),
-                      key=lambda n: d[n] + math.hypot((n[0] - i) * sy, (n[1] - j) * sx))
+                       if 0 <= i + di < ny and 0 <= j + dj < nx), key=lambda n: d[n])
             if not d[nxt] < d[i, j] or len(cells) > ny * nx:
                 return None
             cells.append(nxt)
