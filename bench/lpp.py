@@ -84,6 +84,10 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "queries": len(runs), "success_rate": len(good) / len(runs) if runs else 0.0,
         "statuses": {s.value: sum(r["status"] is s for r in runs) for s in PlannerStatus},
         "worst_wall_s": max(r["wall_s"] for r in runs),
+        "not_exact": [{k: r[k] for k in ("pair", "seed", "status", "wall_s", "reason")}
+                      for r in runs if r["status"] is not PlannerStatus.EXACT],
+        "slowest": sorted(({k: r[k] for k in ("pair", "seed", "status", "wall_s")} for r in runs),
+                          key=lambda r: -r["wall_s"])[:5],
         "first_solution_s": _stats([r["first_solution_s"] for r in good
                                     if math.isfinite(r["first_solution_s"])]),
     }
@@ -279,6 +283,8 @@ def main(argv: list[str] | None = None) -> int:
                       f"{max(lens, default=math.inf):.0f} m, reference {p['reference_len_m']:.0f} m, "
                       f"ratio {p['ratio']:.3f} (best seen {p['ratio_best_seen']:.3f}), "
                       f"EXACT {len(lens)}/{len(cts)}, CT max {max(cts):.3f} s")
+            print(f"  not EXACT: {results[default.planner.value]['not_exact']}")
+            print(f"  slowest: {results[default.planner.value]['slowest']}")
         print("\ntargets (success 100 %, worst CT <= budget, NCOL 0, median LEN <= 1.10 x reference):")
         for n, t in out["targets"].items():
             print(f"  {n:>20}: success {100 * t['success_rate']:.1f} %, worst CT {t['worst_ct_s']:.3f} s, "

@@ -32,14 +32,17 @@ lengthening is a loiter to altitude (a helix, `onboard.lpp.climb.loiter_exit`).
    circle clear at the entry altitude), then ``legs_free(entries, exits)`` (the caller's exact
    check of the helices against terrain + margins, one call for all survivors); one that fails
    with the exact climb (a helix radius in [R, 2R)) is tried with whole turns of radius R (at
-   most one turn more); a climb under one turn is one whole turn.
+   most one turn more); a climb under one turn is one whole turn. The other answer: the climb
+   to the binding sample spread over k = 1..``n_stretched`` legs between route samples, each
+   lengthened to climb at the limit (the medium / high-altitude Dubins cases; their geometry
+   leaves the route and is left to the exact verification).
 4. **Descent deficit** (the goal is lower than the descent limit reaches after the last high
    point): the reversed problem (chain reversed, headings turned by pi, climb and descent limits
    swapped) has a climb deficit; it is solved as in 3 and reversed back, so the loiter descends
    before the goal.
 
-Returns up to ``n_alternatives`` candidate vertex arrays ``(K', 4)`` (different loiter points),
-best first; empty when nothing can be fitted (a leg cannot be built, the floor is undefined on the
+Returns up to ``n_alternatives`` loiter chains (different loiter points) and the stretched ones,
+candidate vertex arrays ``(K', 4)``, best first; empty when nothing can be fitted (a leg cannot be built, the floor is undefined on the
 route, or no loiter point is usable). They are not verified: the caller verifies them against the
 exact obstacle map and keeps the shortest that passes. Our addition (the thesis's smoothing never
 changes altitudes). Pure numpy; blocking, about a millisecond per 10 km of route plus the
