@@ -49,7 +49,8 @@ def _run(args: argparse.Namespace) -> int:
 
     from onboard.lpp.config import PlannerConfig, PlannerName
     from onboard.lpp.planner import plan_local
-    from onboard.lpp.problem import LocalProblem, PlanStatus
+    from onboard.lpp.problem import LocalProblem
+    from shared.planning import PlannerStatus
     from onboard.lpp.world import PlanningWorld
 
     path = Path(args.map)
@@ -58,7 +59,7 @@ def _run(args: argparse.Namespace) -> int:
     cfg = PlannerConfig(planner=PlannerName.parse(args.planner or PlannerConfig().planner.value),
                         seed=args.seed)
     world = PlanningWorld.load(path)
-    world.grid(cfg.grid_cell_m, cfg.grid_extra_margin_m)      # map preparation, outside the budget
+    world.prepare(cfg.grid_cell_m, cfg.grid_extra_margin_m)   # map preparation, outside the budget
     start = _pose(args.from_, "--from", args.frame, world.frame)
     goal = _pose(args.to, "--to", args.frame, world.frame)
     res = plan_local(LocalProblem(start, goal, args.budget), cfg, world=world)
@@ -84,7 +85,7 @@ def _run(args: argparse.Namespace) -> int:
                  f"NPTS={m.npts} NCOL={m.ncol}" if res.ok else res.reason))
         for a, o, h in zip(lat, lon, alt):
             print(f"  {a:.6f} {o:.6f} {h:.1f}")
-    return 0 if res.status is PlanStatus.EXACT else 1
+    return 0 if res.status is PlannerStatus.EXACT else 1
 
 
 def register(subparsers: Any) -> None:

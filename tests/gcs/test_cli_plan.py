@@ -62,7 +62,7 @@ def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.Capt
     fig = json.loads(out.strip().splitlines()[-1])
     assert {"cost", "cfe", "ct_s", "len_m", "eee_wh", "ft_s", "ncol", "smoo", "status", "stop_reason",
             "plan_id", "terrain_source", "files"} <= set(fig)
-    assert fig["ncol"] == 0 and fig["cfe"] <= 1200 and fig["stop_reason"] == "max_cfe"
+    assert fig["ncol"] == 0 and fig["cfe"] <= 1200 and fig["stop_reason"] == "BUDGET_EXHAUSTED"
     assert fig["files"] == {"plan": str(plan), "qgc": str(qgc), "kml": str(kml), "plot": str(png)}
     assert fig["plan_id"] == json.loads(plan.read_text())["plan_id"]
     doc = json.loads(plan.read_text())

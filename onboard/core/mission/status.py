@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from shared.plan import Waypoint
+from shared.planning import PlannerStatus
 from onboard.core.link import LinkState
 from onboard.core.mission.model import Mission, MissionKind, MissionState, PlanKind, VehicleState
 
@@ -32,7 +33,7 @@ class MissionStatus:
     current_seq: int                      # the mission item being flown to (-1: none)
     goal: Waypoint | None                 # the goal being planned to, else the next global waypoint
     planning: PlanKind | None             # the kind of the running planning request
-    last_planner_status: str              # of the last planner result judged ("" before one)
+    last_planner_status: PlannerStatus | None   # of the last planner result judged (None before one)
     map_bundle_id: str
 
     @property
