@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 from shared.cli import CliError
 
@@ -29,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from gcs.cli.cmd_plan import srtm_dir_from
     from gcs.gpp.build import build_map
     from gcs.gpp.scenario import load_scenario
-    from gcs.gpp.validation import validate
+    from gcs.gpp.pipeline import mil_validate_path
     plan = read_plan(args.plan)
     meta = plan.extras.get("scenario")
     if not isinstance(meta, dict) or not isinstance(meta.get("source"), str):
@@ -42,12 +41,8 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"{args.plan}: map_checksum {plan.map_checksum[:16]}... does not match the "
                        f"rebuilt map {b.checksum[:16]}... (terrain {built.terrain_source}; the "
                        f"plan used {meta.get('terrain_source')!r}: give the same --srtm-dir)")
-    k = sc.kinematics
-    rep = validate(local_path_to_map(plan, b.frame), waypoints_to_poses(plan, b.frame), b,
-                   s_m=sc.success.ft_safety_factor, ft_max_s=sc.success.ft_max_s,
-                   t0_s=sc.criteria.t0_s, va_mps=k.airspeed_mps,
-                   gamma_min_rad=math.radians(k.gamma_min_deg),
-                   gamma_max_rad=math.radians(k.gamma_max_deg))
+    rep = mil_validate_path(sc, b, local_path_to_map(plan, b.frame),
+                            waypoints_to_poses(plan, b.frame))
     if args.json:
         print(json.dumps(rep.to_dict()))
     else:

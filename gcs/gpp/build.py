@@ -22,6 +22,7 @@ from gcs.gpp.errors import GppError
 from gcs.gpp.problem import GppProblem
 from gcs.gpp.scenario import PointSpec, PoseSpec, Scenario
 from shared.flight import Envelope
+from shared.flight.params import G_MPS2
 from shared.geo import LocalFrame
 from shared.maps import Airspace, MapBundle, NoFlyZone, PollutionModel, Terrain, WindMap
 
@@ -111,10 +112,9 @@ def point_to_map(p: PointSpec, frame: LocalFrame) -> np.ndarray:
 
 
 def envelope_of(sc: Scenario) -> Envelope:
-    """The still-air envelope of Tab. 5.5: R = v_a^2 / (g tan phi_max) (469 m)."""
-    k = sc.kinematics
-    return Envelope.from_airspeed(k.airspeed_mps, math.radians(k.roll_max_deg),
-                                  math.radians(k.gamma_min_deg), math.radians(k.gamma_max_deg))
+    """The still-air envelope of the scenario's aircraft profile (Tab. 5.5): R = v_a^2 / (g tan
+    phi_max) (469.6 m), climb <= pi/90, descent <= pi/12 unless the scenario overrides them."""
+    return sc.kinematics.envelope()
 
 
 def max_wind_mps(wind: WindMap | None, z_lo: float, z_hi: float) -> float:
@@ -134,13 +134,12 @@ def planning_envelope(sc: Scenario, wind: WindMap | None) -> Envelope:
     saw its follower miss turns in wind, Fig. 5.28): the turn radius is the ground-track radius
     the aircraft can hold downwind at full bank, ``(v_a + w_max)^2 / (g tan phi_max)``, with
     ``w_max`` the strongest wind of the map at the planning altitudes. Still air gives 469 m."""
-    still = envelope_of(sc)
+    p = sc.kinematics.params()
     d = sc.decision
     w = max_wind_mps(wind, min(d.alt_min_m, sc.measurement.alt_amsl_m),
                      max(d.alt_max_m, sc.measurement.alt_amsl_m))
-    k = sc.kinematics
-    r = (k.airspeed_mps + w) ** 2 / (9.80665 * math.tan(math.radians(k.roll_max_deg)))
-    return Envelope(max(r, still.r_min_m), still.gamma_min_rad, still.gamma_max_rad)
+    r = (p.va_cmd_mps + w) ** 2 / (G_MPS2 * math.tan(p.phi_max_rad))
+    return p.envelope(max(r, p.r_min_m))
 
 
 def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenario) -> None:
@@ -163,6 +162,7 @@ def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenari
 def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
     """The optimisation problem of a scenario on a map; raises GppError for an impossible one."""
     env = planning_envelope(sc, bundle.wind)
+    params = sc.kinematics.params()
     start = pose_to_map(sc.start, bundle.frame)
     goal = pose_to_map(sc.goal, bundle.frame)
     _check_pose_free("start", start, bundle, sc)
@@ -177,7 +177,7 @@ def build_problem(sc: Scenario, bundle: MapBundle) -> GppProblem:
     return GppProblem(
         scenario_id=sc.full_id, terrain=bundle.terrain, airspace=bundle.airspace,
         wind=bundle.wind, pollution=bundle.pollution.pollution, env=env,
-        airspeed_mps=sc.kinematics.airspeed_mps, start=start, goal=goal, polygon=poly,
+        airspeed_mps=params.va_cmd_mps, params=params, start=start, goal=goal, polygon=poly,
         n_s_max=d.max_waypoints_start, n_g_max=d.max_waypoints_goal,
         alt_range_m=(d.alt_min_m, d.alt_max_m), box_margin_m=d.box_margin_m,
         weights=sc.criteria.weights, scaling=sc.criteria.scaling,

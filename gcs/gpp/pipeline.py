@@ -7,11 +7,12 @@ Blocking; pure apart from reading the SRTM tiles.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from gcs.gpp.build import BuiltMap, build_map, build_problem
 from gcs.gpp.optim import Termination
@@ -20,6 +21,7 @@ from gcs.gpp.planner import GlobalPathPlanner, GppResult
 from gcs.gpp.problem import GppProblem
 from gcs.gpp.scenario import Scenario
 from gcs.gpp.validation import MilReport, validate
+from shared.maps import MapBundle
 
 
 #: Optimizer deadline (wall s) when neither the caller nor the scenario sets one: with the MIL
@@ -55,13 +57,17 @@ def termination_for(sc: Scenario, max_cfe: int | None = None,
     return Termination(max_cfe=cfe, deadline_s=None if tmo is None else time.monotonic() + tmo)
 
 
+def mil_validate_path(sc: Scenario, bundle: MapBundle, local_path_m: np.ndarray,
+                      waypoints_m: np.ndarray) -> MilReport:
+    """MIL validation of a plan of ``sc`` (`gcs.gpp.validation.validate`) with the scenario's
+    aircraft profile, FT bound and start time."""
+    return validate(local_path_m, waypoints_m, bundle, s_m=sc.success.ft_safety_factor,
+                    ft_max_s=sc.success.ft_max_s, t0_s=sc.criteria.t0_s,
+                    params=sc.kinematics.params())
+
+
 def mil_validate(sc: Scenario, built: BuiltMap, result: GppResult) -> MilReport:
-    k = sc.kinematics
-    return validate(result.local_path, result.control_poses, built.bundle,
-                    s_m=sc.success.ft_safety_factor, ft_max_s=sc.success.ft_max_s,
-                    t0_s=sc.criteria.t0_s, va_mps=k.airspeed_mps,
-                    gamma_min_rad=math.radians(k.gamma_min_deg),
-                    gamma_max_rad=math.radians(k.gamma_max_deg))
+    return mil_validate_path(sc, built.bundle, result.local_path, result.control_poses)
 
 
 def plan_scenario(sc: Scenario, *, srtm_dir: str | Path | None = None, algorithm: str | None = None,

@@ -26,6 +26,7 @@ from typing import Any
 import yaml
 
 from gcs.gpp.errors import GppError
+from shared.flight import TWIN_STRATOS, AircraftParams, Envelope
 
 SCENARIO_VERSION = 1
 CRITERIA = ("obstacle", "length", "wind", "energy", "pollution")
@@ -191,12 +192,41 @@ class PollutionSpec:
     rate_per_m: float = 0.005
 
 
+#: The flight-path limits of the inverted envelope earlier versions shipped (climb 15 deg, descend
+#: 2 deg): a scenario that still carries them is rejected (`parse_scenario`).
+INVERTED_GAMMA_DEG = (-2.0, 15.0)
+
+
 @dataclass(frozen=True)
 class Kinematics:
-    airspeed_mps: float = 22.0
-    roll_max_deg: float = 6.0              # pi/30
-    gamma_min_deg: float = -15.0           # steepest descent, -pi/12
-    gamma_max_deg: float = 2.0             # steepest climb, pi/90
+    """The scenario's explicit overrides of the aircraft profile (``kinematics:``; Tab. 5.5).
+
+    ``None`` keeps the profile's value (`shared.flight.params.TWIN_STRATOS`: 22 m/s, roll pi/30,
+    steepest descent -pi/12, steepest climb pi/90). `params` is the profile the plant, the
+    energy model, eq. (5.11) and the MIL validation use; `envelope` the planner's constraints.
+    """
+
+    airspeed_mps: float | None = None
+    roll_max_deg: float | None = None
+    gamma_min_deg: float | None = None     # steepest descent (< 0)
+    gamma_max_deg: float | None = None     # steepest climb (> 0)
+
+    def params(self, base: AircraftParams = TWIN_STRATOS) -> AircraftParams:
+        """``base`` with the given fields replaced (radians inside the profile)."""
+        over: dict[str, float] = {}
+        if self.airspeed_mps is not None:
+            over["va_cmd_mps"] = self.airspeed_mps
+        if self.roll_max_deg is not None:
+            over["phi_max_rad"] = math.radians(self.roll_max_deg)
+        if self.gamma_min_deg is not None:
+            over["gamma_min_rad"] = math.radians(self.gamma_min_deg)
+        if self.gamma_max_deg is not None:
+            over["gamma_max_rad"] = math.radians(self.gamma_max_deg)
+        return replace(base, **over) if over else base
+
+    def envelope(self) -> Envelope:
+        """The still-air planner envelope of `params` (R = v_a^2 / (g tan phi_max), 469.6 m)."""
+        return self.params().envelope()
 
 
 @dataclass(frozen=True)
@@ -413,6 +443,27 @@ def _parse_criteria(d: Any) -> CriteriaSpec:
                         t0_s=_num(d, "t0_s", "criteria", lo=0, default=0.0))
 
 
+def _parse_kinematics(d: Any, source: str) -> Kinematics:
+    w = "kinematics"
+    k = _obj(d, w, set(), {"airspeed_mps", "roll_max_deg", "gamma_min_deg", "gamma_max_deg"})
+
+    def opt(key: str, lo: float, hi: float) -> float | None:
+        return _num(k, key, w, lo=lo, hi=hi) if key in k else None
+
+    kin = Kinematics(opt("airspeed_mps", 5, 100), opt("roll_max_deg", 0.5, 60),
+                     opt("gamma_min_deg", -45, -0.1), opt("gamma_max_deg", 0.1, 45))
+    p = kin.params()
+    pair = (round(math.degrees(p.gamma_min_rad), 9), round(math.degrees(p.gamma_max_rad), 9))
+    if pair == INVERTED_GAMMA_DEG:
+        raise GppError(
+            f"{source}: kinematics.gamma_min_deg / gamma_max_deg: (-2, 15) is the inverted Twin "
+            "Stratos envelope (climb at 15 deg, descend at 2 deg); the aircraft climbs at most 2 deg "
+            "and descends at most 15 deg (Tab. 5.3 / 5.13): gamma_min_deg is the steepest descent "
+            "and gamma_max_deg the steepest climb, so write (-15, 2), or leave both out to use the "
+            "aircraft profile")
+    return kin
+
+
 def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") -> Scenario:
     """A `Scenario` from a parsed YAML document; strict (see the module doc)."""
     d = _obj(doc, "scenario", _TOP_REQ, _TOP_OPT)
@@ -420,16 +471,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
     if ver != SCENARIO_VERSION:
         raise GppError(f"scenario.version: {ver!r} is not supported (expected {SCENARIO_VERSION})")
     sid = _str(d, "id", "scenario")
-    k = d.get("kinematics", {}) or {}
-    k = _obj(k, "kinematics", set(), {"airspeed_mps", "roll_max_deg", "gamma_min_deg", "gamma_max_deg"})
-    kin = Kinematics(_num(k, "airspeed_mps", "kinematics", lo=5, hi=100, default=22.0),
-                     _num(k, "roll_max_deg", "kinematics", lo=0.5, hi=60, default=6.0),
-                     _num(k, "gamma_min_deg", "kinematics", lo=-45, hi=-0.1, default=-15.0),
-                     _num(k, "gamma_max_deg", "kinematics", lo=0.1, hi=45, default=2.0))
-    if (kin.gamma_min_deg, kin.gamma_max_deg) == (-2.0, 15.0):
-        raise GppError(f"{source}: kinematics (gamma_min_deg, gamma_max_deg) = (-2, 15) is the inverted "
-                       "Twin Stratos envelope (climb 15 deg, descend 2 deg); the aircraft climbs at most "
-                       "2 deg and descends at most 15 deg (Tab. 5.3 / 5.13): use (-15, 2)")
+    kin = _parse_kinematics(d.get("kinematics", {}) or {}, source)
     m = _obj(d.get("margins", {}) or {}, "margins", set(),
              {"horizontal_m", "vertical_m", "planning_buffer_h_m", "planning_buffer_v_m"})
     margins = Margins(_num(m, "horizontal_m", "margins", lo=0, hi=10000, default=100.0),

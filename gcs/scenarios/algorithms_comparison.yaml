@@ -38,7 +38,8 @@ measurement: {radius_m: 2500.0, vertices: 8, alt_amsl_m: 2400.0, lane_spacing_m:
 pollution:
   center: {x_m: 8000.0, y_m: 5000.0, alt_amsl_m: 2400.0}
   rate_per_m: 0.005                          # Tab. 5.6
-kinematics: {airspeed_mps: 22.0, roll_max_deg: 6.0, gamma_min_deg: -15.0, gamma_max_deg: 2.0}  # Tab. 5.5
+# kinematics: the Twin Stratos profile (shared/flight/params.py; Tab. 5.3 / 5.5): 22 m/s, roll
+# pi/30, climb <= 2 deg, descent <= 15 deg. A `kinematics:` block here would override it.
 margins: {horizontal_m: 100.0, vertical_m: 100.0}                # Tab. 5.5
 decision: {max_waypoints_start: 3, max_waypoints_goal: 3, alt_min_m: 1200.0, alt_max_m: 3000.0,
            box_margin_m: 100.0}              # choice

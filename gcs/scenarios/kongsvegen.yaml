@@ -26,7 +26,8 @@ measurement: {radius_m: 6000.0, vertices: 8, alt_amsl_m: 5000.0, lane_spacing_m:
 pollution:
   center: {lat_deg: 78.8342, lon_deg: 12.6826, alt_amsl_m: 5000.0}      # Tab. 5.27
   rate_per_m: 0.005                                                    # Tab. 5.27
-kinematics: {airspeed_mps: 22.0, roll_max_deg: 6.0, gamma_min_deg: -15.0, gamma_max_deg: 2.0}  # Tab. 5.5
+# kinematics: the Twin Stratos profile (shared/flight/params.py; Tab. 5.3 / 5.5): 22 m/s, roll
+# pi/30, climb <= 2 deg, descent <= 15 deg. A `kinematics:` block here would override it.
 margins: {horizontal_m: 500.0, vertical_m: 100.0}                      # Tab. 5.27
 decision: {max_waypoints_start: 3, max_waypoints_goal: 3, alt_min_m: 2500.0, alt_max_m: 6000.0,
            box_margin_m: 500.0}        # choice

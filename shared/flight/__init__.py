@@ -5,13 +5,13 @@ from shared.flight.dubins import (DubinsAirplanePath, dubins_airplane_lengths,
                                   dubins_airplane_path, dubins_airplane_sample,
                                   dubins_path_through)
 from shared.flight.energy import WindField, eee_wh, isa_density_kg_m3, power_required_w
-from shared.flight.envelope import TWIN_STRATOS_ENVELOPE, Envelope
+from shared.flight.envelope import Envelope
 from shared.flight.errors import FlightError
 from shared.flight.guidance import PolylineTracker
 from shared.flight.metrics import (eee_path_wh, ft_bound_eq511_s, ft_bound_s, ft_s, len_m, ncol,
                                    npts, smoo)
 from shared.flight.model import AircraftState
-from shared.flight.params import TWIN_STRATOS, AircraftParams
+from shared.flight.params import TWIN_STRATOS, TWIN_STRATOS_ENVELOPE, AircraftParams
 from shared.flight.sim import FlightSim, Trajectory, simulate
 
 __all__ = [

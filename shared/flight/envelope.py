@@ -3,7 +3,9 @@
 The envelope is the set of constraints Omega_k of eq. (4.17): constant airspeed, a minimum turn
 radius that follows from the maximum roll angle under the coordinated-turn condition, and an
 **asymmetric** flight-path-angle range (the Twin Stratos climbs at no more than 2 deg but may
-dive at up to 15 deg, Tab. 5.3 / 5.13).
+dive at up to 15 deg, Tab. 5.3 / 5.13). The Twin Stratos values come from its aircraft profile,
+`shared.flight.params.TWIN_STRATOS` (``TWIN_STRATOS_ENVELOPE = TWIN_STRATOS.envelope()``, also
+importable from here).
 """
 
 from __future__ import annotations
@@ -27,8 +29,26 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
+class FlightPathLimits:
+    """The flight-path limits by meaning, for classes with ``gamma_min_rad`` (steepest descent,
+    < 0) and ``gamma_max_rad`` (steepest climb, > 0): `Envelope`, `AircraftParams`."""
+
+    gamma_min_rad: float
+    gamma_max_rad: float
+
+    @property
+    def climb_max_rad(self) -> float:
+        """Steepest climb, > 0 (= ``gamma_max_rad``)."""
+        return self.gamma_max_rad
+
+    @property
+    def descent_max_rad(self) -> float:
+        """Magnitude of the steepest descent, > 0 (= ``-gamma_min_rad``)."""
+        return -self.gamma_min_rad
+
+
 @dataclass(frozen=True)
-class Envelope:
+class Envelope(FlightPathLimits):
     """Constraints of an admissible Dubins airplane path.
 
     Attributes:
@@ -100,6 +120,10 @@ class Envelope:
         return math.tan(-self.gamma_min_rad)
 
 
-#: Twin Stratos planner constraints (Tab. 5.3): 22 m/s, roll <= pi/30, gamma in [-pi/12, pi/90].
-#: R = 22^2 / (9.80665 tan(pi/30)) = 469.57 m (the thesis rounds to 469 m in 5.2 and 470 m in 5.6).
-TWIN_STRATOS_ENVELOPE = Envelope.from_airspeed(22.0, math.pi / 30, -math.pi / 12, math.pi / 90)
+def __getattr__(name: str) -> object:
+    """``TWIN_STRATOS_ENVELOPE`` lives with the profile in `shared.flight.params` (which imports
+    this module); it stays importable from here (PEP 562)."""
+    if name == "TWIN_STRATOS_ENVELOPE":
+        from shared.flight.params import TWIN_STRATOS_ENVELOPE
+        return TWIN_STRATOS_ENVELOPE
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

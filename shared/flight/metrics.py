@@ -93,27 +93,24 @@ def ft_bound_s(start_m: np.ndarray, goal_m: np.ndarray, s_m: float,
     return _check_pos("s_m", s_m) * float(np.linalg.norm(b - a)) / _check_pos("va_mps", va_mps)
 
 
-def ft_bound_eq511_s(waypoints_m: np.ndarray, s_m: float, va_mps: float = 22.0,
-                     gamma_min_rad: float = -math.pi / 12.0,
-                     gamma_max_rad: float = math.pi / 90.0) -> float:
+def ft_bound_eq511_s(waypoints_m: np.ndarray, s_m: float,
+                     params: AircraftParams = TWIN_STRATOS) -> float:
     """Flight-time bound of eq. (5.11) for paths that change altitude.
 
-    FT <= s_m / v_a sum_n (horizontal_n + (w_n^z - w_{n+1}^z) / sin(gamma_n)).
-    The thesis prints the case without its comparison ("gamma_min if w_n^z - w_{n+1}^z,
-    gamma_max otherwise"). The reading that makes every vertical term positive and agrees with the
-    text's "slow climb rate" (5.7.2): a climb counts |dz| / sin(climb limit) (pi/90: 28.7 |dz|),
-    a descent |dz| / sin(descent limit) (pi/12: 3.9 |dz|). ``gamma_min_rad`` is the steepest
-    descent (< 0), ``gamma_max_rad`` the steepest climb (> 0).
+    FT <= s_m / v_a sum_n (horizontal_n + (w_n^z - w_{n+1}^z) / sin(gamma_n)), v_a and the
+    limits from the aircraft profile ``params``. The thesis prints the case without its
+    comparison ("gamma_min if w_n^z - w_{n+1}^z, gamma_max otherwise"). The reading that makes
+    every vertical term positive and agrees with the text's "slow climb rate" (5.7.2): a climb
+    counts |dz| / sin(climb limit) (Twin Stratos pi/90: 28.7 |dz|), a descent
+    |dz| / sin(descent limit) (pi/12: 3.9 |dz|).
     """
     w = validate_waypoints(waypoints_m)
-    va = _check_pos("va_mps", va_mps)
+    if not isinstance(params, AircraftParams):
+        raise FlightError(f"params must be AircraftParams, got {params!r}")
     sm = _check_pos("s_m", s_m)
-    if not (gamma_min_rad < 0.0 < gamma_max_rad):
-        raise FlightError(f"need gamma_min_rad < 0 < gamma_max_rad, got {gamma_min_rad!r}, "
-                          f"{gamma_max_rad!r}")
     d = np.diff(w, axis=0)
     horiz = np.hypot(d[:, 0], d[:, 1])
     dz_down = w[:-1, 2] - w[1:, 2]                      # w_n^z - w_{n+1}^z
-    vert = np.where(dz_down < 0.0, -dz_down / math.sin(gamma_max_rad),
-                    dz_down / math.sin(-gamma_min_rad))
-    return sm / va * float(np.sum(horiz + vert))
+    vert = np.where(dz_down < 0.0, -dz_down / math.sin(params.climb_max_rad),
+                    dz_down / math.sin(params.descent_max_rad))
+    return sm / params.va_cmd_mps * float(np.sum(horiz + vert))

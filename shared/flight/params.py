@@ -1,4 +1,9 @@
-"""Parameters of the Twin Stratos kinematic guidance model, its follower and its energy model.
+"""The Twin Stratos aircraft profile: the single source of its limits, gains and energy model.
+
+`TWIN_STRATOS` feeds the planner envelope (`AircraftParams.envelope`, `TWIN_STRATOS_ENVELOPE`), the
+plant clamps of eq. (5.9) (`shared.flight.model`, `shared.flight.sim`, the SIL), the energy model
+(`shared.flight.energy`), eq. (5.11) (`shared.flight.metrics`), the MIL validator and the GPP
+(`gcs.gpp`: a scenario's ``kinematics`` block overrides it explicitly, field by field).
 
 Sources (Kosior 2022): Tab. 5.1 (airframe), Tab. 5.3 (kinematic constraints of the guidance model),
 Tab. 5.4 (controller gains of eq. (5.9)). The drag polar, propulsive efficiency and controller
@@ -12,19 +17,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from shared.flight.envelope import Envelope, FlightPathLimits
 from shared.flight.errors import FlightError
 
 G_MPS2 = 9.80665
 
 
 @dataclass(frozen=True)
-class AircraftParams:
+class AircraftParams(FlightPathLimits):
     """Everything the plant, the L1 follower and the energy model need. SI units, radians.
 
     Gains are the symbols of eq. (5.9) / Tab. 5.4. Flight-path limits per Tab. 5.3 / 5.13: climb
     at most pi/90 (2 deg, "when ascending"), descend at most pi/12 (15 deg, "when descending");
-    ``gamma_min_rad`` is the steepest descent (negative), ``gamma_max_rad`` the steepest climb.
-    Its "theta_max" is the roll limit pi/30.
+    ``gamma_min_rad`` is the steepest descent (negative), ``gamma_max_rad`` the steepest climb
+    (also as the magnitudes `descent_max_rad` and `climb_max_rad`). Tab. 5.3's "theta_max" is
+    the roll limit pi/30.
     """
 
     # Tab. 5.4, eq. (5.9)
@@ -34,8 +41,8 @@ class AircraftParams:
     b_chi: float = 2.0          # 1/s, course P gain
     b_p_phi: float = 40.0       # 1/s^2, roll PD proportional
     b_d_phi: float = 3.9        # 1/s, roll PD derivative
-    # Tab. 5.3
-    gamma_min_rad: float = -math.pi / 12.0   # steepest descent, 15 deg
+    # Tab. 5.3 / 5.13
+    gamma_min_rad: float = -math.pi / 12.0   # steepest descent, -15 deg
     gamma_max_rad: float = math.pi / 90.0    # steepest climb, 2 deg
     phi_max_rad: float = math.pi / 30.0
     va_cmd_mps: float = 22.0
@@ -89,5 +96,24 @@ class AircraftParams:
         """Minimum turn radius at the commanded airspeed and the roll limit, R = v^2 / (g tan phi)."""
         return self.va_cmd_mps ** 2 / (G_MPS2 * math.tan(self.phi_max_rad))
 
+    def envelope(self, r_min_m: float | None = None) -> Envelope:
+        """The planner envelope of this aircraft (the constraints Omega_k of eq. 4.17).
 
+        R = v_a^2 / (g tan phi_max) at ``va_cmd_mps`` and ``phi_max_rad`` unless ``r_min_m``
+        is given (a planner may plan with a larger radius, e.g. one that holds in wind; a
+        smaller one raises FlightError); the flight-path range is this profile's."""
+        r = self.r_min_m
+        if r_min_m is not None:
+            if not (math.isfinite(r_min_m) and r_min_m >= r * (1.0 - 1e-12)):
+                raise FlightError(f"r_min_m must be >= the aircraft's turn radius {r:.1f} m, "
+                                  f"got {r_min_m!r}")
+            r = max(float(r_min_m), r)
+        return Envelope(r, self.gamma_min_rad, self.gamma_max_rad)
+
+
+#: The Twin Stratos (Tabs. 5.1, 5.3, 5.4): 22 m/s, roll <= pi/30, climb <= pi/90, descent <= pi/12.
 TWIN_STRATOS = AircraftParams()
+
+#: Its planner envelope: R = 22^2 / (9.80665 tan(pi/30)) = 469.57 m (the thesis rounds to 469 m
+#: in 5.2 and 470 m in 5.6), gamma in [-pi/12, pi/90].
+TWIN_STRATOS_ENVELOPE = TWIN_STRATOS.envelope()

@@ -108,3 +108,58 @@ def test_srtm_scenario_without_tiles_falls_back_and_says_so() -> None:
     built = build_map(load_scenario("zywiec"), None)
     assert built.terrain_source == "synthetic"
     assert "using synthetic terrain" in built.notes[0]
+
+
+def test_kinematics_default_to_the_aircraft_profile(tiny_doc: dict[str, Any]) -> None:
+    """Without a ``kinematics`` block every value is the profile's (one source); the shipped
+    scenarios carry none."""
+    from shared.flight import TWIN_STRATOS, TWIN_STRATOS_ENVELOPE
+    sc = parse_scenario(tiny_doc)
+    assert sc.kinematics.params() is TWIN_STRATOS
+    assert sc.kinematics.envelope() == TWIN_STRATOS_ENVELOPE
+    for name in ("zywiec", "kongsvegen", "algorithms_comparison"):
+        assert load_scenario(name).kinematics.params() is TWIN_STRATOS
+
+
+def test_kinematics_override_the_profile_explicitly(tiny_doc: dict[str, Any]) -> None:
+    import math
+
+    from shared.flight import TWIN_STRATOS
+    tiny_doc["kinematics"] = {"gamma_max_deg": 3.0, "airspeed_mps": 24.0}
+    k = parse_scenario(tiny_doc).kinematics
+    p = k.params()
+    assert p.gamma_max_rad == pytest.approx(math.radians(3.0))
+    assert p.va_cmd_mps == 24.0
+    assert (p.gamma_min_rad, p.phi_max_rad) == (TWIN_STRATOS.gamma_min_rad, TWIN_STRATOS.phi_max_rad)
+    env = k.envelope()
+    assert env.gamma_max_rad == p.gamma_max_rad and env.r_min_m == pytest.approx(p.r_min_m)
+    # the right-way-round pair written out is accepted
+    tiny_doc["kinematics"] = {"gamma_min_deg": -15.0, "gamma_max_deg": 2.0}
+    p = parse_scenario(tiny_doc).kinematics.params()
+    assert p.gamma_min_rad == pytest.approx(-math.pi / 12)
+    assert p.gamma_max_rad == pytest.approx(math.pi / 90)
+
+
+def test_the_inverted_envelope_is_rejected_with_the_reason(tiny_doc: dict[str, Any]) -> None:
+    """A file written for the inverted envelope (climb 15 deg, descend 2 deg) must not plan."""
+    tiny_doc["kinematics"] = {"airspeed_mps": 22.0, "roll_max_deg": 6.0, "gamma_min_deg": -2.0,
+                              "gamma_max_deg": 15.0}
+    with pytest.raises(GppError) as ei:
+        parse_scenario(tiny_doc, source="old.yaml")
+    msg = str(ei.value)
+    assert msg.startswith("old.yaml: kinematics.gamma_min_deg / gamma_max_deg: (-2, 15)")
+    assert "inverted" in msg and "climbs at most 2 deg and descends at most 15 deg" in msg
+    assert "(-15, 2)" in msg
+    # the old pair as integers is the same pair
+    tiny_doc["kinematics"] = {"gamma_min_deg": -2, "gamma_max_deg": 15}
+    with pytest.raises(GppError, match="inverted"):
+        parse_scenario(tiny_doc)
+
+
+def test_bad_kinematics_name_key_and_value(tiny_doc: dict[str, Any]) -> None:
+    tiny_doc["kinematics"] = {"gamma_max_deg": -3.0}
+    with pytest.raises(GppError, match=r"kinematics.gamma_max_deg: -3.0 must be >= 0.1"):
+        parse_scenario(tiny_doc)
+    tiny_doc["kinematics"] = {"climb_deg": 3.0}
+    with pytest.raises(GppError, match=r"kinematics.climb_deg: unknown key"):
+        parse_scenario(tiny_doc)

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from shared.flight import FlightError
+from shared.flight import TWIN_STRATOS, FlightError
 from shared.flight.metrics import (eee_path_wh, ft_bound_eq511_s, ft_bound_s, ft_s, len_m, ncol,
                                    npts, smoo)
 
@@ -57,6 +58,15 @@ def test_ft_bound_eq_5_11() -> None:
     descent = np.array([[0.0, 0.0, 1100.0], [1000.0, 0.0, 1000.0]])
     assert ft_bound_eq511_s(descent, 1.0) == pytest.approx(
         (1000.0 + 100.0 / math.sin(math.pi / 12)) / 22.0)
+    # the limits and the airspeed come from the aircraft profile
+    other = dataclasses.replace(TWIN_STRATOS, gamma_max_rad=0.1, gamma_min_rad=-0.2,
+                                va_cmd_mps=20.0)
+    assert ft_bound_eq511_s(climb, 1.0, other) == pytest.approx(
+        (1000.0 + 100.0 / math.sin(0.1)) / 20.0)
+    assert ft_bound_eq511_s(descent, 1.0, other) == pytest.approx(
+        (1000.0 + 100.0 / math.sin(0.2)) / 20.0)
+    with pytest.raises(FlightError, match="params"):
+        ft_bound_eq511_s(climb, 1.0, 22.0)  # type: ignore[arg-type]
 
 
 class CountBelow:

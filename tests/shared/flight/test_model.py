@@ -52,11 +52,14 @@ def test_steady_turn_at_roll_limit_has_coordinated_turn_rate() -> None:
 
 
 def test_climb_and_descent_respect_tab_5_3_limits() -> None:
+    """The plant clamps gamma^c to the profile: climb at pi/90, dive at pi/12 (Tab. 5.3)."""
     s0 = AircraftState.initial([0.0, 0.0, 500.0], 0.0).as_tuple()
     up = _run(s0, 200, 2000.0, 0.0)
-    assert up[4] == pytest.approx(math.pi / 12, abs=1e-6)
+    assert up[4] == pytest.approx(math.pi / 90, abs=1e-6)
+    assert up[4] == pytest.approx(TWIN_STRATOS.climb_max_rad, abs=1e-6)
     down = _run(s0, 200, 0.0, 0.0)
-    assert down[4] == pytest.approx(-math.pi / 90, abs=1e-6)
+    assert down[4] == pytest.approx(-math.pi / 12, abs=1e-6)
+    assert down[4] == pytest.approx(-TWIN_STRATOS.descent_max_rad, abs=1e-6)
     settle = _run(s0, 400, 510.0, 0.0)
     assert settle[2] == pytest.approx(510.0, abs=0.05)
 
