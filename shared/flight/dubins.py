@@ -7,6 +7,10 @@ change ``dz``. Let ``gamma_lim`` be the limit that applies to the sign of ``dz``
 (``gamma_max_rad`` for climbs, ``|gamma_min_rad|`` for descents: the envelope is **asymmetric**)
 and ``l_req = |dz| / tan(gamma_lim)`` the horizontal length the climb or descent needs.
 
+For the Twin Stratos (climb <= pi/90, descent <= pi/12) helices serve climbs: a 2 deg climb
+gains 35 m per km, so a climb of more than about 100 m over a few kilometres needs a helix or a
+longer route, while a descent of up to 15 deg is flown straight.
+
 * **low** altitude, ``l_req <= L``: the car path flown at the constant ``gamma = atan(dz / L)``.
 * **high** altitude, ``l_req >= L + 2 pi R``: ``k = floor((l_req - L) / (2 pi R))`` full helical
   turns at the constant limit angle. *Helix radius rule (our choice)*: the car path keeps ``R``
@@ -54,8 +58,9 @@ turn on the spot is not a Dubins path (the aircraft would have to fly a full loo
 should ask for explicitly with an intermediate pose).
 
 Where we differ from OMPL's ``OwenStateSpace`` (OMPL 2.0.1, measured in
-tests/shared/flight/test_dubins_ompl.py on 2 x 1000 seeded pairs): OMPL takes one symmetric pitch
-limit (we take the asymmetric range); wherever OMPL returns a path its length agrees with ours
+tests/shared/flight/test_dubins_ompl.py on 3 x 1000 seeded pairs): OMPL takes one symmetric pitch
+limit (we take the asymmetric range; the Twin Stratos envelope is compared per case, Owen at
+pi/90 for climbs and at pi/12 for descents); wherever OMPL returns a path its length agrees with ours
 (low altitude to 1e-9, medium/high to 1e-6 relative, limited by OMPL's bisections) and its
 geometry is never shorter than ours; but ``getPath`` returns None for 6 % (pi/12) to 14 % (pi/90)
 of the pairs (a third of the medium pairs at pi/12), where we return an admissible path whose

@@ -102,23 +102,65 @@ def random_pairs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
 # ------------------------------------------------------------------------------------ cases
 
 
-def test_low_altitude_straight_climb() -> None:
-    p = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 1100, 0], ENV)
+def test_low_altitude_straight_climb_and_descent() -> None:
+    # 60 m up over 2 km is 1.7 deg: within the 2 deg climb limit, flown straight
+    p = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 1060, 0], ENV)
     assert p.case == "low"
     assert p.length_2d_m == pytest.approx(2000.0)
-    assert p.length_m == pytest.approx(math.hypot(2000.0, 100.0))
-    assert p.gamma_rad == pytest.approx(math.atan(100.0 / 2000.0))
+    assert p.length_m == pytest.approx(math.hypot(2000.0, 60.0))
+    assert p.gamma_rad == pytest.approx(math.atan(60.0 / 2000.0))
     assert [s.kind for s in p.segments] == ["line"]
+    # 500 m down over 2 km is 14 deg: within the 15 deg descent limit, flown straight too
+    d = dubins_airplane_path([0, 0, 1500, 0], [0, 2000, 1000, 0], ENV)
+    assert d.case == "low" and [s.kind for s in d.segments] == ["line"]
+    assert d.length_m == pytest.approx(math.hypot(2000.0, 500.0))
+    assert d.gamma_rad == pytest.approx(-math.atan(0.25))
 
 
-def test_descent_uses_the_shallow_limit() -> None:
-    # 100 m down over 2 km would be 2.9 deg: steeper than the 2 deg descent limit -> not low
-    p = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 900, 0], ENV)
+def test_climb_uses_the_shallow_limit() -> None:
+    # 100 m up over 2 km would be 2.9 deg: steeper than the 2 deg climb limit -> not low
+    p = dubins_airplane_path([0, 0, 900, 0], [0, 2000, 1000, 0], ENV)
     assert p.case in ("medium", "high")
-    assert p.gamma_rad == pytest.approx(ENV.gamma_min_rad, abs=1e-9)
+    assert p.gamma_rad == pytest.approx(ENV.gamma_max_rad, abs=1e-9)
     assert p.length_m == pytest.approx(100.0 / math.sin(math.pi / 90), rel=1e-9)
-    # the same climb is low altitude (15 deg allowed)
-    assert dubins_airplane_path([0, 0, 900, 0], [0, 2000, 1000, 0], ENV).case == "low"
+    # the same drop is low altitude (15 deg allowed)
+    assert dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 900, 0], ENV).case == "low"
+
+
+@pytest.mark.parametrize("gamma_deg", [3.5, 10.0, 14.9])
+def test_steeper_than_2_deg_straight_descents_are_admissible_climbs_are_not(
+        gamma_deg: float) -> None:
+    """Would fail if the limits were swapped back: a straight 3.5 deg (up to 15 deg) descent is
+    the shortest path as it stands; the same climb needs more than the straight line."""
+    run = 3000.0
+    dz = run * math.tan(math.radians(gamma_deg))
+    down = dubins_airplane_path([0, 0, 2000 + dz, 0], [0, run, 2000, 0], ENV)
+    assert down.case == "low" and [s.kind for s in down.segments] == ["line"]
+    assert down.gamma_rad == pytest.approx(-math.radians(gamma_deg), rel=1e-12)
+    assert down.length_m == pytest.approx(math.hypot(run, dz), rel=1e-12)
+    up = dubins_airplane_path([0, 0, 2000, 0], [0, run, 2000 + dz, 0], ENV)
+    assert up.case in ("medium", "high")
+    assert up.gamma_rad == pytest.approx(math.pi / 90, abs=1e-9)
+    assert up.length_m == pytest.approx(dz / math.sin(math.pi / 90), rel=1e-9)
+    assert up.length_m > 1.5 * down.length_m
+    pts = down.sample(10.0)
+    slope = np.diff(pts[:, 2]) / np.hypot(*np.diff(pts[:, :2], axis=0).T)
+    assert slope.min() >= -math.tan(math.pi / 12) and slope.max() < -math.tan(math.pi / 90)
+
+
+def test_adaptive_lpp1_net_descent_is_shorter_than_14_3_km() -> None:
+    """AdaptiveLPP1's final leg (Tab. 5.18, SPEC.md map frame): 500 m down from (12000, 2500,
+    2100, pi) to (8700, 5700, 1600, pi/4). At a 2 deg descent limit no path could be shorter
+    than 500 / sin(2 deg) = 14.3 km, yet Tab. 5.19 rows 27-28 fly it in 9.5-9.6 km: at 15 deg
+    the shortest Dubins airplane path is a low-altitude one, well below both."""
+    s = np.array([12000.0, 2500.0, 2100.0, math.pi])
+    g = np.array([8700.0, 5700.0, 1600.0, math.pi / 4])
+    p = dubins_airplane_path(s, g, ENV)
+    assert 500.0 / math.sin(math.pi / 90) == pytest.approx(14326.0, abs=1.0)
+    assert p.length_m < 9518.0                      # Tab. 5.19 row 28, the shortest flown
+    assert p.case == "low" and -math.pi / 12 < p.gamma_rad < -math.pi / 90
+    straight = max(float(np.linalg.norm(g[:3] - s[:3])), 500.0 / math.sin(math.pi / 12))
+    assert p.length_m >= straight
 
 
 def test_high_altitude_climb_helix_first() -> None:
@@ -132,26 +174,40 @@ def test_high_altitude_climb_helix_first() -> None:
     assert p.length_m == pytest.approx(dz / math.sin(ENV.gamma_max_rad), rel=1e-12)
 
 
-def test_high_altitude_descent_helix_last_and_pure_vertical() -> None:
-    p = dubins_airplane_path([0, 0, 3000, 0], [3000, 0, 1000, 2.0], ENV)
-    assert p.case == "high" and p.segments[-1].kind == "helix" and p.word[-2] == "H"
-    assert p.length_m == pytest.approx(2000.0 / math.sin(math.pi / 90), rel=1e-12)
-    # straight up over the same point: only helical turns
+def test_helices_serve_climbs_a_15_deg_descent_needs_one_only_when_very_steep() -> None:
+    # 400 m up from a 3 km leg needs 11.5 km of horizontal path at 2 deg: helical turns first
+    up = dubins_airplane_path([0, 0, 1000, 0], [0, 3000, 1400, 0], ENV)
+    assert up.case == "high" and up.segments[0].kind == "helix" and up.segments[0].turns >= 2
+    assert up.length_2d_m == pytest.approx(400.0 / math.tan(math.pi / 90), rel=1e-12)
+    # the same 400 m down is a straight glide at 7.6 deg
+    down = dubins_airplane_path([0, 0, 1400, 0], [0, 3000, 1000, 0], ENV)
+    assert down.case == "low" and [s.kind for s in down.segments] == ["line"]
+    # 2000 m down over 3 km is beyond 15 deg: the helix comes last
+    steep = dubins_airplane_path([0, 0, 3000, 0], [3000, 0, 1000, 2.0], ENV)
+    assert steep.case == "high" and steep.segments[-1].kind == "helix" and steep.word[-2] == "H"
+    assert steep.length_m == pytest.approx(2000.0 / math.sin(math.pi / 12), rel=1e-12)
+
+
+def test_pure_vertical_climb_is_helical_turns_only() -> None:
     v = dubins_airplane_path([0, 0, 0, 1.0], [0, 0, 1000, 1.0], ENV)
     assert v.case == "high" and [s.kind for s in v.segments] == ["helix"]
-    assert v.length_m == pytest.approx(1000.0 / math.sin(math.pi / 12), rel=1e-12)
-    assert v.segments[0].radius_m == pytest.approx(1000 / math.tan(math.pi / 12) / (2 * math.pi))
+    assert v.length_m == pytest.approx(1000.0 / math.sin(math.pi / 90), rel=1e-12)
+    l_req = 1000.0 / math.tan(math.pi / 90)             # 28.6 km: 9 turns of 506 m
+    k = math.floor(l_req / (2 * math.pi * R))
+    assert v.segments[0].turns == k == 9
+    assert v.segments[0].radius_m == pytest.approx(l_req / (2 * math.pi * k))
 
 
 def test_medium_altitude_climb_and_descent_reach_the_lower_bound() -> None:
-    # 2 km apart; 700 m climb needs 2612 m horizontal (< 2000 + 2 pi R): medium
-    up = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 1700, 0], ENV)
+    # 2 km apart; a 120 m climb needs 3436 m horizontal (< 2000 + 2 pi R): medium
+    up = dubins_airplane_path([0, 0, 1000, 0], [0, 2000, 1120, 0], ENV)
     assert up.case == "medium" and len(up.word) == 4
-    assert up.length_m == pytest.approx(700.0 / math.sin(ENV.gamma_max_rad), rel=1e-9)
-    # descent of 150 m over 4 km: intermediate arc before the final turn (the reversed construction)
-    down = dubins_airplane_path([0, 0, 1000, 0], [0, 4000, 850, 0], ENV)
+    assert up.length_m == pytest.approx(120.0 / math.sin(ENV.gamma_max_rad), rel=1e-9)
+    # a descent of 1400 m over 4 km needs 5225 m at 15 deg: intermediate arc before the final
+    # turn (the reversed construction)
+    down = dubins_airplane_path([0, 0, 2400, 0], [0, 4000, 1000, 0], ENV)
     assert down.case == "medium" and len(down.word) == 4
-    assert down.length_m == pytest.approx(150.0 / math.sin(math.pi / 90), rel=1e-9)
+    assert down.length_m == pytest.approx(1400.0 / math.sin(math.pi / 12), rel=1e-9)
 
 
 def test_segments_chain_and_word_letters() -> None:
@@ -265,7 +321,18 @@ def test_hypothesis_single_paths_are_admissible(
     p = dubins_airplane_path(s[0], g[0], env)
     assert isinstance(p, DubinsAirplanePath)
     pts = p.sample(20.0)
+    # every sampled segment within the envelope: climb <= gamma_max, descent <= |gamma_min|,
+    # curvature <= 1 / R_min (small tolerances for the chords, see check_geometry)
     check_geometry(pts, np.array([0, len(pts)]), s, g, env, np.array([p.length_m]), 20.0)
+    assert p.length_m >= straight_line_bound_m(s[0], g[0], env) * (1 - 1e-12) - 1e-8
+
+
+def straight_line_bound_m(s: np.ndarray, g: np.ndarray, env: Envelope) -> float:
+    """No admissible path is shorter than the 3D distance, nor than |dz| / sin(the limit in the
+    direction of dz)."""
+    dz = float(g[2] - s[2])
+    lim = env.climb_max_rad if dz > 0 else env.descent_max_rad
+    return max(float(np.linalg.norm(g[:3] - s[:3])), abs(dz) / math.sin(lim))
 
 
 @settings(derandomize=True, max_examples=120, deadline=None)
@@ -344,8 +411,10 @@ def test_coincident_positions() -> None:
     assert "pair 1" in str(ei.value) and "5.0" in str(ei.value)
     with pytest.raises(FlightError, match="coincide"):
         dubins_path_through([[0, 0, 0, 0], [0, 0, 0, 1.0]], ENV, 10.0)
-    # same horizontal position at another altitude is a valid (helical) path
-    assert dubins_airplane_path([5, 6, 7, 0.5], [5, 6, 207, 0.5], ENV).case == "medium"
+    # same horizontal position at another altitude is a valid (helical) path: 200 m up needs
+    # 5.7 km of turns at 2 deg (high), 200 m down 746 m at 15 deg (less than a turn: medium)
+    assert dubins_airplane_path([5, 6, 7, 0.5], [5, 6, 207, 0.5], ENV).case == "high"
+    assert dubins_airplane_path([5, 6, 207, 0.5], [5, 6, 7, 0.5], ENV).case == "medium"
 
 
 def test_bad_envelope_step_and_count() -> None:
@@ -373,7 +442,7 @@ def test_compiled_sampling_matches_numpy() -> None:
     numpy path, exact start and goal poses, headings wrapped to [0, 2 pi)."""
     rng = np.random.default_rng(11)
     n = 2000
-    env = Envelope(300.0, -math.pi / 90, math.pi / 12)
+    env = Envelope(300.0, -math.pi / 12, math.pi / 90)
     s = np.column_stack([rng.uniform(-5e3, 5e3, (n, 2)), rng.uniform(500, 1500, n),
                          rng.uniform(-7, 7, n)])
     g = np.column_stack([rng.uniform(-5e3, 5e3, (n, 2)), rng.uniform(500, 1500, n),
