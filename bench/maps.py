@@ -9,6 +9,11 @@
 * ``wind4d_1e6_s``: `WindMap.wind_enu_mps_at` on a synthetic 9x9x9x13 forecast, each point with
   its own time (4D linear, eq. 3.9). Target <= 0.2 s.
 * ``obstacle_free_1e6_s``: `ObstacleMap.is_free` = terrain + the 50 prisms with the margins.
+* ``terrain_envelope_1000x1000_s`` (and ``..._10m_r500_s``): the horizontal terrain margin,
+  `shared.maps.dilation.disc_max_filter` of a 1000 x 1000 float32 elevation grid over the
+  margin disc, once per map: 30 m spacing and a 200 m margin (Żywiec's on a 30 m DEM), and the
+  heaviest case we plan for, 10 m spacing and 500 m (Kongsvegen's margin on a 10 m DEM).
+  Target <= 0.5 s each.
 
 Points are seeded uniform over the map (x, y), 0-3000 m AMSL and 0-12 h. Times are wall-clock
 best of ``--repeat`` runs (the machine is shared; the best run is the least disturbed one).
@@ -32,7 +37,8 @@ import numpy as np
 from shared.geo import LocalFrame
 from shared.maps import Airspace, Terrain, WindMap
 
-TARGETS_S = {"terrain_free_1e6_s": 0.06, "airspace50_free_1e6_s": 0.25, "wind4d_1e6_s": 0.2}
+TARGETS_S = {"terrain_free_1e6_s": 0.06, "airspace50_free_1e6_s": 0.25, "wind4d_1e6_s": 0.2,
+             "terrain_envelope_1000x1000_s": 0.5, "terrain_envelope_1000x1000_10m_r500_s": 0.5}
 ZYWIEC = LocalFrame(49.685, 19.19, 0.0)
 ZYWIEC_BOX = (49.65, 19.13, 49.82, 19.28)
 
@@ -91,6 +97,12 @@ def run(n: int, repeat: int) -> dict[str, float | None]:
     out["obstacle_free_1e6_s"] = _best_of(lambda: obstacle.is_free(pts), repeat)
     if n != 1_000_000:
         out = {k: (None if v is None else v * 1e6 / n) for k, v in out.items()}
+    from shared.maps.dilation import disc_max_filter
+    elev = rng.normal(1000.0, 300.0, (1000, 1000)).astype(np.float32)
+    out["terrain_envelope_1000x1000_s"] = _best_of(
+        lambda: disc_max_filter(elev, 30.0, 30.0, 200.0), repeat)
+    out["terrain_envelope_1000x1000_10m_r500_s"] = _best_of(
+        lambda: disc_max_filter(elev, 10.0, 10.0, 500.0), repeat)
     return out
 
 
@@ -104,13 +116,13 @@ def main() -> int:
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
-    print(f"{'shared.maps query (10^6 points)':<34}{'seconds':>10}{'target':>10}  ok")
+    print(f"{'shared.maps query (10^6 points)':<40}{'seconds':>10}{'target':>10}  ok")
     for key, val in res.items():
         target = TARGETS_S.get(key)
         shown = "n/a" if val is None else f"{val:.4f}"
         tgt = "-" if target is None else f"{target:.2f}"
         ok = "" if val is None or target is None else ("yes" if val <= target else "NO")
-        print(f"{key:<34}{shown:>10}{tgt:>10}  {ok}")
+        print(f"{key:<40}{shown:>10}{tgt:>10}  {ok}")
     return 0
 
 

@@ -149,10 +149,14 @@ def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenari
         raise GppError(f"{name}: position ({pose[0]:.0f}, {pose[1]:.0f}) m is outside the map box "
                        f"x [{xmin:.0f}, {xmax:.0f}], y [{ymin:.0f}, {ymax:.0f}]")
     mv, mh = sc.margins.vertical_m, sc.margins.horizontal_m
-    if not bool(bundle.terrain.is_free(p, mv)[0]):
+    om = bundle.obstacle_map()
+    floor = float(om.terrain_floor_m(p[:, 0], p[:, 1])[0])
+    if not float(pose[2]) > floor:
         ground = float(bundle.terrain.elevation_m(p[:, 0], p[:, 1])[0])
-        raise GppError(f"{name}.alt_amsl_m: {float(pose[2])!r} is inside terrain + vertical margin "
-                       f"(ground {ground:.0f} m + {mv:.0f} m)")
+        high = floor - om.margin_v_m
+        raise GppError(f"{name}.alt_amsl_m: {float(pose[2])!r} is inside terrain + margins (ground "
+                       f"{ground:.0f} m, highest within {om.margin_h_m:.0f} m {high:.0f} m, "
+                       f"+ {mv:.0f} m)")
     if bundle.airspace is not None and bool(bundle.airspace.contains(p, mh, mv)[0]):
         ids = [z.id for z in bundle.airspace.zones if bool(z.contains(p, mh, mv)[0])]
         raise GppError(f"{name}: pose ({pose[0]:.0f}, {pose[1]:.0f}, {pose[2]:.0f}) m is inside "

@@ -17,8 +17,9 @@ one `dubins_airplane_lengths` and one `dubins_airplane_sample` call; the zigzag 
 template shifted per candidate; terrain, airspace, wind, power and pollution are each queried once
 for all sampled points. Criteria (Tab. 4.1):
 
-* c_o, eqs. (4.6)-(4.8): ``s_fo`` x number of sampled points below terrain + vertical margin or
-  outside the map (or within ``edge_buffer_m`` of its edge: the follower must not be blown out
+* c_o, eqs. (4.6)-(4.8): ``s_fo`` x number of sampled points below the terrain envelope (the
+  highest terrain within the horizontal margin, `shared.maps.dilation`, as in the obstacle map)
+  + vertical margin, or outside the map (or within ``edge_buffer_m`` of its edge: the follower must not be blown out
   of the map), plus the number inside an NFZ grown by the margins (not normalised, 4.4.2).
 * c_m, eq. (4.10): ``s_fm`` x total 3D length of the Dubins paths, summed over the sampled
   segments (chords: on a 469 m turn sampled every 100 m the chord is 0.2 % short of the arc;
@@ -58,6 +59,7 @@ from shared.flight.dubins import dubins_airplane_sample, dubins_path_through
 from shared.flight.energy import isa_density_kg_m3
 from shared.flight.params import G_MPS2
 from shared.flight.model import ground_speed_array
+from shared.maps.dilation import dilated_terrain
 
 TWO_PI = 2.0 * math.pi
 _SIG = math.pi / 6.0                    # sigma of the wind Gaussians (4.4.2, "chosen empirically")
@@ -171,6 +173,8 @@ class GppProblem:
         self.polygon = polygon if self.measuring else None
         self.n_s_max, self.n_g_max = int(n_s_max), int(n_g_max)
         self.margin_h_m, self.margin_v_m = float(margin_h_m), float(margin_v_m)
+        # the terrain as the obstacle map sees it: the highest ground within the horizontal margin
+        self.terrain_envelope = dilated_terrain(terrain, self.margin_h_m)
         self.step = float(sample_step_m)
         self.wind_aware = bool(energy_wind_aware)
         self.t0_s = float(t0_s)
@@ -387,10 +391,10 @@ class GppProblem:
     def _init_fast_tables(self) -> None:
         """Tables of the fast cost pass (`evaluate`): terrain block maxima and the zigzag's
         wind runs. Pure functions of the maps and the templates, built once."""
-        # Terrain: the highest node of each block of _BLOCK x _BLOCK cells (one node wider on
-        # every side), + 1 m for the float32 rounding of the bilinear coefficients. A point
-        # above it + the margin is free without the bilinear test (bilinear <= corner max).
-        t = self.terrain
+        # Terrain (its envelope): the highest node of each block of _BLOCK x _BLOCK cells (one
+        # node wider on every side), + 1 m for the float32 rounding of the bilinear coefficients.
+        # A point above it + the margin is free without the bilinear test (bilinear <= corner max).
+        t = self.terrain_envelope
         e = np.asarray(t.elev_m, dtype=float)
         ny, nx = e.shape
         x0, _, y0, _ = t.bounds_m
@@ -450,7 +454,7 @@ class GppProblem:
         if idx.size:
             q = np.empty((idx.size, 3))
             q[:, 0], q[:, 1], q[:, 2] = x[idx], y[idx], z[idx]
-            bad[idx] = ~self.terrain.is_free(q, self.margin_v_m)
+            bad[idx] = ~self.terrain_envelope.is_free(q, self.margin_v_m)
         return bad.astype(float)
 
     def _zigzag_bad(self, v: int, centres_xy: np.ndarray) -> np.ndarray:

@@ -11,11 +11,11 @@ from shared.maps.airspace import Airspace, NoFlyZone
 from shared.maps.wind import WindMap, meteorological_from_wind_enu, wind_enu_from_meteorological
 from shared.maps.measurement import (MeasurementMap, PollutionGrid, PollutionModel,
                                      pollution_from_npz_arrays)
-from shared.maps.obstacle import Collision, CollisionCounts, FloorGrid, ObstacleMap
+from shared.maps.obstacle import Collision, CollisionCounts, ObstacleMap
 from shared.maps.bundle import MapBundle
 
 __all__ = [
-    "Airspace", "Collision", "CollisionCounts", "FloorGrid", "MapBundle", "MapError",
+    "Airspace", "Collision", "CollisionCounts", "MapBundle", "MapError",
     "MeasurementMap", "NoFlyZone", "ObstacleMap", "PollutionGrid",
     "PollutionModel", "Terrain", "WindMap", "fill_voids", "meteorological_from_wind_enu",
     "pollution_from_npz_arrays", "read_hgt", "srtm_tile_name", "wind_enu_from_meteorological",

@@ -5,10 +5,13 @@ here?" for map-frame points (x east, y north m; z AMSL m). A point is **free** w
 
 * it is finite and inside the planning box `box_m` = (x_min, x_max, y_min, y_max) (closed),
   which defaults to, and is always clipped to, the terrain grid's extent;
-* terrain, eq. (3.8) with a vertical margin: `z > elevation(x, y) + margin_v_m` (bilinear
-  terrain). The 2.5D terrain gets only the vertical margin: a point 10 m beside a cliff but
-  more than `margin_v_m` above the ground under it is free. Plan with a horizontal buffer
-  through the airspace margin, or a larger vertical margin, where cliffs matter;
+* terrain, eq. (3.8) with both margins (Tab. 5.5 #4, "minimal distance to terrain and NFZ"):
+  `z > H(x, y) + margin_v_m`, where `H` is the *terrain envelope*, the highest terrain within
+  `margin_h_m` horizontally (`shared.maps.dilation`: the elevation grid max-filtered over the
+  margin disc once per map, bilinear between nodes). So a point 150 m beside a cliff face is
+  not free with a 200 m horizontal margin however high it is above the ground under it, unless
+  it also clears the cliff top by `margin_v_m`. `terrain_envelope` is that surface and
+  `terrain_floor_m(x, y)` the lowest free altitude over terrain (`H + margin_v_m`);
 * airspace, eq. (3.13) with both margins: outside every no-fly prism grown horizontally by
   `margin_h_m` (a disc around the polygon) and vertically by `margin_v_m` at floor and ceiling
   (`Airspace.contains`).
@@ -16,8 +19,8 @@ here?" for map-frame points (x east, y north m; z AMSL m). A point is **free** w
 NaN coordinates, points outside the box and points outside the terrain grid are NOT free.
 
 Thread safety: immutable; queries may run concurrently (the airspace's lazily built acceleration
-grid is at worst built twice). `floor_grid_m` returns a `FloorGrid` for quick conservative scalar
-lookups in the local planner.
+grid is at worst built twice). Construction computes the terrain envelope (a few tens of ms for
+10^6 nodes, bench/maps.py).
 """
 
 from __future__ import annotations
@@ -30,11 +33,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from shared.maps.airspace import Airspace
+from shared.maps.dilation import dilated_terrain
 from shared.maps.errors import MapError
 from shared.maps.grid import as_points, checked_margin
-from shared.maps.geometry import BOUNDARY_TOL_M, signed_distance_m
 
-__all__ = ["ObstacleMap", "Collision", "CollisionCounts", "FloorGrid", "TerrainLike"]
+__all__ = ["ObstacleMap", "Collision", "CollisionCounts", "TerrainLike"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -47,6 +50,8 @@ class TerrainLike(Protocol):
     x_m: FloatArray
     y_m: FloatArray
     elev_m: NDArray[Any]
+
+    def elevation_m(self, x_m: ArrayLike, y_m: ArrayLike) -> FloatArray: ...
 
     def is_free(self, points: ArrayLike, margin_m: float = 0.0) -> BoolArray: ...
 
@@ -70,8 +75,8 @@ class Collision:
 class CollisionCounts:
     """Per-layer collision counts of a point set (`ObstacleMap.collision_counts`).
 
-    `outside`: NaN, outside the box or the terrain grid; `terrain`: inside but not above
-    terrain + margin; `airspace`: inside the box and in a grown no-fly prism (may also be a
+    `outside`: NaN, outside the box or the terrain grid; `terrain`: inside but not above the
+    terrain envelope + vertical margin; `airspace`: inside the box and in a grown no-fly prism (may also be a
     terrain collision); `colliding`: points that are not free (each counted once) = NCOL.
     """
 
@@ -89,7 +94,10 @@ class CollisionCounts:
 
 @dataclass(frozen=True, eq=False)
 class ObstacleMap:
-    """Terrain + airspace with safety margins (module docstring). Margins in metres, >= 0."""
+    """Terrain + airspace with safety margins (module docstring). Margins in metres, >= 0.
+
+    ``terrain`` is the map's terrain as given; every free / clearance / collision query uses
+    `terrain_envelope` (the same when ``margin_h_m`` is 0)."""
 
     terrain: TerrainLike
     airspace: Airspace | None = None
@@ -97,6 +105,7 @@ class ObstacleMap:
     margin_v_m: float = 100.0
     box_m: tuple[float, float, float, float] | None = None
     _box: tuple[float, float, float, float] = field(init=False, repr=False)
+    _envelope: TerrainLike = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "margin_h_m", checked_margin("margin_h_m", self.margin_h_m))
@@ -121,11 +130,27 @@ class ObstacleMap:
                                f"grid {grid}")
             object.__setattr__(self, "box_m", b)
         object.__setattr__(self, "_box", box)
+        object.__setattr__(self, "_envelope", dilated_terrain(self.terrain, self.margin_h_m))
 
     @property
     def bounds_m(self) -> tuple[float, float, float, float]:
         """The effective box (x_min, x_max, y_min, y_max): `box_m` clipped to the terrain grid."""
         return self._box
+
+    @property
+    def terrain_envelope(self) -> TerrainLike:
+        """The highest terrain within ``margin_h_m`` horizontally, on the terrain's grid (a
+        `shared.maps.Terrain`: ``x_m``, ``y_m``, ``elev_m``, ``elevation_m(x, y)``; bilinear
+        between nodes; `shared.maps.dilation`). ``terrain`` itself when ``margin_h_m`` is 0."""
+        return self._envelope
+
+    def terrain_floor_m(self, x_m: ArrayLike, y_m: ArrayLike) -> FloatArray:
+        """``(N,)`` lowest free altitude over terrain, AMSL [m]: `terrain_envelope` + the vertical
+        margin, so both margins are in it (a point is terrain-free iff z is above it). NaN
+        outside the terrain grid. No-fly zones are not in it (`is_free` has them)."""
+        x = np.asarray(x_m, dtype=np.float64).reshape(-1)
+        y = np.asarray(y_m, dtype=np.float64).reshape(-1)
+        return np.asarray(self._envelope.elevation_m(x, y), dtype=np.float64) + self.margin_v_m
 
     # -- point queries --------------------------------------------------------------------------
 
@@ -137,10 +162,11 @@ class ObstacleMap:
         return inside
 
     def is_free(self, points: ArrayLike) -> BoolArray:
-        """bool `(N,)`: free w.r.t. terrain (3.8) and airspace (3.13) with margins, in the box."""
+        """bool `(N,)`: free w.r.t. terrain (3.8, the terrain envelope) and airspace (3.13) with
+        margins, in the box."""
         p = as_points(points)
         free = self._in_box(p)
-        free &= self.terrain.is_free(p, self.margin_v_m)
+        free &= self._envelope.is_free(p, self.margin_v_m)
         idx = np.flatnonzero(free)
         if len(idx) and len(self.airspace):  # type: ignore[arg-type]
             sub = p[idx] if len(idx) < len(p) else p
@@ -160,7 +186,7 @@ class ObstacleMap:
         """Per-layer counts (see `CollisionCounts`)."""
         p = as_points(points)
         inside = self._in_box(p)
-        clearance = self.terrain.clearance_m(p)
+        clearance = self._envelope.clearance_m(p)
         inside &= ~np.isnan(clearance)
         terrain_hit = inside & ~(clearance > self.margin_v_m)
         air_hit = np.zeros(len(p), dtype=bool)
@@ -174,9 +200,10 @@ class ObstacleMap:
                                colliding=int(np.count_nonzero(colliding)))
 
     def clearance_m(self, points: ArrayLike) -> FloatArray:
-        """`(N,)` height above the terrain, z - elevation(x, y) [m] (no margin subtracted; NaN
-        outside the terrain grid or for NaN input)."""
-        return np.asarray(self.terrain.clearance_m(as_points(points)), dtype=np.float64)
+        """`(N,)` height above the terrain envelope, z - H(x, y) [m]: above the highest terrain
+        within ``margin_h_m`` (no vertical margin subtracted; NaN outside the terrain grid or
+        for NaN input). With ``margin_h_m = 0``, the height above the ground."""
+        return np.asarray(self._envelope.clearance_m(as_points(points)), dtype=np.float64)
 
     # -- polylines ------------------------------------------------------------------------------
 
@@ -216,143 +243,3 @@ class ObstacleMap:
                 i = int(bad[0])
                 return Collision(int(sg[i]), float(fr[i]), q[i].copy())
         return None
-
-    # -- quick lookups for the local planner ----------------------------------------------------
-
-    def floor_grid_m(self, cell_m: float) -> FloorGrid:
-        """A conservative 2D summary on square cells of `cell_m` metres over the box.
-
-        `FloorGrid.floor_amsl_m[iy, ix]`: the lowest free altitude AMSL over the cell's terrain,
-        max of the terrain nodes of every terrain cell overlapping the grid cell (an upper bound
-        of the bilinear surface there) + `margin_v_m`. NFZ prisms have floors and ceilings, so
-        they are not folded into that number: `nfz_mask[k, iy, ix]` marks the cells that may
-        touch zone k grown by `margin_h_m`, with the vertical band
-        `[nfz_floor_m[k], nfz_ceiling_m[k]]` (already widened by `margin_v_m`).
-        `FloorGrid.is_free(points)` True implies `ObstacleMap.is_free(points)` True.
-        """
-        c = float(cell_m)
-        if not (math.isfinite(c) and c > 0):
-            raise MapError(f"floor_grid_m cell_m must be finite and > 0, got {cell_m!r}")
-        x0, x1, y0, y1 = self._box
-        nx = max(int(math.ceil((x1 - x0) / c)), 1)
-        ny = max(int(math.ceil((y1 - y0) / c)), 1)
-        tx, ty = np.asarray(self.terrain.x_m, float), np.asarray(self.terrain.y_m, float)
-        elev = np.asarray(self.terrain.elev_m, dtype=np.float64)
-        ky = np.arange(ny, dtype=np.float64)
-        kx = np.arange(nx, dtype=np.float64)
-        rows = _range_max(elev, ty, y0 + c * ky, y0 + c * (ky + 1.0), axis=0)
-        cellmax = _range_max(rows, tx, x0 + c * kx, x0 + c * (kx + 1.0), axis=1)
-        floor = cellmax + self.margin_v_m
-        zones = self.airspace.zones  # type: ignore[union-attr]
-        mask = np.zeros((len(zones), ny, nx), dtype=bool)
-        half_diag = c * math.sqrt(0.5)
-        cx = x0 + c * (np.arange(nx) + 0.5)
-        cy = y0 + c * (np.arange(ny) + 0.5)
-        for k, z in enumerate(zones):
-            bx0, bx1, by0, by1 = z.bbox_m
-            r = self.margin_h_m + half_diag
-            ix = np.flatnonzero((cx >= bx0 - r) & (cx <= bx1 + r))
-            iy = np.flatnonzero((cy >= by0 - r) & (cy <= by1 + r))
-            if not len(ix) or not len(iy):
-                continue
-            gx, gy = np.meshgrid(cx[ix], cy[iy])
-            sd = np.empty(gx.size)
-            fx, fy = gx.ravel(), gy.ravel()
-            for s in range(0, len(fx), _CHUNK):
-                sd[s:s + _CHUNK] = signed_distance_m(fx[s:s + _CHUNK], fy[s:s + _CHUNK],
-                                                     z.polygon_m)
-            touch = (sd - half_diag <= self.margin_h_m + BOUNDARY_TOL_M).reshape(gx.shape)
-            mask[k][np.ix_(iy, ix)] = touch
-        fl = np.array([z.floor_m - self.margin_v_m for z in zones], dtype=np.float64)
-        ce = np.array([z.ceiling_m + self.margin_v_m for z in zones], dtype=np.float64)
-        for a in (floor, mask, fl, ce):
-            a.setflags(write=False)
-        return FloorGrid(x0, y0, c, self._box, floor, mask, fl, ce)
-
-
-def _range_max(a: FloatArray, nodes: FloatArray, lo: FloatArray, hi: FloatArray,
-               axis: int) -> FloatArray:
-    """Max of `a` along `axis` over the nodes of every grid cell overlapping [lo_i, hi_i]."""
-    n = len(nodes)
-    step = (nodes[-1] - nodes[0]) / (n - 1)
-    i0 = np.clip(np.floor((lo - nodes[0]) / step), 0, n - 1).astype(np.int64)
-    i1 = np.clip(np.ceil((hi - nodes[0]) / step), 0, n - 1).astype(np.int64)
-    width = int(np.max(i1 - i0)) + 1
-    idx = np.minimum(i0[:, None] + np.arange(width)[None, :], i1[:, None])  # (m, width)
-    g = np.take(a, idx.ravel(), axis=axis)
-    shape = list(a.shape)
-    shape[axis:axis + 1] = [len(lo), width]
-    out: FloatArray = np.max(g.reshape(shape), axis=axis + 1)
-    return out
-
-
-@dataclass(frozen=True, eq=False)
-class FloorGrid:
-    """Conservative cell summary of an obstacle map (see `ObstacleMap.floor_grid_m`).
-
-    Cell (iy, ix) spans x in [x0_m + ix*cell_m, x0_m + (ix+1)*cell_m), likewise y; the last
-    row/column may reach beyond the box, whose bounds `box_m` (x_min, x_max, y_min, y_max) still
-    apply. Arrays are read-only.
-    """
-
-    x0_m: float
-    y0_m: float
-    cell_m: float
-    box_m: tuple[float, float, float, float]
-    floor_amsl_m: FloatArray          # (ny, nx)
-    nfz_mask: BoolArray               # (zones, ny, nx)
-    nfz_floor_m: FloatArray           # (zones,) floor - margin_v_m
-    nfz_ceiling_m: FloatArray         # (zones,) ceiling + margin_v_m
-    _offsets: NDArray[np.int64] = field(init=False, repr=False)
-    _zone: NDArray[np.int64] = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        # Per-cell zone lists (CSR, cell = iy * nx + ix) so `is_free` touches only the zones of
-        # each point's cell.
-        k, cells = np.nonzero(self.nfz_mask.reshape(len(self.nfz_mask), -1))
-        order = np.argsort(cells, kind="stable")
-        counts = np.bincount(cells, minlength=self.floor_amsl_m.size)
-        offsets = np.zeros(self.floor_amsl_m.size + 1, dtype=np.int64)
-        np.cumsum(counts, out=offsets[1:])
-        object.__setattr__(self, "_offsets", offsets)
-        object.__setattr__(self, "_zone", k[order].astype(np.int64))
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        ny, nx = self.floor_amsl_m.shape
-        return int(ny), int(nx)
-
-    def cell_index(self, x_m: ArrayLike, y_m: ArrayLike) -> tuple[NDArray[np.intp],
-                                                                  NDArray[np.intp], BoolArray]:
-        """(iy, ix, valid) of map-frame coordinates; invalid (outside the box, NaN) -> 0, 0."""
-        x, y = np.asarray(x_m, float), np.asarray(y_m, float)
-        bx0, bx1, by0, by1 = self.box_m
-        valid = (x >= bx0) & (x <= bx1) & (y >= by0) & (y <= by1)
-        ny, nx = self.shape
-        ix = np.where(valid, np.minimum((x - self.x0_m) // self.cell_m, nx - 1), 0).astype(np.intp)
-        iy = np.where(valid, np.minimum((y - self.y0_m) // self.cell_m, ny - 1), 0).astype(np.intp)
-        return iy, ix, valid
-
-    def floor_at_m(self, x_m: ArrayLike, y_m: ArrayLike) -> FloatArray:
-        """Terrain floor (cell max + vertical margin) AMSL [m]; +inf outside the box."""
-        iy, ix, valid = self.cell_index(x_m, y_m)
-        return np.where(valid, self.floor_amsl_m[iy, ix], np.inf)
-
-    def is_free(self, points: ArrayLike) -> BoolArray:
-        """Conservative free test: True implies the obstacle map says free."""
-        p = as_points(points)
-        iy, ix, valid = self.cell_index(p[:, 0], p[:, 1])
-        free = valid & (p[:, 2] > self.floor_amsl_m[iy, ix])
-        sel = np.flatnonzero(free)
-        cell = iy[sel] * self.shape[1] + ix[sel]
-        cnt = self._offsets[cell + 1] - self._offsets[cell]
-        if not cnt.any():
-            return free
-        point = np.repeat(sel, cnt)
-        pair = np.arange(int(cnt.sum())) + np.repeat(self._offsets[cell] - (np.cumsum(cnt) - cnt),
-                                                     cnt)
-        zone = self._zone[pair]
-        z = p[point, 2]
-        inside = (z >= self.nfz_floor_m[zone]) & (z <= self.nfz_ceiling_m[zone])
-        free[point[inside]] = False
-        return free

@@ -2,7 +2,17 @@
 on variants of the tiny scenario, computed by the cost function as it was before the speed-ups
 of issue 6 (commit e223471). Only rerun it on purpose (a deliberate change of the cost function).
 
-    .venv/bin/python tests/gcs/gpp/make_gpp_criteria_ref.py
+The stored file was made with that commit's code on the right-way-round Twin Stratos envelope
+(issue 14: climb <= 2 deg, descent <= 15 deg; e223471 defaulted to the inverted one, so the
+envelope is given to it explicitly with ``--explicit-envelope``):
+
+    git archive e223471 | tar -x -C /tmp/gpp_e223471
+    PYTHONPATH=/tmp/gpp_e223471 .venv/bin/python tests/gcs/gpp/make_gpp_criteria_ref.py \
+        --explicit-envelope
+
+The tiny scenario's planning horizontal margin (160 m) is below its 200 m terrain grid, so the
+horizontal terrain margin (`shared.maps.dilation`, which e223471 lacks) changes none of these
+criteria; tests/gcs/gpp/test_gpp_problem.py checks it against the obstacle map instead.
 """
 
 from __future__ import annotations
@@ -54,9 +64,13 @@ def problem_of(doc: dict[str, Any]) -> Any:
     return build_problem(sc, build_map(sc).bundle)
 
 
-def main() -> None:
+def main(argv: list[str]) -> None:
+    explicit = "--explicit-envelope" in argv
     arrays: dict[str, np.ndarray] = {}
     for i, (name, doc) in enumerate(variants().items()):
+        if explicit:        # the Twin Stratos envelope for code that predates the profile
+            doc["kinematics"] = {"airspeed_mps": 22.0, "roll_max_deg": 6.0,
+                                 "gamma_min_deg": -15.0, "gamma_max_deg": 2.0}
         p = problem_of(doc)
         X = candidates(p, 100 + i)
         c = p.evaluate(X)
@@ -67,4 +81,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

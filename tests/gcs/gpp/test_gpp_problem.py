@@ -172,3 +172,27 @@ def test_the_plan_path_is_drawn_with_the_solver_the_cost_function_used(problem: 
     assert ("sample", True) in calls and ("through", True) in calls
     assert all(c is True for _, c in calls), calls
     assert path.shape[1] == 4 and len(path) > 10
+
+
+def test_obstacle_criterion_keeps_the_horizontal_terrain_margin(tiny_doc: dict[str, Any]) -> None:
+    """c_o counts a sampled point against the terrain envelope (the highest ground within the
+    planning horizontal margin), like `shared.maps.ObstacleMap.is_free` with the same margins."""
+    from shared.maps import ObstacleMap
+
+    tiny_doc["margins"]["horizontal_m"] = 300.0      # + the 60 m buffer: beyond the 200 m grid
+    problem = _problem(tiny_doc)
+    assert problem.margin_h_m == 360.0
+    om = ObstacleMap(problem.terrain, None, margin_h_m=problem.margin_h_m,
+                     margin_v_m=problem.margin_v_m)
+    x0, x1, y0, y1 = problem._edge
+    rng = np.random.default_rng(7)
+    n = 50_000
+    x, y = rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)
+    floor = om.terrain_floor_m(x, y)
+    z = floor + rng.uniform(-150.0, 150.0, n)
+    bad = problem._bad_points(x, y, z)
+    assert np.array_equal(bad == 1.0, ~om.is_free(np.column_stack([x, y, z])))
+    # beside a slope, above the ground + vertical margin but below the envelope: a collision
+    ground = problem.terrain.elevation_m(x, y) + problem.margin_v_m
+    beside = (z > ground) & (z <= floor)
+    assert beside.sum() > 1000 and np.all(bad[beside] == 1.0)

@@ -76,7 +76,7 @@ def _problem(doc: dict[str, Any]) -> Any:
 
 def test_start_inside_terrain_is_rejected(tiny_doc: dict[str, Any]) -> None:
     tiny_doc["start"]["alt_amsl_m"] = 320.0
-    with pytest.raises(GppError, match=r"start.alt_amsl_m: 320.0 is inside terrain \+ vertical margin"):
+    with pytest.raises(GppError, match=r"start.alt_amsl_m: 320.0 is inside terrain \+ margins \(ground \d+ m, highest within 100 m \d+ m, \+ 100 m\)"):
         _problem(tiny_doc)
 
 

@@ -65,3 +65,25 @@ def test_the_scenario_profile_reaches_the_validator(tiny_doc: dict[str, Any]) ->
     assert base.ft_bound_s == pytest.approx((6000.0 + 300.0 / math.sin(math.pi / 90)) / 22.0)
     assert over.ft_bound_s == pytest.approx(
         (6000.0 + 300.0 / math.sin(math.radians(5.0))) / 22.0)
+
+
+def test_a_flight_150_m_beside_a_cliff_collides(tiny_doc: dict[str, Any]) -> None:
+    """NCOL of the MIL flight counts the horizontal terrain margin (the bundle's obstacle map):
+    a straight flight 150 m beside a 450 m cliff face, 50 m below its top, collides with a
+    200 m horizontal margin; 250 m beside it, it does not."""
+    from shared.maps import Terrain
+
+    tiny_doc["map"]["wind"] = {"model": "none"}
+    base = build_map(parse_scenario(tiny_doc)).bundle
+    t = base.terrain
+    cliff_y = 1000.0
+    elev = np.where(t.y_m[:, None] >= cliff_y, 950.0, 500.0) * np.ones((1, len(t.x_m)))
+    cliff = Terrain(t.x_m, t.y_m, elev.astype(np.float32), source="test-cliff")
+    bundle = base.replace(terrain=cliff, airspace=None, margin_h_m=200.0, margin_v_m=100.0)
+    for offset_m, want_free in ((150.0, False), (250.0, True)):
+        y = cliff_y - offset_m
+        path = np.column_stack([np.linspace(-3000.0, 3000.0, 61), np.full(61, y),
+                                np.full(61, 1000.0)])
+        rep = validate(path, path[[0, -1]], bundle, s_m=2.0)
+        assert rep.reached_goal
+        assert (rep.ncol == 0) is want_free, (offset_m, rep.ncol)
