@@ -176,6 +176,7 @@ import math
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -201,19 +202,86 @@ GRADING = ((("median", "ct_s"), 7, False), (("median", "cfe"), 6, False),
            (("std", "eee_wh"), 4, False))
 
 
+#: Optimizers whose own evaluation budget ``--budget`` replaces (``max_evaluations``).
+BUDGETED = ("pso", "pso_cma", "pso_pockets")
+#: The stored "best COST any run found" per AlgorithmsComparisonGPP case (see `load_reference`).
+REFERENCE = Path(__file__).resolve().parent / "gpp_reference.json"
+
+
+def with_budget(sc: Any, algo: str, budget: int | None) -> Any:
+    """``sc`` with ``algo``'s own evaluation budget set to ``budget`` (None: unchanged)."""
+    if budget is None or algo not in BUDGETED:
+        return sc
+    settings = dict(sc.optimizer.settings)
+    settings[algo] = {**settings.get(algo, {}), "max_evaluations": int(budget)}
+    return replace(sc, optimizer=replace(sc.optimizer, settings=settings))
+
+
 def run_once(sc: Any, built: Any, algo: str, seed: int, max_cfe: int | None,
-             timeout_s: float | None = None) -> dict[str, Any]:
+             timeout_s: float | None = None, budget: int | None = None) -> dict[str, Any]:
     c0 = time.process_time()
-    run = plan_scenario(sc, built=built, algorithm=algo, seed=seed, max_cfe=max_cfe,
-                        timeout_s=timeout_s)
+    run = plan_scenario(with_budget(sc, algo, budget), built=built, algorithm=algo, seed=seed,
+                        max_cfe=max_cfe, timeout_s=timeout_s)
     cpu = time.process_time() - c0
     r, m = run.result, run.mil
     assert m is not None
-    return {"case": sc.case, "algo": algo, "seed": seed, "ct_s": r.ct_s, "cpu_s": cpu,
-            "wall_s": run.wall_s, "cfe": r.cfe, "cost": r.cost, "len_m": m.len_m,
+    return {"case": sc.case, "algo": algo, "seed": seed, "budget": budget, "ct_s": r.ct_s,
+            "cpu_s": cpu, "wall_s": run.wall_s, "cfe": r.cfe, "cost": r.cost, "len_m": m.len_m,
             "smoo": m.smoo, "npts": int(len(r.local_path)), "eee_wh": m.eee_wh, "ft_s": m.ft_s,
             "ncol": m.ncol, "passed": m.passed, "status": r.status.value,
-            "opt_cpu_ms_per_cand": None}
+            "x": [float(v) for v in r.x]}
+
+
+def load_reference(path: Path, base: Any, built0: Any, case_ids: list[int]) -> dict[int, Any]:
+    """The stored best decision vector of each case, re-evaluated with today's cost function.
+
+    The file holds, per case, the COST, the decision vector ``x`` and who found it. A stored
+    COST that the cost function no longer gives for its ``x`` (the maps, the criteria or the
+    envelope changed) is reported as stale and replaced by the re-evaluated one: ``x`` is still
+    a plan some run found, so its COST today is still achievable."""
+    from gcs.gpp.build import build_problem
+    if not path.is_file():
+        return {}
+    doc = json.loads(path.read_text())
+    out: dict[int, Any] = {}
+    for k in case_ids:
+        ref = doc.get("cases", {}).get(str(k))
+        if ref is None:
+            continue
+        sc = base.with_case(k)
+        pr = build_problem(sc, for_case(built0, sc).bundle)
+        x = np.asarray(ref["x"], dtype=float)
+        if x.shape != (pr.dim,):
+            print(f"reference case {k}: x has {x.size} values, the problem {pr.dim}: ignored",
+                  file=sys.stderr)
+            continue
+        cost = float(pr.evaluate(x[None]).total[0])
+        stale = not math.isclose(cost, float(ref["cost"]), rel_tol=1e-9, abs_tol=1e-9)
+        if stale:
+            print(f"reference case {k}: stored COST {ref['cost']:.4f} is {cost:.4f} today "
+                  "(stale: the cost function changed)", file=sys.stderr)
+        out[k] = {**ref, "cost": cost, "stored_cost": float(ref["cost"]), "stale": stale}
+    return out
+
+
+def write_reference(path: Path, refs: dict[int, Any], runs: list[dict[str, Any]],
+                    note: str) -> None:
+    """Keep, per case, the lower of the stored reference and this run's best (with its x)."""
+    doc = json.loads(path.read_text()) if path.is_file() else {"cases": {}}
+    doc["note"] = note or doc.get("note", "")
+    for k in sorted({r["case"] for r in runs} | set(refs)):
+        cand = [r for r in runs if r["case"] == k]
+        best = min(cand, key=lambda r: r["cost"]) if cand else None
+        ref = refs.get(k)
+        if best is not None and (ref is None or best["cost"] < ref["cost"]):
+            doc["cases"][str(k)] = {
+                "cost": best["cost"], "ncol": best["ncol"], "x": best["x"],
+                "found_by": f"{best['algo']} seed {best['seed']}"
+                            + (f", budget {best['budget']}" if best.get("budget") else "")}
+        elif ref is not None:
+            doc["cases"][str(k)] = {kk: v for kk, v in ref.items()
+                                    if kk not in ("stored_cost", "stale")}
+    path.write_text(json.dumps(doc, indent=1) + "\n")
 
 
 def stats(values: list[float]) -> dict[str, float]:
@@ -283,9 +351,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON report here")
+    ap.add_argument("--budget", type=int, default=None,
+                    help=f"the own evaluation budget of {', '.join(BUDGETED)} (long reference "
+                         "runs); the other optimizers keep theirs")
+    ap.add_argument("--reference", default=str(REFERENCE),
+                    help="the stored best COST of each case, joined to this run's in 'best of "
+                         "any run' (re-evaluated first; default bench/gpp_reference.json)")
     ap.add_argument("--ref-best", action="append", default=[],
-                    help="a JSON report of an earlier run (e.g. the five thesis algorithms): its "
-                         "per-case best COSTs join this run's in 'best of any run' (repeatable)")
+                    help="a JSON report of an earlier run: its per-case best COSTs join this "
+                         "run's in 'best of any run' (repeatable)")
+    ap.add_argument("--write-reference", default=None,
+                    help="write the per-case best (stored reference or this run) with its x here")
+    ap.add_argument("--note", default="", help="with --write-reference: how the runs were made")
     args = ap.parse_args(argv)
     DEFAULT_ALGO = args.default_algo
     d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
@@ -304,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
         built = for_case(built0, sc)
         for seed in range(1, args.seeds + 1):
             for algo in algos:
-                row = run_once(sc, built, algo, seed, args.max_cfe, args.timeout_s)
+                row = run_once(sc, built, algo, seed, args.max_cfe, args.timeout_s, args.budget)
                 report["runs"].append(row)
                 print(f"case {k:2d} seed {seed} {algo:6s} cost {row['cost']:10.2f} cfe "
                       f"{row['cfe']:6d} ct {row['ct_s']:6.2f}s cpu {row['cpu_s']:6.2f}s "
@@ -317,13 +394,19 @@ def main(argv: list[str] | None = None) -> int:
         if len(algos) > 1:
             report["table_5_11"] = grade(table)
     best_case = {k: min(r["cost"] for r in runs if r["case"] == k) for k in case_ids}
+    refs = load_reference(Path(args.reference), base, built0, case_ids) if args.reference else {}
     ref_runs = [r for f in args.ref_best for r in json.loads(Path(f).read_text())["runs"]]
     for k in best_case:
         ref = [r["cost"] for r in ref_runs if r["case"] == k]
+        if k in refs:
+            ref.append(refs[k]["cost"])
         if ref:
             best_case[k] = min(best_case[k], min(ref))
     report["best_cost_by_case"] = best_case
+    report["reference"] = {k: {kk: v for kk, v in r.items() if kk != "x"} for k, r in refs.items()}
     report["ref_best_files"] = args.ref_best
+    if args.write_reference:
+        write_reference(Path(args.write_reference), refs, runs, args.note)
     gaps = {}
     for k in best_case:
         med = statistics.median(r["cost"] for r in runs if r["case"] == k and r["algo"] == DEFAULT_ALGO) \
@@ -359,7 +442,7 @@ def main(argv: list[str] | None = None) -> int:
         zs = load_scenario("zywiec")
         zb = build_map(zs, tile)
         ref = zywiec_reference(zs, zb)
-        zr = [run_once(zs, zb, DEFAULT_ALGO, s, args.max_cfe, args.timeout_s)
+        zr = [run_once(zs, zb, DEFAULT_ALGO, s, args.max_cfe, args.timeout_s, args.budget)
               for s in range(1, args.zywiec_seeds + 1)]
         for r in zr:
             print(f"zywiec seed {r['seed']} cost {r['cost']:.2f} ft {r['ft_s']:.0f} s eee "

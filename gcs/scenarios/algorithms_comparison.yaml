@@ -28,8 +28,10 @@ map:
   wind: {model: synthetic, speed_mps: 4.0, seed: 2, duration_s: 43200}
 # The thesis adjusted start, goal and pollution centre "manually"; the first case is also the
 # top-level one. Choices that keep every case feasible: no pose flies towards a box edge closer
-# than 2 planning turn radii, and goals sit within a few hundred metres of the measurement
-# altitude where the ground is high (descending 800 m at the 2 deg limit takes 23 km). All poses in map-frame metres, headings clockwise from north (choice).
+# than 2 planning turn radii, and no start sits so deep in a valley that the climb to the
+# 2400 m polygon cannot get out of it: the Twin Stratos climbs at most 2 deg, so 800 m of climb
+# takes 23 km of flight, while it may dive at 15 deg (800 m in 3 km): goals may be low. All
+# poses in map-frame metres, headings clockwise from north (choice).
 start: {x_m: 1500.0, y_m: 12500.0, alt_amsl_m: 1800.0, heading_deg: 90.0}
 goal: {x_m: 15500.0, y_m: 12500.0, alt_amsl_m: 1700.0, heading_deg: 90.0}
 # choice: 200 m above the highest ridge; lanes 1500 m apart (~2 x the wind-safe turn radius)
@@ -58,11 +60,16 @@ cases:
     goal: {x_m: 15500.0, y_m: 12500.0, alt_amsl_m: 1700.0, heading_deg: 90.0}
     pollution_center: {x_m: 8000.0, y_m: 5000.0, alt_amsl_m: 2400.0}
   - id: "2"
-    start: {x_m: 1000.0, y_m: 1000.0, alt_amsl_m: 1600.0, heading_deg: 0.0}
+    # start at 2000 m (was 1600 m for the inverted envelope): at 1600 m it lies in a valley whose
+    # floor (terrain + margins) reaches 2133 m within 2 km, and no climb at 2 deg got out of it
+    # (pso_pockets with 200,000 evaluations, 2 seeds: 7 colliding samples, MIL NCOL 443-445)
+    start: {x_m: 1000.0, y_m: 1000.0, alt_amsl_m: 2000.0, heading_deg: 0.0}
     goal: {x_m: 16000.0, y_m: 12500.0, alt_amsl_m: 1800.0, heading_deg: 0.0}
     pollution_center: {x_m: 6000.0, y_m: 8000.0, alt_amsl_m: 2400.0}
   - id: "3"
-    start: {x_m: 15500.0, y_m: 1000.0, alt_amsl_m: 1600.0, heading_deg: 270.0}
+    # start at 2000 m (was 1600 m): the same reason as case 2 (floor 1939 m within 2 km; 200,000
+    # evaluations, 2 seeds: 4 colliding samples, MIL NCOL 298-300)
+    start: {x_m: 15500.0, y_m: 1000.0, alt_amsl_m: 2000.0, heading_deg: 270.0}
     goal: {x_m: 1000.0, y_m: 12500.0, alt_amsl_m: 1700.0, heading_deg: 180.0}
     pollution_center: {x_m: 10000.0, y_m: 7000.0, alt_amsl_m: 2400.0}
   - id: "4"
