@@ -299,13 +299,12 @@ class GppProblem:
         bounds; a centre closer than a lane spacing to a better one is skipped. Each is then
         moved to the best of a ``grid_m / 8`` grid within ``+- grid_m`` around it: the best
         centre often sits against a terrain wall, where the zigzag just clears it and c_p is
-        lowest (case 6: (5007, 3829) against the coarse (4957, 3704); the best plan any run
-        found has its centre at (5005, 3838)). ``(0, 2)`` without a measurement polygon. In
-        the AlgorithmsComparison cases the 2400 m polygon clears the Tatras near the pollution
-        peak only in narrow pockets, 10-60 % better in COST than the basins PSO finds from
-        random starts (`gcs.gpp.optim.pso_pockets`).
+        lowest. ``(0, 2)`` without a measurement polygon. In the AlgorithmsComparison cases the
+        2400 m polygon clears the Tatras near the pollution peak only in narrow pockets, better
+        in COST than the basins PSO finds from random starts (`gcs.gpp.optim.pso_pockets`;
+        figures: docs/gpp-design.md).
 
-        Cached per ``(k, grid_m)``; ~0.2 s for a 12 km box at 200 m."""
+        Cached per ``(k, grid_m)``; about 0.2 s for a 12 km box at 200 m."""
         key = (k, float(grid_m))
         cached = self._centre_cache.get(key)
         if cached is not None:

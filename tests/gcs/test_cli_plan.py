@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 
@@ -124,3 +125,15 @@ def test_zywiec_on_the_real_tile(tmp_path: Path, srtm_tile_dir: Path,
     fig = json.loads(cap.out.strip().splitlines()[-1])
     assert fig["ncol"] == 0 and fig["ft_s"] > 1000
     assert json.loads(plan.read_text())["scenario"]["terrain_source"] == "srtm"
+    # the climb from the 518 m start to the 900 m lanes keeps the 2 deg limit: >= 10.9 km of path
+    # (a helix or a ramp); descents may be steep (15 deg)
+    from gcs.adapters.plan_file import local_path_to_map, read_plan
+    from shared.geo import LocalFrame
+    p = read_plan(str(plan))
+    lp = local_path_to_map(p, LocalFrame(49.685, 19.19, 348.0))
+    d = np.diff(lp[:, :3], axis=0)
+    slope = d[:, 2] / np.hypot(d[:, 0], d[:, 1])
+    assert slope.max() <= math.tan(math.pi / 90) * 1.01
+    along = np.r_[0.0, np.cumsum(np.linalg.norm(d, axis=1))]
+    assert along[np.argmax(lp[:, 2] >= 899.0)] >= 382.0 / math.sin(math.pi / 90) * 0.99
+    assert fig["ft_s"] < 2964.0                       # Tab. 5.24's bound holds too

@@ -14,17 +14,16 @@ with the inertia held at 1.1 between improvements the unclamped swarm diverges a
 the same reason the inertia is also halved after more than 5 consecutive non-improving
 iterations (MATLAB halves it only at the next improvement).
 
-Restarts and seeding (issue 6, bench/gpp.py): one swarm of 400 converged to a poor basin in half
-of the AlgorithmsComparisonGPP cases (median COST within 2 % of the best run in only 5/10), e.g.
-a measurement polygon 5-8 km from the pollution peak whose c_p dominates the cost. So a run is
-up to ``swarms`` (3) independent swarms of ``swarm_size`` (300), a new one after each stall of
-``max_stall`` (15) iterations, in ``max_evaluations`` (24,000, about 6 s CPU) in all. The first
-swarm starts as before (uniform + the template); from swarm ``first_seeded_swarm`` (2) on, each
-also gets its own block of the planner's starting points (``seeded_fraction`` of the swarm:
-`gcs.gpp.problem.GppProblem.starting_points`, random routings with the polygon near the
-pollution peak). Seeding every swarm was worse in case 1 (COST 345-356 against 216: the peak's
-basin is not always the best), seeding none left cases 4, 8, 10 in far basins. The best of all
-swarms is returned.
+Restarts and seeding (issue 6): one swarm converged to a poor basin in half of the
+AlgorithmsComparisonGPP cases, e.g. a measurement polygon kilometres from the pollution peak
+whose c_p dominates the cost. So a run is up to ``swarms`` (3) independent swarms of
+``swarm_size`` (300), a new one after each stall of ``max_stall`` (15) iterations, in
+``max_evaluations`` (24,000) in all. The first swarm starts as before (uniform + the template);
+from swarm ``first_seeded_swarm`` (2) on, each also gets its own block of the planner's starting
+points (``seeded_fraction`` of the swarm: `gcs.gpp.problem.GppProblem.starting_points`, random
+routings with the polygon near the pollution peak). Seeding every swarm was worse (the peak's
+basin is not always the best), seeding none left some cases in far basins (figures:
+docs/gpp-design.md). The best of all swarms is returned.
 """
 
 from __future__ import annotations

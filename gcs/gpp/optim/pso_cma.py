@@ -6,8 +6,8 @@ COST any run found, at a declared evaluation budget (bench/gpp.py has the figure
 
 Why: the AlgorithmsComparisonGPP landscape has a few basins (which side of a ridge or a
 no-fly zone the transit takes, how far the polygon must sit from the pollution peak, behind a
-wall of c_o = 1000 per colliding sample) that differ by 30-200 % in COST, and inside a basin a
-slow last few percent. The stand-alone PSO stops when its swarms stall: it leaves part of its
+wall of c_o = 1000 per colliding sample) that differ widely in COST, and inside a basin a slow
+last few percent (figures: docs/gpp-design.md). The stand-alone PSO stops when its swarms stall: it leaves part of its
 budget unspent in most cases and ends a few percent above the floor of the basin it found.
 
 Phases, all on one evaluation budget ``max_evaluations``:
@@ -27,19 +27,17 @@ Phases, all on one evaluation budget ``max_evaluations``:
 The best point of all phases is returned; CFE, iterations and the history run on across the
 phases (history rows ``(iteration, cfe, best so far)``, as every optimizer's).
 
-Evaluation budget: ``max_evaluations`` 24,000 by default, PSO's. At 0.3 ms per candidate in
-batches of 300, and about twice that in the local phase's batches of 16 (bench/gpp.py), that
-is about 8.7 s of CPU: the 8 s default deadline would cut the local phase on an idle machine
-today; at 0.2 ms per candidate it fits. Refining in larger or joined batches would cut that
-overhead (not done). Raise the budget when the cost function gets cheaper. The caller's `Termination` (deadline,
-CFE budget, cancel event) is polled after every batch of every phase.
+Evaluation budget: ``max_evaluations`` 24,000 by default, PSO's. The local phase's batches of
+16 cost about twice the CPU per candidate of the swarms' batches of 300 (bench/gpp.py);
+refining in larger or joined batches would cut that overhead (not done). The caller's
+`Termination` (deadline, CFE budget, cancel event) is polled after every batch of every phase.
 
 Seeding: ``x0`` as for PSO (``starting_points`` rows: the template first, then a block per
 swarm; the planner passes `gcs.gpp.problem.GppProblem.starting_points`, random routings with
 the polygon near the pollution peak). Every swarm starts with the template; swarms from
 ``first_seeded_swarm`` on also with ``seeded_fraction`` of their size in starting points, and,
-with ``last_swarm_seeded_only``, the last one with starting points only (off: in case 8 it
-found a poorer basin than the plain portfolio). Deterministic for a seed whenever a budget,
+with ``last_swarm_seeded_only``, the last one with starting points only (off: it found a
+poorer basin than the plain portfolio in one case). Deterministic for a seed whenever a budget,
 not the deadline, ends the run: every phase draws from the one ``rng`` in a fixed order.
 """
 

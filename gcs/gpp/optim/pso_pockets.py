@@ -2,20 +2,19 @@
 (``pso_pockets``).
 
 Not one of the thesis's algorithms (those keep their Tab. 5.7 settings): built for issue 6's
-quality target, the default's median COST within 2 % of the best COST any run found.
+quality target, the default's median COST within 2 % of the best COST any run found
+(bench/gpp.py has the figures; docs/gpp-design.md the experiments behind the settings).
 
 Why: in the AlgorithmsComparisonGPP cases the measurement polygon flies at 2400 m among the
 Tatras, so only a few narrow pockets near the pollution peak let it clear the terrain, and which
-pocket the polygon sits in decides the COST far more than the routing does (case 9: c_p 317
-against 2193, COST 265 against 656). Swarms started uniformly or around the peak rarely find
-the best pocket (PSO with three swarms: 1 seed in 3 in cases 6, 9 and 10). The pockets can be
-found directly: the part of the cost that depends on the centre ``w^M`` alone (c_p and the
-zigzag's own collisions, `GppProblem.polygon_centres`) is a shifted template, cheap to map.
-Inside a pocket the best centre often sits against a terrain wall (case 6: c_p 81 at the wall,
-228 400 m away where the routing is easy), and a swarm with room to spare drifts away from it.
+pocket the polygon sits in decides the COST far more than the routing does. Swarms started
+uniformly or around the peak rarely find the best pocket. The pockets can be found directly: the
+part of the cost that depends on the centre ``w^M`` alone (c_p and the zigzag's own collisions,
+`GppProblem.polygon_centres`) is a shifted template, cheap to map. Inside a pocket the best
+centre often sits against a terrain wall, and a swarm with room to spare drifts away from it.
 
-Phases, on one evaluation budget ``max_evaluations`` (34,000: ~6 s of CPU at 0.17 ms per
-candidate, so a plan with its MIL validation stays within 10 s):
+Phases, on one evaluation budget ``max_evaluations`` (34,000, so that a plan with its MIL
+validation stays within 10 s):
 
 1. ``global_swarms`` PSO swarm(s) over the whole space, seeded as PSO's (the planner's
    starting points), ``global_evaluations`` in all.
@@ -23,30 +22,22 @@ candidate, so a plan with its MIL validation stays within 10 s):
    bounds narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into
    the pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
    The map ranks centres by their own cost only, and the routing to a pocket can cost more
-   than it saves, so the probes find out cheaply which pocket deserves the budget (case 2: the
-   map's second).
+   than it saves, so the probes find out cheaply which pocket deserves the budget.
 3. The candidate that ended lowest, a probed pocket or the global phase's best, gets a swarm
    seeded with its best point until the swarm stalls. Its box: the pocket's, also when the
    global best lies inside a probed pocket's box (the global phase had twice a probe's
-   budget, so it wins on a poorer centre: case 8); else around the global best's own centre
-   (case 3's best basin lies between two pockets).
+   budget, so it can win on a poorer centre); else around the global best's own centre (a
+   basin can lie between two pockets).
 4. While budget remains, rounds of:
    a. for each routing block of the objective (`GppProblem.routing_blocks`: the outbound
       ``W^G, N_G``, then the inbound ``W^S, N_S``), a swarm of ``block_swarm_size`` over that
       block alone, everything else held at the best point, ``block_evaluations`` each. With
       the centre and the other side fixed a block is a 13-D problem where another count of
-      waypoints is within reach (case 8: 256.9 with N_G = 1 -> 247.3 with N_G = 2);
+      waypoints is within reach;
    b. a fresh swarm (starting points only) of ``zoom_evaluations`` in the narrower box
       ``+- zoom_half_width_m`` around the same centre, then a swarm seeded with its best until
-      that stalls. The narrow box keeps the swarm at the wall (case 6, 16 fresh swarms each:
-      median 258 at +- 200 m against 276 at +- 400 m with 3,000 evaluations, 251 at +- 200 m
-      with 6,000).
+      that stalls. The narrow box keeps the swarm at the wall.
    A round that spends nothing ends the run.
-
-Settings chosen by evaluation-bound experiments on the ten cases at five seeds (the issue 6
-notes): 3 probed pockets rather than 4 leave the budget for phase 4 (the fourth was never the
-one chosen); phase 4 without blocks left case 8 at 4.2 % from the best, without zooms case 6 at
-11.9 %.
 
 The best point of all phases is returned. Without ``polygon_centres`` on the objective (or with
 a zero pollution weight, no polygon) the budget goes to PSO swarms over the whole space.
