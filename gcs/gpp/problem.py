@@ -292,6 +292,10 @@ class GppProblem:
         return [np.r_[np.arange(4 * ns, 4 * (ns + ng)), self.i_ns + 1],
                 np.r_[np.arange(4 * ns), self.i_ns]]
 
+    def collision_cost(self, X: np.ndarray) -> np.ndarray:
+        """``(P,)`` the obstacle term of each candidate's cost, ``w_o c_o`` (0: no collision)."""
+        return self.weights["obstacle"] * self.evaluate(X).obstacle
+
     def polygon_centres(self, k: int, grid_m: float = 200.0) -> np.ndarray:
         """``(<= k, 2)`` distinct measurement-polygon centres ("pockets"), best first, by the
         part of the cost that depends on the centre alone: ``w_p c_p`` plus ``w_o c_o`` of the

@@ -22,16 +22,25 @@ validation stays within 10 s):
    bounds narrowed to ``+- half_width_m`` around it, seeded with the starting points moved into
    the pocket (normal, sigma ``centre_sigma`` x the half width): ``probe_evaluations`` each.
    The map ranks centres by their own cost only, and the routing to a pocket can cost more
-   than it saves, so the probes find out cheaply which pocket deserves the budget.
-3. The candidate that ended lowest, a probed pocket or the global phase's best, gets a swarm
-   seeded with its best point until the swarm stalls. Its box: the pocket's, also when the
-   global best lies inside a probed pocket's box (the global phase had twice a probe's
-   budget, so it can win on a poorer centre); else around the global best's own centre (a
-   basin can lie between two pockets).
+   than it saves, so the probes find out cheaply which pocket deserves the budget. When the
+   objective tells its collision penalty apart (`CollisionObjective`, the GPP's ``w_o c_o``),
+   a probe whose best point still collides is continued from it, the best-ranked pocket first,
+   ``probe_retries`` times in all.
+3. The candidate with the lowest COST *without its collision penalty*, a probed pocket or the
+   global phase's best, gets a swarm seeded with its best point until the swarm stalls: a
+   collision is what the rest of the run resolves (climbing out of a valley at 2 deg needs the
+   right routing, which a probe of 3,000 evaluations often has not found yet), while the COST
+   of a collision-free candidate far from the pollution peak is what it is. The best point of
+   all phases is returned, so a pocket that never stops colliding costs the budget, not the
+   result. Its box: the pocket's, also when the global best lies inside a probed pocket's box
+   (the global phase had twice a probe's budget, so it can win on a poorer centre); else
+   around the global best's own centre (a basin can lie between two pockets). Phases 3 and 4
+   refine the chosen candidate's best point, not the best point overall.
 4. While budget remains, rounds of:
    a. for each routing block of the objective (`GppProblem.routing_blocks`: the outbound
       ``W^G, N_G``, then the inbound ``W^S, N_S``), a swarm of ``block_swarm_size`` over that
-      block alone, everything else held at the best point, ``block_evaluations`` each. With
+      block alone, everything else held at the chosen candidate's best point,
+      ``block_evaluations`` each. With
       the centre and the other side fixed a block is a 13-D problem where another count of
       waypoints is within reach;
    b. a fresh swarm (starting points only) of ``zoom_evaluations`` in the narrower box
@@ -47,6 +56,7 @@ The caller's `Termination` is polled after every batch of every phase.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Protocol, runtime_checkable
 
@@ -71,6 +81,14 @@ class RoutingObjective(Protocol):
     def routing_blocks(self) -> list[np.ndarray]: ...
 
 
+@runtime_checkable
+class CollisionObjective(Protocol):
+    """An objective whose cost carries a collision penalty it can tell apart: ``(P,)`` >= 0,
+    0 for the candidates that do not collide."""
+
+    def collision_cost(self, X: np.ndarray) -> np.ndarray: ...
+
+
 @dataclass(frozen=True)
 class PsoPocketsSettings:
     max_evaluations: int = 34_000       # the whole run's own budget (a stop rule)
@@ -80,6 +98,7 @@ class PsoPocketsSettings:
     half_width_m: float = 400.0         # pocket bounds of w^M: +- this around its centre
     centre_sigma: float = 0.2           # starting centres: normal, sigma this x half width
     probe_evaluations: int = 3_000      # phase 2, per pocket (0: no probes)
+    probe_retries: int = 2              # phase 2: colliding probes continued, in all
     block_evaluations: int = 3_000      # phase 4a, per routing block (0: none)
     block_swarm_size: int = 100
     zoom_half_width_m: float = 200.0    # phase 4b: w^M within +- this around the chosen centre
@@ -155,13 +174,11 @@ class PsoPockets:
             run.add(r)
             return r if r.cfe > 0 else None
 
-        def block(idx: np.ndarray) -> None:
-            """A swarm over the coordinates ``idx`` alone, the rest held at the best point."""
+        def block(idx: np.ndarray, xb: np.ndarray) -> OptimResult | None:
+            """A swarm over the coordinates ``idx`` alone, the rest held at ``xb``."""
             share = min(s.block_evaluations, s.max_evaluations - run.cfe)
             if over() or share <= 0:
-                return
-            assert run.x is not None          # blocks run after the global phase
-            xb = run.x.copy()
+                return None
 
             def g(Z: np.ndarray) -> np.ndarray:
                 X = np.repeat(xb[None], len(Z), axis=0)
@@ -175,30 +192,75 @@ class PsoPockets:
                       g, Bounds(bounds.lo[idx], bounds.hi[idx]), share, start)
             x = xb.copy()
             x[idx] = r.x
-            run.add(replace(r, x=x))
+            full = replace(r, x=x)
+            run.add(full)
+            return full
 
         if run.x is None or len(centres) == 0 or over():
             return run.result(t0, run.reason(termination, s.max_evaluations, stop))
         cands = [(run.cost, run.x[-2:].copy(), run.x.copy())]      # the global phase's best
+        probes: list[tuple[float, np.ndarray, np.ndarray]] = []
         if s.probe_evaluations > 0:
             for c in centres:
                 r = pocket(c, s.probe_evaluations, None, s.half_width_m)
                 if r is not None:
-                    cands.append((r.cost, c, r.x))
-        _, c, best = min(cands, key=lambda t: t[0])                # the first of equals
+                    probes.append((r.cost, c, r.x))
+        penalty = self._penalty(f, run, termination)
+        if penalty is not None and probes:
+            hit = list(penalty(np.stack([x for _, _, x in probes])) > 0.0)
+            for _ in range(s.probe_retries):                       # the best centre first
+                i = next((k for k, h in enumerate(hit) if h), None)
+                if i is None:
+                    break
+                cost, c, x = probes[i]
+                r = pocket(c, s.probe_evaluations, x, s.half_width_m)
+                if r is None:
+                    break
+                if r.cost < cost:
+                    probes[i] = (r.cost, c, r.x)
+                hit[i] = bool(penalty(probes[i][2][None])[0] > 0.0)
+        cands += probes
+        score = np.array([t[0] for t in cands])
+        if penalty is not None:                # a collision the rest of the run may resolve
+            score -= penalty(np.stack([x for _, _, x in cands]))
+        k = int(np.argmin(score))                                  # the first of equals
+        focus_cost, c, focus = cands[k]    # the chosen pocket's best point, which phases 3-4 refine
+
+        def keep(r: OptimResult | None) -> None:
+            nonlocal focus_cost, focus
+            if r is not None and r.cost < focus_cost:
+                focus_cost, focus = float(r.cost), r.x.copy()
+
         near = np.max(np.abs(centres - c), axis=1)
         if near.min() <= s.half_width_m:                           # inside a probed pocket
             c = centres[int(np.argmin(near))]
-        pocket(c, s.max_evaluations - run.cfe, best, s.half_width_m)
+        keep(pocket(c, s.max_evaluations - run.cfe, focus, s.half_width_m))
         blocks = ([np.asarray(i) for i in f.routing_blocks()]
                   if isinstance(f, RoutingObjective) and s.block_evaluations > 0 else [])
         while not over():
             spent = run.cfe
             for idx in blocks:
-                block(idx)
+                keep(block(idx, focus.copy()))
             r = pocket(c, s.zoom_evaluations, None, s.zoom_half_width_m)
+            keep(r)
             if r is not None:
-                pocket(c, s.max_evaluations - run.cfe, r.x, s.zoom_half_width_m)
+                keep(pocket(c, s.max_evaluations - run.cfe, r.x, s.zoom_half_width_m))
             if run.cfe == spent:
                 break
         return run.result(t0, run.reason(termination, s.max_evaluations, stop))
+
+    def _penalty(self, f: Objective, run: PhaseRun,
+                 termination: Termination) -> Callable[[np.ndarray], np.ndarray] | None:
+        """``f.collision_cost`` counting its evaluations in the run's CFE (None if ``f`` has
+        none); zeros, without evaluating, where the budgets have no room left for them."""
+        if not isinstance(f, CollisionObjective):
+            return None
+        own = self.settings.max_evaluations
+
+        def penalty(X: np.ndarray) -> np.ndarray:
+            n = len(X)
+            if run.cfe + n > own or termination.reason(run.cfe + n) is not None:
+                return np.zeros(n)
+            run.cfe += n
+            return np.asarray(f.collision_cost(X), dtype=float).reshape(n)
+        return penalty

@@ -214,3 +214,53 @@ def test_gpp_problem_routing_blocks_split_the_routing(tiny_doc: dict[str, Any]) 
     assert sorted(np.concatenate([out, inb]).tolist()) == list(range(problem.dim - 2))
     assert problem.i_ns + 1 in out and problem.i_ns in inb
     assert set(range(4 * problem.n_s_max)) <= set(inb.tolist())
+
+
+class _WalledPocket:
+    """A broad basin (cost >= 1, never colliding) and a pocket at (8, -8) (cost 0) whose route
+    (coordinates 0-1) collides unless it lies near (7, -7): one unit of penalty per 0.25 of
+    distance, as c_o counts colliding samples. A short probe of the pocket ends colliding."""
+
+    def polygon_centres(self, k: int) -> np.ndarray:
+        return np.array([[8.0, -8.0]])[:k]
+
+    def routing_blocks(self) -> list[np.ndarray]:
+        return [np.array([0, 1])]
+
+    def _parts(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        X = np.atleast_2d(X)
+        c = X[:, -2:]
+        d = np.linalg.norm(X[:, :2] - [7.0, -7.0], axis=1)
+        inside = np.max(np.abs(c - [8.0, -8.0]), axis=1) <= 1.0
+        penalty = np.where(inside, np.ceil(np.maximum(d - 0.25, 0.0) / 0.25), 0.0)
+        cost = np.where(inside, 0.5 * np.sum((c - [8.0, -8.0]) ** 2, axis=1) + 0.01 * d ** 2
+                        + penalty, 1.0 + 0.01 * np.sum(c ** 2, axis=1))
+        return cost, penalty
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return self._parts(X)[0]
+
+    def collision_cost(self, X: np.ndarray) -> np.ndarray:
+        return self._parts(X)[1]
+
+
+def test_a_pocket_whose_probe_still_collides_is_judged_without_its_collisions() -> None:
+    """The probes' collisions are what the rest of the run resolves (a 2 deg climb out of a
+    valley needs the right routing): the choice compares the probes without the collision
+    penalty, the routing blocks then search the chosen pocket's own best point, and a run
+    that never resolves them still returns the best point of all phases."""
+    s = PsoPocketsSettings(max_evaluations=6000, global_evaluations=2000, pockets=1,
+                           half_width_m=1.0, swarm_size=40, probe_evaluations=40,
+                           probe_retries=1, block_evaluations=400, block_swarm_size=20,
+                           zoom_half_width_m=0.5, zoom_evaluations=400, function_tolerance=1e-6)
+    f = _WalledPocket()
+    r = PsoPockets(s).minimize(f, _bounds(), np.random.default_rng(8), Termination())
+    assert np.allclose(r.x[-2:], [8.0, -8.0], atol=0.1) and r.cost < 0.05
+    assert f.collision_cost(r.x[None])[0] == 0.0
+    assert r.cfe <= 6000 and r.history[-1, 1] == r.cfe     # the penalty queries are counted
+
+    # the same objective without collision_cost (pockets and routing blocks kept): the probe
+    # loses to the broad basin, and the run stays there
+    plain = PsoPockets(s).minimize(_spy(_WalledPocket(), []), _bounds(),
+                                   np.random.default_rng(8), Termination())
+    assert plain.cost > 0.9
