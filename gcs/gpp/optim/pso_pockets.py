@@ -32,7 +32,9 @@ validation stays within 10 s):
    right routing, which a probe of 3,000 evaluations often has not found yet), while the COST
    of a collision-free candidate far from the pollution peak is what it is. The best point of
    all phases is returned, so a pocket that never stops colliding costs the budget, not the
-   result. Its box: the pocket's, also when the global best lies inside a probed pocket's box
+   result. A candidate chosen despite its collisions first gets one round of the routing-block
+   swarms of phase 4a: it is the routing that collides, and a swarm over the inbound block
+   alone finds the climb out of a valley that a swarm over the whole pocket box misses. Its box: the pocket's, also when the global best lies inside a probed pocket's box
    (the global phase had twice a probe's budget, so it can win on a poorer centre); else
    around the global best's own centre (a basin can lie between two pockets). Phases 3 and 4
    refine the chosen candidate's best point, not the best point overall.
@@ -234,9 +236,12 @@ class PsoPockets:
         near = np.max(np.abs(centres - c), axis=1)
         if near.min() <= s.half_width_m:                           # inside a probed pocket
             c = centres[int(np.argmin(near))]
-        keep(pocket(c, s.max_evaluations - run.cfe, focus, s.half_width_m))
         blocks = ([np.asarray(i) for i in f.routing_blocks()]
                   if isinstance(f, RoutingObjective) and s.block_evaluations > 0 else [])
+        if score[k] < cands[k][0]:          # chosen despite collisions: the routing first
+            for idx in blocks:
+                keep(block(idx, focus.copy()))
+        keep(pocket(c, s.max_evaluations - run.cfe, focus, s.half_width_m))
         while not over():
             spent = run.cfe
             for idx in blocks:
