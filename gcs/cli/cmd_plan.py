@@ -127,7 +127,7 @@ def write_exports(args: argparse.Namespace, run_: Any, plan: Any, sc: Any) -> di
     for w in ctx.warnings:
         print(f"warning: {w}", file=sys.stderr)
     local_path = [p.to_dict() for p in plan.local_path]
-    speed = float(sc.kinematics.airspeed_mps)
+    speed = float(sc.kinematics.params().va_cmd_mps)
     files: dict[str, str] = {}
     if args.qgc:
         write_qgc_plan(args.qgc, local_path, home=ctx.home, cruise_speed_mps=speed, context=ctx)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 from shared.cli import CliError, add_json
 from shared.cli.progress import Progress
@@ -32,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from gcs.cli.cmd_plan import srtm_dir_from
     from gcs.gpp.build import build_map
     from gcs.gpp.scenario import load_scenario
-    from gcs.gpp.validation import validate
+    from gcs.gpp.pipeline import mil_validate_path
     plan = read_plan(args.plan)
     meta = plan.extras.get("scenario")
     if not isinstance(meta, dict) or not isinstance(meta.get("source"), str):
@@ -48,15 +47,10 @@ def run(args: argparse.Namespace) -> int:
                            f"rebuilt map {b.checksum[:16]}... (terrain {built.terrain_source}; the "
                            f"plan used {meta.get('terrain_source')!r}: give the same --srtm-dir)",
                            "map_checksum")
-        k = sc.kinematics
         path_m = local_path_to_map(plan, b.frame)
         progress.phase("MIL validation", total=len(path_m), unit="waypoints")
-        rep = validate(path_m, waypoints_to_poses(plan, b.frame), b,
-                       s_m=sc.success.ft_safety_factor, ft_max_s=sc.success.ft_max_s,
-                       t0_s=sc.criteria.t0_s, va_mps=k.airspeed_mps,
-                       gamma_min_rad=math.radians(k.gamma_min_deg),
-                       gamma_max_rad=math.radians(k.gamma_max_deg),
-                       progress=lambda i, _n: progress.update(i))
+        rep = mil_validate_path(sc, b, path_m, waypoints_to_poses(plan, b.frame),
+                                progress=lambda i, _n: progress.update(i))
         progress.update(len(path_m))
     if args.json:
         print(json.dumps(rep.to_dict()))

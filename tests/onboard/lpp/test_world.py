@@ -11,10 +11,23 @@ from onboard.lpp.world import PlanningWorld
 from shared.maps import MapBundle
 
 
-def test_without_a_horizontal_terrain_margin_the_floor_is_elevation_plus_margin(world) -> None:  # type: ignore[no-untyped-def]
+def test_the_floor_is_the_obstacle_maps_terrain_floor(world) -> None:  # type: ignore[no-untyped-def]
+    """With the obstacle map's horizontal terrain margin (shared.maps.ObstacleMap) the floor is
+    its terrain floor: the elevation max-filtered over the margin disc, plus the vertical margin."""
     x, y = np.array([3000.0, 10000.0]), np.array([2000.0, 7500.0])
-    np.testing.assert_allclose(world.terrain_floor_m(x, y),
-                               world.terrain.elevation_m(x, y) + world.margin_v_m)
+    np.testing.assert_allclose(world.terrain_floor_m(x, y), world.obstacle_map.terrain_floor_m(x, y))
+    assert np.all(world.terrain_floor_m(x, y) >= world.terrain.elevation_m(x, y) + world.margin_v_m - 1e-6)
+
+
+def test_without_a_terrain_floor_the_floor_is_elevation_plus_margin(bundle: MapBundle) -> None:
+    """An obstacle map that models no horizontal terrain margin: elevation + vertical margin."""
+    om = bundle.obstacle_map()
+    bare = SimpleNamespace(is_free=om.is_free, count_collisions=om.count_collisions,
+                           bounds_m=om.bounds_m, margin_h_m=om.margin_h_m, margin_v_m=om.margin_v_m)
+    w = PlanningWorld(bundle.terrain, bundle.airspace, bare, om.margin_h_m, om.margin_v_m,
+                      frame=bundle.frame)
+    x, y = np.array([3000.0, 10000.0]), np.array([2000.0, 7500.0])
+    np.testing.assert_allclose(w.terrain_floor_m(x, y), bundle.terrain.elevation_m(x, y) + om.margin_v_m)
 
 
 def test_the_obstacle_maps_terrain_floor_and_envelope_are_used(bundle: MapBundle) -> None:
