@@ -18,154 +18,65 @@ best COST any run found for each case, and on Zywiec the median EEE and FT of th
 better than the reference path. The targets are printed as a table on stderr.
 
 The human reference for Zywiec (choice, documented): a mission planner would click the start,
-the ends of the same measurement lanes (8 vertices, 3000 m, 1000 m apart, 750 m AMSL) entered at
-the lane end nearest the start, and the goal: no intermediate turn points, the follower flies the
-corners (Fig. 5.31, top).
+the ends of the scenario's measurement lanes (8 vertices, 3000 m, 1500 m apart, 900 m AMSL)
+entered at the lane end nearest the start, and the goal: no intermediate turn points, the
+follower flies the corners (Fig. 5.31, top) and climbs as steeply as the aircraft may (2 deg).
+
+"Best COST any run found" per case: the lower of this run's best and the stored reference
+(``--reference``, default bench/gpp_reference.json: the COST, the decision vector and who found
+it), whose decision vectors are re-evaluated first (a stale COST is reported and replaced).
 
 Timings on the shared 2-core machine are pessimistic (other engineers' jobs run alongside).
+The experiments that chose the optimizers' settings (on the inverted envelope, before issue 14)
+are in docs/gpp-design.md.
 
-Measured 2026-12-13 on the real tile, loaded machine. All five, ``--cases 10 --seeds 1``
-(medians; before the map-edge buffer fix):
+Measured 2026-12-19 on the shared 2-core machine (load average 2-4 from other engineers' jobs),
+right-way-round envelope (climb <= 2 deg, descent <= 15 deg), commit 2619836, ``--timeout-s
+1000`` (evaluation-bound), best COSTs from bench/gpp_reference.json (230 runs, its note says
+how). The lead re-runs these on an idle machine. ``pso_pockets`` ``--cases 10 --seeds 5
+--zywiec-seeds 5``:
 
-    algo   COST   CFE    CT s  SMOO   EEE Wh  NCOL=0  cases within 2 % of the best COST
-    aco_r  672    8000   6.3   0.928  60.2    9/10    3/10
-    pso    383    23600  20.9  0.918  61.5    10/10   6/10 (median gap 0.3 %)
-    ga     378    51375  63.0  0.932  62.0    10/10   5/10
-    igwo   408    10600  11.4  0.919  63.5    10/10   1/10
-    cmaes  570    2901   8.5   0.924  70.7    9/10    0/10
+    case  best    pso_pockets COSTs (5 seeds, sorted)        median gap
+    1      237.2   240.3   246.2   248.4   250.1   250.1      4.71 %
+    2      425.0   425.1   425.1   425.1   425.3   426.9      0.02 %
+    3      369.8   373.5   384.5   394.2   394.6   394.7      6.60 %
+    4      328.4   328.6   328.6   328.6   397.8   439.3      0.06 %
+    5      225.8   226.0   226.4   226.5   226.5   227.3      0.32 %
+    6      326.8   328.0   328.2   328.4   328.5   328.9      0.48 %
+    7      424.1   424.2   424.3   424.9   425.0   430.7      0.20 %
+    8      262.2   279.4   279.5   282.6   283.6   283.7      7.81 %
+    9      305.9   306.2   306.3   306.4   306.6   307.2      0.16 %
+    10     362.4   371.9   384.9   392.5   400.2   464.4      8.33 %
 
-Tab. 5.11 grading: ACO_R 66 %, GA 51 %, I-GWO 47 %, PSO 45 %, CMA-ES 41 % (the CT and CFE
-weights favour the fast-stalling ACO_R, as in the thesis). We choose PSO as the default: COST is
-the metric the thesis weights most, and ACO_R with the Tab. 5.7 settings (q = 0.001: it samples
-around the best solution only) stalls in a local optimum in most cases (COST > 2x the best).
-PSO alone, ``--cases 10 --seeds 2`` after the fix: COST median 491, CFE 20200, CT 9.6 s, CPU 8.0 s
-per plan, SMOO 0.920, EEE 60.0 Wh, NCOL = 0 and MIL passed in 20/20 runs; 0.37 ms CPU per
-evaluated candidate; median COST within 2 % of the best of any run in 4/10 cases.
-Zywiec (lanes at 900 m), 5 PSO seeds: median FT 2037 s, EEE 58.2 Wh, LEN 42.7 km, SMOO 0.907,
-all passed; reference path FT 2087 s, EEE 67.8 Wh, LEN 43.7 km, SMOO 0.853 and NCOL 2634 (the
-follower's corner loops leave the margins).
+NCOL = 0 and MIL passed in 50/50; 0.135 ms of optimizer CPU per candidate; CPU per plan
+(optimizer + MIL) median 5.4 s, max 6.7 s (wall 6.2 / 11.9 s under the load). Issue 6's 2 %
+target holds in 6 of 10 cases: the misses are the climbs. On this envelope every route to the
+2400 m polygon climbs 400-1000 m at 2 deg (11-29 km of flight), so the routing decides as much
+as the pocket: in cases 1 and 8 the runs split between a better centre with a longer route and
+the reverse, in case 3 the best centre lies just outside the box around the basin the runs
+choose, in case 10 the routings out of the start's valley stay 3-13 km longer than the best
+(200,000 evaluations get cases 1 and 10 within 0.6 %, not 3 and 8). Tried and not kept: a
+45,000 budget, larger block or zoom shares, a CMA-ES polish of the final points.
+Zywiec, 5 seeds: FT 2100-2101 s, EEE 69.3-69.4 Wh, LEN 44.1 km, SMOO 0.906-0.909, NCOL 0, all
+passed; the human reference path: FT 2079 s, EEE 72.2 Wh, LEN 43.6 km, SMOO 0.855, NCOL 2634
+(median EEE better, FT not: the reference climbs straight at the lanes and reaches them low,
+through the margins, while the GPP plans the 10.9 km the 382 m climb needs).
 
-Issue 6 speed-ups and PSO restarts (2026-12-13, loaded machine, PSO ``--cases 10 --seeds 2``):
+All seven, ``--cases 10 --seeds 1`` (the same conditions; "within 2 %": the single run's COST):
 
-    run                         ms/cand  wall med/max s  CFE med  COST med  NCOL=0  within 2 %
-    before (1 swarm of 400)     0.40     10.8 / 26.3     20200    491       20/20   5/10
-    after, 8 s deadline         0.34     9.1 / 12.9      18900    400       20/20   4/10
-    after, --timeout-s 1000     0.29     7.3 / 10.0      24000    387       20/20   6/10
+    algo         COST med  CFE med  CT s  CPU s  NCOL=0  MIL passed  within 2 %  lowest  ms/cand
+    aco_r          612.0     9050   0.9    1.7   9/10    9/10        2/10       0     0.104
+    pso            402.3    20100   2.8    3.2  10/10   10/10        4/10       1     0.114
+    ga             402.3    57788   8.0    7.4  10/10   10/10        4/10       1     0.121
+    igwo           432.5     7100   1.2    1.6  10/10   10/10        2/10       0     0.124
+    cmaes          484.8     2476   1.1    2.5   8/10    8/10        2/10       0     0.610
+    pso_cma        403.8    24000   4.0    4.1  10/10   10/10        4/10       0     0.149
+    pso_pockets    328.4    34000   4.5    4.9  10/10   10/10        7/10       8     0.119
 
-The cost function itself, timed on the same 36,000 candidates of PSO populations (cases 1, 4,
-8): 0.47 -> 0.32 ms CPU each, criteria equal to 1e-14; the Dubins medium-altitude solver is
-now about half of it. The deadline run was under heavier load (fewer CFE: case 1 at 6-9k
-evaluations gave COST 266-401 against 216). Still outside 2 %: cases 3, 4, 8 (one seed of two in
-another basin), 6 (5 %).
-
-PSO + CMA-ES portfolio ``pso_cma`` (gcs/gpp/optim/pso_cma.py: 3 PSO swarms of 300 on 75 % of
-24,000 evaluations, CMA-ES sigma 2 % from the best distinct results, more swarms with the rest),
-2026-12-13, machine busy with the real-time e2e benchmark (all runs at nice 19), so bound by
-evaluations: ``--timeout-s 1000``. "Best" = the best COST of any run: the five thesis algorithms
-``--seeds 1`` (``--ref-best``) plus every ``pso_cma`` run (and, for case 4, an earlier pso_cma
-draft's run in the same bench). ``pso_cma`` ``--seeds 3`` (case 9: 1, case 10 not finished):
-
-    case  best (found by)   pso_cma COSTs by seed      median  gap    PSO seed 1 gap
-    1     214.8 (GA)        217.6  254.6  330.5        254.6   18.6 %   0.7 %
-    2     624.5 (ACO_R)     626.3  626.9  626.6        626.6    0.3 %   0.0 %
-    3     398.2 (ACO_R)     399.8  456.7  403.7        403.7    1.4 %   0.0 %
-    4     284.0 (draft)     289.8  284.4  721.4        289.8    2.1 %  20.6 %
-    5     209.3 (GA)        212.4  210.5  211.2        211.2    0.9 %   0.1 %
-    6     247.8 (PSO)       274.9  274.6  274.3        274.6   10.8 %   0.0 %
-    7     376.3 (ACO_R)     376.9  378.0  377.0        377.0    0.2 %   0.1 %
-    8     261.0 (pso_cma)   261.0  331.8  301.8        301.8   15.6 %  52.1 %  (GA 317.0)
-    9     326.7 (pso_cma)   326.7                      326.7    0.0 %   101 %  (GA 612.1)
-
-Within 2 %: 4 of the 8 cases with three seeds (2, 3, 5, 7), and case 9 on one seed. Every run
-used its 24,000 evaluations and flew NCOL = 0 (25/25); of the 45 thesis-algorithm runs, CMA-ES
-case 2 (NCOL 777) and ACO_R case 9 (331) did not (78/80 = 97.5 % of all runs, under 98 %).
-It finds basins the five did not (cases 4, 8, 9: its median beats every thesis run there), yet
-is 11-19 % above in cases 1 and 6 where PSO's single swarm run found the best basin. Inside a basin the refinement works (cases 2, 3, 5, 7 within
-0.3-1.4 %), but the gaps that remain are the choice of basin: seed 3 of case 4 and seed 2 of
-case 3 end in another basin, case 1's seeds in three, case 6's in one 11 % above PSO's. So the
-default stays PSO (its single seed-1 runs are no proof either: 0.0-0.7 % in 7 of 9 cases, but
-earlier seeds left it outside 2 % in 4-6). CPU per plan (optimizer + MIL) under this load:
-median 12.7 s (9.8-15.8) for pso_cma against 8.9 s (6.8-11.7, 18,900-24,000 CFE) for PSO: the local phase's batches of 16 cost about
-twice the CPU per candidate of batches of 300 (case 1, 1200 candidates: 1.17 against 0.58 ms
-loaded), so on the idle machine (PSO: 7.3 s wall) ``pso_cma`` would need about 8.7 s of
-optimizer CPU and the 8 s deadline would cut its local phase; at 0.2 ms per candidate it fits.
-
-Fourth session (2026-12-13): the compiled cost function (numba kernels; bench/gpp_cost.py 0.18
-ms per candidate, was 0.30) and the ``pso_pockets`` default. All seven, ``--seeds 1``, 8 s
-deadline, two benches side by side on the 2-core machine:
-
-    algo         COST med  CFE med  CT s  NCOL=0  lowest of the seven in
-    aco_r        661       7550     1.2   9/10    1 case
-    pso          387       24000    3.3   10/10   2
-    ga           425       42825    8.0   10/10   0
-    igwo         631       7200     1.2   10/10   0
-    cmaes        535       2976     1.7   9/10    0
-    pso_cma      308       24000    4.8   10/10   2
-    pso_pockets  314       33900    5.5   10/10   5     (keeping 2 probed pockets)
-
-``pso_pockets`` (keeping the best probed pocket) ``--seeds 5``, the same conditions: NCOL = 0
-and MIL passed in 50/50, plan wall (optimizer + MIL) median 6.2 s, max 8.9 s, 0.18 ms per
-candidate; median COST within 2 % of the best COST of ~580 runs of every configuration tried
-(the experiments of the issue 6 note) in 7/10 cases; outside: case 3 (2.1 %: 403-406 against
-the 398 basin PSO's global swarms find), 6 (11.9 %: 274 against 245, which any configuration
-finds in about 1 run of 5), 8 (5.1 %). Against PSO alone (evaluation-bound, 3-5 seeds) the
-median COST is 28-60 % lower in cases 2, 8, 9, 10.
-Zywiec, 5 seeds: FT 2037 s, EEE 58.2 Wh (reference path 2087 s, 67.8 Wh).
-
-Fifth session (2026-12-13): ``pso_pockets`` as it is now (pocket centres refined on a 25 m grid,
-3 probed pockets, the global best competing with the probes, then routing-block swarms and
-fresh swarms within +-200 m; gcs/gpp/optim/pso_pockets.py). ``--seeds 5``, 8 s deadline, two
-benches side by side (``--case-ids 1,2,3,4,5`` and ``6,7,8,9,10``), "best" = the best COST of
-1,272 runs (every configuration tried, ``--ref-best``):
-
-    case  best    pso_pockets COSTs (5 seeds)            median gap   before (4th session)
-    1     214.0   214.9  214.9  215.0  215.6  216.0      0.46 %       0.7 %
-    2     446.9   447.0  447.1  447.3  447.7  447.8      0.10 %       0.1 %
-    3     398.2   398.2  398.4  398.9  413.9  432.7      0.17 %       2.1 %
-    4     280.7   280.7  280.7  280.8  280.8  280.8      0.04 %       1.0 %
-    5     209.2   209.2  209.2  209.2  209.2  209.2      0.01 %       0.1 %
-    6     244.8   244.8  244.9  245.0  245.0  245.2      0.08 %       11.9 %
-    7     376.1   376.3  376.3  376.3  376.3  376.3      0.05 %       0.0 %
-    8     243.1   243.1  244.4  244.4  250.8  267.7      0.55 %       5.1 %
-    9     264.3   264.3  264.6  264.6  264.7  264.9      0.10 %       0.3 %
-    10    349.0   349.0  350.7  351.4  381.4  381.5      0.71 %       0.6 %
-
-Within 2 %: 10/10 (was 7/10). NCOL = 0 and MIL passed in 50/50; every run used its 34,000
-evaluations (the deadline cut none); plan wall (optimizer + MIL) median 6.85 / 7.10 s, max
-8.34 s; 0.174-0.178 ms per candidate. Against PSO (the third session's default, 3 seeds,
-evaluation-bound) the median COST is 28-60 % lower in cases 2, 8, 9, 10 and 8-11 % in 4 and 6.
-All seven, ``--seeds 1``, the same conditions:
-
-    algo         COST med  CFE med  CT s  NCOL=0  lowest of the seven in
-    aco_r        661       7550     1.1   9/10    0 cases
-    pso          387       24000    3.6   10/10   1
-    ga           425       42825    8.1   10/10   0
-    igwo         631       7200     1.2   10/10   0
-    cmaes        535       2976     1.3   9/10    0
-    pso_cma      308       24000    4.3   10/10   0
-    pso_pockets  273       34000    6.0   10/10   9
-
-NCOL = 0 in 68/70 runs (97 %): one ACO_R and one CMA-ES run, the thesis settings' own.
-Zywiec, 5 seeds: FT 2037 s, EEE 58.2 Wh, all passed (reference path 2087 s, 67.8 Wh).
-
-The full bench, all seven ``--cases 10 --seeds 5`` (350 runs, the same two-lane conditions):
-
-    algo         COST med  CFE med  CT s  NCOL=0  within 2 % (cases)  ms/cand
-    aco_r        713       7550     1.1   43/50   1                    0.14-0.17
-    pso          377       23700    3.5   50/50   4                    0.15-0.16
-    ga           428       41400    8.1   50/50   1                    0.17
-    igwo         624       7000     1.4   49/50   0                    0.17-0.18
-    cmaes        611       2301     1.3   40/50   0                    0.60-0.63
-    pso_cma      377       24000    5.0   50/50   3                    0.21
-    pso_pockets  274       34000    6.3   50/50   10                   0.18
-
-Mean CPU per evaluated candidate over all 7.05 million: 0.185 ms. NCOL = 0 in 332/350 runs
-(94.9 %); all 18 with collisions are plans the planner itself marks INFEASIBLE (the optimizer's
-best still collides: ACO_R 7, CMA-ES 10, I-GWO 1), so every accepted plan (330) flew NCOL = 0.
-Default plan wall median 7.25-7.36 s, max 9.10 s. Tab. 5.11 grading, cases 1-5 / 6-10:
-pso_pockets 62 / 71 %, PSO 67 / 65 %, ACO_R 43 / 60 %, pso_cma 52 / 49 %, I-GWO 48 / 43 %,
-GA 42 / 28 %, CMA-ES 35 / 34 % (the CT and CFE medians carry 13 of the 55 weight points, and
-pso_pockets spends its whole budget by design).
+NCOL = 0 in 67/70 runs (95.7 %), in every plan the planner accepts (63; the others it marks
+INFEASIBLE: ACO_R 1, CMA-ES 2 with collisions, and 4 whose planned path collided but whose
+flight did not); mean 0.131 ms per candidate. Tab. 5.11 grading: pso_pockets 70 %, PSO 61 %,
+I-GWO 51 %, pso_cma 47 %, GA 44 %, CMA-ES 44 %, ACO_R 34 %.
 """
 
 from __future__ import annotations

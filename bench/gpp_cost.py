@@ -12,27 +12,12 @@ both see the same machine load; it prints both figures, their ratio and the larg
 difference of the costs. Only the Dubins solver is swapped; the rest of the cost function is the
 working tree's.
 
-Measured 2026-12-13 on the loaded shared machine (load ~11 on 2 cores), ``--against 1cd8dcd
---reps 2``: 0.339 -> 0.321 ms per candidate (ratio 0.95), costs equal to 3e-16. Process CPU per
-candidate by part, before -> after (two runs in sequence, so noisier than the A/B): total 0.357
--> 0.356; Dubins sampling 0.181 -> 0.170, of which the medium-altitude solver 0.112 -> 0.097
-and sampling the plan 0.063 -> 0.066; wind lookups 0.031, airspace 0.026, c_w terms 0.024,
-terrain 0.014, power 0.011, car words 0.003, the rest of ``evaluate`` (segment arithmetic,
-bincounts) ~0.1. The GPP solves ~150 medium pairs per call, where the solver is bound by the
-number of numpy calls (two refinement passes of ~10 steps), not by the rows.
-
-Fourth session (2026-12-13, idle machine, kernels warmed up first): 0.148-0.160 ms per
-candidate, three runs of ``--reps 2`` (0.295-0.308 at the start of the session). The steps:
-numba kernels for the medium-altitude Dubins roots and the path sampling (0.21), the segment
-geometry and wind anchors in one pass plus c_w from two exponentials (0.19), the sampler's
-rotation along arcs (0.18 loaded). Loading the kernels from numba's cache costs 0.5-0.7 s CPU
-once per process (printed apart). ``--against REV`` now compares REV's Dubins module (called
-without ``compiled``) with the working tree's compiled path.
-
-Fifth session (2026-12-13, idle, unchanged cost function): 0.147-0.156 ms, three runs. Small
-batches pay a fixed ~2 ms per call (case 8's random starting points: 2.10 ms per call of 1,
-0.41 ms per candidate in batches of 16, 0.26 in 50, 0.23 in 300), which with the ``cma``
-library's ask/tell (7.3 ms per generation of 50) is why bench/gpp.py gives CMA-ES ~0.6 ms.
+Measured 2026-12-19 on the shared 2-core machine (load average 3.4-5.4), right-way-round
+envelope, commit 2619836, populations recorded then: 0.094-0.111 ms per candidate, three runs
+of ``--reps 2``; 0.16-0.25 s CPU for the first call per problem. Climbs at 2 deg put most
+climbing legs in the closed-form high-altitude case, which is why this is below the inverted
+envelope's 0.147-0.156 ms. The speed-up history (on the inverted envelope) is in
+docs/gpp-design.md.
 """
 
 from __future__ import annotations

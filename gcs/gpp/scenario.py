@@ -272,13 +272,12 @@ class CriteriaSpec:
 
 
 #: The default optimizer: ``pso_pockets`` (a global PSO swarm, then PSO swarms in the best
-#: measurement-polygon pocket) has the best median COST in our reproduction of 5.5.2 and NCOL = 0
-#: in every run (bench/gpp.py): within 0.7 % of the best COST any run found in all ten cases;
-#: against PSO alone 28-60 % lower in cases 2, 8, 9 and 10, 8-11 % in cases 4 and 6, within
-#: 0.6 % elsewhere. Of the thesis's algorithms PSO is best; ACO_R (the thesis's
-#: choice, first in the Tab. 5.11 grading thanks to its CT/CFE) stalls in local optima with the
-#: Tab. 5.7 settings. Kept here, the lightest module that needs it (no optimizer imports): the
-#: scenario's default, `gcs.gpp.planner` and bench/gpp.py take it from here.
+#: measurement-polygon pocket) has the lowest median COST in our reproduction of 5.5.2 and NCOL = 0
+#: in every run (bench/gpp.py has the figures, docs/gpp-design.md why); of the thesis's
+#: algorithms PSO is best, ACO_R (the thesis's choice, first in the Tab. 5.11 grading thanks to
+#: its CT/CFE) stalls in local optima with the Tab. 5.7 settings. Kept here, the lightest module
+#: that needs it (no optimizer imports): the scenario's default, `gcs.gpp.planner` and
+#: bench/gpp.py take it from here.
 DEFAULT_ALGORITHM = "pso_pockets"
 
 
