@@ -56,6 +56,10 @@ log = logging.getLogger(__name__)
 
 _MAX_SLEEP_S = 0.05
 _STEP_BUDGET_S = 0.02
+#: while a mission transfer runs: one answer per loop iteration, so a simulation running behind
+#: its speed factor (CPU-bound at x50-x100) must not add 20 ms to every item's round trip
+#: (PX4 answers mission requests from its MAVLink thread, independently of the simulation)
+_TRANSFER_STEP_BUDGET_S = 0.002
 
 
 class SilAutopilot:
@@ -293,7 +297,7 @@ class SilAutopilot:
                     core.handle(msg, now)
             core.poll(now)
             target = sim0 + (now - wall0) * speed
-            budget_end = now + _STEP_BUDGET_S
+            budget_end = now + (_STEP_BUDGET_S if core.protocol.state == "idle" else _TRANSFER_STEP_BUDGET_S)
             while core.t_s + chunk <= target + 1e-9:
                 core.advance(chunk)
                 while faults and faults[0].t_sim_s <= core.t_s:
