@@ -18,12 +18,15 @@ scenarios: all six; the LPP ones and Żywiec need the SRTM tile (``--srtm-dir``,
 ``$STRATOS_SRTM_DIR`` or ../shared/data/srtm) and are skipped with a note when it is absent.
 Wall time per run: ~45-60 s (LPP, x30), ~60-75 s (Żywiec, x50), ~3 min (Kongsvegen, x100).
 
-Measured 2026-12-13 (30 seeds, parallel lanes on the loaded 2-core machine, load 5-16), at
-1cd8dcd: Żywiec 30/30, Żywiec + link loss 30/30, Kongsvegen 15/17 (2 flights left the map box
-after a straight dead-reckoned RTH start, fixed in 028efee), AdaptiveLPP1 20/30 (first-leg LPP
-timeouts, fixed by the goal lift), AdaptiveLPP2 7/7; at 10db3bd: Kongsvegen 15/15 (seeds
-16-30), AdaptiveLPP1 26/30 (FT 1052-1072 s > 1024 s three times, NCOL within the margin once),
-AdaptiveLPP3 30/30, AdaptiveLPP2 30/30, Żywiec + link loss 10/10. LPP CT max 0.93 s on the final code.
+Counting (issue 20.1): every run counts once, on its first GPP plan. A plan that fails its MIL
+validation is never sent: the run is a failure, reported as "not flown" (no re-plan with another
+seed); the same for Kongsvegen's global re-plan and for a preparation that fails. Bounds: the
+LPP scenarios' FT limits of Tabs. 5.18 / 5.20 / 5.22; Żywiec Tab. 5.24's 2964 s (static and link
+loss; eq. (5.11) over our own waypoints, ~4610 s, is the MIL check's); Kongsvegen the flight until
+the re-plan + eq. (5.11) of the new plan at s_m 3.0 (5.7.3). The RTH reaction is LOST -> the
+return mission running on the autopilot (`gcs.mission_runner.analysis`), the detection (silence
+-> LOST) is reported next to it. The figures measured before the envelope was turned the right
+way round (and with GPP retries) are gone; the lead's 30-seed run on an idle machine replaces them.
 """
 
 from __future__ import annotations
@@ -38,11 +41,11 @@ from pathlib import Path
 
 import _no_shadow  # noqa: F401,E402  (first: bench/onboard.py must not shadow the package)
 
-from gcs.mission_runner.analysis import RunMetrics, analyse  # noqa: E402
+from gcs.mission_runner.analysis import RunMetrics, analyse, not_flown  # noqa: E402
 from gcs.mission_runner.procs import exit_on_sigterm  # noqa: E402
 from gcs.mission_runner.report import aggregate, per_run_table, plot_tracks_png  # noqa: E402
 from gcs.mission_runner.run import MissionRunner  # noqa: E402
-from gcs.mission_runner.scenarios import ALL, LPP_SCENARIOS, prepare  # noqa: E402
+from gcs.mission_runner.scenarios import ALL, LPP_SCENARIOS, FirstPlanFailed, prepare  # noqa: E402
 from shared.paths import srtm_dir as default_srtm_dir  # noqa: E402
 
 NEEDS_SRTM = set(LPP_SCENARIOS) | {"zywiec", "zywiec_linkloss"}
@@ -82,8 +85,13 @@ def main(argv: list[str] | None = None) -> int:
                 try:
                     prep = prepare(name, d / "prep", srtm_dir=srtm if have_srtm else None, seed=seed,
                                    speed=args.speed)
+                except FirstPlanFailed as exc:     # first attempt only: the run is a failure
+                    runs.append(not_flown(name, seed, str(exc), exc.gpp))
+                    print(f"{name} seed {seed}: FAILED (not flown): {exc}", file=log, flush=True)
+                    continue
                 except (RuntimeError, ValueError) as exc:
-                    print(f"{name} seed {seed}: preparation failed: {exc}", file=log, flush=True)
+                    runs.append(not_flown(name, seed, f"preparation failed: {exc}"))
+                    print(f"{name} seed {seed}: FAILED: preparation failed: {exc}", file=log, flush=True)
                     continue
                 rec = MissionRunner().run(prep.spec, d / "run")
                 m = analyse(prep, rec)

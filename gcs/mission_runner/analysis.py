@@ -17,8 +17,12 @@ its persisted state. Choices (written down here, tested in tests/sil):
   whole flight, also with a link loss (as the thesis judges 5.7.2 / 5.7.3). The return leg after a
   loss is reported against s_m max(|p - home|, 2 pi R_min) / v_a from the pose where the autopilot
   got the return path (information only: in Kongsvegen's 10-15 m/s wind v_g << v_a).
-- Link-loss reaction: wall and simulated seconds from the silence (SIGSTOP of the link holder) to
-  the daemon declaring the link LOST, and to the autopilot receiving the planned return path.
+- Link-loss reaction, in two parts: detection, wall seconds from the silence (SIGSTOP of the link
+  holder) to the daemon declaring the link LOST (the link monitor's grace time; the daemon's log);
+  reaction, wall seconds from LOST to the return mission *running* on the autopilot: the SIL's
+  first mission upload after LOST, once the SIL is in Mission mode (already, or its next
+  ``mission_started``); the SIL's event file. Both clocks are the machine's wall clock. Also the
+  simulated seconds of the reaction and the wall seconds from the silence to the running return.
 - Success: the end state reached, no crash, FT <= bound, NCOL = 0 planned and flown, every LPP CT
   <= the thesis's 4.55 s and <= our own 1.0 s.
 """
@@ -63,8 +67,8 @@ class RunMetrics:
     lpp_statuses: list[PlannerStatus]
     gpp: dict[str, Any]
     rth_detect_s: float | None = None
-    rth_reaction_s: float | None = None       # wall seconds: silence -> return path on the autopilot
-    rth_reaction_sim_s: float | None = None
+    rth_reaction_s: float | None = None       # wall s: LOST -> the return mission running on the autopilot
+    rth_reaction_sim_s: float | None = None   # the same in simulated seconds
     wall_s: float = 0.0
     n_missions: int = 0
     error: str = ""
@@ -78,6 +82,14 @@ class RunMetrics:
         d = asdict(self)
         d["lpp_ct_max_s"] = self.lpp_ct_max_s
         return d
+
+
+def not_flown(scenario: str, seed: int, reason: str, gpp: dict[str, Any] | None = None) -> RunMetrics:
+    """The metrics of a run that never flew (its first GPP plan failed the MIL validation, or its
+    preparation failed): a failure, counted like any other run."""
+    nan = math.nan
+    return RunMetrics(scenario, seed, False, [reason], "NOT_FLOWN", nan, nan, nan, nan, nan, 0, 0, 0, [], [],
+                      dict(gpp or {}), error=reason)
 
 
 def read_trajectory(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -225,13 +237,15 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
                 and r.get("t", 0) >= rec.link_loss_wall]
         if lost:
             detect = float(lost[0]) - rec.link_loss_wall
-        up = [e for e in events if e.get("event") == "mission_uploaded"
-              and float(e.get("t_wall_s", 0)) >= rec.link_loss_wall]
-        if up:
-            react = float(up[0]["t_wall_s"]) - rec.link_loss_wall
-            react_sim = float(up[0]["t_sim_s"]) - float(rec.link_loss_sim_s or 0.0)
+        running = return_running(events, float(lost[0])) if lost else None
+        up = [running] if running is not None else []
+        if running is not None and lost:
+            react = float(running["t_wall_s"]) - float(lost[0])
+            t_lost_sim = sim_time_at(events, float(lost[0]))
+            react_sim = float(running["t_sim_s"]) - t_lost_sim if t_lost_sim is not None else None
+            extra["rth_silence_to_running_s"] = float(running["t_wall_s"]) - rec.link_loss_wall
         else:
-            failures.append("no return path reached the autopilot after the link loss")
+            failures.append("no return mission ran on the autopilot after the link was LOST")
         # The return leg on its own, judged like an LPP leg: from the pose where the autopilot got
         # the return path to the end, FT <= s_m |p - home| / v_a.
         if up and len(pos) and math.isfinite(t_end):
@@ -269,6 +283,35 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
                       flown_len, flown_smoo, flown_eee, ncol_planned, ncol_flown, ncol_free, cts, statuses,
                       dict(prep.gpp), detect, react, react_sim, rec.wall_s, len(rec.missions),
                       rec.error if not rec.ok else "", extra)
+
+
+def return_running(events: list[dict[str, Any]], t_lost_wall: float) -> dict[str, Any] | None:
+    """The SIL event at which the first mission uploaded after ``t_lost_wall`` runs: the upload
+    itself when the SIL was in Mission mode then (a new mission replaces the flown one at once),
+    else the next ``mission_started``. None when none ran."""
+    mode = ""
+    up: dict[str, Any] | None = None
+    for e in events:
+        kind = e.get("event")
+        if up is None and kind in ("started", "mode_changed"):
+            mode = str(e.get("mode", ""))
+        if up is None and kind == "mission_uploaded" and e.get("mission_type", "mission") == "mission" \
+                and float(e.get("t_wall_s", 0.0)) >= t_lost_wall:
+            up = e
+            if mode == "AUTO.MISSION":
+                return e
+        elif up is not None and kind == "mission_started":
+            return e
+    return None
+
+
+def sim_time_at(events: list[dict[str, Any]], t_wall: float) -> float | None:
+    """The SIL's simulated time at wall time ``t_wall``, interpolated between its events."""
+    pts = [(float(e["t_wall_s"]), float(e["t_sim_s"])) for e in events if "t_wall_s" in e and "t_sim_s" in e]
+    if len(pts) < 2 or not pts[0][0] <= t_wall <= pts[-1][0]:
+        return None
+    w, t = np.array(pts).T
+    return float(np.interp(t_wall, w, t))
 
 
 def flown_track_m(prep: Prepared, rec: RunRecord) -> np.ndarray:

@@ -42,8 +42,9 @@ def summary_table(m: RunMetrics) -> str:
             ("CT GPP", f"{_f(g.get('ct_s'), '.2f')} s", "thesis 20-250 s", f"{g.get('algorithm', '-')}"),
             ("CT LPP max", f"{_f(m.lpp_ct_max_s, '.2f')} s", "<= 4.55 s, ours <= 1.0 s",
              f"{len(m.lpp_ct_s)} LPP runs"),
-            ("link-loss reaction", f"{_f(m.rth_reaction_s, '.2f')} s wall",
-             f"{_f(m.rth_reaction_sim_s, '.0f')} s simulated", f"LOST after {_f(m.rth_detect_s, '.2f')} s"),
+            ("RTH reaction (LOST -> running)", f"{_f(m.rth_reaction_s, '.2f')} s wall",
+             f"{_f(m.rth_reaction_sim_s, '.0f')} s simulated",
+             f"LOST {_f(m.rth_detect_s, '.2f')} s after the silence"),
             ("result", "SUCCESS" if m.success else "FAILED", m.end_state, "; ".join(m.failures)[:60])]
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
@@ -81,11 +82,15 @@ def aggregate(runs: Sequence[RunMetrics]) -> dict[str, Any]:
     ok = sum(1 for m in runs if m.success)
     fts = [m.ft_s for m in runs if math.isfinite(m.ft_s)]
     react = [m.rth_reaction_s for m in runs if m.rth_reaction_s is not None]
-    return {"runs": n, "success_rate": ok / n if n else 0.0,
+    detect = [m.rth_detect_s for m in runs if m.rth_detect_s is not None]
+    return {"runs": n, "successes": ok, "success_rate": ok / n if n else 0.0,
+            "not_flown": sum(1 for m in runs if m.end_state == "NOT_FLOWN"),
             "ft_max_s": max(fts) if fts else None,
             "ncol_total": int(sum(m.ncol_planned + m.ncol_flown for m in runs)),
             "lpp_ct_max_s": max((m.lpp_ct_max_s for m in runs), default=0.0),
-            "rth_reaction_p95_s": float(np.percentile(react, 95)) if react else None}
+            "rth_detect_p95_s": float(np.percentile(detect, 95)) if detect else None,
+            "rth_reaction_p95_s": float(np.percentile(react, 95)) if react else None,
+            "rth_reaction_max_s": max(react) if react else None}
 
 
 def plot_tracks_png(prep: Prepared, rec: RunRecord, m: RunMetrics, path: Path, *, title: str = "",

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from gcs.mission_runner.procs import RunError
 from gcs.mission_runner.run import MissionSpec, TimedAction
 from shared.plan import Waypoint
 
@@ -31,12 +32,23 @@ GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": 
 LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
 ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen")
 KONGSVEGEN_SITE2_M = (13000.0, -11000.0)   # choice: the second site, 4.5 km W of the first (at 21 km E the SIL flight was blown out of the box)
-GPP_ATTEMPTS = 4                # seeds tried until a plan passes its MIL validation
+ZYWIEC_FT_MAX_S = 2964.0        # Tab. 5.24: "Total FT <= 2964 s" (static and link loss; see prepare_gpp)
+KONGSVEGEN_FULL_S_M = 3.0       # 5.7.3: s_m of eq. (5.11) for the complete case (second site)
 LINK_LOSS_T_S = 1800.0          # 5.7.2: the ground link is lost after 30 min of flight
 THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2",
                 "adaptive_lpp3": "AdaptiveLPP3", "zywiec": "APPLowEmissionZywiec",
                 "zywiec_linkloss": "APPLowEmissionZywiec+link loss",
                 "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss"}
+
+
+class FirstPlanFailed(RuntimeError):
+    """The run's first (and only) GPP plan failed its model-in-the-loop validation: the operator
+    would not send it, so the run is not flown and counts as a failure (5.7: every run counts once,
+    on its first plan). ``gpp`` holds the plan's figures."""
+
+    def __init__(self, message: str, gpp: dict[str, Any]) -> None:
+        super().__init__(message)
+        self.gpp = gpp
 
 
 @dataclass
@@ -78,23 +90,22 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     for note in built.notes:
         say(f"note: {note}")
     bundle_path = built.bundle.save(out / f"{name}.stmap")
-    seed0 = sc.optimizer.seed if seed is None else seed
-    tried = []
-    for k in range(GPP_ATTEMPTS):
-        # The operator's loop: a plan that fails its model-in-the-loop validation is never sent;
-        # plan again with the next seed.
-        s = seed0 + k
-        say(f"GPP: planning {sc.id} with {sc.optimizer.algorithm} (seed {s}, {built.terrain_source} terrain)")
-        run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe)
-        if run.mil is not None and run.mil.passed:
-            break
-        tried.append(f"seed {s}: {run.mil}")
-        say(f"GPP: seed {s} failed the MIL validation (NCOL {run.mil.ncol if run.mil else '?'}); re-planning")
-    else:
-        raise RuntimeError(f"GPP plans of {sc.id} failed their MIL validation: {'; '.join(tried)}")
+    s = sc.optimizer.seed if seed is None else seed
+    # One plan per run, as the thesis counts its 30 runs: a plan that fails its model-in-the-loop
+    # validation is never sent, and the run is a failure (no re-plan with another seed).
+    say(f"GPP: planning {sc.id} with {sc.optimizer.algorithm} (seed {s}, {built.terrain_source} terrain)")
+    run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe)
+    if run.mil is None or not run.mil.passed:
+        r, m = run.result, run.mil
+        figures = {"ct_s": r.ct_s, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed}
+        if m is not None:
+            figures.update(len_m=m.len_m, smoo=m.smoo, eee_wh=m.eee_wh, ft_s=m.ft_s, ncol=m.ncol,
+                           ft_bound_s=m.ft_bound_s)
+        raise FirstPlanFailed(f"GPP plan of {sc.id} (seed {s}) failed its MIL validation: {m}", figures)
     plan = plan_document(run)
     plan_path = write_plan(out / f"{name}.plan.json", plan)
     r, m = run.result, run.mil
+    assert m is not None
     say(f"GPP: {r.status.value}, CT {r.ct_s:.1f} s, LEN {m.len_m / 1e3:.1f} km, MIL FT {m.ft_s:.0f} s "
         f"(bound {m.ft_bound_s:.0f} s), NCOL {m.ncol}")
     frame = built.bundle.frame
@@ -113,12 +124,22 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     gpp = {"ct_s": r.ct_s, "len_m": m.len_m, "smoo": m.smoo, "eee_wh": m.eee_wh, "ft_s": m.ft_s,
            "ncol": m.ncol, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed,
            "ft_bound_s": m.ft_bound_s}
+    ft_bound, s_m = m.ft_bound_s, sc.success.ft_safety_factor
+    if name in ("zywiec", "zywiec_linkloss"):
+        # Tab. 5.24's own criterion. Eq. (5.11) over *our* plan's global waypoints gives about
+        # 4610 s (s_m 2.5): our 3 km polygon's eight lane ends alone are 28.3 km of horizontal
+        # legs, and a 2 deg climb counts 28.7 m per metre gained; the thesis's 2964 s is eq. (5.11)
+        # over its own, unpublished waypoints (26.1 km of such legs). The MIL check keeps
+        # eq. (5.11) (`gpp["ft_bound_s"]`); the flight is judged by the table's stricter bound.
+        ft_bound = ZYWIEC_FT_MAX_S
     if name == "kongsvegen":
         # the whole mission with the second site: s_m 3.0 (5.7.3) over both plans' waypoints is
-        # only known after the re-plan; eq. (5.11) of the first plan x 3.0 / 2.5 until then
+        # only known after the re-plan (analysis: the flight until the re-plan + eq. (5.11) of
+        # the new plan at s_m 3.0)
         spec = replace(spec, max_flight_s=6.0 * m.ft_bound_s, speed=max(speed, 80.0))
+        s_m = KONGSVEGEN_FULL_S_M
     return Prepared(name, spec, frame, {built.bundle.bundle_id: bundle_path},
-                    m.ft_bound_s, sc.success.ft_safety_factor, gpp,
+                    ft_bound, s_m, gpp,
                     np.asarray(r.local_path, dtype=float)[:, :3],
                     np.asarray(r.control_poses, dtype=float)[-1])
 
@@ -276,21 +297,23 @@ def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[
         sx, sy = KONGSVEGEN_SITE2_M
         pol = replace(sc.pollution, center=PointSpec(sc.pollution.center.alt_amsl_m, x_m=sx, y_m=sy))
         sc2 = replace(sc, start=start, pollution=pol, id=sc.id)
-        for k in range(GPP_ATTEMPTS):
-            run2 = plan_scenario(sc2, seed=run.result.seed + 100 + k, built=built, max_cfe=max_cfe)
-            if run2.mil is not None and run2.mil.passed:
-                break
-            say(f"GPP re-plan seed {run.result.seed + 100 + k} failed its MIL validation; again")
-        else:
-            raise RuntimeError("the GPP re-plan of the second measurement never passed its MIL validation")
-        path = write_plan(out / "kongsvegen_replan.plan.json", plan_document(run2))
+        # one re-plan, counted like the first plan: a re-plan that fails its MIL validation ends
+        # the run as a failure (never retried with another seed)
+        seed2 = run.result.seed + 100
+        run2 = plan_scenario(sc2, seed=seed2, built=built, max_cfe=max_cfe)
         m2 = run2.mil
+        if m2 is None or not m2.passed:
+            raise RunError(f"the GPP re-plan of the second measurement (seed {seed2}) failed its MIL "
+                           f"validation: {m2}")
+        path = write_plan(out / "kongsvegen_replan.plan.json", plan_document(run2))
         say(f"GPP re-plan: CT {run2.result.ct_s:.1f} s, LEN {m2.len_m / 1e3:.1f} km, MIL FT {m2.ft_s:.0f} s")
         end2 = measurement_end_index(run2.result.local_path, run2.result.x[-2:], radius)
         follow = [TimedAction(math.inf, "link_loss", at_seq=end2 + 1,
                               label="ground link lost after the second measurement")]
+        # eq. (5.11) is linear in s_m: the re-plan's bound at the complete case's s_m 3.0
+        bound2 = m2.ft_bound_s * KONGSVEGEN_FULL_S_M / sc.success.ft_safety_factor
         return path, follow, {"gpp_ct_s": run2.result.ct_s, "gpp_len_m": m2.len_m,
-                              "gpp_ft_bound_s": m2.ft_bound_s, "gpp_mil_ft_s": m2.ft_s}
+                              "gpp_ft_bound_s": bound2, "gpp_mil_ft_s": m2.ft_s}
 
     return TimedAction(math.inf, "gpp_replan", at_seq=end1 + 1, callback=replan,
                        label="global re-plan after the first measurement (5.7.3)")
