@@ -16,8 +16,9 @@ def test_zywiec_static(fly, srtm_tile_dir) -> None:
     prep, rec, m = fly("zywiec", srtm_dir=srtm_tile_dir)
     assert m.success, explain(m, rec)
     assert m.end_state == "COMPLETE" and m.ncol_planned == 0 and m.ncol_flown == 0
-    assert m.ft_s <= m.ft_bound_s
-    assert m.lpp_ct_s == []                      # nothing changed: the daemon never re-planned
+    assert m.ft_s <= m.ft_bound_s and m.ft_bound_s == 2964.0     # Tab. 5.24
+    assert [x["kind"] for x in rec.missions] == ["PLAN"]     # nothing changed: never re-planned
+    assert max(m.lpp_ct_s, default=0.0) <= 1.0   # the LPP only planned standby returns
     assert m.gpp["ncol"] == 0
 
 
@@ -30,6 +31,8 @@ def test_zywiec_link_loss_rth(fly, srtm_tile_dir) -> None:
     assert m.rth_detect_s is not None and m.rth_detect_s < 5.0
     assert m.rth_reaction_s is not None and m.rth_reaction_s < 10.0
     assert len(m.lpp_ct_s) >= 1 and max(m.lpp_ct_s) <= 1.0
+    # the return home ready before the loss was flown at once (no planning after LOST)
+    assert any(st == "RTH" and "standby" in why for _, st, why in rec.states), rec.states
 
 
 def test_kongsvegen_replan_then_link_loss(fly) -> None:

@@ -22,6 +22,7 @@ class CoreConfig:
     replan_period_s: float = 0.0         # periodic re-plan to the same goal (0 = off)
     hold_min_alt_amsl_m: float = 0.0     # never hold below this altitude
     autopilot_retry_s: float = 2.0       # retry a failed autopilot action after this
+    standby_rth: bool = True             # keep a verified return home ready (`standby`)
 
     def __post_init__(self) -> None:
         for name in ("lookahead_s", "planner_budget_s", "retry_s", "goal_tolerance_m", "autopilot_retry_s"):

@@ -41,7 +41,7 @@ from typing import Any
 
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
-from onboard.core.mission import commands, goals, ledger, policy, snapshot
+from onboard.core.mission import commands, goals, ledger, policy, snapshot, standby
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
@@ -72,6 +72,7 @@ class MissionCore:
         self.tracker = GoalTracker()
         self.policy = PlanningPolicy(config)
         self.ledger = ActionLedger()
+        self.standby = standby.StandbyReturn()       # the return home kept ready (`standby`)
         self.plan: Plan | None = None
         self.mission: Mission | None = None          # what the autopilot has (or will get)
         self.mission_map_id = ""                     # the map active when `mission` was made
@@ -117,7 +118,8 @@ class MissionCore:
             case LinkChanged():
                 self._on_link(event.state)
             case PlannerResult():
-                policy.on_result(self, event)
+                if not standby.on_result(self, event):
+                    policy.on_result(self, event)
             case ActionDone():
                 ledger.on_done(self, event)
             case Tick():
@@ -234,7 +236,8 @@ class MissionCore:
         if state is old:
             return
         if state is LinkState.LOST and self.state in RTH_ON_LINK_LOSS:
-            self.rth("link_lost")
+            if not standby.fly(self, "link_lost"):
+                self.rth("link_lost")
         elif state is LinkState.LOST:
             log.info("gcs link lost in %s: no action", self.state.value,
                      extra={"event": "link_lost_ignored", "state": self.state.value})
@@ -250,4 +253,6 @@ class MissionCore:
                 and self.now_ns - self.last_replan_ns >= int(self.cfg.replan_period_s * 1e9)):
             self.last_replan_ns = self.now_ns
             self.replan_next("periodic")
+        if self.cfg.standby_rth:
+            standby.maybe_plan(self)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from shared.plan import GeoPoint, Pose, Waypoint
 
@@ -30,6 +31,12 @@ def distance_m(a: GeoPoint | Waypoint | Pose, b: GeoPoint | Waypoint | Pose) -> 
 def horizontal_distance_m(a: GeoPoint | Waypoint | Pose, b: GeoPoint | Waypoint | Pose) -> float:
     e, n = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
     return math.hypot(e, n)
+
+
+def bearing_deg(a: GeoPoint | Waypoint | Pose, b: GeoPoint | Waypoint | Pose) -> float:
+    """Heading from ``a`` to ``b``, degrees clockwise from true north in [0, 360)."""
+    e, n = _en(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
+    return math.degrees(math.atan2(e, n)) % 360.0
 
 
 def dead_reckon(pose: Pose, ahead_s: float, min_speed_mps: float = 15.0) -> Waypoint:
@@ -139,3 +146,43 @@ def nearest_indices(points: Sequence[GeoPoint], targets: Sequence[GeoPoint | Way
         out.append(best)
         i0 = best
     return out
+
+
+def thin_straights(points: Sequence[GeoPoint], tol_m: float = 1.0) -> tuple[GeoPoint, ...]:
+    """``points`` without the interior points of straight, non-descending stretches: a point is
+    dropped when it lies within ``tol_m`` (3D) of the chord between the kept points around it and
+    that chord descends by at most ``tol_m``. The ends and every point of a turn or a descent stay.
+
+    Why non-descending only: an autopilot commands the *next* item's altitude (PX4's TECS, the
+    SIL's follower), so over a long chord it reaches a lower item's altitude at its descent limit
+    early and flies below the line that was checked; on a level chord nothing changes, and on a
+    climb it climbs early, above the line. A mission of fewer items uploads faster (one MAVLink
+    round trip per item): the return home of a Dubins path keeps its arcs and loses its straights.
+    """
+    n = len(points)
+    if n <= 2:
+        return tuple(points)
+    import numpy as np
+    p0 = points[0]
+    xyz = np.array([(*_en(p0.lat_deg, p0.lon_deg, p.lat_deg, p.lon_deg), p.alt_amsl_m) for p in points])
+    keep = [0]
+    i = 0
+    while i < n - 1:
+        j = i + 1
+        while j + 1 < n and _chord_holds(xyz, i, j + 1, tol_m):
+            j += 1
+        keep.append(j)
+        i = j
+    return tuple(points[k] for k in keep)
+
+
+def _chord_holds(xyz: Any, i: int, j: int, tol_m: float) -> bool:
+    """True when every point strictly between ``i`` and ``j`` of ``xyz`` (n, 3) is within ``tol_m``
+    of the chord i -> j and the chord descends by at most ``tol_m``."""
+    import numpy as np
+    a, d = xyz[i], xyz[j] - xyz[i]
+    if d[2] < -tol_m:
+        return False
+    mid = xyz[i + 1:j] - a
+    t = np.clip(mid @ d / max(float(d @ d), 1e-9), 0.0, 1.0)
+    return bool(np.all(np.linalg.norm(mid - t[:, None] * d, axis=1) <= tol_m))

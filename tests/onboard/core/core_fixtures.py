@@ -64,8 +64,9 @@ def clock() -> Clock:
 
 @pytest.fixture
 def cfg() -> CoreConfig:
+    # the standby return's own requests are tested in test_standby.py (standby_rth=True there)
     return CoreConfig(home=HOME, lookahead_s=5.0, planner_budget_s=8.0, max_plan_attempts=3, retry_s=5.0,
-                      hold_min_alt_amsl_m=1200.0)
+                      hold_min_alt_amsl_m=1200.0, standby_rth=False)
 
 
 def vehicle(seq: int = 0, total: int = 50, connected: bool = True, finished: bool = False,
