@@ -15,10 +15,11 @@ stretches are flown as single legs (`geometry.thin_straights`: fewer items, a fa
 Rules (pure; the core calls `maybe_plan` on every tick, `on_result` for planner results and
 `fly` on LOST):
 
-- A standby is planned only in MISSION while no other request runs or waits (it never delays a
-  re-plan; a new request of the core supersedes it in the planner service), when there is none,
-  when the mission or the map changed, or when the aircraft is less than ``refresh_s`` (1.5 x
-  ``lookahead_s``) of flight from the junction. A missing result is given up after 5 budgets.
+- A standby is planned, with half the planning budget, only in MISSION while no other request
+  runs or waits (it never delays a re-plan; a new request of the core supersedes it in the
+  planner service), when there is none, when the mission or the map changed, or when the
+  aircraft is less than 1.5 x ``lookahead_s`` of flight from the junction. A missing result is
+  given up after 5 budgets.
 - A result is kept when `policy.PlanningPolicy.path_problem` finds nothing (solved, reaches home,
   free on the current map) and the mission and the map are still the ones it was planned for.
 - On LOST it is flown when the mission and the map are unchanged, the aircraft is at least
@@ -47,6 +48,8 @@ LEAD_X = 3.0          # junction: this many look-ahead times ahead
 REFRESH_X = 1.5       # re-plan when the aircraft is closer to the junction than this
 MIN_LEAD_X = 0.5      # fly it on LOST only when at least this far from the junction
 GIVE_UP_BUDGETS = 5.0
+BUDGET_X = 0.5        # a standby query gets half the core's planning budget: it is not urgent, and
+                      # a shorter query leaves the worker (and the CPU) to the core's own requests
 CRUISE_MPS = 22.0     # Twin Stratos cruise airspeed (Tab. 5.5): look-ahead seconds -> metres
 THIN_TOL_M = 5.0      # chord tolerance of the return's single legs (<< the 100 m margins; the
                       # thinned mission is the one checked on the map)
@@ -134,7 +137,7 @@ def maybe_plan(core: MissionCore) -> None:
     start = Waypoint(q.lat_deg, q.lon_deg, q.alt_amsl_m, geo.bearing_deg(p, q))
     rid = core.new_id()
     sb.pending = Pending(rid, m.mission_id, core.map_bundle_id, j, core.now_ns)
-    core.emit(RequestPlanning(rid, PlanKind.RTH, start, core.cfg.home, core.cfg.planner_budget_s))
+    core.emit(RequestPlanning(rid, PlanKind.RTH, start, core.cfg.home, BUDGET_X * core.cfg.planner_budget_s))
     log.info("standby return request %d from item %d", rid, j,
              extra={"event": "standby_request", "request_id": rid, "junction": j, "start": start.to_dict()})
 

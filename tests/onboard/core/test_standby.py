@@ -50,7 +50,7 @@ def ready(c, clock) -> RequestPlanning:
 def test_planned_in_idle_time_from_a_junction_ahead(sb_core, clock) -> None:
     st = sb_core.step(clock(1), Tick())
     (req,) = of(st, RequestPlanning)
-    assert req.kind is PlanKind.RTH and req.goal == HOME
+    assert req.kind is PlanKind.RTH and req.goal == HOME and req.budget_s == 4.0   # half the core's 8 s
     assert sb_core.state is S.MISSION and not sb_core.planning      # the core's own state is untouched
     j = sb_core.standby.pending.junction
     assert j == 8          # the first item 3 x 5 s x 22 m = 330 m of mission ahead (350 m from item 4.5)
