@@ -37,7 +37,7 @@ import math
 import numpy as np
 import pytest
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from shared.flight.dubins import dubins_airplane_lengths, dubins_airplane_sample
@@ -197,11 +197,14 @@ _SPACES: dict[float, object] = {}
 
 @settings(derandomize=True, max_examples=300, deadline=None)
 @given(_pose, _pose)
+@example((0.0, 0.0, 0.0, 1e-5), (0.0, 0.0, 1e-5, 1e-5))  # a 10 um climb in place: a whole loop
 def test_hypothesis_twin_stratos_paths_admissible_and_not_longer_than_owen(
         a_pose: tuple[float, ...], b_pose: tuple[float, ...]) -> None:
     """Random pose pairs, the Twin Stratos envelope: every sampled segment climbs <= 2 deg,
     descends <= 15 deg and turns no tighter than R_min; the length is not below the
-    straight-line bound and not longer than OMPL's Owen path (limit of that direction)."""
+    straight-line bound and not longer than OMPL's Owen path (limit of that direction) for
+    poses more than 1 mm apart (below that OMPL returns a sub-millimetre path for a climb in
+    place, which no path at 2 deg can fly; ours is then the whole loop it takes)."""
     env = TWIN_STRATOS_ENVELOPE
     s, g = np.array([a_pose]), np.array([b_pose])
     if np.abs(g[0, :3] - s[0, :3]).max() <= 1e-6:
@@ -219,5 +222,5 @@ def test_hypothesis_twin_stratos_paths_admissible_and_not_longer_than_owen(
     sp = _SPACES.setdefault(gamma, _space(gamma))
     a, b = sp.allocState(), sp.allocState()  # type: ignore[attr-defined]
     ref = _owen_length(sp, a, b, s[0], g[0])
-    if not math.isnan(ref):
+    if not math.isnan(ref) and np.abs(g[0, :3] - s[0, :3]).max() > 1e-3:
         _not_longer_than_ompl(sp, a, b, s[0], g[0], ours, ref)
