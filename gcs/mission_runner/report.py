@@ -94,6 +94,7 @@ def plot_tracks_png(prep: Prepared, rec: RunRecord, m: RunMetrics, path: Path, *
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.colors import LightSource, ListedColormap, Normalize
     from matplotlib.figure import Figure
+    from gcs.adapters.plan_plot import plot_title
     from shared.maps import MapBundle
 
     bundles = [MapBundle.load(p) for p in prep.bundles.values()]
@@ -167,7 +168,9 @@ def plot_tracks_png(prep: Prepared, rec: RunRecord, m: RunMetrics, path: Path, *
     ax.set_ylabel("y north [km]")
     ax.legend(loc="best", fontsize=7, framealpha=0.85)
     verdict = "SUCCESS" if m.success else "FAILED"
-    ax.set_title(f"{title or THESIS_NAMES.get(prep.name, prep.name)}: planned vs flown ({verdict})\n"
+    head = plot_title(b0, f"{title or THESIS_NAMES.get(prep.name, prep.name)}: planned vs flown "
+                          f"({verdict})")
+    ax.set_title(f"{head}\n"
                  f"FT {_f(m.ft_s, '.0f')} s, LEN {_f(m.len_m / 1e3, '.1f')} km, NCOL {m.ncol_planned}/"
                  f"{m.ncol_flown}, LPP CT max {m.lpp_ct_max_s:.2f} s", fontsize=9, loc="left")
 
