@@ -55,11 +55,13 @@ def build_status(vehicle_id: str, s: MissionStatus, t_unix_ns: int, time_source:
 
 
 def build_mission_report(vehicle_id: str, s: MissionStatus, t_unix_ns: int) -> MissionReport | None:
-    """The `MissionReport` of the published mission (None without one)."""
+    """The `MissionReport` of the published mission (None without one), with the map that was
+    active when the mission was made (the current map when that is not known, after a restore)."""
     m = s.mission
     if m is None:
         return None
-    return MissionReport(vehicle_id, t_unix_ns, m.mission_id, m.kind.value, m.plan_id, s.map_bundle_id, m.points)
+    return MissionReport(vehicle_id, t_unix_ns, m.mission_id, m.kind.value, m.plan_id,
+                         s.mission_map_bundle_id or s.map_bundle_id, m.points)
 
 
 class TelemetryService:

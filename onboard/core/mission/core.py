@@ -74,6 +74,7 @@ class MissionCore:
         self.ledger = ActionLedger()
         self.plan: Plan | None = None
         self.mission: Mission | None = None          # what the autopilot has (or will get)
+        self.mission_map_id = ""                     # the map active when `mission` was made
         self.current_seq = -1                        # the mission item being flown to
         self.map_bundle_id = self.map_checksum = ""
         self.checker: PathChecker | None = None
@@ -164,7 +165,7 @@ class MissionCore:
 
     def upload(self, mission: Mission, start: bool) -> None:
         """Give ``mission`` to the autopilot; flown at once from the first item still ahead."""
-        self.mission = mission
+        self.mission, self.mission_map_id = mission, self.map_bundle_id
         self.current_seq = goals.first_item(self.vehicle.pose, mission.points) if start else 0
         self.tracker.remap(mission.points)
         self.send(UploadMission(self.new_id(), mission, start, self.current_seq))

@@ -35,6 +35,7 @@ class MissionStatus:
     planning: PlanKind | None             # the kind of the running planning request
     last_planner_status: PlannerStatus | None   # of the last planner result judged (None before one)
     map_bundle_id: str
+    mission_map_bundle_id: str = ""       # the map active when `mission` was made ("": not known)
 
     @property
     def mission_kind(self) -> MissionKind | None:
@@ -52,4 +53,5 @@ def status_of(core: MissionCore) -> MissionStatus:
     plan = core.plan
     return MissionStatus(core.now_ns, core.state, core.reason, core.vehicle, core.link,
                          plan.plan_id if plan else "", plan.version if plan else 0, core.mission, core.current_seq,
-                         goal, run.request.kind if run else None, core.policy.last_status, core.map_bundle_id)
+                         goal, run.request.kind if run else None, core.policy.last_status, core.map_bundle_id,
+                         core.mission_map_id)

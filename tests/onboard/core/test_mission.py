@@ -111,6 +111,20 @@ def test_map_update_blocks_path_replans_to_next_free_waypoint(core, clock) -> No
     assert core.state is S.MISSION and core.current_seq == 0
 
 
+def test_mission_report_names_the_map_the_mission_was_made_on(core, clock) -> None:
+    # the mission of map m1 keeps flying while the re-plan on m2 runs: its report still says m1
+    # (the end-to-end analysis counts a mission's NCOL on the map of its report)
+    from onboard.services.telemetry import build_mission_report
+    flying(core, clock)
+    st = core.step(clock(), MapUpdated("m2", "cc" * 32, BoxChecker([(LON0 + 18.5 * DLON, LON0 + 21.5 * DLON)])))
+    (req,) = of(st, RequestPlanning)
+    assert core.status.map_bundle_id == "m2"
+    assert build_mission_report("ts1", core.status, 0).map_bundle_id == "m1"
+    core.step(clock(2), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(req.goal, req.start.lon_deg)))
+    assert core.status.mission_kind is MissionKind.REPLAN
+    assert build_mission_report("ts1", core.status, 0).map_bundle_id == "m2"
+
+
 def test_map_update_with_free_path_changes_nothing(core, clock) -> None:
     flying(core, clock)
     st = core.step(clock(), MapUpdated("m2", "cc" * 32, BoxChecker([(LON0 - 1, LON0 - 0.5)])))
