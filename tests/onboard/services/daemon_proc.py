@@ -22,7 +22,9 @@ def write_config(tmp: Path, key, zenoh_port: int, mav_port: int, home: dict, **e
     save_public_key(key, tmp / "gcs.pub")
     d = {"vehicle_id": "ts1", "mavlink": {"url": f"udpin://127.0.0.1:{mav_port}", "connect_timeout_s": 2},
          "zenoh": {"listen": [f"tcp/127.0.0.1:{zenoh_port}"], "lease_ms": 1000}, "link": {"grace_s": 30},
-         "security": {"trusted_keys": [{"path": "gcs.pub"}]}, "cache_dir": "cache", "home": home,
+         # the SIL's GPS time runs at its --speed: the signed commands carry the wall clock
+         "security": {"trusted_keys": [{"path": "gcs.pub"}], "trusted_time": "system"},
+         "cache_dir": "cache", "home": home,
          "planner": {"budget_s": 3}, "telemetry": {"rate_hz": 5}, "log": {"level": "INFO"}}
     d.update(extra)
     f = tmp / "onboard.yaml"
