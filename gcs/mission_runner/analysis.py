@@ -22,7 +22,9 @@ its persisted state. Choices (written down here, tested in tests/sil):
   reaction, wall seconds from LOST to the return mission *running* on the autopilot: the SIL's
   first mission upload after LOST, once the SIL is in Mission mode (already, or its next
   ``mission_started``); the SIL's event file. Both clocks are the machine's wall clock. Also the
-  simulated seconds of the reaction and the wall seconds from the silence to the running return.
+  simulated seconds of the reaction, the wall seconds from the silence to the running return and,
+  for a return uploaded in two parts (its first items flown while the rest uploads), LOST -> the
+  whole return on the autopilot.
 - Success: the end state reached, no crash, FT <= bound, NCOL = 0 planned and flown, every LPP CT
   <= the thesis's 4.55 s and <= our own 1.0 s.
 """
@@ -244,6 +246,13 @@ def analyse(prep: Prepared, rec: RunRecord) -> RunMetrics:
             t_lost_sim = sim_time_at(events, float(lost[0]))
             react_sim = float(running["t_sim_s"]) - t_lost_sim if t_lost_sim is not None else None
             extra["rth_silence_to_running_s"] = float(running["t_wall_s"]) - rec.link_loss_wall
+            # a return flown in two parts (`standby`: its first items, then all): when the whole
+            # return mission was on the autopilot
+            n_rth = len(rec.missions[-1]["points"] or []) if rec.missions and rec.missions[-1]["kind"] == "RTH" else 0
+            full = [e for e in events if e.get("event") == "mission_uploaded" and int(e.get("count", -1)) == n_rth
+                    and float(e.get("t_wall_s", 0.0)) >= float(running["t_wall_s"])]
+            if full:
+                extra["rth_whole_return_on_autopilot_s"] = float(full[0]["t_wall_s"]) - float(lost[0])
         else:
             failures.append("no return mission ran on the autopilot after the link was LOST")
         # The return leg on its own, judged like an LPP leg: from the pose where the autopilot got

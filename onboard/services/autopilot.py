@@ -2,7 +2,9 @@
 
 Actions are executed one at a time, in the order the core emitted them (a mission upload must
 finish before the mode change that follows it), exactly as decided: the service chooses nothing
-(not the current item, not a retry). Each result goes back to the core as `ActionDone`, preceded
+(not the current item, not a retry). An upload with a ``first_part`` is two uploads: its first
+items (flown at once), then the whole list, continued from the item the autopilot reports on
+the first part. Each result goes back to the core as `ActionDone`, preceded
 by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment.
 Telemetry: whenever the adapter signals ``updated`` the latest `VehicleState` is posted, at most
 ``max_rate_hz`` (conflating).
@@ -53,7 +55,16 @@ class AutopilotService:
     async def _execute(self, a: Action) -> None:
         ap = self.autopilot
         if isinstance(a, UploadMission):
-            await ap.upload_mission(a.mission.points, a.start, a.current_seq)
+            pts = a.mission.points
+            if a.start and a.current_seq < a.first_part < len(pts):
+                # the first part flies while the rest uploads; the whole list then continues from
+                # the item the autopilot reports on the first part (the same items, same indices)
+                await ap.upload_mission(pts[:a.first_part], True, a.current_seq)
+                v = ap.vehicle
+                seq = max(a.current_seq, v.mission_current_seq) if v.mission_total == a.first_part else a.current_seq
+                await ap.upload_mission(pts, True, seq)
+            else:
+                await ap.upload_mission(pts, a.start, a.current_seq)
         elif isinstance(a, EnsureMission):
             await ap.ensure_mission(a.mission.points, a.current_seq, a.start)
         elif isinstance(a, SetCurrentItem):

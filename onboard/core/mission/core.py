@@ -165,12 +165,13 @@ class MissionCore:
         """An autopilot action, now or when the autopilot is back (`ledger.ActionLedger`)."""
         self._out += self.ledger.send(action, self.vehicle.connected)
 
-    def upload(self, mission: Mission, start: bool) -> None:
-        """Give ``mission`` to the autopilot; flown at once from the first item still ahead."""
+    def upload(self, mission: Mission, start: bool, first_part: int = 0) -> None:
+        """Give ``mission`` to the autopilot; flown at once from the first item still ahead (its
+        first ``first_part`` items uploaded and flown first, `model.UploadMission`)."""
         self.mission, self.mission_map_id = mission, self.map_bundle_id
         self.current_seq = goals.first_item(self.vehicle.pose, mission.points) if start else 0
         self.tracker.remap(mission.points)
-        self.send(UploadMission(self.new_id(), mission, start, self.current_seq))
+        self.send(UploadMission(self.new_id(), mission, start, self.current_seq, first_part))
         if start:
             self.ledger.forget("mode")
 

@@ -193,6 +193,7 @@ class UploadMission:
     mission: Mission
     start: bool
     current_seq: int = 0
+    first_part: int = 0     # > 0 with ``start``: its first items flown first, then all (`standby`)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,9 @@ A standby is a return from a *junction*: the mission item about ``lead_s`` (3 x 
 junction's position and the heading of the leg into it to the home pose (eq. 4.16 with w_1^L the
 junction). The return mission is the mission from the item being flown to up to the junction,
 then the standby path, so the aircraft never leaves a verified path; its straight, non-descending
-stretches are flown as single legs (`geometry.thin_straights`: fewer items, a faster upload).
+stretches are flown as single legs (`geometry.thin_straights`: fewer items, a faster upload), and
+the part up to the junction (+ one item) is uploaded and flown first while the rest uploads
+(`model.UploadMission.first_part`): a few items, but kilometres of flight.
 
 Rules (pure; the core calls `maybe_plan` on every tick, `on_result` for planner results and
 `fly` on LOST):
@@ -167,7 +169,8 @@ def fly(core: MissionCore, cause: str) -> bool:
     left = along_m(core, r.junction)
     if left is None or left < _lead_m(core, MIN_LEAD_X):
         return False
-    points = geo.thin_straights(m.points[max(core.current_seq - 1, 0):r.junction] + r.path, THIN_TOL_M)
+    head = geo.thin_straights(m.points[max(core.current_seq - 1, 0):r.junction] + r.path[:1], THIN_TOL_M)
+    points = head + geo.thin_straights(r.path, THIN_TOL_M)[1:]
     hit = core.checker.first_collision(list(points)) if core.checker is not None else None
     if hit is not None:
         log.info("standby return not flown: point %d collides", hit,
@@ -177,7 +180,9 @@ def fly(core: MissionCore, cause: str) -> bool:
     sb.ready = None
     core.cancel_planning()
     core.tracker.clear()
-    core.upload(Mission(MissionKind.RTH, points, m.plan_id), start=True)
+    # the mission up to the junction + one item is uploaded and flown first: few items (its
+    # straights are single legs) but kilometres of flight, during which the rest uploads
+    core.upload(Mission(MissionKind.RTH, points, m.plan_id), start=True, first_part=len(head) + 1)
     core.go(S.RTH, cause, f"flying the standby return home ({len(points)} points, "
                           f"{left / 1e3:.1f} km of mission to item {r.junction} first)")
     return True

@@ -67,8 +67,10 @@ def test_flown_at_once_on_lost(sb_core, clock) -> None:
     pts = up.mission.points
     assert pts[0] == make_plan().local_path[4]         # the mission from the item being flown to ...
     assert pts[-1] == home_path(req.start.lon_deg)[-1]  # ... then the standby path home
-    full = make_plan().local_path[4:8] + home_path(req.start.lon_deg)
-    assert pts == thin_straights(full, 5.0) and len(pts) < len(full)
+    path = home_path(req.start.lon_deg)
+    head = thin_straights(make_plan().local_path[4:8] + path[:1], 5.0)
+    assert pts == head + thin_straights(path, 5.0)[1:] and len(pts) < 4 + len(path)
+    assert up.first_part == len(head) + 1 and up.current_seq < up.first_part   # flown first
     assert "standby" in sb_core.reason
 
 
@@ -116,3 +118,18 @@ def test_thin_straights_keeps_turns_and_descents() -> None:
     assert thin_straights(down) == tuple(down)             # a long descending leg would be flown below it
     assert thin_straights(level + turn) == (level[0], level[-1], turn[-1])
     assert thin_straights(level[:2]) == tuple(level[:2])
+
+
+def test_an_upload_with_a_first_part_flies_it_first_then_the_whole_list() -> None:
+    import asyncio
+    from shared.plan import Pose
+    from onboard.adapters.autopilot import FakeAutopilot
+    from onboard.core import Mission
+    from onboard.services.autopilot import AutopilotService
+
+    pts = tuple(GeoPoint(LAT, LON0 + i * DLON, 2000.0) for i in range(12))
+    ap = FakeAutopilot(Pose(LAT, LON0, 2000.0, 90.0, 22.0, 0.0))
+    svc = AutopilotService(ap, lambda ev: None)
+    asyncio.run(svc._execute(UploadMission(1, Mission(MissionKind.RTH, pts, "p"), True, 1, first_part=4)))
+    uploads = [c for c in ap.calls if c[0] == "upload_mission"]
+    assert [c[1][0] for c in uploads] == [4, 12] and ap.mission == list(pts)
