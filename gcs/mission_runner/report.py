@@ -42,7 +42,7 @@ def summary_table(m: RunMetrics) -> str:
             ("CT GPP", f"{_f(g.get('ct_s'), '.2f')} s", "thesis 20-250 s", f"{g.get('algorithm', '-')}"),
             ("CT LPP max", f"{_f(m.lpp_ct_max_s, '.2f')} s", "<= 4.55 s, ours <= 1.0 s",
              f"{len(m.lpp_ct_s)} LPP runs"),
-            ("RTH reaction (LOST -> running)", f"{_f(m.rth_reaction_s, '.2f')} s wall",
+            ("link-loss reaction (LOST -> running)", f"{_f(m.rth_reaction_s, '.2f')} s wall",
              f"{_f(m.rth_reaction_sim_s, '.0f')} s simulated",
              f"LOST {_f(m.rth_detect_s, '.2f')} s after the silence"),
             ("result", "SUCCESS" if m.success else "FAILED", m.end_state, "; ".join(m.failures)[:60])]
