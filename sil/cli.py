@@ -14,7 +14,7 @@ Once the socket is bound it prints one line to stdout and flushes it::
 Control channel: lines on stdin apply faults at once (``cut``, ``restore``, ``loss 0.2``,
 ``burst 20``, ``latency 0.3``, ``freeze``, ``unfreeze``, ``gps-loss``, ``gps-restore``,
 ``drop-final-ack``, ``datalink-loss``, ``datalink-restore``, ``geofence-breach``,
-``geofence-clear``) and ``status`` prints ``STATUS {json}``; ``quit`` stops. SIGTERM / SIGINT stop cleanly with exit
+``geofence-clear``, ``battery-drain 20``) and ``status`` prints ``STATUS {json}``; ``quit`` stops. SIGTERM / SIGINT stop cleanly with exit
 code 0 after printing ``STOPPED {json}``. Bad arguments: a message naming the option, exit 2.
 """
 
@@ -55,6 +55,12 @@ def build_parser() -> argparse.ArgumentParser:
     link.add_argument("--connect", metavar="udpout:HOST:PORT",
                       help="send to a listening ground station / MAVSDK (udpin://)")
     link.add_argument("--listen", metavar="udpin:HOST:PORT", help="bind and reply to the sender")
+    p.add_argument("--gcs-link", metavar="udpout:HOST:PORT",
+                   help="a second MAVLink link for a ground station (PX4 SITL's GCS link, e.g. "
+                        "QGroundControl on udpin://0.0.0.0:14550); the two links forward to each "
+                        "other as PX4's do")
+    p.add_argument("--no-forwarding", action="store_true",
+                   help="do not forward messages between the links (PX4 without -f)")
     p.add_argument("--home", required=True, metavar="LAT,LON,ALT_AMSL")
     p.add_argument("--start", required=True, metavar="LAT,LON,ALT_AMSL,HEADING_DEG",
                    help="initial airborne pose (armed, AUTO.LOITER)")
@@ -104,7 +110,8 @@ def config_from_args(args: argparse.Namespace) -> SilConfig:
         seed=args.seed, scheduled_faults=tuple(ScheduledFault.parse(f) for f in args.fault),
         events_path=args.events, log_path=args.log, log_rate_hz=args.log_rate,
         battery_capacity_wh=args.battery_wh, sysid=args.sysid, park_until_mission=args.park,
-        params=tuple(parse_assignment(a) for a in args.param), dataman_path=args.dataman)
+        params=tuple(parse_assignment(a) for a in args.param), dataman_path=args.dataman,
+        gcs_link=args.gcs_link, forwarding=not args.no_forwarding)
 
 
 def _status(sil: Any) -> dict[str, Any]:
@@ -153,7 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     host, port = sil.local_address
+    gcs = sil.gcs_local_address
     print("READY " + json.dumps({"local": f"{host}:{port}", "link": config.link,
+                                 "gcs_local": f"{gcs[0]}:{gcs[1]}" if gcs else None,
+                                 "gcs_link": config.gcs_link,
                                  "sysid": config.sysid, "compid": config.compid,
                                  "speed": config.speed}), flush=True)
     stdin_open = sys.stdin is not None and not sys.stdin.closed

@@ -12,8 +12,9 @@ clock, the map file, the dataman file and a thread. Usage from tests and other p
         sil.wait_for_event("item_reached", timeout_s=30)
 
 Threading: one loop thread owns the `AutopilotCore`, the socket and the record files. Each loop
-iteration publishes its records (and stores the dataman) before it sends that iteration's
-messages, so a client that got an answer finds the records behind it in `events()`. Public
+iteration publishes its records and state (and stores the dataman) before it sends that iteration's
+messages, so a client that got an answer finds the records behind it in `events()` (and the
+state it led to in `mode`, `crashed`, `snapshot`). Public
 methods may be called from any thread: mutations (faults, telemetry freeze, GPS loss) are queued
 to the loop and applied within one loop iteration; queries read values the loop publishes
 atomically. Blocking: `start()` returns once the socket is bound (a few ms); `close()` joins
@@ -46,6 +47,7 @@ from shared.sil.core import AutopilotCore, Environment
 from shared.sil.errors import SilError
 from shared.sil.faults import FaultInjector, LinkFaults
 from shared.sil.mavlink import MAVLinkMessage, mavlink2, new_codec
+from shared.sil.routing import Router
 from shared.sil.telemetry import Snapshot
 from sil.environment import load_environment
 from sil.link import UdpLink
@@ -68,6 +70,7 @@ class SilAutopilot:
         self._env = env
         self._core: AutopilotCore | None = None
         self._link: UdpLink | None = None
+        self._gcs_link: UdpLink | None = None       # link 1, a ground station (--gcs-link)
         self._injector = FaultInjector(config.faults, seed=config.seed)
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -93,6 +96,8 @@ class SilAutopilot:
                                    utc_start_s=time.time())
         try:
             self._link = UdpLink(self.config.link, self._injector)
+            if self.config.gcs_link is not None:
+                self._gcs_link = UdpLink(self.config.gcs_link, FaultInjector(LinkFaults(), seed=self.config.seed))
             self._event_log = EventLog(self.config.events_path)
             if self.config.log_path is not None:
                 self._traj = TrajectoryLog(self.config.log_path)
@@ -119,7 +124,7 @@ class SilAutopilot:
         self._release()
 
     def _release(self) -> None:
-        for res in (self._link, self._event_log, self._traj):
+        for res in (self._link, self._gcs_link, self._event_log, self._traj):
             if res is not None:
                 res.close()
 
@@ -143,6 +148,11 @@ class SilAutopilot:
             raise SilError("SilAutopilot not started")
         local: tuple[str, int] = self._pub.get("local") or self._link.local_address
         return local
+
+    @property
+    def gcs_local_address(self) -> tuple[str, int] | None:
+        """(host, port) of the ground-station link's socket (link 1), None without one."""
+        return self._gcs_link.local_address if self._gcs_link is not None else None
 
     @property
     def error(self) -> BaseException | None:
@@ -214,7 +224,8 @@ class SilAutopilot:
         drop-final-ack (the final MISSION_ACK of the next upload is lost), datalink-loss /
         datalink-restore (GCS heartbeats stop being heard: PX4's datalink-loss failsafe fires
         after COM_DL_LOSS_T), geofence-breach / geofence-clear (the geofence reports a breach
-        wherever the aircraft is: GF_ACTION)."""
+        wherever the aircraft is: GF_ACTION), battery-drain=X (the battery drains X times
+        faster from now: a failing pack; 1 restores)."""
         check_fault(kind, value)
         self._commands.put(lambda core: self._do_fault(core, kind, value))
 
@@ -249,23 +260,28 @@ class SilAutopilot:
             core.failsafe.set_datalink_deaf(kind == "datalink-loss", time.monotonic())
         elif kind in ("geofence-breach", "geofence-clear"):
             core.failsafe.set_forced_breach(kind == "geofence-breach")
+        elif kind == "battery-drain":
+            core.vehicle.battery.drain_factor = float(value)  # type: ignore[arg-type]
         core.record("fault", kind=kind, value=value)
 
     # -- the loop ------------------------------------------------------------------------------
     def _run(self) -> None:
         core, link = self._core, self._link
         assert core is not None and link is not None
+        links = [link] + ([self._gcs_link] if self._gcs_link is not None else [])
         try:
-            self._loop(core, link)
+            self._loop(core, links)
         except BaseException as exc:  # noqa: BLE001 - reported via .error and the log
             self._error = exc
             log.exception("SIL loop failed")
             core.record("error", message=repr(exc))
             self._flush_records(core)
 
-    def _loop(self, core: AutopilotCore, link: UdpLink) -> None:
+    def _loop(self, core: AutopilotCore, links: list[UdpLink]) -> None:
         cfg = self.config
         codec = new_codec(cfg.sysid, cfg.compid)
+        router = Router(len(links), cfg.sysid, cfg.compid, (cfg.forwarding,) * len(links),
+                        forward_heartbeats=core.params.int("MAV_HB_FORW_EN") != 0)
         speed = cfg.speed
         dt = cfg.dt_s
         chunk = min(max(round(speed * 0.01 / dt), 1) * dt, max(dt, 0.25))
@@ -284,13 +300,9 @@ class SilAutopilot:
                     self._commands.get_nowait()(core)
                 except queue.Empty:
                     break
-            for data in link.recv(now):
-                try:
-                    msgs = codec.parse_buffer(data) or []
-                except mavlink2.MAVError:
-                    continue
-                for msg in msgs:
-                    core.handle(msg, now)
+            for i, link in enumerate(links):
+                for data in link.recv(now):
+                    self._receive(core, codec, router, links, i, data, now)
             core.poll(now)
             target = sim0 + (now - wall0) * speed
             budget_end = now + _STEP_BUDGET_S
@@ -315,22 +327,43 @@ class SilAutopilot:
                 next_hb += hb_period
                 if next_hb <= now:
                     next_hb = now + hb_period
-            # records and the dataman first: whoever receives an answer finds what led to it
+            # records, the dataman and the published state first: whoever receives an answer
+            # finds what led to it
             self._flush_records(core)
             if core.dataman_dirty and cfg.dataman_path is not None:
                 store_dataman(cfg.dataman_path, core.dataman_state())
-            for msg in out:
-                link.send(_encode(codec, msg), now)
-            link.flush(now)
             self._publish(core, now)
+            for msg in out:
+                data = _encode(codec, msg)
+                for i in router.links_for(msg):
+                    links[i].send(data, now)
+            for link in links:
+                link.flush(now)
             # sleep until the next thing to do (or a packet arrives)
             wake = min(next_hb, wall0 + (core.t_s + chunk - sim0) / speed)
-            for t in (core.protocol.next_deadline_s(), link.next_due_s()):
+            for t in (core.protocol.next_deadline_s(), *(ln.next_due_s() for ln in links)):
                 if t is not None:
                     wake = min(wake, t)
             timeout = min(max(wake - time.monotonic(), 0.0), _MAX_SLEEP_S)
             if timeout > 0:
-                select.select([link.fileno()], [], [], timeout)
+                select.select([ln.fileno() for ln in links], [], [], timeout)
+
+    @staticmethod
+    def _receive(core: AutopilotCore, codec: Any, router: Router, links: list[UdpLink], i: int,
+                 data: bytes, now: float) -> None:
+        """One datagram from link ``i``: each message is handled and forwarded as PX4 does
+        (`shared.sil.routing`)."""
+        try:
+            msgs = codec.parse_buffer(data) or []
+        except mavlink2.MAVError:
+            return
+        for msg in msgs:
+            if msg.get_type() == "BAD_DATA":
+                continue
+            router.heard(i, msg)
+            core.handle(msg, now)
+            for j in router.forward_to(i, msg):
+                links[j].send(bytes(msg.get_msgbuf()), now)
 
     def _log_row(self, core: AutopilotCore) -> None:
         assert self._traj is not None

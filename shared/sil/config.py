@@ -14,7 +14,7 @@ from shared.sil.faults import LinkFaults
 #: control channel of the CLI.
 FAULT_KINDS = ("cut", "restore", "loss", "burst", "latency", "freeze", "unfreeze", "gps-loss",
                "gps-restore", "drop-final-ack", "datalink-loss", "datalink-restore",
-               "geofence-breach", "geofence-clear")
+               "geofence-breach", "geofence-clear", "battery-drain")
 
 
 def parse_address(text: str) -> tuple[str, str, int]:
@@ -76,6 +76,8 @@ def check_fault(kind: str, value: float | None) -> None:
         raise SilError(f"fault 'burst' value is a packet count >= 0, got {value!r}")
     if kind == "latency" and value is not None:
         LinkFaults(latency_s=value)
+    if kind == "battery-drain" and not (value is not None and math.isfinite(value) and value > 0):
+        raise SilError(f"fault 'battery-drain' needs a factor > 0 (1: normal), got {value!r}")
 
 
 def _finite(name: str, v: Any, lo: float = -math.inf, hi: float = math.inf) -> None:
@@ -87,7 +89,12 @@ def _finite(name: str, v: Any, lo: float = -math.inf, hi: float = math.inf) -> N
 class SilConfig:
     """Everything one SIL run needs.
 
-    link: ``udpout:HOST:PORT`` or ``udpin:HOST:PORT``.
+    link: ``udpout:HOST:PORT`` or ``udpin:HOST:PORT`` (link 0: the companion computer, PX4
+      SITL's API / offboard link).
+    gcs_link: a second link for a ground station (PX4 SITL's GCS link), same syntax, or None.
+    forwarding: PX4's MAVLink forwarding between the links (``mavlink start -f``, on for both of
+      PX4 SITL's links): what one link sends that is not only for the autopilot reaches the
+      other (`shared.sil.routing`), e.g. the daemon's STATUSTEXT reaches the ground station.
     home_*: the home / launch position (RTL target), altitude AMSL m.
     start_*: the initial airborne pose (altitude AMSL m, heading deg clockwise from north).
     speed: simulation / wall time factor in [1, 100] (larger values are accepted up to 1000, but
@@ -137,9 +144,13 @@ class SilConfig:
     park_until_mission: bool = False
     params: tuple[tuple[str, float], ...] = ()
     dataman_path: str | Path | None = None
+    gcs_link: str | None = None
+    forwarding: bool = True
 
     def __post_init__(self) -> None:
         parse_address(self.link)
+        if self.gcs_link is not None:
+            parse_address(self.gcs_link)
         _finite("home_lat_deg", self.home_lat_deg, -90, 90)
         _finite("home_lon_deg", self.home_lon_deg, -180, 180)
         _finite("home_alt_amsl_m", self.home_alt_amsl_m, -500, 30000)

@@ -44,7 +44,7 @@ from shared.flight.energy import power_required_w
 from shared.sil import telemetry as tm
 from shared.sil.config import SilConfig
 from shared.sil.errors import SilError
-from shared.sil.failsafe import FailsafeMonitor, FailsafeOutput
+from shared.sil.failsafe import NEEDS_POSITION, FailsafeMonitor, FailsafeOutput
 from shared.sil.geofence import Geofence
 from shared.sil.items import MissionItem, MissionType
 from shared.sil.mavlink import MAVLinkMessage, mavlink2 as M
@@ -342,6 +342,8 @@ class AutopilotCore:
         if not self.failsafe.allows_mode_change():
             return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
         try:
+            if mode in NEEDS_POSITION and not self.failsafe.position_valid:
+                raise SilError(f"mode {mode.value} needs a global position (GPS lost)")
             self.set_mode(mode, **kw)
         except SilError as exc:
             self.statustext(M.MAV_SEVERITY_CRITICAL, f"Switching to {mode.value} is currently "
@@ -493,6 +495,7 @@ class AutopilotCore:
 
     def set_gps_lost(self, lost: bool) -> None:
         self.gps_lost_at = self._snapshot if lost else None
+        self.failsafe.set_gps_lost(lost, self.t_s)
         self.record("gps_lost" if lost else "gps_restored")
         if lost:
             self.statustext(M.MAV_SEVERITY_CRITICAL, "GPS fix lost")

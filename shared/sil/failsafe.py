@@ -10,6 +10,12 @@ framework.cpp) and the navigator's geofence check (src/modules/navigator/navigat
   NAV_DLL_ACT (`fromNavDllOrRclActParam`): 0 none, 1 Hold, 2 RTL, 3 Land, 5 terminate, 6 disarm.
   Modes in COM_DLL_EXCEPT (bit 0 Mission, bit 1 Hold) are exempt. Heartbeat silence is measured
   in wall time (the GCS sends at wall rates); everything else in simulation time.
+- Position loss (GPS lost for COM_POS_FS_DELAY s: the estimator's global position becomes
+  invalid): a mode that needs a global position (Mission, Hold, RTL, Takeoff) cannot run, and
+  the mode fallback (`Failsafe::checkModeFallback` -> RTL, which cannot run either, -> Land ->
+  Descend in the framework's action fallback) is Descend, at once (user takeover allowed, no
+  COM_FAIL_ACT_T hold: Hold needs a position too). It clears when the GPS returns
+  (ClearCondition::WhenConditionClears) and the vehicle goes back to the mode it was in.
 - Geofence breach (`geofence.Geofence.breach`, GF_MAX_HOR_DIST, GF_MAX_VER_DIST): the action
   is GF_ACTION (`fromGfActParam`): 0 none, 1 warning only, 2 Hold, 3 RTL, 4 terminate, 5 Land.
 - A Hold, RTL or Land action is preceded by COM_FAIL_ACT_T seconds in Hold (the framework's
@@ -47,16 +53,21 @@ class Action(IntEnum):
     HOLD = 2
     RTL = 3
     LAND = 4
-    TERMINATE = 5
-    DISARM = 6
+    DESCEND = 5
+    TERMINATE = 6
+    DISARM = 7
 
 
 _DLL_ACTIONS = {0: Action.NONE, 1: Action.HOLD, 2: Action.RTL, 3: Action.LAND,
                 5: Action.TERMINATE, 6: Action.DISARM}
 _GF_ACTIONS = {0: Action.NONE, 1: Action.WARN, 2: Action.HOLD, 3: Action.RTL,
                4: Action.TERMINATE, 5: Action.LAND}
-_MODE = {Action.HOLD: FlightMode.LOITER, Action.RTL: FlightMode.RTL, Action.LAND: FlightMode.LAND}
-_REASON_TEXT = {"datalink": "no connection to ground station", "geofence": "geofence breached"}
+_MODE = {Action.HOLD: FlightMode.LOITER, Action.RTL: FlightMode.RTL, Action.LAND: FlightMode.LAND,
+         Action.DESCEND: FlightMode.DESCEND}
+_REASON_TEXT = {"datalink": "no connection to ground station", "geofence": "geofence breached",
+                "position": "no global position"}
+#: the modes that need a global position (commander's mode_req_global_position for a fixed wing)
+NEEDS_POSITION = frozenset({FlightMode.MISSION, FlightMode.LOITER, FlightMode.RTL, FlightMode.TAKEOFF})
 
 
 @dataclass(frozen=True)
@@ -91,6 +102,8 @@ class FailsafeMonitor:
         self._forced_breach = False
         self._gf_latched = False
         self._next_fence_check_s = 0.0
+        self._gps_lost_at_s: float | None = None
+        self._pos_latched = False
         self.active: _Active | None = None
 
     # -- inputs --------------------------------------------------------------------------------
@@ -110,6 +123,15 @@ class FailsafeMonitor:
     def set_forced_breach(self, breach: bool) -> None:
         """Fault injection: the geofence reports a breach wherever the aircraft is."""
         self._forced_breach = breach
+
+    def set_gps_lost(self, lost: bool, t_s: float) -> None:
+        """The GPS fix was lost (or is back) at simulation time ``t_s``."""
+        self._gps_lost_at_s = t_s if lost else None
+
+    @property
+    def position_valid(self) -> bool:
+        """False once the global position counts as invalid (GPS lost for COM_POS_FS_DELAY)."""
+        return not self._pos_latched
 
     @property
     def datalink_lost(self) -> bool:
@@ -132,6 +154,7 @@ class FailsafeMonitor:
              home_m: np.ndarray) -> list[FailsafeOutput]:
         out: list[FailsafeOutput] = []
         out += self._datalink(t_s, wall_s, mode)
+        out += self._position(t_s, mode)
         if t_s >= self._next_fence_check_s:
             self._next_fence_check_s = t_s + GEOFENCE_CHECK_INTERVAL_S
             out += self._geofence(t_s, mode, pos_m, home_m)
@@ -162,12 +185,34 @@ class FailsafeMonitor:
                                   text="Data link regained")]
             a = self.active
             if a is not None and a.reason == "datalink" and a.action is Action.HOLD:
-                self.active = None      # ClearCondition::WhenConditionClears
-                out += [FailsafeOutput("record", fields={"event": "failsafe_cleared",
-                                                         "reason": "datalink", "by": "condition"}),
-                        FailsafeOutput("mode", mode=a.mode_before)]
+                out += self._cleared_by_condition(a)
             return out
         return []
+
+    def _position(self, t_s: float, mode: FlightMode) -> list[FailsafeOutput]:
+        lost_at = self._gps_lost_at_s
+        invalid = lost_at is not None and t_s - lost_at >= max(self.params["COM_POS_FS_DELAY"], 0.0)
+        if invalid and not self._pos_latched:
+            self._pos_latched = True
+            out = [FailsafeOutput("record", fields={"event": "position_invalid"})]
+            if mode in NEEDS_POSITION:
+                out += self._trigger("position", Action.DESCEND, t_s, mode, hold_first=False)
+            return out
+        if not invalid and self._pos_latched:
+            self._pos_latched = False
+            out = [FailsafeOutput("record", fields={"event": "position_valid"})]
+            a = self.active
+            if a is not None and a.reason == "position":
+                out += self._cleared_by_condition(a)
+            return out
+        return []
+
+    def _cleared_by_condition(self, a: _Active) -> list[FailsafeOutput]:
+        """ClearCondition::WhenConditionClears: back to the mode the vehicle was in."""
+        self.active = None
+        return [FailsafeOutput("record", fields={"event": "failsafe_cleared", "reason": a.reason,
+                                                 "by": "condition"}),
+                FailsafeOutput("mode", mode=a.mode_before)]
 
     def _geofence(self, t_s: float, mode: FlightMode, pos_m: np.ndarray,
                   home_m: np.ndarray) -> list[FailsafeOutput]:
@@ -186,8 +231,8 @@ class FailsafeMonitor:
             return [FailsafeOutput("record", fields={"event": "geofence_clear"})]
         return []
 
-    def _trigger(self, reason: str, action: Action, t_s: float,
-                 mode: FlightMode) -> list[FailsafeOutput]:
+    def _trigger(self, reason: str, action: Action, t_s: float, mode: FlightMode,
+                 hold_first: bool = True) -> list[FailsafeOutput]:
         if action is Action.NONE:
             return []
         if action is Action.WARN:
@@ -197,7 +242,8 @@ class FailsafeMonitor:
         if a is not None and a.action >= action:
             return []
         delay = self.params["COM_FAIL_ACT_T"]
-        delayed = action in (Action.RTL, Action.LAND) and math.isfinite(delay) and delay > 0.0
+        delayed = (hold_first and action in (Action.RTL, Action.LAND) and math.isfinite(delay)
+                   and delay > 0.0)
         before = a.mode_before if a is not None else mode
         self.active = _Active(reason, action, t_s + (delay if delayed else 0.0), before)
         out = [FailsafeOutput("record", fields={"event": "failsafe", "reason": reason,

@@ -46,6 +46,10 @@ changed, speed changed, landed). It never steps the plant. PX4 behaviours, by so
 - Land (land.cpp, simplified for a fixed wing): straight ahead along the current course down to
   the ground (home altitude, or the terrain when known) at the plant's descent limit; touchdown
   there.
+- Descend (the failsafe without a position, FixedwingPositionControl `control_auto_descend`):
+  PX4 flies an open-loop circle at the bank NAV_GPSF_R while sinking at 0.5 m/s; the SIL orbits
+  where Descend began at the loiter radius (the plant cannot bank NAV_GPSF_R's 15 deg) and sinks
+  at 0.5 m/s, never below the ground.
 - Takeoff in the air (takeoff.cpp, fixed wing): climb orbiting the current position to the
   altitude asked for (or current + MIS_TAKEOFF_ALT; never down: "Already higher than takeoff
   altitude"), then Hold there (`mode_completed`).
@@ -108,6 +112,7 @@ class NavEvent:
 
 _LINE_COMMANDS = frozenset({M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_TAKEOFF,
                             M.MAV_CMD_NAV_VTOL_TAKEOFF, 4501})           # 4501 CONDITION_GATE
+DESCEND_RATE_MPS = 0.5      # FixedwingPositionControl::control_auto_descend "Hard-code descend rate"
 _LAND_COMMANDS = frozenset({M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_VTOL_LAND})
 _LOITER_COMMANDS = frozenset({M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TIME,
                               M.MAV_CMD_NAV_LOITER_TO_ALT})
@@ -199,6 +204,9 @@ class Navigator:
     _rtl_home: bool = False
     _land: LineGuidance | None = None
     _takeoff: OrbitGuidance | None = None
+    _descend: OrbitGuidance | None = None
+    _descend_t0_s: float | None = None
+    _descend_alt0_m: float = 0.0
     _jumps: dict[int, int] = field(default_factory=dict)
     _held_at: np.ndarray | None = None
     _activated: bool = False
@@ -289,6 +297,9 @@ class Navigator:
             self._rtl_home = False
         elif mode is FlightMode.LAND:
             self._land = self._land_line(pos)
+        elif mode is FlightMode.DESCEND:
+            self._descend = OrbitGuidance(pos, self._radius(0.0), self.loiter_radius_m >= 0.0)
+            self._descend_t0_s = None
         elif mode is FlightMode.TAKEOFF:
             alt = float(pos[2]) + self.takeoff_alt_m if target_alt_m is None else target_alt_m
             if alt < float(pos[2]):
@@ -347,6 +358,9 @@ class Navigator:
         if self.mode is FlightMode.TAKEOFF:
             assert self._takeoff is not None
             return self._takeoff
+        if self.mode is FlightMode.DESCEND:
+            assert self._descend is not None
+            return self._descend
         if self.finished:
             if self._end_orbit is not None:
                 return self._end_orbit
@@ -377,6 +391,9 @@ class Navigator:
                                                    max(self.acceptance_m, self._radius(0.0))):
                 self._rtl_home = True
                 return [NavEvent("rtl_home", text="RTL: home reached, loitering")]
+            return []
+        if self.mode is FlightMode.DESCEND:
+            self._sink(pos, t_s)
             return []
         if self.mode is FlightMode.TAKEOFF:
             assert self._takeoff is not None
@@ -410,6 +427,20 @@ class Navigator:
         return events
 
     # -- internals -----------------------------------------------------------------------------
+    def _sink(self, pos: np.ndarray, t_s: float) -> None:
+        """Descend: the orbit's altitude command falls at DESCEND_RATE_MPS from where it began."""
+        d = self._descend
+        assert d is not None
+        if self._descend_t0_s is None:
+            self._descend_t0_s, self._descend_alt0_m = t_s, float(pos[2])
+        ground = self.ground_alt_m(pos) if self.ground_alt_m is not None else math.nan
+        alt = self._descend_alt0_m - DESCEND_RATE_MPS * (t_s - self._descend_t0_s)
+        if math.isfinite(ground):
+            alt = max(alt, ground + 1.0)
+        c = d.center_m.copy()
+        c[2] = alt
+        self._descend = OrbitGuidance(c, d.radius_m, d.clockwise)
+
     def _reached(self, seq: int) -> NavEvent:
         self.seq_reached = seq
         return NavEvent("item_reached", seq)

@@ -1,7 +1,9 @@
 """PX4 flight modes as MAVLink HEARTBEAT `custom_mode` and `base_mode` values.
 
 PX4 packs the mode as ``custom_mode = (main << 16) | (sub << 24)`` (px4_custom_mode.h). The SIL
-flies the AUTO modes Takeoff, Hold (LOITER), Mission, RTL and Land. `base_mode` follows
+flies the AUTO modes Takeoff, Hold (LOITER), Mission, RTL and Land, and the failsafe mode
+Descend (NAVIGATION_STATE_DESCEND), which PX4 reports as AUTO.LAND
+(src/modules/commander/px4_custom_mode.h `get_px4_custom_mode`); a client cannot ask for it. `base_mode` follows
 `get_mavlink_navigation_mode` (src/modules/mavlink/mavlink_messages.cpp): CUSTOM_MODE_ENABLED,
 SAFETY_ARMED when armed, and AUTO_ENABLED | STABILIZE_ENABLED | GUIDED_ENABLED in the AUTO
 modes. Flight termination reports MANUAL with MANUAL_INPUT_ENABLED, as PX4 does.
@@ -49,6 +51,7 @@ class FlightMode(Enum):
     MISSION = "AUTO.MISSION"
     RTL = "AUTO.RTL"
     LAND = "AUTO.LAND"
+    DESCEND = "DESCEND"           # failsafe only; on the wire AUTO.LAND
 
     @property
     def px4_main_sub(self) -> tuple[int, int]:
@@ -79,4 +82,4 @@ class FlightMode(Enum):
 
 _SUB = {FlightMode.TAKEOFF: PX4_AUTO_TAKEOFF, FlightMode.LOITER: PX4_AUTO_LOITER,
         FlightMode.MISSION: PX4_AUTO_MISSION, FlightMode.RTL: PX4_AUTO_RTL,
-        FlightMode.LAND: PX4_AUTO_LAND}
+        FlightMode.LAND: PX4_AUTO_LAND, FlightMode.DESCEND: PX4_AUTO_LAND}

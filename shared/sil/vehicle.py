@@ -49,6 +49,7 @@ class Battery:
     cells: int = 6
     used_wh: float = 0.0
     power_w: float = 0.0
+    drain_factor: float = 1.0      # fault injection: a leaking / failing pack drains this much faster
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.capacity_wh) and self.capacity_wh > 0.0):
@@ -57,8 +58,8 @@ class Battery:
             raise SilError(f"Battery.cells must be a positive int, got {self.cells!r}")
 
     def drain(self, power_w: float, duration_s: float) -> None:
-        self.power_w = power_w
-        self.used_wh += power_w * duration_s / 3600.0
+        self.power_w = power_w * self.drain_factor
+        self.used_wh += self.power_w * duration_s / 3600.0
 
     @property
     def remaining_frac(self) -> float:
