@@ -34,6 +34,15 @@ home: {lat_deg: 49.685, lon_deg: 19.19, alt_amsl_m: 900, heading_deg: 270}
 planner: {name: rrtstar, budget_s: 10, lookahead_s: 5, max_attempts: 3, retry_s: 5,
           lpp: {goal_bias: 0.3}}      # name/lpp: onboard.lpp PlannerConfig (omit: the LPP defaults)
 telemetry: {rate_hz: 2}
+autopilot:                             # checked at every connection (onboard.core.mission.autopilot_params)
+  on_param_mismatch: refuse            # refuse | set | warn | off
+  loiter_radius_m: 500                 # NAV_LOITER_RAD when setting it (>= the turn radius)
+  rtl_return_alt_m: 150                # RTL_RETURN_ALT at least (PX4's straight-line RTL)
+  params: {COM_DL_LOSS_T: 10}          # site rules: exact values
+faults:                                # onboard.core.mission.faults
+  gps_loss: wait                       # wait | hold
+  frozen_telemetry: {after_s: 3, action: wait}    # after_s 0: off
+  energy: {capacity_wh: 600, reserve_wh: 30, detour_factor: 1.3, action: rth}     # capacity 0: off
 map_bundle: maps/zywiec.bundle         # optional fallback when the cache has none
 log: {level: INFO}
 ```
@@ -43,6 +52,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,6 +60,8 @@ from typing import Any
 
 import yaml
 
+from onboard.core.mission.autopilot_params import POLICIES, ParamPolicy
+from onboard.core.mission.faults import ACTIONS, ENERGY_ACTIONS, FaultPolicy
 from shared.plan import MAX_MISSION_ITEMS, PlanError, Waypoint, key_id_of, load_public_key, public_key_raw
 from shared.plan.keys import MAX_REQUEST_BYTES
 
@@ -146,6 +158,8 @@ class OnboardConfig:
     heartbeat_timeout_s: float = 1.5
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     test_config: bool = False
+    autopilot: ParamPolicy = field(default_factory=lambda: ParamPolicy(on_mismatch="refuse"))
+    faults: FaultPolicy = field(default_factory=FaultPolicy)
 
 
 _LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
@@ -226,7 +240,7 @@ def _j(path: str, k: str | int) -> str:
 def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> OnboardConfig:
     r = _Reader(base_dir)
     top = r.section(data, "", {"vehicle_id", "mavlink", "zenoh", "link", "security", "cache_dir", "home", "planner",
-                               "telemetry", "map_bundle", "log", "limits", "test_config"},
+                               "telemetry", "map_bundle", "log", "limits", "test_config", "autopilot", "faults"},
                     {"vehicle_id", "mavlink", "zenoh", "security", "cache_dir", "home"})
     vid = r.str_(top, "vehicle_id", "")
     try:
@@ -338,8 +352,50 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     if level not in _LEVELS:
         raise ConfigError(f"log.level: {lg.get('level')!r} is not one of {', '.join(_LEVELS)}")
 
+    spacing = float(planner.lpp_config().waypoint_spacing_m)
     return OnboardConfig(vid, mav, zen, grace_s, sec, cache_dir, home, planner, rate, bundle, level, source,
-                         presence, hb_timeout, limits, test_config)
+                         presence, hb_timeout, limits, test_config, _autopilot(r, top.get("autopilot", {}), spacing),
+                         _faults(r, top.get("faults", {})))
+
+
+def _choice(r: _Reader, d: Mapping[str, Any], k: str, path: str, default: str, allowed: tuple[str, ...]) -> str:
+    v = r.str_(d, k, path, default)
+    if v not in allowed:
+        raise ConfigError(f"{_j(path, k)}: {v!r} is not one of {', '.join(allowed)}")
+    return v
+
+
+def _autopilot(r: _Reader, d: Any, spacing_m: float) -> ParamPolicy:
+    a = r.section(d, "autopilot", {"on_param_mismatch", "loiter_radius_m", "rtl_return_alt_m", "params"})
+    extra = r.section(a.get("params", {}) or {}, "autopilot.params", set(a.get("params", {}) or {}))
+    for k in extra:
+        if not (isinstance(k, str) and re.fullmatch(r"[A-Z][A-Z0-9_]{0,15}", k)):
+            raise ConfigError(f"autopilot.params: {k!r} is not a PX4 parameter name (A-Z 0-9 _, at most 16)")
+    values = tuple((str(k), r.num(extra, k, "autopilot.params")) for k in sorted(extra))
+    try:
+        return ParamPolicy(on_mismatch=_choice(r, a, "on_param_mismatch", "autopilot", "refuse", POLICIES),
+                           loiter_radius_m=r.num(a, "loiter_radius_m", "autopilot", 500.0, gt=0),
+                           rtl_return_alt_m=r.num(a, "rtl_return_alt_m", "autopilot", 150.0, gt=0),
+                           waypoint_spacing_m=spacing_m, extra=values)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _faults(r: _Reader, d: Any) -> FaultPolicy:
+    f = r.section(d, "faults", {"gps_loss", "frozen_telemetry", "energy"})
+    fr = r.section(f.get("frozen_telemetry", {}) or {}, "faults.frozen_telemetry", {"after_s", "action"})
+    en = r.section(f.get("energy", {}) or {}, "faults.energy",
+                   {"capacity_wh", "reserve_wh", "detour_factor", "action"})
+    try:
+        return FaultPolicy(gps_loss=_choice(r, f, "gps_loss", "faults", "wait", ACTIONS),
+                           frozen=_choice(r, fr, "action", "faults.frozen_telemetry", "wait", ACTIONS),
+                           frozen_after_s=r.num(fr, "after_s", "faults.frozen_telemetry", 3.0, lo=0),
+                           capacity_wh=r.num(en, "capacity_wh", "faults.energy", 0.0, lo=0),
+                           reserve_wh=r.num(en, "reserve_wh", "faults.energy", 30.0, lo=0),
+                           detour_factor=r.num(en, "detour_factor", "faults.energy", 1.3, lo=1.0, hi=10.0),
+                           energy=_choice(r, en, "action", "faults.energy", "rth", ENERGY_ACTIONS))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _limits(r: _Reader, d: Any) -> LimitsConfig:

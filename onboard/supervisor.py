@@ -77,7 +77,7 @@ def core_config(cfg: OnboardConfig) -> CoreConfig:
     return CoreConfig(home=cfg.home, lookahead_s=p.lookahead_s, planner_budget_s=p.budget_s,
                       max_plan_attempts=p.max_attempts, retry_s=p.retry_s, goal_tolerance_m=p.goal_tolerance_m,
                       deviation_m=p.deviation_m, replan_period_s=p.replan_period_s,
-                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m)
+                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m, params=cfg.autopilot, faults=cfg.faults)
 
 
 @dataclass
@@ -208,6 +208,7 @@ class Supervisor:
                 tg.create_task(self.ad.autopilot.run(), name="autopilot")
                 tg.create_task(self.ap_service.run_actions(), name="autopilot-actions")
                 tg.create_task(self.ap_service.run_telemetry(), name="autopilot-telemetry")
+                tg.create_task(self.ap_service.run_notices(), name="autopilot-notices")
                 tg.create_task(self.planner_service.run(), name="planner")
                 tg.create_task(self.ground.run(), name="ground")
                 tg.create_task(self.telemetry.run(), name="telemetry")

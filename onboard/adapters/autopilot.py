@@ -7,13 +7,26 @@ contract suite runs over both, the real one against the SIL):
 - ``await run()`` connects and keeps the connection (reconnecting) until cancelled; it updates
   ``vehicle`` (a `VehicleState`) and sets ``updated`` (an `asyncio.Event`) on every change.
 - ``upload_mission(points, start, current_seq)`` replaces the mission with one NAV_WAYPOINT per
-  point (MAV_FRAME_GLOBAL_INT = 5, altitude AMSL), sets the current item and, with ``start``,
-  switches to AUTO.MISSION. ``ensure_mission`` keeps an identical mission already on the
-  autopilot (only re-sets current item / mode) and returns True, else uploads and returns False.
+  point (MAV_FRAME_GLOBAL_INT = 5, altitude AMSL), sets the current item (always, explicitly:
+  PX4 keeps the index of an identical mission) and, with ``start``, switches to AUTO.MISSION. A
+  failed transfer (a lost final MISSION_ACK, a timeout) is verified by downloading the mission:
+  the same items (positions and checksum) count as uploaded. ``ensure_mission`` keeps an
+  identical mission already on the autopilot (only re-sets current item / mode) and returns
+  True, else uploads and returns False. ``download_mission()`` is the autopilot's mission as
+  points (None when it cannot be read or holds other items than waypoints).
 - ``set_current_item(seq)`` makes ``seq`` the current item of the uploaded mission. The current
   item is always the caller's choice (the mission core decides it); adapters never pick one.
-- ``hold(alt_amsl_m)`` loiters here (at ``alt_amsl_m`` if given); ``start_mission()`` continues
-  the mission; ``return_to_launch()`` is the autopilot's own RTL.
+- ``hold(alt_amsl_m)`` loiters here (at ``alt_amsl_m`` if given); ``start_mission(seq)`` flies
+  the mission from item ``seq`` (set first: PX4 does not fly a finished mission again on
+  entering Mission mode); ``return_to_launch()`` is the autopilot's own RTL.
+- Mode changes take ``expect_mode``: when the autopilot is in another mode than that (and than
+  the target), it switched on its own since the core decided, and the call raises
+  `ModeTakenError` without touching the mode (None: change it whatever it is).
+- ``read_params(names)`` / ``set_params(values)`` -> the values the autopilot reports (names it
+  does not have are left out); ``send_status_text(severity, text)`` tells the operator
+  (STATUSTEXT, MAV_SEVERITY name).
+- ``vehicle`` also carries the GPS fix, the autopilot's clock (``autopilot_time_ms``), the
+  battery and the autopilot's latest warning text (fault detection in `onboard.core.mission.faults`).
 - Failures raise `AutopilotError` with the reason. Calls while disconnected raise at once.
 - ``utc_sample`` (optional): the autopilot's UTC in ns (GPS time) and the monotonic ns it arrived
   at, or None when the autopilot gives none.
@@ -36,26 +49,55 @@ class AutopilotError(RuntimeError):
     """An autopilot request failed (timeout, rejected, not connected); the message says why."""
 
 
+class ModeTakenError(AutopilotError):
+    """A mode change not made: the autopilot is in ``mode``, which it switched to on its own."""
+
+    def __init__(self, message: str, mode: str) -> None:
+        super().__init__(message)
+        self.mode = mode
+
+
+def check_mode(name: str, expect_mode: str | None, target: str, current: str) -> None:
+    """Raise `ModeTakenError` when ``current`` is neither ``expect_mode`` nor ``target``."""
+    if expect_mode is not None and current not in (expect_mode, target, "UNKNOWN"):
+        raise ModeTakenError(f"{name}: the autopilot switched to {current} on its own (the daemon saw "
+                             f"{expect_mode}); its mode is left alone", current)
+
+
+#: the Twin Stratos airframe's parameter values (`shared.sil.params.airframe_defaults`, PX4 defaults else)
+AIRFRAME_PARAMS: dict[str, float] = {"NAV_LOITER_RAD": 500.0, "NAV_ACC_RAD": 50.0, "FW_AIRSPD_TRIM": 22.0,
+                                     "NAV_DLL_ACT": 0.0, "COM_DLL_EXCEPT": 0.0, "COM_DL_LOSS_T": 10.0,
+                                     "GF_ACTION": 2.0, "RTL_RETURN_ALT": 150.0}
+
+
 class Autopilot(Protocol):
     vehicle: VehicleState
     updated: asyncio.Event
     utc_sample: tuple[int, int] | None
 
     async def run(self) -> None: ...
-    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None: ...
+    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0,
+                             expect_mode: str | None = None) -> None: ...
     async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool: ...
+    async def download_mission(self) -> list[GeoPoint] | None: ...
     async def set_current_item(self, seq: int) -> None: ...
-    async def start_mission(self) -> None: ...
-    async def hold(self, alt_amsl_m: float | None) -> None: ...
-    async def return_to_launch(self) -> None: ...
+    async def start_mission(self, seq: int = 0, expect_mode: str | None = None) -> None: ...
+    async def hold(self, alt_amsl_m: float | None, expect_mode: str | None = None) -> None: ...
+    async def return_to_launch(self, expect_mode: str | None = None) -> None: ...
+    async def read_params(self, names: Sequence[str]) -> dict[str, float]: ...
+    async def set_params(self, values: Sequence[tuple[str, float]]) -> dict[str, float]: ...
+    async def send_status_text(self, severity: str, text: str) -> None: ...
     async def close(self) -> None: ...
 
 
 class FakeAutopilot:
     """A kinematic autopilot: flies straight at ``speed_mps`` towards the current item.
 
-    ``connected`` can be toggled by tests (``set_connected``). Time runs at ``time_scale`` x wall
-    time in steps of ``1 / rate_hz`` wall seconds. Every call is recorded in ``calls``.
+    ``connected`` can be toggled by tests (``set_connected``), and so can what the autopilot does
+    on its own (``switch_mode``: a failsafe or an operator; ``freeze``: telemetry stops moving).
+    Time runs at ``time_scale`` x wall time in steps of ``1 / rate_hz`` wall seconds. A finished
+    mission stays in Mission mode, loitering at its last item, as PX4's does. Every call is
+    recorded in ``calls``; STATUSTEXT sent in ``texts``; parameters in ``params``.
     """
 
     def __init__(self, pose: Pose, home: GeoPoint | None = None, speed_mps: float = 22.0, rate_hz: float = 20.0,
@@ -73,17 +115,30 @@ class FakeAutopilot:
         self._closed = False
         self.fail_next: str | None = None
         self.utc_sample: tuple[int, int] | None = None       # tests set a GPS time here
+        self.params: dict[str, float] = dict(AIRFRAME_PARAMS)
+        self.texts: list[tuple[str, str]] = []
+        self.frozen = False
+        self._t_ms = 0.0
 
     def set_connected(self, connected: bool) -> None:
         self.vehicle = replace(self.vehicle, connected=connected)
         self.updated.set()
 
-    def _check(self, name: str) -> None:
+    def switch_mode(self, mode: str) -> None:
+        """The autopilot changes mode on its own (a failsafe, an operator in the ground station)."""
+        self._set(flight_mode=mode)
+
+    def freeze(self, frozen: bool = True) -> None:
+        """Telemetry stops changing (the autopilot's clock too), as a hung autopilot link does."""
+        self.frozen = frozen
+
+    def _check(self, name: str, failable: bool = True) -> None:
+        """Closed / disconnected raise; ``fail_next`` fails the next mission or mode call."""
         if self._closed:
             raise AutopilotError(f"{name}: autopilot closed")
         if not self.vehicle.connected:
             raise AutopilotError(f"{name}: autopilot not connected")
-        if self.fail_next:
+        if self.fail_next and failable:
             reason, self.fail_next = self.fail_next, None
             raise AutopilotError(f"{name}: {reason}")
 
@@ -99,8 +154,9 @@ class FakeAutopilot:
 
     def _advance(self, dt_s: float) -> None:
         v = self.vehicle
-        if v.pose is None:
+        if v.pose is None or self.frozen:
             return
+        self._t_ms += dt_s * 1000.0
         target: GeoPoint | None = None
         if v.flight_mode == "MISSION" and 0 <= v.mission_current_seq < len(self.mission):
             target = self.mission[v.mission_current_seq]
@@ -123,27 +179,30 @@ class FakeAutopilot:
                         p.alt_amsl_m + (target.alt_amsl_m - p.alt_amsl_m) * f, heading, self.speed_mps, 0.0)
         else:
             pose = p
-        kw: dict[str, object] = {"pose": pose}
+        kw: dict[str, object] = {"pose": pose, "autopilot_time_ms": int(self._t_ms)}
         if v.flight_mode == "MISSION" and horizontal_distance_m(pose, target) <= self.acceptance_m:
             nxt = v.mission_current_seq + 1
             if nxt >= len(self.mission):
-                kw.update(mission_finished=True, flight_mode="HOLD")
-                self._hold_target = self.mission[-1]
+                kw.update(mission_finished=True)             # PX4: stays in Mission, loiters there
             else:
                 kw.update(mission_current_seq=nxt)
         self._set(**kw)
 
-    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None:
+    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0,
+                             expect_mode: str | None = None) -> None:
         self._check("upload_mission")
         if not points:
             raise AutopilotError("upload_mission: empty mission")
         self.calls.append(("upload_mission", (len(points), start, current_seq)))
         self.mission = list(points)
-        kw: dict[str, object] = {"mission_total": len(points), "mission_current_seq": current_seq,
-                                 "mission_finished": False}
+        self._set(mission_total=len(points), mission_current_seq=current_seq, mission_finished=False)
         if start:
-            kw["flight_mode"] = "MISSION"
-        self._set(**kw)
+            check_mode("upload_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
+            self._set(flight_mode="MISSION")
+
+    async def download_mission(self) -> list[GeoPoint] | None:
+        self._check("download_mission")
+        return list(self.mission)
 
     async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool:
         self._check("ensure_mission")
@@ -165,25 +224,45 @@ class FakeAutopilot:
         self.calls.append(("set_current_item", seq))
         self._set(mission_current_seq=seq, mission_finished=False)
 
-    async def start_mission(self) -> None:
+    async def start_mission(self, seq: int = 0, expect_mode: str | None = None) -> None:
         self._check("start_mission")
         if not self.mission:
             raise AutopilotError("start_mission: no mission uploaded")
-        self.calls.append(("start_mission", None))
-        self._set(flight_mode="MISSION")
+        check_mode("start_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
+        self.calls.append(("start_mission", seq))
+        self._set(mission_current_seq=min(max(seq, 0), len(self.mission) - 1), mission_finished=False,
+                  flight_mode="MISSION")
 
-    async def hold(self, alt_amsl_m: float | None) -> None:
+    async def hold(self, alt_amsl_m: float | None, expect_mode: str | None = None) -> None:
         self._check("hold")
+        check_mode("hold", expect_mode, "HOLD", self.vehicle.flight_mode)
         self.calls.append(("hold", alt_amsl_m))
         p = self.vehicle.pose
         if p is not None:
             self._hold_target = GeoPoint(p.lat_deg, p.lon_deg, p.alt_amsl_m if alt_amsl_m is None else alt_amsl_m)
         self._set(flight_mode="HOLD")
 
-    async def return_to_launch(self) -> None:
+    async def return_to_launch(self, expect_mode: str | None = None) -> None:
         self._check("return_to_launch")
+        check_mode("return_to_launch", expect_mode, "RETURN_TO_LAUNCH", self.vehicle.flight_mode)
         self.calls.append(("return_to_launch", None))
         self._set(flight_mode="RETURN_TO_LAUNCH")
+
+    async def read_params(self, names: Sequence[str]) -> dict[str, float]:
+        self._check("read_params", failable=False)
+        self.calls.append(("read_params", tuple(names)))
+        return {n: self.params[n] for n in names if n in self.params}
+
+    async def set_params(self, values: Sequence[tuple[str, float]]) -> dict[str, float]:
+        self._check("set_params", failable=False)
+        self.calls.append(("set_params", tuple(values)))
+        for name, value in values:
+            self.params[name] = float(value)
+        return {n: self.params[n] for n, _ in values if n in self.params}
+
+    async def send_status_text(self, severity: str, text: str) -> None:
+        self._check("send_status_text", failable=False)
+        self.texts.append((severity, text))
 
     async def close(self) -> None:
         self._closed = True

@@ -8,10 +8,32 @@ MAVSDK marks the system disconnected 3 s after the last HEARTBEAT and reconnects
 
 Missions: MISSION_ITEM_INT NAV_WAYPOINT (16), frame MAV_FRAME_GLOBAL_INT (5, altitude AMSL — the
 SIL accepts it, `shared.sil.protocol.GLOBAL_FRAMES`), current=1 on the first item, autocontinue.
-The current item is the one the core chose (``current_seq``, `MISSION_SET_CURRENT` after the
-upload; ``set_current_item`` later). ``start_mission`` is PX4's DO_SET_MODE(AUTO, MISSION);
-``hold`` is DO_SET_MODE(AUTO, LOITER),
-with an altitude it is ``goto_location`` (DO_REPOSITION) at the current position.
+The current item is the one the core chose, always set explicitly after an upload
+(MISSION_SET_CURRENT: PX4 keeps the old index when an identical mission is uploaded again, and a
+finished mission flies again only once its current item is set) and before a start
+(``start_mission(seq)``); ``set_current_item`` later. ``start_mission`` is PX4's
+DO_SET_MODE(AUTO, MISSION); ``hold`` is DO_SET_MODE(AUTO, LOITER), with an altitude it is
+``goto_location`` (DO_REPOSITION) at the current position. A mode change is not made when the
+autopilot switched mode on its own since the core decided (``expect_mode``, `ModeTakenError`).
+
+Upload verification (as a PX4 user must, mavlink.io mission protocol: the final MISSION_ACK may
+be lost, and MAVSDK then reports a failure although the autopilot stored the list): a failed
+transfer is followed by a download; when its items equal what was sent (command, frame, degE7
+positions, float32 altitudes: `mission_checksum`, a CRC-32 of them), the upload counts as done,
+else it fails and the core retries it.
+
+Mission completion: from MAVSDK's progress (the last item reached; PX4 repeats
+MISSION_ITEM_REACHED) and from MISSION_CURRENT's ``mission_state`` COMPLETE (streamed at 1 Hz,
+through the MavlinkDirect plugin), so one lost message never leaves the mission unfinished. A
+COMPLETE counts only after the autopilot reported this mission unfinished once (not the state of
+the mission an upload replaced).
+
+Parameters (``read_params`` / ``set_params``, MAVSDK's param plugin, float first, int32 when the
+autopilot says the type is wrong), STATUSTEXT to the operator (``send_status_text``,
+ServerUtility: from this companion computer's component; PX4 forwards it to the ground
+station), and for fault detection: the GPS fix (GPS_RAW_INT fix type >= 3D), the autopilot's
+clock (ATTITUDE time_boot_ms: frozen telemetry repeats it), the battery (remaining fraction) and
+the autopilot's own warnings (STATUSTEXT of severity WARNING or worse, e.g. "Geofence breached").
 
 Time: ``utc_sample`` is the autopilot's UTC (MAVLink SYSTEM_TIME.time_unix_usec, its GPS time,
 through MAVSDK's ``subscribe_unix_epoch_time``) with the monotonic time it arrived, for
@@ -27,20 +49,28 @@ Blocking: MAVSDK calls run in its executor threads (the asyncio wrapper); nothin
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import math
+import struct
 import time
+import zlib
 from collections.abc import AsyncIterator, Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
 from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
+from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError
+from mavsdk.asyncio.plugins.param import ParamAsync
+from mavsdk.asyncio.plugins.server_utility import ServerUtilityAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+from mavsdk.plugins.param import ParamError, ParamResult
+from mavsdk.plugins.server_utility import StatusTextType
 
 from shared.plan import GeoPoint, Pose
-from onboard.adapters.autopilot import AutopilotError
+from onboard.adapters.autopilot import AutopilotError, check_mode
 from onboard.core.mission.model import VehicleState
 
 log = logging.getLogger(__name__)
@@ -58,35 +88,48 @@ def _route_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> 
 
 MAV_FRAME_GLOBAL_INT = 5
 MAV_CMD_NAV_WAYPOINT = 16
-_ERRORS = (ActionError, MissionRawError, MavsdkError)
+_ERRORS = (ActionError, MissionRawError, MavsdkError)   # every plugin's error is a MavsdkError
 #: how long ``ensure_mission`` waits for the autopilot's first mission progress report (s)
 PROGRESS_WAIT_S = 2.5
 
 
-def mission_items(points: Sequence[GeoPoint]) -> list[Any]:
-    """MISSION_ITEM_INT list: NAV_WAYPOINT in GLOBAL_INT (AMSL), current=1 on item 0."""
-    return [MissionItem(seq=i, frame=MAV_FRAME_GLOBAL_INT, command=MAV_CMD_NAV_WAYPOINT, current=int(i == 0),
+def mission_items(points: Sequence[GeoPoint], current_seq: int = 0) -> list[Any]:
+    """MISSION_ITEM_INT list: NAV_WAYPOINT in GLOBAL_INT (AMSL), current=1 on item ``current_seq``
+    (PX4 starts a changed mission there)."""
+    cur = min(max(current_seq, 0), max(len(points) - 1, 0))
+    return [MissionItem(seq=i, frame=MAV_FRAME_GLOBAL_INT, command=MAV_CMD_NAV_WAYPOINT, current=int(i == cur),
                         autocontinue=1, param1=0.0, param2=0.0, param3=0.0, param4=float("nan"),
                         x=int(round(p.lat_deg * 1e7)), y=int(round(p.lon_deg * 1e7)), z=float(p.alt_amsl_m),
                         mission_type=0)
             for i, p in enumerate(points)]
 
 
-def same_mission(items: Sequence[Any], points: Sequence[GeoPoint], alt_tol_m: float = 0.05) -> bool:
+def mission_checksum(items: Sequence[Any]) -> int:
+    """CRC-32 of the items' command, frame, autocontinue, degE7 position and float32 altitude, in
+    order: what an autopilot that stored the list gives back when it is downloaded."""
+    crc = 0
+    for it in items:
+        crc = zlib.crc32(struct.pack("<HBBiif", int(it.command), int(it.frame), int(it.autocontinue), int(it.x),
+                                     int(it.y), float(it.z)), crc)
+    return crc
+
+
+def same_mission(items: Sequence[Any], points: Sequence[GeoPoint]) -> bool:
     """True when downloaded items are exactly ``points`` as waypoints (degE7 positions, AMSL)."""
-    if len(items) != len(points):
-        return False
-    for it, p in zip(items, points):
-        if it.command != MAV_CMD_NAV_WAYPOINT or it.frame != MAV_FRAME_GLOBAL_INT:
-            return False
-        if it.x != int(round(p.lat_deg * 1e7)) or it.y != int(round(p.lon_deg * 1e7)):
-            return False
-        if abs(float(it.z) - p.alt_amsl_m) > alt_tol_m:
-            return False
-    return True
+    return len(items) == len(points) and mission_checksum(items) == mission_checksum(mission_items(points))
+
+
+def points_of(items: Sequence[Any]) -> list[GeoPoint] | None:
+    """Downloaded items as points (None when one is not a NAV_WAYPOINT in GLOBAL_INT)."""
+    if any(it.command != MAV_CMD_NAV_WAYPOINT or it.frame != MAV_FRAME_GLOBAL_INT for it in items):
+        return None
+    return [GeoPoint(it.x / 1e7, it.y / 1e7, float(it.z)) for it in items]
 
 
 _MODES = {"HOLD": "HOLD", "MISSION": "MISSION", "RETURN_TO_LAUNCH": "RETURN_TO_LAUNCH"}
+#: MAVLink MISSION_STATE (MISSION_CURRENT.mission_state)
+MISSION_NOT_STARTED, MISSION_ACTIVE, MISSION_PAUSED, MISSION_COMPLETE = 2, 3, 4, 5
+_WARNINGS = frozenset({"WARNING", "ERROR", "CRITICAL", "ALERT", "EMERGENCY"})
 
 
 class MavsdkAutopilot:
@@ -98,10 +141,16 @@ class MavsdkAutopilot:
         self._tel: TelemetryAsync | None = None
         self._act: ActionAsync | None = None
         self._mr: MissionRawAsync | None = None
+        self._param: ParamAsync | None = None
+        self._su: ServerUtilityAsync | None = None
+        self._md: MavlinkDirectAsync | None = None
         self._system: Any = None
         self._closed = False
         self._heading_deg = 0.0
         self._ground = (0.0, 0.0)
+        self._uploading = False
+        self._complete_armed = True      # MISSION_CURRENT COMPLETE is about the mission we know
+        self._param_int: dict[str, bool] = {}    # parameter name -> int32 (else float), as read
         self.utc_sample: tuple[int, int] | None = None     # (autopilot UTC ns, monotonic ns at arrival)
 
     def _set(self, **kw: Any) -> None:
@@ -131,24 +180,34 @@ class MavsdkAutopilot:
                 return
             self._system = system
             self._tel, self._act, self._mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
+            self._param, self._su, self._md = ParamAsync(system), ServerUtilityAsync(system), MavlinkDirectAsync(system)
+            tel = self._tel
             try:
                 async with asyncio.TaskGroup() as tg:
                     tg.create_task(self._watch(system.is_connected_state(), self._on_connected))
-                    tg.create_task(self._watch(self._tel.subscribe_position(), self._on_position))
-                    tg.create_task(self._watch(self._tel.subscribe_heading(), self._on_heading))
-                    tg.create_task(self._watch(self._tel.subscribe_velocity_ned(), self._on_velocity))
-                    tg.create_task(self._watch(self._tel.subscribe_flight_mode(), self._on_mode))
-                    tg.create_task(self._watch(self._tel.subscribe_armed(), lambda a: self._set(armed=bool(a))))
-                    tg.create_task(self._watch(self._tel.subscribe_in_air(), lambda a: self._set(in_air=bool(a))))
+                    tg.create_task(self._watch(tel.subscribe_position(), self._on_position))
+                    tg.create_task(self._watch(tel.subscribe_heading(), self._on_heading))
+                    tg.create_task(self._watch(tel.subscribe_velocity_ned(), self._on_velocity))
+                    tg.create_task(self._watch(tel.subscribe_flight_mode(), self._on_mode))
+                    tg.create_task(self._watch(tel.subscribe_armed(), lambda a: self._set(armed=bool(a))))
+                    tg.create_task(self._watch(tel.subscribe_in_air(), lambda a: self._set(in_air=bool(a))))
                     tg.create_task(self._watch(self._mr.subscribe_mission_progress(), self._on_progress))
-                    tg.create_task(self._watch_utc(self._tel))
+                    tg.create_task(self._optional("UTC", tel.subscribe_unix_epoch_time(), self._on_unix_epoch))
+                    tg.create_task(self._optional("GPS", tel.subscribe_gps_info(), self._on_gps))
+                    tg.create_task(self._optional("attitude", tel.subscribe_attitude_euler(), self._on_attitude))
+                    tg.create_task(self._optional("battery", tel.subscribe_battery(), self._on_battery))
+                    tg.create_task(self._optional("STATUSTEXT", tel.subscribe_status_text(), self._on_text))
+                    tg.create_task(self._optional("MISSION_CURRENT", self._md.subscribe_message("MISSION_CURRENT"),
+                                                  self._on_mission_current))
             finally:
-                for plugin in (self._tel, self._act, self._mr):
+                for plugin in (self._tel, self._act, self._mr, self._param, self._su, self._md):
                     try:
-                        plugin.destroy()
+                        if plugin is not None:
+                            plugin.destroy()
                     except Exception:
                         pass
                 self._tel = self._act = self._mr = None
+                self._param = self._su = self._md = None
                 self._set(connected=False)
 
     async def _watch(self, gen: AsyncIterator[Any], on: Callable[[Any], Any]) -> None:
@@ -160,15 +219,15 @@ class MavsdkAutopilot:
         finally:
             await gen.aclose()  # type: ignore[attr-defined]
 
-    async def _watch_utc(self, tel: TelemetryAsync) -> None:
-        """The autopilot's UTC, optional: a failing subscription is logged, never fatal."""
+    async def _optional(self, what: str, gen: AsyncIterator[Any], on: Callable[[Any], Any]) -> None:
+        """A subscription the daemon can do without: a failure is logged, never fatal."""
         try:
-            await self._watch(tel.subscribe_unix_epoch_time(), self._on_unix_epoch)
+            await self._watch(gen, on)
         except asyncio.CancelledError:
             raise
         except Exception as exc:
-            log.warning("no UTC from the autopilot (%s); the daemon falls back to its own clock or none", exc,
-                        extra={"event": "autopilot_utc_unavailable", "error": str(exc)})
+            log.warning("no %s from the autopilot (%s)", what, exc,
+                        extra={"event": "autopilot_stream_unavailable", "stream": what, "error": str(exc)})
 
     def _on_unix_epoch(self, time_us: Any) -> None:
         us = int(time_us)
@@ -203,8 +262,45 @@ class MavsdkAutopilot:
     def _on_mode(self, mode: Any) -> None:
         self._set(flight_mode=_MODES.get(mode.name, mode.name))
 
+    def _on_gps(self, g: Any) -> None:
+        ok = int(g.fix_type) >= 3                  # FixType.FIX_3D and better
+        if ok != self.vehicle.gps_ok:
+            log.warning("GPS fix %s (fix type %s)", "back" if ok else "lost", g.fix_type,
+                        extra={"event": "autopilot_gps", "ok": ok, "fix_type": int(g.fix_type)})
+            self._set(gps_ok=ok)
+
+    def _on_attitude(self, a: Any) -> None:
+        t_ms = int(a.timestamp_us) // 1000
+        if t_ms != self.vehicle.autopilot_time_ms:
+            self.vehicle = replace(self.vehicle, autopilot_time_ms=t_ms)     # no wake-up: it is a clock
+
+    def _on_battery(self, b: Any) -> None:
+        pct = float(b.remaining_percent)
+        frac = min(max(pct / 100.0, 0.0), 1.0) if math.isfinite(pct) else None
+        if frac != self.vehicle.battery_frac:
+            self._set(battery_frac=frac)
+
+    def _on_text(self, t: Any) -> None:
+        if t.type.name in _WARNINGS:
+            self._set(autopilot_text=str(t.text)[:200])
+
+    def _on_mission_current(self, msg: Any) -> None:
+        if self._uploading:
+            return
+        try:
+            f = json.loads(msg.fields_json)
+            state, total = int(f["mission_state"]), int(f["total"])
+        except (KeyError, TypeError, ValueError):
+            return
+        if state in (MISSION_NOT_STARTED, MISSION_ACTIVE, MISSION_PAUSED):
+            self._complete_armed = True
+        v = self.vehicle
+        if state == MISSION_COMPLETE and self._complete_armed and 0 < total == v.mission_total and not v.mission_finished:
+            log.info("mission complete (MISSION_CURRENT)", extra={"event": "mission_complete", "n_items": total})
+            self._set(mission_finished=True, mission_current_seq=max(total - 1, v.mission_current_seq))
+
     async def _on_progress(self, pr: Any) -> None:
-        if getattr(self, "_uploading", False):
+        if self._uploading:
             return   # MAVSDK reports the replaced mission's progress against the new total meanwhile
         finished = self.vehicle.mission_finished
         v = self.vehicle
@@ -213,14 +309,15 @@ class MavsdkAutopilot:
             # then). Trusted only once the last item of this same mission was current: right after
             # an upload MAVSDK may report the old mission's state against the new total.
             finished = v.mission_total == pr.total and (finished or v.mission_current_seq >= pr.total - 1)
-        elif pr.total > 0 and pr.current >= pr.total - 1 and self._mr is not None:
+        elif pr.total > 0 and pr.current >= pr.total - 1 and self._mr is not None and not finished:
             try:
                 finished = bool(await self._mr.is_mission_finished())
             except _ERRORS:
                 pass
         elif pr.current < pr.total - 1:
             finished = False
-        self._set(mission_current_seq=int(pr.current), mission_total=int(pr.total), mission_finished=finished)
+        self._set(mission_current_seq=min(int(pr.current), max(int(pr.total) - 1, 0)) if finished else int(pr.current),
+                  mission_total=int(pr.total), mission_finished=finished)
 
     # ------------------------------------------------------------------------------- commands
     def _plugins(self, name: str) -> tuple[ActionAsync, MissionRawAsync]:
@@ -230,26 +327,55 @@ class MavsdkAutopilot:
             raise AutopilotError(f"{name}: autopilot not connected")
         return self._act, self._mr
 
-    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None:
+    async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0,
+                             expect_mode: str | None = None) -> None:
         act, mr = self._plugins("upload_mission")
         if not points:
             raise AutopilotError("upload_mission: empty mission")
         try:
-            self._uploading = True
+            self._uploading, self._complete_armed = True, False
             try:
-                await mr.upload_mission(mission_items(points))
+                await mr.upload_mission(mission_items(points, current_seq))
+            except _ERRORS as exc:
+                await self._verify_upload(mr, points, exc)
             finally:
                 self._uploading = False
-            self._set(mission_total=len(points), mission_current_seq=0, mission_finished=False)
-            if current_seq > 0:
-                await mr.set_current_mission_item(current_seq)
+            self._set(mission_total=len(points), mission_current_seq=current_seq, mission_finished=False)
+            await mr.set_current_mission_item(current_seq)
             if start:
+                check_mode("upload_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
                 await mr.start_mission()
         except _ERRORS as exc:
             raise AutopilotError(f"upload_mission: {exc}") from None
         log.info("mission uploaded: %d items%s", len(points), ", started" if start else "",
                  extra={"event": "mission_uploaded", "n_items": len(points), "start": start,
                         "current_seq": current_seq})
+
+    async def _verify_upload(self, mr: MissionRawAsync, points: Sequence[GeoPoint], failure: Exception) -> None:
+        """After a failed transfer: done if the autopilot holds exactly ``points``, else raise."""
+        sent = mission_checksum(mission_items(points))
+        try:
+            items = await mr.download_mission()
+        except _ERRORS as exc:
+            raise AutopilotError(f"upload_mission: {failure}; verification download failed: {exc}") from None
+        got = mission_checksum(items)
+        if len(items) != len(points) or got != sent:
+            log.warning("upload failed (%s); the autopilot holds another mission (%d items, crc %08x, sent %08x)",
+                        failure, len(items), got, sent,
+                        extra={"event": "upload_not_verified", "error": str(failure), "n_items": len(items),
+                               "crc": got, "crc_sent": sent})
+            raise AutopilotError(f"upload_mission: {failure}; the autopilot holds {len(items)} other items")
+        log.info("upload failed (%s) but the download equals what was sent (crc %08x): uploaded", failure, sent,
+                 extra={"event": "upload_verified", "error": str(failure), "n_items": len(points), "crc": sent})
+
+    async def download_mission(self) -> list[GeoPoint] | None:
+        _, mr = self._plugins("download_mission")
+        try:
+            items = await mr.download_mission()
+        except _ERRORS as exc:
+            log.warning("mission download failed (%s)", exc, extra={"event": "mission_download_failed"})
+            return None
+        return points_of(items)
 
     async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool:
         act, mr = self._plugins("ensure_mission")
@@ -266,8 +392,8 @@ class MavsdkAutopilot:
             # Wait for the first progress report before comparing, or a stale restored seq
             # would send the aircraft back to a waypoint it already passed (a 360 deg turn).
             seq = await self._reported_seq(same_total=len(points))
-            if seq < current_seq:
-                await mr.set_current_mission_item(current_seq)
+            if seq < current_seq or (start and self.vehicle.mission_finished):
+                await mr.set_current_mission_item(max(seq, current_seq))   # a finished one flies again
             if start and self.vehicle.flight_mode != "MISSION":
                 await mr.start_mission()
         except _ERRORS as exc:
@@ -297,15 +423,18 @@ class MavsdkAutopilot:
         except _ERRORS as exc:
             raise AutopilotError(f"set_current_item: {exc}") from None
 
-    async def start_mission(self) -> None:
+    async def start_mission(self, seq: int = 0, expect_mode: str | None = None) -> None:
         _, mr = self._plugins("start_mission")
+        check_mode("start_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
         try:
+            await mr.set_current_mission_item(seq)
             await mr.start_mission()
         except _ERRORS as exc:
             raise AutopilotError(f"start_mission: {exc}") from None
 
-    async def hold(self, alt_amsl_m: float | None) -> None:
+    async def hold(self, alt_amsl_m: float | None, expect_mode: str | None = None) -> None:
         act, _ = self._plugins("hold")
+        check_mode("hold", expect_mode, "HOLD", self.vehicle.flight_mode)
         pose = self.vehicle.pose
         try:
             if alt_amsl_m is not None and pose is not None and abs(alt_amsl_m - pose.alt_amsl_m) > 5.0:
@@ -315,12 +444,74 @@ class MavsdkAutopilot:
         except _ERRORS as exc:
             raise AutopilotError(f"hold: {exc}") from None
 
-    async def return_to_launch(self) -> None:
+    async def return_to_launch(self, expect_mode: str | None = None) -> None:
         act, _ = self._plugins("return_to_launch")
+        check_mode("return_to_launch", expect_mode, "RETURN_TO_LAUNCH", self.vehicle.flight_mode)
         try:
             await act.return_to_launch()
         except _ERRORS as exc:
             raise AutopilotError(f"return_to_launch: {exc}") from None
+
+    # ---------------------------------------------------------------------- params and texts
+    def _param_plugin(self, name: str) -> ParamAsync:
+        self._plugins(name)
+        if self._param is None:
+            raise AutopilotError(f"{name}: autopilot not connected")
+        return self._param
+
+    async def _get_param(self, pa: ParamAsync, name: str) -> float | None:
+        """One parameter's value (float, else int32; the type is remembered for setting it),
+        None when the autopilot does not have it."""
+        try:
+            v = float(await pa.get_param_float(name))
+            self._param_int[name] = False
+            return v
+        except ParamError as exc:
+            if exc.result != ParamResult.WRONG_TYPE:
+                if exc.result == ParamResult.DOES_NOT_EXIST:
+                    return None
+                raise AutopilotError(f"read_params: {name}: {exc}") from None
+        try:
+            v = float(await pa.get_param_int(name))
+            self._param_int[name] = True
+            return v
+        except ParamError as exc:
+            raise AutopilotError(f"read_params: {name}: {exc}") from None
+
+    async def read_params(self, names: Sequence[str]) -> dict[str, float]:
+        pa = self._param_plugin("read_params")
+        out: dict[str, float] = {}
+        for name in names:
+            v = await self._get_param(pa, name)
+            if v is not None:
+                out[name] = v
+        return out
+
+    async def set_params(self, values: Sequence[tuple[str, float]]) -> dict[str, float]:
+        pa = self._param_plugin("set_params")
+        for name, value in values:
+            if name not in self._param_int and await self._get_param(pa, name) is None:
+                raise AutopilotError(f"set_params: the autopilot has no parameter {name}")
+            try:
+                if self._param_int[name]:       # PX4 ignores a PARAM_SET of the wrong type
+                    await pa.set_param_int(name, int(value))
+                else:
+                    await pa.set_param_float(name, float(value))
+            except ParamError as exc:
+                raise AutopilotError(f"set_params: {name} = {value:g}: {exc}") from None
+            log.info("autopilot parameter %s set to %g", name, value,
+                     extra={"event": "autopilot_param_set", "name": name, "value": value})
+        return await self.read_params([n for n, _ in values])
+
+    async def send_status_text(self, severity: str, text: str) -> None:
+        self._plugins("send_status_text")
+        su = self._su
+        if su is None:
+            raise AutopilotError("send_status_text: autopilot not connected")
+        try:
+            await su.send_status_text(StatusTextType[severity], text)
+        except (_ERRORS + (KeyError,)) as exc:
+            raise AutopilotError(f"send_status_text: {exc}") from None
 
     async def close(self) -> None:
         self._closed = True

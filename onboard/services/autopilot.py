@@ -5,10 +5,14 @@ finish before the mode change that follows it), exactly as decided: the service 
 (not the current item, not a retry). Each result goes back to the core as `ActionDone`, preceded
 by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment.
 Telemetry: whenever the adapter signals ``updated`` the latest `VehicleState` is posted, at most
-``max_rate_hz`` (conflating).
+``max_rate_hz`` (conflating). Parameters read or set come back as `AutopilotParams` before the
+`ActionDone`. Operator notices (`Notify`, STATUSTEXT) go out on a queue of their own
+(``run_notices``) so that a long upload never delays them; a failed one is logged and dropped.
 
 Error handling: an `AutopilotError` becomes ``ActionDone(ok=False, reason)`` (the core decides
-about a retry); anything else is a bug and ends the task (and the daemon's task group).
+about a retry); a `ModeTakenError` also names the mode the autopilot switched to on its own
+(``autopilot_mode``: the core stands down); anything else is a bug and ends the task (and the
+daemon's task group).
 """
 
 from __future__ import annotations
@@ -17,9 +21,10 @@ import asyncio
 import logging
 from collections.abc import Callable
 
-from onboard.adapters.autopilot import Autopilot, AutopilotError
+from onboard.adapters.autopilot import Autopilot, AutopilotError, ModeTakenError
 from onboard.core import (Action, ActionDone, EnsureMission, Event, HoldPosition, NaiveRtl, SetCurrentItem,
                           StartMission, Telemetry, UploadMission)
+from onboard.core.mission.model import AutopilotParams, Notify, ReadParams, SetParams
 
 log = logging.getLogger(__name__)
 
@@ -30,17 +35,27 @@ class AutopilotService:
         self._post = post
         self._period_s = 1.0 / max_rate_hz
         self._actions: asyncio.Queue[Action] = asyncio.Queue()
+        self._notices: asyncio.Queue[Notify] = asyncio.Queue(maxsize=64)
         self.executed: list[str] = []
 
     def submit(self, action: Action) -> None:
+        if isinstance(action, Notify):
+            if self._notices.full():
+                log.warning("operator notice dropped (queue full): %s", action.text,
+                            extra={"event": "notice_dropped", "text": action.text})
+                return
+            self._notices.put_nowait(action)
+            return
         self._actions.put_nowait(action)
 
     async def run_actions(self) -> None:
         while True:
             action = await self._actions.get()
-            ok, reason = True, ""
+            ok, reason, mode = True, "", ""
             try:
                 await self._execute(action)
+            except ModeTakenError as exc:
+                ok, reason, mode = False, str(exc), exc.mode
             except AutopilotError as exc:
                 ok, reason = False, str(exc)
             name = type(action).__name__
@@ -48,24 +63,41 @@ class AutopilotService:
             log.info("autopilot %s %s%s", name, "done" if ok else "failed", f": {reason}" if reason else "",
                      extra={"event": "autopilot_action", "action": name, "ok": ok, "reason": reason})
             self._post(Telemetry(self.autopilot.vehicle))
-            self._post(ActionDone(action.action_id, ok, reason))  # type: ignore[union-attr]
+            self._post(ActionDone(action.action_id, ok, reason, mode))  # type: ignore[union-attr]
+
+    async def run_notices(self) -> None:
+        """Send the operator notices (STATUSTEXT), in order."""
+        while True:
+            n = await self._notices.get()
+            try:
+                await self.autopilot.send_status_text(n.severity, n.text)
+            except AutopilotError as exc:
+                log.info("operator notice not sent (%s): %s", exc, n.text,
+                         extra={"event": "notice_not_sent", "text": n.text, "error": str(exc)})
 
     async def _execute(self, a: Action) -> None:
         ap = self.autopilot
         if isinstance(a, UploadMission):
-            await ap.upload_mission(a.mission.points, a.start, a.current_seq)
+            await ap.upload_mission(a.mission.points, a.start, a.current_seq, a.expect_mode)
         elif isinstance(a, EnsureMission):
             await ap.ensure_mission(a.mission.points, a.current_seq, a.start)
         elif isinstance(a, SetCurrentItem):
             await ap.set_current_item(a.seq)
         elif isinstance(a, StartMission):
-            await ap.start_mission()
+            await ap.start_mission(a.seq, a.expect_mode)
         elif isinstance(a, HoldPosition):
-            await ap.hold(a.alt_amsl_m)
+            await ap.hold(a.alt_amsl_m, a.expect_mode)
         elif isinstance(a, NaiveRtl):
-            await ap.return_to_launch()
+            await ap.return_to_launch(a.expect_mode)
+        elif isinstance(a, ReadParams):
+            self._post_params(a.names, await ap.read_params(a.names))
+        elif isinstance(a, SetParams):
+            self._post_params([n for n, _ in a.values], await ap.set_params(a.values))
         else:
             raise AutopilotError(f"action: {type(a).__name__} is not an autopilot action")
+
+    def _post_params(self, names: list[str] | tuple[str, ...], values: dict[str, float]) -> None:
+        self._post(AutopilotParams(tuple(sorted(values.items())), tuple(n for n in names if n not in values)))
 
     async def run_telemetry(self) -> None:
         ev = self.autopilot.updated

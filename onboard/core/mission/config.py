@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from shared.plan import Waypoint
+from onboard.core.mission.autopilot_params import ParamPolicy
+from onboard.core.mission.faults import FaultPolicy
 
 
 @dataclass(frozen=True)
@@ -22,6 +24,8 @@ class CoreConfig:
     replan_period_s: float = 0.0         # periodic re-plan to the same goal (0 = off)
     hold_min_alt_amsl_m: float = 0.0     # never hold below this altitude
     autopilot_retry_s: float = 2.0       # retry a failed autopilot action after this
+    params: ParamPolicy = field(default_factory=ParamPolicy)   # autopilot parameters checked at connect
+    faults: FaultPolicy = field(default_factory=FaultPolicy)   # GPS loss, frozen telemetry, energy reserve
 
     def __post_init__(self) -> None:
         for name in ("lookahead_s", "planner_budget_s", "retry_s", "goal_tolerance_m", "autopilot_retry_s"):

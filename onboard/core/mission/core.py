@@ -31,6 +31,10 @@ and its escalation table (`policy`), the autopilot action ledger (`ledger`), sna
   (`goals.first_item`), chosen when it is uploaded and checked again when the autopilot confirms
   the upload (the aircraft may have passed items during the transfer); adapters only set it.
 - Autopilot disconnected: the state is kept and autopilot actions wait in the ledger.
+- A mode change the daemon did not ask for stands it down (`autopilot_events`); its parameters
+  are checked at every connection (`autopilot_params`); GPS loss, frozen telemetry and the energy
+  reserve have their own behaviour (`faults`); requests pass `gates` first; every transition and
+  decision an operator should see is a rate-limited STATUSTEXT notice (`notices`).
 """
 
 from __future__ import annotations
@@ -41,14 +45,16 @@ from typing import Any
 
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
-from onboard.core.mission import commands, goals, ledger, policy, snapshot
+from onboard.core.mission import (autopilot_events, autopilot_params, faults, gates, goals, ledger, notices, policy,
+                                  snapshot)
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
-from onboard.core.mission.model import (AIRBORNE, Action, ActionDone, AutopilotAction, CancelPlanning, CommandReceived,
-                                        Event, HoldPosition, LinkChanged, MapUpdated, Mission, MissionState, PathChecker,
-                                        Persist, PlanKind, PlannerResult, PlanReceived, RequestPlanning, Step, Telemetry,
-                                        Tick, UploadMission, VehicleState)
+from onboard.core.mission.model import (AIRBORNE, Action, ActionDone, AutopilotAction, AutopilotParams, CancelPlanning,
+                                        CommandReceived, Event, HoldPosition, LinkChanged, MapRejected, MapUpdated,
+                                        Mission, MissionState, PathChecker, Persist, PlanKind, PlannerResult,
+                                        PlanReceived, RequestPlanning, Step, Telemetry, Tick, UploadMission,
+                                        VehicleState)
 from onboard.core.mission.policy import PlanningPolicy, Request
 from onboard.core.mission.snapshot import Snapshot
 from onboard.core.mission.status import MissionStatus, status_of
@@ -71,7 +77,11 @@ class MissionCore:
         self.machine = StateMachine()
         self.tracker = GoalTracker()
         self.policy = PlanningPolicy(config)
-        self.ledger = ActionLedger()
+        self.ledger = ActionLedger(stamp=lambda a: autopilot_events.stamp(self, a))
+        self.modes = autopilot_events.ModeWatch()
+        self.faults = faults.FaultState(config.faults)
+        self.params = autopilot_params.ParamState()
+        self.notices = notices.Notices()
         self.plan: Plan | None = None
         self.mission: Mission | None = None          # what the autopilot has (or will get)
         self.current_seq = -1                        # the mission item being flown to
@@ -106,9 +116,9 @@ class MissionCore:
         reply: Reply | None = None
         match event:
             case PlanReceived():
-                reply = commands.on_plan(self, event.plan)
+                reply = gates.on_request(self, event.plan)
             case CommandReceived():
-                reply = commands.on_command(self, event.command)
+                reply = gates.on_request(self, event.command)
             case MapUpdated():
                 goals.on_map(self, event)
             case Telemetry():
@@ -121,12 +131,19 @@ class MissionCore:
                 ledger.on_done(self, event)
             case Tick():
                 self._on_tick()
+            case AutopilotParams():
+                autopilot_params.on_params(self, event)
+            case MapRejected():
+                self.notify("WARNING", f"map rejected: {event.reason}")
             case _:
                 raise TypeError(f"event: {type(event).__name__} is not a mission event")
+        transitions = self.machine.take()
+        for tr in transitions:
+            self.notify(*notices.transition_notice(tr))
         if self._dirty:
             self._out.append(Persist(self.snapshot()))
         self.status = status_of(self)
-        return Step(tuple(self._out), reply, self.machine.take())
+        return Step(tuple(self._out), reply, transitions)
 
     def snapshot(self) -> dict[str, Any]:
         """JSON-ready state to persist (`snapshot.Snapshot`)."""
@@ -151,6 +168,12 @@ class MissionCore:
 
     def emit(self, *actions: Action) -> None:
         self._out.extend(actions)
+
+    def notify(self, severity: str, text: str) -> None:
+        """Tell the operator (STATUSTEXT), within the rate limit (`notices.Notices`)."""
+        n = self.notices.say(self.now_ns, severity, text)
+        if n is not None:
+            self._out.append(n)
 
     def go(self, new: MissionState, cause: str, reason: str) -> None:
         """Enter (or stay in) ``new`` with ``reason`` (`transitions.StateMachine.go`); persisted."""
@@ -178,11 +201,12 @@ class MissionCore:
 
     def plan_to(self, req: Request, cause: str) -> None:
         """Ask the planner for a path from the pose ahead to ``req.goal`` (cancelling any running)."""
-        start = policy.start_pose(self.vehicle, self.mission, self.current_seq, self.cfg.lookahead_s)
+        stale = faults.position_stale(self)
+        start = None if stale else policy.start_pose(self.vehicle, self.mission, self.current_seq, self.cfg.lookahead_s)
         self.cancel_planning()
-        if start is None:                      # no position yet: keep the intent, try again later
+        if start is None:                      # no (trusted) position: keep the intent, try again later
             self.policy.defer(req, self.now_ns)
-            self.machine.reason = f"{req.kind.value} planning waits for a position"
+            self.machine.reason = f"{req.kind.value} planning waits for a {'fresh ' if stale else ''}position"
             return
         rid = self.new_id()
         self.policy.begin(rid, req, self.now_ns)
@@ -220,7 +244,10 @@ class MissionCore:
 
     # ------------------------------------------------------------ the core's own handlers
     def _on_telemetry(self, v: VehicleState) -> None:
-        was_connected, self.vehicle = self.vehicle.connected, v
+        was, self.vehicle = self.vehicle, v
+        was_connected = was.connected
+        autopilot_events.on_telemetry(self, v, was)
+        faults.on_telemetry(self, v, was)
         if v.connected and not was_connected:
             ledger.on_connected(self)
         elif was_connected and not v.connected:
@@ -241,6 +268,7 @@ class MissionCore:
             log.info("gcs link up", extra={"event": "link_up", "state": self.state.value})
 
     def _on_tick(self) -> None:
+        faults.on_tick(self)
         self._out += self.ledger.due(self.now_ns, self.vehicle.connected, self.new_id)
         retry = self.policy.due(self.now_ns)
         if retry is not None:

@@ -2,7 +2,9 @@
 when a failed one is sent again.
 
 Every autopilot action belongs to a *slot*: ``mission`` (what the autopilot flies: upload,
-ensure) or ``mode`` (start, set current item, hold, RTL). Rules:
+ensure), ``mode`` (start, set current item, hold, RTL) or ``params`` (read / set parameters).
+Each action is *stamped* as it goes out, first or again (`autopilot_events.stamp`: the mode the
+core sees then). Rules:
 
 - While the autopilot is disconnected an action is deferred; only the latest one per slot is
   kept (logged once per disconnection) and all are sent, mission first, on reconnection.
@@ -10,9 +12,13 @@ ensure) or ``mode`` (start, set current item, hold, RTL). Rules:
 - A failed action is deferred (unless a newer one took its slot) and sent again, with a new id,
   ``autopilot_retry_s`` after the failure.
 - A new mission supersedes a deferred mission; a started mission supersedes a deferred mode change.
+- A stand-down abandons everything (`abandon`): nothing deferred or in flight is sent again.
+- An action the adapter did not carry out because the autopilot changed mode on its own
+  (``ActionDone.autopilot_mode``) is not retried: the core stands down.
 
 Reactions (called by `MissionCore.step`): ``on_connected`` (after a restart the persisted mission
-is *ensured* first, then the deferred actions go out) and ``on_done`` (a mission the autopilot
+is *ensured* first, then the deferred actions go out; the parameters are read again) and
+``on_done`` (a mission the autopilot
 confirms flying has its first item checked again: `goals.first_item` with the pose at that time,
 since the aircraft may have passed items during the transfer; a later one is set with
 `SetCurrentItem`).
@@ -25,8 +31,11 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+from onboard.core.mission import autopilot_params, faults
+from onboard.core.mission.autopilot_events import stand_down
 from onboard.core.mission.goals import first_item
-from onboard.core.mission.model import ActionDone, AutopilotAction, EnsureMission, SetCurrentItem, UploadMission
+from onboard.core.mission.model import (ActionDone, AutopilotAction, EnsureMission, ReadParams, SetCurrentItem,
+                                        SetParams, UploadMission)
 from onboard.core.mission.transitions import RESTART_FLIES
 
 if TYPE_CHECKING:
@@ -34,21 +43,24 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-SLOTS = ("mission", "mode")
+SLOTS = ("mission", "mode", "params")
 
 
 def slot_of(action: AutopilotAction) -> str:
-    """``mission`` for what the autopilot flies, ``mode`` for everything else."""
-    return "mission" if isinstance(action, (UploadMission, EnsureMission)) else "mode"
+    """``mission`` for what the autopilot flies, ``params`` for its parameters, ``mode`` for the rest."""
+    if isinstance(action, (UploadMission, EnsureMission)):
+        return "mission"
+    return "params" if isinstance(action, (ReadParams, SetParams)) else "mode"
 
 
 class ActionLedger:
     """Deferred and in-flight autopilot actions. Not thread safe (one owner)."""
 
-    def __init__(self) -> None:
+    def __init__(self, stamp: Callable[[AutopilotAction], AutopilotAction] = lambda a: a) -> None:
         self.deferred: dict[str, AutopilotAction] = {}
         self.inflight: dict[int, AutopilotAction] = {}
         self.retry_at_ns: int | None = None
+        self._stamp = stamp
         self._logged = False
 
     def send(self, action: AutopilotAction, connected: bool) -> list[AutopilotAction]:
@@ -63,12 +75,19 @@ class ActionLedger:
             return []
         if slot == "mission":
             self.deferred.pop("mission", None)
+        action = self._stamp(action)
         self.inflight[action.action_id] = action
         return [action]
 
     def forget(self, slot: str) -> None:
         """Drop the deferred action of ``slot`` (superseded)."""
         self.deferred.pop(slot, None)
+
+    def abandon(self) -> None:
+        """Forget every deferred and in-flight action (a stand-down: the autopilot flies on its own)."""
+        self.deferred.clear()
+        self.inflight.clear()
+        self.retry_at_ns = None
 
     def disconnected(self, state: str = "") -> None:
         """The autopilot went away: what was in flight is sent again on reconnection."""
@@ -86,8 +105,7 @@ class ActionLedger:
         self._logged = False
         out: list[AutopilotAction] = []
         if first is not None:
-            self.inflight[first.action_id] = first
-            out.append(first)
+            out += self.send(first, connected=True)
         for slot in SLOTS:
             act = self.deferred.pop(slot, None)
             if act is not None:
@@ -130,14 +148,22 @@ def on_connected(core: MissionCore) -> None:
         first = EnsureMission(core.new_id(), m, first_item(core.vehicle.pose, m.points, seq) if flies else seq, flies)
     core.restored = False
     core.emit(*core.ledger.connected(first, core.state.value))
+    autopilot_params.on_connected(core)
 
 
 def on_done(core: MissionCore, ev: ActionDone) -> None:
-    """An autopilot action finished; a started mission gets its first item checked again."""
+    """An autopilot action finished; a started mission gets its first item checked again; one
+    refused because the autopilot changed mode on its own stands the daemon down."""
+    if ev.autopilot_mode:
+        if core.ledger.inflight.pop(ev.action_id, None) is not None:
+            stand_down(core, ev.autopilot_mode)
+        return
     done = core.ledger.done(ev, core.now_ns, core.cfg.autopilot_retry_s)
     if not isinstance(done, (UploadMission, EnsureMission)) or not done.start or done.mission is not core.mission:
         return
     v, n = core.vehicle, len(done.mission.points)
+    if faults.position_stale(core):
+        return                                # the pose is not the aircraft's: keep the core's choice
     k = first_item(v.pose, done.mission.points, done.current_seq)
     if k > done.current_seq and not (v.mission_total == n and v.mission_current_seq >= k):
         log.info("the aircraft passed mission items during the upload: current item %d -> %d", done.current_seq, k,

@@ -31,11 +31,12 @@ class MissionState(enum.Enum):
     HOLD = "HOLD"                  # loitering (operator hold, or planner failure with retry)
     COMPLETE = "COMPLETE"          # mission flown to its end (autopilot loiters at the last item)
     NAIVE_RTL = "NAIVE_RTL"        # last resort: the autopilot's own straight-line RTL
+    STOOD_DOWN = "STOOD_DOWN"      # the autopilot changed mode on its own (failsafe, operator): hands off
 
 
 AIRBORNE = frozenset({MissionState.MISSION, MissionState.REPLANNING, MissionState.GOTO,
                       MissionState.RTH_PLANNING, MissionState.RTH, MissionState.HOME, MissionState.HOLD,
-                      MissionState.COMPLETE, MissionState.NAIVE_RTL})
+                      MissionState.COMPLETE, MissionState.NAIVE_RTL, MissionState.STOOD_DOWN})
 
 
 class PlanKind(enum.Enum):
@@ -109,6 +110,10 @@ class VehicleState:
     mission_current_seq: int = -1
     mission_total: int = 0
     mission_finished: bool = False
+    gps_ok: bool = True                   # a 3D fix (GPS_RAW_INT fix_type >= 3)
+    autopilot_time_ms: int = -1           # the autopilot's time_boot_ms of its latest attitude (-1: none)
+    battery_frac: float | None = None     # remaining charge 0..1 (None: not reported)
+    autopilot_text: str = ""              # the autopilot's latest STATUSTEXT of severity WARNING or worse
 
 
 # ---------------------------------------------------------------------------------------- events
@@ -161,11 +166,30 @@ class PlannerResult:
 
 @dataclass(frozen=True)
 class ActionDone:
-    """An autopilot action finished: ``ok``, or failed with ``reason``."""
+    """An autopilot action finished: ``ok``, or failed with ``reason``; ``autopilot_mode``: it was
+    not carried out because the autopilot is in that mode, not set by the daemon (stand down)."""
 
     action_id: int
     ok: bool
     reason: str = ""
+    autopilot_mode: str = ""
+
+
+@dataclass(frozen=True)
+class AutopilotParams:
+    """Parameter values read from the autopilot (`ReadParams`, or after `SetParams`); ``missing``
+    names the ones it does not have."""
+
+    values: tuple[tuple[str, float], ...]
+    missing: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class MapRejected:
+    """A map bundle from the ground was refused (the operator is told why)."""
+
+    bundle_id: str
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -175,7 +199,8 @@ class Tick:
     pass
 
 
-Event = PlanReceived | MapUpdated | LinkChanged | Telemetry | CommandReceived | PlannerResult | ActionDone | Tick
+Event = (PlanReceived | MapUpdated | LinkChanged | Telemetry | CommandReceived | PlannerResult | ActionDone | Tick
+         | AutopilotParams | MapRejected)
 
 
 # --------------------------------------------------------------------------------------- actions
@@ -186,12 +211,16 @@ class UploadMission:
 
     With ``start`` and an aircraft already in AUTO the swap has no gap: the autopilot keeps flying
     towards item ``current_seq`` (the first one still ahead) of the new list.
+    ``expect_mode`` (on every mode-changing action): the flight mode the core saw when it decided;
+    the adapter does not change the mode when the autopilot has meanwhile switched to another one
+    on its own (None: take over whatever the mode, an operator's explicit command).
     """
 
     action_id: int
     mission: Mission
     start: bool
     current_seq: int = 0
+    expect_mode: str | None = None
 
 
 @dataclass(frozen=True)
@@ -206,9 +235,12 @@ class EnsureMission:
 
 @dataclass(frozen=True)
 class StartMission:
-    """Continue the uploaded mission from the autopilot's current item (AUTO.MISSION)."""
+    """Fly the uploaded mission from item ``seq`` (set explicitly first: PX4 does not fly a
+    finished mission again on entering Mission mode), AUTO.MISSION."""
 
     action_id: int
+    seq: int = 0
+    expect_mode: str | None = None
 
 
 @dataclass(frozen=True)
@@ -225,6 +257,7 @@ class HoldPosition:
 
     action_id: int
     alt_amsl_m: float | None
+    expect_mode: str | None = None
 
 
 @dataclass(frozen=True)
@@ -232,6 +265,32 @@ class NaiveRtl:
     """The autopilot's own return to launch: straight line, not terrain aware. Last resort only."""
 
     action_id: int
+    expect_mode: str | None = None
+
+
+@dataclass(frozen=True)
+class ReadParams:
+    """Read these autopilot parameters (answered with `AutopilotParams`)."""
+
+    action_id: int
+    names: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class SetParams:
+    """Set these autopilot parameters, then read them back (answered with `AutopilotParams`)."""
+
+    action_id: int
+    values: tuple[tuple[str, float], ...]
+
+
+@dataclass(frozen=True)
+class Notify:
+    """Tell the operator (MAVLink STATUSTEXT through the autopilot): ``severity`` is a MAVLink
+    MAV_SEVERITY name (``INFO``, ``NOTICE``, ``WARNING``, ``CRITICAL``, ...), ``text`` <= 50 characters."""
+
+    severity: str
+    text: str
 
 
 @dataclass(frozen=True)
@@ -259,8 +318,9 @@ class Persist:
     snapshot: dict[str, Any]
 
 
-AutopilotAction = UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
-Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist
+AutopilotAction = (UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
+                   | ReadParams | SetParams)
+Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist | Notify
 
 
 @dataclass(frozen=True)

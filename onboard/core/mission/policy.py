@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 from shared.plan import GeoPoint, Pose, Waypoint
 import onboard.core.mission.geometry as geo
 from onboard.core.mission.config import CoreConfig
+from onboard.core.mission.faults import on_planned_return
 from onboard.core.mission.model import (Mission, MissionKind, MissionState, NaiveRtl, PathChecker, PlanKind,
                                         PlannerResult, VehicleState)
 
@@ -226,6 +227,7 @@ def _fly(core: MissionCore, req: Request, path: tuple[GeoPoint, ...]) -> None:
         core.tracker.clear()
         core.upload(Mission(MissionKind.RTH, path, plan_id), start=True)
         core.go(S.RTH, "planned", f"flying the planned return home ({len(path)} points)")
+        on_planned_return(core, path)
     elif req.kind is PlanKind.GOTO:
         core.upload(Mission(MissionKind.GOTO, path, plan_id), start=True)
         core.go(S.GOTO, "planned", f"flying to the goto target ({len(path)} points)")

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from shared.plan import Waypoint
 from onboard.core.link import LinkState
+from onboard.core.mission.faults import with_faults
 from onboard.core.mission.model import Mission, MissionKind, MissionState, PlanKind, VehicleState
 
 if TYPE_CHECKING:
@@ -49,6 +50,6 @@ def status_of(core: MissionCore) -> MissionStatus:
     run = core.policy.running
     goal = run.request.goal if run is not None else core.tracker.ahead(core.current_seq)
     plan = core.plan
-    return MissionStatus(core.now_ns, core.state, core.reason, core.vehicle, core.link,
+    return MissionStatus(core.now_ns, core.state, with_faults(core, core.reason), core.vehicle, core.link,
                          plan.plan_id if plan else "", plan.version if plan else 0, core.mission, core.current_seq,
                          goal, run.request.kind if run else None, core.policy.last_status, core.map_bundle_id)

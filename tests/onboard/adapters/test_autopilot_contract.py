@@ -98,7 +98,8 @@ async def test_ensure_after_restart_keeps_the_autopilots_progress(udp_port) -> N
             await until(lambda: ap2.vehicle.connected, what="reconnection")
             assert await ap2.ensure_mission(pts, 1, start=True) is True      # saved seq 1 < the autopilot's
             assert ap2.vehicle.mission_current_seq >= 2
-        assert sil.events("current_set") == [], sil.events("current_set")
+        # only the upload set its item (always explicitly); the ensure did not send it back
+        assert {e["seq"] for e in sil.events("current_set")} == {0}, sil.events("current_set")
     finally:
         await asyncio.to_thread(sil.close)
 

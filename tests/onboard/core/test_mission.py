@@ -50,7 +50,8 @@ def test_blocked_plan_rejected_with_index(cfg, clock) -> None:
     c.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker([(LON0 + 9.5 * DLON, LON0 + 10.5 * DLON)])))
     st = c.step(clock(), PlanReceived(make_plan()))
     assert not st.reply.accepted and "plan.local_path[10]" in st.reply.reason
-    assert st.actions == () and c.state is S.IDLE
+    assert [type(a).__name__ for a in st.actions] == ["Notify"] and c.state is S.IDLE   # told, nothing done
+    assert st.actions[0].text.startswith("TS: plan rejected: plan.local_path[10]")
 
 
 def test_accept_upload_then_start(core, clock, caplog) -> None:
