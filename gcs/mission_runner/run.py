@@ -105,6 +105,8 @@ class MissionSpec:
     vehicle_id: str = "ts1"
     seed: int = 1
     extra: dict[str, Any] = field(default_factory=dict)
+    sil_args: tuple[str, ...] = ()           # more stratos-sil options (--param, --fault, --gcs-link, ...)
+    daemon_config: dict[str, Any] = field(default_factory=dict)   # onboard.yaml sections merged one level deep
 
     def effective_lookahead_s(self) -> float:
         if self.lookahead_s is not None:
@@ -179,6 +181,8 @@ class MissionRunner:
                            "retry_s": spec.retry_s, "max_attempts": spec.max_attempts,
                            "goal_tolerance_m": 60.0},
                "telemetry": {"rate_hz": 5}, "log": {"level": "INFO"}}
+        for k, v in spec.daemon_config.items():
+            doc[k] = {**doc[k], **v} if isinstance(v, dict) and isinstance(doc.get(k), dict) else v
         p = run_dir / "onboard.yaml"
         p.write_text(yaml.safe_dump(doc, sort_keys=False))
         return p
@@ -486,7 +490,8 @@ class Vehicle:
                     "--home", f"{h.lat_deg},{h.lon_deg},{h.alt_amsl_m}", "--start", f"{lat},{lon},{alt},{hdg}",
                     "--map", str(spec.bundle_path), "--speed", str(spec.speed),
                     "--events", str(run_dir / "sil_events.jsonl"), "--log", str(run_dir / "trajectory.csv"),
-                    "--log-rate", "1", "--seed", str(spec.seed), *(["--park"] if spec.park else [])],
+                    "--log-rate", "1", "--seed", str(spec.seed), *(["--park"] if spec.park else []),
+                    *spec.sil_args],
             run_dir, env=self.env, stdin_pipe=True))
         self.sil.wait_for(lambda ln: ln.startswith("READY "), 30, "the READY line", which="out")
         self.daemon = self.procs.start(Child("daemon", [*self.onboard_cmd, "run", "--config",

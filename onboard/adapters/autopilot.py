@@ -20,8 +20,9 @@ contract suite runs over both, the real one against the SIL):
   the mission from item ``seq`` (set first: PX4 does not fly a finished mission again on
   entering Mission mode); ``return_to_launch()`` is the autopilot's own RTL.
 - Mode changes take ``expect_mode``: when the autopilot is in another mode than that (and than
-  the target), it switched on its own since the core decided, and the call raises
-  `ModeTakenError` without touching the mode (None: change it whatever it is).
+  the target, and than the mode the adapter's own last mode change set: the core may decide
+  before that one is reported), it switched on its own since the core decided, and the call
+  raises `ModeTakenError` without touching the mode (None: change it whatever it is).
 - ``read_params(names)`` / ``set_params(values)`` -> the values the autopilot reports (names it
   does not have are left out); ``send_status_text(severity, text)`` tells the operator
   (STATUSTEXT, MAV_SEVERITY name).
@@ -57,9 +58,10 @@ class ModeTakenError(AutopilotError):
         self.mode = mode
 
 
-def check_mode(name: str, expect_mode: str | None, target: str, current: str) -> None:
-    """Raise `ModeTakenError` when ``current`` is neither ``expect_mode`` nor ``target``."""
-    if expect_mode is not None and current not in (expect_mode, target, "UNKNOWN"):
+def check_mode(name: str, expect_mode: str | None, target: str, current: str, own: str | None) -> None:
+    """Raise `ModeTakenError` when ``current`` is neither ``expect_mode`` nor ``target`` nor
+    ``own`` (the mode the adapter last set itself)."""
+    if expect_mode is not None and current not in (expect_mode, target, own, "UNKNOWN"):
         raise ModeTakenError(f"{name}: the autopilot switched to {current} on its own (the daemon saw "
                              f"{expect_mode}); its mode is left alone", current)
 
@@ -118,6 +120,7 @@ class FakeAutopilot:
         self.params: dict[str, float] = dict(AIRFRAME_PARAMS)
         self.texts: list[tuple[str, str]] = []
         self.frozen = False
+        self._own_mode: str | None = None                    # the mode the last mode change set
         self._t_ms = 0.0
 
     def set_connected(self, connected: bool) -> None:
@@ -197,8 +200,9 @@ class FakeAutopilot:
         self.mission = list(points)
         self._set(mission_total=len(points), mission_current_seq=current_seq, mission_finished=False)
         if start:
-            check_mode("upload_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
+            check_mode("upload_mission", expect_mode, "MISSION", self.vehicle.flight_mode, self._own_mode)
             self._set(flight_mode="MISSION")
+            self._own_mode = "MISSION"
 
     async def download_mission(self) -> list[GeoPoint] | None:
         self._check("download_mission")
@@ -215,6 +219,7 @@ class FakeAutopilot:
             self._set(mission_current_seq=current_seq)
         if start and self.vehicle.flight_mode != "MISSION":
             self._set(flight_mode="MISSION")
+            self._own_mode = "MISSION"
         return True
 
     async def set_current_item(self, seq: int) -> None:
@@ -228,25 +233,28 @@ class FakeAutopilot:
         self._check("start_mission")
         if not self.mission:
             raise AutopilotError("start_mission: no mission uploaded")
-        check_mode("start_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
+        check_mode("start_mission", expect_mode, "MISSION", self.vehicle.flight_mode, self._own_mode)
         self.calls.append(("start_mission", seq))
         self._set(mission_current_seq=min(max(seq, 0), len(self.mission) - 1), mission_finished=False,
                   flight_mode="MISSION")
+        self._own_mode = "MISSION"
 
     async def hold(self, alt_amsl_m: float | None, expect_mode: str | None = None) -> None:
         self._check("hold")
-        check_mode("hold", expect_mode, "HOLD", self.vehicle.flight_mode)
+        check_mode("hold", expect_mode, "HOLD", self.vehicle.flight_mode, self._own_mode)
         self.calls.append(("hold", alt_amsl_m))
         p = self.vehicle.pose
         if p is not None:
             self._hold_target = GeoPoint(p.lat_deg, p.lon_deg, p.alt_amsl_m if alt_amsl_m is None else alt_amsl_m)
         self._set(flight_mode="HOLD")
+        self._own_mode = "HOLD"
 
     async def return_to_launch(self, expect_mode: str | None = None) -> None:
         self._check("return_to_launch")
-        check_mode("return_to_launch", expect_mode, "RETURN_TO_LAUNCH", self.vehicle.flight_mode)
+        check_mode("return_to_launch", expect_mode, "RETURN_TO_LAUNCH", self.vehicle.flight_mode, self._own_mode)
         self.calls.append(("return_to_launch", None))
         self._set(flight_mode="RETURN_TO_LAUNCH")
+        self._own_mode = "RETURN_TO_LAUNCH"
 
     async def read_params(self, names: Sequence[str]) -> dict[str, float]:
         self._check("read_params", failable=False)

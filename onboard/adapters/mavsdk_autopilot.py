@@ -151,6 +151,7 @@ class MavsdkAutopilot:
         self._uploading = False
         self._complete_armed = True      # MISSION_CURRENT COMPLETE is about the mission we know
         self._param_int: dict[str, bool] = {}    # parameter name -> int32 (else float), as read
+        self._own_mode: str | None = None        # the mode this adapter's last mode change set
         self.utc_sample: tuple[int, int] | None = None     # (autopilot UTC ns, monotonic ns at arrival)
 
     def _set(self, **kw: Any) -> None:
@@ -343,8 +344,9 @@ class MavsdkAutopilot:
             self._set(mission_total=len(points), mission_current_seq=current_seq, mission_finished=False)
             await mr.set_current_mission_item(current_seq)
             if start:
-                check_mode("upload_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
+                check_mode("upload_mission", expect_mode, "MISSION", self.vehicle.flight_mode, self._own_mode)
                 await mr.start_mission()
+                self._own_mode = "MISSION"
         except _ERRORS as exc:
             raise AutopilotError(f"upload_mission: {exc}") from None
         log.info("mission uploaded: %d items%s", len(points), ", started" if start else "",
@@ -396,6 +398,7 @@ class MavsdkAutopilot:
                 await mr.set_current_mission_item(max(seq, current_seq))   # a finished one flies again
             if start and self.vehicle.flight_mode != "MISSION":
                 await mr.start_mission()
+                self._own_mode = "MISSION"
         except _ERRORS as exc:
             raise AutopilotError(f"ensure_mission: {exc}") from None
         log.info("autopilot already has the mission (%d items)", len(points),
@@ -425,16 +428,17 @@ class MavsdkAutopilot:
 
     async def start_mission(self, seq: int = 0, expect_mode: str | None = None) -> None:
         _, mr = self._plugins("start_mission")
-        check_mode("start_mission", expect_mode, "MISSION", self.vehicle.flight_mode)
+        check_mode("start_mission", expect_mode, "MISSION", self.vehicle.flight_mode, self._own_mode)
         try:
             await mr.set_current_mission_item(seq)
             await mr.start_mission()
         except _ERRORS as exc:
             raise AutopilotError(f"start_mission: {exc}") from None
+        self._own_mode = "MISSION"
 
     async def hold(self, alt_amsl_m: float | None, expect_mode: str | None = None) -> None:
         act, _ = self._plugins("hold")
-        check_mode("hold", expect_mode, "HOLD", self.vehicle.flight_mode)
+        check_mode("hold", expect_mode, "HOLD", self.vehicle.flight_mode, self._own_mode)
         pose = self.vehicle.pose
         try:
             if alt_amsl_m is not None and pose is not None and abs(alt_amsl_m - pose.alt_amsl_m) > 5.0:
@@ -443,14 +447,16 @@ class MavsdkAutopilot:
                 await act.hold()
         except _ERRORS as exc:
             raise AutopilotError(f"hold: {exc}") from None
+        self._own_mode = "HOLD"
 
     async def return_to_launch(self, expect_mode: str | None = None) -> None:
         act, _ = self._plugins("return_to_launch")
-        check_mode("return_to_launch", expect_mode, "RETURN_TO_LAUNCH", self.vehicle.flight_mode)
+        check_mode("return_to_launch", expect_mode, "RETURN_TO_LAUNCH", self.vehicle.flight_mode, self._own_mode)
         try:
             await act.return_to_launch()
         except _ERRORS as exc:
             raise AutopilotError(f"return_to_launch: {exc}") from None
+        self._own_mode = "RETURN_TO_LAUNCH"
 
     # ---------------------------------------------------------------------- params and texts
     def _param_plugin(self, name: str) -> ParamAsync:
@@ -500,7 +506,7 @@ class MavsdkAutopilot:
             except ParamError as exc:
                 raise AutopilotError(f"set_params: {name} = {value:g}: {exc}") from None
             log.info("autopilot parameter %s set to %g", name, value,
-                     extra={"event": "autopilot_param_set", "name": name, "value": value})
+                     extra={"event": "autopilot_param_set", "param": name, "value": value})
         return await self.read_params([n for n, _ in values])
 
     async def send_status_text(self, severity: str, text: str) -> None:

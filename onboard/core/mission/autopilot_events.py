@@ -16,6 +16,8 @@ re-asserts its mission over the autopilot's decision. Rules:
   that refusal (``ActionDone.autopilot_mode``) stands down too. This closes the race with the
   daemon's own return-home planning: a path planned before PX4's failsafe fired is never started
   over it (a late planner result is stale once planning is cancelled).
+- In READY, the autopilot entering Mission mode with the uploaded mission (an operator in
+  QGroundControl) is the start: MISSION.
 - Control comes back (`take_over`) when the mode returns to Mission by someone else (the
   operator in QGroundControl, or PX4 clearing its failsafe: GPS back, data link back) while the
   autopilot holds the daemon's mission: the daemon carries on in the state of that mission's kind
@@ -103,8 +105,12 @@ def on_telemetry(core: MissionCore, v: VehicleState, was: VehicleState) -> None:
     prev, w.reported = w.reported, v.flight_mode
     if v.flight_mode == prev or v.flight_mode == "UNKNOWN":
         return
+    m = core.mission
+    if core.state is S.READY:
+        if v.flight_mode == "MISSION" and v.in_air and m is not None and v.mission_total == len(m.points):
+            core.go(S.MISSION, "autopilot", "mission started on the autopilot")
+        return
     if core.state is S.STOOD_DOWN:
-        m = core.mission
         if v.flight_mode == "MISSION" and m is not None and v.mission_total == len(m.points):
             take_over(core, "mission mode set on the autopilot")
         return

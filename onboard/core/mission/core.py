@@ -186,7 +186,10 @@ class MissionCore:
         self._out += self.ledger.send(action, self.vehicle.connected)
 
     def upload(self, mission: Mission, start: bool) -> None:
-        """Give ``mission`` to the autopilot; flown at once from the first item still ahead."""
+        """Give ``mission`` to the autopilot; flown at once from the first item still ahead, else
+        it waits (in Mission mode PX4 would fly a changed mission at once: hold first)."""
+        if not start and self.vehicle.in_air and self.vehicle.flight_mode == "MISSION":
+            self.hold()
         self.mission = mission
         self.current_seq = goals.first_item(self.vehicle.pose, mission.points) if start else 0
         self.tracker.remap(mission.points)

@@ -9,8 +9,9 @@ current map (the local problem of eq. (4.16) ends there); a new mission re-maps 
 Reactions (called by `MissionCore.step`):
 
 - ``on_progress``: the autopilot's current item of our mission becomes the core's; a finished
-  mission moves the state along `transitions.ON_FINISHED`; a mission started on the autopilot in
-  READY is MISSION; a cross-track error above ``deviation_m`` re-plans (else returns home).
+  mission moves the state along `transitions.ON_FINISHED`; a cross-track error above
+  ``deviation_m`` re-plans (else returns home). (A mission started on the autopilot in READY is
+  `autopilot_events`' concern: a mode change.)
 - ``on_map``: when the path still to fly is blocked on the new map, re-plan to the next free
   goal beyond the blocked item (a return home or goto plans again to its own goal; READY only
   says so: the operator sends a new plan).
@@ -133,8 +134,6 @@ def on_progress(core: MissionCore, v: VehicleState, m: Mission) -> None:
         if v.mission_finished and core.state in ON_FINISHED:
             new, reason = ON_FINISHED[core.state]
             core.go(new, "finished", reason)
-        elif core.state is S.READY and v.in_air and v.flight_mode == "MISSION":
-            core.go(S.MISSION, "autopilot", "mission started on the autopilot")
     seq = core.current_seq
     if core.cfg.deviation_m > 0 and core.state is S.MISSION and v.pose is not None and 1 <= seq < len(m.points):
         xt = geo.cross_track_m(v.pose, m.points[seq - 1], m.points[seq])

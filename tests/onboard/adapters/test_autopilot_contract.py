@@ -154,6 +154,32 @@ async def test_hold_and_rtl(autopilot) -> None:
     await until(lambda: ap.vehicle.flight_mode == "RETURN_TO_LAUNCH", what="rtl")
 
 
+async def test_expect_mode_allows_the_adapters_own_change_not_yet_seen_by_the_core(autopilot) -> None:
+    """hold then resume in quick succession: the core decided the start while it still saw
+    MISSION, the autopilot is in HOLD by the adapter's own hold: not a foreign mode change."""
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    await ap.upload_mission(route(), start=True)
+    await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission")
+    await ap.hold(None, expect_mode="MISSION")
+    await until(lambda: ap.vehicle.flight_mode == "HOLD", what="hold")
+    await ap.start_mission(1, expect_mode="MISSION")
+    await until(lambda: ap.vehicle.flight_mode == "MISSION", what="resume")
+
+
+async def test_expect_mode_refuses_over_a_mode_the_autopilot_chose() -> None:
+    """PX4 switched to RTL on its own (a failsafe): a start decided on MISSION is refused
+    with the autopilot's mode, and the mode is left alone."""
+    from onboard.adapters.autopilot import ModeTakenError
+    ap = FakeAutopilot(Pose(LAT, LON, ALT, 90.0, 22.0), time_scale=100.0)
+    async with running(ap):
+        await ap.upload_mission(route(), start=True)
+        ap.switch_mode("RETURN_TO_LAUNCH")
+        with pytest.raises(ModeTakenError, match="RETURN_TO_LAUNCH on its own") as exc:
+            await ap.start_mission(1, expect_mode="MISSION")
+        assert exc.value.mode == "RETURN_TO_LAUNCH" == ap.vehicle.flight_mode
+
+
 async def test_not_connected_raises() -> None:
     ap = FakeAutopilot(Pose(LAT, LON, ALT, 0.0), connected=False)
     with pytest.raises(AutopilotError, match="not connected"):

@@ -17,13 +17,6 @@ HOME = (49.70, 19.20, 400.0)
 START = (49.70, 19.20, 900.0, 90.0)
 
 
-def free_udp_port() -> int:
-    """A free UDP port on 127.0.0.1 (for a second link)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def sil_config(port: int, **overrides: Any) -> SilConfig:
     kw: dict[str, Any] = dict(link=f"udpout:127.0.0.1:{port}", home_lat_deg=HOME[0],
                               home_lon_deg=HOME[1], home_alt_amsl_m=HOME[2],

@@ -9,7 +9,7 @@ import math
 
 import pytest
 
-from sil_testkit import core_for, first, free_udp_port, mavsdk_client, wire
+from sil_testkit import core_for, first, mavsdk_client, wire
 from test_core_px4 import command, events, fly, upload
 from shared.sil import FlightMode
 from shared.sil.mavlink import mavlink2 as M
@@ -101,7 +101,8 @@ async def test_companion_statustext_reaches_a_gcs_on_the_second_link(make_sil, u
     from mavsdk.plugins.server_utility import StatusTextType
     from mavsdk.asyncio.plugins.telemetry import FlightMode as MavsdkMode
 
-    gcs_port = free_udp_port()
+    from gcs.mission_runner.run import free_port
+    gcs_port = free_port()
     sil = make_sil(udp_port, gcs_link=f"udpout:127.0.0.1:{gcs_port}", speed=10.0,
                    params=(("NAV_DLL_ACT", 2), ("COM_DL_LOSS_T", 2), ("COM_FAIL_ACT_T", 0.0)))
     async with companion(udp_port) as su:
