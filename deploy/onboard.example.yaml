@@ -38,5 +38,13 @@ planner:
   hold_min_alt_amsl_m: 1000
 telemetry:
   rate_hz: 2
+autopilot:                             # PX4 parameters, checked at every connection (deploy/README.md)
+  on_param_mismatch: refuse            # refuse | set | warn | off
+  loiter_radius_m: 500                 # NAV_LOITER_RAD when setting it
+  rtl_return_alt_m: 150                # RTL_RETURN_ALT at least
+faults:                                # autopilot faults (README: the daemon and the autopilot)
+  gps_loss: wait                       # wait | hold: no plan on a stale position either way
+  frozen_telemetry: {after_s: 3, action: wait}
+  energy: {capacity_wh: 0, reserve_wh: 30, detour_factor: 1.3, action: rth}   # capacity_wh: the pack's (0: off)
 log:
   level: INFO

@@ -50,11 +50,10 @@ from onboard.core.mission import (autopilot_events, autopilot_params, faults, ga
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
-from onboard.core.mission.model import (AIRBORNE, Action, ActionDone, AutopilotAction, AutopilotParams, CancelPlanning,
+from onboard.core.mission.model import (Action, ActionDone, AutopilotAction, AutopilotParams, CancelPlanning,
                                         CommandReceived, Event, HoldPosition, LinkChanged, MapRejected, MapUpdated,
                                         Mission, MissionState, PathChecker, Persist, PlanKind, PlannerResult,
-                                        PlanReceived, RequestPlanning, Step, Telemetry, Tick, UploadMission,
-                                        VehicleState)
+                                        PlanReceived, Step, Telemetry, Tick, UploadMission, VehicleState)
 from onboard.core.mission.policy import PlanningPolicy, Request
 from onboard.core.mission.snapshot import Snapshot
 from onboard.core.mission.status import MissionStatus, status_of
@@ -203,26 +202,8 @@ class MissionCore:
                                                                 self.checker)))
 
     def plan_to(self, req: Request, cause: str) -> None:
-        """Ask the planner for a path from the pose ahead to ``req.goal`` (cancelling any running)."""
-        stale = faults.position_stale(self)
-        start = None if stale else policy.start_pose(self.vehicle, self.mission, self.current_seq, self.cfg.lookahead_s)
-        self.cancel_planning()
-        if start is None:                      # no (trusted) position: keep the intent, try again later
-            self.policy.defer(req, self.now_ns)
-            self.machine.reason = f"{req.kind.value} planning waits for a {'fresh ' if stale else ''}position"
-            return
-        rid = self.new_id()
-        self.policy.begin(rid, req, self.now_ns)
-        self._out.append(RequestPlanning(rid, req.kind, start, req.goal, self.cfg.planner_budget_s))
-        if cause == "retry":
-            self._dirty = True                 # keep holding while the retry plans
-        elif req.kind is PlanKind.RTH:
-            self.go(S.RTH_PLANNING, cause, "planning a safe return home")
-        elif self.state in AIRBORNE:
-            self.go(S.REPLANNING, cause, f"planning {req.kind.value} to {req.goal.lat_deg:.5f},{req.goal.lon_deg:.5f}")
-        log.info("planning request %d %s", rid, req.kind.value,
-                 extra={"event": "plan_request", "request_id": rid, "kind": req.kind.value,
-                        "start": start.to_dict(), "goal": req.goal.to_dict(), "attempt": req.attempts + 1})
+        """Ask the planner for a path from the pose ahead to ``req.goal`` (`policy.plan_to`)."""
+        policy.plan_to(self, req, cause)
 
     def cancel_planning(self) -> None:
         """Cancel the running request and forget any pending retry."""

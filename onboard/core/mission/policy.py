@@ -26,9 +26,9 @@ from typing import TYPE_CHECKING
 from shared.plan import GeoPoint, Pose, Waypoint
 import onboard.core.mission.geometry as geo
 from onboard.core.mission.config import CoreConfig
-from onboard.core.mission.faults import on_planned_return
-from onboard.core.mission.model import (Mission, MissionKind, MissionState, NaiveRtl, PathChecker, PlanKind,
-                                        PlannerResult, VehicleState)
+from onboard.core.mission.faults import on_planned_return, position_stale
+from onboard.core.mission.model import (AIRBORNE, Mission, MissionKind, MissionState, NaiveRtl, PathChecker, PlanKind,
+                                        PlannerResult, RequestPlanning, VehicleState)
 
 if TYPE_CHECKING:
     from onboard.core.mission.core import MissionCore
@@ -38,6 +38,30 @@ S = MissionState
 log = logging.getLogger(__name__)
 
 _SOLVED = ("EXACT", "APPROXIMATE")
+
+
+def plan_to(core: MissionCore, req: Request, cause: str) -> None:
+    """Ask the planner for a path from the pose ahead (`start_pose`) to ``req.goal``, cancelling
+    any running request; without a (trusted, `faults.position_stale`) position the request waits."""
+    stale = position_stale(core)
+    start = None if stale else start_pose(core.vehicle, core.mission, core.current_seq, core.cfg.lookahead_s)
+    core.cancel_planning()
+    if start is None:                      # no (trusted) position: keep the intent, try again later
+        core.policy.defer(req, core.now_ns)
+        core.machine.reason = f"{req.kind.value} planning waits for a {'fresh ' if stale else ''}position"
+        return
+    rid = core.new_id()
+    core.policy.begin(rid, req, core.now_ns)
+    core.emit(RequestPlanning(rid, req.kind, start, req.goal, core.cfg.planner_budget_s))
+    if cause == "retry":
+        core.touch()                       # keep holding while the retry plans
+    elif req.kind is PlanKind.RTH:
+        core.go(S.RTH_PLANNING, cause, "planning a safe return home")
+    elif core.state in AIRBORNE:
+        core.go(S.REPLANNING, cause, f"planning {req.kind.value} to {req.goal.lat_deg:.5f},{req.goal.lon_deg:.5f}")
+    log.info("planning request %d %s", rid, req.kind.value,
+             extra={"event": "plan_request", "request_id": rid, "kind": req.kind.value,
+                    "start": start.to_dict(), "goal": req.goal.to_dict(), "attempt": req.attempts + 1})
 
 
 def solved(status: str) -> bool:
