@@ -14,7 +14,7 @@ Once the socket is bound it prints one line to stdout and flushes it::
 Control channel: lines on stdin apply faults at once (``cut``, ``restore``, ``loss 0.2``,
 ``burst 20``, ``latency 0.3``, ``freeze``, ``unfreeze``, ``gps-loss``, ``gps-restore``,
 ``drop-final-ack``, ``datalink-loss``, ``datalink-restore``, ``geofence-breach``,
-``geofence-clear``, ``battery-drain 20``) and ``status`` prints ``STATUS {json}``; ``quit`` stops. SIGTERM / SIGINT stop cleanly with exit
+``geofence-clear``, ``battery-drain 20``, ``drop-item-reached``, ``item-reached-restore``) and ``status`` prints ``STATUS {json}``; ``quit`` stops. SIGTERM / SIGINT stop cleanly with exit
 code 0 after printing ``STOPPED {json}``. Bad arguments: a message naming the option, exit 2.
 """
 

@@ -225,7 +225,9 @@ class SilAutopilot:
         datalink-restore (GCS heartbeats stop being heard: PX4's datalink-loss failsafe fires
         after COM_DL_LOSS_T), geofence-breach / geofence-clear (the geofence reports a breach
         wherever the aircraft is: GF_ACTION), battery-drain=X (the battery drains X times
-        faster from now: a failing pack; 1 restores)."""
+        faster from now: a failing pack; 1 restores), drop-item-reached / item-reached-restore
+        (no MISSION_ITEM_REACHED is sent, its repeats neither: completion is then known from
+        MISSION_CURRENT alone)."""
         check_fault(kind, value)
         self._commands.put(lambda core: self._do_fault(core, kind, value))
 
@@ -260,6 +262,8 @@ class SilAutopilot:
             core.failsafe.set_datalink_deaf(kind == "datalink-loss", time.monotonic())
         elif kind in ("geofence-breach", "geofence-clear"):
             core.failsafe.set_forced_breach(kind == "geofence-breach")
+        elif kind in ("drop-item-reached", "item-reached-restore"):
+            core.set_drop_item_reached(kind == "drop-item-reached")
         elif kind == "battery-drain":
             core.vehicle.battery.drain_factor = float(value)  # type: ignore[arg-type]
         core.record("fault", kind=kind, value=value)

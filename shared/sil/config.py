@@ -14,7 +14,8 @@ from shared.sil.faults import LinkFaults
 #: control channel of the CLI.
 FAULT_KINDS = ("cut", "restore", "loss", "burst", "latency", "freeze", "unfreeze", "gps-loss",
                "gps-restore", "drop-final-ack", "datalink-loss", "datalink-restore",
-               "geofence-breach", "geofence-clear", "battery-drain")
+               "geofence-breach", "geofence-clear", "battery-drain", "drop-item-reached",
+               "item-reached-restore")
 
 
 def parse_address(text: str) -> tuple[str, str, int]:

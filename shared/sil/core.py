@@ -124,6 +124,7 @@ class AutopilotCore:
         self._records: list[dict[str, Any]] = []
         self._battery_warned = 1.0
         self._reached_repeats = 0
+        self.drop_item_reached = False     # fault: no MISSION_ITEM_REACHED leaves (a lossy downlink)
         self._p_max_w = float(power_required_w(aircraft.va_cmd_mps, config.start_alt_amsl_m,
                                                aircraft.gamma_max_rad, aircraft))
         self._snapshot = self._make_snapshot()
@@ -274,7 +275,8 @@ class AutopilotCore:
     def _apply_nav_events(self, events: list[NavEvent]) -> None:
         for ev in events:
             if ev.kind == "item_reached":
-                self._outbox.append(M.MAVLink_mission_item_reached_message(ev.seq))
+                if not self.drop_item_reached:
+                    self._outbox.append(M.MAVLink_mission_item_reached_message(ev.seq))
                 self._reached_repeats = 0
                 self.record("item_reached", seq=ev.seq)
             elif ev.kind == "current_changed":
@@ -493,6 +495,11 @@ class AutopilotCore:
         self.frozen = self._snapshot if frozen else None
         self.record("telemetry_frozen" if frozen else "telemetry_unfrozen")
 
+    def set_drop_item_reached(self, drop: bool) -> None:
+        """Fault: every MISSION_ITEM_REACHED (and its repeats) is lost on the way out."""
+        self.drop_item_reached = drop
+        self.record("item_reached_dropping" if drop else "item_reached_restored")
+
     def set_gps_lost(self, lost: bool) -> None:
         self.gps_lost_at = self._snapshot if lost else None
         self.failsafe.set_gps_lost(lost, self.t_s)
@@ -527,7 +534,7 @@ class AutopilotCore:
         s = self.reported_snapshot()
         out = [self.stream_message(n, s) for n in names]
         if "MISSION_CURRENT" in names and self.nav.items and self.nav.seq_reached >= 0 \
-                and self._reached_repeats < REACHED_REPEATS:
+                and self._reached_repeats < REACHED_REPEATS and not self.drop_item_reached:
             self._reached_repeats += 1
             out.append(M.MAVLink_mission_item_reached_message(self.nav.seq_reached))
         return out

@@ -132,6 +132,20 @@ async def test_upload_starts_at_the_item_it_is_given(udp_port) -> None:
         await asyncio.to_thread(sil.close)
 
 
+async def test_mission_finished_when_every_item_reached_is_lost(autopilot) -> None:
+    """No MISSION_ITEM_REACHED reaches the adapter (nor PX4's repeats): the finished mission is
+    still seen, from MISSION_CURRENT's mission_state COMPLETE."""
+    ap, sil = autopilot
+    if sil is None:
+        pytest.skip("a MAVLink fault: the SIL only")
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    sil.apply_fault("drop-item-reached")
+    await ap.upload_mission(route(3), start=True)
+    await until(lambda: ap.vehicle.mission_finished, timeout_s=40, what="the finished mission")
+    assert ap.vehicle.mission_current_seq == 2 and sil.events("mission_finished")
+    assert sil.events("item_reached_dropping") and ap.vehicle.flight_mode == "MISSION"
+
+
 async def test_set_current_item(autopilot) -> None:
     ap, _ = autopilot
     await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
