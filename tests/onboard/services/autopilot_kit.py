@@ -130,7 +130,8 @@ def flying(tmp_path: Path, *, x1_m: float = 8000.0, sil_args: tuple[str, ...] = 
 
 class GcsListener:
     """A MAVSDK ground station (QGroundControl's role) on the SIL's second link, in a thread of its
-    own: ``texts`` holds every STATUSTEXT it received, as (severity name, text)."""
+    own: ``texts`` holds every STATUSTEXT it received, as (severity name, text); ``call`` runs a
+    coroutine with its MAVSDK system there (an operator's mode switch)."""
 
     def __init__(self, port: int) -> None:
         self.port = port
@@ -138,6 +139,8 @@ class GcsListener:
         self._stop = threading.Event()
         self._ready = threading.Event()
         self.error: BaseException | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._system: Any = None
         self._thread = threading.Thread(target=self._main, name="gcs-listener", daemon=True)
 
     def __enter__(self) -> GcsListener:
@@ -167,6 +170,7 @@ class GcsListener:
                 raise RuntimeError("no autopilot")
             tel = TelemetryAsync(system)
             gen = tel.subscribe_status_text()
+            self._loop, self._system = asyncio.get_running_loop(), system
 
             async def collect() -> None:
                 async for t in gen:
@@ -179,6 +183,11 @@ class GcsListener:
             with contextlib.suppress(BaseException):
                 await task
             tel.destroy()
+
+    def call(self, fn: Callable[[Any], Any], timeout_s: float = 20.0) -> Any:
+        """``await fn(system)`` in the ground station's loop; its result."""
+        assert self._loop is not None, "the ground station is not connected"
+        return asyncio.run_coroutine_threadsafe(fn(self._system), self._loop).result(timeout_s)
 
     def daemon_texts(self) -> list[str]:
         return [t for _, t in self.texts if t.startswith("TS: ")]

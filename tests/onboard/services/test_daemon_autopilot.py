@@ -127,6 +127,44 @@ def test_geofence_breach_stands_down_resume_takes_over_and_the_gcs_sees_statuste
         assert any("Geofence" in t for _, t in gcs.texts)             # and the autopilot's own, as before
 
 
+def test_operator_in_the_ground_station_switches_to_hold_then_back_to_mission(tmp_path) -> None:
+    """An operator in QGroundControl (a MAVSDK ground station on the SIL's second link) switches
+    the aircraft to Hold: the daemon stands down and does not re-assert its mission; the operator
+    starts the mission again (Mission mode): the daemon takes over and flies on from where it is."""
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+
+    async def hold(system) -> None:
+        act = ActionAsync(system)
+        try:
+            await act.hold()
+        finally:
+            act.destroy()
+
+    async def mission(system) -> None:
+        mr = MissionRawAsync(system)
+        try:
+            await mr.start_mission()
+        finally:
+            mr.destroy()
+
+    gcs_port = free_port()
+    with flying(tmp_path, sil_args=("--gcs-link", f"udpout:127.0.0.1:{gcs_port}")) as run, GcsListener(gcs_port) as gcs:
+        seq = run.fly_plan().mission_current_seq
+        t_h = time.time()
+        gcs.call(hold)
+        s = run.wait_state(lambda s: s.state == "STOOD_DOWN", 20, "STOOD_DOWN")
+        assert "HOLD" in s.reason and "not asked by the daemon" in s.reason, s.reason
+        time.sleep(2.0)
+        assert [e["mode"] for e in run.sil_events("mode_changed", t_h)] == ["AUTO.LOITER"]   # not re-asserted
+        gcs.call(mission)
+        s = run.wait_state(lambda s: s.state == "MISSION", 20, "MISSION after the operator's Mission mode")
+        assert "mission mode set on the autopilot" in s.reason, s.reason
+        reached = run.wait_sil("item_reached", 30, after=time.time())
+        assert reached["seq"] >= seq                                        # on from here, not from item 0
+        assert run.v.status().state == "MISSION"
+
+
 def test_gps_loss_no_plan_on_a_stale_position_then_rth_from_the_fresh_one(tmp_path) -> None:
     """GPS lost mid-mission: PX4's position failsafe descends (a stand-down, the reason says GPS
     lost); the ground link is lost meanwhile and nothing is planned on the stale position. The fix
