@@ -1,26 +1,26 @@
 """Local Path Planner benchmark: the 10-random-pairs experiment of section 5.6.1 on the Western
-Tatras (onboard/lpp/scenarios/tatra_pairs.yaml), every planner, N seeds per pair.
+Tatras (shared/scenarios/tatra_pairs.yaml: 6 pairs by the thesis's procedure, 4 climbing 400-900 m
+to a goal behind a ridge), every planner, N seeds per pair.
 
     .venv/bin/python bench/lpp.py [--seeds 30] [--planners rrtstar,rrtconnect_anytime,...]
-        [--budget 1.0] [--reference-budget 30] [--reference-json PATH] [--scenario NAME] [--json]
-
-``--scenario adaptive_lpp1_leg``: AdaptiveLPP1's first leg from the 14 lead-in poses the daemon
-asked for in the end-to-end benchmark (a goal in a valley behind a ridge; 0.95 s budget, the
-scenario's ``budget_s``), the case `onboard.lpp.goal_lift` exists for.
+        [--budget 1.0] [--reference-budget 30] [--reference-json PATH | --no-reference]
+        [--rebuild-reference] [--scenario NAME] [--set FIELD=VALUE] [--json]
 
 Per planner: mean / stdev / min / max of CT, LEN, SMOO, NTREE, NRRT, NPTS, NCOL (Tab. 5.15; path
 metrics over the successful runs, CT over all runs) and the success rate (a verified EXACT path);
 then the point-based grading of Tab. 5.16 (weights CT 3, LEN 5, SMOO 4, NTREE 1, NRRT 2; the best
 of k planners gets k-1 points per metric, the worst 0, so k = 3 reproduces the thesis's 2/1/0) and
-the targets of the default planner: success 100 %, worst CT <= budget, NCOL = 0, per-pair median
-LEN within 10 % of the best verified path a ``--reference-budget`` run of the default planner
-found for that pair (or shorter paths seen in the bench itself).
+the targets of the default planner, per pair: success 100 %, worst CT <= budget, NCOL = 0, median
+LEN within 10 % of the best path a ``--reference-budget`` run of the default planner found for that
+pair (or a shorter path seen in the bench itself).
 
-All queries run in this process, one after the other (OMPL is seeded once, so the sequence is
-reproducible up to the timing of budget-bounded anytime planning; each query's ``seed`` field is
-recorded). CT is wall-clock on this machine and is pessimistic when other jobs share the CPU.
-Needs the SRTM tile N49E019 (``shared.paths.srtm_dir()``). Takes about
-``pairs x seeds x planners x budget`` plus ``pairs x reference-budget`` seconds.
+The reference lengths are read from ``--reference-json`` (default bench/lpp_reference.json) when
+it holds the same scenario, pairs and reference budget, else (or with ``--rebuild-reference``)
+computed (pairs x reference-budget seconds) and written there with the date, the commit and the
+load average. All queries run in this process, one after the other (OMPL is seeded once, so the
+sequence is reproducible up to the timing of budget-bounded anytime planning; each query's
+``seed`` field is recorded). CT is wall-clock and pessimistic when other jobs share the CPU: the
+load average is printed with the figures. Needs the SRTM tile N49E019 (``shared.paths.srtm_dir()``).
 """
 
 from __future__ import annotations
@@ -38,11 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from onboard.lpp import scenarios
+from shared import scenarios
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.planner import plan_local
-from onboard.lpp.problem import LocalProblem, PlanStatus
+from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
+from shared.planning import PlannerStatus
 
 METRICS = ("ct_s", "len_m", "smoo", "ntree", "nrrt", "npts", "ncol")
 GRADE_WEIGHTS = {"ct_s": 3, "len_m": 5, "smoo": 4, "ntree": 1, "nrrt": 2}   # Tab. 5.16
@@ -66,23 +67,27 @@ def run_planner(world: PlanningWorld, pairs: list[tuple[np.ndarray, np.ndarray]]
             t = time.monotonic()
             r = plan_local(LocalProblem(s, g, budget), c, world=world)
             wall = time.monotonic() - t
-            d = {"pair": i, "seed": seed + 1, "status": r.status.value, "wall_s": wall,
+            d = {"pair": i, "seed": seed + 1, "status": r.status, "wall_s": wall,
                  **{k: getattr(r.metrics, k) for k in METRICS},
                  "first_solution_s": r.metrics.first_solution_s, "reason": r.reason}
             runs.append(d)
         done = (seed + 1) * len(pairs)
-        ok = sum(r["status"] == "EXACT" for r in runs)
+        ok = sum(r["status"] is PlannerStatus.EXACT for r in runs)
         log(f"  {cfg.planner.value}: {done} queries, {ok} EXACT, worst CT "
             f"{max(r['wall_s'] for r in runs):.3f} s")
     return runs
 
 
 def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
-    good = [r for r in runs if r["status"] == "EXACT"]
+    good = [r for r in runs if r["status"] is PlannerStatus.EXACT]
     out: dict[str, Any] = {
         "queries": len(runs), "success_rate": len(good) / len(runs) if runs else 0.0,
-        "statuses": {s.value: sum(r["status"] == s.value for r in runs) for s in PlanStatus},
+        "statuses": {s.value: sum(r["status"] is s for r in runs) for s in PlannerStatus},
         "worst_wall_s": max(r["wall_s"] for r in runs),
+        "not_exact": [{k: r[k] for k in ("pair", "seed", "status", "wall_s", "reason")}
+                      for r in runs if r["status"] is not PlannerStatus.EXACT],
+        "slowest": sorted(({k: r[k] for k in ("pair", "seed", "status", "wall_s")} for r in runs),
+                          key=lambda r: -r["wall_s"])[:5],
         "first_solution_s": _stats([r["first_solution_s"] for r in good
                                     if math.isfinite(r["first_solution_s"])]),
     }
@@ -111,22 +116,48 @@ def grade(summaries: dict[str, dict[str, Any]]) -> dict[str, Any]:
     return table
 
 
-def reference(world: PlanningWorld, pairs: list[tuple[np.ndarray, np.ndarray]], cfg: PlannerConfig,
-              budget: float, path: Path | None, log: Any) -> list[float]:
-    if path is not None and path.is_file():
+def _load_average() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split(" ")[:3])
+    except OSError:
+        return "unknown"
+
+
+def _commit() -> str:
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).resolve().parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def reference(world: PlanningWorld, sc: Any, pairs: list[tuple[np.ndarray, np.ndarray]],
+              cfg: PlannerConfig, budget: float, path: Path | None, rebuild: bool,
+              log: Any) -> list[float]:
+    """The best verified LEN a ``budget`` s run of ``cfg`` finds per pair (from ``path`` when it
+    holds this scenario's pairs at this budget, unless ``rebuild``)."""
+    key = [[p.tolist() for p in pair] for pair in pairs]
+    if path is not None and path.is_file() and not rebuild:
         doc = json.loads(path.read_text())
-        if doc.get("budget_s") == budget and len(doc["len_m"]) == len(pairs):
-            log(f"reference LEN from {path}")
+        if doc.get("budget_s") == budget and doc.get("scenario") == sc.name and doc.get("pairs") == key:
+            log(f"reference LEN from {path} ({doc.get('date')}, {doc.get('commit')}, "
+                f"load {doc.get('load_average')})")
             return [float(v) for v in doc["len_m"]]
     lens = []
+    load0 = _load_average()
     for i, (s, g) in enumerate(pairs):
         r = plan_local(LocalProblem(s, g, budget), cfg.replace(post_reserve_s=2.0, max_candidates=64),
                        world=world)
-        lens.append(r.metrics.len_m if r.status is PlanStatus.EXACT else math.inf)
+        lens.append(r.metrics.len_m if r.status is PlannerStatus.EXACT else math.inf)
         log(f"  reference pair {i}: {r.status.value} LEN {lens[-1]:.0f} m")
     if path is not None:
-        path.write_text(json.dumps({"budget_s": budget, "planner": cfg.planner.value,
-                                    "len_m": lens}))
+        path.write_text(json.dumps({
+            "scenario": sc.name, "budget_s": budget, "planner": cfg.planner.value,
+            "date": time.strftime("%Y-%m-%d"), "commit": _commit(),
+            "load_average": f"{load0} -> {_load_average()}", "len_m": lens, "pairs": key},
+            indent=1) + "\n")
     return lens
 
 
@@ -136,13 +167,13 @@ def targets(runs: list[dict[str, Any]], ref: list[float], best_seen: list[float]
     ``ratio_best_seen``: / the shortest verified path of any run (reference or bench)."""
     per_pair = []
     for i, r30 in enumerate(ref):
-        lens = [r["len_m"] for r in runs if r["pair"] == i and r["status"] == "EXACT"]
+        lens = [r["len_m"] for r in runs if r["pair"] == i and r["status"] is PlannerStatus.EXACT]
         med = statistics.median(lens) if lens else math.inf
         per_pair.append({"pair": i, "median_len_m": med, "reference_len_m": r30,
                          "best_seen_len_m": best_seen[i],
                          "ratio": med / r30 if math.isfinite(r30) and r30 > 0 else math.inf,
                          "ratio_best_seen": med / best_seen[i] if best_seen[i] > 0 else math.inf})
-    ok = [r for r in runs if r["status"] == "EXACT"]
+    ok = [r for r in runs if r["status"] is PlannerStatus.EXACT]
     res = {
         "success_rate": len(ok) / len(runs),
         "worst_ct_s": max(r["wall_s"] for r in runs),
@@ -175,8 +206,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=None,
                     help="seconds per query (default: the scenario's budget_s, else 1.0)")
     ap.add_argument("--reference-budget", type=float, default=30.0)
-    ap.add_argument("--reference-json", type=Path, default=None,
+    ap.add_argument("--reference-json", type=Path,
+                    default=Path(__file__).resolve().parent / "lpp_reference.json",
                     help="read/write the reference lengths here (skip the 30 s runs when present)")
+    ap.add_argument("--rebuild-reference", action="store_true", help="run the reference again")
     ap.add_argument("--no-reference", action="store_true")
     ap.add_argument("--scenario", default="tatra_pairs")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
@@ -201,23 +234,25 @@ def main(argv: list[str] | None = None) -> int:
         overrides[key.strip()] = (val.strip().lower() == "true") if val.strip().lower() in (
             "true", "false") else (int(val) if val.strip().lstrip("-").isdigit() else float(val))
     default = PlannerConfig.from_mapping({**PlannerConfig().to_dict(), **overrides})
-    world.grid(default.grid_cell_m, default.grid_extra_margin_m)
+    world.prepare(default.grid_cell_m, default.grid_extra_margin_m)
     log(f"{sc.name}: {len(pairs)} pairs, {args.seeds} seeds, budget {args.budget} s, "
         f"planners {[n.value for n in names]}")
     results: dict[str, Any] = {}
     all_runs: dict[str, list[dict[str, Any]]] = {}
+    load0 = _load_average()
     for n in names:
         runs = run_planner(world, pairs, default.replace(planner=n), args.seeds, args.budget, log)
         all_runs[n.value] = runs
         results[n.value] = summarise(runs)
     out: dict[str, Any] = {"scenario": sc.name, "pairs": len(pairs), "seeds": args.seeds,
-                           "overrides": overrides,
+                           "overrides": overrides, "load_average": f"{load0} -> {_load_average()}",
                            "budget_s": args.budget, "default_planner": default.planner.value,
                            "planners": results, "grading_tab_5_16": grade(results)}
     if not args.no_reference:
-        ref = reference(world, pairs, default, args.reference_budget, args.reference_json, log)
+        ref = reference(world, sc, pairs, default, args.reference_budget, args.reference_json,
+                        args.rebuild_reference, log)
         best = [min([r["len_m"] for runs in all_runs.values() for r in runs
-                     if r["pair"] == i and r["status"] == "EXACT"] + [ref[i]]) for i in range(len(pairs))]
+                     if r["pair"] == i and r["status"] is PlannerStatus.EXACT] + [ref[i]]) for i in range(len(pairs))]
         out["reference_len_m"] = ref
         out["best_seen_len_m"] = best
         out["targets"] = {n: targets(all_runs[n], ref, best, args.budget) for n in all_runs}
@@ -232,10 +267,24 @@ def main(argv: list[str] | None = None) -> int:
         print("  ".join(f"{c:>18}" for c in row))
         print("  ".join(f"{'':>18}" for _ in range(2)) + "  " + "  ".join(
             f"{'[' + _fmt(s[m]['min']) + ', ' + _fmt(s[m]['max']) + ']':>18}" for m in METRICS))
+    print(f"\nload average {out['load_average']} (CT is wall time on a shared machine)")
     print("\nTab. 5.16 grading (fitness):")
     for n, g in out["grading_tab_5_16"].items():
         print(f"  {n:>20}: {g['weighted_sum']:.0f} / {g['max_points']:.0f} = {100 * g['fitness']:.1f} %")
     if "targets" in out:
+        print("\nper pair (default planner): median / min / max LEN, reference LEN, median / reference:")
+        t = out["targets"].get(default.planner.value)
+        if t is not None:
+            runs = all_runs[default.planner.value]
+            for p in t["per_pair"]:
+                lens = [r["len_m"] for r in runs if r["pair"] == p["pair"] and r["status"] is PlannerStatus.EXACT]
+                cts = [r["wall_s"] for r in runs if r["pair"] == p["pair"]]
+                print(f"  pair {p['pair']}: {p['median_len_m']:.0f} / {min(lens, default=math.inf):.0f} / "
+                      f"{max(lens, default=math.inf):.0f} m, reference {p['reference_len_m']:.0f} m, "
+                      f"ratio {p['ratio']:.3f} (best seen {p['ratio_best_seen']:.3f}), "
+                      f"EXACT {len(lens)}/{len(cts)}, CT max {max(cts):.3f} s")
+            print(f"  not EXACT: {results[default.planner.value]['not_exact']}")
+            print(f"  slowest: {results[default.planner.value]['slowest']}")
         print("\ntargets (success 100 %, worst CT <= budget, NCOL 0, median LEN <= 1.10 x reference):")
         for n, t in out["targets"].items():
             print(f"  {n:>20}: success {100 * t['success_rate']:.1f} %, worst CT {t['worst_ct_s']:.3f} s, "

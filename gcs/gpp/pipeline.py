@@ -13,12 +13,13 @@ CT is in `PlanRun.summary`, not in the plan).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from gcs.gpp.build import BuiltMap, build_map, build_problem
 from gcs.gpp.optim import Termination
@@ -27,6 +28,7 @@ from gcs.gpp.planner import GlobalPathPlanner, GppResult
 from gcs.gpp.problem import GppProblem
 from gcs.gpp.scenario import Scenario
 from gcs.gpp.validation import MilReport, validate
+from shared.maps import MapBundle
 
 
 
@@ -62,15 +64,20 @@ def termination_for(sc: Scenario, max_cfe: int | None = None,
     return Termination(max_cfe=cfe, deadline_s=None if tmo is None else time.monotonic() + tmo)
 
 
+def mil_validate_path(sc: Scenario, bundle: MapBundle, local_path_m: np.ndarray,
+                      waypoints_m: np.ndarray,
+                      progress: Callable[[int, int], None] | None = None) -> MilReport:
+    """MIL validation of a plan of ``sc`` (`gcs.gpp.validation.validate`) with the scenario's
+    aircraft profile, FT bound and start time; ``progress(waypoint_index, n_waypoints)``."""
+    return validate(local_path_m, waypoints_m, bundle, s_m=sc.success.ft_safety_factor,
+                    ft_max_s=sc.success.ft_max_s, t0_s=sc.criteria.t0_s,
+                    params=sc.kinematics.params(), progress=progress)
+
+
 def mil_validate(sc: Scenario, built: BuiltMap, result: GppResult,
                  progress: Callable[[int, int], None] | None = None) -> MilReport:
-    """Fly ``result``'s local path in the scenario's map (`gcs.gpp.validation.validate`)."""
-    k = sc.kinematics
-    return validate(result.local_path, result.control_poses, built.bundle,
-                    s_m=sc.success.ft_safety_factor, ft_max_s=sc.success.ft_max_s,
-                    t0_s=sc.criteria.t0_s, va_mps=k.airspeed_mps,
-                    gamma_min_rad=math.radians(k.gamma_min_deg),
-                    gamma_max_rad=math.radians(k.gamma_max_deg), progress=progress)
+    """Fly ``result``'s local path in the scenario's map (`mil_validate_path`)."""
+    return mil_validate_path(sc, built.bundle, result.local_path, result.control_poses, progress)
 
 
 def planner_for(sc: Scenario, algorithm: str | None = None,

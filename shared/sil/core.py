@@ -190,6 +190,7 @@ class AutopilotCore:
         nav.rtl_return_alt_m = p["RTL_RETURN_ALT"]
         nav.rtl_descend_alt_m = p["RTL_DESCEND_ALT"]
         nav.takeoff_alt_m = p["MIS_TAKEOFF_ALT"]
+        nav.land_slope_rad = math.radians(p["FW_LND_ANG"])
 
     def _param_changed(self, name: str, value: float) -> None:
         self.record("param_set", name=name, value=value)

@@ -25,8 +25,10 @@ changed, speed changed, landed). It never steps the plant. PX4 behaviours, by so
   and NAV_LOITER_TO_ALT (until within NAV_FW_ALT_RAD of the altitude) orbit the point at
   |radius| (param3, param2 for LOITER_TO_ALT; NAV_LOITER_RAD when 0; never below the plant's
   minimum turn radius), clockwise for a positive radius, arrived within the acceptance radius
-  (or 10 % of R) of the circle. NAV_LAND / NAV_VTOL_LAND: a line to the land point at its
-  altitude; reaching it horizontally touches down (event "landed"). NAV_DELAY and
+  (or 10 % of R) of the circle. NAV_LAND / NAV_VTOL_LAND: a line to the land point, at the
+  leg's altitude until the glide slope FW_LND_ANG from the land point is met, then down that
+  slope (FixedwingPositionControl's landing approach, without the flare); reaching the land
+  altitude touches down (event "landed"). NAV_DELAY and
   CONDITION_DELAY wait param1 s orbiting where the aircraft is. DO_CHANGE_SPEED sets the cruise
   airspeed (param2 > 0; else back to FW_AIRSPD_TRIM). DO_JUMP jumps to item param1 param2 times
   (mission_base.cpp `getNonJumpItem`; jumps are not reported reached). DO_SET_HOME sets home
@@ -174,7 +176,8 @@ class Navigator:
     `loiter_radius_m` is signed (NAV_LOITER_RAD: + clockwise); `acceptance_m` is the effective
     horizontal acceptance radius; `alt_acceptance_m` NAV_FW_ALT_RAD; `rtl_return_alt_m` /
     `rtl_descend_alt_m` above home; `takeoff_alt_m` MIS_TAKEOFF_ALT; `descent_gamma_rad` the
-    plant's descent limit (negative) used by Land; `ground_alt_m(pos)` the touchdown altitude.
+    plant's descent limit (negative) used by Land; `land_slope_rad` FW_LND_ANG, the glide slope of
+    a land item; `ground_alt_m(pos)` the touchdown altitude.
     """
 
     home_m: np.ndarray
@@ -186,7 +189,8 @@ class Navigator:
     rtl_return_alt_m: float = 150.0
     rtl_descend_alt_m: float = 150.0
     takeoff_alt_m: float = 2.5
-    descent_gamma_rad: float = -math.pi / 90.0
+    descent_gamma_rad: float = -math.pi / 12.0
+    land_slope_rad: float = math.radians(5.0)
     ground_alt_m: Callable[[np.ndarray], float] | None = None
     course_rad: float = 0.0
     mode: FlightMode = FlightMode.LOITER
@@ -376,7 +380,11 @@ class Navigator:
             r = item.param2 if item.command == M.MAV_CMD_NAV_LOITER_TO_ALT else item.param3
             return OrbitGuidance(item.pos_m, self._radius(r), self._clockwise(r))
         if item.command in _LAND_COMMANDS:
-            return LineGuidance(self._leg.from_m, item.pos_m, touchdown_alt_m=float(item.pos_m[2]))
+            land = item.pos_m
+            d = math.hypot(float(pos_m[0] - land[0]), float(pos_m[1] - land[1]))
+            alt = min(float(self._leg.from_m[2]), float(land[2]) + math.tan(self.land_slope_rad) * d)
+            return LineGuidance(self._leg.from_m, np.array([land[0], land[1], max(alt, float(land[2]))]),
+                                touchdown_alt_m=float(land[2]))
         return LineGuidance(self._leg.from_m, item.pos_m)
 
     def update(self, pos_m: np.ndarray, t_s: float) -> list[NavEvent]:

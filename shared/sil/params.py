@@ -74,6 +74,9 @@ PARAMETERS: tuple[ParamDef, ...] = (
              "cruise airspeed the plant flies (m/s)"),
     ParamDef("GF_ACTION", INT32, 2, "src/modules/navigator/geofence_params.yaml",
              "geofence breach action: 0 none, 1 warning, 2 Hold, 3 RTL, 4 terminate, 5 Land"),
+    ParamDef("FW_LND_ANG", REAL32, 5.0, "src/modules/fw_pos_control/fw_path_navigation_params.c",
+             "landing glide slope (deg): a NAV_LAND item is flown at the leg's altitude until "
+             "this slope from the land point is met, then down it"),
     ParamDef("GF_MAX_HOR_DIST", REAL32, 0.0, "src/modules/navigator/geofence_params.yaml",
              "horizontal distance from home that breaches the fence (m, 0 off)"),
     ParamDef("GF_MAX_VER_DIST", REAL32, 0.0, "src/modules/navigator/geofence_params.yaml",

@@ -62,7 +62,7 @@ def test_plan_then_validate(tmp_path: Path, tiny_path: Path, capsys: pytest.Capt
     fig = json.loads(out.strip().splitlines()[-1])
     assert {"cost", "cfe", "ct_s", "len_m", "eee_wh", "ft_s", "ncol", "smoo", "status", "stop_reason",
             "plan_id", "terrain_source", "files"} <= set(fig)
-    assert fig["ncol"] == 0 and fig["cfe"] <= 1200 and fig["stop_reason"] == "max_cfe"
+    assert fig["ncol"] == 0 and fig["cfe"] <= 1200 and fig["stop_reason"] == "BUDGET_EXHAUSTED"
     assert fig["files"] == {"plan": str(plan), "qgc": str(qgc), "kml": str(kml), "plot": str(png)}
     assert fig["plan_id"] == json.loads(plan.read_text())["plan_id"]
     doc = json.loads(plan.read_text())
@@ -129,6 +129,9 @@ def test_plan_on_a_forecast_map_with_launch_time_and_safety_exports(
                  "-o", str(bundle)]) == 0
     doc = dict(TINY, map={"bundle": str(bundle)}, id="TinyForecast")
     doc["measurement"] = dict(TINY["measurement"], lane_spacing_m=1200.0)
+    # The FT bound of eq. (5.11) assumes still air; the real GFS wind here is 15-17 m/s at the
+    # mission's levels (a 22 m/s aircraft), so the bound gets the room the headwind legs need.
+    doc["success"] = {"ft_safety_factor": 4.0}
     sc = tmp_path / "forecast.yaml"
     sc.write_text(yaml.safe_dump(doc))
     capsys.readouterr()
@@ -197,6 +200,18 @@ def test_zywiec_on_the_real_tile(tmp_path: Path, srtm_tile_dir: Path,
     fig = json.loads(cap.out.strip().splitlines()[-1])
     assert fig["ncol"] == 0 and fig["ft_s"] > 1000
     assert json.loads(plan.read_text())["scenario"]["terrain_source"] == "srtm"
+    # the climb from the 518 m start to the 900 m lanes keeps the 2 deg limit: >= 10.9 km of path
+    # (a helix or a ramp); descents may be steep (15 deg)
+    from gcs.adapters.plan_file import local_path_to_map, read_plan
+    from shared.geo import LocalFrame
+    p = read_plan(str(plan))
+    lp = local_path_to_map(p, LocalFrame(49.685, 19.19, 348.0))
+    d = np.diff(lp[:, :3], axis=0)
+    slope = d[:, 2] / np.hypot(d[:, 0], d[:, 1])
+    assert slope.max() <= math.tan(math.pi / 90) * 1.01
+    along = np.r_[0.0, np.cumsum(np.linalg.norm(d, axis=1))]
+    assert along[np.argmax(lp[:, 2] >= 899.0)] >= 382.0 / math.sin(math.pi / 90) * 0.99
+    assert fig["ft_s"] < 2964.0                       # Tab. 5.24's bound holds too
 
 
 def test_upload_checks_the_plan_against_its_map_before_connecting(

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from shared.plan import Command, GeoPoint, Plan, Reply, Waypoint
+from shared.planning import PlannerStatus
 from onboard.core.link import LinkState
 from onboard.core.mission.values import (AIRBORNE, Mission, MissionKind, MissionState, PathChecker,  # re-exported
                                          PlanKind, VehicleState)
@@ -60,7 +61,7 @@ class PlannerResult:
     """The planner's answer to `RequestPlanning` ``request_id``."""
 
     request_id: int
-    status: str                         # EXACT | APPROXIMATE | TIMEOUT | INVALID_START | INVALID_GOAL | ...
+    status: PlannerStatus               # shared.planning: EXACT, APPROXIMATE, TIMEOUT, INVALID_GOAL, ...
     path: tuple[GeoPoint, ...] = ()
     reason: str = ""
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from shared.plan import GeoPoint, Pose, Waypoint
+from shared.planning import PlannerStatus
 import onboard.core.mission.geometry as geo
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.faults import on_planned_return, position_stale
@@ -37,7 +38,7 @@ S = MissionState
 
 log = logging.getLogger(__name__)
 
-_SOLVED = ("EXACT", "APPROXIMATE")
+_SOLVED = (PlannerStatus.EXACT, PlannerStatus.APPROXIMATE)
 
 
 def plan_to(core: MissionCore, req: Request, cause: str) -> None:
@@ -64,7 +65,7 @@ def plan_to(core: MissionCore, req: Request, cause: str) -> None:
                     "start": start.to_dict(), "goal": req.goal.to_dict(), "attempt": req.attempts + 1})
 
 
-def solved(status: str) -> bool:
+def solved(status: PlannerStatus) -> bool:
     """True for the planner statuses that carry a path to judge (the one status comparison)."""
     return status in _SOLVED
 
@@ -130,7 +131,7 @@ class PlanningPolicy:
         self.running: Running | None = None
         self.retry: Request | None = None
         self.retry_at_ns: int | None = None
-        self.last_status = ""                  # of the last result judged
+        self.last_status: PlannerStatus | None = None      # of the last result judged
 
     def begin(self, request_id: int, request: Request, now_ns: int) -> None:
         self.running = Running(request_id, request, now_ns)
@@ -171,7 +172,7 @@ class PlanningPolicy:
                         "planning_s": dt_s, "n_points": len(ev.path), "problem": problem})
         if problem is None:
             return Judgement(Verdict.ACCEPT, req, None, dt_s)
-        if ev.status == "INVALID_GOAL" and req.kind is PlanKind.REPLAN and req.goal_index is not None:
+        if ev.status is PlannerStatus.INVALID_GOAL and req.kind is PlanKind.REPLAN and req.goal_index is not None:
             return Judgement(Verdict.NEXT_GOAL, req, problem, dt_s)
         failed = Request(req.kind, req.goal, req.goal_index, req.attempts + 1)
         verdict = Verdict.ESCALATE if failed.attempts >= self.cfg.max_plan_attempts else Verdict.RETRY

@@ -46,7 +46,7 @@ def test_two_processes_write_the_same_plan_file(tmp_path: Path) -> None:
     assert "ct_s" not in doc["gpp"] and doc["gpp"]["seed"] == 3
     figs = [json.loads(out) for out, _ in outs]
     assert figs[0]["cost"] == figs[1]["cost"] and figs[0]["plan_id"] == figs[1]["plan_id"] == doc["plan_id"]
-    assert figs[0]["stop_reason"] in ("max_iterations", "max_cfe", "stalled")      # never the clock
+    assert figs[0]["stop_reason"] in ("ITERATION_LIMIT", "BUDGET_EXHAUSTED", "CONVERGED")   # never the clock
     assert figs[0]["timeout_s"] is None
 
 

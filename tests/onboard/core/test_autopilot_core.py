@@ -9,6 +9,7 @@ from dataclasses import replace
 import pytest
 
 from shared.plan import Command, Waypoint
+from shared.planning import PlannerStatus
 from onboard.core import (ActionDone, CommandReceived, HoldPosition, LinkChanged, LinkState, MapUpdated, MissionCore,
                           PlanKind, PlannerResult, PlanReceived, RequestPlanning, StartMission, Telemetry, Tick,
                           UploadMission)
@@ -78,14 +79,14 @@ def test_failsafe_during_own_rth_planning_the_late_path_is_never_flown(core, clo
     (req,) = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)
     core.step(clock(1), Telemetry(vehicle(seq=6, mode="HOLD")))        # PX4's datalink failsafe: Hold
     assert core.state is S.STOOD_DOWN and not core.planning
-    st = core.step(clock(2), PlannerResult(req.request_id, "EXACT", path_to(HOME, LON0)))
+    st = core.step(clock(2), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(HOME, LON0)))
     assert not of(st, UploadMission) and core.state is S.STOOD_DOWN   # stale: planning was cancelled
 
 
 def test_mode_taken_during_the_upload_stands_down_without_retry(core, clock) -> None:
     flying(core, clock)
     (req,) = of(core.step(clock(), LinkChanged(LinkState.LOST)), RequestPlanning)
-    (up,) = of(core.step(clock(2), PlannerResult(req.request_id, "EXACT", path_to(HOME, LON0))), UploadMission)
+    (up,) = of(core.step(clock(2), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(HOME, LON0))), UploadMission)
     assert up.expect_mode == "MISSION" and core.state is S.RTH
     st = core.step(clock(), ActionDone(up.action_id, False, "mode taken", autopilot_mode="RETURN_TO_LAUNCH"))
     assert core.state is S.STOOD_DOWN
@@ -149,7 +150,7 @@ def test_frozen_telemetry_detected_and_a_running_plan_is_not_uploaded(core, cloc
     (req,) = of(core.step(clock(), CommandReceived(Command("replan"))), RequestPlanning)
     st = core.step(clock(3.5), Tick())
     assert core.faults.frozen and "TS: telemetry frozen: planning paused" in texts(st)
-    st = core.step(clock(), PlannerResult(req.request_id, "EXACT", path_to(Waypoint(LAT, LON0 + 20 * DLON, 2000, 90), LON0)))
+    st = core.step(clock(), PlannerResult(req.request_id, PlannerStatus.EXACT, path_to(Waypoint(LAT, LON0 + 20 * DLON, 2000, 90), LON0)))
     assert not of(st, UploadMission)
     core.step(clock(1), Telemetry(replace(vehicle(seq=7), autopilot_time_ms=2000)))
     assert not core.faults.frozen

@@ -1,4 +1,4 @@
-"""plan_local on the synthetic world: every planner, statuses, bad input, termination."""
+"""LocalPathPlanner on the synthetic world: every planner, statuses, bad input, termination."""
 
 from __future__ import annotations
 
@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from lpp_testkit import GOAL, POCKET_GOAL, START
 
-from onboard.lpp import LppError, PlannerConfig, PlannerName, PlanStatus, plan_local
-from onboard.lpp.problem import LocalProblem, Termination
+from onboard.lpp import LppError, PlannerConfig, PlannerName, PlannerStatus, plan_local
+from onboard.lpp.problem import LocalProblem
+from shared.planning import Termination
 from shared.flight import TWIN_STRATOS_ENVELOPE
 from shared.flight.dubins import dubins_path_through
 
@@ -40,7 +41,7 @@ def _independent_check(world, res) -> None:  # type: ignore[no-untyped-def]
 @pytest.mark.parametrize("name", [p.value for p in PlannerName])
 def test_every_planner_returns_a_verified_exact_path(world, name: str) -> None:  # type: ignore[no-untyped-def]
     res = plan_local(LocalProblem(START, GOAL, 1.0), PlannerConfig(planner=name), world=world)
-    assert res.status is PlanStatus.EXACT, res.reason
+    assert res.status is PlannerStatus.EXACT, res.reason
     assert res.metrics.ct_s <= 1.0 + SLACK_S
     np.testing.assert_allclose(res.vertices[0], START)
     np.testing.assert_allclose(res.vertices[-1], GOAL)
@@ -49,27 +50,29 @@ def test_every_planner_returns_a_verified_exact_path(world, name: str) -> None: 
     m = res.metrics
     straight = float(np.linalg.norm(GOAL[:3] - START[:3]))
     assert straight * 0.99 <= m.len_m <= straight * 2.0
-    assert 0.0 < m.smoo <= 1.0 and m.ntree >= 2 and m.nrrt >= 2 and m.npts == len(res.waypoints)
+    assert 0.0 < m.smoo <= 1.0 and m.nrrt >= 2 and m.npts == len(res.waypoints)
+    # a tree's path (the anytime planner's may come from its constructors: NTREE 0)
+    assert m.ntree >= 2 or name == PlannerName.RRTCONNECT_ANYTIME.value
     assert m.first_solution_s <= m.ct_s
 
 
 def test_invalid_start_reasons(world) -> None:  # type: ignore[no-untyped-def]
     r = plan_local(LocalProblem([2000, 7500, 400, 0], GOAL, 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_START and "below terrain" in r.reason
+    assert r.status is PlannerStatus.INVALID_START and "below terrain" in r.reason
     r = plan_local(LocalProblem([5500, 10500, 1200, 0], GOAL, 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_START and "no-fly zone 'test box'" in r.reason
+    assert r.status is PlannerStatus.INVALID_START and "no-fly zone 'test box'" in r.reason
     r = plan_local(LocalProblem([-500, 7500, 1200, 0], GOAL, 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_START and "outside the map" in r.reason
+    assert r.status is PlannerStatus.INVALID_START and "outside the map" in r.reason
     assert not r.ok and r.waypoints.shape == (0, 4)
 
 
 def test_invalid_goal_reasons(world) -> None:  # type: ignore[no-untyped-def]
     r = plan_local(LocalProblem(START, [10000, 7500, 1500, 0], 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_GOAL and "below terrain" in r.reason
+    assert r.status is PlannerStatus.INVALID_GOAL and "below terrain" in r.reason
     r = plan_local(LocalProblem(START, [16000, 1300, 1200, 0], 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_GOAL and "wall S" in r.reason
+    assert r.status is PlannerStatus.INVALID_GOAL and "wall S" in r.reason
     r = plan_local(LocalProblem(START, [21000, 7500, 1200, 0], 0.5), world=world)
-    assert r.status is PlanStatus.INVALID_GOAL and "outside the map" in r.reason
+    assert r.status is PlannerStatus.INVALID_GOAL and "outside the map" in r.reason
 
 
 def test_misuse_raises(world) -> None:  # type: ignore[no-untyped-def]
@@ -86,9 +89,9 @@ def test_unreachable_goal_times_out_on_budget(world, name: str) -> None:  # type
     t = time.monotonic()
     r = plan_local(LocalProblem(START, POCKET_GOAL, 0.5), PlannerConfig(planner=name), world=world)
     ct = time.monotonic() - t
-    assert r.status in (PlanStatus.TIMEOUT, PlanStatus.APPROXIMATE), r.reason
+    assert r.status in (PlannerStatus.TIMEOUT, PlannerStatus.APPROXIMATE), r.reason
     assert ct <= 0.5 + SLACK_S
-    if r.status is PlanStatus.APPROXIMATE:        # a verified path to the closest pose, not the goal
+    if r.status is PlannerStatus.APPROXIMATE:        # a verified path to the closest pose, not the goal
         assert r.goal_distance_m > 100.0
         _independent_check(world, r)
 
@@ -110,11 +113,11 @@ def test_cancel_event_is_honoured_within_50_ms(world, name: str) -> None:  # typ
         timer.start()
         try:
             r = plan_local(LocalProblem(START, POCKET_GOAL, 10.0), PlannerConfig(planner=name),
-                           Termination.after(10.0, ev), world=world)
+                           Termination.after(10.0, event=ev), world=world)
         finally:
             timer.cancel()
         latencies.append(time.monotonic() - fired[0])
-        assert r.status in (PlanStatus.CANCELLED, PlanStatus.APPROXIMATE), r.reason
+        assert r.status in (PlannerStatus.CANCELLED, PlannerStatus.APPROXIMATE), r.reason
     assert sorted(latencies)[1] <= 0.05, latencies
     assert max(latencies) <= 0.05 + SLACK_S, latencies
 
@@ -132,46 +135,55 @@ def test_motion_validator_rejects_everything_after_termination(world) -> None:  
     assert q.si.checkMotion(a, b)
     stop[0] = True
     assert not q.si.checkMotion(a, b)
-    # a descent steeper than -2 deg is rejected even in the climb space (gamma +pi/12)
+    # the ramp space (pitch pi/12): a 2.9 deg climb is rejected, a 2.9 deg descent is not
     stop[0] = False
-    c = q._state(np.array([4000.0, 7500.0, 1100.0, math.pi / 2]))
-    assert not q.si.checkMotion(a, c)
+    up = q._state(np.array([4000.0, 7500.0, 1300.0, math.pi / 2]))
+    down = q._state(np.array([4000.0, 7500.0, 1100.0, math.pi / 2]))
+    assert not q.si.checkMotion(a, up) and q.si.checkMotion(a, down)
+    # the helix space (pitch pi/90 both ways) rejects neither by the cap: OMPL's own geometry
+    # turns both into helices
+    h = OwenQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
+                  START, GOAL, PlannerConfig(), stop=lambda: False, helix_space=True)
+    assert h.motion_validator._tan_up == math.inf and h.motion_validator._tan_down == math.inf
 
 
 def test_anytime_first_solution_fast_and_budget_used(world) -> None:  # type: ignore[no-untyped-def]
     r = plan_local(LocalProblem(START, GOAL, 1.0), PlannerConfig(), world=world)
-    assert r.status is PlanStatus.EXACT
+    assert r.status is PlannerStatus.EXACT
     assert r.metrics.first_solution_s < 0.2 and r.metrics.candidates >= 2
     assert 0.5 <= r.metrics.ct_s <= 1.0 + SLACK_S
 
 
-def test_route_query_validity_is_the_reachable_altitude_band(world) -> None:  # type: ignore[no-untyped-def]
-    """RouteQuery (planar Dubins, 2.5D): a point is valid only when its floor can be reached from
-    the start at +15 deg and left for the goal at -2 deg over the straight distances."""
+def test_route_query_validity_is_the_ceiling_and_the_nfz_bands(world) -> None:  # type: ignore[no-untyped-def]
+    """RouteQuery (planar Dubins, 2.5D): a point is valid when its floor lies below the ceiling
+    max(start, goal) + z_headroom_m and outside a no-fly band (loiters reach any altitude)."""
     from onboard.lpp._ompl_backend import RouteQuery
 
     env = TWIN_STRATOS_ENVELOPE
-    q = RouteQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad, env.gamma_max_rad,
-                   START, GOAL, PlannerConfig(), stop=lambda: False)
 
-    def valid(x: float, y: float) -> bool:
+    def query(headroom_m: float) -> RouteQuery:
+        return RouteQuery(world.grid(100.0, 20.0), env.r_min_m, env.gamma_min_rad,
+                          env.gamma_max_rad, START, GOAL, PlannerConfig(z_headroom_m=headroom_m),
+                          stop=lambda: False)
+
+    def valid(q: RouteQuery, x: float, y: float) -> bool:
         s = q.space.allocState()
         s.setX(x); s.setY(y); s.setYaw(0.0)       # noqa: E702
         return bool(q.si.isValid(s))
 
-    assert valid(START[0], START[1]) and valid(GOAL[0], GOAL[1])
-    # the hill top: floor 2000 + 120 m, but at most 1300 + 8 km x tan 2 deg = 1579 m is reachable
-    assert not valid(10000.0, 7500.0)
-    # the valley floor south of the hill (about 670 m) is below both reach cones
-    assert valid(10000.0, 1000.0)
-    # inside the full-height NFZ box
-    assert not valid(5500.0, 10500.0)
+    q = query(600.0)
+    assert valid(q, START[0], START[1]) and valid(q, GOAL[0], GOAL[1])
+    # the hill top: floor 2000 + 120 m, above the 1300 + 600 m ceiling; under a higher one, valid
+    assert not valid(q, 10000.0, 7500.0) and valid(query(900.0), 10000.0, 7500.0)
+    assert valid(q, 10000.0, 1000.0)                  # the valley floor south of the hill
+    assert not valid(q, 5500.0, 10500.0)              # inside the full-height NFZ box
 
 
 def test_route_candidates_are_fitted_and_verified(world) -> None:  # type: ignore[no-untyped-def]
     """Planar route candidates get a fitted altitude profile and pass the exact verification."""
     from onboard.lpp._ompl_backend import RouteQuery, run_portfolio
-    from onboard.lpp.postprocess import fit_altitudes, verify_through
+    from onboard.lpp.postprocess import verify_through
+    from onboard.lpp.profile import fit_altitudes
 
     env = TWIN_STRATOS_ENVELOPE
     stop = Termination.after(0.5)
@@ -183,7 +195,7 @@ def test_route_candidates_are_fitted_and_verified(world) -> None:  # type: ignor
     verified = 0
     for c in cands[:10]:
         np.testing.assert_array_equal(c.poses[0], START)
-        for w in fit_altitudes(c.poses, env, world.terrain_floor_m, 15.0):
+        for w in fit_altitudes(c.poses, env, world.terrain_floor_m):
             vp, _ = verify_through(w, env, world.is_free, 15.0)
             if vp is not None:
                 verified += 1
