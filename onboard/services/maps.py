@@ -6,6 +6,8 @@ Loading (zip + numpy, seconds for tens of MB) runs in a worker thread, within th
 allocated for a bundle that would not fit). An uploaded bundle must also pass ``guard`` (the
 supervisor's `onboard.core.checker.map_coverage_problem` on the current aircraft position and
 home: a map of another place is refused in flight) before anything is installed or replaced.
+A refused bundle from the ground (``guarded``) is also told to the mission core (`MapRejected`:
+the operator's STATUSTEXT); the current map stays.
 At start the latest valid bundle in the cache is used, else the configured fallback file; a bad
 file is logged and skipped.
 """
@@ -24,6 +26,7 @@ from shared.maps.bundle import BundleLimits
 from onboard.adapters.planner import Planner
 from onboard.adapters.store import FileMapStore
 from onboard.core import MapUpdated
+from onboard.core.mission.model import MapRejected
 from onboard.core.checker import ObstacleChecker
 from onboard.core.mission.model import Event
 
@@ -51,7 +54,16 @@ class MapService:
 
     async def activate(self, path: Path, expect_bundle_id: str | None = None, install: bool = True,
                        guarded: bool = True) -> MapBundle:
-        """Load ``path``, check it (and, when ``guarded``, the guard), install it and make it current."""
+        """Load ``path``, check it (and, when ``guarded``, the guard), install it and make it current;
+        a refusal of a guarded (uploaded) bundle is posted as `MapRejected` before it is raised."""
+        try:
+            return await self._activate(path, expect_bundle_id, install, guarded)
+        except (MapError, OSError, ValueError, RuntimeError) as exc:   # incl. LppError from the planner
+            if guarded:
+                self._post(MapRejected(expect_bundle_id or Path(path).name, str(exc)))
+            raise
+
+    async def _activate(self, path: Path, expect_bundle_id: str | None, install: bool, guarded: bool) -> MapBundle:
         await self._planner_started.wait()
         async with self._lock:
             bundle = await asyncio.to_thread(MapBundle.load, path, self.limits)

@@ -134,6 +134,8 @@ async def test_inflating_map_refused_without_memory(setup) -> None:
         assert not r["accepted"] and "unusable" in r["reason"] and "elev_m" in r["reason"], r["reason"]
         assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0 < 150_000      # kB
         assert d.sup.core.map_bundle_id == "" and not list((tmp / "cache" / "transfers").iterdir())
+        # the operator sees it too: a STATUSTEXT through the autopilot (issue 16.7)
+        await until(lambda: any(t.startswith("TS: map rejected: ") for _, t in d.autopilot.texts), 5, "the notice")
 
 
 async def test_never_completed_transfers_do_not_pile_up(setup) -> None:
