@@ -88,6 +88,7 @@ def _gcs(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, dict
     (["map", "build", "--box", "49,19,50,20", "--origin", "49.5,19.5,300", "--spacing", "0", "-o", "m"],
      "--spacing", "must be >= 1"),
     (["demo", "--out", "d", "--speed", "1000"], "--speed", "must be <= 100"),
+    (["demo", "--out", "d", "--gcs-link", "14550"], "--gcs-link", "must be udpout:HOST:PORT"),
 ])
 def test_bad_cli_values_exit_2_naming_the_option(argv: list[str], field: str, message: str,
                                                  capsys: pytest.CaptureFixture[str]) -> None:

@@ -1,6 +1,7 @@
 """``stratos-gcs demo``: the end-to-end demonstration behind ``make demo``.
 
     stratos-gcs demo [--srtm-dir DIR] --out DIR [--speed X] [--link-loss-s S] [--seed N]
+                     [--gcs-link udpout:HOST:PORT]
 
 Everything runs on this machine, on loopback, as separate processes (no hardware, no network, no
 data beyond the package):
@@ -26,6 +27,10 @@ plan's expected flight time on a terminal. The GPP COST is printed: the same see
 terrain gives the same plan, first run after an install or not (the plan depends on no clock).
 The last lines list every file written. ``--json`` prints ``{"success", "end_state", "gpp":
 {"cost", "plan_id", ...}, "metrics": {...}, "files": {...}}`` on stdout.
+
+With ``--gcs-link`` the SIL also talks to a ground station there (QGroundControl, or MAVSDK on
+``udpin://0.0.0.0:PORT``), as PX4 SITL does: it sees the aircraft and, forwarded by the
+autopilot, the daemon's STATUSTEXT (``TS: ...``: every decision an operator should see).
 
 Logs of every process, the SIL's events and trajectory, and the daemon's state are in
 ``OUT/run``. Needs the three machines' packages (``pip install 'stratos-app[all]'``). Exit 0 on
@@ -106,7 +111,8 @@ def _run(args: argparse.Namespace) -> int:
         say(f"GPP COST {gpp['cost']:.6f} (plan {plan.plan_id}, {gpp['algorithm']} seed {gpp['seed']})")
         actions = tuple(replace(a, t_s=args.link_loss_s) if a.kind == "link_loss" else a
                         for a in prep.spec.actions) or (TimedAction(args.link_loss_s, "link_loss"),)
-        spec = replace(prep.spec, bundle_path=Path(bundle_path), plan_path=Path(plan_path), actions=actions)
+        spec = replace(prep.spec, bundle_path=Path(bundle_path), plan_path=Path(plan_path), actions=actions,
+                       sil_args=("--gcs-link", args.gcs_link) if args.gcs_link else ())
         prep = replace(prep, spec=spec, bundles={bundle.bundle_id: Path(bundle_path)})
 
         progress.phase("SIL autopilot + onboard daemon + ground link; map push, upload --start, "
@@ -141,6 +147,17 @@ def _run(args: argparse.Namespace) -> int:
     return 0 if metrics.success else 1
 
 
+def _gcs_link(text: str) -> str:
+    """``udpout:HOST:PORT`` / ``udpin:HOST:PORT`` as the SIL takes it (`shared.sil.config.parse_address`)."""
+    from shared.sil.config import parse_address
+    from shared.sil.errors import SilError
+    try:
+        parse_address(text)
+    except SilError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
 def register(subparsers: Any) -> None:
     """Add ``demo``."""
     p = subparsers.add_parser("demo", help="fly the Żywiec mission end to end with link loss (SIL)",
@@ -155,5 +172,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--link-loss-s", type=number(lo=0.0, lo_open=True, hi=1e6), default=1800.0,
                    metavar="S", help="flight time at which the ground link goes silent (default 1800 s, 5.7.2)")
     p.add_argument("--seed", type=seed(), default=None, metavar="N", help="GPP seed (default: the scenario's)")
+    p.add_argument("--gcs-link", type=_gcs_link, default=None, metavar="udpout:HOST:PORT",
+                   help="a ground station link of the SIL (QGroundControl: udpout:127.0.0.1:14550)")
     add_json(p, "the outcome, the GPP COST, the metrics and the files")
     p.set_defaults(func=_run)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import socket
+import time
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,10 @@ def vehicle(tmp_path_factory: pytest.TempPathFactory):
         v = Vehicle(prep.spec, out / "run", procs).start()
         v.cli("push", ["map", "push", str(prep.spec.bundle_path), *v.vehicle_args()])
         v.cli("upload", ["upload", str(prep.spec.plan_path), *v.vehicle_args()])   # READY, not started
+        end = time.monotonic() + 30      # the reply comes when the plan is accepted, the upload after it
+        while not [e for e in _read_jsonl(v.run_dir / "sil_events.jsonl") if e.get("event") == "mission_uploaded"]:
+            assert time.monotonic() < end, "the plan never reached the autopilot"
+            time.sleep(0.1)
         yield v, prep, other
 
 

@@ -38,7 +38,7 @@ async def test_cli_map_wind_crash_records_and_sigterm(tmp_path, udp_port):
     args = ["--connect", f"udpout:127.0.0.1:{udp_port}", "--home", ",".join(map(str, HOME)),
             "--start", f"{HOME[0]},{HOME[1]},900,90", "--map", bundle, "--speed", "50",
             "--events", str(events), "--log", str(log), "--log-rate", "0.5",
-            "--fault", "gps-loss@5", "--fault", "gps-restore@10"]
+            "--fault", "freeze@5", "--fault", "unfreeze@10"]    # (GPS loss would deny the start: PX4)
     with SilProcess(args) as sil:
         assert sil.ready["link"] == f"udpout:127.0.0.1:{udp_port}" and sil.ready["sysid"] == 1
         async with mavsdk_client(udp_port) as c:
