@@ -83,6 +83,7 @@ class MissionCore:
         self.notices = notices.Notices()
         self.plan: Plan | None = None
         self.mission: Mission | None = None          # what the autopilot has (or will get)
+        self.mission_map_id = ""                     # the map active when `mission` was made
         self.current_seq = -1                        # the mission item being flown to
         self.map_bundle_id = self.map_checksum = ""
         self.checker: PathChecker | None = None
@@ -189,7 +190,7 @@ class MissionCore:
         it waits (in Mission mode PX4 would fly a changed mission at once: hold first)."""
         if not start and self.vehicle.in_air and self.vehicle.flight_mode == "MISSION":
             self.hold()
-        self.mission = mission
+        self.mission, self.mission_map_id = mission, self.map_bundle_id
         self.current_seq = goals.first_item(self.vehicle.pose, mission.points) if start else 0
         self.tracker.remap(mission.points)
         self.send(UploadMission(self.new_id(), mission, start, self.current_seq))
