@@ -11,6 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
+from mavsdk_gcs import GcsListener
+
+from gcs.mission_runner.run import free_port
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
@@ -19,11 +22,17 @@ def test_demo_end_to_end(tmp_path: Path) -> None:
     exe = Path(sys.executable).parent / "stratos-gcs"
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-c", "import sys; from gcs.cli import main; sys.exit(main())"]
     out = tmp_path / "demo-out"
+    port = free_port()
     t0 = time.monotonic()
-    res = subprocess.run([*cmd, "demo", "--out", str(out)], capture_output=True, text=True, timeout=290)
+    # a MAVSDK ground station on the SIL's second link sees the daemon's STATUSTEXT (issue 16.7)
+    with GcsListener(port, autopilot_timeout_s=240, wait=False) as gcs:
+        res = subprocess.run([*cmd, "demo", "--out", str(out), "--gcs-link", f"udpout:127.0.0.1:{port}"],
+                             capture_output=True, text=True, timeout=290)
     wall = time.monotonic() - t0
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
     assert wall < 240.0
+    assert gcs.error is None and {"TS: RTH planning: link lost", "TS: RTH: planned"} <= set(gcs.daemon_texts()), \
+        gcs.texts
     for needle in ("[1/3]", "[2/3]", "[3/3]", "ground link silenced", "RTH", "HOME"):   # progress: stderr
         assert needle in res.stderr, needle
     for needle in ("FT (flight time)", "LEN", "SMOO", "EEE", "NCOL planned / flown", "CT GPP", "CT LPP max",
