@@ -7,7 +7,8 @@ decisions (a plan or map refused, a parameter mismatch, a fault, an energy warni
 ``Notices.say`` with their own severity. Texts are short (STATUSTEXT carries 50 characters;
 longer ones are cut) and start with ``TS:`` so an operator tells the daemon from the autopilot.
 
-Rate limit (`Notices`): the same text is not repeated within ``repeat_s``; at most ``burst``
+Rate limit (`Notices`): the text just sent is not repeated within ``repeat_s`` (a change back
+and forth, mission -> stand-down -> mission, is news each time); at most ``burst``
 notices per ``window_s`` (a token bucket); CRITICAL and worse always go out (still deduplicated).
 What is dropped is counted (``suppressed``) and logged, never queued: a late notice misleads.
 """
@@ -63,7 +64,7 @@ class Notices:
         self.refill_ns = int(window_s * 1e9 / burst)
         self.tokens = float(burst)
         self._t_ns: int | None = None
-        self._last: dict[str, int] = {}
+        self._prev: tuple[str, int] | None = None     # the last text sent, and when
         self.suppressed = 0
 
     def say(self, now_ns: int, severity: str, text: str) -> Notify | None:
@@ -76,8 +77,7 @@ class Notices:
         if self._t_ns is not None:
             self.tokens = min(float(self.burst), self.tokens + (now_ns - self._t_ns) / self.refill_ns)
         self._t_ns = now_ns
-        last = self._last.get(text)
-        if last is not None and now_ns - last < self.repeat_ns:
+        if self._prev is not None and self._prev[0] == text and now_ns - self._prev[1] < self.repeat_ns:
             return None
         if severity not in _URGENT:
             if self.tokens < 1.0:
@@ -86,10 +86,7 @@ class Notices:
                          extra={"event": "notice_suppressed", "text": text, "suppressed": self.suppressed})
                 return None
             self.tokens -= 1.0
-        self._last[text] = now_ns
-        if len(self._last) > 256:                   # forget the oldest texts
-            for k in sorted(self._last, key=self._last.__getitem__)[:128]:
-                del self._last[k]
+        self._prev = (text, now_ns)
         log.info("operator notice %s: %s", severity, text,
                  extra={"event": "notice", "severity": severity, "text": text})
         return Notify(severity, text)

@@ -181,3 +181,4 @@ def test_notices_are_rate_limited() -> None:
     assert n.say(t, "CRITICAL", "e") is not None                        # urgent ones always go
     assert n.say(t + 2 * 10**9, "INFO", "f") is not None                # a token back after 2 s
     assert len(n.say(t, "ALERT", "x" * 80).text) == 50
+    assert n.say(t, "CRITICAL", "e") is not None                        # back to "e" after "x~": news again

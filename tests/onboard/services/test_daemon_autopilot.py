@@ -119,11 +119,14 @@ def test_geofence_breach_stands_down_resume_takes_over_and_the_gcs_sees_statuste
         assert r.accepted, r.reason
         run.wait_sil("mode_changed", 20, after=t_r, pred=lambda e: e["mode"] == "AUTO.MISSION")
         run.wait_state(lambda s: s.state == "MISSION", 20, "MISSION after resume")
+        def stand_down_then_takeover() -> bool:      # the operator sees both, in that order
+            t = gcs.daemon_texts()
+            return "TS: stand-down: autopilot hold" in t and \
+                "TS: mission: command" in t[t.index("TS: stand-down: autopilot hold"):]
         end = time.monotonic() + 10
-        want = {"TS: stand-down: autopilot hold", "TS: mission: command"}    # (its subscription may miss "ready")
-        while not want <= set(gcs.daemon_texts()) and time.monotonic() < end:
+        while not stand_down_then_takeover() and time.monotonic() < end:
             time.sleep(0.2)
-        assert want <= set(gcs.daemon_texts()), gcs.texts
+        assert stand_down_then_takeover(), gcs.texts
         assert any("Geofence" in t for _, t in gcs.texts)             # and the autopilot's own, as before
 
 
