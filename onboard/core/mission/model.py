@@ -1,4 +1,6 @@
-"""Values the mission core consumes and produces: vehicle state, events, actions, missions.
+"""Values the mission core consumes and produces: events, actions, the step's result; the
+mission state, missions and the vehicle state (`values`) are re-exported here, so the units
+import every value from this one module.
 
 All frozen dataclasses, no I/O. Positions are `shared.plan` WGS84 points (AMSL metres); times are
 monotonic nanoseconds (``t_mono_ns``).
@@ -6,110 +8,14 @@ monotonic nanoseconds (``t_mono_ns``).
 
 from __future__ import annotations
 
-import enum
-import functools
-import hashlib
-from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
-from shared.plan import Command, GeoPoint, Plan, Pose, Reply, Waypoint, canonical_json
+from shared.plan import Command, GeoPoint, Plan, Reply, Waypoint
 from shared.planning import PlannerStatus
 from onboard.core.link import LinkState
-
-
-class MissionState(enum.Enum):
-    """The mission state (`transitions` says what each reacts to)."""
-
-    IDLE = "IDLE"                  # no plan
-    READY = "READY"                # plan accepted and uploaded, waiting for "start"
-    MISSION = "MISSION"            # flying the (possibly re-planned) plan
-    REPLANNING = "REPLANNING"      # flying the mission while the LPP plans a detour / new goal
-    GOTO = "GOTO"                  # flying a planned path to an operator target (then loiter)
-    RTH_PLANNING = "RTH_PLANNING"  # planning the safe return home (still flying)
-    RTH = "RTH"                    # flying the planned return path
-    HOME = "HOME"                  # loitering at the end of the return path
-    HOLD = "HOLD"                  # loitering (operator hold, or planner failure with retry)
-    COMPLETE = "COMPLETE"          # mission flown to its end (autopilot loiters at the last item)
-    NAIVE_RTL = "NAIVE_RTL"        # last resort: the autopilot's own straight-line RTL
-
-
-AIRBORNE = frozenset({MissionState.MISSION, MissionState.REPLANNING, MissionState.GOTO,
-                      MissionState.RTH_PLANNING, MissionState.RTH, MissionState.HOME, MissionState.HOLD,
-                      MissionState.COMPLETE, MissionState.NAIVE_RTL})
-
-
-class PlanKind(enum.Enum):
-    """What a planning request is for."""
-
-    REPLAN = "REPLAN"   # to the next reachable global waypoint, then the rest of the plan
-    RTH = "RTH"         # to the home / landing approach pose
-    GOTO = "GOTO"       # to an operator target, then loiter
-
-
-class MissionKind(enum.Enum):
-    """Where a mission came from: the GCS plan, a local re-plan (+ the rest of the plan), a return home, a goto."""
-
-    PLAN = "PLAN"
-    REPLAN = "REPLAN"
-    RTH = "RTH"
-    GOTO = "GOTO"
-
-
-class PathChecker(Protocol):
-    """Obstacle map + flight envelope checks (thread safe, pure). Built from a map bundle."""
-
-    def check_plan(self, plan: Plan) -> str | None:
-        """None when the plan is flyable, else a reason naming the offending field/index."""
-
-    def first_collision(self, points: Sequence[GeoPoint]) -> int | None:
-        """Index of the first point whose segment from its predecessor is not free, or None."""
-
-    def is_free(self, point: GeoPoint | Waypoint) -> bool:
-        """True when ``point`` is in free space (terrain and no-fly zones with their margins)."""
-
-    def min_safe_alt_m(self, point: GeoPoint | Pose) -> float:
-        """The lowest safe altitude AMSL above ``point`` (terrain + vertical margin)."""
-
-
-@dataclass(frozen=True)
-class Mission:
-    """A list of points the autopilot flies (MISSION_ITEM_INT, AMSL) and where it came from."""
-
-    kind: MissionKind
-    points: tuple[GeoPoint, ...]
-    plan_id: str
-
-    @functools.cached_property
-    def mission_id(self) -> str:
-        """``m-`` + 16 hex digits of the SHA-256 of the canonical JSON of kind, plan and points."""
-        return "m-" + hashlib.sha256(canonical_json(self.to_dict(with_id=False))).hexdigest()[:16]
-
-    def to_dict(self, with_id: bool = True) -> dict[str, Any]:
-        d: dict[str, Any] = {"kind": self.kind.value, "plan_id": self.plan_id,
-                             "points": [p.to_dict() for p in self.points]}
-        if with_id:
-            d["mission_id"] = self.mission_id
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> Mission:
-        return cls(MissionKind(d["kind"]), tuple(GeoPoint.from_dict(p, f"mission.points[{i}]")
-                                                 for i, p in enumerate(d["points"])), d["plan_id"])
-
-
-@dataclass(frozen=True)
-class VehicleState:
-    """What the autopilot adapter reports (NaN-free: ``pose`` None until the first position)."""
-
-    connected: bool = False
-    pose: Pose | None = None
-    flight_mode: str = "UNKNOWN"
-    armed: bool = False
-    in_air: bool = False
-    mission_current_seq: int = -1
-    mission_total: int = 0
-    mission_finished: bool = False
+from onboard.core.mission.values import (AIRBORNE, Mission, MissionKind, MissionState, PathChecker,  # re-exported
+                                         PlanKind, VehicleState)
 
 
 # ---------------------------------------------------------------------------------------- events
@@ -162,11 +68,30 @@ class PlannerResult:
 
 @dataclass(frozen=True)
 class ActionDone:
-    """An autopilot action finished: ``ok``, or failed with ``reason``."""
+    """An autopilot action finished: ``ok``, or failed with ``reason``; ``autopilot_mode``: it was
+    not carried out because the autopilot is in that mode, not set by the daemon (stand down)."""
 
     action_id: int
     ok: bool
     reason: str = ""
+    autopilot_mode: str = ""
+
+
+@dataclass(frozen=True)
+class AutopilotParams:
+    """Parameter values read from the autopilot (`ReadParams`, or after `SetParams`); ``missing``
+    names the ones it does not have."""
+
+    values: tuple[tuple[str, float], ...]
+    missing: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class MapRejected:
+    """A map bundle from the ground was refused (the operator is told why)."""
+
+    bundle_id: str
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -176,7 +101,8 @@ class Tick:
     pass
 
 
-Event = PlanReceived | MapUpdated | LinkChanged | Telemetry | CommandReceived | PlannerResult | ActionDone | Tick
+Event = (PlanReceived | MapUpdated | LinkChanged | Telemetry | CommandReceived | PlannerResult | ActionDone | Tick
+         | AutopilotParams | MapRejected)
 
 
 # --------------------------------------------------------------------------------------- actions
@@ -187,12 +113,16 @@ class UploadMission:
 
     With ``start`` and an aircraft already in AUTO the swap has no gap: the autopilot keeps flying
     towards item ``current_seq`` (the first one still ahead) of the new list.
+    ``expect_mode`` (on every mode-changing action): the flight mode the core saw when it decided;
+    the adapter does not change the mode when the autopilot has meanwhile switched to another one
+    on its own (None: take over whatever the mode, an operator's explicit command).
     """
 
     action_id: int
     mission: Mission
     start: bool
     current_seq: int = 0
+    expect_mode: str | None = None
     first_part: int = 0     # > 0 with ``start``: its first items flown first, then all (`standby`)
 
 
@@ -208,9 +138,12 @@ class EnsureMission:
 
 @dataclass(frozen=True)
 class StartMission:
-    """Continue the uploaded mission from the autopilot's current item (AUTO.MISSION)."""
+    """Fly the uploaded mission from item ``seq`` (set explicitly first: PX4 does not fly a
+    finished mission again on entering Mission mode), AUTO.MISSION."""
 
     action_id: int
+    seq: int = 0
+    expect_mode: str | None = None
 
 
 @dataclass(frozen=True)
@@ -227,6 +160,7 @@ class HoldPosition:
 
     action_id: int
     alt_amsl_m: float | None
+    expect_mode: str | None = None
 
 
 @dataclass(frozen=True)
@@ -234,6 +168,32 @@ class NaiveRtl:
     """The autopilot's own return to launch: straight line, not terrain aware. Last resort only."""
 
     action_id: int
+    expect_mode: str | None = None
+
+
+@dataclass(frozen=True)
+class ReadParams:
+    """Read these autopilot parameters (answered with `AutopilotParams`)."""
+
+    action_id: int
+    names: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class SetParams:
+    """Set these autopilot parameters, then read them back (answered with `AutopilotParams`)."""
+
+    action_id: int
+    values: tuple[tuple[str, float], ...]
+
+
+@dataclass(frozen=True)
+class Notify:
+    """Tell the operator (MAVLink STATUSTEXT through the autopilot): ``severity`` is a MAVLink
+    MAV_SEVERITY name (``INFO``, ``NOTICE``, ``WARNING``, ``CRITICAL``, ...), ``text`` <= 50 characters."""
+
+    severity: str
+    text: str
 
 
 @dataclass(frozen=True)
@@ -261,8 +221,9 @@ class Persist:
     snapshot: dict[str, Any]
 
 
-AutopilotAction = UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
-Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist
+AutopilotAction = (UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
+                   | ReadParams | SetParams)
+Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist | Notify
 
 
 @dataclass(frozen=True)

@@ -121,6 +121,8 @@ def _valid(core: MissionCore, r: Ready | Pending) -> bool:
 def maybe_plan(core: MissionCore) -> None:
     """Plan a standby return if one is due (see the module docstring); called on every tick."""
     sb, v, m = core.standby, core.vehicle, core.mission
+    if not core.cfg.standby_rth:
+        return
     if sb.pending is not None:
         if core.now_ns - sb.pending.asked_ns < GIVE_UP_BUDGETS * core.cfg.planner_budget_s * 1e9:
             return

@@ -98,7 +98,8 @@ async def test_ensure_after_restart_keeps_the_autopilots_progress(udp_port) -> N
             await until(lambda: ap2.vehicle.connected, what="reconnection")
             assert await ap2.ensure_mission(pts, 1, start=True) is True      # saved seq 1 < the autopilot's
             assert ap2.vehicle.mission_current_seq >= 2
-        assert sil.events("current_set") == [], sil.events("current_set")
+        # only the upload set its item (always explicitly); the ensure did not send it back
+        assert {e["seq"] for e in sil.events("current_set")} == {0}, sil.events("current_set")
     finally:
         await asyncio.to_thread(sil.close)
 
@@ -131,6 +132,20 @@ async def test_upload_starts_at_the_item_it_is_given(udp_port) -> None:
         await asyncio.to_thread(sil.close)
 
 
+async def test_mission_finished_when_every_item_reached_is_lost(autopilot) -> None:
+    """No MISSION_ITEM_REACHED reaches the adapter (nor PX4's repeats): the finished mission is
+    still seen, from MISSION_CURRENT's mission_state COMPLETE."""
+    ap, sil = autopilot
+    if sil is None:
+        pytest.skip("a MAVLink fault: the SIL only")
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    sil.apply_fault("drop-item-reached")
+    await ap.upload_mission(route(3), start=True)
+    await until(lambda: ap.vehicle.mission_finished, timeout_s=40, what="the finished mission")
+    assert ap.vehicle.mission_current_seq == 2 and sil.events("mission_finished")
+    assert sil.events("item_reached_dropping") and ap.vehicle.flight_mode == "MISSION"
+
+
 async def test_set_current_item(autopilot) -> None:
     ap, _ = autopilot
     await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
@@ -151,6 +166,32 @@ async def test_hold_and_rtl(autopilot) -> None:
     await until(lambda: ap.vehicle.flight_mode == "MISSION", what="resume")
     await ap.return_to_launch()
     await until(lambda: ap.vehicle.flight_mode == "RETURN_TO_LAUNCH", what="rtl")
+
+
+async def test_expect_mode_allows_the_adapters_own_change_not_yet_seen_by_the_core(autopilot) -> None:
+    """hold then resume in quick succession: the core decided the start while it still saw
+    MISSION, the autopilot is in HOLD by the adapter's own hold: not a foreign mode change."""
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    await ap.upload_mission(route(), start=True)
+    await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission")
+    await ap.hold(None, expect_mode="MISSION")
+    await until(lambda: ap.vehicle.flight_mode == "HOLD", what="hold")
+    await ap.start_mission(1, expect_mode="MISSION")
+    await until(lambda: ap.vehicle.flight_mode == "MISSION", what="resume")
+
+
+async def test_expect_mode_refuses_over_a_mode_the_autopilot_chose() -> None:
+    """PX4 switched to RTL on its own (a failsafe): a start decided on MISSION is refused
+    with the autopilot's mode, and the mode is left alone."""
+    from onboard.adapters.autopilot import ModeTakenError
+    ap = FakeAutopilot(Pose(LAT, LON, ALT, 90.0, 22.0), time_scale=100.0)
+    async with running(ap):
+        await ap.upload_mission(route(), start=True)
+        ap.switch_mode("RETURN_TO_LAUNCH")
+        with pytest.raises(ModeTakenError, match="RETURN_TO_LAUNCH on its own") as exc:
+            await ap.start_mission(1, expect_mode="MISSION")
+        assert exc.value.mode == "RETURN_TO_LAUNCH" == ap.vehicle.flight_mode
 
 
 async def test_not_connected_raises() -> None:
