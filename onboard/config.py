@@ -130,6 +130,7 @@ class PlannerConfig:
     replan_period_s: float = 0.0
     hold_min_alt_amsl_m: float = 0.0
     lpp: Mapping[str, Any] = field(default_factory=dict)   # extra onboard.lpp PlannerConfig parameters
+    standby_rth: bool = True           # keep a verified return home ready (onboard/core/mission/standby.py)
 
     def lpp_config(self) -> Any:
         """The `onboard.lpp.config.PlannerConfig` of these settings (validated there)."""
@@ -165,6 +166,13 @@ class OnboardConfig:
 _LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 #: A path starting with this is in the folder of systemd's credentials (``LoadCredential=``).
 CREDENTIALS = "${CREDENTIALS_DIRECTORY}"
+
+
+def _flag(d: Mapping[str, Any], k: str, path: str, default: bool) -> bool:
+    v = d.get(k, default)
+    if not isinstance(v, bool):
+        raise ConfigError(f"{path}.{k}: expected true or false, got {v!r}")
+    return v
 
 
 class _Reader:
@@ -326,7 +334,7 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
 
     pl = r.section(top.get("planner", {}), "planner",
                    {"name", "budget_s", "lookahead_s", "max_attempts", "retry_s", "goal_tolerance_m", "deviation_m",
-                    "replan_period_s", "hold_min_alt_amsl_m", "lpp"})
+                    "replan_period_s", "hold_min_alt_amsl_m", "lpp", "standby_rth"})
     lpp = pl.get("lpp", {}) or {}
     if not isinstance(lpp, Mapping):
         raise ConfigError(f"planner.lpp: expected a mapping of LPP parameters, got {lpp!r}")
@@ -335,7 +343,8 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
         r.num(pl, "lookahead_s", "planner", 5.0, gt=0, hi=120), r.int_(pl, "max_attempts", "planner", 3, lo=1),
         r.num(pl, "retry_s", "planner", 5.0, gt=0), r.num(pl, "goal_tolerance_m", "planner", 50.0, gt=0),
         r.num(pl, "deviation_m", "planner", 0.0, lo=0), r.num(pl, "replan_period_s", "planner", 0.0, lo=0),
-        r.num(pl, "hold_min_alt_amsl_m", "planner", 0.0, lo=-500), dict(lpp))
+        r.num(pl, "hold_min_alt_amsl_m", "planner", 0.0, lo=-500), dict(lpp),
+        _flag(pl, "standby_rth", "planner", True))
     try:
         planner.lpp_config()
     except ValueError as exc:      # LppError names the parameter

@@ -77,7 +77,8 @@ def core_config(cfg: OnboardConfig) -> CoreConfig:
     return CoreConfig(home=cfg.home, lookahead_s=p.lookahead_s, planner_budget_s=p.budget_s,
                       max_plan_attempts=p.max_attempts, retry_s=p.retry_s, goal_tolerance_m=p.goal_tolerance_m,
                       deviation_m=p.deviation_m, replan_period_s=p.replan_period_s,
-                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m, params=cfg.autopilot, faults=cfg.faults)
+                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m, standby_rth=p.standby_rth,
+                      params=cfg.autopilot, faults=cfg.faults)
 
 
 @dataclass

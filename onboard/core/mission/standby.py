@@ -17,14 +17,15 @@ the part up to the junction (+ one item) is uploaded and flown first while the r
 Rules (pure; the core calls `maybe_plan` on every tick, `on_result` for planner results and
 `fly` on LOST):
 
-- A standby is planned, with half the planning budget, only in MISSION while no other request
+- A standby is planned, with half the planning budget, only in MISSION with a trusted position
+  (`faults.position_stale`: not on a lost GPS or frozen telemetry) while no other request
   runs or waits (it never delays a re-plan; a new request of the core supersedes it in the
   planner service), when there is none, when the mission or the map changed, or when the
   aircraft is less than 1.5 x ``lookahead_s`` of flight from the junction. A missing result is
   given up after 5 budgets.
 - A result is kept when `policy.PlanningPolicy.path_problem` finds nothing (solved, reaches home,
   free on the current map) and the mission and the map are still the ones it was planned for.
-- On LOST it is flown when the mission and the map are unchanged, the aircraft is at least
+- On LOST it is flown when the position is trusted, the mission and the map are unchanged, the aircraft is at least
   ``min_lead_s`` (0.5 x ``lookahead_s``) from the junction (the upload must finish before it), and
   the whole return mission is free on the current map (checked again, exactly).
 """
@@ -37,6 +38,7 @@ from typing import TYPE_CHECKING
 
 from shared.plan import GeoPoint, Waypoint
 from onboard.core.mission import geometry as geo
+from onboard.core.mission.faults import position_stale
 from onboard.core.mission.model import (Mission, MissionKind, MissionState, PlanKind, PlannerResult,
                                         RequestPlanning)
 
@@ -128,6 +130,7 @@ def maybe_plan(core: MissionCore) -> None:
             return
         sb.pending = None                      # superseded in the planner service: no result comes
     if (core.state is not S.MISSION or core.planning or core.policy.retry is not None or m is None
+            or position_stale(core)
             or v.flight_mode != "MISSION" or v.mission_total != len(m.points) or core.checker is None):
         return
     if sb.ready is not None and _valid(core, sb.ready):
@@ -166,7 +169,8 @@ def on_result(core: MissionCore, ev: PlannerResult) -> bool:
 def fly(core: MissionCore, cause: str) -> bool:
     """On LOST: fly the standby return when it is still valid (True), else leave it to the core."""
     sb, r, m = core.standby, core.standby.ready, core.mission
-    if r is None or m is None or core.state not in (S.MISSION, S.REPLANNING) or not _valid(core, r):
+    if (r is None or m is None or core.state not in (S.MISSION, S.REPLANNING) or not _valid(core, r)
+            or position_stale(core)):
         return False
     left = along_m(core, r.junction)
     if left is None or left < _lead_m(core, MIN_LEAD_X):

@@ -133,3 +133,15 @@ def test_an_upload_with_a_first_part_flies_it_first_then_the_whole_list() -> Non
     asyncio.run(svc._execute(UploadMission(1, Mission(MissionKind.RTH, pts, "p"), True, 1, first_part=4)))
     uploads = [c for c in ap.calls if c[0] == "upload_mission"]
     assert [c[1][0] for c in uploads] == [4, 12] and ap.mission == list(pts)
+
+
+def test_nothing_planned_or_flown_on_an_untrusted_position(sb_core, clock) -> None:
+    ready(sb_core, clock)
+    sb_core.faults.frozen = True                       # frozen telemetry: the pose is not the aircraft's
+    sb_core.standby.ready = None
+    assert not of(sb_core.step(clock(1), Tick()), RequestPlanning) and sb_core.standby.ready is None
+    sb_core.faults.frozen = False
+    ready(sb_core, clock)
+    sb_core.faults.gps_lost = True
+    st = sb_core.step(clock(1), LinkChanged(LinkState.LOST))
+    assert not of(st, UploadMission) and sb_core.state is not S.RTH   # the core's RTH waits for a position

@@ -85,7 +85,8 @@ def test_px4_datalink_failsafe_during_own_rth_planning_stands_down(tmp_path) -> 
     down: it never starts its return path over PX4's RTL, and says so."""
     with flying(tmp_path, budget_s=3.0, grace_s=1.0,
                 sil_args=("--param", "NAV_DLL_ACT=2", "--param", "COM_DL_LOSS_T=1"),
-                daemon_config={"autopilot": {"on_param_mismatch": "warn"}}) as run:
+                daemon_config={"autopilot": {"on_param_mismatch": "warn"},
+                               "planner": {"standby_rth": False}}) as run:   # it plans on LOST
         run.fly_plan()
         run.v.link.pause()                                            # the ground station falls silent
         try:
