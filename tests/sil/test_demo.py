@@ -31,7 +31,8 @@ def test_demo_end_to_end(tmp_path: Path) -> None:
     wall = time.monotonic() - t0
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
     assert wall < 240.0
-    assert gcs.error is None and {"TS: RTH planning: link lost", "TS: RTH: planned"} <= set(gcs.daemon_texts()), \
+    # the return home ready before the loss (standby) is flown at once: RTH straight from the loss
+    assert gcs.error is None and {"TS: RTH: link lost", "TS: home: finished"} <= set(gcs.daemon_texts()), \
         gcs.texts
     for needle in ("[1/3]", "[2/3]", "[3/3]", "ground link silenced", "RTH", "HOME"):   # progress: stderr
         assert needle in res.stderr, needle
