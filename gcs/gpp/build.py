@@ -22,7 +22,7 @@ from gcs.gpp.errors import GppError
 from gcs.gpp.problem import GppProblem
 from gcs.gpp.scenario import PointSpec, PoseSpec, Scenario
 from shared.flight import Envelope
-from shared.flight.params import G_MPS2
+from shared.flight.wind_safe import max_wind_mps, wind_safe_radius_m
 from shared.geo import LocalFrame
 from shared.maps import Airspace, MapBundle, NoFlyZone, PollutionModel, Terrain, WindMap
 
@@ -117,29 +117,17 @@ def envelope_of(sc: Scenario) -> Envelope:
     return sc.kinematics.envelope()
 
 
-def max_wind_mps(wind: WindMap | None, z_lo: float, z_hi: float) -> float:
-    """Largest horizontal wind speed of the map's nodes between z_lo and z_hi (and the nodes
-    bracketing them)."""
-    if wind is None:
-        return 0.0
-    z = np.asarray(wind.z_m)
-    lo = max(0, int(np.searchsorted(z, z_lo, side="right")) - 1)
-    hi = min(z.size, int(np.searchsorted(z, z_hi, side="left")) + 1)
-    v = np.asarray(wind.wind_enu_mps)[:, :, lo:hi]
-    return float(np.max(np.hypot(v[..., 0], v[..., 1]))) if v.size else 0.0
-
-
 def planning_envelope(sc: Scenario, wind: WindMap | None) -> Envelope:
     """The envelope the GPP plans with. Choice (the thesis plans with the still-air 469 m and
     saw its follower miss turns in wind, Fig. 5.28): the turn radius is the ground-track radius
     the aircraft can hold downwind at full bank, ``(v_a + w_max)^2 / (g tan phi_max)``, with
-    ``w_max`` the strongest wind of the map at the planning altitudes. Still air gives 469 m."""
+    ``w_max`` the strongest wind of the map at the planning altitudes (`shared.flight.wind_safe`,
+    shared with the LPP). Still air gives 469 m."""
     p = sc.kinematics.params()
     d = sc.decision
     w = max_wind_mps(wind, min(d.alt_min_m, sc.measurement.alt_amsl_m),
                      max(d.alt_max_m, sc.measurement.alt_amsl_m))
-    r = (p.va_cmd_mps + w) ** 2 / (G_MPS2 * math.tan(p.phi_max_rad))
-    return p.envelope(max(r, p.r_min_m))
+    return p.envelope(wind_safe_radius_m(p, w))
 
 
 def _check_pose_free(name: str, pose: np.ndarray, bundle: MapBundle, sc: Scenario) -> None:
