@@ -8,8 +8,14 @@ whichever ends first; returns a `LocalPlanResult` whose status is a `PlannerStat
 CANCELLED (nothing verified), INVALID_START / INVALID_GOAL (with the reason). Misuse raises
 `LppError`. A returned path always passed the exact verification: the Dubins airplane path
 through its vertices (shared.flight, the asymmetric envelope), sampled every ``verify_step_m``,
-is free in the exact obstacle map (``ObstacleMap.is_free``); a candidate failing it is never
-returned, the next one is tried. Among verified paths, one that is still free ``follow_buffer_m``
+is free in the exact obstacle map (``ObstacleMap.is_free``) and, in wind, is a ground track the
+aircraft can hold (`PlanningWorld.ground_track_problem`: the wind triangle and the bank it needs
+in the map's 4D wind along the path, eqs. 2.2, 3.9, 5.9); a candidate failing either is never
+returned, the next one is tried. In wind every path of the query is planned with the wind-safe
+turn radius of its region (`PlanningWorld.envelope_for`), so its turns are ground arcs the
+aircraft holds downwind at full bank, and its local waypoints are lifted so the altitude the
+autopilot commands on a leg is never below the path (`onboard.lpp.follow`; those altitudes are
+verified too); in still air all three are exactly the still-air planner. Among verified paths, one that is still free ``follow_buffer_m``
 lower (room for the follower's altitude error; the buffer fades out within 1 km of the start and
 the goal) beats one that is not, then the shorter one wins. Returns within the budget plus at
 most one exact check.
@@ -61,6 +67,7 @@ from onboard.lpp.climb import LoiterSites, ramp_chains
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid
+from onboard.lpp.follow import commanded_ceiling_m, lifted_waypoints
 from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_positions, segment_free,
                                      segments_free, smooth_algorithm6, verify_many, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
@@ -111,6 +118,8 @@ class _Query:
     first_s: float = math.nan
     ntree: int = 0
     ompl_status: str = "no solve"
+    wind_rejected: int = 0                   # verified paths whose ground track cannot be held
+    wind_reason: str = ""
 
     def offer(self, vp: VerifiedPath | None, cand: RawCandidate) -> None:
         if vp is not None and vp.beats(self.best):
@@ -143,13 +152,14 @@ class LocalPathPlanner:
             raise LppError(f"termination: expected a Termination, got {type(termination).__name__}")
         budget = TimeBudget(problem.budget_s, self.config, termination)
         self._ends = np.vstack([problem.start[:2], problem.goal[:2]])
+        self.env = self.world.envelope_for(problem.start, problem.goal, self.config.z_headroom_m)
         invalid = self._check_ends(problem, budget)
         if invalid is not None:
             return invalid
         seed_process(self.config.seed)
         key = (self.config.grid_cell_m, self.config.grid_extra_margin_m)
-        q = _Query(problem, budget, self.world.grid(*key), self.world.loiter_sites(*key),
-                   self.world.geodesic_routes(*key))
+        q = _Query(problem, budget, self.world.grid(*key),
+                   self.world.loiter_sites(*key, self.env.r_min_m), self.world.geodesic_routes(*key))
         if self.config.planner is PlannerName.RRTCONNECT_ANYTIME:
             self._construct(q)      # the thesis's planners (Tab. 5.16) are compared by their trees
         self._search(q)
@@ -382,16 +392,47 @@ class LocalPathPlanner:
             checked = verify_many(fits, self.env, self.world.is_free, self.config.verify_step_m)
         best = vp
         for wp, _ in checked:
-            if wp is not None:
-                wp = self._buffer_checked(wp)
-                if wp.beats(best):
-                    best = wp
+            wp = self._accepted(q, wp)
+            if wp is not None and wp.beats(best):
+                best = wp
         return best
 
     def _verify(self, q: _Query, poses: FloatArray) -> tuple[VerifiedPath | None, str]:
         with q.budget.timed("verify"):
             vp, why = verify_through(poses, self.env, self.world.is_free, self.config.verify_step_m)
-            return (None if vp is None else self._buffer_checked(vp)), why
+            ok = self._accepted(q, vp)
+            return ok, (why if vp is None or ok is not None else q.wind_reason)
+
+    def _accepted(self, q: _Query, vp: VerifiedPath | None) -> VerifiedPath | None:
+        """A path free in the obstacle map, if its ground track can be held in the map's wind
+        (`PlanningWorld.ground_track_problem`), with its follower buffer checked; else None."""
+        if vp is None:
+            return None
+        why = self.world.ground_track_problem(vp.samples, q.problem.t_s)
+        if why is None and self.world.wind is not None:
+            why = self._commanded_problem(vp)
+        if why is not None:
+            q.wind_rejected += 1
+            q.wind_reason = f"ground track in the wind: {why}"
+            return None
+        return self._buffer_checked(vp)
+
+    def _commanded_problem(self, vp: VerifiedPath) -> str | None:
+        """None if the altitudes the autopilot commands over the lifted waypoints of ``vp``
+        (`onboard.lpp.follow`) are free too, else where not."""
+        p = vp.samples[:, :3]
+        top = commanded_ceiling_m(p, self.config.waypoint_spacing_m)
+        up = top > p[:, 2] + 0.5
+        if not np.any(up):
+            return None
+        hi = p[up].copy()
+        hi[:, 2] = top[up]
+        free = self.world.is_free(hi)
+        if bool(np.all(free)):
+            return None
+        x, y, z = hi[int(np.argmin(free))]
+        return (f"the altitude the autopilot commands at ({x:.0f}, {y:.0f}) m, {z:.0f} m AMSL "
+                f"(the leg's waypoint), is not free")
 
     def _buffer_checked(self, vp: VerifiedPath) -> VerifiedPath:
         """``vp`` with ``buffered`` set: its samples are still free ``follow_buffer_m`` lower
@@ -425,6 +466,9 @@ class LocalPathPlanner:
             if q.tried:
                 why = (f"{q.rejected} of {q.tried} candidate paths failed exact verification "
                        f"(last: {q.last_reject})")
+                if q.wind_rejected:
+                    why += (f"; {q.wind_rejected} paths free of obstacles could not be held in "
+                            f"the wind (last: {q.wind_reason})")
             else:
                 why = f"no path found by {self.config.planner.value} (OMPL: {q.ompl_status})"
             st = PlannerStatus.CANCELLED if q.budget.hard.cancelled() else PlannerStatus.TIMEOUT
@@ -433,7 +477,11 @@ class LocalPathPlanner:
                                  PlanMetrics(ct_s=t, ntree=q.ntree, candidates=q.tried,
                                              rejected=q.rejected, first_solution_s=q.first_s))
         env, spacing = self.env, self.config.waypoint_spacing_m
-        waypoints = np.asarray(dubins_path_through(chosen.vertices, env, spacing), dtype=np.float64)
+        if self.world.wind is None:
+            waypoints = np.asarray(dubins_path_through(chosen.vertices, env, spacing),
+                                   dtype=np.float64)
+        else:       # in wind the waypoints keep the autopilot on or above the path (follow.py)
+            waypoints = lifted_waypoints(chosen.vertices, env, spacing, self.config.verify_step_m)
         coarse = np.asarray(dubins_path_through(chosen.vertices, env, SMOO_STEP_M), dtype=np.float64)
         ncol = int(self.world.obstacle_map.count_collisions(waypoints[:, :3]))
         length = _len_m(waypoints[:, :3])

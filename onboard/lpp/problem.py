@@ -38,12 +38,14 @@ class LocalProblem:
 
     ``start`` and ``goal`` are poses ``(x_m, y_m, z_amsl_m, heading_rad)``; heading is clockwise from
     true north. ``budget_s`` is the wall-clock budget of the whole query (planning + smoothing +
-    verification); it must be positive and finite.
+    verification); it must be positive and finite. ``t_s``: the mission time (s) at the start,
+    where the ground track is checked against the wind map's time axis (eq. 3.9).
     """
 
     start: FloatArray
     goal: FloatArray
     budget_s: float = 1.0
+    t_s: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _pose("start", self.start))
@@ -52,13 +54,19 @@ class LocalProblem:
         if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b) or b <= 0:
             raise LppError(f"budget_s: must be a positive finite number of seconds, got {b!r}")
         object.__setattr__(self, "budget_s", float(b))
+        t = self.t_s
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t):
+            raise LppError(f"t_s: must be a finite number of mission seconds, got {t!r}")
+        object.__setattr__(self, "t_s", float(t))
 
     def to_dict(self) -> dict[str, Any]:
-        return {"start": self.start.tolist(), "goal": self.goal.tolist(), "budget_s": self.budget_s}
+        return {"start": self.start.tolist(), "goal": self.goal.tolist(), "budget_s": self.budget_s,
+                "t_s": self.t_s}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> LocalProblem:
-        return cls(start=d["start"], goal=d["goal"], budget_s=d.get("budget_s", 1.0))
+        return cls(start=d["start"], goal=d["goal"], budget_s=d.get("budget_s", 1.0),
+                   t_s=d.get("t_s", 0.0))
 
 
 @dataclass(frozen=True)
