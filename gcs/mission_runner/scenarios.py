@@ -27,16 +27,27 @@ import numpy as np
 from gcs.mission_runner.run import MissionSpec, TimedAction
 from shared.plan import Waypoint
 
-GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen"}
+GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen",
+                 "zywiec_gfs_linkloss": "zywiec"}
 LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
-ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen")
+ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen",
+       "zywiec_gfs_linkloss")
+#: scenarios whose map carries the real GFS forecast (issue 21: the data folder's GRIB file,
+#: imported by `gcs.importers.grib`, mission time 0 at its valid time) instead of the scenario's wind
+GFS_WIND = {"zywiec_gfs_linkloss"}
+GFS_FILE = "wind/gfs.t12z.pgrbf120.2p5deg.grib2"
+GFS_LAUNCH_UTC = "2011-01-15T12:00Z"
+#: choice: the GFS wind at the GPP's altitudes (450-1500 m AMSL, up to 16.4 m/s) widens its turns
+#: to 1476 m; the 3000 m measurement polygon of Tab. 5.24 with those turns does not fit the box
+GFS_MEASUREMENT_RADIUS_M = 2000.0
 KONGSVEGEN_SITE2_M = (13000.0, -11000.0)   # choice: the second site, 4.5 km W of the first (at 21 km E the SIL flight was blown out of the box)
 GPP_ATTEMPTS = 4                # seeds tried until a plan passes its MIL validation
 LINK_LOSS_T_S = 1800.0          # 5.7.2: the ground link is lost after 30 min of flight
 THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2",
                 "adaptive_lpp3": "AdaptiveLPP3", "zywiec": "APPLowEmissionZywiec",
                 "zywiec_linkloss": "APPLowEmissionZywiec+link loss",
-                "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss"}
+                "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss",
+                "zywiec_gfs_linkloss": "APPLowEmissionZywiec+GFS wind+link loss"}
 
 
 @dataclass
@@ -62,6 +73,35 @@ def _wp(frame: Any, pose_m: Any) -> Waypoint:
     return Waypoint(float(lat[0]), float(lon[0]), float(alt[0]), math.degrees(float(p[3])) % 360.0)
 
 
+def gfs_wind(bundle: Any) -> Any:
+    """The GFS forecast of ``GFS_FILE`` (the shared data folder) as the `WindMap` of ``bundle``'s
+    map (its frame, box and terrain grid), mission time 0 = ``GFS_LAUNCH_UTC``; MapError when
+    the file is missing or does not cover the map."""
+    from gcs.importers.grib import wind_from_gribs
+    from shared.maps import MapError
+    from shared.paths import shared_data_dir
+    from shared.utc import parse_utc
+
+    path = shared_data_dir() / GFS_FILE
+    if not path.is_file():
+        raise MapError(f"GFS wind: {path} is not there (STRATOS_DATA_DIR)")
+    t = bundle.terrain
+    wind, _ = wind_from_gribs([path], bundle.frame, tuple(bundle.box), t.bounds_m,
+                              parse_utc(GFS_LAUNCH_UTC), ground_min_m=float(np.nanmin(t.elev_m)))
+    return wind
+
+
+def wind_time_factor(path_m: np.ndarray, wind: Any) -> float:
+    """Flight time of the path (N, 3) in ``wind`` from mission time 0 (`shared.flight.wind_safe`:
+    each segment at the ground speed of the wind triangle) over its still-air time LEN / v_a."""
+    from shared.flight import TWIN_STRATOS
+    from shared.flight.metrics import len_m
+    from shared.flight.wind_safe import check_ground_track
+
+    still_s = len_m(path_m) / TWIN_STRATOS.va_cmd_mps
+    return check_ground_track(path_m, wind, 0.0, TWIN_STRATOS).ft_s / still_s
+
+
 def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int | None = None,
                 speed: float = 50.0, progress: Callable[[str], None] | None = None,
                 max_cfe: int | None = None) -> Prepared:
@@ -73,8 +113,12 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
 
     say = progress or (lambda s: None)
     sc = load_scenario(GPP_SCENARIOS[name])
+    if name in GFS_WIND:
+        sc = replace(sc, measurement=replace(sc.measurement, radius_m=GFS_MEASUREMENT_RADIUS_M))
     out.mkdir(parents=True, exist_ok=True)
     built = build_map(sc, srtm_dir)
+    if name in GFS_WIND:
+        built = replace(built, bundle=built.bundle.replace(wind=gfs_wind(built.bundle)))
     for note in built.notes:
         say(f"note: {note}")
     bundle_path = built.bundle.save(out / f"{name}.stmap")
@@ -101,7 +145,7 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     start = plan.global_waypoints[0]
     goal = plan.global_waypoints[-1]
     actions: list[TimedAction] = []
-    if name == "zywiec_linkloss":
+    if name in ("zywiec_linkloss", "zywiec_gfs_linkloss"):
         actions.append(TimedAction(LINK_LOSS_T_S, "link_loss", label="ground link silenced (5.7.2)"))
     elif name == "kongsvegen":
         actions.append(_kongsvegen_replan(sc, built, run, out, say, max_cfe))
@@ -117,8 +161,17 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
         # the whole mission with the second site: s_m 3.0 (5.7.3) over both plans' waypoints is
         # only known after the re-plan; eq. (5.11) of the first plan x 3.0 / 2.5 until then
         spec = replace(spec, max_flight_s=6.0 * m.ft_bound_s, speed=max(speed, 80.0))
+    ft_bound = m.ft_bound_s
+    if name in GFS_WIND:
+        # eq. (5.11) divides by v_a: the ground speed in still air. In the forecast wind every
+        # metre of the plan takes the time its ground speed gives (eq. 2.2 along the plan)
+        gpp["ft_bound_still_air_s"] = ft_bound
+        ft_bound *= wind_time_factor(np.asarray(r.local_path, dtype=float)[:, :3],
+                                     built.bundle.wind)
+        gpp["ft_bound_s"] = ft_bound
+        spec = replace(spec, max_flight_s=3.0 * ft_bound)
     return Prepared(name, spec, frame, {built.bundle.bundle_id: bundle_path},
-                    m.ft_bound_s, sc.success.ft_safety_factor, gpp,
+                    ft_bound, sc.success.ft_safety_factor, gpp,
                     np.asarray(r.local_path, dtype=float)[:, :3],
                     np.asarray(r.control_poses, dtype=float)[-1])
 
