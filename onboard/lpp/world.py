@@ -83,8 +83,7 @@ class PlanningWorld:
         self._floor_fn = getattr(obstacle_map, "terrain_floor_m", None)
         # build the obstacle map's lazy acceleration structures now, not in the first query
         self.is_free(np.array([[x[0], y[0], 0.0]]))
-        if self.wind is not None:     # and the wind map's (its compiled per-point-time kernel:
-            # several segments, a single point takes the scalar path)
+        if self.wind is not None:     # and the wind map's (its lazily built slice tables)
             self.ground_track_problem(np.linspace([x[0], y[0], 0.0], [x[-1], y[-1], 0.0], 4), 0.0)
 
     @property

@@ -21,6 +21,11 @@ which at the downwind point (psi = chi, v_g = v_a + |w|) is ``(v_a + |w|)^2 / (g
   holds no track), and the bank of (1) must stay within ``phi_max``. A track that passes is the
   one the aircraft can hold (its follower error aside); the flight-path limits of eq. (5.9)
   bound the inertial path angle, which the Dubins airplane path already keeps.
+
+The wind at per-point times is read as eq. (3.9) defines it, by slices: the map's scalar-time
+query at the two forecast times bracketing each point, blended linearly in time
+(`wind_at_times`). Same values as the map's per-point-time query, without its compiled kernel
+(numba, which the aircraft's install does not hold).
 """
 
 from __future__ import annotations
@@ -109,6 +114,28 @@ class GroundTrackCheck:
     bank_max_rad: float
 
 
+def wind_at_times(wind: Any, points_m: FloatArray, t_s: FloatArray) -> FloatArray:
+    """Wind (N, 3) at ``points_m`` (N, 3) and per-point mission times ``t_s`` (N,): the
+    scalar-time query of ``wind`` at the forecast times bracketing each point, linear in time
+    between them (clamped to the first / last), which is the 4D linear interpolation of eq. 3.9."""
+    p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    t = np.asarray(t_s, dtype=np.float64).reshape(-1)
+    nodes = np.asarray(getattr(wind, "t_s", np.zeros(1)), dtype=np.float64)
+    if nodes.size < 2 or len(p) == 0:
+        return np.asarray(wind.wind_enu_mps_at(p, float(t[0]) if len(t) else 0.0)).reshape(-1, 3)
+    tc = np.clip(t, nodes[0], nodes[-1])
+    k = np.clip(np.searchsorted(nodes, tc, side="right") - 1, 0, nodes.size - 2)
+    out = np.empty((len(p), 3))
+    for kk in np.unique(k):
+        sel = k == kk
+        t0, t1 = float(nodes[kk]), float(nodes[kk + 1])
+        a = np.asarray(wind.wind_enu_mps_at(p[sel], t0)).reshape(-1, 3)
+        b = np.asarray(wind.wind_enu_mps_at(p[sel], t1)).reshape(-1, 3)
+        f = ((tc[sel] - t0) / (t1 - t0))[:, None]
+        out[sel] = a + f * (b - a)
+    return out
+
+
 def check_ground_track(points_m: FloatArray, wind: Any, t0_s: float, params: AircraftParams,
                        vg_min_mps: float = VG_HOLD_MIN_MPS) -> GroundTrackCheck:
     """Can the aircraft hold the sampled ground track ``points_m`` (N >= 2, x, y, z AMSL map
@@ -132,7 +159,7 @@ def check_ground_track(points_m: FloatArray, wind: Any, t0_s: float, params: Air
     va = params.va_cmd_mps
     t = np.full(len(d), float(t0_s))
     for _ in range(2):
-        w = np.asarray(wind.wind_enu_mps_at(mid, t), dtype=np.float64).reshape(-1, 3)
+        w = wind_at_times(wind, mid, t)
         vg = ground_speed_array(va, chi, gamma, w, vg_min_mps=0.0)
         dt = ds / np.maximum(vg, 1e-3)
         t = float(t0_s) + np.concatenate([[0.0], np.cumsum(dt)[:-1]]) + 0.5 * dt

@@ -105,3 +105,34 @@ def test_lifted_waypoints_keep_the_autopilot_on_or_above_the_path() -> None:
     for i in range(1, len(lifted)):
         on_leg = (dense[:, 1] >= lifted[i - 1, 1]) & (dense[:, 1] <= lifted[i, 1])
         assert np.all(top[on_leg] >= lifted[i, 2] - 1.0)
+
+
+_PROBE = """
+import sys
+import numpy as np
+from lpp_testkit import GOAL, START, make_bundle
+from onboard.lpp import PlannerConfig
+from onboard.lpp.planner import LocalPathPlanner
+from onboard.lpp.problem import LocalProblem
+from onboard.lpp.world import PlanningWorld
+from shared.maps import WindMap
+b = make_bundle()
+wm = WindMap.synthetic((0, 2e4), (0, 1.5e4), (0, 8000), (0, 43200), seed=2, ref_speed_mps=8.0)
+w = PlanningWorld.from_bundle(b.replace(wind=wm))
+cfg = PlannerConfig(seed=1)
+w.prepare(cfg.grid_cell_m, cfg.grid_extra_margin_m)
+r = LocalPathPlanner(w, cfg).solve(LocalProblem(START, GOAL, 0.6, t_s=5000.0))
+print(r.status.value, sorted({m.split(".")[0] for m in sys.modules} & {"numba", "llvmlite"}))
+"""
+
+
+def test_planning_in_a_forecast_wind_loads_no_numba() -> None:
+    """The aircraft's install holds no numba (tests/onboard/test_no_numba_onboard.py): the
+    ground-track check reads a time-varying wind by slices, not by the compiled kernel."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
+                         timeout=300, check=True, cwd=Path(__file__).parent)
+    assert out.stdout.strip().endswith("[]"), (out.stdout, out.stderr[-2000:])

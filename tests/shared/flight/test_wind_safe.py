@@ -91,3 +91,15 @@ def test_plant_holds_the_wind_safe_path_in_wind() -> None:
     assert tr_safe.reached_goal and tr_still.reached_goal
     assert _deviation_m(tr_safe.pos_m, safe) < 25.0
     assert _deviation_m(tr_still.pos_m, still) > 50.0
+
+
+def test_wind_at_times_is_the_maps_4d_interpolation() -> None:
+    from shared.flight.wind_safe import wind_at_times
+
+    wm = WindMap.synthetic((0.0, 2e4), (0.0, 2e4), (0.0, 8000.0), (0.0, 43200.0), seed=3)
+    rng = np.random.default_rng(1)
+    p = np.column_stack([rng.uniform(-1e3, 2.1e4, (300, 2)), rng.uniform(0.0, 9000.0, 300)])
+    t = rng.uniform(-600.0, 44000.0, 300)
+    np.testing.assert_allclose(wind_at_times(wm, p, t), wm.wind_enu_mps_at(p, t), atol=1e-9)
+    one = WindMap.constant([3.0, -4.0])
+    np.testing.assert_allclose(wind_at_times(one, p[:5], t[:5]), np.tile([3.0, -4.0, 0.0], (5, 1)))
