@@ -1,6 +1,7 @@
 """Wind bench of the Local Path Planner (issue 21 items 1-2): plans that hold in real wind.
 
-    .venv/bin/python bench/wind.py [--quick] [--json] [--budget S] [--seed N]
+    .venv/bin/python bench/wind.py [--quick] [--json] [--budget S] [--seed N] [--speeds 5,10,15]
+        [--every K]
 
 Per wind case (still air; uniform 5, 10, 15 m/s from 8 directions; the real GFS forecast
 ``wind/gfs.t12z.pgrbf120.2p5deg.grib2`` of the data folder, valid 2011-01-15T12:00Z, imported by
@@ -18,7 +19,8 @@ every 0.25 s of flight), the largest horizontal deviation of the flown track fro
 ground track (the waypoint polyline), worst CT, the median of LEN / still-air LEN over the
 queries EXACT in both, flight time. Targets (issue 21): NCOL flown 0 and max deviation below
 half the horizontal margin for every flown path, worst CT <= the budget. ``--quick``: 10 and
-15 m/s from 2 directions, every other pair, and the GFS case. The load average is printed; CT is
+15 m/s from 2 directions, every other pair, and the GFS case; ``--speeds`` (m/s, comma separated,
+all 8 directions each) and ``--every K`` (every K-th pair) select a part of the full set. The load average is printed; CT is
 wall time on a possibly shared machine. Needs the SRTM tiles and the GRIB file
 (``STRATOS_DATA_DIR``); the GFS case is skipped (and said) without the GRIB file.
 """
@@ -128,15 +130,16 @@ def gfs_wind_of(bundle: Any) -> WindMap | None:
     return gfs_wind(bundle) if (shared_data_dir() / GFS_FILE).is_file() else None
 
 
-def cases(quick: bool) -> list[tuple[str, float, float]]:
+def cases(quick: bool, speeds: tuple[float, ...] = SPEEDS_MPS) -> list[tuple[str, float, float]]:
     """(name, speed m/s, from deg) of the uniform cases; still air first."""
-    speeds = (10.0, 15.0) if quick else SPEEDS_MPS
+    speeds = (10.0, 15.0) if quick else speeds
     dirs = (270.0, 45.0) if quick else FROM_DEG
     return [("still", 0.0, 0.0)] + [(f"{s:.0f} m/s from {d:03.0f}", s, d)
                                     for s in speeds for d in dirs]
 
 
-def run(quick: bool, budget: float | None, seed: int, log: Any) -> dict[str, Any]:
+def run(quick: bool, budget: float | None, seed: int, log: Any,
+        speeds: tuple[float, ...] = SPEEDS_MPS, every: int = 1) -> dict[str, Any]:
     cfg = PlannerConfig().replace(seed=seed)
     rows: list[dict[str, Any]] = []
     still_len: dict[tuple[str, int], float] = {}
@@ -145,11 +148,10 @@ def run(quick: bool, budget: float | None, seed: int, log: Any) -> dict[str, Any
         bundle = sc.build_bundle()
         b = float(budget if budget is not None else sc.extra.get("budget_s", 1.0))
         pairs = list(enumerate(sc.pairs))
-        if quick:
-            pairs = pairs[::2]
+        pairs = pairs[::2 if quick else every]
         winds: list[tuple[str, WindMap | None]] = [
             (c, None if s == 0.0 else WindMap.constant(wind_enu_from_meteorological(s, d)[0]))
-            for c, s, d in cases(quick)]
+            for c, s, d in cases(quick, speeds)]
         g = gfs_wind_of(bundle)
         if g is None:
             log(f"{name}: no GFS GRIB file in the data folder: GFS case skipped")
@@ -225,7 +227,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=None,
                     help="seconds per query (default: each scenario's budget_s, else 1.0)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--speeds", default=",".join(f"{v:g}" for v in SPEEDS_MPS),
+                    help="uniform wind speeds (m/s), each from 8 directions")
+    ap.add_argument("--every", type=int, default=1, help="every K-th pair of each scenario")
     args = ap.parse_args(argv)
+    try:
+        speeds = tuple(float(v) for v in args.speeds.split(",") if v.strip())
+    except ValueError:
+        ap.error(f"--speeds: comma-separated numbers of m/s, got {args.speeds!r}")
+    if not speeds or not all(math.isfinite(v) and v > 0 for v in speeds) or args.every < 1:
+        ap.error(f"--speeds must be positive m/s and --every >= 1, got {args.speeds!r}, "
+                 f"{args.every!r}")
     if args.budget is not None and not args.budget > 0:
         ap.error(f"--budget must be > 0, got {args.budget!r}")
 
@@ -233,9 +245,9 @@ def main(argv: list[str] | None = None) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     load0 = _load_average()
-    out = run(args.quick, args.budget, args.seed, log)
+    out = run(args.quick, args.budget, args.seed, log, speeds, args.every)
     out["load_average"] = f"{load0} -> {_load_average()}"
-    out["quick"] = args.quick
+    out["quick"], out["speeds_mps"], out["every"] = args.quick, speeds, args.every
     if args.json:
         print(json.dumps(out, indent=1, default=str))
         return 0
