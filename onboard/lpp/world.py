@@ -13,8 +13,9 @@ keep the horizontal margin too. Without them the floor is the elevation + the ve
 Wind (the map's 4D wind of eq. 3.9, `shared.maps.WindMap`, or None): `envelope_for` gives a
 query the envelope with the wind-safe turn radius of `shared.flight.wind_safe` for the strongest
 wind within ``WIND_REGION_M`` of its start and goal, between its lowest altitude and its highest
-+ the planner's headroom (rounded up to ``RADIUS_ROUND_M``; the loiter sites are kept per
-radius); `ground_track_problem` says whether a sampled path is a ground track the aircraft can
++ the planner's headroom (rounded up to ``RADIUS_ROUND_M``, or up to a radius whose loiter sites
+are built when one is within ``RADIUS_SNAP`` above: building them for a new radius costs 0.2-0.5
+s of a query's budget, and `prepare` builds those of the whole map's strongest wind); `ground_track_problem` says whether a sampled path is a ground track the aircraft can
 hold in that wind. A map without wind, or whose wind is zero everywhere, plans exactly as in
 still air (the world's own envelope, no ground-track check).
 """
@@ -43,6 +44,8 @@ FloatArray = NDArray[np.float64]
 WIND_REGION_M = 10_000.0
 #: wind-safe radii are rounded up to multiples of this (one loiter site map per radius)
 RADIUS_ROUND_M = 25.0
+#: a query takes a larger radius whose loiter sites exist when it is at most this much larger
+RADIUS_SNAP = 0.10
 
 
 class PlanningWorld:
@@ -138,7 +141,12 @@ class PlanningWorld:
                    float(ends[:, 1].min()) - WIND_REGION_M, float(ends[:, 1].max()) + WIND_REGION_M)
             w = max_wind_mps(self.wind, float(ends[:, 2].min()),
                              float(ends[:, 2].max()) + float(headroom_m), box)
-        return wind_safe_envelope(self.envelope, self.params, w, RADIUS_ROUND_M)
+        env = wind_safe_envelope(self.envelope, self.params, w, RADIUS_ROUND_M)
+        r = env.r_min_m
+        built = [k[2] for k in self._sites if r < k[2] <= r * (1.0 + RADIUS_SNAP)]
+        if env is self.envelope or not built or any(k[2] == r for k in self._sites):
+            return env
+        return Envelope(min(built), env.gamma_min_rad, env.gamma_max_rad)
 
     def ground_track_problem(self, points_m: FloatArray, t0_s: float) -> str | None:
         """None if the aircraft can hold the sampled ground track ``points_m`` (N, >= 3) from

@@ -136,3 +136,23 @@ def test_planning_in_a_forecast_wind_loads_no_numba() -> None:
     out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
                          timeout=300, check=True, cwd=Path(__file__).parent)
     assert out.stdout.strip().endswith("[]"), (out.stdout, out.stderr[-2000:])
+
+
+def test_query_radius_snaps_up_to_prepared_loiter_sites(bundle) -> None:  # type: ignore[no-untyped-def]
+    """A query whose wind-safe radius is at most 10 % below one whose loiter sites are built
+    takes that radius (no 0.2-0.5 s site build inside its budget); a much smaller one does not."""
+    x = np.array([0.0, 20000.0])
+    z = np.array([0.0, 1500.0, 2800.0, 5000.0])
+    v = np.zeros((2, 1, 4, 1, 3))
+    v[:, :, :, 0, 0] = np.array([9.0, 9.0, 10.0, 30.0])
+    wm = WindMap(x, np.zeros(1), z, np.zeros(1), v)
+    w = PlanningWorld.from_bundle(bundle.replace(wind=wm))
+    cfg = PlannerConfig()
+    # the map's terrain (500-2000 m) + margin + headroom reaches 2700 m: 10 m/s, 1000 m radius
+    w.prepare(cfg.grid_cell_m, cfg.grid_extra_margin_m)
+    assert w.envelope_for(None, None, cfg.z_headroom_m).r_min_m == 1000.0
+    low = np.array([2000.0, 7500.0, 800.0, 0.0])             # 9 m/s -> 950 m, snapped to 1000
+    assert w.envelope_for(low, low, 100.0).r_min_m == 1000.0
+    high = np.array([2000.0, 7500.0, 4000.0, 0.0])           # 30 m/s at 5000 m: its own radius
+    assert w.envelope_for(high, high, 600.0).r_min_m == pytest.approx(
+        math.ceil(wind_safe_radius_m(TWIN_STRATOS, 30.0) / 25.0) * 25.0)
