@@ -208,7 +208,7 @@ def mil_phase(progress: Progress, sc: Any, built: Any, result: Any) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gcs.adapters.plan_file import write_plan
+    from shared.plan import save_plan_file
     from gcs.gpp.build import build_map, build_problem
     from gcs.gpp.pipeline import plan_document, plan_scenario, planner_for, termination_for
     from shared.planning import PlannerStatus
@@ -240,7 +240,7 @@ def run(args: argparse.Namespace) -> int:
             if end_note:
                 progress.line(f"note: {end_note}")
     plan = with_launch(plan_document(run_), launch)
-    files: dict[str, str] = {"plan": str(write_plan(args.output, plan))}
+    files: dict[str, str] = {"plan": str(save_plan_file(plan, args.output))}
     if args.qgc or args.kml or args.waypoints:
         files.update(write_exports(args, run_, plan, sc))
     if args.plot:

@@ -27,12 +27,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def run(args: argparse.Namespace) -> int:
-    from gcs.adapters.plan_file import local_path_to_map, read_plan, waypoints_to_poses
+    from gcs.gpp.plan_document import local_path_to_map, waypoints_to_poses
+    from shared.plan import load_plan_file
     from gcs.cli.cmd_plan import srtm_dir_from
     from gcs.gpp.build import build_map
     from gcs.gpp.scenario import load_scenario
     from gcs.gpp.pipeline import mil_validate_path
-    plan = read_plan(args.plan)
+    plan = load_plan_file(args.plan)
     meta = plan.extras.get("scenario")
     if not isinstance(meta, dict) or not isinstance(meta.get("source"), str):
         raise CliError(f"{args.plan}: scenario.source is missing; cannot rebuild the map", "scenario.source")

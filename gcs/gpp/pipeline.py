@@ -24,11 +24,13 @@ import numpy as np
 from gcs.gpp.build import BuiltMap, build_map, build_problem
 from gcs.gpp.optim import Termination
 from gcs.gpp.optim.base import Progress
+from gcs.gpp.plan_document import make_plan
 from gcs.gpp.planner import GlobalPathPlanner, GppResult
 from gcs.gpp.problem import GppProblem
 from gcs.gpp.scenario import Scenario
 from gcs.gpp.validation import MilReport, validate
 from shared.maps import MapBundle
+from shared.plan import Plan
 
 
 
@@ -106,8 +108,8 @@ def plan_scenario(sc: Scenario, *, srtm_dir: str | Path | None = None, algorithm
     return PlanRun(sc, built, problem, result, mil, time.perf_counter() - t0)
 
 
-def plan_document(run: PlanRun) -> Any:
-    from gcs.adapters.plan_file import make_plan
+def plan_document(run: PlanRun) -> Plan:
+    """The plan document of a run (`gcs.gpp.plan_document.make_plan`), without run-specific figures."""
     r, b = run.result, run.built.bundle
     gpp = {k: v for k, v in r.figures().items() if k != "ct_s"}     # CT: this run's, not the plan's
     gpp.update({"algorithm": r.algorithm, "seed": r.seed,

@@ -439,8 +439,8 @@ def _read_jsonl(path: Path) -> list[dict[str, Any]]:
 
 
 def plan_from(path: Path) -> Plan:
-    from gcs.adapters.plan_file import read_plan
-    return read_plan(path)
+    from shared.plan import load_plan_file
+    return load_plan_file(path)
 
 
 class Vehicle:

@@ -66,7 +66,7 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
                 speed: float = 50.0, progress: Callable[[str], None] | None = None,
                 max_cfe: int | None = None) -> Prepared:
     """Plan a GPP scenario and write ``<out>/<name>.stmap`` and ``<out>/<name>.plan.json``."""
-    from gcs.adapters.plan_file import write_plan
+    from shared.plan import save_plan_file
     from gcs.gpp.build import build_map
     from gcs.gpp.pipeline import plan_document, plan_scenario
     from gcs.gpp.scenario import load_scenario
@@ -93,7 +93,7 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     else:
         raise RuntimeError(f"GPP plans of {sc.id} failed their MIL validation: {'; '.join(tried)}")
     plan = plan_document(run)
-    plan_path = write_plan(out / f"{name}.plan.json", plan)
+    plan_path = save_plan_file(plan, out / f"{name}.plan.json")
     r, m = run.result, run.mil
     say(f"GPP: {r.status.value}, CT {r.ct_s:.1f} s, LEN {m.len_m / 1e3:.1f} km, MIL FT {m.ft_s:.0f} s "
         f"(bound {m.ft_bound_s:.0f} s), NCOL {m.ncol}")
@@ -125,7 +125,8 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
 
 def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, out: Path) -> Path:
     """A straight segment from the start pose along its heading, 100 m spacing, checked free."""
-    from gcs.adapters.plan_file import make_plan, write_plan
+    from gcs.gpp.plan_document import make_plan
+    from shared.plan import save_plan_file
     chi = float(start_m[3])
     n = int(math.ceil(length_m / 100.0))
     s = np.linspace(0.0, length_m, n + 1)
@@ -142,7 +143,7 @@ def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, ou
                      criteria={}, mil_metrics={}, gpp={"algorithm": "lead-in"},
                      scenario={"source": f"shared.scenarios:{sc.name}", "case": None,
                                "terrain_source": "srtm"})
-    return write_plan(out / f"{sc.name}.plan.json", plan)
+    return save_plan_file(plan, out / f"{sc.name}.plan.json")
 
 
 def prepare_lpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
@@ -261,7 +262,7 @@ def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[
     """5.7.3 complete case: after the first measurement the GCS holds the aircraft, plans again with
     the GPP from the held pose to a second site and the goal, uploads it (flown at once); after the
     second measurement the ground link is lost and the daemon flies home by itself."""
-    from gcs.adapters.plan_file import write_plan
+    from shared.plan import save_plan_file
     from gcs.gpp.pipeline import plan_document, plan_scenario
     from gcs.gpp.scenario import PointSpec, PoseSpec
 
@@ -283,7 +284,7 @@ def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[
             say(f"GPP re-plan seed {run.result.seed + 100 + k} failed its MIL validation; again")
         else:
             raise RuntimeError("the GPP re-plan of the second measurement never passed its MIL validation")
-        path = write_plan(out / "kongsvegen_replan.plan.json", plan_document(run2))
+        path = save_plan_file(plan_document(run2), out / "kongsvegen_replan.plan.json")
         m2 = run2.mil
         say(f"GPP re-plan: CT {run2.result.ct_s:.1f} s, LEN {m2.len_m / 1e3:.1f} km, MIL FT {m2.ft_s:.0f} s")
         end2 = measurement_end_index(run2.result.local_path, run2.result.x[-2:], radius)

@@ -1,8 +1,13 @@
-"""JSON codec for the plain (unsigned) messages: `encode`, `decode`, plan files.
+"""JSON codec for the plain (unsigned) messages: `encode`, `decode`, and the one plan-file codec.
 
-Decoding goes through the bounded JSON reader (`shared.bounded.load_json`) with `DOCUMENT_LIMITS`,
-so a plan file or a reply of any content gives a `PlanError` naming the problem, never a
-traceback (100,000-deep nesting, 6,000-digit numbers, ``1e999``, duplicate keys).
+Plan files (the GCS writes them, ``validate``, the uplink and the e2e harness read them) are
+written by `save_plan_file` only: sorted keys, so the same plan gives the same bytes, written
+atomically and durably (`shared.files.atomic_write`: temporary file, fsync, rename, fsync of the
+folder), so a reader never sees half a plan and a failed write keeps the previous file.
+
+Decoding goes through the bounded JSON reader (`shared.bounded.load_json`) with
+`DOCUMENT_LIMITS`, so a plan file or a reply of any content gives a `PlanError` naming the
+problem, never a traceback (100,000-deep nesting, 6,000-digit numbers, ``1e999``, duplicate keys).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from shared.bounded import BoundedInputError, JsonLimits, load_json, read_limited
+from shared.files import atomic_write
 from shared.plan.errors import PlanError
 from shared.plan.schemas import MESSAGE_TYPES, Plan
 
@@ -53,5 +59,9 @@ def load_plan_file(path: str | Path) -> Plan:
         raise PlanError(f"{p}: {exc}") from None
 
 
-def save_plan_file(plan: Plan, path: str | Path) -> None:
-    Path(path).write_text(json.dumps(plan.to_dict(), indent=1, allow_nan=False) + "\n")
+def save_plan_file(plan: Plan, path: str | Path) -> Path:
+    """Write a plan file atomically (creating its folder); returns the path."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(plan.to_dict(), indent=1, sort_keys=True, allow_nan=False)
+    return atomic_write(p, (text + "\n").encode("utf-8"))

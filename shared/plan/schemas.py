@@ -7,9 +7,9 @@ metres; headings are degrees clockwise from true north.
 
 Choices written down here:
 
-- ``Plan`` is also the GCS plan file (H7's ``gcs/adapters/plan_file.py``). The file may carry the
-  map either flat (``map_bundle_id``, ``map_checksum``) or nested (``map: {bundle_id, checksum}``);
-  both decode to the same plan. Unknown top-level keys of a plan file are kept in ``extras`` (so a
+- ``Plan`` is also the GCS plan file (built by ``gcs/gpp/plan_document.py``, written and read by
+  `shared.plan.codec`). The file may carry the map either flat (``map_bundle_id``,
+  ``map_checksum``) or nested (``map: {bundle_id, checksum}``); both decode to the same plan. Unknown top-level keys of a plan file are kept in ``extras`` (so a
   newer GCS can add provenance fields) but unknown keys inside waypoints are rejected.
 - ``plan_id`` may be absent from the file: it is then derived from the content (``p-`` and 16 hex
   digits of the SHA-256 of the canonical JSON without ``plan_id``), so the same file always names

@@ -202,9 +202,10 @@ def test_zywiec_on_the_real_tile(tmp_path: Path, srtm_tile_dir: Path,
     assert json.loads(plan.read_text())["scenario"]["terrain_source"] == "srtm"
     # the climb from the 518 m start to the 900 m lanes keeps the 2 deg limit: >= 10.9 km of path
     # (a helix or a ramp); descents may be steep (15 deg)
-    from gcs.adapters.plan_file import local_path_to_map, read_plan
+    from gcs.gpp.plan_document import local_path_to_map
+    from shared.plan import load_plan_file
     from shared.geo import LocalFrame
-    p = read_plan(str(plan))
+    p = load_plan_file(str(plan))
     lp = local_path_to_map(p, LocalFrame(49.685, 19.19, 348.0))
     d = np.diff(lp[:, :3], axis=0)
     slope = d[:, 2] / np.hypot(d[:, 0], d[:, 1])

@@ -52,6 +52,26 @@ def test_plan_flat_map_fields_and_explicit_id(tmp_path) -> None:
     assert load_plan_file(f) == p
 
 
+def test_plan_file_write_is_atomic(tmp_path, monkeypatch) -> None:
+    """The one plan-file codec: a failed write keeps the previous file whole and leaves no temp file."""
+    import os
+    import shared.files
+    p = Plan.from_dict(plan_dict())
+    f = tmp_path / "sub" / "plan.json"
+    assert save_plan_file(p, f) == f                       # creates the folder
+    before = f.read_bytes()
+    assert before.endswith(b"\n") and save_plan_file(p, f).read_bytes() == before   # same plan, same bytes
+
+    def fail(src, dst):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(shared.files.os, "replace", fail)
+    d = plan_dict()
+    d["scenario_id"] = "other"
+    with pytest.raises(OSError):
+        save_plan_file(Plan.from_dict(d), f)
+    assert f.read_bytes() == before and os.listdir(f.parent) == ["plan.json"]
+
+
 @pytest.mark.parametrize("mutate, field", [
     (lambda d: d.pop("version"), "version"),
     (lambda d: d.update(version=0), "version"),

@@ -1,4 +1,4 @@
-"""The GCS plan file: versioned JSON written by ``stratos-gcs plan``, read by ``validate``/uplink.
+"""The plan document of a GPP run: `make_plan` and the map-frame <-> geographic conversions (pure).
 
 The document is `shared.plan.Plan` (the schema the vehicle verifies), version 1:
 ``scenario_id``, ``map_bundle_id`` / ``map_checksum`` of the map the plan was made on,
@@ -9,19 +9,18 @@ apart), ``criteria`` (c_o, c_m, c_w, c_e, c_p, cost and the planned LEN/EEE/NCOL
 ``gpp`` ``{algorithm, seed, status, stop_reason, cfe, ct_s, iterations, history}`` and
 ``scenario`` ``{source, case, terrain_source}`` so ``validate`` can rebuild the same map.
 
-Writing is atomic (temporary file + rename). Reading is strict (`shared.plan.PlanError`).
+The file itself is written and read by the one plan-file codec, `shared.plan.codec`
+(`save_plan_file`: atomic; `load_plan_file`: bounded and strict).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from shared.files import atomic_write
 from shared.geo import LocalFrame
 from shared.plan.schemas import Plan
 
@@ -71,17 +70,3 @@ def make_plan(*, scenario_id: str, bundle_id: str, checksum: str, frame: LocalFr
            "gpp": gpp, "scenario": scenario}
     return Plan.from_dict(json.loads(json.dumps(doc)))
 
-
-def write_plan(path: str | Path, plan: Plan) -> Path:
-    """Write atomically; returns the path."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(plan.to_dict(), indent=1, sort_keys=True, allow_nan=False)
-    atomic_write(p, (text + "\n").encode("utf-8"))
-    return p
-
-
-def read_plan(path: str | Path) -> Plan:
-    """Read and validate a plan file (raises `PlanError` naming the file and the field)."""
-    from shared.plan.codec import load_plan_file     # the bounded reader: size, depth, numbers
-    return load_plan_file(path)
