@@ -41,21 +41,17 @@ log: {level: INFO}
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from shared.config_reader import Field, FieldReader, dotted, load_config_yaml
 from shared.plan import MAX_MISSION_ITEMS, PlanError, Waypoint, key_id_of, load_public_key, public_key_raw
 from shared.plan.keys import MAX_REQUEST_BYTES
 
-
-class ConfigError(ValueError):
-    """Invalid configuration; the message names the key and the value."""
+from onboard.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -153,61 +149,45 @@ _LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 CREDENTIALS = "${CREDENTIALS_DIRECTORY}"
 
 
-class _Reader:
+#: The numeric fields: kind, default, range and unit (`shared.config_reader.Field`).
+PLANNER_FIELDS = {
+    "budget_s": Field("number", 10.0, gt=0, hi=600, unit="s"),
+    "lookahead_s": Field("number", 5.0, gt=0, hi=120, unit="s"),
+    "max_attempts": Field("integer", 3, lo=1),
+    "retry_s": Field("number", 5.0, gt=0, unit="s"),
+    "goal_tolerance_m": Field("number", 50.0, gt=0, unit="m"),
+    "deviation_m": Field("number", 0.0, lo=0, unit="m"),
+    "replan_period_s": Field("number", 0.0, lo=0, unit="s"),
+    "hold_min_alt_amsl_m": Field("number", 0.0, lo=-500, unit="m"),
+}
+_L = LimitsConfig()
+LIMITS_FIELDS = {
+    "max_mission_items": Field("integer", _L.max_mission_items, lo=2),
+    "max_map_bytes": Field("integer", _L.max_map_bytes, lo=1024, unit="bytes"),
+    "max_transfer_bytes": Field("integer", _L.max_transfer_bytes, lo=1024, unit="bytes"),
+    "transfer_timeout_s": Field("number", _L.transfer_timeout_s, gt=0, unit="s"),
+    "max_terrain_nodes": Field("integer", _L.max_terrain_nodes, lo=4),
+}
+LINK_FIELDS = {
+    "grace_s": Field("number", 10.0, lo=0, unit="s"),
+    "presence": Field("string", "signed_heartbeats", choices=("signed_heartbeats", "liveliness")),
+    "heartbeat_timeout_s": Field("number", 1.5, gt=0, hi=60, unit="s"),
+}
+
+
+class _Reader(FieldReader):
+    """The shared field reader raising `ConfigError`, plus paths relative to the config file."""
+
     def __init__(self, base: Path) -> None:
+        super().__init__(ConfigError)
         self.base = base
 
-    def section(self, d: Any, path: str, allowed: set[str], required: set[str] = set()) -> Mapping[str, Any]:
-        if not isinstance(d, Mapping):
-            raise ConfigError(f"{path or 'config'}: expected a mapping, got {d!r:.60}")
-        for k in d:
-            if k not in allowed:
-                raise ConfigError(f"{_j(path, k)}: unknown key (allowed: {', '.join(sorted(allowed))})")
-        for k in sorted(required):
-            if k not in d:
-                raise ConfigError(f"{_j(path, k)}: required key missing")
-        return d
-
-    def num(self, d: Mapping[str, Any], k: str, path: str, default: Any = None, *, lo: float | None = None,
-            gt: float | None = None, hi: float | None = None) -> float:
-        v = d.get(k, default)
-        name = _j(path, k)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ConfigError(f"{name}: expected a finite number, got {v!r}")
-        if lo is not None and v < lo:
-            raise ConfigError(f"{name}: must be >= {lo}, got {v!r}")
-        if gt is not None and not v > gt:
-            raise ConfigError(f"{name}: must be > {gt}, got {v!r}")
-        if hi is not None and v > hi:
-            raise ConfigError(f"{name}: must be <= {hi}, got {v!r}")
-        return float(v)
-
-    def int_(self, d: Mapping[str, Any], k: str, path: str, default: Any = None, *, lo: int = 0) -> int:
-        v = d.get(k, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ConfigError(f"{_j(path, k)}: expected an integer >= {lo}, got {v!r}")
-        return v
-
-    def str_(self, d: Mapping[str, Any], k: str, path: str, default: Any = None) -> str:
-        v = d.get(k, default)
-        if not isinstance(v, str) or not v:
-            raise ConfigError(f"{_j(path, k)}: expected a non-empty string, got {v!r}")
-        return v
-
-    def strs(self, d: Mapping[str, Any], k: str, path: str, default: Any = ()) -> tuple[str, ...]:
-        v = d.get(k, default)
-        if isinstance(v, str):
-            v = [v]
-        if not isinstance(v, (list, tuple)) or not all(isinstance(x, str) and x for x in v):
-            raise ConfigError(f"{_j(path, k)}: expected a list of strings, got {v!r}")
-        return tuple(v)
-
     def path(self, d: Mapping[str, Any], k: str, path: str, must_exist: bool = True) -> Path:
-        text = self.str_(d, k, path)
+        text = self.string(d, k, path)
         if text.startswith(CREDENTIALS):               # systemd's LoadCredential= copies
             cred = os.environ.get("CREDENTIALS_DIRECTORY", "")
             if not cred:
-                raise ConfigError(f"{_j(path, k)}: {text!r} needs $CREDENTIALS_DIRECTORY (set by "
+                raise ConfigError(f"{dotted(path, k)}: {text!r} needs $CREDENTIALS_DIRECTORY (set by "
                                   "systemd for a unit with LoadCredential=; set it by hand to check "
                                   "the file elsewhere)")
             text = cred + text[len(CREDENTIALS):]
@@ -215,12 +195,8 @@ class _Reader:
         if not p.is_absolute():
             p = self.base / p
         if must_exist and not p.exists():
-            raise ConfigError(f"{_j(path, k)}: file {str(p)!r} does not exist")
+            raise ConfigError(f"{dotted(path, k)}: file {str(p)!r} does not exist")
         return p
-
-
-def _j(path: str, k: str | int) -> str:
-    return f"{path}[{k}]" if isinstance(k, int) else (f"{path}.{k}" if path else str(k))
 
 
 def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> OnboardConfig:
@@ -228,7 +204,7 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     top = r.section(data, "", {"vehicle_id", "mavlink", "zenoh", "link", "security", "cache_dir", "home", "planner",
                                "telemetry", "map_bundle", "log", "limits", "test_config"},
                     {"vehicle_id", "mavlink", "zenoh", "security", "cache_dir", "home"})
-    vid = r.str_(top, "vehicle_id", "")
+    vid = r.string(top, "vehicle_id", "")
     try:
         from shared.plan.keys import plan_key
         plan_key(vid)
@@ -236,14 +212,14 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
         raise ConfigError(f"vehicle_id: {vid!r} is not an identifier (A-Z a-z 0-9 _ . : -)") from None
 
     m = r.section(top["mavlink"], "mavlink", {"url", "connect_timeout_s"}, {"url"})
-    url = r.str_(m, "url", "mavlink")
+    url = r.string(m, "url", "mavlink")
     if not url.startswith(("udpin://", "udpout://", "tcpin://", "tcpout://", "serial://", "udp://", "tcp://")):
         raise ConfigError(f"mavlink.url: {url!r} is not a MAVSDK connection url (udpin://, udpout://, tcp..., serial://)")
-    mav = MavlinkConfig(url, r.num(m, "connect_timeout_s", "mavlink", 10.0, gt=0))
+    mav = MavlinkConfig(url, r.number(m, "connect_timeout_s", "mavlink", default=10.0, gt=0, unit="s"))
 
     z = r.section(top["zenoh"], "zenoh", {"listen", "connect", "lease_ms", "tls"}, {"listen"})
-    listen = r.strs(z, "listen", "zenoh")
-    connect = r.strs(z, "connect", "zenoh", ())
+    listen = r.strings(z, "listen", "zenoh")
+    connect = r.strings(z, "connect", "zenoh", default=())
     for i, ep in enumerate(listen + connect):
         if not ep.startswith(("tcp/", "tls/", "udp/", "quic/", "unixsock-stream/")):
             where = f"zenoh.listen[{i}]" if i < len(listen) else f"zenoh.connect[{i - len(listen)}]"
@@ -254,26 +230,18 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     if "tls" in z and z["tls"] is not None:
         t = r.section(z["tls"], "zenoh.tls", {"root_ca", "certificate", "private_key", "mtls"},
                       {"root_ca", "certificate", "private_key"})
-        mtls = t.get("mtls", False)
-        if not isinstance(mtls, bool):
-            raise ConfigError(f"zenoh.tls.mtls: expected true/false, got {mtls!r}")
+        mtls = r.boolean(t, "mtls", "zenoh.tls", default=False)
         tls = TlsConfig(r.path(t, "root_ca", "zenoh.tls"), r.path(t, "certificate", "zenoh.tls"),
                         r.path(t, "private_key", "zenoh.tls"), mtls)
-    zen = ZenohConfig(listen, connect, r.int_(z, "lease_ms", "zenoh", 1000, lo=100), tls)
+    zen = ZenohConfig(listen, connect, r.integer(z, "lease_ms", "zenoh", default=1000, lo=100, unit="ms"), tls)
 
-    test_config = top.get("test_config", False)
-    if not isinstance(test_config, bool):
-        raise ConfigError(f"test_config: expected true/false, got {test_config!r}")
-    link = r.section(top.get("link", {}), "link", {"grace_s", "presence", "heartbeat_timeout_s"})
-    grace_s = r.num(link, "grace_s", "link", 10.0, lo=0)
-    presence = r.str_(link, "presence", "link", "signed_heartbeats")
-    if presence not in ("signed_heartbeats", "liveliness"):
-        raise ConfigError(f"link.presence: {presence!r} is not one of signed_heartbeats, liveliness")
+    test_config = r.boolean(top, "test_config", "", default=False)
+    link = r.fields(top.get("link", {}), "link", LINK_FIELDS)
+    grace_s, presence, hb_timeout = link["grace_s"], link["presence"], link["heartbeat_timeout_s"]
     if presence == "liveliness" and not test_config and not (tls is not None and tls.mtls):
         raise ConfigError("link.presence: liveliness lets any peer on the network keep the link up; use "
                           "signed_heartbeats (or zenoh.tls with mtls: true, or mark a test config with "
                           "test_config: true)")
-    hb_timeout = r.num(link, "heartbeat_timeout_s", "link", 1.5, gt=0, hi=60)
 
     s = r.section(top["security"], "security", {"trusted_keys", "replay_window_s", "trusted_time"},
                   {"trusted_keys"})
@@ -291,14 +259,14 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
             pub = load_public_key(p)
         except PlanError as exc:
             raise ConfigError(f"{kp}.path: {exc}") from None
-        kid = r.str_(k, "key_id", kp, key_id_of(pub))
+        kid = r.string(k, "key_id", kp, default=key_id_of(pub))
         if any(t.key_id == kid for t in keys):
             raise ConfigError(f"{kp}.key_id: {kid!r} is used twice")
         keys.append(TrustedKey(kid, p, public_key_raw(pub)))
-    trusted_time = r.str_(s, "trusted_time", "security", "auto")
-    if trusted_time not in ("auto", "system", "autopilot", "none"):
-        raise ConfigError(f"security.trusted_time: {trusted_time!r} is not one of auto, system, autopilot, none")
-    sec = SecurityConfig(tuple(keys), r.num(s, "replay_window_s", "security", 30.0, gt=0), trusted_time)
+    trusted_time = r.string(s, "trusted_time", "security", default="auto",
+                            choices=("auto", "system", "autopilot", "none"))
+    sec = SecurityConfig(tuple(keys), r.number(s, "replay_window_s", "security", default=30.0, gt=0, unit="s"),
+                         trusted_time)
     limits = _limits(r, top.get("limits", {}))
 
     cache_dir = r.path(top, "cache_dir", "", must_exist=False)
@@ -310,31 +278,25 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     except PlanError as exc:
         raise ConfigError(str(exc)) from None
 
-    pl = r.section(top.get("planner", {}), "planner",
-                   {"name", "budget_s", "lookahead_s", "max_attempts", "retry_s", "goal_tolerance_m", "deviation_m",
-                    "replan_period_s", "hold_min_alt_amsl_m", "lpp"})
+    pl = r.section(top.get("planner", {}), "planner", set(PLANNER_FIELDS) | {"name", "lpp"})
+    num = {k: r.field(pl, k, "planner", f) for k, f in PLANNER_FIELDS.items()}
     lpp = pl.get("lpp", {}) or {}
     if not isinstance(lpp, Mapping):
         raise ConfigError(f"planner.lpp: expected a mapping of LPP parameters, got {lpp!r}")
-    planner = PlannerConfig(
-        r.str_(pl, "name", "planner") if "name" in pl else None, r.num(pl, "budget_s", "planner", 10.0, gt=0, hi=600),
-        r.num(pl, "lookahead_s", "planner", 5.0, gt=0, hi=120), r.int_(pl, "max_attempts", "planner", 3, lo=1),
-        r.num(pl, "retry_s", "planner", 5.0, gt=0), r.num(pl, "goal_tolerance_m", "planner", 50.0, gt=0),
-        r.num(pl, "deviation_m", "planner", 0.0, lo=0), r.num(pl, "replan_period_s", "planner", 0.0, lo=0),
-        r.num(pl, "hold_min_alt_amsl_m", "planner", 0.0, lo=-500), dict(lpp))
+    planner = PlannerConfig(r.string(pl, "name", "planner") if "name" in pl else None, lpp=dict(lpp), **num)
     try:
         planner.lpp_config()
     except ValueError as exc:      # LppError names the parameter
         where = "planner.name" if "planner:" in str(exc) else "planner.lpp"
         raise ConfigError(f"{where}: {exc}") from None
 
-    tel = r.section(top.get("telemetry", {}), "telemetry", {"rate_hz"})
-    rate = r.num(tel, "rate_hz", "telemetry", 2.0, gt=0, hi=50)
+    rate = r.fields(top.get("telemetry", {}), "telemetry",
+                    {"rate_hz": Field("number", 2.0, gt=0, hi=50, unit="Hz")})["rate_hz"]
 
     bundle = r.path(top, "map_bundle", "") if top.get("map_bundle") is not None else None
 
     lg = r.section(top.get("log", {}), "log", {"level"})
-    level = r.str_(lg, "level", "log", "INFO").upper()
+    level = r.string(lg, "level", "log", default="INFO").upper()
     if level not in _LEVELS:
         raise ConfigError(f"log.level: {lg.get('level')!r} is not one of {', '.join(_LEVELS)}")
 
@@ -343,29 +305,18 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
 
 
 def _limits(r: _Reader, d: Any) -> LimitsConfig:
-    lm = r.section(d, "limits", {"max_request_bytes", "max_mission_items", "max_map_bytes", "max_transfer_bytes",
-                                 "transfer_timeout_s", "max_terrain_nodes"})
+    lm = r.fields(d, "limits", LIMITS_FIELDS, extra=frozenset({"max_request_bytes"}))
     req = dict(MAX_REQUEST_BYTES)
-    given = r.section(lm.get("max_request_bytes", {}), "limits.max_request_bytes", set(MAX_REQUEST_BYTES))
+    given = r.section(d.get("max_request_bytes", {}), "limits.max_request_bytes", set(MAX_REQUEST_BYTES))
     for k in given:
-        req[k] = r.int_(given, k, "limits.max_request_bytes", lo=64)
-    d0 = LimitsConfig()
-    return LimitsConfig(req, r.int_(lm, "max_mission_items", "limits", d0.max_mission_items, lo=2),
-                        r.int_(lm, "max_map_bytes", "limits", d0.max_map_bytes, lo=1024),
-                        r.int_(lm, "max_transfer_bytes", "limits", d0.max_transfer_bytes, lo=1024),
-                        r.num(lm, "transfer_timeout_s", "limits", d0.transfer_timeout_s, gt=0),
-                        r.int_(lm, "max_terrain_nodes", "limits", d0.max_terrain_nodes, lo=4))
+        req[k] = r.integer(given, k, "limits.max_request_bytes", lo=64, unit="bytes")
+    return LimitsConfig(req, **lm)
 
 
 def load_config(path: str | Path) -> OnboardConfig:
     """Read and validate a YAML config file (errors name the file and the key)."""
     p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text())
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML ({exc})") from None
+    data = load_config_yaml(p, ConfigError)      # bounded; a key given twice is refused
     try:
         return parse_config(data, p.resolve().parent, p)
     except ConfigError as exc:

@@ -25,7 +25,13 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
     ("shared-pure", "shared.plan.signing", "threading"):
         "a lock makes the replay table's check-and-commit atomic when the onboard intake verifies in a "
         "worker thread; shared starts no thread and does no I/O",
+    ("yaml-only-bounded", "gcs.mission_runner.run", "yaml"):
+        "writes the daemon's configuration file (yaml.safe_dump); it parses no YAML",
 }
+
+#: The configuration, scenario and message parsers: each reads its fields with the one reader.
+CONFIG_PARSERS = ("onboard.config", "gcs.gpp.scenario", "gcs.gpp.optim.base", "shared.plan._check",
+                  "shared.sil.config", "shared.scenarios.local")
 
 
 def module_name(path: Path) -> str:
@@ -96,6 +102,17 @@ def _rules() -> dict[str, tuple[str, Callable[[str, str], bool]]]:
                           lambda a, b: within(b, *ADAPTER_LIBS) and not within(a, "onboard.adapters", "gcs.adapters")),
         "pymavlink-only-sil": ("only the SIL autopilot (shared/sil, sil/) imports pymavlink",
                                lambda a, b: within(b, "pymavlink") and not within(a, "shared.sil", "sil")),
+        "yaml-only-bounded": ("YAML is parsed only by the bounded reader (shared/bounded, through "
+                              "shared.config_reader.load_config_yaml)",
+                              lambda a, b: within(b, "yaml") and not within(a, "shared.bounded")),
+        "config-reader-pure": ("shared.config_reader imports of the project only shared.bounded",
+                               lambda a, b: a == "shared.config_reader" and within(b, *PACKAGES)
+                               and not within(b, "shared.bounded")),
+        "errors-leaf": ("onboard.errors imports nothing of the project (the root every layer may import)",
+                        lambda a, b: a == "onboard.errors" and within(b, *PACKAGES)),
+        "errors-not-core-lpp": ("the mission core and the LPP raise no adapter errors (the core replies; "
+                                "the LPP has LppError, turned into PlannerError by its adapter)",
+                                lambda a, b: within(a, "onboard.core", "onboard.lpp") and within(b, "onboard.errors")),
     }
 
 
@@ -123,3 +140,28 @@ def test_the_scan_sees_the_imports() -> None:
     assert ("onboard.supervisor", "onboard.adapters.mavsdk_autopilot") in found     # inside real_adapters()
     assert ("onboard.core.mission.core", "onboard.core.mission.policy") in found
     assert len(found) > 300
+
+
+def test_every_parser_uses_the_one_config_reader() -> None:
+    found = {(a, b) for a, b, _ in imports()}
+    missing = [m for m in CONFIG_PARSERS if (m, "shared.config_reader") not in found]
+    assert not missing, f"parsers not reading through shared.config_reader: {missing}"
+
+
+def _classes(path: Path) -> list[tuple[str, list[str], int]]:
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    return [(n.name, [ast.unparse(b) for b in n.bases], n.lineno) for n in ast.walk(tree) if isinstance(n, ast.ClassDef)]
+
+
+def test_onboard_errors_have_one_root() -> None:
+    """Every error class of the daemon (outside the LPP worker) is defined in onboard/errors.py,
+    and each derives from StratosError there."""
+    stray = [f"{p.relative_to(ROOT)}:{line} {name}" for p in sorted((ROOT / "onboard").rglob("*.py"))
+             if p != ROOT / "onboard/errors.py" and not p.is_relative_to(ROOT / "onboard/lpp")
+             for name, _, line in _classes(p) if name.endswith("Error")]
+    assert not stray, "define onboard errors in onboard/errors.py, under StratosError:\n" + "\n".join(stray)
+    import onboard.errors as errors
+    classes = [c for c in vars(errors).values() if isinstance(c, type) and issubclass(c, Exception)]
+    assert len(classes) >= 7 and all(issubclass(c, errors.StratosError) for c in classes)
+    for name in ("AutopilotError", "LinkClosedError", "StoreError", "PlannerError"):
+        assert issubclass(getattr(errors, name), errors.AdapterError), name

@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Any
 
 from gcs.gpp.errors import GppError
-from shared.bounded import BoundedInputError, YamlLimits, load_yaml, read_limited
+from shared.bounded import YamlLimits
+from shared.config_reader import FieldReader, load_config_yaml
 from shared.flight import TWIN_STRATOS, AircraftParams, Envelope
 
 SCENARIO_VERSION = 1
@@ -33,72 +34,7 @@ CRITERIA = ("obstacle", "length", "wind", "energy", "pollution")
 
 
 # ------------------------------------------------------------------------------ value checks
-def _obj(d: Any, where: str, required: set[str], optional: set[str] = frozenset()) -> dict[str, Any]:  # type: ignore[assignment]
-    if not isinstance(d, dict):
-        raise GppError(f"{where}: expected a mapping, got {d!r}")
-    unknown = sorted(set(d) - required - set(optional))
-    if unknown:
-        raise GppError(f"{where}.{unknown[0]}: unknown key (value {d[unknown[0]]!r}); "
-                       f"allowed: {', '.join(sorted(required | set(optional)))}")
-    missing = sorted(required - set(d))
-    if missing:
-        raise GppError(f"{where}.{missing[0]}: missing required key")
-    return d
-
-
-def _num(d: dict[str, Any], key: str, where: str, *, lo: float | None = None, hi: float | None = None,
-         default: float | None = None, lo_open: bool = False) -> float:
-    name = f"{where}.{key}"
-    if key not in d:
-        if default is None:
-            raise GppError(f"{name}: missing required key")
-        return float(default)
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise GppError(f"{name}: {v!r} is not a finite number")
-    v = float(v)
-    if lo is not None and (v < lo or (lo_open and v <= lo)):
-        raise GppError(f"{name}: {v!r} must be {'>' if lo_open else '>='} {lo}")
-    if hi is not None and v > hi:
-        raise GppError(f"{name}: {v!r} must be <= {hi}")
-    return v
-
-
-def _int(d: dict[str, Any], key: str, where: str, *, lo: int, hi: int | None = None,
-         default: int | None = None) -> int:
-    name = f"{where}.{key}"
-    if key not in d:
-        if default is None:
-            raise GppError(f"{name}: missing required key")
-        return default
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise GppError(f"{name}: {v!r} is not an integer")
-    if v < lo or (hi is not None and v > hi):
-        raise GppError(f"{name}: {v!r} must be in [{lo}, {hi if hi is not None else 'inf'}]")
-    return v
-
-
-def _str(d: dict[str, Any], key: str, where: str, default: str | None = None,
-         choices: tuple[str, ...] | None = None) -> str:
-    name = f"{where}.{key}"
-    if key not in d:
-        if default is None:
-            raise GppError(f"{name}: missing required key")
-        return default
-    v = d[key]
-    if not isinstance(v, str) or not v:
-        raise GppError(f"{name}: {v!r} is not a non-empty string")
-    if choices is not None and v not in choices:
-        raise GppError(f"{name}: {v!r} is not one of {', '.join(choices)}")
-    return v
-
-
-def _bool(d: dict[str, Any], key: str, where: str, default: bool) -> bool:
-    v = d.get(key, default)
-    if not isinstance(v, bool):
-        raise GppError(f"{where}.{key}: {v!r} is not true/false")
-    return v
+_R = FieldReader(GppError, top="scenario")
 
 
 # ------------------------------------------------------------------------------ spec types
@@ -119,15 +55,15 @@ class PoseSpec:
             raise GppError(f"{where}: expected a mapping, got {d!r}")
         geo = "lat_deg" in d or "lon_deg" in d
         if geo:
-            _obj(d, where, {"lat_deg", "lon_deg", "alt_amsl_m", "heading_deg"})
-            return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
-                       _num(d, "heading_deg", where, lo=-360, hi=360),
-                       lat_deg=_num(d, "lat_deg", where, lo=-90, hi=90),
-                       lon_deg=_num(d, "lon_deg", where, lo=-180, hi=180))
-        _obj(d, where, {"x_m", "y_m", "alt_amsl_m", "heading_deg"})
-        return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
-                   _num(d, "heading_deg", where, lo=-360, hi=360),
-                   x_m=_num(d, "x_m", where), y_m=_num(d, "y_m", where))
+            _R.section(d, where, required={"lat_deg", "lon_deg", "alt_amsl_m", "heading_deg"})
+            return cls(_R.number(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                       _R.number(d, "heading_deg", where, lo=-360, hi=360),
+                       lat_deg=_R.number(d, "lat_deg", where, lo=-90, hi=90),
+                       lon_deg=_R.number(d, "lon_deg", where, lo=-180, hi=180))
+        _R.section(d, where, required={"x_m", "y_m", "alt_amsl_m", "heading_deg"})
+        return cls(_R.number(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                   _R.number(d, "heading_deg", where, lo=-360, hi=360),
+                   x_m=_R.number(d, "x_m", where), y_m=_R.number(d, "y_m", where))
 
 
 @dataclass(frozen=True)
@@ -145,13 +81,13 @@ class PointSpec:
         if not isinstance(d, dict):
             raise GppError(f"{where}: expected a mapping, got {d!r}")
         if "lat_deg" in d or "lon_deg" in d:
-            _obj(d, where, {"lat_deg", "lon_deg", "alt_amsl_m"})
-            return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
-                       lat_deg=_num(d, "lat_deg", where, lo=-90, hi=90),
-                       lon_deg=_num(d, "lon_deg", where, lo=-180, hi=180))
-        _obj(d, where, {"x_m", "y_m", "alt_amsl_m"})
-        return cls(_num(d, "alt_amsl_m", where, lo=-500, hi=30000),
-                   x_m=_num(d, "x_m", where), y_m=_num(d, "y_m", where))
+            _R.section(d, where, required={"lat_deg", "lon_deg", "alt_amsl_m"})
+            return cls(_R.number(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                       lat_deg=_R.number(d, "lat_deg", where, lo=-90, hi=90),
+                       lon_deg=_R.number(d, "lon_deg", where, lo=-180, hi=180))
+        _R.section(d, where, required={"x_m", "y_m", "alt_amsl_m"})
+        return cls(_R.number(d, "alt_amsl_m", where, lo=-500, hi=30000),
+                   x_m=_R.number(d, "x_m", where), y_m=_R.number(d, "y_m", where))
 
 
 @dataclass(frozen=True)
@@ -346,56 +282,55 @@ _TOP_OPT = {"description", "kinematics", "margins", "decision", "optimizer", "su
 def _parse_map(d: Any, base_dir: str) -> MapSpec:
     w = "map"
     if isinstance(d, dict) and "bundle" in d:
-        _obj(d, w, {"bundle"})
-        return MapSpec(bundle=_str(d, "bundle", w), base_dir=base_dir)
-    d = _obj(d, w, {"box", "origin", "terrain"}, {"airspace", "wind"})
-    b = _obj(d["box"], "map.box", {"south_deg", "west_deg", "north_deg", "east_deg"})
-    box = tuple(_num(b, k, "map.box", lo=-180, hi=180)
+        _R.section(d, w, required={"bundle"})
+        return MapSpec(bundle=_R.string(d, "bundle", w), base_dir=base_dir)
+    d = _R.section(d, w, {"airspace", "wind"}, required={"box", "origin", "terrain"})
+    b = _R.section(d["box"], "map.box", required={"south_deg", "west_deg", "north_deg", "east_deg"})
+    box = tuple(_R.number(b, k, "map.box", lo=-180, hi=180)
                 for k in ("south_deg", "west_deg", "north_deg", "east_deg"))
     if not (box[0] < box[2]):
         raise GppError(f"map.box.north_deg: {box[2]!r} must exceed south_deg {box[0]!r}")
     if not (box[1] < box[3]):
         raise GppError(f"map.box.east_deg: {box[3]!r} must exceed west_deg {box[1]!r}")
-    o = _obj(d["origin"], "map.origin", {"lat_deg", "lon_deg", "alt_m"})
-    origin = (_num(o, "lat_deg", "map.origin", lo=-90, hi=90),
-              _num(o, "lon_deg", "map.origin", lo=-180, hi=180),
-              _num(o, "alt_m", "map.origin", lo=-500, hi=9000))
-    t = _obj(d["terrain"], "map.terrain", {"source"}, {"spacing_m", "seed"})
-    src = _str(t, "source", "map.terrain", choices=("srtm", "synthetic"))
-    spacing = _num(t, "spacing_m", "map.terrain", lo=10, hi=5000, default=90.0)
-    tseed = _int(t, "seed", "map.terrain", lo=0, default=1)
+    o = _R.section(d["origin"], "map.origin", required={"lat_deg", "lon_deg", "alt_m"})
+    origin = (_R.number(o, "lat_deg", "map.origin", lo=-90, hi=90),
+              _R.number(o, "lon_deg", "map.origin", lo=-180, hi=180),
+              _R.number(o, "alt_m", "map.origin", lo=-500, hi=9000))
+    t = _R.section(d["terrain"], "map.terrain", {"spacing_m", "seed"}, required={"source"})
+    src = _R.string(t, "source", "map.terrain", choices=("srtm", "synthetic"))
+    spacing = _R.number(t, "spacing_m", "map.terrain", lo=10, hi=5000, default=90.0)
+    tseed = _R.integer(t, "seed", "map.terrain", lo=0, default=1)
     geojson = None
     zones: list[ZoneSpec] = []
     if "airspace" in d:
-        a = _obj(d["airspace"], "map.airspace", set(), {"geojson", "zones"})
+        a = _R.section(d["airspace"], "map.airspace", {"geojson", "zones"})
         if "geojson" in a:
-            geojson = _str(a, "geojson", "map.airspace")
+            geojson = _R.string(a, "geojson", "map.airspace")
         for i, z in enumerate(a.get("zones", []) or []):
             zw = f"map.airspace.zones[{i}]"
             geo = isinstance(z, dict) and "polygon_deg" in z
             key = "polygon_deg" if geo else "polygon_m"
-            z = _obj(z, zw, {"id", key, "floor_m", "ceiling_m"}, {"name"})
+            z = _R.section(z, zw, {"name"}, required={"id", key, "floor_m", "ceiling_m"})
             poly = z[key]
             if not isinstance(poly, list) or len(poly) < 3 or not all(
                     isinstance(p, list) and len(p) == 2 and all(
                         isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
                     for p in poly):
                 raise GppError(f"{zw}.{key}: {poly!r} must be a list of >= 3 [a, b] number pairs")
-            floor = _num(z, "floor_m", zw, lo=-500, hi=30000)
-            ceiling = _num(z, "ceiling_m", zw, lo=-500, hi=30000)
+            floor = _R.number(z, "floor_m", zw, lo=-500, hi=30000)
+            ceiling = _R.number(z, "ceiling_m", zw, lo=-500, hi=30000)
             if ceiling <= floor:
                 raise GppError(f"{zw}.ceiling_m: {ceiling!r} must exceed floor_m {floor!r}")
-            zid = _str(z, "id", zw)
+            zid = _R.string(z, "id", zw)
             zones.append(ZoneSpec(zid, str(z.get("name", zid)),
                                   tuple((float(p[0]), float(p[1])) for p in poly), geo, floor, ceiling))
     wind_model, vec, speed, wseed, wdur = "none", (0.0, 0.0, 0.0), 0.0, 1, 12 * 3600.0
     if "wind" in d:
         wd = d["wind"]
         ww = "map.wind"
-        model = _str(wd if isinstance(wd, dict) else {}, "model", ww,
-                     choices=("none", "constant", "synthetic"))
+        model = _R.string(wd if isinstance(wd, dict) else {}, "model", ww, choices=("none", "constant", "synthetic"))
         if model == "constant":
-            wd = _obj(wd, ww, {"model"}, {"speed_mps", "from_deg", "enu_mps"})
+            wd = _R.section(wd, ww, {"speed_mps", "from_deg", "enu_mps"}, required={"model"})
             if "enu_mps" in wd:
                 e = wd["enu_mps"]
                 if not (isinstance(e, list) and len(e) == 3 and all(
@@ -403,17 +338,17 @@ def _parse_map(d: Any, base_dir: str) -> MapSpec:
                     raise GppError(f"{ww}.enu_mps: {e!r} must be [east, north, up] m/s")
                 vec = (float(e[0]), float(e[1]), float(e[2]))
             else:
-                sp = _num(wd, "speed_mps", ww, lo=0, hi=60)
-                fr = math.radians(_num(wd, "from_deg", ww, lo=-360, hi=360))
+                sp = _R.number(wd, "speed_mps", ww, lo=0, hi=60)
+                fr = math.radians(_R.number(wd, "from_deg", ww, lo=-360, hi=360))
                 # meteorological "from" -> the vector the air moves towards
                 vec = (-sp * math.sin(fr), -sp * math.cos(fr), 0.0)
         elif model == "synthetic":
-            wd = _obj(wd, ww, {"model", "speed_mps"}, {"seed", "duration_s"})
-            speed = _num(wd, "speed_mps", ww, lo=0, hi=60)
-            wseed = _int(wd, "seed", ww, lo=0, default=1)
-            wdur = _num(wd, "duration_s", ww, lo=60, hi=7 * 86400, default=12 * 3600.0)
+            wd = _R.section(wd, ww, {"seed", "duration_s"}, required={"model", "speed_mps"})
+            speed = _R.number(wd, "speed_mps", ww, lo=0, hi=60)
+            wseed = _R.integer(wd, "seed", ww, lo=0, default=1)
+            wdur = _R.number(wd, "duration_s", ww, lo=60, hi=7 * 86400, default=12 * 3600.0)
         else:
-            _obj(wd, ww, {"model"})
+            _R.section(wd, ww, required={"model"})
         wind_model = model
     return MapSpec(box=box, origin=origin, terrain_source=src, terrain_spacing_m=spacing,  # type: ignore[arg-type]
                    terrain_seed=tseed, airspace_geojson=geojson, zones=tuple(zones),
@@ -422,9 +357,9 @@ def _parse_map(d: Any, base_dir: str) -> MapSpec:
 
 
 def _parse_criteria(d: Any) -> CriteriaSpec:
-    d = _obj(d, "criteria", {"weights", "scaling"}, {"sample_step_m", "energy_wind_aware", "t0_s"})
-    wts = _obj(d["weights"], "criteria.weights", set(), set(CRITERIA))
-    weights = {k: _num(wts, k, "criteria.weights", lo=0, default=0.0) for k in CRITERIA}
+    d = _R.section(d, "criteria", {"sample_step_m", "energy_wind_aware", "t0_s"}, required={"weights", "scaling"})
+    wts = _R.section(d["weights"], "criteria.weights", set(CRITERIA))
+    weights = {k: _R.number(wts, k, "criteria.weights", lo=0, default=0.0) for k in CRITERIA}
     if "obstacle" not in wts:
         raise GppError("criteria.weights.obstacle: missing required key (obstacle avoidance is "
                        "required, Tab. 4.1)")
@@ -433,21 +368,20 @@ def _parse_criteria(d: Any) -> CriteriaSpec:
                        "(obstacle avoidance is required, Tab. 4.1)")
     if all(v == 0 for v in weights.values()):
         raise GppError(f"criteria.weights: {weights!r} are all zero")
-    sc = _obj(d["scaling"], "criteria.scaling", set(), set(CRITERIA))
-    scaling = {k: _num(sc, k, "criteria.scaling", lo=0, lo_open=True, default=1.0) for k in CRITERIA}
+    sc = _R.section(d["scaling"], "criteria.scaling", set(CRITERIA))
+    scaling = {k: _R.number(sc, k, "criteria.scaling", gt=0, default=1.0) for k in CRITERIA}
     return CriteriaSpec(weights=weights, scaling=scaling,
-                        sample_step_m=_num(d, "sample_step_m", "criteria", lo=5, hi=2000,
-                                           default=100.0),
-                        energy_wind_aware=_bool(d, "energy_wind_aware", "criteria", True),
-                        t0_s=_num(d, "t0_s", "criteria", lo=0, default=0.0))
+                        sample_step_m=_R.number(d, "sample_step_m", "criteria", lo=5, hi=2000, default=100.0),
+                        energy_wind_aware=_R.boolean(d, "energy_wind_aware", "criteria", default=True),
+                        t0_s=_R.number(d, "t0_s", "criteria", lo=0, default=0.0))
 
 
 def _parse_kinematics(d: Any, source: str) -> Kinematics:
     w = "kinematics"
-    k = _obj(d, w, set(), {"airspeed_mps", "roll_max_deg", "gamma_min_deg", "gamma_max_deg"})
+    k = _R.section(d, w, {"airspeed_mps", "roll_max_deg", "gamma_min_deg", "gamma_max_deg"})
 
     def opt(key: str, lo: float, hi: float) -> float | None:
-        return _num(k, key, w, lo=lo, hi=hi) if key in k else None
+        return _R.number(k, key, w, lo=lo, hi=hi) if key in k else None
 
     kin = Kinematics(opt("airspeed_mps", 5, 100), opt("roll_max_deg", 0.5, 60),
                      opt("gamma_min_deg", -45, -0.1), opt("gamma_max_deg", 0.1, 45))
@@ -465,61 +399,60 @@ def _parse_kinematics(d: Any, source: str) -> Kinematics:
 
 def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") -> Scenario:
     """A `Scenario` from a parsed YAML document; strict (see the module doc)."""
-    d = _obj(doc, "scenario", _TOP_REQ, _TOP_OPT)
-    ver = _int(d, "version", "scenario", lo=1)
+    d = _R.section(doc, "scenario", _TOP_OPT, required=_TOP_REQ)
+    ver = _R.integer(d, "version", "scenario", lo=1)
     if ver != SCENARIO_VERSION:
         raise GppError(f"scenario.version: {ver!r} is not supported (expected {SCENARIO_VERSION})")
-    sid = _str(d, "id", "scenario")
+    sid = _R.string(d, "id", "scenario")
     kin = _parse_kinematics(d.get("kinematics", {}) or {}, source)
-    m = _obj(d.get("margins", {}) or {}, "margins", set(),
-             {"horizontal_m", "vertical_m", "planning_buffer_h_m", "planning_buffer_v_m"})
-    margins = Margins(_num(m, "horizontal_m", "margins", lo=0, hi=10000, default=100.0),
-                      _num(m, "vertical_m", "margins", lo=0, hi=10000, default=100.0),
-                      _num(m, "planning_buffer_h_m", "margins", lo=0, hi=5000, default=60.0),
-                      _num(m, "planning_buffer_v_m", "margins", lo=0, hi=5000, default=20.0))
-    ms = _obj(d["measurement"], "measurement",
-              {"radius_m", "vertices", "alt_amsl_m", "lane_spacing_m"}, {"lane_heading_deg"})
-    meas = MeasurementSpec(_num(ms, "radius_m", "measurement", lo=0, lo_open=True, hi=100000),
-                           _int(ms, "vertices", "measurement", lo=3, hi=64),
-                           _num(ms, "alt_amsl_m", "measurement", lo=-500, hi=30000),
-                           _num(ms, "lane_spacing_m", "measurement", lo=0, lo_open=True, hi=50000),
-                           _num(ms, "lane_heading_deg", "measurement", lo=-360, hi=360, default=90.0))
-    p = _obj(d["pollution"], "pollution", {"center"}, {"rate_per_m"})
+    m = _R.section(d.get("margins", {}) or {}, "margins",
+                   {"horizontal_m", "vertical_m", "planning_buffer_h_m", "planning_buffer_v_m"})
+    margins = Margins(_R.number(m, "horizontal_m", "margins", lo=0, hi=10000, default=100.0),
+                      _R.number(m, "vertical_m", "margins", lo=0, hi=10000, default=100.0),
+                      _R.number(m, "planning_buffer_h_m", "margins", lo=0, hi=5000, default=60.0),
+                      _R.number(m, "planning_buffer_v_m", "margins", lo=0, hi=5000, default=20.0))
+    ms = _R.section(d["measurement"], "measurement", {"lane_heading_deg"},
+                    required={"radius_m", "vertices", "alt_amsl_m", "lane_spacing_m"})
+    meas = MeasurementSpec(_R.number(ms, "radius_m", "measurement", gt=0, hi=100000),
+                           _R.integer(ms, "vertices", "measurement", lo=3, hi=64),
+                           _R.number(ms, "alt_amsl_m", "measurement", lo=-500, hi=30000),
+                           _R.number(ms, "lane_spacing_m", "measurement", gt=0, hi=50000),
+                           _R.number(ms, "lane_heading_deg", "measurement", lo=-360, hi=360, default=90.0))
+    p = _R.section(d["pollution"], "pollution", {"rate_per_m"}, required={"center"})
     poll = PollutionSpec(PointSpec.parse(p["center"], "pollution.center"),
-                         _num(p, "rate_per_m", "pollution", lo=0, lo_open=True, default=0.005))
-    dv = _obj(d.get("decision", {}) or {}, "decision", set(),
-              {"max_waypoints_start", "max_waypoints_goal", "alt_min_m", "alt_max_m", "box_margin_m"})
-    dec = DecisionSpec(_int(dv, "max_waypoints_start", "decision", lo=0, hi=10, default=3),
-                       _int(dv, "max_waypoints_goal", "decision", lo=0, hi=10, default=3),
-                       _num(dv, "alt_min_m", "decision", lo=-500, hi=30000, default=0.0),
-                       _num(dv, "alt_max_m", "decision", lo=-500, hi=30000, default=5000.0),
-                       _num(dv, "box_margin_m", "decision", lo=0, hi=50000, default=500.0))
+                         _R.number(p, "rate_per_m", "pollution", gt=0, default=0.005))
+    dv = _R.section(d.get("decision", {}) or {}, "decision",
+                    {"max_waypoints_start", "max_waypoints_goal", "alt_min_m", "alt_max_m", "box_margin_m"})
+    dec = DecisionSpec(_R.integer(dv, "max_waypoints_start", "decision", lo=0, hi=10, default=3),
+                       _R.integer(dv, "max_waypoints_goal", "decision", lo=0, hi=10, default=3),
+                       _R.number(dv, "alt_min_m", "decision", lo=-500, hi=30000, default=0.0),
+                       _R.number(dv, "alt_max_m", "decision", lo=-500, hi=30000, default=5000.0),
+                       _R.number(dv, "box_margin_m", "decision", lo=0, hi=50000, default=500.0))
     if dec.alt_max_m <= dec.alt_min_m:
         raise GppError(f"decision.alt_max_m: {dec.alt_max_m!r} must exceed alt_min_m {dec.alt_min_m!r}")
-    o = _obj(d.get("optimizer", {}) or {}, "optimizer", set(),
-             {"algorithm", "seed", "max_cfe", "timeout_s", "settings"})
+    o = _R.section(d.get("optimizer", {}) or {}, "optimizer", {"algorithm", "seed", "max_cfe", "timeout_s", "settings"})
     settings = o.get("settings", {}) or {}
     if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
         raise GppError(f"optimizer.settings: {settings!r} must map algorithm names to mappings")
     from gcs.gpp.optim import ALGORITHMS, make_optimizer
     for name, over in settings.items():
         make_optimizer(str(name), over)            # validates names and keys now
-    opt = OptimizerSpec(_str(o, "algorithm", "optimizer", default=DEFAULT_ALGORITHM, choices=ALGORITHMS),
-                        _int(o, "seed", "optimizer", lo=0, default=1),
-                        _int(o, "max_cfe", "optimizer", lo=1) if "max_cfe" in o else None,
-                        _num(o, "timeout_s", "optimizer", lo=0, lo_open=True) if "timeout_s" in o else None,
+    opt = OptimizerSpec(_R.string(o, "algorithm", "optimizer", default=DEFAULT_ALGORITHM, choices=ALGORITHMS),
+                        _R.integer(o, "seed", "optimizer", lo=0, default=1),
+                        _R.integer(o, "max_cfe", "optimizer", lo=1) if "max_cfe" in o else None,
+                        _R.number(o, "timeout_s", "optimizer", gt=0) if "timeout_s" in o else None,
                         {str(k): dict(v) for k, v in settings.items()})
-    s = _obj(d.get("success", {}) or {}, "success", set(), {"ft_safety_factor", "ft_max_s"})
-    succ = SuccessSpec(_num(s, "ft_safety_factor", "success", lo=1, hi=20, default=2.5),
-                       _num(s, "ft_max_s", "success", lo=0, lo_open=True) if "ft_max_s" in s else None)
+    s = _R.section(d.get("success", {}) or {}, "success", {"ft_safety_factor", "ft_max_s"})
+    succ = SuccessSpec(_R.number(s, "ft_safety_factor", "success", lo=1, hi=20, default=2.5),
+                       _R.number(s, "ft_max_s", "success", gt=0) if "ft_max_s" in s else None)
     cases = []
     raw_cases = d.get("cases", []) or []
     if not isinstance(raw_cases, list):
         raise GppError(f"cases: {raw_cases!r} must be a list")
     for i, c in enumerate(raw_cases):
         cw = f"cases[{i}]"
-        c = _obj(c, cw, {"id", "start", "goal", "pollution_center"})
-        cases.append(CaseSpec(_str(c, "id", cw), PoseSpec.parse(c["start"], f"{cw}.start"),
+        c = _R.section(c, cw, required={"id", "start", "goal", "pollution_center"})
+        cases.append(CaseSpec(_R.string(c, "id", cw), PoseSpec.parse(c["start"], f"{cw}.start"),
                               PoseSpec.parse(c["goal"], f"{cw}.goal"),
                               PointSpec.parse(c["pollution_center"], f"{cw}.pollution_center")))
     return Scenario(id=sid, description=str(d.get("description", "")),
@@ -560,13 +493,8 @@ def resolve_scenario_path(name_or_path: str) -> tuple[Path, int | None]:
 def load_scenario(name_or_path: str, case: int | None = None) -> Scenario:
     """Load and validate a shipped scenario (``zywiec``, ``algorithms_comparison:3``) or a file."""
     path, c = resolve_scenario_path(name_or_path)
-    try:      # bounded: size, no aliases (billion laughs), no key given twice, depth, finite numbers
-        doc = load_yaml(read_limited(path, SCENARIO_LIMITS.max_bytes), SCENARIO_LIMITS,
-                        f"scenario {str(path)!r}")
-    except BoundedInputError as exc:
-        raise GppError(str(exc)) from None
-    except OSError as exc:
-        raise GppError(f"scenario {str(path)!r}: cannot read ({exc.strerror or exc})") from None
+    # bounded: size, no aliases (billion laughs), no key given twice, depth, finite numbers
+    doc = load_config_yaml(path, GppError, SCENARIO_LIMITS, what=f"scenario {str(path)!r}")
     shipped = path.parent == _shipped_dir()
     sc = parse_scenario(doc, source=path.stem if shipped else str(path.resolve()),
                         base_dir=str(path.parent))

@@ -7,10 +7,10 @@ returns the zones and the warnings the readers gave (skipped features, WGS84 hei
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
+from shared.bounded import BoundedInputError, load_json, read_limited
 from shared.maps.airspace import NoFlyZone
 from shared.maps.errors import MapError
 
@@ -29,10 +29,10 @@ def airspace_format(path: Path) -> str:
     if suffix not in _JSON:
         raise MapError(f"{path}: unknown airspace format {suffix!r} (OpenAir .txt/.openair, "
                        "ED-269 .json, GeoJSON .geojson/.json)")
-    from gcs.importers.ed269 import is_ed269
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8")) if path.stat().st_size < (64 << 20) else None
-    except (OSError, ValueError):
+    from gcs.importers.ed269 import ED269_LIMITS, is_ed269
+    try:      # bounded (size, depth, numbers, duplicate keys); the format's reader reports any error
+        doc = load_json(read_limited(path, ED269_LIMITS.max_bytes), ED269_LIMITS, str(path))
+    except (OSError, BoundedInputError):
         return "geojson"                  # the GeoJSON reader reports the error itself
     if isinstance(doc, dict) and doc.get("type") == "FeatureCollection":
         return "geojson"

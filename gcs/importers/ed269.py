@@ -22,7 +22,6 @@ cut into hole-free parts (`gcs.importers.geojson.split_holes`). Errors name the 
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -30,12 +29,14 @@ from typing import Any
 import numpy as np
 
 from gcs.importers.limits import UNLIMITED_AMSL_M, circle_ring, limit_from
+from shared.bounded import BoundedInputError, JsonLimits, load_json, read_limited
 from shared.maps.airspace import NoFlyZone, VerticalLimit, ring_to_map, zone_with_limits
 from shared.maps.errors import MapError
 
 __all__ = ["is_ed269", "read_ed269", "zones_from_ed269"]
 
 _MAX_BYTES = 64 << 20
+ED269_LIMITS = JsonLimits(max_bytes=_MAX_BYTES, max_depth=32, max_nodes=20_000_000)
 #: EGM96 geoid undulation extremes [m] (the geoid is 106 m below to 85 m above the ellipsoid).
 _GEOID_MIN_M, _GEOID_MAX_M = -106.0, 85.0
 _UNITS = {"M": "m", "FT": "ft"}
@@ -61,10 +62,10 @@ def read_ed269(path: str | Path, frame: Any, terrain: Any = None, reach_m: float
         size = p.stat().st_size
         if size > _MAX_BYTES:
             raise MapError(f"{p}: {size} bytes is more than the {_MAX_BYTES} an ED-269 file may have")
-        doc = json.loads(p.read_text(encoding="utf-8"))
+        doc = load_json(read_limited(p, _MAX_BYTES), ED269_LIMITS, str(p))    # depth, numbers, duplicate keys
     except OSError as exc:
         raise MapError(f"{p}: cannot read ED-269 file: {exc}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+    except BoundedInputError as exc:
         raise MapError(f"{p}: not valid JSON: {exc}") from None
     return zones_from_ed269(doc, frame, str(p), terrain, reach_m, warnings)
 

@@ -30,10 +30,7 @@ from typing import Protocol
 from shared.plan import GeoPoint, Pose
 from onboard.core.mission.geometry import R_EARTH_M, horizontal_distance_m
 from onboard.core.mission.model import VehicleState
-
-
-class AutopilotError(RuntimeError):
-    """An autopilot request failed (timeout, rejected, not connected); the message says why."""
+from onboard.errors import AutopilotError
 
 
 class Autopilot(Protocol):

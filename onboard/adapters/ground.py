@@ -33,12 +33,9 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from onboard.core.intake import Admission, Intake, IntakeLimits, Lane, LaneQueue
+from onboard.errors import LinkClosedError
 
 REQUEST_KINDS = ("plan", "map", "cmd")
-
-
-class LinkClosedError(RuntimeError):
-    """The ground link was used after ``close()``."""
 
 
 class GcsPresence(enum.Enum):

@@ -28,6 +28,7 @@ import numpy as np
 from shared.plan import GeoPoint, Waypoint
 from shared.planning import PlannerStatus
 from onboard.core.mission.geometry import distance_m
+from onboard.errors import PlannerError
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,12 @@ class LppPlanner:
         await self._lpp.start()
 
     async def update_map(self, path: Path, bundle: Any) -> None:
-        await self._lpp.update_map(path)
+        """Load the map in the worker; `PlannerError` when the worker refuses it or fails."""
+        from onboard.lpp.errors import LppError
+        try:
+            await self._lpp.update_map(path)
+        except LppError as exc:
+            raise PlannerError(str(exc)) from exc
         self._frame = bundle.frame
 
     def _pose(self, w: Waypoint) -> np.ndarray:

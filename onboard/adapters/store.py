@@ -48,6 +48,7 @@ from shared.bounded import BoundedInputError, JsonLimits, load_json
 from shared.files import atomic_write, fsync_dir
 from shared.plan import MapChunk, MapTransferBegin, PlanError, canonical_json
 from onboard.core.transfer import TransferLimits, TransferProgress, admit, chunk_problem, expired
+from onboard.errors import StoreError
 
 log = logging.getLogger(__name__)
 
@@ -57,10 +58,6 @@ _SMALL_LIMITS = JsonLimits(max_bytes=4 * 1024 * 1024, max_depth=8, max_nodes=200
 _DOC_VERSION = 2
 #: the free space a new ``.part`` file must leave on the cache's file system
 DISK_RESERVE_BYTES = 64 * 1024 * 1024
-
-
-class StoreError(ValueError):
-    """A rejected store operation (the message names the field and value)."""
 
 
 class LoadStatus(enum.Enum):
@@ -118,8 +115,12 @@ class FileMapStore:
 
     # ------------------------------------------------------------------------------- JSON files
     def _save_doc(self, path: Path, fmt: str, key: str, content: Any) -> None:
-        doc = {"format": fmt, "version": _DOC_VERSION, "sha256": _digest(content), key: content}
-        atomic_write(path, json.dumps(doc, separators=(",", ":"), allow_nan=False).encode("utf-8"))
+        try:
+            doc = {"format": fmt, "version": _DOC_VERSION, "sha256": _digest(content), key: content}
+            data = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode("utf-8")
+        except (TypeError, ValueError) as exc:           # a non-finite number or a non-JSON value
+            raise StoreError(f"{path.name}: {key} cannot be written as JSON ({exc})") from None
+        atomic_write(path, data)
 
     def _corrupt(self, path: Path, reason: str) -> None:
         bad = path.with_name(path.name + ".corrupt")

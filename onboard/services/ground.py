@@ -39,6 +39,7 @@ from onboard.adapters.store import FileMapStore, StoreError
 from onboard.core import CommandReceived, LinkEvent, PlanReceived
 from onboard.core.checker import mission_capacity_problem
 from onboard.core.intake import Lane
+from onboard.errors import StratosError
 from onboard.services.maps import MapService
 
 log = logging.getLogger(__name__)
@@ -202,7 +203,7 @@ class GroundService:
         part = await asyncio.to_thread(self.store.finish_transfer, b.transfer_id)
         try:
             bundle = await self.maps.activate(part, expect_bundle_id=b.bundle_id)
-        except (MapError, OSError, ValueError, RuntimeError) as exc:   # incl. LppError from the planner
+        except (MapError, OSError, StratosError) as exc:     # StoreError, PlannerError
             await asyncio.to_thread(self.store.abort_transfer, b.transfer_id)
             return Reply.reject(f"map bundle {b.bundle_id!r} unusable: {exc}")
         await asyncio.to_thread(self.store.abort_transfer, b.transfer_id)   # drop the bookkeeping

@@ -26,6 +26,7 @@ from onboard.adapters.store import FileMapStore
 from onboard.core import MapUpdated
 from onboard.core.checker import ObstacleChecker
 from onboard.core.mission.model import Event
+from onboard.errors import StratosError
 
 log = logging.getLogger(__name__)
 
@@ -84,7 +85,7 @@ class MapService:
         for path, install in ([(cur[0], False)] if cur else []) + ([(fallback, True)] if fallback else []):
             try:
                 return await self.activate(path, install=install, guarded=False)
-            except (MapError, OSError, ValueError, RuntimeError) as exc:   # incl. LppError from the planner
+            except (MapError, OSError, StratosError) as exc:     # StoreError, PlannerError
                 log.error("map %s unusable: %s", path, exc, extra={"event": "map_unusable", "path": str(path),
                                                                  "error": str(exc)})
         log.warning("no map bundle: plans are refused until one is uploaded", extra={"event": "no_map"})

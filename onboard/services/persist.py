@@ -15,7 +15,7 @@ import asyncio
 import logging
 from typing import Any
 
-from onboard.adapters.store import FileMapStore
+from onboard.adapters.store import FileMapStore, StoreError
 
 log = logging.getLogger(__name__)
 
@@ -86,7 +86,7 @@ class PersistService:
                 self.writes += 1
             if replay is not None:
                 self.store.save_replay(*replay)
-        except (OSError, ValueError) as exc:
+        except (OSError, StoreError) as exc:
             self.failures += 1
             if state is not None and self._state is None:
                 self._state = state              # keep it for the next attempt

@@ -26,9 +26,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
+from shared.config_reader import load_config_yaml
 from shared.scenarios.errors import ScenarioError
 
 FloatArray = NDArray[np.float64]
@@ -144,7 +144,8 @@ def load(name: str) -> Scenario:
     f = resources.files(_PACKAGE) / f"{name}.yaml"
     if not f.is_file():
         raise ScenarioError(f"scenario: unknown name {name!r} (known: {', '.join(names())})")
-    return parse(yaml.safe_load(f.read_text()), f"{name}.yaml")
+    with resources.as_file(f) as path:       # bounded; a key given twice is refused
+        return parse(load_config_yaml(path, ScenarioError, what=f"{name}.yaml"), f"{name}.yaml")
 
 
 def generate_pairs(world: Any, n: int, d_m: float, seed: int, clearance_m: float = 150.0,

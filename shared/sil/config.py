@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from shared.config_reader import Field, FieldReader
 from shared.sil.errors import SilError
 from shared.sil.faults import LinkFaults
 
@@ -78,9 +79,29 @@ def check_fault(kind: str, value: float | None) -> None:
         LinkFaults(latency_s=value)
 
 
-def _finite(name: str, v: Any, lo: float = -math.inf, hi: float = math.inf) -> None:
-    if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
-        raise SilError(f"SilConfig.{name} must be a finite number in [{lo}, {hi}], got {v!r}")
+_R = FieldReader(SilError, top="SilConfig")
+
+#: The numeric fields of `SilConfig`: kind, range and unit (`shared.config_reader.Field`).
+SIL_FIELDS: dict[str, Field] = {
+    "home_lat_deg": Field("number", lo=-90, hi=90, unit="deg"),
+    "home_lon_deg": Field("number", lo=-180, hi=180, unit="deg"),
+    "home_alt_amsl_m": Field("number", lo=-500, hi=30000, unit="m"),
+    "start_lat_deg": Field("number", lo=-90, hi=90, unit="deg"),
+    "start_lon_deg": Field("number", lo=-180, hi=180, unit="deg"),
+    "start_alt_amsl_m": Field("number", lo=-500, hi=30000, unit="m"),
+    "start_heading_deg": Field("number", lo=-360, hi=360, unit="deg"),
+    "speed": Field("number", lo=0.01, hi=1000),
+    "telemetry_rate_hz": Field("number", lo=0.01, hi=1000, unit="Hz"),
+    "max_wall_rate_hz": Field("number", lo=0, hi=10000, unit="Hz"),
+    "heartbeat_hz": Field("number", lo=0.5, hi=50, unit="Hz"),
+    "log_rate_hz": Field("number", lo=0.001, hi=100, unit="Hz"),
+    "battery_capacity_wh": Field("number", lo=1e-3, hi=1e6, unit="Wh"),
+    "dt_s": Field("number", lo=1e-3, hi=1.0, unit="s"),
+    "sysid": Field("integer", lo=1, hi=255),
+    "compid": Field("integer", lo=1, hi=255),
+    "max_items": Field("integer", lo=1, hi=65535),
+    "seed": Field("integer"),
+}
 
 
 @dataclass(frozen=True)
@@ -140,26 +161,9 @@ class SilConfig:
 
     def __post_init__(self) -> None:
         parse_address(self.link)
-        _finite("home_lat_deg", self.home_lat_deg, -90, 90)
-        _finite("home_lon_deg", self.home_lon_deg, -180, 180)
-        _finite("home_alt_amsl_m", self.home_alt_amsl_m, -500, 30000)
-        _finite("start_lat_deg", self.start_lat_deg, -90, 90)
-        _finite("start_lon_deg", self.start_lon_deg, -180, 180)
-        _finite("start_alt_amsl_m", self.start_alt_amsl_m, -500, 30000)
-        _finite("start_heading_deg", self.start_heading_deg, -360, 360)
-        _finite("speed", self.speed, 0.01, 1000)
-        _finite("telemetry_rate_hz", self.telemetry_rate_hz, 0.01, 1000)
-        _finite("max_wall_rate_hz", self.max_wall_rate_hz, 0, 10000)
-        _finite("heartbeat_hz", self.heartbeat_hz, 0.5, 50)
-        _finite("log_rate_hz", self.log_rate_hz, 0.001, 100)
-        _finite("battery_capacity_wh", self.battery_capacity_wh, 1e-3, 1e6)
-        _finite("dt_s", self.dt_s, 1e-3, 1.0)
-        for name, lo, hi in (("sysid", 1, 255), ("compid", 1, 255), ("max_items", 1, 65535)):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and lo <= v <= hi):
-                raise SilError(f"SilConfig.{name} must be an int in [{lo}, {hi}], got {v!r}")
-        if not isinstance(self.seed, int):
-            raise SilError(f"SilConfig.seed must be an int, got {self.seed!r}")
+        values = {name: getattr(self, name) for name in SIL_FIELDS}
+        for name, spec in SIL_FIELDS.items():
+            _R.field(values, name, "SilConfig", spec)
         if not isinstance(self.faults, LinkFaults):
             raise SilError(f"SilConfig.faults must be a LinkFaults, got {self.faults!r}")
         from shared.sil.params import param_def
@@ -167,7 +171,7 @@ class SilConfig:
             if not (isinstance(entry, tuple) and len(entry) == 2):
                 raise SilError(f"SilConfig.params entries must be (NAME, value), got {entry!r}")
             param_def(entry[0])
-            _finite(f"params[{entry[0]}]", entry[1])
+            _R.check_number(entry[1], f"SilConfig.params[{entry[0]}]")
         if self.map_path is not None and not Path(self.map_path).exists():
             raise SilError(f"SilConfig.map_path does not exist: {str(self.map_path)!r}")
         if self.log_path is not None and Path(self.log_path).suffix.lower() not in (".csv",

@@ -40,7 +40,7 @@ def test_production_config_refuses_liveliness_presence(tmp_path) -> None:
     ({"limits": {"max_request_bytes": {"cmd": 10}}}, "limits.max_request_bytes.cmd"),
     ({"limits": {"max_request_bytes": {"telemetry": 10}}}, "limits.max_request_bytes.telemetry: unknown key"),
     ({"limits": {"transfer_timeout_s": -1}}, "limits.transfer_timeout_s"),
-    ({"test_config": "yes"}, "test_config: expected true/false"),
+    ({"test_config": "yes"}, "test_config: 'yes' is not true/false"),
 ])
 def test_bad_values_name_the_key(tmp_path, over, words) -> None:
     with pytest.raises(ConfigError, match=words):

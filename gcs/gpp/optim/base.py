@@ -22,9 +22,11 @@ from typing import Any, Protocol, TypeVar
 import numpy as np
 
 from gcs.gpp.errors import GppError
+from shared.config_reader import FieldReader
 from shared.planning import PlannerStatus, Termination
 
 Objective = Callable[[np.ndarray], np.ndarray]
+_R = FieldReader(GppError, top="optimizer.settings")
 Progress = Callable[[int, int, float], None]   # (iteration, cfe, best cost)
 
 
@@ -218,24 +220,20 @@ S = TypeVar("S")
 
 
 def with_overrides(settings: S, overrides: dict[str, Any] | None, where: str) -> S:
-    """``settings`` with the given fields replaced; unknown keys or wrong types raise GppError."""
+    """``settings`` with the given fields replaced, read by the shared field reader: unknown keys
+    or wrong types raise GppError naming ``where.key`` and the value. The type of each field is the
+    type of its current value: booleans, integers >= 1, numbers >= 0."""
     if not overrides:
         return settings
-    known = {f.name: f for f in fields(settings)}  # type: ignore[arg-type]
+    d = _R.section(overrides, where, {f.name for f in fields(settings)})  # type: ignore[arg-type]
     out: dict[str, Any] = {}
-    for key, value in overrides.items():
-        if key not in known:
-            raise GppError(f"{where}.{key}: unknown setting (known: {', '.join(sorted(known))})")
+    for key, value in d.items():
         current = getattr(settings, key)
-        if isinstance(current, bool) or isinstance(value, bool):
-            if not isinstance(value, bool) or not isinstance(current, bool):
-                raise GppError(f"{where}.{key}: {value!r} has the wrong type")
+        if isinstance(current, bool):
+            value = _R.boolean(d, key, where)
         elif isinstance(current, int):
-            if not isinstance(value, int) or value < 1:
-                raise GppError(f"{where}.{key}: {value!r} must be a positive integer")
+            value = _R.integer(d, key, where, lo=1)
         elif isinstance(current, float):
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-                raise GppError(f"{where}.{key}: {value!r} must be a non-negative number")
-            value = float(value)
+            value = _R.number(d, key, where, lo=0)
         out[key] = value
     return replace(settings, **out)  # type: ignore[type-var]

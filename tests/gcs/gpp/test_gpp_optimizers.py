@@ -100,7 +100,7 @@ def test_deadline_with_an_injected_clock() -> None:
 def test_bad_settings_and_names_are_named() -> None:
     with pytest.raises(GppError, match="optimizer.algorithm: 'sa'"):
         make_optimizer("sa")
-    with pytest.raises(GppError, match=r"aco_r\]\.archive: unknown setting"):
+    with pytest.raises(GppError, match=r"aco_r\]\.archive: unknown key"):
         make_optimizer("aco_r", {"archive": 3})
     with pytest.raises(GppError, match=r"sample_size: -3"):
         make_optimizer("aco_r", {"sample_size": -3})

@@ -123,7 +123,7 @@ def test_deadline_with_an_injected_clock(deadline: float) -> None:
 def test_settings_are_declared_and_checked() -> None:
     s = PsoCmaSettings()
     assert s.max_evaluations == 24_000 and 0.0 < s.global_fraction < 1.0
-    with pytest.raises(Exception, match=r"pso_cma\]\.sigma: unknown setting"):
+    with pytest.raises(Exception, match=r"pso_cma\]\.sigma: unknown key"):
         make_optimizer("pso_cma", {"sigma": 0.1})
 
 

@@ -51,7 +51,7 @@ def test_file_and_case_selection(tmp_path: Path, tiny_doc: dict[str, Any]) -> No
     (lambda d: d["criteria"]["scaling"].update(energy=0.0), r"criteria.scaling.energy: 0.0 must be >"),
     (lambda d: d["optimizer"].update(algorithm="sa"), r"optimizer.algorithm: 'sa' is not one of"),
     (lambda d: d["optimizer"].update(settings={"pso": {"swarm": 3}}),
-     r"optimizer.settings\[pso\].swarm: unknown setting"),
+     r"optimizer.settings\[pso\].swarm: unknown key"),
     (lambda d: d["map"]["terrain"].update(source="lidar"), r"map.terrain.source: 'lidar' is not one of"),
     (lambda d: d["map"]["box"].update(north_deg=49.0), r"map.box.north_deg: 49.0 must exceed"),
     (lambda d: d.update(version=2), r"scenario.version: 2 is not supported"),
