@@ -26,10 +26,9 @@ The exact test of a point in a boundary cell, and the classification of the cell
 grid is built, use only the zone's edges whose y-range meets the cell's row band grown by the
 margin and half a cell diagonal (the only edges that can straddle the point's y or lie within
 reach), with the same arithmetic as the full test. Zones with many vertices get up to 4x finer
-cells. Measured CPU for 1e6 points: ~0.055 s against 50 zones of 6-12 vertices, ~0.035 s
-against one 100-gon, ~0.045 s against a 360-gon, ~0.13 s against a 3000-gon (grid build
-0.003 / 0.016 / 0.09 / 0.7 s). Validating a ring (simple, >= 3 distinct vertices) sweeps the
-edges' bounding boxes: ~4 ms at K = 3000.
+cells. Validating a ring (simple, >= 3 distinct vertices) sweeps the edges' bounding
+boxes. Figures: `bench/maps.py`, and the table behind the grid's design in
+`bench/RESULTS.md`.
 
 The grid cache is filled on first use; concurrent first queries from several threads at worst
 build the same grid twice (no locks, no shared mutable results).

@@ -29,9 +29,8 @@ column per point (`np.take`) and contracts it with the 8 trilinear weights in co
 passes. A per-point time uses a second table, cell-major with both bracketing slices in one row
 ((slice pairs x cells, 48): component, then time, then corner), so each point gathers 384
 contiguous bytes once and contracts them with its 16 quadrilinear weights in one compiled pass
-(`shared.maps.wind_kernel`, numba; bench/maps.py, 10^6 points: 0.056-0.064 s against
-0.18-0.24 s for the numpy formulation of the same arithmetic, ~30 array passes per 4096-point
-chunk). Uniform axes use index arithmetic, others a binary search. A single point takes a
+(`shared.maps.wind_kernel`, numba: about a third of the time of the numpy formulation of the
+same arithmetic; figures in `bench/maps.py` and `bench/RESULTS.md`). Uniform axes use index arithmetic, others a binary search. A single point takes a
 scalar path on its 2x2x2x2 node block (the flight simulator's per-step query). Readers may share a map across threads (the lazy cache is only
 ever replaced whole).
 

@@ -2,10 +2,9 @@
 
 One pass per point: locate the point on the four axes, take its row of the cell-major pair table
 (`WindMap._pair_stack`: the 16 corner vectors of its cell at the two bracketing times, 384
-contiguous bytes) and contract it with the 16 quadrilinear weights. The numpy formulation of the
-same arithmetic needs ~30 array passes per chunk, and after the gather and the contraction its
-weights and indices were half of the time (bench/maps.py, 10^6 points: 0.18-0.24 s, against
-0.056-0.064 s with this kernel).
+contiguous bytes) and contract it with the 16 quadrilinear weights, where the numpy formulation
+of the same arithmetic needs ~30 array passes per chunk (figures: `bench/maps.py`,
+`bench/RESULTS.md`).
 
 Numba compiles on first use and caches the machine code next to this file (`cache=True`), so only
 the first process after an install pays the compilation (~3 s). Importing numba costs ~60 MB of
