@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from shared.config_reader import load_config_yaml
+from shared.config_reader import FieldReader, load_config_yaml
 from shared.scenarios.errors import ScenarioError
 
 FloatArray = NDArray[np.float64]
@@ -103,35 +103,66 @@ def _heading(v: Any) -> float:
     return float(v)
 
 
-def parse(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
+_R = FieldReader(ScenarioError, top="scenario")
+#: The keys `parse` reads; any other top-level key is kept in `Scenario.extra` for its user.
+_KNOWN = frozenset({"name", "description", "frame", "box_deg", "spacing_m", "margin_h_m", "margin_v_m", "nfz",
+                    "pairs", "events"})
+
+
+def _pose_of(v: Any, where: str) -> FloatArray:
+    """``[x_m, y_m, z_amsl_m, heading]`` with the heading a number or an expression of pi."""
+    if not isinstance(v, list) or len(v) != 4:
+        raise ScenarioError(f"{where}: expected 4 finite numbers (x_m, y_m, z_amsl_m, heading_rad), got {v!r:.80}")
     try:
-        fr = doc["frame"]
+        return _pose(list(v[:3]) + [_heading(v[3])], where)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{where}: expected 4 finite numbers (x_m, y_m, z_amsl_m, heading_rad), "
+                            f"got {v!r:.80}") from None
+
+
+def _zone(z: Any, where: str) -> dict[str, Any]:
+    d = _R.section(z, where, {"name"}, required={"id", "polygon_m", "floor_m", "ceiling_m"})
+    _R.string(d, "id", where)
+    _R.number(d, "floor_m", where, unit="m")
+    _R.number(d, "ceiling_m", where, unit="m")
+    _R.array(d, "polygon_m", where, min_len=3)
+    return dict(d)
+
+
+def parse(doc: Any, source: str = "<scenario>") -> Scenario:
+    """A scenario document (module docstring); errors name ``source`` and the dotted field."""
+    try:
+        d = _R.mapping(doc, "")
+        fr = _R.section(_R.get(d, "frame", ""), "frame", {"alt0_m"}, required={"lat0_deg", "lon0_deg"})
+        box = _R.array(d, "box_deg", "", min_len=4, max_len=4)
         pairs = []
-        for i, p in enumerate(doc.get("pairs", [])):
-            s = list(p["start"][:3]) + [_heading(p["start"][3])]
-            g = list(p["goal"][:3]) + [_heading(p["goal"][3])]
-            pairs.append((_pose(s, f"{source} pair {i} start"), _pose(g, f"{source} pair {i} goal")))
+        for i, p in enumerate(_R.array(d, "pairs", "", default=[])):
+            p = _R.section(p, f"pairs[{i}]", required={"start", "goal"})
+            pairs.append((_pose_of(p["start"], f"pairs[{i}].start"), _pose_of(p["goal"], f"pairs[{i}].goal")))
         events = []
-        for ev in doc.get("events", []):
-            ev = dict(ev)
+        for i, ev in enumerate(_R.array(d, "events", "", default=[])):
+            ev = dict(_R.mapping(ev, f"events[{i}]"))
             if "goal" in ev:
-                ev["goal"] = _pose(list(ev["goal"][:3]) + [_heading(ev["goal"][3])], f"{source} event")
+                ev["goal"] = _pose_of(ev["goal"], f"events[{i}].goal")
+            if "nfz" in ev:
+                ev["nfz"] = _zone(ev["nfz"], f"events[{i}].nfz")
             events.append(ev)
         return Scenario(
-            name=str(doc["name"]), description=str(doc.get("description", "")),
-            lat0_deg=float(fr["lat0_deg"]), lon0_deg=float(fr["lon0_deg"]),
-            alt0_m=float(fr.get("alt0_m", 0.0)),
-            box_deg=tuple(float(v) for v in doc["box_deg"]),  # type: ignore[arg-type]
-            spacing_m=float(doc.get("spacing_m", 90.0)),
-            margin_h_m=float(doc.get("margin_h_m", 100.0)),
-            margin_v_m=float(doc.get("margin_v_m", 100.0)),
-            nfz=tuple(doc.get("nfz", [])), pairs=tuple(pairs), events=tuple(events),
-            extra={k: v for k, v in doc.items() if k not in {
-                "name", "description", "frame", "box_deg", "spacing_m", "margin_h_m",
-                "margin_v_m", "nfz", "pairs", "events"}},
+            name=_R.string(d, "name", ""), description=_R.string(d, "description", "", default="", empty=True),
+            lat0_deg=_R.number(fr, "lat0_deg", "frame", lo=-90, hi=90, unit="deg"),
+            lon0_deg=_R.number(fr, "lon0_deg", "frame", lo=-180, hi=180, unit="deg"),
+            alt0_m=_R.number(fr, "alt0_m", "frame", default=0.0, unit="m"),
+            box_deg=tuple(_R.check_number(v, f"box_deg[{k}]", unit="deg")  # type: ignore[arg-type]
+                          for k, v in enumerate(box)),
+            spacing_m=_R.number(d, "spacing_m", "", default=90.0, gt=0, unit="m"),
+            margin_h_m=_R.number(d, "margin_h_m", "", default=100.0, lo=0, unit="m"),
+            margin_v_m=_R.number(d, "margin_v_m", "", default=100.0, lo=0, unit="m"),
+            nfz=tuple(_zone(z, f"nfz[{i}]") for i, z in enumerate(_R.array(d, "nfz", "", default=[]))),
+            pairs=tuple(pairs), events=tuple(events),
+            extra={k: v for k, v in d.items() if k not in _KNOWN},
         )
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ScenarioError(f"{source}: malformed scenario ({exc!r})") from None
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
 
 
 def names() -> list[str]:

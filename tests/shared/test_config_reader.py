@@ -97,3 +97,26 @@ def test_every_parser_refuses_a_duplicate_key(tmp_path: Path) -> None:
     ed.write_text('{"UASZoneList": [], "UASZoneList": []}')
     with pytest.raises(MapError, match=r"z.json: not valid JSON.*twice"):
         read_ed269(ed, frame=None)
+
+
+def test_lpp_scenarios_read_through_the_reader() -> None:
+    """The packaged LPP scenarios parse; a bad one names the file and the dotted field."""
+    from shared.scenarios import ScenarioError, local
+    for name in local.names():
+        assert local.load(name).pairs
+    good = {"name": "x", "frame": {"lat0_deg": 49.2, "lon0_deg": 19.9}, "box_deg": [49.1, 19.7, 49.3, 20.1],
+            "pairs": [{"start": [0, 0, 1500, "pi/4"], "goal": [100, 0, 1500, 0]}], "budget_s": 2}
+    sc = local.parse(good, "a.yaml")
+    assert sc.extra == {"budget_s": 2} and sc.alt0_m == 0.0 and abs(sc.pairs[0][0][3] - 0.7853981) < 1e-6
+    for edit, words in [
+        (lambda d: d["frame"].update(lon0_deg="e"), "a.yaml: frame.lon0_deg: 'e' is not a finite number"),
+        (lambda d: d.pop("box_deg"), "a.yaml: box_deg: missing required key"),
+        (lambda d: d["pairs"][0].update(goal=[1, 2, 3]), r"a.yaml: pairs\[0\].goal: expected 4 finite numbers"),
+        (lambda d: d.update(nfz=[{"id": "A", "polygon_m": [[0, 0]], "floor_m": 0, "ceiling_m": 1}]),
+         r"a.yaml: nfz\[0\].polygon_m: needs at least 3 items, got 1"),
+    ]:
+        import copy
+        d = copy.deepcopy(good)
+        edit(d)
+        with pytest.raises(ScenarioError, match=words):
+            local.parse(d, "a.yaml")
