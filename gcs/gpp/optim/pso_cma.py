@@ -7,8 +7,9 @@ COST any run found, at a declared evaluation budget (bench/gpp.py has the figure
 Why: the AlgorithmsComparisonGPP landscape has a few basins (which side of a ridge or a
 no-fly zone the transit takes, how far the polygon must sit from the pollution peak, behind a
 wall of c_o = 1000 per colliding sample) that differ widely in COST, and inside a basin a slow
-last few percent (figures: docs/gpp-design.md). The stand-alone PSO stops when its swarms stall: it leaves part of its
-budget unspent in most cases and ends a few percent above the floor of the basin it found.
+last few percent (figures: docs/gpp-design.md). The stand-alone PSO stops when its swarms
+stall: it leaves part of its budget unspent in most cases and ends a few percent above the floor
+of the basin it found.
 
 Phases, all on one evaluation budget ``max_evaluations``:
 
@@ -36,8 +37,8 @@ Seeding: ``x0`` as for PSO (``starting_points`` rows: the template first, then a
 swarm; the planner passes `gcs.gpp.problem.GppProblem.starting_points`, random routings with
 the polygon near the pollution peak). Every swarm starts with the template; swarms from
 ``first_seeded_swarm`` on also with ``seeded_fraction`` of their size in starting points, and,
-with ``last_swarm_seeded_only``, the last one with starting points only (off: it found a
-poorer basin than the plain portfolio in one case). Deterministic for a seed whenever a budget,
+with ``last_swarm_seeded_only``, the last one with starting points only (off by default; why:
+docs/gpp-design.md). Deterministic for a seed whenever a budget,
 not the deadline, ends the run: every phase draws from the one ``rng`` in a fixed order.
 """
 

@@ -34,17 +34,17 @@ validation stays within 10 s):
    all phases is returned, so a pocket that never stops colliding costs the budget, not the
    result. A candidate chosen despite its collisions first gets one round of the routing-block
    swarms of phase 4a: it is the routing that collides, and a swarm over the inbound block
-   alone finds the climb out of a valley that a swarm over the whole pocket box misses. Its box: the pocket's, also when the global best lies inside a probed pocket's box
-   (the global phase had twice a probe's budget, so it can win on a poorer centre); else
-   around the global best's own centre (a basin can lie between two pockets). Phases 3 and 4
+   alone finds the climb out of a valley that a swarm over the whole pocket box misses. Its box:
+   the pocket's, also when the global best lies inside a probed pocket's box (the global phase
+   had twice a probe's budget, so it can win on a poorer centre); else around the global best's
+   own centre (a basin can lie between two pockets). Phases 3 and 4
    refine the chosen candidate's best point, not the best point overall.
 4. While budget remains, rounds of:
    a. for each routing block of the objective (`GppProblem.routing_blocks`: the outbound
       ``W^G, N_G``, then the inbound ``W^S, N_S``), a swarm of ``block_swarm_size`` over that
       block alone, everything else held at the chosen candidate's best point,
-      ``block_evaluations`` each. With
-      the centre and the other side fixed a block is a 13-D problem where another count of
-      waypoints is within reach;
+      ``block_evaluations`` each. With the centre and the other side fixed a block is a 13-D
+      problem where another count of waypoints is within reach;
    b. a fresh swarm (starting points only) of ``zoom_evaluations`` in the narrower box
       ``+- zoom_half_width_m`` around the same centre, then a swarm seeded with its best until
       that stalls. The narrow box keeps the swarm at the wall.
