@@ -31,7 +31,7 @@ EXCEPTIONS: dict[tuple[str, str, str], str] = {
 
 #: The configuration, scenario and message parsers: each reads its fields with the one reader.
 CONFIG_PARSERS = ("onboard.config", "gcs.gpp.scenario", "gcs.gpp.optim.base", "shared.plan._check",
-                  "shared.sil.config", "shared.scenarios.local")
+                  "shared.sil.config", "shared.scenarios.local", "onboard.lpp.config")
 
 
 def module_name(path: Path) -> str:

@@ -28,11 +28,11 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from shared.config_reader import FieldReader
 from onboard.lpp.errors import LppError
 
 
@@ -55,6 +55,9 @@ class PlannerName(str, enum.Enum):
         except ValueError:
             names = ", ".join(p.value for p in cls)
             raise LppError(f"planner: unknown planner name {value!r} (choose one of {names})") from None
+
+
+_R = FieldReader(LppError, top="planner config")
 
 
 def _rng(lo: float, hi: float, doc: str) -> Any:
@@ -121,24 +124,21 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "planner", PlannerName.parse(self.planner))
-        for f in dataclasses.fields(self):
+        for f in dataclasses.fields(self):       # read by the shared field reader (dotted names)
             value = getattr(self, f.name)
             if f.type == "bool":
-                if not isinstance(value, bool):
-                    raise LppError(f"{f.name}: expected a bool, got {value!r}")
+                _R.boolean({f.name: value}, f.name, "")
                 continue
             if "range" not in f.metadata:
                 continue
             lo, hi = f.metadata["range"]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise LppError(f"{f.name}: expected a number in [{lo}, {hi}], got {value!r}")
-            if isinstance(lo, int) and isinstance(hi, int) and not isinstance(value, int):
-                if not float(value).is_integer():
-                    raise LppError(f"{f.name}: expected an integer in [{lo}, {hi}], got {value!r}")
-                object.__setattr__(self, f.name, int(value))
-                value = int(value)
-            if not math.isfinite(value) or not lo <= value <= hi:
-                raise LppError(f"{f.name}: {value!r} is outside the allowed range [{lo}, {hi}]")
+            if isinstance(lo, int) and isinstance(hi, int):      # an integer; 3.0 is accepted as 3
+                if isinstance(value, float) and value.is_integer():
+                    value = int(value)
+                    object.__setattr__(self, f.name, value)
+                _R.check_integer(value, f.name, lo=lo, hi=hi)
+            else:
+                _R.check_number(value, f.name, lo=lo, hi=hi)
 
     @classmethod
     def ranges(cls) -> dict[str, tuple[float, float, Any, str]]:
@@ -153,11 +153,8 @@ class PlannerConfig:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> PlannerConfig:
         """Build from a YAML/JSON mapping; an unknown key raises naming it."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        for key in data:
-            if key not in known:
-                raise LppError(f"planner config: unknown parameter {key!r} (known: {sorted(known)})")
-        return cls(**dict(data))
+        d = _R.section(data, "", {f.name for f in dataclasses.fields(cls)})
+        return cls(**dict(d))
 
     def replace(self, **changes: Any) -> PlannerConfig:
         return dataclasses.replace(self, **changes)
