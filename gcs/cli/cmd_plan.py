@@ -180,6 +180,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="planned launch, e.g. 2011-01-15T12:00Z (default: the map's wind t = 0); "
                         "must lie within the map's forecast")
     p.add_argument("--no-mil", action="store_true", help="skip the model-in-the-loop validation")
+    p.add_argument("--rules", choices=("ours", "thesis"), default="ours",
+                   help="ours (default) or thesis: Tab. 5.7 settings, ACO_R unless --algo names "
+                        "one of the thesis's four, no deadline, the table's FT limit "
+                        "(gcs/gpp/thesis_rules.py)")
     add_json(p, "the plan's figures and files")
     p.set_defaults(func=run)
 
@@ -213,7 +217,13 @@ def run(args: argparse.Namespace) -> int:
     from gcs.gpp.pipeline import plan_document, plan_scenario, planner_for, termination_for
     from shared.planning import PlannerStatus
     from gcs.gpp.scenario import load_scenario
+    from gcs.gpp.thesis_rules import apply_rules
     sc = load_scenario(args.scenario)
+    if args.rules == "thesis":
+        if args.timeout is not None:
+            raise CliError(f"--timeout: {args.timeout!r}: the thesis's rules have no deadline "
+                           "(leave --timeout out with --rules thesis)", "--timeout")
+        sc = apply_rules(sc, "thesis", args.algo)
     with Progress(phases=3 if args.no_mil else 4) as progress:
         progress.phase(f"map: {sc.full_id}")
         built = build_map(sc, srtm_dir_from(args))
