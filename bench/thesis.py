@@ -346,6 +346,8 @@ def _f(v: Any, nd: int = 3) -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
     if isinstance(v, float):
+        if v.is_integer() and abs(v) < 1e6:
+            return str(int(v))
         return f"{v:.{nd}f}" if abs(v) < 100 else f"{v:.0f}"
     return str(v)
 
@@ -402,13 +404,26 @@ def render(rep: dict[str, Any]) -> str:
         rank_th = sorted(THESIS_ALGORITHMS, key=lambda a: TAB_5_10[a]["cost"])
         rank_us = sorted(THESIS_ALGORITHMS,
                          key=lambda a: g["thesis_rules"].get(a, {}).get("cost", math.inf))
-        s.append(f"COST ranking: thesis {' < '.join(rank_th)}; ours under thesis rules "
-                 f"{' < '.join(rank_us)}.\n")
-        if rank_th[0] != rank_us[0]:
-            s.append(f"Gap: the thesis's best ({rank_th[0]}) is not ours ({rank_us[0]}) under the "
-                     "same settings and no deadline, so the ranking comes from the cost landscape (our "
-                     "terrain, NFZs, scaling factors and the 2 deg climbs the routing needs to reach the "
-                     "2400 m polygon) and the implementations, not from the settings or the deadline.\n")
+        cost = {a: g["thesis_rules"].get(a, {}).get("cost", math.inf) for a in THESIS_ALGORITHMS}
+        n_runs = len(g["case_ids"]) * g["seeds"]
+        s.append(f"COST ranking by median: thesis {' < '.join(rank_th)}; ours under thesis rules "
+                 f"{' < '.join(rank_us)} ({n_runs} run(s) per algorithm).\n")
+        best_th = cost[rank_th[0]]
+        if best_th > 1.01 * cost[rank_us[0]]:
+            s.append(f"Gap: under the same settings and no deadline the thesis's best "
+                     f"({rank_th[0]}) has a median COST {100 * (best_th / cost[rank_us[0]] - 1):.1f} % "
+                     f"above our best ({rank_us[0]}): the ranking then comes from the cost landscape "
+                     "(our terrain, NFZs, scaling factors and the 2 deg climbs the routing needs to "
+                     "reach the 2400 m polygon) and the implementations, not from the settings or the "
+                     "deadline.\n")
+        else:
+            s.append(f"The thesis's best ({rank_th[0]}) is within 1 % of our best median COST under "
+                     "the same settings and no deadline.\n")
+        pso_ours = g["ours"].get("pso", {}).get("cost", math.inf)
+        if cost["pso"] > 1.01 * pso_ours:
+            s.append(f"PSO with Tab. 5.7's settings (one swarm of 400, stall 25): median COST "
+                     f"{cost['pso']:.0f} against {pso_ours:.0f} with ours (three seeded swarms of 300): "
+                     "our PSO's restarts and seeding, not the deadline, are what put it ahead.\n")
     s.append("Settings that still differ: " + DIFF["5.10"] + ".\n")
     s.append("Tab. 5.10 / 5.11 on the thesis's own Everest case coordinates: not measured (no "
              "Everest terrain, and no synthetic terrain shaped like the thesis's box was built).\n")
@@ -525,10 +540,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kongsvegen-seeds", type=int, default=None)
     ap.add_argument("--lpp-seeds", type=int, default=None)
     ap.add_argument("--e2e-seeds", type=int, default=None, help="SIL runs per scenario (0: none)")
+    ap.add_argument("--e2e-scenarios", default=",".join(E2E_THESIS),
+                    help=f"comma-separated SIL scenarios (default: {','.join(E2E_THESIS)})")
     ap.add_argument("--srtm-dir", default=None)
     ap.add_argument("--json", action="store_true", help="the report as JSON on stdout")
     ap.add_argument("--doc", default=None, help="also write the Markdown comparison here")
+    ap.add_argument("--from-json", default=None, metavar="FILE",
+                    help="measure nothing: render the report a --json run wrote to FILE")
     args = ap.parse_args(argv)
+    if args.from_json:
+        text = render(json.loads(Path(args.from_json).read_text()))
+        if args.doc:
+            Path(args.doc).write_text(text + "\n")
+        print(text)
+        return 0
     q = args.quick
     size = {"cases": args.cases if args.cases is not None else (2 if q else 10),
             "seeds": args.seeds if args.seeds is not None else (1 if q else 2),
@@ -563,8 +588,12 @@ def main(argv: list[str] | None = None) -> int:
             rep[key] = section_static(key, tile, n, log)
         else:
             rep["skipped"][key] = f"--{key}-seeds 0"
+    e2e_names = [n for n in args.e2e_scenarios.split(",") if n]
+    bad = [n for n in e2e_names if n not in E2E_THESIS]
+    if bad:
+        ap.error(f"--e2e-scenarios: {bad[0]!r} is not one of {', '.join(E2E_THESIS)}")
     if size["e2e_seeds"]:
-        rep["e2e"] = section_e2e(list(E2E_THESIS), size["e2e_seeds"], tile, log)
+        rep["e2e"] = section_e2e(e2e_names, size["e2e_seeds"], tile, log)
     else:
         rep["skipped"]["e2e"] = ("SIL runs take 45-180 s of wall each (the --quick mode makes "
                                  "none); run with --e2e-seeds N")
