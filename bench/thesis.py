@@ -197,16 +197,18 @@ def grade_tab_5_11(rows: list[dict[str, Any]], which: str) -> dict[str, float]:
 
 
 # ------------------------------------------------------------------ the sections
-def section_gpp(tile: Path | None, case_ids: list[int], seeds: int, log: Any) -> dict[str, Any]:
+def section_gpp(tile: Path | None, case_ids: list[int], seeds: int, log: Any,
+                rules: tuple[str, ...] = ("thesis", "ours")) -> dict[str, Any]:
     base = load_scenario("algorithms_comparison")
     built0 = build_map(base, tile)
     rows: dict[str, list[dict[str, Any]]] = {"thesis": [], "ours": []}
-    ours_algos = list(THESIS_ALGORITHMS) + [DEFAULT_ALGORITHM]
+    ours_algos = list(THESIS_ALGORITHMS) + [DEFAULT_ALGORITHM] if "ours" in rules else []
+    thesis_algos = THESIS_ALGORITHMS if "thesis" in rules else ()
     for k in case_ids:
         sc0 = base.with_case(k)
         built = for_case(built0, sc0)
         for seed in range(1, seeds + 1):
-            for algo in THESIS_ALGORITHMS:
+            for algo in thesis_algos:
                 r = gpp_run(apply_rules(sc0, "thesis", algo), built, seed)
                 rows["thesis"].append(r)
                 log(f"5.10 thesis case {k} seed {seed} {algo:11s} COST {r['cost']:8.1f} CFE "
@@ -225,12 +227,13 @@ def section_gpp(tile: Path | None, case_ids: list[int], seeds: int, log: Any) ->
             "runs": rows}
 
 
-def section_static(name: str, tile: Path | None, seeds: int, log: Any) -> dict[str, Any]:
+def section_static(name: str, tile: Path | None, seeds: int, log: Any,
+                   rule_sets: tuple[str, ...] = ("thesis", "ours")) -> dict[str, Any]:
     """Tab. 5.25 (``zywiec``) or 5.28 (``kongsvegen``): GPP plans against the expert's path."""
     sc = load_scenario(name)
     built = build_map(sc, tile)
     out: dict[str, Any] = {"seeds": seeds, "terrain": built.terrain_source}
-    for rules in ("thesis", "ours"):
+    for rules in rule_sets:
         s = apply_rules(sc, rules)
         ref = fly_expert(s, built).to_dict()
         ref["eee_thesis_wh"] = thesis_eee_wh(ref["ft_s"], sc.id)
@@ -499,13 +502,13 @@ def render(rep: dict[str, Any]) -> str:
             b, n = z[rules]["beat_reference"], z[rules]["runs"]
             s.append(f"Ours, {lab}: FT {b['ft_s']}/{n}, LEN {b['len_m']}/{n}, EEE {b['eee_wh']}/{n}, "
                      f"all three {b['all_three']}/{n}, smoother {b['smoother']}/{n}.\n")
-        ncol_ref = z["ours"]["reference"]["ncol"] if z else 0
+        ncol_ref = max((z[r]["reference"]["ncol"] for r in ("thesis", "ours") if r in z), default=0)
         if ncol_ref and ref["ncol"] == 0:
             s.append(f"Gap: our expert's path collides (NCOL {ncol_ref}) where the thesis's did not: "
                      "with no turn points at the lane ends the follower loops wide outside the "
                      "pattern, into the 200 m horizontal margin of the hills beside it; the "
                      "thesis's expert placed its own points (not published).\n")
-        if z and z["thesis"]["success"] < z["thesis"]["runs"]:
+        if "thesis" in z and z["thesis"]["success"] < z["thesis"]["runs"]:
             s.append("Gap: under thesis rules some plans fail the table's FT limit: it is eq. (5.11) "
                      "over the thesis's unpublished (smaller) pattern, our polygon's lanes alone are "
                      "longer than what it stands for.\n")
@@ -517,12 +520,24 @@ def render(rep: dict[str, Any]) -> str:
         rows = [[f"Tab. {t}", n, f"{c}/30", "not measured", "not measured"]
                 for n, (t, c) in E2E_THESIS.items()]
     else:
-        rows = [[f"Tab. {t}", n, f"{c}/30",
-                 f"{e[n]['success_thesis_rules']}/{e[n]['runs']}" if n in e else "not measured",
-                 f"{e[n]['success_ours']}/{e[n]['runs']}" if n in e else "not measured"]
-                for n, (t, c) in E2E_THESIS.items()]
-    s.append(md_table(["table", "scenario", "thesis success", "ours, thesis rules",
-                       "ours, our rules"], rows) + "\n")
+        rows = []
+        for n, (t, c) in E2E_THESIS.items():
+            rs = e.get(n, {}).get("rows", [])
+            fts = [r["ft_s"] for r in rs if "ft_s" in r]
+            rows.append([f"Tab. {t}", n, f"{c}/30",
+                         f"{e[n]['success_thesis_rules']}/{e[n]['runs']}" if n in e else "not measured",
+                         f"{e[n]['success_ours']}/{e[n]['runs']}" if n in e else "not measured",
+                         THESIS_FT_BOUND_S[n].seconds, max(fts) if fts else None,
+                         max((r["ft_bound_ours_s"] for r in rs if "ft_bound_ours_s" in r), default=None),
+                         max((r["lpp_ct_max_s"] for r in rs if "lpp_ct_max_s" in r), default=None)])
+        fails = [f"{n} seed {r['seed']}: {'; '.join(r.get('thesis_failures') or r['failures'])}"
+                 for n, v in e.items() for r in v["rows"] if not r["thesis"]]
+        if fails:
+            s.append("Failures under thesis rules: " + " | ".join(fails) + ".\n")
+    head = ["table", "scenario", "thesis success", "ours, thesis rules", "ours, our rules"]
+    if e is not None:
+        head += ["thesis FT limit s", "FT max s", "our FT bound s", "LPP CT max s"]
+    s.append(md_table(head, rows) + "\n")
     s.append("Thesis rules here: the table's FT limit, NCOL = 0, LPP CT <= 4.55 s, the first GPP "
              "attempt only. Settings that still differ: " + DIFF["e2e"] + ".\n")
     s.append("## Not done\n")
@@ -534,6 +549,8 @@ def render(rep: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="a small run (under 10 minutes)")
+    ap.add_argument("--rules", choices=("both", "thesis", "ours"), default="both",
+                    help="which rules to plan under (default both; a SIL run is judged by both)")
     ap.add_argument("--cases", type=int, default=None, help="AlgorithmsComparisonGPP cases 1..N")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per case and algorithm")
     ap.add_argument("--zywiec-seeds", type=int, default=None)
@@ -569,10 +586,12 @@ def main(argv: list[str] | None = None) -> int:
 
     d = Path(args.srtm_dir) if args.srtm_dir else srtm_dir()
     tile = d if (d / "N49E019.hgt").is_file() else None
+    rule_sets = ("thesis", "ours") if args.rules == "both" else (args.rules,)
     t0, load0 = time.monotonic(), load_average()
     rep: dict[str, Any] = {"skipped": {}}
     if size["cases"] and size["seeds"]:
-        rep["gpp"] = section_gpp(tile, list(range(1, size["cases"] + 1)), size["seeds"], log)
+        rep["gpp"] = section_gpp(tile, list(range(1, size["cases"] + 1)), size["seeds"], log,
+                                 rule_sets)
     else:
         rep["skipped"]["gpp"] = "--cases 0 or --seeds 0"
     if size["lpp_seeds"]:
@@ -585,7 +604,7 @@ def main(argv: list[str] | None = None) -> int:
     for key in ("zywiec", "kongsvegen"):
         n = size[f"{key}_seeds"]
         if n:
-            rep[key] = section_static(key, tile, n, log)
+            rep[key] = section_static(key, tile, n, log, rule_sets)
         else:
             rep["skipped"][key] = f"--{key}-seeds 0"
     e2e_names = [n for n in args.e2e_scenarios.split(",") if n]
@@ -593,11 +612,13 @@ def main(argv: list[str] | None = None) -> int:
     if bad:
         ap.error(f"--e2e-scenarios: {bad[0]!r} is not one of {', '.join(E2E_THESIS)}")
     if size["e2e_seeds"]:
+        from gcs.mission_runner.procs import exit_on_sigterm
+        exit_on_sigterm()          # a `kill` of the bench stops the current SIL run's processes too
         rep["e2e"] = section_e2e(e2e_names, size["e2e_seeds"], tile, log)
     else:
         rep["skipped"]["e2e"] = ("SIL runs take 45-180 s of wall each (the --quick mode makes "
                                  "none); run with --e2e-seeds N")
-    rep["meta"] = {"quick": q, "size": ", ".join(f"{k} {v}" for k, v in size.items()),
+    rep["meta"] = {"quick": q, "rules": list(rule_sets), "size": ", ".join(f"{k} {v}" for k, v in size.items()),
                    "sizes": size, "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                    "commit": commit(), "load_start": load0, "load_end": load_average(),
                    "wall_s": time.monotonic() - t0, "terrain_tile": str(tile) if tile else None}
