@@ -17,10 +17,16 @@ the MIL, "how many of N plans beat it"), and the SIL end-to-end ones 5.19 / 5.21
 5.29 (via `gcs.mission_runner`, only with ``--e2e-seeds N``: 45-180 s of wall per run).
 
 ``--quick``: AlgorithmsComparisonGPP cases 1-2 x 1 seed, Żywiec 3 seeds, Kongsvegen 2 seeds, LPP
-1 seed, no SIL runs (about 6 minutes on the shared 2-core machine). The default (full) run:
-10 cases x 2 seeds, Żywiec 30, Kongsvegen 10, LPP 5 seeds, SIL 2 seeds per scenario (estimated
-45-55 minutes; the thesis's own sizes are 10 x 5, 30, 30, 30 and 30). ``--doc PATH`` writes the
-Markdown comparison (docs/thesis-comparison.md is generated so, never edited by hand).
+1 seed, no SIL runs. The default (full) run: 10 cases x 2 seeds, Żywiec 30, Kongsvegen 10, LPP 5
+seeds, SIL 2 seeds per scenario (the thesis's own sizes are 10 x 5, 30, 30, 30 and 30).
+``--doc PATH`` writes the Markdown comparison (docs/thesis-comparison.md is generated so, never
+edited by hand); ``--from-json FILE`` re-renders a saved ``--json`` report without measuring.
+
+Measured 2026-12-19 on the shared 2-core machine, commit 4d52e8a: ``--quick`` 476 s of wall at
+load average 8-15 (1 min 51 s of CPU: on an idle machine about 2-3 minutes); SIL runs with
+``--e2e-seeds 1``: adaptive_lpp3 + zywiec_linkloss 98 s, adaptive_lpp1 + adaptive_lpp2 +
+kongsvegen 401 s (load 7-13), all five passed under both rules. The full run was not timed
+(estimate from these: 45-60 minutes at that load).
 """
 
 from __future__ import annotations
