@@ -51,7 +51,7 @@ sys.path.insert(0, str(BENCH))
 import _no_shadow  # noqa: E402,F401  (bench/onboard.py must not shadow the onboard package)
 
 from gcs.gpp.build import build_map, for_case  # noqa: E402
-from gcs.gpp.expert import fly_expert  # noqa: E402
+from gcs.gpp.expert import expert_path, fly_expert  # noqa: E402
 from gcs.gpp.pipeline import plan_scenario  # noqa: E402
 from gcs.gpp.scenario import DEFAULT_ALGORITHM, load_scenario  # noqa: E402
 from gcs.gpp.thesis_rules import (REMAINING_OPTIMIZER_DIFFERENCES, THESIS_ALGORITHMS,  # noqa: E402
@@ -243,6 +243,8 @@ def section_static(name: str, tile: Path | None, seeds: int, log: Any,
         s = apply_rules(sc, rules)
         ref = fly_expert(s, built).to_dict()
         ref["eee_thesis_wh"] = thesis_eee_wh(ref["ft_s"], sc.id)
+        straight = fly_expert(s, built, expert_path(s, built, loiters=False)).to_dict()
+        straight["eee_thesis_wh"] = thesis_eee_wh(straight["ft_s"], sc.id)
         runs = []
         for seed in range(1, seeds + 1):
             r = gpp_run(s, built, seed)
@@ -258,6 +260,12 @@ def section_static(name: str, tile: Path | None, seeds: int, log: Any,
         beat["all_three"] = sum(m["ft_s"] < ref["ft_s"] and m["len_m"] < ref["len_m"]
                                 and m[eee_key] < ref[eee_key] for m in mil)
         beat["smoother"] = sum(m["smoo"] > ref["smoo"] for m in mil)
+        beat_straight = {k: sum(m[k] < straight[k] for m in mil) for k in ("ft_s", "len_m")}
+        beat_straight["eee_wh"] = sum(m[eee_key] < straight[eee_key] for m in mil)
+        beat_straight["all_three"] = sum(
+            m["ft_s"] < straight["ft_s"] and m["len_m"] < straight["len_m"]
+            and m[eee_key] < straight[eee_key] for m in mil)
+        beat_straight["smoother"] = sum(m["smoo"] > straight["smoo"] for m in mil)
         out[rules] = {
             "algorithm": runs[0]["algo"] if runs else None, "ft_bound_s": mil[0]["ft_bound_s"] if mil else None,
             "success": sum(m["passed"] for m in mil), "runs": len(mil),
@@ -267,6 +275,7 @@ def section_static(name: str, tile: Path | None, seeds: int, log: Any,
                          "cfe": median([r["cfe"] for r in runs]),
                          "cost": median([r["cost"] for r in runs])},
             "reference": ref, "beat_reference": beat, "eee_definition": eee_key,
+            "reference_straight": straight, "beat_reference_straight": beat_straight,
             "rows": [{"seed": r["seed"], "cost": r["cost"], "cfe": r["cfe"], "ct_s": r["ct_s"],
                       **{k: r["mil"][k] for k in ("ft_s", "len_m", "smoo", "eee_wh",
                                                   "eee_thesis_wh", "ncol", "passed")}}
@@ -466,8 +475,9 @@ def render(rep: dict[str, Any]) -> str:
         else:
             s.append(f"{z['seeds']} GPP seed(s) per rule set ({z['terrain']} terrain); the expert's path "
                      "is written by rule (`gcs/gpp/expert.py`: a lawnmower over the predicted pollution "
-                     "disc with the scenario's lane spacing, straight legs, climb loiters), flown in the "
-                     "MIL. EEE (thesis) = the thesis's EEE / FT ratio x FT.\n")
+                     "disc with the scenario's lane spacing, straight legs, climb loiters where a 2 deg "
+                     "climb does not fit the leg; also without them, the brief's literal rule), flown in "
+                     "the MIL. EEE (thesis) = the thesis's EEE / FT ratio x FT.\n")
         head = ["column", "algorithm", "success", "FT bound s", "FT s", "LEN m", "SMOO", "EEE Wh (ours)",
                 "EEE Wh (thesis def.)", "NCOL"]
         ref = thesis["reference"]
@@ -487,13 +497,17 @@ def render(rep: dict[str, Any]) -> str:
         for rules in [r for r in ("thesis", "ours") if r in z]:
             o = z[rules]
             md = o["median"]
-            rows.append([f"ours, {rules} rules (median)", o["algorithm"], f"{o['success']}/{o['runs']}",
+            lab_r = "thesis" if rules == "thesis" else "our"
+            rows.append([f"ours, {lab_r} rules (median)", o["algorithm"], f"{o['success']}/{o['runs']}",
                          o["ft_bound_s"], md["ft_s"], md["len_m"], md["smoo"], md["eee_wh"],
                          md["eee_thesis_wh"], "-"])
-            rf = o["reference"]
-            rows.append([f"our expert, {rules} rules", "expert", "passed" if rf["passed"] else "FAILED",
-                         rf["ft_bound_s"], rf["ft_s"], rf["len_m"], rf["smoo"], rf["eee_wh"],
-                         rf["eee_thesis_wh"], rf["ncol"]])
+            for lab, rk in (("", "reference"), (", straight legs only", "reference_straight")):
+                rf = o.get(rk)
+                if rf is None:
+                    continue
+                rows.append([f"our expert{lab}, {lab_r} rules", "expert",
+                             "passed" if rf["passed"] else "FAILED", rf["ft_bound_s"], rf["ft_s"],
+                             rf["len_m"], rf["smoo"], rf["eee_wh"], rf["eee_thesis_wh"], rf["ncol"]])
         s.append(md_table(head, rows) + "\n")
         if key == "zywiec":
             s.append(f"Plans better than the reference: thesis {thesis['beat_ft_len_eee']} of 30 in FT, LEN "
@@ -505,9 +519,15 @@ def render(rep: dict[str, Any]) -> str:
         for lab, rules in (("thesis rules", "thesis"), ("our rules", "ours")):
             if rules not in z:
                 continue
-            b, n = z[rules]["beat_reference"], z[rules]["runs"]
-            s.append(f"Ours, {lab}: FT {b['ft_s']}/{n}, LEN {b['len_m']}/{n}, EEE {b['eee_wh']}/{n}, "
-                     f"all three {b['all_three']}/{n}, smoother {b['smoother']}/{n}.\n")
+            n = z[rules]["runs"]
+            for which, bk in (("the expert", "beat_reference"),
+                              ("the straight-leg expert", "beat_reference_straight")):
+                b = z[rules].get(bk)
+                if b is None:
+                    continue
+                s.append(f"Ours, {lab}, better than {which}: FT {b['ft_s']}/{n}, LEN {b['len_m']}/{n}, "
+                         f"EEE {b['eee_wh']}/{n}, all three {b['all_three']}/{n}, smoother "
+                         f"{b['smoother']}/{n}.\n")
         ncol_ref = max((z[r]["reference"]["ncol"] for r in ("thesis", "ours") if r in z), default=0)
         if ncol_ref and ref["ncol"] == 0:
             s.append(f"Gap: our expert's path collides (NCOL {ncol_ref}) where the thesis's did not: "
