@@ -528,6 +528,11 @@ def render(rep: dict[str, Any]) -> str:
                 s.append(f"Ours, {lab}, better than {which}: FT {b['ft_s']}/{n}, LEN {b['len_m']}/{n}, "
                          f"EEE {b['eee_wh']}/{n}, all three {b['all_three']}/{n}, smoother "
                          f"{b['smoother']}/{n}.\n")
+        if any("reference_straight" in z[r] for r in ("thesis", "ours") if r in z):
+            s.append("The straight-leg variant reaches neither the lanes' altitude nor the goal's where "
+                     "a 2 deg climb does not fit its leg (the MIL's goal test is horizontal), so it is "
+                     "shorter than a flight of the mission; the loiter variant is the like-for-like "
+                     "reference.\n")
         ncol_ref = max((z[r]["reference"]["ncol"] for r in ("thesis", "ours") if r in z), default=0)
         if ncol_ref and ref["ncol"] == 0:
             s.append(f"Gap: our expert's path collides (NCOL {ncol_ref}) where the thesis's did not: "
