@@ -44,7 +44,7 @@ from shared.flight.energy import power_required_w
 from shared.sil import telemetry as tm
 from shared.sil.config import SilConfig
 from shared.sil.errors import SilError
-from shared.sil.failsafe import FailsafeMonitor, FailsafeOutput
+from shared.sil.failsafe import NEEDS_POSITION, FailsafeMonitor, FailsafeOutput
 from shared.sil.geofence import Geofence
 from shared.sil.items import MissionItem, MissionType
 from shared.sil.mavlink import MAVLinkMessage, mavlink2 as M
@@ -124,6 +124,7 @@ class AutopilotCore:
         self._records: list[dict[str, Any]] = []
         self._battery_warned = 1.0
         self._reached_repeats = 0
+        self.drop_item_reached = False     # fault: no MISSION_ITEM_REACHED leaves (a lossy downlink)
         self._p_max_w = float(power_required_w(aircraft.va_cmd_mps, config.start_alt_amsl_m,
                                                aircraft.gamma_max_rad, aircraft))
         self._snapshot = self._make_snapshot()
@@ -275,7 +276,8 @@ class AutopilotCore:
     def _apply_nav_events(self, events: list[NavEvent]) -> None:
         for ev in events:
             if ev.kind == "item_reached":
-                self._outbox.append(M.MAVLink_mission_item_reached_message(ev.seq))
+                if not self.drop_item_reached:
+                    self._outbox.append(M.MAVLink_mission_item_reached_message(ev.seq))
                 self._reached_repeats = 0
                 self.record("item_reached", seq=ev.seq)
             elif ev.kind == "current_changed":
@@ -343,6 +345,8 @@ class AutopilotCore:
         if not self.failsafe.allows_mode_change():
             return int(M.MAV_RESULT_TEMPORARILY_REJECTED)
         try:
+            if mode in NEEDS_POSITION and not self.failsafe.position_valid:
+                raise SilError(f"mode {mode.value} needs a global position (GPS lost)")
             self.set_mode(mode, **kw)
         except SilError as exc:
             self.statustext(M.MAV_SEVERITY_CRITICAL, f"Switching to {mode.value} is currently "
@@ -492,8 +496,14 @@ class AutopilotCore:
         self.frozen = self._snapshot if frozen else None
         self.record("telemetry_frozen" if frozen else "telemetry_unfrozen")
 
+    def set_drop_item_reached(self, drop: bool) -> None:
+        """Fault: every MISSION_ITEM_REACHED (and its repeats) is lost on the way out."""
+        self.drop_item_reached = drop
+        self.record("item_reached_dropping" if drop else "item_reached_restored")
+
     def set_gps_lost(self, lost: bool) -> None:
         self.gps_lost_at = self._snapshot if lost else None
+        self.failsafe.set_gps_lost(lost, self.t_s)
         self.record("gps_lost" if lost else "gps_restored")
         if lost:
             self.statustext(M.MAV_SEVERITY_CRITICAL, "GPS fix lost")
@@ -525,7 +535,7 @@ class AutopilotCore:
         s = self.reported_snapshot()
         out = [self.stream_message(n, s) for n in names]
         if "MISSION_CURRENT" in names and self.nav.items and self.nav.seq_reached >= 0 \
-                and self._reached_repeats < REACHED_REPEATS:
+                and self._reached_repeats < REACHED_REPEATS and not self.drop_item_reached:
             self._reached_repeats += 1
             out.append(M.MAVLink_mission_item_reached_message(self.nav.seq_reached))
         return out
