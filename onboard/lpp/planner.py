@@ -388,34 +388,38 @@ class LocalPathPlanner:
                 if vp is None or self._bound_m(q, w, flat=False) < vp.length_m - 1.0]
         if not fits or not q.budget.fits(q.budget.worst_s["verify"]):
             return vp
-        with q.budget.timed("verify"):
-            checked = verify_many(fits, self.env, self.world.is_free, self.config.verify_step_m)
+        with q.budget.timed("verify"):       # the wind checks count as verification
+            held = [self._held(q, wp) for wp, _ in
+                    verify_many(fits, self.env, self.world.is_free, self.config.verify_step_m)]
         best = vp
-        for wp, _ in checked:
-            wp = self._accepted(q, wp)
-            if wp is not None and wp.beats(best):
-                best = wp
+        for wp in held:
+            if wp is not None:
+                wp = self._buffer_checked(wp)
+                if wp.beats(best):
+                    best = wp
         return best
 
     def _verify(self, q: _Query, poses: FloatArray) -> tuple[VerifiedPath | None, str]:
         with q.budget.timed("verify"):
             vp, why = verify_through(poses, self.env, self.world.is_free, self.config.verify_step_m)
-            ok = self._accepted(q, vp)
+            ok = self._held(q, vp)
+            ok = None if ok is None else self._buffer_checked(ok)
             return ok, (why if vp is None or ok is not None else q.wind_reason)
 
-    def _accepted(self, q: _Query, vp: VerifiedPath | None) -> VerifiedPath | None:
+    def _held(self, q: _Query, vp: VerifiedPath | None) -> VerifiedPath | None:
         """A path free in the obstacle map, if its ground track can be held in the map's wind
-        (`PlanningWorld.ground_track_problem`), with its follower buffer checked; else None."""
-        if vp is None:
-            return None
+        (`PlanningWorld.ground_track_problem`) and the altitudes the autopilot commands over its
+        lifted waypoints are free (`_commanded_problem`); else None. Still air: ``vp``."""
+        if vp is None or self.world.wind is None:
+            return vp
         why = self.world.ground_track_problem(vp.samples, q.problem.t_s)
-        if why is None and self.world.wind is not None:
+        if why is None:
             why = self._commanded_problem(vp)
         if why is not None:
             q.wind_rejected += 1
             q.wind_reason = f"ground track in the wind: {why}"
             return None
-        return self._buffer_checked(vp)
+        return vp
 
     def _commanded_problem(self, vp: VerifiedPath) -> str | None:
         """None if the altitudes the autopilot commands over the lifted waypoints of ``vp``
