@@ -119,6 +119,7 @@ class Supervisor:
         self.monitor = LinkMonitor(now, lease_s=lease_s, grace_s=cfg.grace_s, presence=presence)
         self.trusted_clock = TrustedClock(ClockPolicy(cfg.security.trusted_time), adapters.autopilot,
                                           unix_ns=unix_clock_ns, mono_ns=clock_ns, synced=clock_synced)
+        adapters.planner.use_clock(self.trusted_clock.now_ns)   # mission time -> the wind's time axis
         trusted = {k.key_id: Ed25519PublicKey.from_public_bytes(k.raw) for k in cfg.security.trusted_keys}
         replay = self.store.load_replay()
         lost = replay.status is LoadStatus.CORRUPT

@@ -5,7 +5,9 @@ event loop) and converts between WGS84 waypoints and the bundle's map frame (x e
 AMSL, heading clockwise from north). `FakePlanner` draws a straight line (or replays scripted
 statuses) for tests. Both: ``await update_map(path, bundle)``, ``await plan(start, goal,
 budget_s) -> PlanOutcome``, ``cancel()`` (the running query resolves CANCELLED soon after),
-``await close()`` (idempotent).
+``await close()`` (idempotent), ``use_clock(utc_now_ns)``: the daemon's trusted UTC (None while
+it has none), from which each query's wind time is taken (`MapBundle.wind_time_s`: a forecast
+map is read at the hour the aircraft flies in, a map without a UTC time base at its first time).
 
 ``plan`` never raises for a planning outcome: ``PlanOutcome.status`` is a
 `shared.planning.PlannerStatus` (the LPP's; CRASH when its worker died and was restarted;
@@ -18,7 +20,7 @@ from __future__ import annotations
 import asyncio
 import math
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -45,6 +47,11 @@ class Planner(Protocol):
     async def plan(self, start: Waypoint, goal: Waypoint, budget_s: float) -> PlanOutcome: ...
     def cancel(self) -> None: ...
     async def close(self) -> None: ...
+    def use_clock(self, utc_now_ns: Callable[[], int | None]) -> None: ...
+
+
+def _no_clock() -> int | None:
+    return None
 
 
 class LppPlanner:
@@ -52,7 +59,19 @@ class LppPlanner:
         from onboard.lpp.worker import LocalPlanner
         self._lpp = LocalPlanner(config, seed=seed)
         self._frame: Any = None
+        self._bundle: Any = None
         self._handle: Any = None
+        self._utc_now_ns: Callable[[], int | None] = _no_clock
+
+    def use_clock(self, utc_now_ns: Callable[[], int | None]) -> None:
+        self._utc_now_ns = utc_now_ns
+
+    def wind_time_s(self) -> float:
+        """The wind-axis time of now for the loaded map (0.0 before a map or a trusted UTC)."""
+        if self._bundle is None:
+            return 0.0
+        ns = self._utc_now_ns()
+        return self._bundle.wind_time_s(None if ns is None else ns / 1e9)
 
     async def start(self) -> None:
         await self._lpp.start()
@@ -64,7 +83,7 @@ class LppPlanner:
             await self._lpp.update_map(path)
         except LppError as exc:
             raise PlannerError(str(exc)) from exc
-        self._frame = bundle.frame
+        self._frame, self._bundle = bundle.frame, bundle
 
     def _pose(self, w: Waypoint) -> np.ndarray:
         p = self._frame.map_from_lla(w.lat_deg, w.lon_deg, w.alt_amsl_m)[0]
@@ -76,7 +95,7 @@ class LppPlanner:
         if self._frame is None:
             return PlanOutcome(PlannerStatus.ABORTED, reason="no map loaded in the planner")
         try:
-            problem = LocalProblem(self._pose(start), self._pose(goal), budget_s)
+            problem = LocalProblem(self._pose(start), self._pose(goal), budget_s, t_s=self.wind_time_s())
             self._handle = await self._lpp.submit(problem)
             res = await self._handle
         except LppError as exc:
@@ -109,6 +128,10 @@ class FakePlanner:
         self.maps: list[Path] = []
         self._cancel = asyncio.Event()
         self.closed = False
+        self.utc_now_ns: Callable[[], int | None] = _no_clock
+
+    def use_clock(self, utc_now_ns: Callable[[], int | None]) -> None:
+        self.utc_now_ns = utc_now_ns
 
     async def start(self) -> None:
         pass

@@ -322,6 +322,16 @@ class MapBundle:
                            "with a map built for the launch time (map build --launch-utc)")
         return float((launch_utc - self.wind_t0()).total_seconds())
 
+    def wind_time_s(self, utc_unix_s: float | None) -> float:
+        """Wind-axis time [s] of the UTC instant ``utc_unix_s`` (the onboard clock mapped onto
+        eq. (3.9)'s time axis): ``utc - wind_t0_utc`` held within the wind's time axis. 0.0 (the
+        wind's first time) without a UTC time base, without wind or without a trusted UTC."""
+        t0 = self.wind_t0()
+        if t0 is None or self.wind is None or utc_unix_s is None or not math.isfinite(utc_unix_s):
+            return 0.0
+        t = self.wind.t_s
+        return float(min(max(utc_unix_s - t0.timestamp(), float(t[0])), float(t[-1])))
+
     def layers(self) -> dict[str, Any]:
         """The present layers by name (terrain first)."""
         return {n: getattr(self, n) for n in _LAYER_NAMES if getattr(self, n) is not None}
