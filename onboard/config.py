@@ -126,6 +126,7 @@ class PlannerConfig:
     replan_period_s: float = 0.0
     hold_min_alt_amsl_m: float = 0.0
     lpp: Mapping[str, Any] = field(default_factory=dict)   # extra onboard.lpp PlannerConfig parameters
+    standby_rth: bool = True           # keep a verified return home ready (onboard/core/mission/standby.py)
 
     def lpp_config(self) -> Any:
         """The `onboard.lpp.config.PlannerConfig` of these settings (validated there)."""
@@ -292,12 +293,13 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     except PlanError as exc:
         raise ConfigError(str(exc)) from None
 
-    pl = r.section(top.get("planner", {}), "planner", set(PLANNER_FIELDS) | {"name", "lpp"})
+    pl = r.section(top.get("planner", {}), "planner", set(PLANNER_FIELDS) | {"name", "lpp", "standby_rth"})
     num = {k: r.field(pl, k, "planner", f) for k, f in PLANNER_FIELDS.items()}
     lpp = pl.get("lpp", {}) or {}
     if not isinstance(lpp, Mapping):
         raise ConfigError(f"planner.lpp: expected a mapping of LPP parameters, got {lpp!r}")
-    planner = PlannerConfig(r.string(pl, "name", "planner") if "name" in pl else None, lpp=dict(lpp), **num)
+    planner = PlannerConfig(r.string(pl, "name", "planner") if "name" in pl else None, lpp=dict(lpp),
+                            standby_rth=r.boolean(pl, "standby_rth", "planner", default=True), **num)
     try:
         planner.lpp_config()
     except ValueError as exc:      # LppError names the parameter

@@ -26,6 +26,7 @@ class CoreConfig:
     autopilot_retry_s: float = 2.0       # retry a failed autopilot action after this
     params: ParamPolicy = field(default_factory=ParamPolicy)   # autopilot parameters checked at connect
     faults: FaultPolicy = field(default_factory=FaultPolicy)   # GPS loss, frozen telemetry, energy reserve
+    standby_rth: bool = True             # keep a verified return home ready (`standby`)
 
     def __post_init__(self) -> None:
         for name in ("lookahead_s", "planner_budget_s", "retry_s", "goal_tolerance_m", "autopilot_retry_s"):

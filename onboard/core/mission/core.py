@@ -46,7 +46,7 @@ from typing import Any
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
 from onboard.core.mission import (autopilot_events, autopilot_params, faults, gates, goals, ledger, notices, policy,
-                                  snapshot)
+                                  snapshot, standby)
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
@@ -81,11 +81,11 @@ class MissionCore:
         self.faults = faults.FaultState(config.faults)
         self.params = autopilot_params.ParamState()
         self.notices = notices.Notices()
+        self.standby = standby.StandbyReturn()       # the return home kept ready (`standby`)
         self.plan: Plan | None = None
         self.mission: Mission | None = None          # what the autopilot has (or will get)
-        self.mission_map_id = ""                     # the map active when `mission` was made
         self.current_seq = -1                        # the mission item being flown to
-        self.map_bundle_id = self.map_checksum = ""
+        self.map_bundle_id = self.map_checksum = self.mission_map_id = ""   # the last: `mission`'s map
         self.checker: PathChecker | None = None
         self.link = LinkState.SUSPECT
         self.vehicle = VehicleState()
@@ -126,7 +126,7 @@ class MissionCore:
             case LinkChanged():
                 self._on_link(event.state)
             case PlannerResult():
-                policy.on_result(self, event)
+                standby.on_result(self, event) or policy.on_result(self, event)
             case ActionDone():
                 ledger.on_done(self, event)
             case Tick():
@@ -185,15 +185,15 @@ class MissionCore:
         """An autopilot action, now or when the autopilot is back (`ledger.ActionLedger`)."""
         self._out += self.ledger.send(action, self.vehicle.connected)
 
-    def upload(self, mission: Mission, start: bool) -> None:
-        """Give ``mission`` to the autopilot; flown at once from the first item still ahead, else
-        it waits (in Mission mode PX4 would fly a changed mission at once: hold first)."""
+    def upload(self, mission: Mission, start: bool, first_part: int = 0) -> None:
+        """Give ``mission`` to the autopilot; flown at once from the first item still ahead (its
+        ``first_part`` first), else it waits (in Mission mode PX4 would fly it at once: hold first)."""
         if not start and self.vehicle.in_air and self.vehicle.flight_mode == "MISSION":
             self.hold()
         self.mission, self.mission_map_id = mission, self.map_bundle_id
         self.current_seq = goals.first_item(self.vehicle.pose, mission.points) if start else 0
         self.tracker.remap(mission.points)
-        self.send(UploadMission(self.new_id(), mission, start, self.current_seq))
+        self.send(UploadMission(self.new_id(), mission, start, self.current_seq, first_part=first_part))
         if start:
             self.ledger.forget("mode")
 
@@ -245,7 +245,7 @@ class MissionCore:
         if state is old:
             return
         if state is LinkState.LOST and self.state in RTH_ON_LINK_LOSS:
-            self.rth("link_lost")
+            standby.fly(self, "link_lost") or self.rth("link_lost")
         elif state is LinkState.LOST:
             log.info("gcs link lost in %s: no action", self.state.value,
                      extra={"event": "link_lost_ignored", "state": self.state.value})
@@ -262,4 +262,5 @@ class MissionCore:
                 and self.now_ns - self.last_replan_ns >= int(self.cfg.replan_period_s * 1e9)):
             self.last_replan_ns = self.now_ns
             self.replan_next("periodic")
+        standby.maybe_plan(self)
 

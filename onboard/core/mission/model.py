@@ -123,6 +123,7 @@ class UploadMission:
     start: bool
     current_seq: int = 0
     expect_mode: str | None = None
+    first_part: int = 0     # > 0 with ``start``: its first items flown first, then all (`standby`)
 
 
 @dataclass(frozen=True)
