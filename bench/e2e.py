@@ -48,7 +48,7 @@ from gcs.mission_runner.run import MissionRunner  # noqa: E402
 from gcs.mission_runner.scenarios import ALL, LPP_SCENARIOS, FirstPlanFailed, prepare  # noqa: E402
 from shared.paths import srtm_dir as default_srtm_dir  # noqa: E402
 
-NEEDS_SRTM = set(LPP_SCENARIOS) | {"zywiec", "zywiec_linkloss"}
+NEEDS_SRTM = set(LPP_SCENARIOS) | {"zywiec", "zywiec_linkloss", "zywiec_gfs_linkloss"}
 
 
 def main(argv: list[str] | None = None) -> int:

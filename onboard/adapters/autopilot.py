@@ -44,18 +44,7 @@ from typing import Protocol
 from shared.plan import GeoPoint, Pose
 from onboard.core.mission.geometry import R_EARTH_M, horizontal_distance_m
 from onboard.core.mission.model import VehicleState
-
-
-class AutopilotError(RuntimeError):
-    """An autopilot request failed (timeout, rejected, not connected); the message says why."""
-
-
-class ModeTakenError(AutopilotError):
-    """A mode change not made: the autopilot is in ``mode``, which it switched to on its own."""
-
-    def __init__(self, message: str, mode: str) -> None:
-        super().__init__(message)
-        self.mode = mode
+from onboard.errors import AutopilotError, ModeTakenError  # noqa: F401  (re-exported)
 
 
 def check_mode(name: str, expect_mode: str | None, target: str, current: str, own: str | None) -> None:
