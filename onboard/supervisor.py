@@ -14,10 +14,11 @@ The layers and the path of an event through them: docs/architecture.md.
 
 Start-up: the persisted snapshot (plan, mission, progress, map) is restored first, the link and the
 services start, READY=1 is sent as soon as they run (the autopilot may still be absent: the status
-says "waiting for the autopilot"); the LPP worker and the map load in the background. On the first
-autopilot connection after a restart the persisted mission is *ensured* (kept when the autopilot
-already has it), never replaced by another one. A corrupt or unusable snapshot never stops the
-start (it is logged and moved aside); a lost replay table makes the verifier refuse every request
+says "waiting for the autopilot"); the LPP worker and the map load in the background. On every
+autopilot connection, reconnection or restart the core's mission is *ensured* (kept when the
+autopilot already has it), never replaced by another one. A corrupt, unusable or lost snapshot
+never stops the start (it is logged and moved aside): the core then adopts what the autopilot
+flies (`onboard.core.recovery`); a lost replay table makes the verifier refuse every request
 until a full window of trusted time has passed (`shared.plan.signing`).
 
 Trust: the ground link's presence comes from signed heartbeats (`onboard.core.link.Presence`),
@@ -77,7 +78,7 @@ def core_config(cfg: OnboardConfig) -> CoreConfig:
     return CoreConfig(home=cfg.home, lookahead_s=p.lookahead_s, planner_budget_s=p.budget_s,
                       max_plan_attempts=p.max_attempts, retry_s=p.retry_s, goal_tolerance_m=p.goal_tolerance_m,
                       deviation_m=p.deviation_m, replan_period_s=p.replan_period_s,
-                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m)
+                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m, max_mission_items=cfg.limits.max_mission_items)
 
 
 @dataclass
@@ -129,6 +130,8 @@ class Supervisor:
                                  clock_ns=self.trusted_clock.now_ns, last_seq=restore_heartbeat_margin(replay.last_seq),
                                  table_lost=lost, floor_unix_ns=replay.floor_unix_ns)
         self.persist = PersistService(self.store)
+        if not self.core.adopter.wanted:                  # from now on a missing state file was lost
+            self.persist.save_state(self.core.snapshot())
         self.ap_service = AutopilotService(adapters.autopilot, self._post)
         self.planner_service = PlannerService(adapters.planner, self._post)
         self.mission = MissionService(self.core, self.monitor, on_autopilot=self.ap_service.submit,
@@ -150,18 +153,21 @@ class Supervisor:
         self.map_ready = asyncio.Event()
 
     def _restore_core(self, ccfg: CoreConfig, now: int) -> MissionCore:
-        """The persisted core, or an idle one when the state is missing, corrupt or unusable (logged)."""
+        """The persisted core; without a usable one (corrupt, unusable, or missing from a folder used
+        before: the state is written at every start) a core that adopts the autopilot's truth
+        (`MissionCore.lost`); a fresh folder starts idle."""
         status, snap = self.store.load_state_status()
-        if status is LoadStatus.CORRUPT:
-            log.error("persisted state corrupt; starting idle (hook: adopt the autopilot's truth, "
-                      "onboard.core.recovery)", extra={"event": "state_lost"})
+        why = {LoadStatus.CORRUPT: "corrupt", LoadStatus.MISSING: "missing"}.get(status, "")
         if snap is not None:
             try:
                 return MissionCore.restore(ccfg, now, snap)
             except Exception as exc:          # any content: never a crash loop under systemd
-                log.error("persisted state unusable (%s: %s); starting idle", type(exc).__name__, exc,
+                log.error("persisted state unusable (%s: %s)", type(exc).__name__, exc,
                           extra={"event": "restore_failed", "error": str(exc)})
-        return MissionCore(ccfg, now)
+                why = f"unusable ({type(exc).__name__})"
+        if status is LoadStatus.MISSING and self.store.fresh:
+            return MissionCore(ccfg, now)
+        return MissionCore.lost(ccfg, now, why)
 
     def _map_guard(self, bundle: Any) -> str | None:
         """A map uploaded in flight must contain the aircraft and home (`map_coverage_problem`); read

@@ -10,6 +10,9 @@ contract suite runs over both, the real one against the SIL):
   point (MAV_FRAME_GLOBAL_INT = 5, altitude AMSL), sets the current item and, with ``start``,
   switches to AUTO.MISSION. ``ensure_mission`` keeps an identical mission already on the
   autopilot (only re-sets current item / mode) and returns True, else uploads and returns False.
+- ``download_mission()`` reads the mission on board: its NAV_WAYPOINT positions ([] for none),
+  None when it holds items that are not absolute global waypoints (not a mission the core can fly
+  again as it is); a failed transfer raises.
 - ``set_current_item(seq)`` makes ``seq`` the current item of the uploaded mission. The current
   item is always the caller's choice (the mission core decides it); adapters never pick one.
 - ``hold(alt_amsl_m)`` loiters here (at ``alt_amsl_m`` if given); ``start_mission()`` continues
@@ -17,6 +20,8 @@ contract suite runs over both, the real one against the SIL):
 - Failures raise `AutopilotError` with the reason. Calls while disconnected raise at once.
 - ``utc_sample`` (optional): the autopilot's UTC in ns (GPS time) and the monotonic ns it arrived
   at, or None when the autopilot gives none.
+- ``vehicle.autopilot_restarts`` counts the reboots of the autopilot the adapter saw (its boot
+  time went back), also those too short for the connection to drop.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ class Autopilot(Protocol):
     async def run(self) -> None: ...
     async def upload_mission(self, points: Sequence[GeoPoint], start: bool, current_seq: int = 0) -> None: ...
     async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool: ...
+    async def download_mission(self) -> list[GeoPoint] | None: ...
     async def set_current_item(self, seq: int) -> None: ...
     async def start_mission(self) -> None: ...
     async def hold(self, alt_amsl_m: float | None) -> None: ...
@@ -54,8 +60,9 @@ class Autopilot(Protocol):
 class FakeAutopilot:
     """A kinematic autopilot: flies straight at ``speed_mps`` towards the current item.
 
-    ``connected`` can be toggled by tests (``set_connected``). Time runs at ``time_scale`` x wall
-    time in steps of ``1 / rate_hz`` wall seconds. Every call is recorded in ``calls``.
+    ``connected`` can be toggled by tests (``set_connected``), a reboot simulated (``restart``).
+    Time runs at ``time_scale`` x wall time in steps of ``1 / rate_hz`` wall seconds. Every call
+    is recorded in ``calls``.
     """
 
     def __init__(self, pose: Pose, home: GeoPoint | None = None, speed_mps: float = 22.0, rate_hz: float = 20.0,
@@ -77,6 +84,17 @@ class FakeAutopilot:
     def set_connected(self, connected: bool) -> None:
         self.vehicle = replace(self.vehicle, connected=connected)
         self.updated.set()
+
+    def restart(self, keep_mission: bool) -> None:
+        """A reboot in flight, as `sil.SilProcess.restart`: back at once, loitering here, with the
+        mission and its current item (``keep_mission``: PX4's dataman) or without any mission."""
+        v = self.vehicle
+        p = v.pose
+        self._hold_target = GeoPoint(p.lat_deg, p.lon_deg, p.alt_amsl_m) if p is not None else None
+        if not keep_mission:
+            self.mission = []
+        self._set(flight_mode="HOLD", mission_finished=False, autopilot_restarts=v.autopilot_restarts + 1,
+                  mission_total=len(self.mission), mission_current_seq=v.mission_current_seq if keep_mission else -1)
 
     def _check(self, name: str) -> None:
         if self._closed:
@@ -157,6 +175,11 @@ class FakeAutopilot:
         if start and self.vehicle.flight_mode != "MISSION":
             self._set(flight_mode="MISSION")
         return True
+
+    async def download_mission(self) -> list[GeoPoint] | None:
+        self._check("download_mission")
+        self.calls.append(("download_mission", len(self.mission)))
+        return list(self.mission)
 
     async def set_current_item(self, seq: int) -> None:
         self._check("set_current_item")

@@ -13,6 +13,14 @@ upload; ``set_current_item`` later). ``start_mission`` is PX4's DO_SET_MODE(AUTO
 ``hold`` is DO_SET_MODE(AUTO, LOITER),
 with an altitude it is ``goto_location`` (DO_REPOSITION) at the current position.
 
+Restarts: MAVLink SYSTEM_TIME's ``time_boot_ms`` (read through MAVSDK's MavlinkDirect plugin,
+the JSON it gives bounded to `MAX_FIELDS_JSON` characters before it is parsed) going back by more
+than `BOOT_BACKSTEP_MS` is a reboot of the autopilot: ``vehicle.autopilot_restarts`` counts them.
+A reboot shorter than MAVSDK's 3 s heartbeat timeout (a SIL, a watchdog reset) leaves the
+connection up, so this is the only sign of it; the 32-bit millisecond wrap after 49.7 days is
+not one. An autopilot that sends no SYSTEM_TIME leaves the count at 0 (a long reboot is still a
+reconnection).
+
 Time: ``utc_sample`` is the autopilot's UTC (MAVLink SYSTEM_TIME.time_unix_usec, its GPS time,
 through MAVSDK's ``subscribe_unix_epoch_time``) with the monotonic time it arrived, for
 `onboard.adapters.system_clock.TrustedClock`. An autopilot that sends no SYSTEM_TIME, or zero
@@ -27,6 +35,7 @@ Blocking: MAVSDK calls run in its executor threads (the asyncio wrapper); nothin
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import math
 import time
@@ -36,6 +45,7 @@ from typing import Any
 
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
 from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
+from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
@@ -61,6 +71,11 @@ MAV_CMD_NAV_WAYPOINT = 16
 _ERRORS = (ActionError, MissionRawError, MavsdkError)
 #: how long ``ensure_mission`` waits for the autopilot's first mission progress report (s)
 PROGRESS_WAIT_S = 2.5
+#: a boot time this far below the last one is a reboot (UDP may reorder a few milliseconds)
+BOOT_BACKSTEP_MS = 1000
+#: the longest SYSTEM_TIME as MAVSDK's JSON that is parsed (it is about 90 characters)
+MAX_FIELDS_JSON = 1024
+_ABSOLUTE_FRAMES = (0, MAV_FRAME_GLOBAL_INT)       # MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT: altitude AMSL
 
 
 def mission_items(points: Sequence[GeoPoint]) -> list[Any]:
@@ -86,6 +101,37 @@ def same_mission(items: Sequence[Any], points: Sequence[GeoPoint], alt_tol_m: fl
     return True
 
 
+def mission_points(items: Sequence[Any]) -> list[GeoPoint] | None:
+    """The positions of downloaded items when all are absolute global NAV_WAYPOINTs, else None."""
+    out: list[GeoPoint] = []
+    for it in items:
+        if it.command != MAV_CMD_NAV_WAYPOINT or it.frame not in _ABSOLUTE_FRAMES:
+            return None
+        try:
+            out.append(GeoPoint(it.x / 1e7, it.y / 1e7, float(it.z)))
+        except (ValueError, TypeError):
+            return None
+    return out
+
+
+def boot_ms_of(fields_json: str) -> int | None:
+    """``time_boot_ms`` of a SYSTEM_TIME given as MAVSDK's JSON, None if absent or too long."""
+    if len(fields_json) > MAX_FIELDS_JSON:
+        return None
+    try:
+        ms = json.loads(fields_json).get("time_boot_ms")
+    except (ValueError, AttributeError):
+        return None
+    return ms if isinstance(ms, int) and not isinstance(ms, bool) and 0 <= ms < 2**32 else None
+
+
+def rebooted(last_ms: int | None, ms: int) -> bool:
+    """True when the boot time ``ms`` after ``last_ms`` went back (a reboot), not when it wrapped."""
+    if last_ms is None or ms + BOOT_BACKSTEP_MS > last_ms:
+        return False
+    return not (last_ms > 2**32 - 60_000 and ms < 60_000)
+
+
 _MODES = {"HOLD": "HOLD", "MISSION": "MISSION", "RETURN_TO_LAUNCH": "RETURN_TO_LAUNCH"}
 
 
@@ -99,6 +145,7 @@ class MavsdkAutopilot:
         self._act: ActionAsync | None = None
         self._mr: MissionRawAsync | None = None
         self._system: Any = None
+        self._boot_ms: int | None = None
         self._closed = False
         self._heading_deg = 0.0
         self._ground = (0.0, 0.0)
@@ -142,6 +189,7 @@ class MavsdkAutopilot:
                     tg.create_task(self._watch(self._tel.subscribe_in_air(), lambda a: self._set(in_air=bool(a))))
                     tg.create_task(self._watch(self._mr.subscribe_mission_progress(), self._on_progress))
                     tg.create_task(self._watch_utc(self._tel))
+                    tg.create_task(self._watch_boot(system))
             finally:
                 for plugin in (self._tel, self._act, self._mr):
                     try:
@@ -169,6 +217,33 @@ class MavsdkAutopilot:
         except Exception as exc:
             log.warning("no UTC from the autopilot (%s); the daemon falls back to its own clock or none", exc,
                         extra={"event": "autopilot_utc_unavailable", "error": str(exc)})
+
+    async def _watch_boot(self, system: Any) -> None:
+        """The autopilot's boot time (restarts), optional: a failing subscription is logged, never fatal."""
+        md = MavlinkDirectAsync(system)
+        try:
+            await self._watch(md.subscribe_message("SYSTEM_TIME"), lambda m: self._on_boot_ms(boot_ms_of(m.fields_json)))
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:
+            log.warning("no boot time from the autopilot (%s); a reboot shows only as a reconnection", exc,
+                        extra={"event": "autopilot_boot_time_unavailable", "error": str(exc)})
+        finally:
+            try:
+                md.destroy()
+            except Exception:
+                pass
+
+    def _on_boot_ms(self, ms: int | None) -> None:
+        if ms is None:
+            return
+        if rebooted(self._boot_ms, ms):
+            n = self.vehicle.autopilot_restarts + 1
+            log.warning("autopilot restarted: boot time %d ms after %d ms", ms, self._boot_ms,
+                        extra={"event": "autopilot_reboot", "boot_ms": ms, "last_boot_ms": self._boot_ms,
+                               "restarts": n})
+            self._set(autopilot_restarts=n)
+        self._boot_ms = ms
 
     def _on_unix_epoch(self, time_us: Any) -> None:
         us = int(time_us)
@@ -289,6 +364,17 @@ class MavsdkAutopilot:
             if left <= 0:
                 return -1
             await asyncio.sleep(min(left, 0.05))   # polled: `updated` belongs to the telemetry service
+
+    async def download_mission(self) -> list[GeoPoint] | None:
+        _, mr = self._plugins("download_mission")
+        try:
+            items = await mr.download_mission()
+        except _ERRORS as exc:
+            raise AutopilotError(f"download_mission: {exc}") from None
+        points = mission_points(items)
+        log.info("mission downloaded: %d items%s", len(items), "" if points is not None else " (not all waypoints)",
+                 extra={"event": "mission_downloaded", "n_items": len(items), "waypoints": points is not None})
+        return points
 
     async def set_current_item(self, seq: int) -> None:
         _, mr = self._plugins("set_current_item")

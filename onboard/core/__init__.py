@@ -3,14 +3,15 @@
 from onboard.core.link import LinkEvent, LinkMonitor, LinkState, LinkStatus
 from onboard.core.mission import CoreConfig, MissionCore, MissionStatus
 from onboard.core.mission.model import (AIRBORNE, Action, ActionDone, AutopilotAction, CancelPlanning,
-                                        CommandReceived, EnsureMission, Event, HoldPosition, LinkChanged, MapUpdated,
-                                        Mission, MissionKind, MissionState, NaiveRtl, PathChecker, Persist, PlanKind,
-                                        PlannerResult, PlanReceived, RequestPlanning, SetCurrentItem, StartMission,
-                                        Step, Telemetry, Tick, Transition, UploadMission, VehicleState)
+                                        CommandReceived, DownloadMission, EnsureMission, Event, HoldPosition,
+                                        LinkChanged, MapUpdated, Mission, MissionKind, MissionState, NaiveRtl,
+                                        PathChecker, Persist, PlanKind, PlannerResult, PlanReceived, RequestPlanning,
+                                        SetCurrentItem, StartMission, Step, Telemetry, Tick, Transition,
+                                        UploadMission, VehicleState)
 
 __all__ = ["AIRBORNE", "Action", "ActionDone", "AutopilotAction", "CancelPlanning", "CommandReceived", "CoreConfig",
-           "EnsureMission", "Event", "HoldPosition", "LinkChanged", "LinkEvent", "LinkMonitor", "LinkState",
-           "LinkStatus", "MapUpdated", "Mission", "MissionCore", "MissionKind", "MissionState", "MissionStatus",
-           "NaiveRtl", "PathChecker", "Persist", "PlanKind", "PlannerResult", "PlanReceived", "RequestPlanning",
-           "SetCurrentItem", "StartMission", "Step", "Telemetry", "Tick", "Transition", "UploadMission",
-           "VehicleState"]
+           "DownloadMission", "EnsureMission", "Event", "HoldPosition", "LinkChanged", "LinkEvent", "LinkMonitor",
+           "LinkState", "LinkStatus", "MapUpdated", "Mission", "MissionCore", "MissionKind", "MissionState",
+           "MissionStatus", "NaiveRtl", "PathChecker", "Persist", "PlanKind", "PlannerResult", "PlanReceived",
+           "RequestPlanning", "SetCurrentItem", "StartMission", "Step", "Telemetry", "Tick", "Transition",
+           "UploadMission", "VehicleState"]

@@ -3,7 +3,8 @@
 Actions are executed one at a time, in the order the core emitted them (a mission upload must
 finish before the mode change that follows it), exactly as decided: the service chooses nothing
 (not the current item, not a retry). Each result goes back to the core as `ActionDone`, preceded
-by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment.
+by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment;
+a `DownloadMission` carries the mission read (``downloaded``).
 Telemetry: whenever the adapter signals ``updated`` the latest `VehicleState` is posted, at most
 ``max_rate_hz`` (conflating).
 
@@ -18,8 +19,9 @@ import logging
 from collections.abc import Callable
 
 from onboard.adapters.autopilot import Autopilot, AutopilotError
-from onboard.core import (Action, ActionDone, EnsureMission, Event, HoldPosition, NaiveRtl, SetCurrentItem,
-                          StartMission, Telemetry, UploadMission)
+from shared.plan import GeoPoint
+from onboard.core import (Action, ActionDone, DownloadMission, EnsureMission, Event, HoldPosition, NaiveRtl,
+                          SetCurrentItem, StartMission, Telemetry, UploadMission)
 
 log = logging.getLogger(__name__)
 
@@ -38,9 +40,9 @@ class AutopilotService:
     async def run_actions(self) -> None:
         while True:
             action = await self._actions.get()
-            ok, reason = True, ""
+            ok, reason, downloaded = True, "", None
             try:
-                await self._execute(action)
+                downloaded = await self._execute(action)
             except AutopilotError as exc:
                 ok, reason = False, str(exc)
             name = type(action).__name__
@@ -48,10 +50,13 @@ class AutopilotService:
             log.info("autopilot %s %s%s", name, "done" if ok else "failed", f": {reason}" if reason else "",
                      extra={"event": "autopilot_action", "action": name, "ok": ok, "reason": reason})
             self._post(Telemetry(self.autopilot.vehicle))
-            self._post(ActionDone(action.action_id, ok, reason))  # type: ignore[union-attr]
+            self._post(ActionDone(action.action_id, ok, reason, downloaded))  # type: ignore[union-attr]
 
-    async def _execute(self, a: Action) -> None:
+    async def _execute(self, a: Action) -> tuple[GeoPoint, ...] | None:
+        """Carry out ``a``; a download returns the mission read (() when not a list of waypoints)."""
         ap = self.autopilot
+        if isinstance(a, DownloadMission):
+            return tuple(await ap.download_mission() or ())
         if isinstance(a, UploadMission):
             await ap.upload_mission(a.mission.points, a.start, a.current_seq)
         elif isinstance(a, EnsureMission):
@@ -66,6 +71,7 @@ class AutopilotService:
             await ap.return_to_launch()
         else:
             raise AutopilotError(f"action: {type(a).__name__} is not an autopilot action")
+        return None
 
     async def run_telemetry(self) -> None:
         ev = self.autopilot.updated

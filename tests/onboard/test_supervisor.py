@@ -60,7 +60,9 @@ async def test_kill_restart_resumes_and_sigterm(tmp_path, tcp_port, udp_port) ->
     bundle = flat_bundle()
     bpath = bundle.save(tmp_path / "map.bundle")
     start, home = lla(-6000, 0, CRUISE_M), lla(-8000, 0, CRUISE_M)
-    cfg = write_config(tmp_path, key, tcp_port, udp_port, {**home.to_dict(), "heading_deg": 270.0})
+    # trusted_time system: the SIL's GPS time runs at its speed-up, not real UTC (deploy/onboard.sil.yaml)
+    cfg = write_config(tmp_path, key, tcp_port, udp_port, {**home.to_dict(), "heading_deg": 270.0},
+                       security={"trusted_keys": [{"path": "gcs.pub"}], "trusted_time": "system"})
     sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=home.lat_deg,
                                  home_lon_deg=home.lon_deg, home_alt_amsl_m=500.0, start_lat_deg=start.lat_deg,
                                  start_lon_deg=start.lon_deg, start_alt_amsl_m=CRUISE_M, start_heading_deg=90.0,

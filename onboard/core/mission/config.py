@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from shared.plan import Waypoint
+from shared.plan import MAX_MISSION_ITEMS, Waypoint
 
 
 @dataclass(frozen=True)
@@ -22,6 +22,7 @@ class CoreConfig:
     replan_period_s: float = 0.0         # periodic re-plan to the same goal (0 = off)
     hold_min_alt_amsl_m: float = 0.0     # never hold below this altitude
     autopilot_retry_s: float = 2.0       # retry a failed autopilot action after this
+    max_mission_items: int = MAX_MISSION_ITEMS   # what the autopilot holds (limits.max_mission_items)
 
     def __post_init__(self) -> None:
         for name in ("lookahead_s", "planner_budget_s", "retry_s", "goal_tolerance_m", "autopilot_retry_s"):
@@ -32,5 +33,7 @@ class CoreConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}: must be >= 0, got {v!r}")
-        if not (isinstance(self.max_plan_attempts, int) and self.max_plan_attempts >= 1):
-            raise ValueError(f"max_plan_attempts: must be an integer >= 1, got {self.max_plan_attempts!r}")
+        for name in ("max_plan_attempts", "max_mission_items"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ValueError(f"{name}: must be an integer >= 1, got {v!r}")

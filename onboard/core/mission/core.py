@@ -12,7 +12,8 @@ offers the primitives (``go``, ``send``, ``upload``, ``plan_to``, ``rth``, ...) 
 each concern use, as PX4's modes use the navigator: the state machine and its tables
 (`transitions`), goal tracking, progress and the first mission item (`goals`), the planning policy
 and its escalation table (`policy`), the autopilot action ledger (`ledger`), snapshots
-(`snapshot`), plans and commands from the ground (`commands`). Behaviours:
+(`snapshot`), the autopilot's (re)connections and a lost state (`reconnect`), plans and commands
+from the ground (`commands`). Behaviours:
 
 - A plan is accepted when `commands.plan_refusal` finds nothing; it is uploaded at once (READY)
   and started on ``start``; a new plan while airborne replaces the mission at once; the same plan
@@ -30,7 +31,9 @@ and its escalation table (`policy`), the autopilot action ledger (`ledger`), sna
 - A mission flown at once starts at the first item still ahead of the aircraft
   (`goals.first_item`), chosen when it is uploaded and checked again when the autopilot confirms
   the upload (the aircraft may have passed items during the transfer); adapters only set it.
-- Autopilot disconnected: the state is kept and autopilot actions wait in the ledger.
+- Autopilot disconnected: the state is kept and autopilot actions wait in the ledger. Every
+  (re)connection or restart of the autopilot ensures the core's mission at the right item; a core
+  started without a usable state adopts the autopilot's truth (`reconnect`).
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from typing import Any
 
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
-from onboard.core.mission import commands, goals, ledger, policy, snapshot
+from onboard.core.mission import commands, goals, ledger, policy, reconnect, snapshot
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
@@ -80,7 +83,7 @@ class MissionCore:
         self.link = LinkState.SUSPECT
         self.vehicle = VehicleState()
         self.last_replan_ns = now_ns
-        self.restored = False                        # ensure the mission on the first connection
+        self.adopter = reconnect.Adopter()           # adopt the autopilot's truth (state lost)
         self.now_ns = now_ns
         self._ids = itertools.count(1)
         self._out: list[Action] = []
@@ -119,6 +122,7 @@ class MissionCore:
                 policy.on_result(self, event)
             case ActionDone():
                 ledger.on_done(self, event)
+                reconnect.on_done(self, event)
             case Tick():
                 self._on_tick()
             case _:
@@ -138,6 +142,14 @@ class MissionCore:
         """A core resuming a persisted snapshot (after a crash or restart): `snapshot.resume`."""
         core = cls(config, now_ns)
         snapshot.resume(core, Snapshot.from_dict(snap))
+        core.status = status_of(core)
+        return core
+
+    @classmethod
+    def lost(cls, config: CoreConfig, now_ns: int, why: str) -> MissionCore:
+        """A core without a usable state: it adopts the autopilot's truth (`reconnect.lost`)."""
+        core = cls(config, now_ns)
+        reconnect.lost(core, why)
         core.status = status_of(core)
         return core
 
@@ -220,11 +232,7 @@ class MissionCore:
 
     # ------------------------------------------------------------ the core's own handlers
     def _on_telemetry(self, v: VehicleState) -> None:
-        was_connected, self.vehicle = self.vehicle.connected, v
-        if v.connected and not was_connected:
-            ledger.on_connected(self)
-        elif was_connected and not v.connected:
-            self.ledger.disconnected(self.state.value)
+        reconnect.on_vehicle(self, v)
         if v.connected and self.mission is not None:
             goals.on_progress(self, v, self.mission)
 
@@ -242,6 +250,7 @@ class MissionCore:
 
     def _on_tick(self) -> None:
         self._out += self.ledger.due(self.now_ns, self.vehicle.connected, self.new_id)
+        reconnect.on_tick(self)
         retry = self.policy.due(self.now_ns)
         if retry is not None:
             self.plan_to(retry, "retry")

@@ -11,11 +11,11 @@ ensure) or ``mode`` (start, set current item, hold, RTL). Rules:
   ``autopilot_retry_s`` after the failure.
 - A new mission supersedes a deferred mission; a started mission supersedes a deferred mode change.
 
-Reactions (called by `MissionCore.step`): ``on_connected`` (after a restart the persisted mission
-is *ensured* first, then the deferred actions go out) and ``on_done`` (a mission the autopilot
-confirms flying has its first item checked again: `goals.first_item` with the pose at that time,
-since the aircraft may have passed items during the transfer; a later one is set with
-`SetCurrentItem`).
+Reactions (called by `MissionCore.step`): ``on_done`` (a mission the autopilot confirms flying
+has its first item checked again: `goals.first_item` with the pose at that time, since the
+aircraft may have passed items during the transfer; a later one is set with `SetCurrentItem`).
+On a (re)connection `reconnect.on_vehicle` ensures the mission first (``connected(first)``),
+then the deferred actions go out.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from typing import TYPE_CHECKING
 
 from onboard.core.mission.goals import first_item
 from onboard.core.mission.model import ActionDone, AutopilotAction, EnsureMission, SetCurrentItem, UploadMission
-from onboard.core.mission.transitions import RESTART_FLIES
 
 if TYPE_CHECKING:
     from onboard.core.mission.core import MissionCore
@@ -121,17 +120,6 @@ class ActionLedger:
 
 
 # -------------------------------------------------------------------------------------- reactions
-def on_connected(core: MissionCore) -> None:
-    """The autopilot (re)connected: ensure a restored mission, then send what was deferred."""
-    first: AutopilotAction | None = None
-    m = core.mission
-    if core.restored and m is not None and "mission" not in core.ledger.deferred:
-        flies, seq = core.state in RESTART_FLIES, max(core.current_seq, 0)
-        first = EnsureMission(core.new_id(), m, first_item(core.vehicle.pose, m.points, seq) if flies else seq, flies)
-    core.restored = False
-    core.emit(*core.ledger.connected(first, core.state.value))
-
-
 def on_done(core: MissionCore, ev: ActionDone) -> None:
     """An autopilot action finished; a started mission gets its first item checked again."""
     done = core.ledger.done(ev, core.now_ns, core.cfg.autopilot_retry_s)

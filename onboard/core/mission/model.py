@@ -109,6 +109,7 @@ class VehicleState:
     mission_current_seq: int = -1
     mission_total: int = 0
     mission_finished: bool = False
+    autopilot_restarts: int = 0        # reboots the adapter saw (its boot time went back), however brief
 
 
 # ---------------------------------------------------------------------------------------- events
@@ -161,11 +162,13 @@ class PlannerResult:
 
 @dataclass(frozen=True)
 class ActionDone:
-    """An autopilot action finished: ``ok``, or failed with ``reason``."""
+    """An autopilot action finished: ``ok``, or failed with ``reason``; a `DownloadMission` carries
+    the mission on board as ``downloaded`` (() when there is none or it is not a list of waypoints)."""
 
     action_id: int
     ok: bool
     reason: str = ""
+    downloaded: tuple[GeoPoint, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -202,6 +205,13 @@ class EnsureMission:
     mission: Mission
     current_seq: int
     start: bool
+
+
+@dataclass(frozen=True)
+class DownloadMission:
+    """Read the mission on the autopilot (the answer is `ActionDone.downloaded`)."""
+
+    action_id: int
 
 
 @dataclass(frozen=True)
@@ -259,7 +269,8 @@ class Persist:
     snapshot: dict[str, Any]
 
 
-AutopilotAction = UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
+AutopilotAction = (UploadMission | EnsureMission | DownloadMission | StartMission | SetCurrentItem | HoldPosition
+                   | NaiveRtl)
 Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist
 
 

@@ -13,7 +13,9 @@ Rules:
   aircraft returns home. Any other failure holds at a safe altitude (`hold_alt_m`) and retries
   after ``retry_s``; after ``max_plan_attempts`` failures the request escalates along `ESCALATION`.
 - An accepted path is flown at once (`on_result`): an RTH or GOTO path as it is; a REPLAN path
-  followed by the rest of the plan after the goal it reaches, without a gap.
+  followed by the rest of the plan after the goal it reaches, without a gap. A mission with more
+  items than the autopilot holds (`checker.mission_capacity_problem`, ``max_mission_items``) is
+  never uploaded: the request escalates at once (retrying would plan the same path).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from typing import TYPE_CHECKING
 
 from shared.plan import GeoPoint, Pose, Waypoint
 import onboard.core.mission.geometry as geo
+from onboard.core.checker import mission_capacity_problem
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.model import (Mission, MissionKind, MissionState, NaiveRtl, PathChecker, PlanKind,
                                         PlannerResult, VehicleState)
@@ -200,8 +203,18 @@ def on_result(core: MissionCore, ev: PlannerResult) -> None:
         return
     req = j.request
     if j.verdict is Verdict.ACCEPT:
-        _fly(core, req, ev.path)
-    elif j.verdict is Verdict.NEXT_GOAL:
+        mission = _mission_of(core, req, ev.path)
+        problem = mission_capacity_problem(len(mission.points), core.cfg.max_mission_items,
+                                           f"{req.kind.value} mission")
+        if problem is None:
+            _fly(core, req, mission, len(ev.path))
+            return
+        log.warning("%s: not uploaded", problem, extra={"event": "mission_too_large", "kind": req.kind.value,
+                                                        "n_items": len(mission.points)})
+        j = Judgement(Verdict.ESCALATE, Request(req.kind, req.goal, req.goal_index, req.attempts + 1), problem,
+                      j.planning_s)
+        req = j.request
+    if j.verdict is Verdict.NEXT_GOAL:
         if not core.replan_next("invalid_goal", after=req.goal_index):
             core.rth("invalid_goal")
     elif j.verdict is Verdict.RETRY:
@@ -220,22 +233,34 @@ def on_result(core: MissionCore, ev: PlannerResult) -> None:
         core.rth("planner_failed")
 
 
-def _fly(core: MissionCore, req: Request, path: tuple[GeoPoint, ...]) -> None:
+def _mission_of(core: MissionCore, req: Request, path: tuple[GeoPoint, ...]) -> Mission:
+    """The mission an accepted path makes: the path itself, or for a REPLAN the path followed by
+    the rest of the plan after the goal it reaches."""
     plan_id = core.plan.plan_id if core.plan else ""
     if req.kind is PlanKind.RTH:
+        return Mission(MissionKind.RTH, path, plan_id)
+    if req.kind is PlanKind.GOTO:
+        return Mission(MissionKind.GOTO, path, plan_id)
+    assert req.goal_index is not None
+    m, gi = core.mission, core.tracker.mission_index(req.goal_index)
+    rest: tuple[GeoPoint, ...] = ()
+    if m is not None and gi is not None and m.kind in (MissionKind.PLAN, MissionKind.REPLAN):
+        rest = m.points[gi + 1:]
+    return Mission(MissionKind.REPLAN, path + rest, plan_id)
+
+
+def _fly(core: MissionCore, req: Request, mission: Mission, n_path: int) -> None:
+    n = len(mission.points)
+    if req.kind is PlanKind.RTH:
         core.tracker.clear()
-        core.upload(Mission(MissionKind.RTH, path, plan_id), start=True)
-        core.go(S.RTH, "planned", f"flying the planned return home ({len(path)} points)")
+        core.upload(mission, start=True)
+        core.go(S.RTH, "planned", f"flying the planned return home ({n} points)")
     elif req.kind is PlanKind.GOTO:
-        core.upload(Mission(MissionKind.GOTO, path, plan_id), start=True)
-        core.go(S.GOTO, "planned", f"flying to the goto target ({len(path)} points)")
+        core.upload(mission, start=True)
+        core.go(S.GOTO, "planned", f"flying to the goto target ({n} points)")
     else:
         assert req.goal_index is not None
-        m, gi = core.mission, core.tracker.mission_index(req.goal_index)
-        rest: tuple[GeoPoint, ...] = ()
-        if m is not None and gi is not None and m.kind in (MissionKind.PLAN, MissionKind.REPLAN):
-            rest = m.points[gi + 1:]
         core.tracker.keep_from(req.goal_index)
-        core.upload(Mission(MissionKind.REPLAN, path + rest, plan_id), start=True)
-        core.go(S.MISSION, "planned", f"mission swapped: {len(path)} planned + {len(rest)} remaining points")
+        core.upload(mission, start=True)
+        core.go(S.MISSION, "planned", f"mission swapped: {n_path} planned + {n - n_path} remaining points")
     core.last_replan_ns = core.now_ns

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from shared.plan import Plan, Waypoint
 from onboard.core.mission.goals import GoalTracker
-from onboard.core.mission.model import AIRBORNE, Mission, MissionState, PlanKind
+from onboard.core.mission.model import Mission, MissionState, PlanKind
 from onboard.core.mission.policy import Request
 from onboard.core.mission.transitions import RESUME_AFTER_RESTART, StateMachine
 
@@ -62,7 +62,7 @@ def resume(core: MissionCore, s: Snapshot) -> None:
 
     A planning state resumes as the state it was flying in and re-plans at the first tick
     (`transitions.RESUME_AFTER_RESTART`). With a mission in READY or an airborne state the
-    persisted mission is *ensured* on the first autopilot connection (`ledger.on_connected`: kept
+    persisted mission is *ensured* on the first autopilot connection (`reconnect.on_vehicle`: kept
     when the autopilot already has it, else uploaded again and continued), never replaced.
     """
     core.plan, core.mission, core.current_seq = s.plan, s.mission, s.current_seq
@@ -74,7 +74,6 @@ def resume(core: MissionCore, s: Snapshot) -> None:
         if nxt is not None:
             core.policy.defer(Request(kind, nxt[0], nxt[1], 0), core.now_ns, delay_s=0.0)
     core.machine = StateMachine(state, f"restored: {s.reason}")
-    core.restored = core.mission is not None and state in AIRBORNE | {MissionState.READY}
     log.info("mission core restored in %s", state.value,
              extra={"event": "restored", "state": state.value, "current_seq": core.current_seq,
                     "mission_id": core.mission.mission_id if core.mission else None})

@@ -131,6 +131,18 @@ async def test_upload_starts_at_the_item_it_is_given(udp_port) -> None:
         await asyncio.to_thread(sil.close)
 
 
+async def test_download_mission(autopilot) -> None:
+    ap, _ = autopilot
+    await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+    assert await ap.download_mission() == []
+    pts = route()
+    await ap.upload_mission(pts, start=False)
+    got = await ap.download_mission()
+    assert len(got) == len(pts)
+    assert all(abs(a.lat_deg - b.lat_deg) < 1e-7 and abs(a.lon_deg - b.lon_deg) < 1e-7
+               and abs(a.alt_amsl_m - b.alt_amsl_m) < 0.01 for a, b in zip(got, pts))
+
+
 async def test_set_current_item(autopilot) -> None:
     ap, _ = autopilot
     await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
@@ -165,6 +177,35 @@ async def test_not_connected_raises() -> None:
     await m.close()
 
 
+def test_downloaded_items_that_are_not_absolute_waypoints_are_none() -> None:
+    import copy
+    from onboard.adapters.mavsdk_autopilot import mission_items, mission_points
+
+    def replace(item, **kw):
+        c = copy.copy(item)
+        for k, v in kw.items():
+            setattr(c, k, v)
+        return c
+    items = mission_items(route(3))
+    got = mission_points(items)
+    assert mission_points([]) == [] and len(got) == 3
+    assert all(abs(a.lon_deg - b.lon_deg) < 1e-7 and a.alt_amsl_m == b.alt_amsl_m for a, b in zip(got, route(3)))
+    assert mission_points([*items[:2], replace(items[2], command=178)]) is None        # DO_CHANGE_SPEED
+    assert mission_points([*items[:2], replace(items[2], frame=6)]) is None            # relative altitude
+    assert mission_points([*items[:2], replace(items[2], x=95 * 10**7)]) is None       # latitude 95
+
+
+def test_boot_time_going_back_is_a_restart() -> None:
+    from onboard.adapters.mavsdk_autopilot import MAX_FIELDS_JSON, boot_ms_of, rebooted
+    assert boot_ms_of('{"message_id":2,"time_boot_ms":24199,"time_unix_usec":1}') == 24199
+    for bad in ('{"time_boot_ms":-1}', '{"time_boot_ms":true}', '[1]', 'not json', '{}',
+                '{"time_boot_ms":1,"x":"' + "a" * MAX_FIELDS_JSON + '"}'):
+        assert boot_ms_of(bad) is None, bad
+    assert rebooted(24199, 0) and rebooted(3_600_000, 2_000)
+    assert not rebooted(None, 0) and not rebooted(1000, 500) and not rebooted(5000, 5000)  # first, reordered
+    assert not rebooted(2**32 - 200, 300)                                                  # the 49.7-day wrap
+
+
 def test_mission_items_frame_and_current() -> None:
     from onboard.adapters.mavsdk_autopilot import mission_items, same_mission
     items = mission_items(route(3))
@@ -194,5 +235,6 @@ async def test_mavsdk_reconnects_after_link_cut(udp_port) -> None:
             await until(lambda: ap.vehicle.connected, timeout_s=5, what="reconnect")
             await ap.upload_mission(route(), start=True)
             await until(lambda: ap.vehicle.flight_mode == "MISSION", what="mission after reconnect")
+            assert ap.vehicle.autopilot_restarts == 0          # a link outage, not a reboot
     finally:
         await asyncio.to_thread(sil.close)

@@ -158,15 +158,16 @@ async def test_never_completed_transfers_do_not_pile_up(setup) -> None:
                                                      b'"snapshot": {"state": "MISSION", "current_seq": 1e999}}',
                                      os.urandom(2000)])
 async def test_daemon_starts_on_hostile_state_files(setup, content: bytes) -> None:
-    """Row 6: state.json / replay.json nested 100,000 deep, 1e999 or garbage: the daemon starts."""
+    """Row 6: state.json / replay.json nested 100,000 deep, 1e999 or garbage: the daemon starts
+    (and, row 7, adopts what the autopilot flies: airborne in Hold, so HOLD, never IDLE)."""
     tmp, key, bundle, bpath, pose = setup
     cache = tmp / "cache"
     cache.mkdir()
     for name in ("state.json", "replay.json", "replay.mirror.json"):
         (cache / name).write_bytes(content)
     async with Daemon(write_config(tmp, key), pose) as d:
-        await until(lambda: d.link.statuses, what="status")
-        assert d.status()["state"] == "IDLE"
+        await until(lambda: d.link.statuses and d.status()["state"] != "IDLE", what="the adopted state")
+        assert d.status()["state"] == "HOLD" and d.status()["reason"].startswith("adopted: airborne in HOLD")
         r = await make_gcs(d, key).cmd("hold")
         assert r.reason.startswith("replay_table_lost"), r.reason         # table lost: locked out, not crashed
     assert (cache / "state.json.corrupt").read_bytes() == content

@@ -1,0 +1,135 @@
+"""The autopilot's connection, its restarts, and a core that lost its own state (issue 15 rows 7, 9).
+
+Reactions (called by `MissionCore.step`), applying the pure decisions of `onboard.core.recovery`:
+
+- ``on_vehicle`` (every telemetry): a connection, a reconnection, or a restart of the autopilot
+  (``VehicleState.autopilot_restarts`` grew: its boot time went back, which a reboot shorter than
+  MAVSDK's 3 s disconnect timeout shows only that way) *ensures* the core's mission
+  (`recovery.resume_after_reconnect`: kept when the autopilot still has it, else uploaded again,
+  started again at the first item still ahead in the states that fly it), then sends what the
+  ledger deferred. A restart also re-commands a naive RTL or a hold (the autopilot comes back in
+  its own default mode). A disconnection or restart defers what was in flight (`ledger`).
+- ``lost`` / ``on_done`` / ``on_tick``: a core started without a usable state (state file
+  corrupt, unusable, or missing from a folder used before) *adopts* the autopilot's truth:
+  on the first connection it downloads the mission on board (`DownloadMission`) and takes the
+  state `recovery.adopt_autopilot_truth` gives with the telemetry of that moment; a failed
+  download is asked again after ``autopilot_retry_s``. An adoption on the ground (IDLE) keeps
+  watching: while the core is still IDLE with no plan, a take-off or a mode change asks again,
+  so an aircraft is never left IDLE in the air. A plan or a mission the core got meanwhile wins.
+  An adopted state that returns home on link loss does so at once when the link is already LOST.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from onboard.core.link import LinkState
+from onboard.core.recovery import AutopilotTruth, adopt_autopilot_truth, resume_after_reconnect
+from onboard.core.mission.model import (ActionDone, AutopilotAction, DownloadMission, EnsureMission, MissionState,
+                                        NaiveRtl, VehicleState)
+from onboard.core.mission.transitions import RTH_ON_LINK_LOSS, StateMachine
+
+if TYPE_CHECKING:
+    from onboard.core.mission.core import MissionCore
+
+log = logging.getLogger(__name__)
+
+S = MissionState
+
+
+@dataclass
+class Adopter:
+    """Whether the core waits to adopt the autopilot's truth, and the download asked for it."""
+
+    wanted: bool = False
+    asked_id: int | None = None          # the DownloadMission in flight
+    retry_at_ns: int | None = None       # after a failed download
+
+
+def lost(core: MissionCore, why: str) -> None:
+    """Make a fresh ``core`` adopt the autopilot's truth at its first connection."""
+    core.adopter.wanted = True
+    core.machine = StateMachine(S.IDLE, f"state {why}: asking the autopilot what it flies")
+    log.error("mission state %s; adopting the autopilot's truth when it connects", why,
+              extra={"event": "state_lost", "why": why})
+
+
+def _adopting(core: MissionCore) -> bool:
+    return core.adopter.wanted and core.state is S.IDLE and core.plan is None and core.mission is None
+
+
+def _ask(core: MissionCore) -> None:
+    ad = core.adopter
+    ad.asked_id, ad.retry_at_ns = core.new_id(), None
+    core.emit(DownloadMission(ad.asked_id))
+
+
+def on_vehicle(core: MissionCore, v: VehicleState) -> None:
+    """New telemetry ``v`` (becomes ``core.vehicle``): react to connection edges and restarts."""
+    was, core.vehicle = core.vehicle, v
+    restarted = v.autopilot_restarts > was.autopilot_restarts
+    if was.connected and (restarted or not v.connected):
+        core.ledger.disconnected(core.state.value)
+    if restarted:
+        log.warning("the autopilot restarted (%d seen); ensuring the mission in %s", v.autopilot_restarts,
+                    core.state.value, extra={"event": "autopilot_restarted", "restarts": v.autopilot_restarts,
+                                             "state": core.state.value, "current_seq": core.current_seq})
+    if v.connected and (restarted or not was.connected):
+        _connected(core, restarted)
+    elif (v.connected and _adopting(core) and core.adopter.asked_id is None
+          and (v.in_air, v.flight_mode) != (was.in_air, was.flight_mode)):
+        _ask(core)                               # adopted IDLE on the ground, and now it flies
+
+
+def _connected(core: MissionCore, restarted: bool) -> None:
+    first: AutopilotAction | None = None
+    if _adopting(core):
+        if core.adopter.asked_id is None:
+            _ask(core)
+    elif "mission" not in core.ledger.deferred:
+        r = resume_after_reconnect(core.state, core.mission, core.current_seq, core.vehicle.pose)
+        if r is not None:
+            first = EnsureMission(core.new_id(), r.mission, r.current_seq, r.start)
+    core.emit(*core.ledger.connected(first, core.state.value))
+    if restarted and core.state is S.NAIVE_RTL:
+        core.send(NaiveRtl(core.new_id()))
+    elif restarted and core.state is S.HOLD:
+        core.hold()
+
+
+def on_done(core: MissionCore, ev: ActionDone) -> None:
+    """The answer to the adoption's `DownloadMission` (other actions are the ledger's)."""
+    ad = core.adopter
+    if ev.action_id != ad.asked_id:
+        return
+    ad.asked_id = None
+    if not ev.ok:
+        ad.retry_at_ns = core.now_ns + int(core.cfg.autopilot_retry_s * 1e9)
+        log.warning("mission download for the adoption failed: %s; asking again", ev.reason,
+                    extra={"event": "adoption_download_failed", "reason": ev.reason})
+        return
+    if not _adopting(core):
+        ad.wanted = False                        # a plan or a mission arrived meanwhile: it wins
+        return
+    v = core.vehicle
+    a = adopt_autopilot_truth(AutopilotTruth(v.flight_mode, v.armed, v.in_air, v.mission_current_seq,
+                                             tuple(ev.downloaded or ())))
+    ad.wanted = a.state is S.IDLE               # on the ground: keep watching for a take-off
+    core.mission, core.current_seq = a.mission, a.current_seq
+    core.tracker.clear()
+    core.go(a.state, "adopted", a.reason)
+    log.warning("%s", a.reason, extra={"event": "adopted", "state": a.state.value, "current_seq": a.current_seq,
+                                        "n_items": len(a.mission.points) if a.mission else 0,
+                                        "flight_mode": v.flight_mode, "in_air": v.in_air})
+    if core.link is LinkState.LOST and a.state in RTH_ON_LINK_LOSS:
+        core.rth("link_lost")
+
+
+def on_tick(core: MissionCore) -> None:
+    """Ask again for a download that failed, once ``autopilot_retry_s`` passed."""
+    ad = core.adopter
+    if (ad.retry_at_ns is not None and core.now_ns >= ad.retry_at_ns and core.vehicle.connected
+            and _adopting(core) and ad.asked_id is None):
+        _ask(core)
