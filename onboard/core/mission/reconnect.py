@@ -11,12 +11,15 @@ Reactions (called by `MissionCore.step`), applying the pure decisions of `onboar
   its own default mode). A disconnection or restart defers what was in flight (`ledger`).
 - ``lost`` / ``on_done`` / ``on_tick``: a core started without a usable state (state file
   corrupt, unusable, or missing from a folder used before) *adopts* the autopilot's truth:
-  on the first connection it downloads the mission on board (`DownloadMission`) and takes the
-  state `recovery.adopt_autopilot_truth` gives with the telemetry of that moment; a failed
-  download is asked again after ``autopilot_retry_s``. An adoption on the ground (IDLE) keeps
-  watching: while the core is still IDLE with no plan, a take-off or a mode change asks again,
-  so an aircraft is never left IDLE in the air. A plan or a mission the core got meanwhile wins.
-  An adopted state that returns home on link loss does so at once when the link is already LOST.
+  once the autopilot is connected and reports a position and a flight mode (MAVSDK's first
+  connected report may have neither: adopting then would take "UNKNOWN" for the truth), it
+  downloads the mission on board (`DownloadMission`) and takes the state
+  `recovery.adopt_autopilot_truth` gives with the telemetry of that moment; a failed download is
+  asked again after ``autopilot_retry_s``. An adoption on the ground (IDLE) keeps watching:
+  while the core is still IDLE with no plan, a change of the in-air flag or the flight mode asks
+  again, so an aircraft is never left IDLE in the air (a late in-air report included). A plan or
+  a mission the core got meanwhile wins. An adopted state that returns home on link loss does so
+  at once when the link is already LOST.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ class Adopter:
     wanted: bool = False
     asked_id: int | None = None          # the DownloadMission in flight
     retry_at_ns: int | None = None       # after a failed download
+    seen: tuple[bool, str] | None = None  # (in_air, flight_mode) of the last adoption
 
 
 def lost(core: MissionCore, why: str) -> None:
@@ -60,10 +64,14 @@ def _adopting(core: MissionCore) -> bool:
     return core.adopter.wanted and core.state is S.IDLE and core.plan is None and core.mission is None
 
 
-def _ask(core: MissionCore) -> None:
-    ad = core.adopter
-    ad.asked_id, ad.retry_at_ns = core.new_id(), None
-    core.emit(DownloadMission(ad.asked_id))
+def _ask_when_known(core: MissionCore) -> None:
+    """Download the mission on board once the telemetry says what the autopilot does, and again
+    when that changed since the last adoption (nothing while a download runs or waits to retry)."""
+    ad, v = core.adopter, core.vehicle
+    if (_adopting(core) and ad.asked_id is None and ad.retry_at_ns is None and v.connected
+            and v.pose is not None and v.flight_mode != "UNKNOWN" and (v.in_air, v.flight_mode) != ad.seen):
+        ad.asked_id = core.new_id()
+        core.emit(DownloadMission(ad.asked_id))
 
 
 def on_vehicle(core: MissionCore, v: VehicleState) -> None:
@@ -78,17 +86,12 @@ def on_vehicle(core: MissionCore, v: VehicleState) -> None:
                                              "state": core.state.value, "current_seq": core.current_seq})
     if v.connected and (restarted or not was.connected):
         _connected(core, restarted)
-    elif (v.connected and _adopting(core) and core.adopter.asked_id is None
-          and (v.in_air, v.flight_mode) != (was.in_air, was.flight_mode)):
-        _ask(core)                               # adopted IDLE on the ground, and now it flies
+    _ask_when_known(core)
 
 
 def _connected(core: MissionCore, restarted: bool) -> None:
     first: AutopilotAction | None = None
-    if _adopting(core):
-        if core.adopter.asked_id is None:
-            _ask(core)
-    elif "mission" not in core.ledger.deferred:
+    if not _adopting(core) and "mission" not in core.ledger.deferred:
         r = resume_after_reconnect(core.state, core.mission, core.current_seq, core.vehicle.pose)
         if r is not None:
             first = EnsureMission(core.new_id(), r.mission, r.current_seq, r.start)
@@ -116,7 +119,7 @@ def on_done(core: MissionCore, ev: ActionDone) -> None:
     v = core.vehicle
     a = adopt_autopilot_truth(AutopilotTruth(v.flight_mode, v.armed, v.in_air, v.mission_current_seq,
                                              tuple(ev.downloaded or ())))
-    ad.wanted = a.state is S.IDLE               # on the ground: keep watching for a take-off
+    ad.wanted, ad.seen = a.state is S.IDLE, (v.in_air, v.flight_mode)   # on the ground: keep watching
     core.mission, core.current_seq = a.mission, a.current_seq
     core.tracker.clear()
     core.go(a.state, "adopted", a.reason)
@@ -130,6 +133,6 @@ def on_done(core: MissionCore, ev: ActionDone) -> None:
 def on_tick(core: MissionCore) -> None:
     """Ask again for a download that failed, once ``autopilot_retry_s`` passed."""
     ad = core.adopter
-    if (ad.retry_at_ns is not None and core.now_ns >= ad.retry_at_ns and core.vehicle.connected
-            and _adopting(core) and ad.asked_id is None):
-        _ask(core)
+    if ad.retry_at_ns is not None and core.now_ns >= ad.retry_at_ns:
+        ad.retry_at_ns = None
+        _ask_when_known(core)

@@ -78,6 +78,18 @@ def test_lost_state_adopts_the_mission_flown_and_returns_home_on_link_loss(cfg, 
     assert c.state is S.RTH_PLANNING and of(st, RequestPlanning)[0].kind is PlanKind.RTH
 
 
+def test_adoption_waits_for_a_flight_mode_and_a_position(cfg, clock) -> None:
+    """MAVSDK's first connected report can come before the HEARTBEAT's mode: the download (and
+    the decision) waits for it, else "UNKNOWN" would be adopted as the truth (a HOLD)."""
+    c = lost_core(cfg, clock)
+    assert not of(c.step(clock(), Telemetry(replace(vehicle(seq=3), flight_mode="UNKNOWN"))), DownloadMission)
+    assert not of(c.step(clock(), Telemetry(replace(vehicle(seq=3), pose=None))), DownloadMission)
+    (dl,) = of(c.step(clock(), Telemetry(vehicle(seq=3))), DownloadMission)
+    assert not of(c.step(clock(), Telemetry(vehicle(seq=4))), DownloadMission)      # one at a time
+    c.step(clock(), ActionDone(dl.action_id, True, downloaded=make_plan().local_path))
+    assert c.state is S.MISSION
+
+
 def test_adoption_with_the_link_already_lost_returns_home_at_once(cfg, clock) -> None:
     c = lost_core(cfg, clock)
     c.step(clock(), LinkChanged(LinkState.LOST))                          # IDLE: nothing to do yet
