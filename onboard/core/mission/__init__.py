@@ -11,6 +11,7 @@ module              concern
 ``policy``          the planning policy: start pose, result judgement, the escalation table
 ``ledger``          the autopilot action ledger: deferred / in-flight actions and their retries
 ``snapshot``        what survives a restart, and how a restored core carries on
+``reconnect``       the autopilot's (re)connections and restarts; adopting its truth when the state is lost
 ``commands``        plans and operator commands: acceptance rules and what the core does
 ``status``          `MissionStatus`, the frozen status published after every step
 ``geometry``        small-distance WGS84 geometry (look-ahead, cross-track, first item ahead)
