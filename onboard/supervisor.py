@@ -145,6 +145,7 @@ class Supervisor:
         self.ground = GroundService(adapters.link, self.verifier, self.store, self.maps,
                                     post_link=self.mission.post, ask=self.mission.ask,
                                     save_replay=self.persist.save_replay, mission_capacity=self._mission_capacity,
+                                    durable=self.persist.flush,
                                     housekeeping_s=min(10.0, lim.transfer_timeout_s / 2))
         self.telemetry = TelemetryService(cfg.vehicle_id, self.mission, adapters.link, adapters.notifier,
                                           cfg.telemetry_rate_hz,

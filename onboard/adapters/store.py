@@ -23,7 +23,9 @@ A chunk is fsynced before its index is recorded, so a resumed transfer never tru
 were not written. Transfers obey `onboard.core.transfer.TransferLimits`: one in flight per
 signing key, sizes capped (and the free disk space checked before a ``.part`` file is made),
 and a transfer idle for ``timeout_s`` is deleted (`expire_transfers`; at start-up the partial
-files left by an earlier run are aged by their modification time, orphans removed).
+files left by an earlier run are aged by their modification time, orphans removed). A transfer
+that cannot be written (a full or read-only file system) is a `StoreError` naming the field and
+the cause, like any other refusal.
 
 Blocking: every method does file I/O and may fsync; services call them via ``asyncio.to_thread``.
 Threading: one caller at a time (the services serialise access).
@@ -31,6 +33,7 @@ Threading: one caller at a time (the services serialise access).
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import hashlib
 import json
@@ -39,7 +42,7 @@ import os
 import re
 import shutil
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -328,8 +331,21 @@ class FileMapStore:
             self.abort_transfer(tid)
         return gone
 
+    @contextlib.contextmanager
+    def _writing(self, what: str) -> Iterator[None]:
+        """An `OSError` of the file system (full, read-only, gone) as a `StoreError` naming ``what``."""
+        try:
+            yield
+        except OSError as exc:
+            raise StoreError(f"{what}: the onboard cache {self.root} cannot be written "
+                             f"({exc.strerror or type(exc).__name__})") from None
+
     def begin_transfer(self, begin: MapTransferBegin, owner: str = "") -> TransferProgress:
         """Start or resume a transfer; a different announcement under the same id restarts it."""
+        with self._writing("map_begin"):
+            return self._begin_transfer(begin, owner)
+
+    def _begin_transfer(self, begin: MapTransferBegin, owner: str) -> TransferProgress:
         self.expire_transfers()
         now = self._clock_s()
         drop, problem = admit(begin, owner, self._transfers, self.limits, now)
@@ -357,6 +373,10 @@ class FileMapStore:
         return tp
 
     def write_chunk(self, chunk: MapChunk) -> TransferProgress:
+        with self._writing("map_chunk"):
+            return self._write_chunk(chunk)
+
+    def _write_chunk(self, chunk: MapChunk) -> TransferProgress:
         self.expire_transfers()
         tp = self._transfers.get(chunk.transfer_id)
         if tp is None:

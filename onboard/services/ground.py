@@ -12,7 +12,10 @@ A rejected request is answered at once with the verifier's reason and changes no
 accepted one refreshes the link lease (`LinkEvent.MESSAGE`; a ``leaving`` heartbeat sends
 `LinkEvent.LEAVING`) and the replay table (persisted: at once for requests, throttled for
 heartbeats). Plans are checked against the autopilot's mission capacity, then decided by the
-mission core (``ask``); map chunks are written to the store (in a thread) and, when complete and
+mission core (``ask``); the reply to a plan or a command is sent only once what the core decided
+and the replay table are on disk (``durable``: the persist service's flush; a failed write is
+logged and retried, the reply still sent), so a daemon killed right after acknowledging a request
+restarts with it. Map chunks are written to the store (in a thread) and, when complete and
 hashed, the bundle is activated by the `MapService` before the last reply (``complete: true``).
 GCS liveliness becomes `LinkEvent.TOKEN_UP` / ``TOKEN_DOWN`` (ignored by a monitor that requires
 signed heartbeats).
@@ -76,6 +79,7 @@ class GroundService:
     def __init__(self, link: GroundLink, verifier: Verifier, store: FileMapStore, maps: MapService, *,
                  post_link: Callable[[LinkEvent], None], ask: Callable[[Any], Awaitable[Reply]],
                  save_replay: Callable[..., None], mission_capacity: Callable[[], int | None] = lambda: None,
+                 durable: Callable[[], Awaitable[None]] | None = None,
                  housekeeping_s: float = 10.0, log_burst: int = 20, log_period_s: float = 10.0) -> None:
         self.link = link
         self.verifier = verifier
@@ -85,6 +89,7 @@ class GroundService:
         self._ask = ask
         self._save_replay = save_replay
         self._capacity = mission_capacity
+        self._durable = durable
         self._housekeeping_s = housekeeping_s
         self._log_rejected = _RejectLog(log_burst, log_period_s)
         self.requests = 0
@@ -177,6 +182,8 @@ class GroundService:
                 reply = Reply.reject(f"body.kind: {msg.kind!r} is not accepted on {req.kind}")
         except (StoreError, MapError) as exc:
             reply = Reply.reject(str(exc))
+        if self._durable is not None and isinstance(payload, (Plan, Command)):
+            await self._durable()                # acknowledged only once it survives a crash
         log.info("%s %s: %s", msg.kind, "accepted" if reply.accepted else "rejected", reply.reason,
                  extra={"event": "request", "kind": msg.kind, "accepted": reply.accepted, "reason": reply.reason,
                         "key_id": msg.key_id, "seq": msg.seq})

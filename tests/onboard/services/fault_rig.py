@@ -11,7 +11,9 @@ silenced or starved, for the recovery tests (`test_daemon_recovery.py`) and `ben
 ```
 
 The daemon's configuration is the mission runner's (`gcs.mission_runner.run.MissionRunner`:
-fresh keys, ``trusted_time: system`` beside a sped-up SIL) with ``extra`` merged one level deep.
+fresh keys, ``trusted_time: system`` beside a sped-up SIL) with ``extra`` merged one level deep;
+``wrap(argv)`` may put the daemon's command inside another (a mount namespace with a small
+tmpfs as its cache, a stepped clock). ``on_status`` callbacks see every status as it arrives.
 The SIL's event file is rewritten at every start, so the rig keeps the events of earlier boots
 (`sil_events`); each daemon start logs to a file of its own (`daemon_events` reads them all).
 
@@ -21,9 +23,12 @@ method blocks the calling thread for at most its timeout.
 
 from __future__ import annotations
 
+import asyncio
 import json
+import shutil
 import signal
 import socket
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -35,8 +40,10 @@ import yaml
 from gcs.mission_runner.observe import DaemonObserver
 from gcs.mission_runner.procs import Child, RunError
 from gcs.mission_runner.run import MissionRunner, MissionSpec, _read_jsonl, _script, free_port
-from shared.plan import Command, Plan, Reply, Signer, Status, load_private_key
+from shared.plan import Command, Plan, Reply, Signer, Status, Waypoint, load_private_key
 from sil import SilProcess
+
+from onboard_fixtures import CRUISE_M, east_plan, flat_bundle, lla
 
 
 def rss_mb(pid: int) -> float:
@@ -58,11 +65,12 @@ def _merge(doc: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
 
 class FaultRig:
     def __init__(self, run_dir: Path, spec: MissionSpec, *, extra: dict[str, Any] | None = None,
-                 env: dict[str, str] | None = None) -> None:
+                 env: dict[str, str] | None = None, wrap: Callable[[list[str]], list[str]] | None = None) -> None:
         self.run_dir = Path(run_dir).resolve()
         self.spec = spec
         self.extra = extra or {}
         self.env = env
+        self.wrap = wrap or (lambda argv: argv)
         self.sil: SilProcess | None = None
         self.daemon: Child | None = None
         self.link: Child | None = None
@@ -103,17 +111,21 @@ class FaultRig:
             watcher.close()
             raise RunError(f"no Zenoh peer at {self.endpoint}")
         self.observer = DaemonObserver(watcher)
+        self.watcher = watcher
         self.wait(lambda s: s.autopilot_connected, 60, "a status with the autopilot connected")
         return self
 
     def start_daemon(self, wait_ready: bool = True) -> Child:
         """Start ``stratos-onboard run`` on the rig's config and cache (again after a kill)."""
         n = len(self._daemons)
-        self.daemon = Child(f"daemon{n}", [*_script("stratos-onboard"), "run", "--config", str(self.config)],
-                            self.run_dir, env=self.env).start()
+        argv = self.wrap([*_script("stratos-onboard"), "run", "--config", str(self.config)])
+        self.daemon = Child(f"daemon{n}", argv, self.run_dir, env=self.env).start()
         self._daemons.append(self.daemon)
         if wait_ready:
             self.daemon.wait_for(lambda ln: '"event": "ready"' in ln, 60, "daemon ready", which="err")
+            for session in (self.uplink, getattr(self, "watcher", None)):   # back in touch after a restart
+                if session is not None and not session.wait_connected(20.0):
+                    raise RunError(f"no Zenoh peer at {self.endpoint} after the daemon's start")
         return self.daemon
 
     def kill_daemon(self) -> int | None:
@@ -205,8 +217,82 @@ class FaultRig:
                         out.append(e)
         return out
 
+    def on_status(self, callback: Callable[[Status], None]) -> None:
+        """Call ``callback(status)`` (on a Zenoh thread) for every status the daemon publishes."""
+        self.watcher.on_status(callback)
+
     def daemon_rss_mb(self) -> float:
         return rss_mb(self.daemon.pid) if self.daemon is not None and self.daemon.alive() else 0.0
+
+    def durable_state(self) -> str | None:
+        """The state in the daemon's ``state.json`` as a restart would read it (through the
+        daemon's own mount namespace, where a `tmpfs_cache` lives), None when unreadable."""
+        assert self.daemon is not None
+        try:
+            doc = json.loads(Path(f"/proc/{self.daemon.pid}/root{self.cache_dir}/state.json").read_text())
+            return str(doc["snapshot"]["state"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
+    def in_daemon_ns(self, script: str) -> None:
+        """Run the shell ``script`` in the daemon's user + mount namespace (see `tmpfs_cache`)."""
+        assert self.daemon is not None
+        subprocess.run(["nsenter", "--target", str(self.daemon.pid), "--user", "--mount", "sh", "-c", script],
+                       check=True, timeout=30, capture_output=True)
+
+    def send_raw(self, kind: str, wire: bytes) -> str:
+        """The reason of the vehicle's reply to the envelope ``wire`` sent on ``kind`` as it is (a replay)."""
+        from zenoh_gcs_client import ZenohGcs
+
+        async def go() -> str:
+            gcs = await asyncio.to_thread(ZenohGcs, self.spec.vehicle_id, self.endpoint)
+            try:
+                return str(json.loads(await gcs.request(kind, wire, timeout_s=15))["reason"])
+            finally:
+                await gcs.close()
+        return asyncio.run(go())
+
+
+def flat_spec(tmp: Path, name: str = "faults", speed: float = 10.0, budget_s: float = 1.0) -> MissionSpec:
+    """The rigs' mission: the flat 20 x 20 km map (saved once in ``tmp``), the aircraft 6 km west
+    of the origin at cruise heading east, home 8 km west; `flat_plan` is flown on it."""
+    bpath = tmp / "free.bundle"
+    if not bpath.exists():
+        flat_bundle().save(bpath)
+    start, home = lla(-6000.0, 0.0, CRUISE_M), lla(-8000.0, 0.0, CRUISE_M)
+    return MissionSpec(name=name, bundle_path=bpath, plan_path=tmp / "unused.json",
+                       start=(start.lat_deg, start.lon_deg, CRUISE_M, 90.0),
+                       home=Waypoint(home.lat_deg, home.lon_deg, CRUISE_M, 270.0), speed=speed, budget_s=budget_s)
+
+
+def flat_plan(spec: MissionSpec, spacing: float = 100.0) -> Plan:
+    """A straight 13 km eastbound plan on the spec's map (x -5 km to 8 km)."""
+    from shared.maps import MapBundle
+    return east_plan(MapBundle.load(spec.bundle_path), x0=-5000.0, x1=8000.0, spacing=spacing)
+
+
+def tmpfs_cache(cache: Path, size: str = "96m") -> Callable[[list[str]], list[str]]:
+    """A ``wrap`` running the daemon in a user + mount namespace of its own with a ``size`` tmpfs
+    mounted on ``cache`` (a real file system that can be filled or remounted read-only)."""
+    return lambda argv: ["unshare", "--user", "--map-root-user", "--mount", "sh", "-c",
+                         'mkdir -p "$2" && mount -t tmpfs -o size="$1" tmpfs "$2" && shift 2 && exec "$@"',
+                         "sh", size, str(cache), *argv]
+
+
+def namespaces_work() -> bool:
+    """Whether `tmpfs_cache` can work here (unshare/nsenter, unprivileged user namespaces)."""
+    if not (shutil.which("unshare") and shutil.which("nsenter")):
+        return False
+    r = subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c",
+                        "mount -t tmpfs -o size=1m tmpfs /tmp"], capture_output=True, timeout=10)
+    return r.returncode == 0
+
+
+def stepped_clock(offset_file: Path) -> Callable[[list[str]], list[str]]:
+    """A ``wrap`` running the daemon with a wall clock offset by the seconds in ``offset_file``
+    (`stepped_clock.py`)."""
+    script = str(Path(__file__).resolve().parent / "stepped_clock.py")
+    return lambda argv: [sys.executable, script, str(Path(offset_file).resolve()), *argv[argv.index("run"):]]
 
 
 def wait_until(pred: Callable[[], bool], timeout_s: float, what: str, period_s: float = 0.05) -> None:
@@ -217,4 +303,4 @@ def wait_until(pred: Callable[[], bool], timeout_s: float, what: str, period_s: 
         time.sleep(period_s)
 
 
-__all__ = ["FaultRig", "rss_mb", "wait_until"]
+__all__ = ["FaultRig", "flat_plan", "flat_spec", "namespaces_work", "rss_mb", "stepped_clock", "tmpfs_cache", "wait_until"]

@@ -22,11 +22,10 @@ from pathlib import Path
 
 import pytest
 
-from gcs.mission_runner.run import MissionSpec
-from shared.plan import Waypoint
+from shared.maps import MapBundle
 
-from fault_rig import FaultRig, wait_until
-from onboard_fixtures import CRUISE_M, east_plan, flat_bundle, lla
+from fault_rig import FaultRig, flat_spec, wait_until
+from onboard_fixtures import CRUISE_M, east_plan, lla
 
 pytestmark = [pytest.mark.timeout(240)]
 
@@ -34,13 +33,8 @@ SPEED = 10.0
 
 
 def rig_for(tmp: Path, **extra) -> tuple[FaultRig, object]:
-    bundle = flat_bundle()
-    bpath = bundle.save(tmp / "free.bundle")
-    start, home = lla(-6000.0, 0.0, CRUISE_M), lla(-8000.0, 0.0, CRUISE_M)
-    spec = MissionSpec(name="recovery", bundle_path=bpath, plan_path=tmp / "unused.json",
-                       start=(start.lat_deg, start.lon_deg, CRUISE_M, 90.0),
-                       home=Waypoint(home.lat_deg, home.lon_deg, CRUISE_M, 270.0), speed=SPEED, budget_s=1.0)
-    return FaultRig(tmp / "run", spec, extra=extra), bundle
+    spec = flat_spec(tmp, "recovery", SPEED)
+    return FaultRig(tmp / "run", spec, extra=extra), MapBundle.load(spec.bundle_path)
 
 
 def test_row7_state_garbage_mid_mission_adopted_then_link_loss_returns_home(tmp_path) -> None:
