@@ -5,8 +5,9 @@ the last one is always written. A replay table changed by a request is written a
 the next request could be replayed after a crash); one changed only by heartbeats is written at
 most every ``heartbeat_persist_s`` (restored with that margin, see `HEARTBEAT_MARGIN_US`), so a
 4 Hz heartbeat does not fsync the companion computer's SD card four times a second. ``flush()``
-writes what is pending (used at shutdown). A failed write (full disk, read-only folder) is logged
-and retried with the next change; it never stops the daemon.
+returns once what was given before it is on disk (at shutdown, and before a request is
+acknowledged). A failed write (full disk, read-only folder) is logged and retried with the next
+change; it never stops the daemon.
 """
 
 from __future__ import annotations
@@ -37,17 +38,21 @@ class PersistService:
         self._replay: tuple[dict[str, int], int | None] | None = None
         self._replay_urgent = False
         self._wake = asyncio.Event()
-        self._inflight: asyncio.Future[None] | None = None
+        self._inflight: asyncio.Task[None] | None = None
+        self._given = 0                 # generation of the latest save_* call
+        self._settled = 0               # every generation up to this one is written, or its write failed
         self._heartbeat_persist_s = heartbeat_persist_s
         self.writes = 0
         self.failures = 0
 
     def save_state(self, snapshot: dict[str, Any]) -> None:
         self._state = snapshot
+        self._given += 1
         self._wake.set()
 
     def save_replay(self, table: dict[str, int], floor_unix_ns: int | None = None, urgent: bool = True) -> None:
         self._replay = (table, floor_unix_ns)
+        self._given += 1
         if urgent:
             self._replay_urgent = True
             self._wake.set()
@@ -63,33 +68,40 @@ class PersistService:
             await self.flush()
 
     async def flush(self) -> None:
-        """Write what is pending. A write already running finishes even if the caller is cancelled
-        (shielded; it takes milliseconds), so shutdown never leaves an older file behind."""
-        if self._inflight is not None:
+        """Return once everything given before the call is written (or its write failed: logged,
+        kept for the next attempt). Concurrent callers share the write in progress and the next
+        one; a write already running finishes even if the caller is cancelled (shielded; it takes
+        milliseconds), so shutdown never leaves an older file behind."""
+        target = self._given
+        while self._settled < target:
+            if self._inflight is None:
+                self._inflight = asyncio.ensure_future(self._write_pending())
             await asyncio.shield(self._inflight)
+
+    async def _write_pending(self) -> None:
+        """Write what is pending in a thread; settle its generations before finishing, so a
+        flush that sees this task done also sees them settled."""
         state, self._state = self._state, None
         replay, self._replay = self._replay, None
         self._replay_urgent = False
-        if state is None and replay is None:
-            return
-        self._inflight = asyncio.get_running_loop().run_in_executor(None, self._write, state, replay)
+        gen = self._given
         try:
-            await asyncio.shield(self._inflight)
-        finally:
-            if self._inflight.done():
-                self._inflight = None
-
-    def _write(self, state: dict[str, Any] | None, replay: tuple[dict[str, int], int | None] | None) -> None:
-        try:
-            if state is not None:
-                self.store.save_state(state)
-                self.writes += 1
-            if replay is not None:
-                self.store.save_replay(*replay)
+            await asyncio.get_running_loop().run_in_executor(None, self._write, state, replay)
         except (OSError, ValueError) as exc:
             self.failures += 1
             if state is not None and self._state is None:
-                self._state = state              # keep it for the next attempt
+                self._state = state              # kept for the next attempt (the run loop's, at the latest)
             if replay is not None and self._replay is None:
                 self._replay = replay
+            self._given += 1
             log.error("persisting state failed: %s", exc, extra={"event": "persist_failed", "error": str(exc)})
+        finally:
+            self._settled = max(self._settled, gen)
+            self._inflight = None
+
+    def _write(self, state: dict[str, Any] | None, replay: tuple[dict[str, int], int | None] | None) -> None:
+        if state is not None:
+            self.store.save_state(state)
+            self.writes += 1
+        if replay is not None:
+            self.store.save_replay(*replay)
