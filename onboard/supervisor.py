@@ -14,7 +14,8 @@ The layers and the path of an event through them: docs/architecture.md.
 
 Start-up: the persisted snapshot (plan, mission, progress, map) is restored first, the link and the
 services start, READY=1 is sent as soon as they run (the autopilot may still be absent: the status
-says "waiting for the autopilot"); the LPP worker and the map load in the background. On every
+says "waiting for the autopilot"); the LPP worker and the map load in the background (planning
+requests made meanwhile wait for them). On every
 autopilot connection, reconnection or restart the core's mission is *ensured* (kept when the
 autopilot already has it), never replaced by another one. A corrupt, unusable or lost snapshot
 never stops the start (it is logged and moved aside): the core then adopts what the autopilot
@@ -191,6 +192,13 @@ class Supervisor:
         finally:
             self.map_ready.set()
 
+    async def _plan_after_startup(self) -> None:
+        """Run the planning requests once the start-up map load is over: a restored core asked
+        to plan before it (a replan command, a lost link) waits for the map, instead of failing
+        at once with "no map loaded" and holding (seen by bench/faults.py kill_in_states)."""
+        await self.map_ready.wait()
+        await self.planner_service.run()
+
     async def _watchdog(self) -> None:
         n = self.ad.notifier
         interval = n.watchdog_interval_s
@@ -215,7 +223,7 @@ class Supervisor:
                 tg.create_task(self.ad.autopilot.run(), name="autopilot")
                 tg.create_task(self.ap_service.run_actions(), name="autopilot-actions")
                 tg.create_task(self.ap_service.run_telemetry(), name="autopilot-telemetry")
-                tg.create_task(self.planner_service.run(), name="planner")
+                tg.create_task(self._plan_after_startup(), name="planner")
                 tg.create_task(self.ground.run(), name="ground")
                 tg.create_task(self.telemetry.run(), name="telemetry")
                 tg.create_task(self.persist.run(), name="persist")
