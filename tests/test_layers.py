@@ -22,8 +22,6 @@ ADAPTER_LIBS = ("mavsdk", "zenoh")
 
 #: (rule, importing module, imported module) -> why it is allowed for now
 EXCEPTIONS: dict[tuple[str, str, str], str] = {
-    ("gcs-not-onboard", "gcs.mission_runner.scenarios", "onboard.lpp.scenarios"):
-        "the LPP experiment scenarios live in the flight package; issue 19.4 moves them where both sides may import",
     ("shared-pure", "shared.plan.signing", "threading"):
         "a lock makes the replay table's check-and-commit atomic when the onboard intake verifies in a "
         "worker thread; shared starts no thread and does no I/O",

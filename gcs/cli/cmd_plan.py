@@ -46,9 +46,9 @@ MAX_CFE = 10_000_000           # evaluation budgets above this are typos (~1 h o
 MAX_TIMEOUT_S = 86_400.0
 
 #: What each optimizer stop means, for the summary line.
-STOPS = {"max_cfe": "the evaluation budget", "max_iterations": "the optimizer's own budget",
-         "stalled": "stalled (no gain within the stall window)", "deadline": "the --timeout deadline",
-         "cancelled": "cancelled"}
+STOPS = {"BUDGET_EXHAUSTED": "the evaluation budget", "ITERATION_LIMIT": "the optimizer's own budget",
+         "CONVERGED": "converged (no gain within the stall window)", "TIMEOUT": "the --timeout deadline",
+         "CANCELLED": "cancelled"}
 
 
 def srtm_dir_from(args: argparse.Namespace) -> str | None:
@@ -127,7 +127,7 @@ def write_exports(args: argparse.Namespace, run_: Any, plan: Any, sc: Any) -> di
     for w in ctx.warnings:
         print(f"warning: {w}", file=sys.stderr)
     local_path = [p.to_dict() for p in plan.local_path]
-    speed = float(sc.kinematics.airspeed_mps)
+    speed = float(sc.kinematics.params().va_cmd_mps)
     files: dict[str, str] = {}
     if args.qgc:
         write_qgc_plan(args.qgc, local_path, home=ctx.home, cruise_speed_mps=speed, context=ctx)
@@ -211,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
     from gcs.adapters.plan_file import write_plan
     from gcs.gpp.build import build_map, build_problem
     from gcs.gpp.pipeline import plan_document, plan_scenario, planner_for, termination_for
-    from gcs.gpp.planner import GppStatus
+    from shared.planning import PlannerStatus
     from gcs.gpp.scenario import load_scenario
     sc = load_scenario(args.scenario)
     with Progress(phases=3 if args.no_mil else 4) as progress:
@@ -250,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
                   title=f"{sc.full_id}  {r.algorithm} seed {r.seed}  cost {r.cost:.1f}")
         files["plot"] = str(args.plot)
     m = run_.mil
-    ok = r.status is not GppStatus.INFEASIBLE and (m is None or m.passed)
+    ok = r.status is not PlannerStatus.INFEASIBLE and (m is None or m.passed)
     if args.json:
         print(json.dumps({"scenario": sc.full_id, "plan_id": plan.plan_id, **run_.summary(),
                           "budget_cfe": budget, "timeout_s": args.timeout, "passed": ok,

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from shared.plan import Command, GeoPoint, Plan, Pose, Reply, Waypoint, canonical_json
+from shared.planning import PlannerStatus
 from onboard.core.link import LinkState
 
 
@@ -155,7 +156,7 @@ class PlannerResult:
     """The planner's answer to `RequestPlanning` ``request_id``."""
 
     request_id: int
-    status: str                         # EXACT | APPROXIMATE | TIMEOUT | INVALID_START | INVALID_GOAL | ...
+    status: PlannerStatus               # shared.planning: EXACT, APPROXIMATE, TIMEOUT, INVALID_GOAL, ...
     path: tuple[GeoPoint, ...] = ()
     reason: str = ""
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from shared.plan import GeoPoint, Pose, Waypoint
+from shared.planning import PlannerStatus
 import onboard.core.mission.geometry as geo
 from onboard.core.checker import mission_capacity_problem
 from onboard.core.mission.config import CoreConfig
@@ -39,10 +40,10 @@ S = MissionState
 
 log = logging.getLogger(__name__)
 
-_SOLVED = ("EXACT", "APPROXIMATE")
+_SOLVED = (PlannerStatus.EXACT, PlannerStatus.APPROXIMATE)
 
 
-def solved(status: str) -> bool:
+def solved(status: PlannerStatus) -> bool:
     """True for the planner statuses that carry a path to judge (the one status comparison)."""
     return status in _SOLVED
 
@@ -108,7 +109,7 @@ class PlanningPolicy:
         self.running: Running | None = None
         self.retry: Request | None = None
         self.retry_at_ns: int | None = None
-        self.last_status = ""                  # of the last result judged
+        self.last_status: PlannerStatus | None = None      # of the last result judged
 
     def begin(self, request_id: int, request: Request, now_ns: int) -> None:
         self.running = Running(request_id, request, now_ns)
@@ -149,7 +150,7 @@ class PlanningPolicy:
                         "planning_s": dt_s, "n_points": len(ev.path), "problem": problem})
         if problem is None:
             return Judgement(Verdict.ACCEPT, req, None, dt_s)
-        if ev.status == "INVALID_GOAL" and req.kind is PlanKind.REPLAN and req.goal_index is not None:
+        if ev.status is PlannerStatus.INVALID_GOAL and req.kind is PlanKind.REPLAN and req.goal_index is not None:
             return Judgement(Verdict.NEXT_GOAL, req, problem, dt_s)
         failed = Request(req.kind, req.goal, req.goal_index, req.attempts + 1)
         verdict = Verdict.ESCALATE if failed.attempts >= self.cfg.max_plan_attempts else Verdict.RETRY
