@@ -12,10 +12,11 @@ A rejected request is answered at once with the verifier's reason and changes no
 accepted one refreshes the link lease (`LinkEvent.MESSAGE`; a ``leaving`` heartbeat sends
 `LinkEvent.LEAVING`) and the replay table (persisted: at once for requests, throttled for
 heartbeats). Plans are checked against the autopilot's mission capacity, then decided by the
-mission core (``ask``); the reply to a plan or a command is sent only once what the core decided
-and the replay table are on disk (``durable``: the persist service's flush; a failed write is
-logged and retried, the reply still sent), so a daemon killed right after acknowledging a request
-restarts with it. Map chunks are written to the store (in a thread) and, when complete and
+mission core (``ask``); the acceptance of a plan or a command is sent only once what the core
+decided and the replay table are on disk (``durable``: the persist service's flush; a failed write
+is logged and retried, the reply still sent), so a daemon killed right after acknowledging a
+request restarts with it. A refusal changed nothing to keep and is sent at once (its replay table
+write is started, not awaited), so a flood of refused requests costs no fsync wait. Map chunks are written to the store (in a thread) and, when complete and
 hashed, the bundle is activated by the `MapService` before the last reply (``complete: true``).
 GCS liveliness becomes `LinkEvent.TOKEN_UP` / ``TOKEN_DOWN`` (ignored by a monitor that requires
 signed heartbeats).
@@ -182,7 +183,7 @@ class GroundService:
                 reply = Reply.reject(f"body.kind: {msg.kind!r} is not accepted on {req.kind}")
         except (StoreError, MapError) as exc:
             reply = Reply.reject(str(exc))
-        if self._durable is not None and isinstance(payload, (Plan, Command)):
+        if self._durable is not None and reply.accepted and isinstance(payload, (Plan, Command)):
             await self._durable()                # acknowledged only once it survives a crash
         log.info("%s %s: %s", msg.kind, "accepted" if reply.accepted else "rejected", reply.reason,
                  extra={"event": "request", "kind": msg.kind, "accepted": reply.accepted, "reason": reply.reason,

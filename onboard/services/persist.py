@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from onboard.adapters.store import FileMapStore
@@ -42,6 +43,9 @@ class PersistService:
         self._given = 0                 # generation of the latest save_* call
         self._settled = 0               # every generation up to this one is written, or its write failed
         self._heartbeat_persist_s = heartbeat_persist_s
+        # its own thread: a reply waits for these writes, so they must not queue behind the bulk
+        # lane's verifications in the default executor (a flood of forged plans)
+        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="persist")
         self.writes = 0
         self.failures = 0
 
@@ -86,7 +90,7 @@ class PersistService:
         self._replay_urgent = False
         gen = self._given
         try:
-            await asyncio.get_running_loop().run_in_executor(None, self._write, state, replay)
+            await asyncio.get_running_loop().run_in_executor(self._executor, self._write, state, replay)
         except (OSError, ValueError) as exc:
             self.failures += 1
             if state is not None and self._state is None:
