@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from shared.plan import Command, GeoPoint
+from shared.planning import PlannerStatus
 from onboard.core import (ActionDone, CommandReceived, DownloadMission, EnsureMission, HoldPosition, LinkChanged,
                           LinkState, MapUpdated, Mission, MissionCore, MissionKind, MissionState, NaiveRtl, PlanKind,
                           PlannerResult, PlanReceived, RequestPlanning, Telemetry, Tick, UploadMission)
@@ -171,7 +172,7 @@ def test_restart_in_flight_upload_is_sent_again_not_ensured(core, clock) -> None
     st = core.step(clock(), LinkChanged(LinkState.LOST))
     req = of(st, RequestPlanning)[0]
     path = path_to(HOME, req.start.lon_deg)
-    (up,) = of(core.step(clock(), PlannerResult(req.request_id, "EXACT", path)), UploadMission)
+    (up,) = of(core.step(clock(), PlannerResult(req.request_id, PlannerStatus.EXACT, path)), UploadMission)
     st = core.step(clock(), Telemetry(replace(vehicle(seq=12), autopilot_restarts=1)))
     assert not of(st, EnsureMission)
     (again,) = of(st, UploadMission)
@@ -201,10 +202,10 @@ def test_core_built_missions_above_the_capacity_are_never_uploaded(cfg, clock) -
     goal = req.goal
     long_path = tuple(GeoPoint(goal.lat_deg, req.start.lon_deg + (goal.lon_deg - req.start.lon_deg) * k / 39,
                                goal.alt_amsl_m) for k in range(40))          # + the rest: above 60
-    st = c.step(clock(), PlannerResult(req.request_id, "EXACT", long_path))
+    st = c.step(clock(), PlannerResult(req.request_id, PlannerStatus.EXACT, long_path))
     assert not of(st, UploadMission) and c.state is S.RTH_PLANNING
     rth = of(st, RequestPlanning)[0]
     assert rth.kind is PlanKind.RTH
-    st = c.step(clock(), PlannerResult(rth.request_id, "EXACT", path_to(HOME, rth.start.lon_deg, n=61)))
+    st = c.step(clock(), PlannerResult(rth.request_id, PlannerStatus.EXACT, path_to(HOME, rth.start.lon_deg, n=61)))
     assert not of(st, UploadMission) and of(st, NaiveRtl) and c.state is S.NAIVE_RTL
     assert "RTH mission: 61 points, more than the 60 mission items this autopilot can hold" in c.reason
