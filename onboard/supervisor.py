@@ -79,7 +79,8 @@ def core_config(cfg: OnboardConfig) -> CoreConfig:
     return CoreConfig(home=cfg.home, lookahead_s=p.lookahead_s, planner_budget_s=p.budget_s,
                       max_plan_attempts=p.max_attempts, retry_s=p.retry_s, goal_tolerance_m=p.goal_tolerance_m,
                       deviation_m=p.deviation_m, replan_period_s=p.replan_period_s,
-                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m, max_mission_items=cfg.limits.max_mission_items)
+                      hold_min_alt_amsl_m=p.hold_min_alt_amsl_m, standby_rth=p.standby_rth,
+                      params=cfg.autopilot, faults=cfg.faults, max_mission_items=cfg.limits.max_mission_items)
 
 
 @dataclass
@@ -121,6 +122,7 @@ class Supervisor:
         self.monitor = LinkMonitor(now, lease_s=lease_s, grace_s=cfg.grace_s, presence=presence)
         self.trusted_clock = TrustedClock(ClockPolicy(cfg.security.trusted_time), adapters.autopilot,
                                           unix_ns=unix_clock_ns, mono_ns=clock_ns, synced=clock_synced)
+        adapters.planner.use_clock(self.trusted_clock.now_ns)   # mission time -> the wind's time axis
         trusted = {k.key_id: Ed25519PublicKey.from_public_bytes(k.raw) for k in cfg.security.trusted_keys}
         replay = self.store.load_replay()
         lost = replay.status is LoadStatus.CORRUPT
@@ -223,6 +225,7 @@ class Supervisor:
                 tg.create_task(self.ad.autopilot.run(), name="autopilot")
                 tg.create_task(self.ap_service.run_actions(), name="autopilot-actions")
                 tg.create_task(self.ap_service.run_telemetry(), name="autopilot-telemetry")
+                tg.create_task(self.ap_service.run_notices(), name="autopilot-notices")
                 tg.create_task(self._plan_after_startup(), name="planner")
                 tg.create_task(self.ground.run(), name="ground")
                 tg.create_task(self.telemetry.run(), name="telemetry")

@@ -24,19 +24,42 @@ from typing import Any
 
 import numpy as np
 
+from gcs.mission_runner.procs import RunError
 from gcs.mission_runner.run import MissionSpec, TimedAction
 from shared.plan import Waypoint
 
-GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen"}
+GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen",
+                 "zywiec_gfs_linkloss": "zywiec"}
 LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
-ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen")
+ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen",
+       "zywiec_gfs_linkloss")
+#: scenarios whose map carries the real GFS forecast (issue 21: the data folder's GRIB file,
+#: imported by `gcs.importers.grib`, mission time 0 at its valid time) instead of the scenario's wind
+GFS_WIND = {"zywiec_gfs_linkloss"}
+GFS_FILE = "wind/gfs.t12z.pgrbf120.2p5deg.grib2"
+GFS_LAUNCH_UTC = "2011-01-15T12:00Z"
+#: choice: the GFS wind at the GPP's altitudes (450-1500 m AMSL, up to 16.4 m/s) widens its turns
+#: to 1476 m; the 3000 m measurement polygon of Tab. 5.24 with those turns does not fit the box
+GFS_MEASUREMENT_RADIUS_M = 2000.0
 KONGSVEGEN_SITE2_M = (13000.0, -11000.0)   # choice: the second site, 4.5 km W of the first (at 21 km E the SIL flight was blown out of the box)
-GPP_ATTEMPTS = 4                # seeds tried until a plan passes its MIL validation
+ZYWIEC_FT_MAX_S = 2964.0        # Tab. 5.24: "Total FT <= 2964 s" (static and link loss; see prepare_gpp)
+KONGSVEGEN_FULL_S_M = 3.0       # 5.7.3: s_m of eq. (5.11) for the complete case (second site)
 LINK_LOSS_T_S = 1800.0          # 5.7.2: the ground link is lost after 30 min of flight
 THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2",
                 "adaptive_lpp3": "AdaptiveLPP3", "zywiec": "APPLowEmissionZywiec",
                 "zywiec_linkloss": "APPLowEmissionZywiec+link loss",
-                "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss"}
+                "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss",
+                "zywiec_gfs_linkloss": "APPLowEmissionZywiec+GFS wind+link loss"}
+
+
+class FirstPlanFailed(RuntimeError):
+    """The run's first (and only) GPP plan failed its model-in-the-loop validation: the operator
+    would not send it, so the run is not flown and counts as a failure (5.7: every run counts once,
+    on its first plan). ``gpp`` holds the plan's figures."""
+
+    def __init__(self, message: str, gpp: dict[str, Any]) -> None:
+        super().__init__(message)
+        self.gpp = gpp
 
 
 @dataclass
@@ -62,46 +85,78 @@ def _wp(frame: Any, pose_m: Any) -> Waypoint:
     return Waypoint(float(lat[0]), float(lon[0]), float(alt[0]), math.degrees(float(p[3])) % 360.0)
 
 
+def gfs_wind(bundle: Any) -> Any:
+    """The GFS forecast of ``GFS_FILE`` (the shared data folder) as the `WindMap` of ``bundle``'s
+    map (its frame, box and terrain grid), mission time 0 = ``GFS_LAUNCH_UTC``; MapError when
+    the file is missing or does not cover the map."""
+    from gcs.importers.grib import wind_from_gribs
+    from shared.maps import MapError
+    from shared.paths import shared_data_dir
+    from shared.utc import parse_utc
+
+    path = shared_data_dir() / GFS_FILE
+    if not path.is_file():
+        raise MapError(f"GFS wind: {path} is not there (STRATOS_DATA_DIR)")
+    t = bundle.terrain
+    wind, _ = wind_from_gribs([path], bundle.frame, tuple(bundle.box), t.bounds_m,
+                              parse_utc(GFS_LAUNCH_UTC), ground_min_m=float(np.nanmin(t.elev_m)))
+    return wind
+
+
+def wind_time_factor(path_m: np.ndarray, wind: Any) -> float:
+    """Flight time of the path (N, 3) in ``wind`` from mission time 0 (`shared.flight.wind_safe`:
+    each segment at the ground speed of the wind triangle) over its still-air time LEN / v_a."""
+    from shared.flight import TWIN_STRATOS
+    from shared.flight.metrics import len_m
+    from shared.flight.wind_safe import check_ground_track
+
+    still_s = len_m(path_m) / TWIN_STRATOS.va_cmd_mps
+    return check_ground_track(path_m, wind, 0.0, TWIN_STRATOS).ft_s / still_s
+
+
 def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int | None = None,
                 speed: float = 50.0, progress: Callable[[str], None] | None = None,
                 max_cfe: int | None = None) -> Prepared:
     """Plan a GPP scenario and write ``<out>/<name>.stmap`` and ``<out>/<name>.plan.json``."""
-    from gcs.adapters.plan_file import write_plan
+    from shared.plan import save_plan_file
     from gcs.gpp.build import build_map
     from gcs.gpp.pipeline import plan_document, plan_scenario
     from gcs.gpp.scenario import load_scenario
 
     say = progress or (lambda s: None)
     sc = load_scenario(GPP_SCENARIOS[name])
+    if name in GFS_WIND:
+        sc = replace(sc, measurement=replace(sc.measurement, radius_m=GFS_MEASUREMENT_RADIUS_M))
     out.mkdir(parents=True, exist_ok=True)
     built = build_map(sc, srtm_dir)
+    if name in GFS_WIND:
+        built = replace(built, bundle=built.bundle.replace(wind=gfs_wind(built.bundle)))
     for note in built.notes:
         say(f"note: {note}")
     bundle_path = built.bundle.save(out / f"{name}.stmap")
-    seed0 = sc.optimizer.seed if seed is None else seed
-    tried = []
-    for k in range(GPP_ATTEMPTS):
-        # The operator's loop: a plan that fails its model-in-the-loop validation is never sent;
-        # plan again with the next seed.
-        s = seed0 + k
-        say(f"GPP: planning {sc.id} with {sc.optimizer.algorithm} (seed {s}, {built.terrain_source} terrain)")
-        run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe)
-        if run.mil is not None and run.mil.passed:
-            break
-        tried.append(f"seed {s}: {run.mil}")
-        say(f"GPP: seed {s} failed the MIL validation (NCOL {run.mil.ncol if run.mil else '?'}); re-planning")
-    else:
-        raise RuntimeError(f"GPP plans of {sc.id} failed their MIL validation: {'; '.join(tried)}")
+    s = sc.optimizer.seed if seed is None else seed
+    # One plan per run, as the thesis counts its 30 runs: a plan that fails its model-in-the-loop
+    # validation is never sent, and the run is a failure (no re-plan with another seed).
+    say(f"GPP: planning {sc.id} with {sc.optimizer.algorithm} (seed {s}, {built.terrain_source} terrain)")
+    run = plan_scenario(sc, seed=s, built=built, max_cfe=max_cfe)
+    if run.mil is None or not run.mil.passed:
+        r, m = run.result, run.mil
+        figures = {"ct_s": r.ct_s, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed}
+        if m is not None:
+            figures.update(len_m=m.len_m, smoo=m.smoo, eee_wh=m.eee_wh, ft_s=m.ft_s, ncol=m.ncol,
+                           ft_bound_s=m.ft_bound_s)
+        raise FirstPlanFailed(f"GPP plan of {sc.id} (seed {s}) failed its MIL validation: {m}", figures)
     plan = plan_document(run)
-    plan_path = write_plan(out / f"{name}.plan.json", plan)
+    plan_path = save_plan_file(plan, out / f"{name}.plan.json")
     r, m = run.result, run.mil
+    assert m is not None
     say(f"GPP: {r.status.value}, CT {r.ct_s:.1f} s, LEN {m.len_m / 1e3:.1f} km, MIL FT {m.ft_s:.0f} s "
         f"(bound {m.ft_bound_s:.0f} s), NCOL {m.ncol}")
     frame = built.bundle.frame
     start = plan.global_waypoints[0]
     goal = plan.global_waypoints[-1]
     actions: list[TimedAction] = []
-    if name == "zywiec_linkloss":
+    if name in ("zywiec_linkloss", "zywiec_gfs_linkloss"):
         actions.append(TimedAction(LINK_LOSS_T_S, "link_loss", label="ground link silenced (5.7.2)"))
     elif name == "kongsvegen":
         actions.append(_kongsvegen_replan(sc, built, run, out, say, max_cfe))
@@ -113,19 +168,37 @@ def prepare_gpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, see
     gpp = {"ct_s": r.ct_s, "len_m": m.len_m, "smoo": m.smoo, "eee_wh": m.eee_wh, "ft_s": m.ft_s,
            "ncol": m.ncol, "cfe": r.cfe, "algorithm": r.algorithm, "seed": r.seed,
            "ft_bound_s": m.ft_bound_s}
+    ft_bound, s_m = m.ft_bound_s, sc.success.ft_safety_factor
+    if name in ("zywiec", "zywiec_linkloss"):
+        # Tab. 5.24's own criterion. Eq. (5.11) over *our* plan's global waypoints gives about
+        # 4610 s (s_m 2.5): our 3 km polygon's eight lane ends alone are 28.3 km of horizontal
+        # legs, and a 2 deg climb counts 28.7 m per metre gained; the thesis's 2964 s is eq. (5.11)
+        # over its own, unpublished waypoints (26.1 km of such legs). The MIL check keeps
+        # eq. (5.11) (`gpp["ft_bound_s"]`); the flight is judged by the table's stricter bound.
+        ft_bound = ZYWIEC_FT_MAX_S
     if name == "kongsvegen":
         # the whole mission with the second site: s_m 3.0 (5.7.3) over both plans' waypoints is
-        # only known after the re-plan; eq. (5.11) of the first plan x 3.0 / 2.5 until then
+        # only known after the re-plan (analysis: the flight until the re-plan + eq. (5.11) of
+        # the new plan at s_m 3.0)
         spec = replace(spec, max_flight_s=6.0 * m.ft_bound_s, speed=max(speed, 80.0))
+    if name in GFS_WIND:
+        # eq. (5.11) divides by v_a: the ground speed in still air. In the forecast wind every
+        # metre of the plan takes the time its ground speed gives (eq. 2.2 along the plan)
+        gpp["ft_bound_still_air_s"] = ft_bound
+        ft_bound *= wind_time_factor(np.asarray(r.local_path, dtype=float)[:, :3],
+                                     built.bundle.wind)
+        gpp["ft_bound_s"] = ft_bound
+        spec = replace(spec, max_flight_s=3.0 * ft_bound)
     return Prepared(name, spec, frame, {built.bundle.bundle_id: bundle_path},
-                    m.ft_bound_s, sc.success.ft_safety_factor, gpp,
+                    ft_bound, s_m, gpp,
                     np.asarray(r.local_path, dtype=float)[:, :3],
                     np.asarray(r.control_poses, dtype=float)[-1])
 
 
 def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, out: Path) -> Path:
     """A straight segment from the start pose along its heading, 100 m spacing, checked free."""
-    from gcs.adapters.plan_file import make_plan, write_plan
+    from gcs.gpp.plan_document import make_plan
+    from shared.plan import save_plan_file
     chi = float(start_m[3])
     n = int(math.ceil(length_m / 100.0))
     s = np.linspace(0.0, length_m, n + 1)
@@ -142,7 +215,7 @@ def _lead_in_plan(sc: Any, bundle: Any, start_m: np.ndarray, length_m: float, ou
                      criteria={}, mil_metrics={}, gpp={"algorithm": "lead-in"},
                      scenario={"source": f"shared.scenarios:{sc.name}", "case": None,
                                "terrain_source": "srtm"})
-    return write_plan(out / f"{sc.name}.plan.json", plan)
+    return save_plan_file(plan, out / f"{sc.name}.plan.json")
 
 
 def prepare_lpp(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: int = 1,
@@ -261,7 +334,7 @@ def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[
     """5.7.3 complete case: after the first measurement the GCS holds the aircraft, plans again with
     the GPP from the held pose to a second site and the goal, uploads it (flown at once); after the
     second measurement the ground link is lost and the daemon flies home by itself."""
-    from gcs.adapters.plan_file import write_plan
+    from shared.plan import save_plan_file
     from gcs.gpp.pipeline import plan_document, plan_scenario
     from gcs.gpp.scenario import PointSpec, PoseSpec
 
@@ -276,21 +349,23 @@ def _kongsvegen_replan(sc: Any, built: Any, run: Any, out: Path, say: Callable[[
         sx, sy = KONGSVEGEN_SITE2_M
         pol = replace(sc.pollution, center=PointSpec(sc.pollution.center.alt_amsl_m, x_m=sx, y_m=sy))
         sc2 = replace(sc, start=start, pollution=pol, id=sc.id)
-        for k in range(GPP_ATTEMPTS):
-            run2 = plan_scenario(sc2, seed=run.result.seed + 100 + k, built=built, max_cfe=max_cfe)
-            if run2.mil is not None and run2.mil.passed:
-                break
-            say(f"GPP re-plan seed {run.result.seed + 100 + k} failed its MIL validation; again")
-        else:
-            raise RuntimeError("the GPP re-plan of the second measurement never passed its MIL validation")
-        path = write_plan(out / "kongsvegen_replan.plan.json", plan_document(run2))
+        # one re-plan, counted like the first plan: a re-plan that fails its MIL validation ends
+        # the run as a failure (never retried with another seed)
+        seed2 = run.result.seed + 100
+        run2 = plan_scenario(sc2, seed=seed2, built=built, max_cfe=max_cfe)
         m2 = run2.mil
+        if m2 is None or not m2.passed:
+            raise RunError(f"the GPP re-plan of the second measurement (seed {seed2}) failed its MIL "
+                           f"validation: {m2}")
+        path = save_plan_file(plan_document(run2), out / "kongsvegen_replan.plan.json")
         say(f"GPP re-plan: CT {run2.result.ct_s:.1f} s, LEN {m2.len_m / 1e3:.1f} km, MIL FT {m2.ft_s:.0f} s")
         end2 = measurement_end_index(run2.result.local_path, run2.result.x[-2:], radius)
         follow = [TimedAction(math.inf, "link_loss", at_seq=end2 + 1,
                               label="ground link lost after the second measurement")]
+        # eq. (5.11) is linear in s_m: the re-plan's bound at the complete case's s_m 3.0
+        bound2 = m2.ft_bound_s * KONGSVEGEN_FULL_S_M / sc.success.ft_safety_factor
         return path, follow, {"gpp_ct_s": run2.result.ct_s, "gpp_len_m": m2.len_m,
-                              "gpp_ft_bound_s": m2.ft_bound_s, "gpp_mil_ft_s": m2.ft_s}
+                              "gpp_ft_bound_s": bound2, "gpp_mil_ft_s": m2.ft_s}
 
     return TimedAction(math.inf, "gpp_replan", at_seq=end1 + 1, callback=replan,
                        label="global re-plan after the first measurement (5.7.3)")

@@ -17,7 +17,7 @@ import logging
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-from onboard.adapters.store import FileMapStore
+from onboard.adapters.store import FileMapStore, StoreError
 
 log = logging.getLogger(__name__)
 
@@ -91,7 +91,7 @@ class PersistService:
         gen = self._given
         try:
             await asyncio.get_running_loop().run_in_executor(self._executor, self._write, state, replay)
-        except (OSError, ValueError) as exc:
+        except (OSError, StoreError) as exc:
             self.failures += 1
             if state is not None and self._state is None:
                 self._state = state              # kept for the next attempt (the run loop's, at the latest)

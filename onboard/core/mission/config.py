@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from shared.plan import MAX_MISSION_ITEMS, Waypoint
+from onboard.core.mission.autopilot_params import ParamPolicy
+from onboard.core.mission.faults import FaultPolicy
 
 
 @dataclass(frozen=True)
@@ -23,6 +25,9 @@ class CoreConfig:
     hold_min_alt_amsl_m: float = 0.0     # never hold below this altitude
     autopilot_retry_s: float = 2.0       # retry a failed autopilot action after this
     max_mission_items: int = MAX_MISSION_ITEMS   # what the autopilot holds (limits.max_mission_items)
+    params: ParamPolicy = field(default_factory=ParamPolicy)   # autopilot parameters checked at connect
+    faults: FaultPolicy = field(default_factory=FaultPolicy)   # GPS loss, frozen telemetry, energy reserve
+    standby_rth: bool = True             # keep a verified return home ready (`standby`)
 
     def __post_init__(self) -> None:
         for name in ("lookahead_s", "planner_budget_s", "retry_s", "goal_tolerance_m", "autopilot_retry_s"):

@@ -32,8 +32,13 @@ from the ground (`commands`). Behaviours:
   (`goals.first_item`), chosen when it is uploaded and checked again when the autopilot confirms
   the upload (the aircraft may have passed items during the transfer); adapters only set it.
 - Autopilot disconnected: the state is kept and autopilot actions wait in the ledger. Every
-  (re)connection or restart of the autopilot ensures the core's mission at the right item; a core
-  started without a usable state adopts the autopilot's truth (`reconnect`).
+  (re)connection or restart of the autopilot ensures the core's mission at the right item and
+  reads its parameters again; a core started without a usable state adopts the autopilot's truth
+  (`reconnect`, the one telemetry path: it also feeds `autopilot_events` and `faults`).
+- A mode change the daemon did not ask for stands it down (`autopilot_events`); its parameters
+  are checked at every connection (`autopilot_params`); GPS loss, frozen telemetry and the energy
+  reserve have their own behaviour (`faults`); requests pass `gates` first; every transition and
+  decision an operator should see is a rate-limited STATUSTEXT notice (`notices`).
 """
 
 from __future__ import annotations
@@ -44,14 +49,15 @@ from typing import Any
 
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
-from onboard.core.mission import commands, goals, ledger, policy, reconnect, snapshot
+from onboard.core.mission import (autopilot_events, autopilot_params, faults, gates, goals, ledger, notices, policy,
+                                  reconnect, snapshot, standby)
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
-from onboard.core.mission.model import (AIRBORNE, Action, ActionDone, AutopilotAction, CancelPlanning, CommandReceived,
-                                        Event, HoldPosition, LinkChanged, MapUpdated, Mission, MissionState, PathChecker,
-                                        Persist, PlanKind, PlannerResult, PlanReceived, RequestPlanning, Step, Telemetry,
-                                        Tick, UploadMission, VehicleState)
+from onboard.core.mission.model import (Action, ActionDone, AutopilotAction, AutopilotParams, CancelPlanning,
+                                        CommandReceived, Event, HoldPosition, LinkChanged, MapRejected, MapUpdated,
+                                        Mission, MissionState, PathChecker, Persist, PlanKind, PlannerResult,
+                                        PlanReceived, Step, Telemetry, Tick, UploadMission, VehicleState)
 from onboard.core.mission.policy import PlanningPolicy, Request
 from onboard.core.mission.snapshot import Snapshot
 from onboard.core.mission.status import MissionStatus, status_of
@@ -74,12 +80,16 @@ class MissionCore:
         self.machine = StateMachine()
         self.tracker = GoalTracker()
         self.policy = PlanningPolicy(config)
-        self.ledger = ActionLedger()
+        self.ledger = ActionLedger(stamp=lambda a: autopilot_events.stamp(self, a))
+        self.modes = autopilot_events.ModeWatch()
+        self.faults = faults.FaultState(config.faults)
+        self.params = autopilot_params.ParamState()
+        self.notices = notices.Notices()
+        self.standby = standby.StandbyReturn()       # the return home kept ready (`standby`)
         self.plan: Plan | None = None
         self.mission: Mission | None = None          # what the autopilot has (or will get)
-        self.mission_map_id = ""                     # the map active when `mission` was made
         self.current_seq = -1                        # the mission item being flown to
-        self.map_bundle_id = self.map_checksum = ""
+        self.map_bundle_id = self.map_checksum = self.mission_map_id = ""   # the last: `mission`'s map
         self.checker: PathChecker | None = None
         self.link = LinkState.SUSPECT
         self.vehicle = VehicleState()
@@ -110,9 +120,9 @@ class MissionCore:
         reply: Reply | None = None
         match event:
             case PlanReceived():
-                reply = commands.on_plan(self, event.plan)
+                reply = gates.on_request(self, event.plan)
             case CommandReceived():
-                reply = commands.on_command(self, event.command)
+                reply = gates.on_request(self, event.command)
             case MapUpdated():
                 goals.on_map(self, event)
             case Telemetry():
@@ -120,18 +130,25 @@ class MissionCore:
             case LinkChanged():
                 self._on_link(event.state)
             case PlannerResult():
-                policy.on_result(self, event)
+                standby.on_result(self, event) or policy.on_result(self, event)
             case ActionDone():
                 ledger.on_done(self, event)
                 reconnect.on_done(self, event)
             case Tick():
                 self._on_tick()
+            case AutopilotParams():
+                autopilot_params.on_params(self, event)
+            case MapRejected():
+                self.notify("WARNING", f"map rejected: {event.reason}")
             case _:
                 raise TypeError(f"event: {type(event).__name__} is not a mission event")
+        transitions = self.machine.take()
+        for tr in transitions:
+            self.notify(*notices.transition_notice(tr))
         if self._dirty:
             self._out.append(Persist(self.snapshot()))
         self.status = status_of(self)
-        return Step(tuple(self._out), reply, self.machine.take())
+        return Step(tuple(self._out), reply, transitions)
 
     def snapshot(self) -> dict[str, Any]:
         """JSON-ready state to persist (`snapshot.Snapshot`)."""
@@ -149,10 +166,7 @@ class MissionCore:
     @classmethod
     def lost(cls, config: CoreConfig, now_ns: int, why: str) -> MissionCore:
         """A core without a usable state: it adopts the autopilot's truth (`reconnect.lost`)."""
-        core = cls(config, now_ns)
-        reconnect.lost(core, why)
-        core.status = status_of(core)
-        return core
+        return reconnect.lost(cls(config, now_ns), why)
 
     # ------------------------------------------------------------- primitives for the units
     def new_id(self) -> int:
@@ -165,6 +179,12 @@ class MissionCore:
     def emit(self, *actions: Action) -> None:
         self._out.extend(actions)
 
+    def notify(self, severity: str, text: str) -> None:
+        """Tell the operator (STATUSTEXT), within the rate limit (`notices.Notices`)."""
+        n = self.notices.say(self.now_ns, severity, text)
+        if n is not None:
+            self._out.append(n)
+
     def go(self, new: MissionState, cause: str, reason: str) -> None:
         """Enter (or stay in) ``new`` with ``reason`` (`transitions.StateMachine.go`); persisted."""
         self._dirty = True
@@ -175,12 +195,15 @@ class MissionCore:
         """An autopilot action, now or when the autopilot is back (`ledger.ActionLedger`)."""
         self._out += self.ledger.send(action, self.vehicle.connected)
 
-    def upload(self, mission: Mission, start: bool) -> None:
-        """Give ``mission`` to the autopilot; flown at once from the first item still ahead."""
+    def upload(self, mission: Mission, start: bool, first_part: int = 0) -> None:
+        """Give ``mission`` to the autopilot; flown at once from the first item still ahead (its
+        ``first_part`` first), else it waits (in Mission mode PX4 would fly it at once: hold first)."""
+        if not start and self.vehicle.in_air and self.vehicle.flight_mode == "MISSION":
+            self.hold()
         self.mission, self.mission_map_id = mission, self.map_bundle_id
         self.current_seq = goals.first_item(self.vehicle.pose, mission.points) if start else 0
         self.tracker.remap(mission.points)
-        self.send(UploadMission(self.new_id(), mission, start, self.current_seq))
+        self.send(UploadMission(self.new_id(), mission, start, self.current_seq, first_part=first_part))
         if start:
             self.ledger.forget("mode")
 
@@ -190,25 +213,8 @@ class MissionCore:
                                                                 self.checker)))
 
     def plan_to(self, req: Request, cause: str) -> None:
-        """Ask the planner for a path from the pose ahead to ``req.goal`` (cancelling any running)."""
-        start = policy.start_pose(self.vehicle, self.mission, self.current_seq, self.cfg.lookahead_s)
-        self.cancel_planning()
-        if start is None:                      # no position yet: keep the intent, try again later
-            self.policy.defer(req, self.now_ns)
-            self.machine.reason = f"{req.kind.value} planning waits for a position"
-            return
-        rid = self.new_id()
-        self.policy.begin(rid, req, self.now_ns)
-        self._out.append(RequestPlanning(rid, req.kind, start, req.goal, self.cfg.planner_budget_s))
-        if cause == "retry":
-            self._dirty = True                 # keep holding while the retry plans
-        elif req.kind is PlanKind.RTH:
-            self.go(S.RTH_PLANNING, cause, "planning a safe return home")
-        elif self.state in AIRBORNE:
-            self.go(S.REPLANNING, cause, f"planning {req.kind.value} to {req.goal.lat_deg:.5f},{req.goal.lon_deg:.5f}")
-        log.info("planning request %d %s", rid, req.kind.value,
-                 extra={"event": "plan_request", "request_id": rid, "kind": req.kind.value,
-                        "start": start.to_dict(), "goal": req.goal.to_dict(), "attempt": req.attempts + 1})
+        """Ask the planner for a path from the pose ahead to ``req.goal`` (`policy.plan_to`)."""
+        policy.plan_to(self, req, cause)
 
     def cancel_planning(self) -> None:
         """Cancel the running request and forget any pending retry."""
@@ -242,7 +248,7 @@ class MissionCore:
         if state is old:
             return
         if state is LinkState.LOST and self.state in RTH_ON_LINK_LOSS:
-            self.rth("link_lost")
+            standby.fly(self, "link_lost") or self.rth("link_lost")
         elif state is LinkState.LOST:
             log.info("gcs link lost in %s: no action", self.state.value,
                      extra={"event": "link_lost_ignored", "state": self.state.value})
@@ -250,6 +256,7 @@ class MissionCore:
             log.info("gcs link up", extra={"event": "link_up", "state": self.state.value})
 
     def _on_tick(self) -> None:
+        faults.on_tick(self)
         self._out += self.ledger.due(self.now_ns, self.vehicle.connected, self.new_id)
         reconnect.on_tick(self)
         retry = self.policy.due(self.now_ns)
@@ -259,4 +266,5 @@ class MissionCore:
                 and self.now_ns - self.last_replan_ns >= int(self.cfg.replan_period_s * 1e9)):
             self.last_replan_ns = self.now_ns
             self.replan_next("periodic")
+        standby.maybe_plan(self)
 

@@ -10,6 +10,8 @@ from shared.planning import PlannerStatus
 from onboard.core import (ActionDone, CommandReceived, DownloadMission, EnsureMission, HoldPosition, LinkChanged,
                           LinkState, MapUpdated, Mission, MissionCore, MissionKind, MissionState, NaiveRtl, PlanKind,
                           PlannerResult, PlanReceived, RequestPlanning, Telemetry, Tick, UploadMission)
+from onboard.core.mission.autopilot_params import ParamPolicy
+from onboard.core.mission.model import ReadParams
 from onboard.core.recovery import AutopilotTruth, Resume, adopt_autopilot_truth, resume_after_reconnect
 
 from core_fixtures import DLON, HOME, LON0, BoxChecker, make_plan, vehicle
@@ -188,6 +190,36 @@ def test_restart_recommands_naive_rtl_and_hold(core, cfg, clock) -> None:
     rtl.step(clock(), Telemetry(vehicle(seq=12, mode="RETURN_TO_LAUNCH")))
     st = rtl.step(clock(), Telemetry(replace(vehicle(seq=12, mode="HOLD"), autopilot_restarts=1)))
     assert of(st, NaiveRtl) and rtl.state is S.NAIVE_RTL
+
+
+# ------------------------------------------- one telemetry path: reconnect + mode watch + parameters
+def test_restart_reads_the_parameters_again_and_its_boot_mode_is_no_stand_down(cfg, clock) -> None:
+    """A reboot is a reconnection for every concern: the autopilot's parameters are read again
+    (it may have come back with others), and its boot mode (HOLD) is not a decision of its own."""
+    c = MissionCore(replace(cfg, params=ParamPolicy(on_mismatch="warn")), clock())
+    c.step(clock(), MapUpdated("m1", "aa" * 32, BoxChecker()))
+    assert of(c.step(clock(), Telemetry(vehicle(seq=-1, total=0))), ReadParams)
+    flying(c, clock)
+    st = c.step(clock(), Telemetry(replace(vehicle(seq=12, mode="HOLD"), autopilot_restarts=1)))
+    assert of(st, ReadParams) and of(st, EnsureMission)[0].start and c.state is S.MISSION
+
+
+def test_restart_into_a_mode_the_daemon_never_sets_stands_down(core, clock) -> None:
+    """The autopilot came back from a reboot in its own RTL (a failsafe): hands off, the mission
+    is kept on board but not started over the autopilot's decision."""
+    flying(core, clock)
+    st = core.step(clock(), Telemetry(replace(vehicle(seq=12, mode="RETURN_TO_LAUNCH"), autopilot_restarts=1)))
+    assert core.state is S.STOOD_DOWN
+    assert not [a for a in of(st, EnsureMission) if a.start] and not of(st, UploadMission)
+
+
+def test_adopted_mode_is_expected_and_a_later_foreign_one_stands_down(cfg, clock) -> None:
+    c = lost_core(cfg, clock)
+    (dl,) = of(c.step(clock(), Telemetry(vehicle(seq=7))), DownloadMission)
+    c.step(clock(), ActionDone(dl.action_id, True, downloaded=make_plan().local_path))
+    assert c.state is S.MISSION and c.modes.expected == "MISSION"
+    c.step(clock(1), Telemetry(vehicle(seq=8, mode="RETURN_TO_LAUNCH")))     # PX4's failsafe
+    assert c.state is S.STOOD_DOWN
 
 
 # ------------------------------------------------------------------- row 11 for core-built missions

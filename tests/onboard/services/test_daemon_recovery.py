@@ -59,8 +59,9 @@ def test_row7_state_garbage_mid_mission_adopted_then_link_loss_returns_home(tmp_
             s = rig.wait(lambda s: s.state == "RTH" and s.mission_kind == "RTH", 40, "the planned return home")
         finally:
             rig.link.resume()
-        wait_until(lambda: len(rig.sil_events("mission_uploaded")) > uploads, 20, "the return path on the autopilot")
-        assert rig.sil_events("mission_uploaded")[-1]["count"] == len(rig.observer.wait_report(s.mission_id).points)
+        n = len(rig.observer.wait_report(s.mission_id).points)     # a standby return comes in two uploads
+        wait_until(lambda: [u["count"] for u in rig.sil_events("mission_uploaded")[uploads:]][-1:] == [n], 20,
+                   "the whole return path on the autopilot")
         assert not rig.sil_events("crash")
 
 
