@@ -12,8 +12,10 @@ contract suite runs over both, the real one against the SIL):
   failed transfer (a lost final MISSION_ACK, a timeout) is verified by downloading the mission:
   the same items (positions and checksum) count as uploaded. ``ensure_mission`` keeps an
   identical mission already on the autopilot (only re-sets current item / mode) and returns
-  True, else uploads and returns False. ``download_mission()`` is the autopilot's mission as
-  points (None when it cannot be read or holds other items than waypoints).
+  True, else uploads and returns False.
+- ``download_mission()`` reads the mission on board: its NAV_WAYPOINT positions ([] for none),
+  None when it holds items that are not absolute global waypoints (not a mission the core can fly
+  again as it is); a failed transfer raises.
 - ``set_current_item(seq)`` makes ``seq`` the current item of the uploaded mission. The current
   item is always the caller's choice (the mission core decides it); adapters never pick one.
 - ``hold(alt_amsl_m)`` loiters here (at ``alt_amsl_m`` if given); ``start_mission(seq)`` flies
@@ -31,6 +33,8 @@ contract suite runs over both, the real one against the SIL):
 - Failures raise `AutopilotError` with the reason. Calls while disconnected raise at once.
 - ``utc_sample`` (optional): the autopilot's UTC in ns (GPS time) and the monotonic ns it arrived
   at, or None when the autopilot gives none.
+- ``vehicle.autopilot_restarts`` counts the reboots of the autopilot the adapter saw (its boot
+  time went back), also those too short for the connection to drop.
 """
 
 from __future__ import annotations
@@ -84,8 +88,9 @@ class Autopilot(Protocol):
 class FakeAutopilot:
     """A kinematic autopilot: flies straight at ``speed_mps`` towards the current item.
 
-    ``connected`` can be toggled by tests (``set_connected``), and so can what the autopilot does
-    on its own (``switch_mode``: a failsafe or an operator; ``freeze``: telemetry stops moving).
+    ``connected`` can be toggled by tests (``set_connected``), a reboot simulated (``restart``),
+    and so can what the autopilot does on its own (``switch_mode``: a failsafe or an operator;
+    ``freeze``: telemetry stops moving).
     Time runs at ``time_scale`` x wall time in steps of ``1 / rate_hz`` wall seconds. A finished
     mission stays in Mission mode, loitering at its last item, as PX4's does. Every call is
     recorded in ``calls``; STATUSTEXT sent in ``texts``; parameters in ``params``.
@@ -115,6 +120,18 @@ class FakeAutopilot:
     def set_connected(self, connected: bool) -> None:
         self.vehicle = replace(self.vehicle, connected=connected)
         self.updated.set()
+
+    def restart(self, keep_mission: bool) -> None:
+        """A reboot in flight, as `sil.SilProcess.restart`: back at once, loitering here, with the
+        mission and its current item (``keep_mission``: PX4's dataman) or without any mission."""
+        v = self.vehicle
+        p = v.pose
+        self._hold_target = GeoPoint(p.lat_deg, p.lon_deg, p.alt_amsl_m) if p is not None else None
+        if not keep_mission:
+            self.mission = []
+        self._t_ms, self._own_mode = 0.0, None             # a new boot: its clock starts again
+        self._set(flight_mode="HOLD", mission_finished=False, autopilot_restarts=v.autopilot_restarts + 1,
+                  mission_total=len(self.mission), mission_current_seq=v.mission_current_seq if keep_mission else -1)
 
     def switch_mode(self, mode: str) -> None:
         """The autopilot changes mode on its own (a failsafe, an operator in the ground station)."""
@@ -193,10 +210,6 @@ class FakeAutopilot:
             self._set(flight_mode="MISSION")
             self._own_mode = "MISSION"
 
-    async def download_mission(self) -> list[GeoPoint] | None:
-        self._check("download_mission")
-        return list(self.mission)
-
     async def ensure_mission(self, points: Sequence[GeoPoint], current_seq: int, start: bool) -> bool:
         self._check("ensure_mission")
         same = self.mission == list(points)
@@ -210,6 +223,11 @@ class FakeAutopilot:
             self._set(flight_mode="MISSION")
             self._own_mode = "MISSION"
         return True
+
+    async def download_mission(self) -> list[GeoPoint] | None:
+        self._check("download_mission")
+        self.calls.append(("download_mission", len(self.mission)))
+        return list(self.mission)
 
     async def set_current_item(self, seq: int) -> None:
         self._check("set_current_item")

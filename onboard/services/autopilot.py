@@ -5,7 +5,8 @@ finish before the mode change that follows it), exactly as decided: the service 
 (not the current item, not a retry). An upload with a ``first_part`` is two uploads: its first
 items (flown at once), then the whole list, continued from the item the autopilot reports on
 the first part. Each result goes back to the core as `ActionDone`, preceded
-by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment.
+by the adapter's latest `VehicleState`, so the core judges the result with the pose of that moment;
+a `DownloadMission` carries the mission read (``downloaded``).
 Telemetry: whenever the adapter signals ``updated`` the latest `VehicleState` is posted, at most
 ``max_rate_hz`` (conflating). Parameters read or set come back as `AutopilotParams` before the
 `ActionDone`. Operator notices (`Notify`, STATUSTEXT) go out on a queue of their own
@@ -23,9 +24,10 @@ import asyncio
 import logging
 from collections.abc import Callable
 
+from shared.plan import GeoPoint
 from onboard.adapters.autopilot import Autopilot, AutopilotError, ModeTakenError
-from onboard.core import (Action, ActionDone, EnsureMission, Event, HoldPosition, NaiveRtl, SetCurrentItem,
-                          StartMission, Telemetry, UploadMission)
+from onboard.core import (Action, ActionDone, DownloadMission, EnsureMission, Event, HoldPosition, NaiveRtl,
+                          SetCurrentItem, StartMission, Telemetry, UploadMission)
 from onboard.core.mission.model import AutopilotParams, Notify, ReadParams, SetParams
 
 log = logging.getLogger(__name__)
@@ -53,9 +55,9 @@ class AutopilotService:
     async def run_actions(self) -> None:
         while True:
             action = await self._actions.get()
-            ok, reason, mode = True, "", ""
+            ok, reason, mode, downloaded = True, "", "", None
             try:
-                await self._execute(action)
+                downloaded = await self._execute(action)
             except ModeTakenError as exc:
                 ok, reason, mode = False, str(exc), exc.mode
             except AutopilotError as exc:
@@ -65,7 +67,7 @@ class AutopilotService:
             log.info("autopilot %s %s%s", name, "done" if ok else "failed", f": {reason}" if reason else "",
                      extra={"event": "autopilot_action", "action": name, "ok": ok, "reason": reason})
             self._post(Telemetry(self.autopilot.vehicle))
-            self._post(ActionDone(action.action_id, ok, reason, mode))  # type: ignore[union-attr]
+            self._post(ActionDone(action.action_id, ok, reason, mode, downloaded))  # type: ignore[union-attr]
 
     async def run_notices(self) -> None:
         """Send the operator notices (STATUSTEXT), in order."""
@@ -77,8 +79,11 @@ class AutopilotService:
                 log.info("operator notice not sent (%s): %s", exc, n.text,
                          extra={"event": "notice_not_sent", "text": n.text, "error": str(exc)})
 
-    async def _execute(self, a: Action) -> None:
+    async def _execute(self, a: Action) -> tuple[GeoPoint, ...] | None:
+        """Carry out ``a``; a download returns the mission read (() when not a list of waypoints)."""
         ap = self.autopilot
+        if isinstance(a, DownloadMission):
+            return tuple(await ap.download_mission() or ())
         if isinstance(a, UploadMission):
             pts = a.mission.points
             if a.start and a.current_seq < a.first_part < len(pts):
@@ -106,6 +111,7 @@ class AutopilotService:
             self._post_params([n for n, _ in a.values], await ap.set_params(a.values))
         else:
             raise AutopilotError(f"action: {type(a).__name__} is not an autopilot action")
+        return None
 
     def _post_params(self, names: list[str] | tuple[str, ...], values: dict[str, float]) -> None:
         self._post(AutopilotParams(tuple(sorted(values.items())), tuple(n for n in names if n not in values)))

@@ -31,9 +31,11 @@ def test_demo_end_to_end(tmp_path: Path) -> None:
     wall = time.monotonic() - t0
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
     assert wall < 240.0
-    # the return home ready before the loss (standby) is flown at once: RTH straight from the loss
-    assert gcs.error is None and {"TS: RTH: link lost", "TS: home: finished"} <= set(gcs.daemon_texts()), \
-        gcs.texts
+    # the return home on link loss: the standby return flown at once, or (none ready) one planned
+    # then; either way the aircraft gets home
+    texts = set(gcs.daemon_texts())
+    assert gcs.error is None and "TS: home: finished" in texts and (
+        "TS: RTH: link lost" in texts or {"TS: RTH planning: link lost", "TS: RTH: planned"} <= texts), gcs.texts
     for needle in ("[1/3]", "[2/3]", "[3/3]", "ground link silenced", "RTH", "HOME"):   # progress: stderr
         assert needle in res.stderr, needle
     for needle in ("FT (flight time)", "LEN", "SMOO", "EEE", "NCOL planned / flown", "CT GPP", "CT LPP max",

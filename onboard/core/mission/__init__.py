@@ -17,6 +17,7 @@ module                concern
 ``policy``            the planning policy: start pose, result judgement, the escalation table
 ``ledger``            the autopilot action ledger: deferred / in-flight actions and their retries
 ``snapshot``          what survives a restart, and how a restored core carries on
+``reconnect``         autopilot (re)connections and restarts; adopting its truth on a lost state
 ``commands``          plans and operator commands: acceptance rules and what the core does
 ``status``            `MissionStatus`, the frozen status published after every step
 ``geometry``          small-distance WGS84 geometry (look-ahead, cross-track, first item ahead)

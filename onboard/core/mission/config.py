@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from shared.plan import Waypoint
+from shared.plan import MAX_MISSION_ITEMS, Waypoint
 from onboard.core.mission.autopilot_params import ParamPolicy
 from onboard.core.mission.faults import FaultPolicy
 
@@ -24,6 +24,7 @@ class CoreConfig:
     replan_period_s: float = 0.0         # periodic re-plan to the same goal (0 = off)
     hold_min_alt_amsl_m: float = 0.0     # never hold below this altitude
     autopilot_retry_s: float = 2.0       # retry a failed autopilot action after this
+    max_mission_items: int = MAX_MISSION_ITEMS   # what the autopilot holds (limits.max_mission_items)
     params: ParamPolicy = field(default_factory=ParamPolicy)   # autopilot parameters checked at connect
     faults: FaultPolicy = field(default_factory=FaultPolicy)   # GPS loss, frozen telemetry, energy reserve
     standby_rth: bool = True             # keep a verified return home ready (`standby`)
@@ -37,5 +38,7 @@ class CoreConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}: must be >= 0, got {v!r}")
-        if not (isinstance(self.max_plan_attempts, int) and self.max_plan_attempts >= 1):
-            raise ValueError(f"max_plan_attempts: must be an integer >= 1, got {self.max_plan_attempts!r}")
+        for name in ("max_plan_attempts", "max_mission_items"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ValueError(f"{name}: must be an integer >= 1, got {v!r}")

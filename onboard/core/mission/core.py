@@ -12,7 +12,8 @@ offers the primitives (``go``, ``send``, ``upload``, ``plan_to``, ``rth``, ...) 
 each concern use, as PX4's modes use the navigator: the state machine and its tables
 (`transitions`), goal tracking, progress and the first mission item (`goals`), the planning policy
 and its escalation table (`policy`), the autopilot action ledger (`ledger`), snapshots
-(`snapshot`), plans and commands from the ground (`commands`). Behaviours:
+(`snapshot`), the autopilot's (re)connections and a lost state (`reconnect`), plans and commands
+from the ground (`commands`). Behaviours:
 
 - A plan is accepted when `commands.plan_refusal` finds nothing; it is uploaded at once (READY)
   and started on ``start``; a new plan while airborne replaces the mission at once; the same plan
@@ -30,7 +31,10 @@ and its escalation table (`policy`), the autopilot action ledger (`ledger`), sna
 - A mission flown at once starts at the first item still ahead of the aircraft
   (`goals.first_item`), chosen when it is uploaded and checked again when the autopilot confirms
   the upload (the aircraft may have passed items during the transfer); adapters only set it.
-- Autopilot disconnected: the state is kept and autopilot actions wait in the ledger.
+- Autopilot disconnected: the state is kept and autopilot actions wait in the ledger. Every
+  (re)connection or restart of the autopilot ensures the core's mission at the right item and
+  reads its parameters again; a core started without a usable state adopts the autopilot's truth
+  (`reconnect`, the one telemetry path: it also feeds `autopilot_events` and `faults`).
 - A mode change the daemon did not ask for stands it down (`autopilot_events`); its parameters
   are checked at every connection (`autopilot_params`); GPS loss, frozen telemetry and the energy
   reserve have their own behaviour (`faults`); requests pass `gates` first; every transition and
@@ -46,7 +50,7 @@ from typing import Any
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
 from onboard.core.mission import (autopilot_events, autopilot_params, faults, gates, goals, ledger, notices, policy,
-                                  snapshot, standby)
+                                  reconnect, snapshot, standby)
 from onboard.core.mission.config import CoreConfig
 from onboard.core.mission.goals import GoalTracker
 from onboard.core.mission.ledger import ActionLedger
@@ -90,7 +94,7 @@ class MissionCore:
         self.link = LinkState.SUSPECT
         self.vehicle = VehicleState()
         self.last_replan_ns = now_ns
-        self.restored = False                        # ensure the mission on the first connection
+        self.adopter = reconnect.Adopter()           # adopt the autopilot's truth (state lost)
         self.now_ns = now_ns
         self._ids = itertools.count(1)
         self._out: list[Action] = []
@@ -129,6 +133,7 @@ class MissionCore:
                 standby.on_result(self, event) or policy.on_result(self, event)
             case ActionDone():
                 ledger.on_done(self, event)
+                reconnect.on_done(self, event)
             case Tick():
                 self._on_tick()
             case AutopilotParams():
@@ -157,6 +162,11 @@ class MissionCore:
         snapshot.resume(core, Snapshot.from_dict(snap))
         core.status = status_of(core)
         return core
+
+    @classmethod
+    def lost(cls, config: CoreConfig, now_ns: int, why: str) -> MissionCore:
+        """A core without a usable state: it adopts the autopilot's truth (`reconnect.lost`)."""
+        return reconnect.lost(cls(config, now_ns), why)
 
     # ------------------------------------------------------------- primitives for the units
     def new_id(self) -> int:
@@ -229,14 +239,7 @@ class MissionCore:
 
     # ------------------------------------------------------------ the core's own handlers
     def _on_telemetry(self, v: VehicleState) -> None:
-        was, self.vehicle = self.vehicle, v
-        was_connected = was.connected
-        autopilot_events.on_telemetry(self, v, was)
-        faults.on_telemetry(self, v, was)
-        if v.connected and not was_connected:
-            ledger.on_connected(self)
-        elif was_connected and not v.connected:
-            self.ledger.disconnected(self.state.value)
+        reconnect.on_vehicle(self, v)
         if v.connected and self.mission is not None:
             goals.on_progress(self, v, self.mission)
 
@@ -255,6 +258,7 @@ class MissionCore:
     def _on_tick(self) -> None:
         faults.on_tick(self)
         self._out += self.ledger.due(self.now_ns, self.vehicle.connected, self.new_id)
+        reconnect.on_tick(self)
         retry = self.policy.due(self.now_ns)
         if retry is not None:
             self.plan_to(retry, "retry")

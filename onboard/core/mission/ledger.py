@@ -16,12 +16,11 @@ core sees then). Rules:
 - An action the adapter did not carry out because the autopilot changed mode on its own
   (``ActionDone.autopilot_mode``) is not retried: the core stands down.
 
-Reactions (called by `MissionCore.step`): ``on_connected`` (after a restart the persisted mission
-is *ensured* first, then the deferred actions go out; the parameters are read again) and
-``on_done`` (a mission the autopilot
-confirms flying has its first item checked again: `goals.first_item` with the pose at that time,
-since the aircraft may have passed items during the transfer; a later one is set with
-`SetCurrentItem`).
+Reactions (called by `MissionCore.step`): ``on_done`` (a mission the autopilot confirms flying
+has its first item checked again: `goals.first_item` with the pose at that time, since the
+aircraft may have passed items during the transfer; a later one is set with `SetCurrentItem`).
+On a (re)connection or restart `reconnect.on_vehicle` ensures the mission first
+(``connected(first)``), then the deferred actions go out and the parameters are read again.
 """
 
 from __future__ import annotations
@@ -31,12 +30,11 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
-from onboard.core.mission import autopilot_params, faults
+from onboard.core.mission import faults
 from onboard.core.mission.autopilot_events import stand_down
 from onboard.core.mission.goals import first_item
 from onboard.core.mission.model import (ActionDone, AutopilotAction, EnsureMission, ReadParams, SetCurrentItem,
                                         SetParams, UploadMission)
-from onboard.core.mission.transitions import RESTART_FLIES
 
 if TYPE_CHECKING:
     from onboard.core.mission.core import MissionCore
@@ -139,18 +137,6 @@ class ActionLedger:
 
 
 # -------------------------------------------------------------------------------------- reactions
-def on_connected(core: MissionCore) -> None:
-    """The autopilot (re)connected: ensure a restored mission, then send what was deferred."""
-    first: AutopilotAction | None = None
-    m = core.mission
-    if core.restored and m is not None and "mission" not in core.ledger.deferred:
-        flies, seq = core.state in RESTART_FLIES, max(core.current_seq, 0)
-        first = EnsureMission(core.new_id(), m, first_item(core.vehicle.pose, m.points, seq) if flies else seq, flies)
-    core.restored = False
-    core.emit(*core.ledger.connected(first, core.state.value))
-    autopilot_params.on_connected(core)
-
-
 def on_done(core: MissionCore, ev: ActionDone) -> None:
     """An autopilot action finished; a started mission gets its first item checked again; one
     refused because the autopilot changed mode on its own stands the daemon down."""

@@ -69,12 +69,15 @@ class PlannerResult:
 @dataclass(frozen=True)
 class ActionDone:
     """An autopilot action finished: ``ok``, or failed with ``reason``; ``autopilot_mode``: it was
-    not carried out because the autopilot is in that mode, not set by the daemon (stand down)."""
+    not carried out because the autopilot is in that mode, not set by the daemon (stand down); a
+    `DownloadMission` carries the mission on board as ``downloaded`` (() when there is none or it
+    is not a list of waypoints)."""
 
     action_id: int
     ok: bool
     reason: str = ""
     autopilot_mode: str = ""
+    downloaded: tuple[GeoPoint, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,13 @@ class EnsureMission:
     mission: Mission
     current_seq: int
     start: bool
+
+
+@dataclass(frozen=True)
+class DownloadMission:
+    """Read the mission on the autopilot (the answer is `ActionDone.downloaded`)."""
+
+    action_id: int
 
 
 @dataclass(frozen=True)
@@ -221,8 +231,8 @@ class Persist:
     snapshot: dict[str, Any]
 
 
-AutopilotAction = (UploadMission | EnsureMission | StartMission | SetCurrentItem | HoldPosition | NaiveRtl
-                   | ReadParams | SetParams)
+AutopilotAction = (UploadMission | EnsureMission | DownloadMission | StartMission | SetCurrentItem | HoldPosition
+                   | NaiveRtl | ReadParams | SetParams)
 Action = AutopilotAction | RequestPlanning | CancelPlanning | Persist | Notify
 
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from shared.plan import Plan, Waypoint
 from onboard.core.mission.goals import GoalTracker
-from onboard.core.mission.model import AIRBORNE, Mission, MissionState, PlanKind
+from onboard.core.mission.model import Mission, MissionState, PlanKind
 from onboard.core.mission.policy import Request
 from onboard.core.mission.transitions import RESUME_AFTER_RESTART, StateMachine
 
@@ -62,8 +62,9 @@ def resume(core: MissionCore, s: Snapshot) -> None:
 
     A planning state resumes as the state it was flying in and re-plans at the first tick
     (`transitions.RESUME_AFTER_RESTART`). With a mission in READY or an airborne state the
-    persisted mission is *ensured* on the first autopilot connection (`ledger.on_connected`: kept
-    when the autopilot already has it, else uploaded again and continued), never replaced.
+    persisted mission is *ensured* on the first autopilot connection (`reconnect.on_vehicle`: kept
+    when the autopilot already has it, else uploaded again and continued), never replaced. A core
+    restored in NAIVE_RTL expects the autopilot in its RTL (the daemon's own: no stand-down).
     """
     core.plan, core.mission, core.current_seq = s.plan, s.mission, s.current_seq
     core.tracker, core.map_bundle_id, core.map_checksum = GoalTracker(s.goals), s.map_bundle_id, s.map_checksum
@@ -74,7 +75,8 @@ def resume(core: MissionCore, s: Snapshot) -> None:
         if nxt is not None:
             core.policy.defer(Request(kind, nxt[0], nxt[1], 0), core.now_ns, delay_s=0.0)
     core.machine = StateMachine(state, f"restored: {s.reason}")
-    core.restored = core.mission is not None and state in AIRBORNE | {MissionState.READY}
+    if state is MissionState.NAIVE_RTL:
+        core.modes.expected = "RETURN_TO_LAUNCH"
     log.info("mission core restored in %s", state.value,
              extra={"event": "restored", "state": state.value, "current_seq": core.current_seq,
                     "mission_id": core.mission.mission_id if core.mission else None})

@@ -114,3 +114,4 @@ class VehicleState:
     autopilot_time_ms: int = -1           # the autopilot's time_boot_ms of its latest attitude (-1: none)
     battery_frac: float | None = None     # remaining charge 0..1 (None: not reported)
     autopilot_text: str = ""              # the autopilot's latest STATUSTEXT of severity WARNING or worse
+    autopilot_restarts: int = 0           # reboots the adapter saw (its boot time went back), however brief
