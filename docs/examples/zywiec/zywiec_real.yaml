@@ -23,7 +23,7 @@ measurement: {radius_m: 3000.0, vertices: 8, alt_amsl_m: 900.0, lane_spacing_m: 
 pollution:
   center: {lat_deg: 49.685, lon_deg: 19.19, alt_amsl_m: 348.0}
   rate_per_m: 0.005
-kinematics: {airspeed_mps: 22.0, roll_max_deg: 6.0, gamma_min_deg: -2.0, gamma_max_deg: 15.0}  # Tab. 5.5
+# kinematics: the Twin Stratos profile (shared/flight/params.py: climb <= 2 deg, dive <= 15 deg)
 # Tab. 5.24; choice: no vertical planning buffer, the thesis start is only 8 m above NFZ + margin
 margins: {horizontal_m: 200.0, vertical_m: 100.0, planning_buffer_v_m: 0.0}
 decision:
