@@ -14,7 +14,7 @@ EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "docs" / "examples").rg
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_scenario_loads_on_the_aircraft_profile(path: Path) -> None:
-    sc = load_scenario(path)
+    sc = load_scenario(str(path))
     assert sc.kinematics.gamma_max_deg in (None, 2.0)     # never the inverted 15 deg climb
 
 
