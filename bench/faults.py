@@ -146,7 +146,7 @@ def run_fault(name: str, tmp: Path, spec: MissionSpec, body: Callable[[FaultRig,
         mon = Monitor(rig)
         recovery, detail = body(rig, mon, problems)
     except AssertionError as exc:
-        problems.append(str(exc).splitlines()[0][:300])
+        problems.append((str(exc).splitlines() or [repr(exc)])[0][:300])
     except Exception as exc:  # noqa: BLE001 - a broken run is a failed row, the matrix goes on
         problems.append(f"{type(exc).__name__}: {str(exc).splitlines()[0][:300] if str(exc) else ''}")
     finally:
@@ -178,6 +178,18 @@ def restart_and_wait(rig: FaultRig, mon: Monitor, pred: Callable[[Status], bool]
     mon.up()
     rig.wait(lambda s: s.autopilot_connected and pred(s), 60, what)
     return time.monotonic() - t0
+
+
+def start_after_restart(rig: FaultRig, timeout_s: float = 20.0) -> None:
+    """``start`` once the restarted daemon has checked the autopilot's parameters (until then it
+    refuses every start, by design: onboard.core.mission.autopilot_params)."""
+    t_end = time.monotonic() + timeout_s
+    while True:
+        r = rig.command("start")
+        if r.accepted or "parameters not checked yet" not in r.reason or time.monotonic() > t_end:
+            break
+        time.sleep(0.2)
+    assert r.accepted, f"start refused: {r.reason}"
 
 
 def kill_in_states(rig: FaultRig, mon: Monitor, problems: list[str]) -> tuple[float | None, str]:
@@ -218,7 +230,7 @@ def kill_in_states(rig: FaultRig, mon: Monitor, problems: list[str]) -> tuple[fl
     assert r.accepted, r.reason
     assert rig.uplink.send_plan(plan).accepted
     kill("READY")
-    assert rig.command("start").accepted
+    start_after_restart(rig)
     rig.wait(lambda s: s.state == "MISSION" and s.mission_current_seq >= 3, 60, "the mission flown")
     kill("MISSION")
     m0 = rig.status().mission_id
