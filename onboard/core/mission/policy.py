@@ -51,7 +51,8 @@ def plan_to(core: MissionCore, req: Request, cause: str) -> None:
     start = None if stale else start_pose(core.vehicle, core.mission, core.current_seq, core.cfg.lookahead_s)
     core.cancel_planning()
     if start is None:                      # no (trusted) position: keep the intent, try again later
-        core.policy.defer(req, core.now_ns)
+        # a stale position waits retry_s; none reported yet (just restarted) the next tick
+        core.policy.defer(req, core.now_ns, delay_s=None if stale else 0.0)
         core.machine.reason = f"{req.kind.value} planning waits for a {'fresh ' if stale else ''}position"
         return
     rid = core.new_id()

@@ -241,3 +241,18 @@ def test_core_built_missions_above_the_capacity_are_never_uploaded(cfg, clock) -
     st = c.step(clock(), PlannerResult(rth.request_id, PlannerStatus.EXACT, path_to(HOME, rth.start.lon_deg, n=61)))
     assert not of(st, UploadMission) and of(st, NaiveRtl) and c.state is S.NAIVE_RTL
     assert "RTH mission: 61 points, more than the 60 mission items this autopilot can hold" in c.reason
+
+
+def test_a_restart_while_replanning_replans_at_the_first_position(core, cfg, clock) -> None:
+    """A daemon killed in REPLANNING resumes MISSION and re-plans as soon as the restarted core has
+    a position (not retry_s later: a link loss in that gap would replace the acknowledged replan)."""
+    flying(core, clock)
+    core.step(clock(), CommandReceived(Command("replan")))
+    assert core.state is S.REPLANNING
+    c = MissionCore.restore(cfg, clock(), core.snapshot())
+    assert c.state is S.MISSION
+    assert not of(c.step(clock(0.1), Tick()), RequestPlanning)              # no position yet
+    c.step(clock(0.2), Telemetry(vehicle(seq=5)))
+    st = c.step(clock(0.3), Tick())                                          # well before retry_s
+    (req,) = of(st, RequestPlanning)
+    assert req.kind is PlanKind.REPLAN
