@@ -35,7 +35,9 @@ Timestamps: the daemon's JSON log ``t`` and the SIL's ``t_wall_s`` are both the 
 this machine (ms resolution; the SIL writes events once per loop iteration, <= 50 ms late).
 Idle CPU: utime + stime from /proc of the daemon's main process (and separately of its children:
 the LPP worker) over ``--idle-s`` wall seconds, in READY with the plan loaded and the SIL
-connected, as % of one core. Memory: peak RSS (VmHWM) of the daemon's main process and of its
+connected, as % of one core, measured first with its own processes and the SIL at
+``--idle-speed`` (default x1, real time: at xN the SIL sends every telemetry stream N times as
+often in wall time, up to its 50 Hz cap, which no aircraft does). Memory: peak RSS (VmHWM) of the daemon's main process and of its
 largest child (the LPP worker, a separate process) at the end of all runs.
 
 Targets: rth_reaction_p95_s <= 1.5, replan_reaction_p95_s <= 1.5, idle_cpu_pct <= 3 (issue 18; was
@@ -55,6 +57,7 @@ import shutil
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -231,10 +234,53 @@ def onboard_install(out_dir: Path, venv: Path | None, progress: Any) -> tuple[li
     return [str(venv / "bin" / "stratos-onboard")], figs
 
 
+def ready_vehicle(spec: MissionSpec, plan0: Plan, free: MapBundle, free_path: Path, run_dir: Path,
+                  procs: ProcessSet, progress: Any, onboard_cmd: list[str] | None) -> tuple[Vehicle, Any]:
+    """The SIL, the daemon and the link holder started, the free map and ``plan0`` accepted, the
+    daemon in READY."""
+    shutil.rmtree(run_dir, ignore_errors=True)       # a fresh daemon cache (no restored state)
+    t0 = time.monotonic()
+    v = Vehicle(spec, run_dir, procs, progress=progress, onboard_cmd=onboard_cmd).start()
+    uplink = v.open_uplink()
+    uplink.on_status()
+    progress(f"processes up in {time.monotonic() - t0:.2f} s (SIL x{spec.speed:g})")
+    r = uplink.push_map(free_path, bundle_id=free.bundle_id)
+    if not r.accepted:
+        raise RunError(f"free map rejected: {r.reason}")
+    t_plan = time.time()
+    r = uplink.send_plan(plan0)
+    if not r.accepted:
+        raise RunError(f"plan rejected: {r.reason}")
+    wait_record(v, lambda x: x.get("event") == "transition" and x.get("to") == "READY", t_plan - 0.05, 20, "READY")
+    return v, uplink
+
+
+def measure_idle(spec: MissionSpec, plan0: Plan, free: MapBundle, free_path: Path, idle_s: float, run_dir: Path,
+                 progress: Any, onboard_cmd: list[str] | None) -> tuple[float, float]:
+    """CPU of the daemon's main process and of its children, % of one core, over ``idle_s`` wall
+    seconds in READY (plan loaded, SIL connected, nothing to do)."""
+    procs = ProcessSet()
+    uplink = None
+    try:
+        v, uplink = ready_vehicle(spec, plan0, free, free_path, run_dir, procs, progress, onboard_cmd)
+        time.sleep(1.0)                                  # past the connection's parameter checks
+        pid = v.daemon.pid
+        kids = children(pid)
+        c0, k0, w0 = _ticks(pid), sum(_ticks(k) for k in kids), time.monotonic()
+        time.sleep(idle_s)
+        c1, k1, w1 = _ticks(pid), sum(_ticks(k) for k in kids), time.monotonic()
+    finally:
+        if uplink is not None:
+            uplink.close()
+        procs.stop_all()
+    cpu, cpu_kids = 100.0 * (c1 - c0) / (w1 - w0), 100.0 * (k1 - k0) / (w1 - w0)
+    progress(f"idle CPU {cpu:.2f} % of a core (children {cpu_kids:.2f} %) over {w1 - w0:.1f} s, SIL x{spec.speed:g}")
+    return cpu, cpu_kids
+
+
 def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: Any,
-              onboard_cmd: list[str] | None = None) -> dict[str, Any]:
+              onboard_cmd: list[str] | None = None, idle_speed: float = 1.0) -> dict[str, Any]:
     out_dir.mkdir(parents=True, exist_ok=True)
-    shutil.rmtree(out_dir / "run", ignore_errors=True)       # a fresh daemon cache (no restored state)
     free = make_bundle()
     free_path = free.save(out_dir / "free.bundle")
     plan0, a0, u0 = plan_ahead(free, np.array([-3000.0, 0.0]), 90.0, 1)
@@ -251,32 +297,15 @@ def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: A
     detect: list[float] = []
     failures: list[dict[str, Any]] = []      # runs without a replanned / planned-RTH mission
     extra: dict[str, Any] = {}
+    idle_cpu, idle_cpu_children = measure_idle(replace(spec, speed=idle_speed), plan0, free, free_path,
+                                               idle_s, out_dir / "idle", progress, onboard_cmd)
     procs = ProcessSet()
     uplink = None
     try:
         t_setup = time.monotonic()
-        v = Vehicle(spec, out_dir / "run", procs, progress=progress, onboard_cmd=onboard_cmd).start()
-        uplink = v.open_uplink()
-        uplink.on_status()
+        v, uplink = ready_vehicle(spec, plan0, free, free_path, out_dir / "run", procs, progress, onboard_cmd)
         extra["setup_s"] = round(time.monotonic() - t_setup, 2)
-        progress(f"processes up in {extra['setup_s']} s (SIL x{speed:g})")
-        r = uplink.push_map(free_path, bundle_id=free.bundle_id)
-        if not r.accepted:
-            raise RunError(f"free map rejected: {r.reason}")
         t_plan0 = time.time()
-        r = uplink.send_plan(plan0)
-        if not r.accepted:
-            raise RunError(f"plan rejected: {r.reason}")
-        wait_record(v, lambda x: x.get("event") == "transition" and x.get("to") == "READY", 0.0, 20, "READY")
-        # Idle: plan loaded, SIL connected, nothing to do.
-        pid = v.daemon.pid
-        kids = children(pid)
-        c0, k0, w0 = _ticks(pid), sum(_ticks(k) for k in kids), time.monotonic()
-        time.sleep(idle_s)
-        c1, k1, w1 = _ticks(pid), sum(_ticks(k) for k in kids), time.monotonic()
-        idle_cpu = 100.0 * (c1 - c0) / (w1 - w0)
-        idle_cpu_children = 100.0 * (k1 - k0) / (w1 - w0)
-        progress(f"idle CPU {idle_cpu:.2f} % of a core (children {idle_cpu_children:.2f} %) over {w1 - w0:.1f} s")
         r = uplink.send_command(Command("start"))
         if not r.accepted:
             raise RunError(f"start rejected: {r.reason}")
@@ -373,6 +402,7 @@ def run_bench(runs: int, speed: float, idle_s: float, out_dir: Path, progress: A
             "link_loss_detect_max_s": pct(detect, 100),
             "map_push_p95_s": pct(extra.pop("map_push_s", []), 95),
             "idle_cpu_pct": idle_cpu, "idle_cpu_children_pct": idle_cpu_children, "idle_s": idle_s,
+            "idle_speed": idle_speed,
             "rss_mb": rss, "worker_rss_mb": worker[1], "rss_total_mb": rss + sum(m for _, m, _ in kids), "worker_cmd": worker[2][:120],
             "children": [{"pid": k, "peak_rss_mb": round(m, 1), "cmd": c[:80]} for k, m, c in kids],
             "samples": {"rth_s": [round(x, 3) for x in rth], "replan_s": [round(x, 3) for x in replan]},
@@ -387,7 +417,8 @@ def table(res: dict[str, Any]) -> str:
     lines = [f"{'figure':<50} {'p50':>7} {'p95':>7} {'max':>7}  target",
              *(f"{name:<50} {res[k + '_p50_s']:7.2f} {res[k + '_p95_s']:7.2f} {res[k + '_max_s']:7.2f}  {t}"
                for name, k, t in rows),
-             f"{'idle CPU, % of one core (daemon main process)':<50} {res['idle_cpu_pct']:7.2f} {'':>7} {'':>7}  <= 3",
+             f"{'idle CPU, % of one core (daemon main process)':<50} {res['idle_cpu_pct']:7.2f} {'':>7} {'':>7}  <= 3"
+             f"  (SIL x{res['idle_speed']:g})",
              f"{'idle CPU, % of one core (its children)':<50} {res['idle_cpu_children_pct']:7.2f}",
              f"{'peak RSS, MB (daemon main process)':<50} {res['rss_mb']:7.1f} {'':>7} {'':>7}  <= 120",
              f"{'peak RSS, MB (LPP worker process)':<50} {res['worker_rss_mb']:7.1f}",
@@ -410,6 +441,8 @@ def main(argv: list[str] | None = None) -> int:
                                                            "memory only, e.g. with --speed 1)")
     ap.add_argument("--speed", type=float, default=10.0, help="SIL speed factor (default 10)")
     ap.add_argument("--idle-s", type=float, default=10.0, help="idle CPU window, wall s (default 10)")
+    ap.add_argument("--idle-speed", type=float, default=1.0,
+                    help="SIL speed factor of the idle CPU window (default 1: real time, as on the aircraft)")
     ap.add_argument("--out", type=Path, help="keep the run folder here (default: temporary, deleted)")
     ap.add_argument("--json", action="store_true", help="only the JSON result on stdout")
     venv = ap.add_mutually_exclusive_group()
@@ -424,7 +457,7 @@ def main(argv: list[str] | None = None) -> int:
     say = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
         cmd, install = (None, {}) if a.this_venv else onboard_install(out, a.onboard_venv, say)
-        res = {**run_bench(a.runs, a.speed, a.idle_s, out, say, onboard_cmd=cmd), **install}
+        res = {**run_bench(a.runs, a.speed, a.idle_s, out, say, onboard_cmd=cmd, idle_speed=a.idle_speed), **install}
     except (RunError, RuntimeError) as exc:
         print(f"bench/onboard.py: {exc}\nrun folder: {out}", file=sys.stderr)
         return 1

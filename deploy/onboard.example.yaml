@@ -8,6 +8,10 @@ mavlink:
   # /dev/ttyS*, ttyAMA*, ttyACM*, ttyUSB*); or, behind mavlink-router, udpin://127.0.0.1:14540.
   url: "serial:///dev/ttyS1:921600"
   connect_timeout_s: 10
+  # Asked of the autopilot on this link at each connection (SET_MESSAGE_INTERVAL, per link in
+  # PX4: the ground station's link keeps its rates): position 4 Hz, attitude 2 Hz, GPS 1 Hz.
+  # PX4's onboard mode would otherwise stream 50-100 Hz here. 0: leave the autopilot's rates.
+  stream_rate_hz: 4
 zenoh:
   listen: ["tcp/0.0.0.0:7447"]         # the GCS connects here over the radio link
   lease_ms: 1000                       # a silent GCS is seen in about 1 s

@@ -8,7 +8,8 @@ the YAML file; a path starting with ``${CREDENTIALS_DIRECTORY}`` is in systemd's
 
 ```yaml
 vehicle_id: ts1
-mavlink: {url: "udpin://0.0.0.0:14540", connect_timeout_s: 10}
+mavlink: {url: "udpin://0.0.0.0:14540", connect_timeout_s: 10,
+          stream_rate_hz: 4}          # position rate asked of the autopilot on this link (0: leave as is)
 zenoh:
   listen: ["tcp/127.0.0.1:7501"]      # the GCS connects here
   connect: []                          # optional endpoints to dial
@@ -70,6 +71,7 @@ from onboard.errors import ConfigError
 class MavlinkConfig:
     url: str
     connect_timeout_s: float = 10.0
+    stream_rate_hz: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -226,11 +228,12 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
     except PlanError:
         raise ConfigError(f"vehicle_id: {vid!r} is not an identifier (A-Z a-z 0-9 _ . : -)") from None
 
-    m = r.section(top["mavlink"], "mavlink", {"url", "connect_timeout_s"}, {"url"})
+    m = r.section(top["mavlink"], "mavlink", {"url", "connect_timeout_s", "stream_rate_hz"}, {"url"})
     url = r.string(m, "url", "mavlink")
     if not url.startswith(("udpin://", "udpout://", "tcpin://", "tcpout://", "serial://", "udp://", "tcp://")):
         raise ConfigError(f"mavlink.url: {url!r} is not a MAVSDK connection url (udpin://, udpout://, tcp..., serial://)")
-    mav = MavlinkConfig(url, r.number(m, "connect_timeout_s", "mavlink", default=10.0, gt=0, unit="s"))
+    mav = MavlinkConfig(url, r.number(m, "connect_timeout_s", "mavlink", default=10.0, gt=0, unit="s"),
+                        r.number(m, "stream_rate_hz", "mavlink", default=4.0, lo=0, hi=50, unit="Hz"))
 
     z = r.section(top["zenoh"], "zenoh", {"listen", "connect", "lease_ms", "tls"}, {"listen"})
     listen = r.strings(z, "listen", "zenoh")

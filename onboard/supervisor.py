@@ -95,7 +95,7 @@ def real_adapters(cfg: OnboardConfig) -> Adapters:
     from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
     from onboard.adapters.planner import LppPlanner
     from onboard.adapters.zenoh_link import ZenohGroundLink
-    return Adapters(MavsdkAutopilot(cfg.mavlink.url, cfg.mavlink.connect_timeout_s),
+    return Adapters(MavsdkAutopilot(cfg.mavlink.url, cfg.mavlink.connect_timeout_s, cfg.mavlink.stream_rate_hz),
                     ZenohGroundLink(cfg.vehicle_id, cfg.zenoh, IntakeLimits(max_bytes=cfg.limits.max_request_bytes)),
                     LppPlanner(config=cfg.planner.lpp_config()), SdNotifier())
 

@@ -326,7 +326,6 @@ class SilAutopilot:
                     break
             now = time.monotonic()
             out = core.take_outbox()
-            out += core.telemetry(now)
             if core.heartbeat_due:
                 core.heartbeat_due = False
                 out.append(core.heartbeat())
@@ -345,6 +344,9 @@ class SilAutopilot:
                 data = _encode(codec, msg)
                 for i in router.links_for(msg):
                     links[i].send(data, now)
+            for i, link in enumerate(links):            # each link at its own stream rates
+                for msg in core.telemetry(now, i):
+                    link.send(_encode(codec, msg), now)
             for link in links:
                 link.flush(now)
             # sleep until the next thing to do (or a packet arrives)
@@ -369,7 +371,7 @@ class SilAutopilot:
             if msg.get_type() == "BAD_DATA":
                 continue
             router.heard(i, msg)
-            core.handle(msg, now)
+            core.handle(msg, now, i)
             for j in router.forward_to(i, msg):
                 links[j].send(bytes(msg.get_msgbuf()), now)
 

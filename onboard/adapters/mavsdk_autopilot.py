@@ -24,7 +24,7 @@ else it fails and the core retries it.
 
 Mission completion: from MAVSDK's progress (the last item reached; PX4 repeats
 MISSION_ITEM_REACHED) and from MISSION_CURRENT's ``mission_state`` COMPLETE (streamed at 1 Hz,
-through the MavlinkDirect plugin), so one lost message never leaves the mission unfinished. A
+through the MavlinkDirect plugin, its JSON bounded like SYSTEM_TIME's below), so one lost message never leaves the mission unfinished. A
 COMPLETE counts only after the autopilot reported this mission unfinished once (not the state of
 the mission an upload replaced).
 
@@ -48,6 +48,12 @@ through MAVSDK's ``subscribe_unix_epoch_time``) with the monotonic time it arriv
 `onboard.adapters.system_clock.TrustedClock`. An autopilot that sends no SYSTEM_TIME, or zero
 (no GPS fix yet), leaves it None; the daemon then falls back (its own clock if synchronised,
 else sequence numbers only) and says so in its status (``time_source``).
+
+Telemetry rates: with ``stream_rate_hz`` > 0 the adapter asks the autopilot (MAVSDK
+``set_rate_*``, i.e. MAV_CMD_SET_MESSAGE_INTERVAL) for the rates of the streams it reads
+(`stream_rates_hz`) at each connection and after a reboot. PX4 keeps them per MAVLink instance,
+so the ground station's link keeps its rates; in PX4's onboard mode the companion link otherwise
+streams GLOBAL_POSITION_INT at 50 Hz and ATTITUDE at 100 Hz, each a MAVSDK callback here.
 
 Resource handling: ``run()`` owns the MAVSDK instance; cancelling it closes the subscriptions,
 destroys the plugins and the instance. ``close()`` is idempotent.
@@ -145,15 +151,26 @@ def mission_points(items: Sequence[Any]) -> list[GeoPoint] | None:
     return out
 
 
-def boot_ms_of(fields_json: str) -> int | None:
-    """``time_boot_ms`` of a SYSTEM_TIME given as MAVSDK's JSON, None if absent or too long."""
-    if len(fields_json) > MAX_FIELDS_JSON:
+def fields_of(fields_json: Any) -> dict[str, Any] | None:
+    """A MAVLink message's fields from MAVSDK's MavlinkDirect JSON; None when it is not a string of
+    at most `MAX_FIELDS_JSON` characters holding a JSON object (checked before it is parsed)."""
+    if not isinstance(fields_json, str) or len(fields_json) > MAX_FIELDS_JSON:
         return None
     try:
-        ms = json.loads(fields_json).get("time_boot_ms")
-    except (ValueError, AttributeError):
+        f = json.loads(fields_json)
+    except (ValueError, RecursionError):
         return None
-    return ms if isinstance(ms, int) and not isinstance(ms, bool) and 0 <= ms < 2**32 else None
+    return f if isinstance(f, dict) else None
+
+
+def _uint_field(f: dict[str, Any] | None, name: str, hi: int) -> int | None:
+    v = None if f is None else f.get(name)
+    return v if isinstance(v, int) and not isinstance(v, bool) and 0 <= v < hi else None
+
+
+def boot_ms_of(fields_json: str) -> int | None:
+    """``time_boot_ms`` of a SYSTEM_TIME given as MAVSDK's JSON, None if absent or too long."""
+    return _uint_field(fields_of(fields_json), "time_boot_ms", 2**32)
 
 
 def rebooted(last_ms: int | None, ms: int) -> bool:
@@ -169,10 +186,23 @@ MISSION_NOT_STARTED, MISSION_ACTIVE, MISSION_PAUSED, MISSION_COMPLETE = 2, 3, 4,
 _WARNINGS = frozenset({"WARNING", "ERROR", "CRITICAL", "ALERT", "EMERGENCY"})
 
 
+def stream_rates_hz(position_hz: float) -> dict[str, float]:
+    """The telemetry rates the daemon asks of the autopilot, by MAVSDK stream (``set_rate_<name>``):
+    position (GLOBAL_POSITION_INT, also heading and ground velocity) at ``position_hz``, the
+    attitude (ATTITUDE: only its clock is read) at most 2 Hz, the GPS fix (GPS_RAW_INT) at most
+    1 Hz. ``position_hz`` 0: none (the autopilot's own rates)."""
+    if position_hz <= 0.0:
+        return {}
+    return {"position": position_hz, "attitude_euler": min(position_hz, 2.0), "gps_info": min(position_hz, 1.0)}
+
+
 class MavsdkAutopilot:
-    def __init__(self, url: str, first_autopilot_timeout_s: float = 10.0) -> None:
+    def __init__(self, url: str, first_autopilot_timeout_s: float = 10.0, stream_rate_hz: float = 0.0) -> None:
         self.url = url
         self._timeout_s = first_autopilot_timeout_s
+        self._rates_hz = stream_rates_hz(stream_rate_hz)
+        self._rates_task: asyncio.Task[None] | None = None
+        self._link_up = True                # MAVSDK's connection state (the first is asked in run)
         self.vehicle = VehicleState()
         self.updated = asyncio.Event()
         self._tel: TelemetryAsync | None = None
@@ -221,6 +251,7 @@ class MavsdkAutopilot:
             self._tel, self._act, self._mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
             self._param, self._su, self._md = ParamAsync(system), ServerUtilityAsync(system), MavlinkDirectAsync(system)
             tel = self._tel
+            self._ask_rates()
             try:
                 async with asyncio.TaskGroup() as tg:
                     tg.create_task(self._watch(system.is_connected_state(), self._on_connected))
@@ -241,6 +272,8 @@ class MavsdkAutopilot:
                     tg.create_task(self._optional("SYSTEM_TIME", self._md.subscribe_message("SYSTEM_TIME"),
                                                   lambda m: self._on_boot_ms(boot_ms_of(m.fields_json))))
             finally:
+                if self._rates_task is not None:
+                    self._rates_task.cancel()
                 for plugin in (self._tel, self._act, self._mr, self._param, self._su, self._md):
                     try:
                         if plugin is not None:
@@ -270,6 +303,27 @@ class MavsdkAutopilot:
             log.warning("no %s from the autopilot (%s)", what, exc,
                         extra={"event": "autopilot_stream_unavailable", "stream": what, "error": str(exc)})
 
+    def _ask_rates(self) -> None:
+        """Ask for `stream_rates_hz` (again): at the first connection, on a reconnection and after
+        a reboot (PX4 forgets SET_MESSAGE_INTERVAL when it restarts)."""
+        if not self._rates_hz or self._tel is None:
+            return
+        if self._rates_task is not None:
+            self._rates_task.cancel()
+        self._rates_task = asyncio.ensure_future(self._request_rates(self._tel))
+
+    async def _request_rates(self, tel: TelemetryAsync) -> None:
+        for name, hz in self._rates_hz.items():
+            try:
+                await getattr(tel, f"set_rate_{name}")(hz)
+            except asyncio.CancelledError:
+                raise
+            except Exception as exc:            # an autopilot without SET_MESSAGE_INTERVAL: its own rate
+                log.warning("the autopilot kept its %s rate (%s)", name, exc,
+                            extra={"event": "stream_rate_refused", "stream": name, "rate_hz": hz, "error": str(exc)})
+                continue
+            log.info("%s stream at %g Hz", name, hz, extra={"event": "stream_rate", "stream": name, "rate_hz": hz})
+
     def _on_boot_ms(self, ms: int | None) -> None:
         if ms is None:
             return
@@ -279,6 +333,7 @@ class MavsdkAutopilot:
                         extra={"event": "autopilot_reboot", "boot_ms": ms, "last_boot_ms": self._boot_ms,
                                "restarts": n})
             self._set(autopilot_restarts=n)
+            self._ask_rates()
         self._boot_ms = ms
 
     def _on_unix_epoch(self, time_us: Any) -> None:
@@ -291,6 +346,9 @@ class MavsdkAutopilot:
             log.info("UTC from the autopilot: %d us", us, extra={"event": "autopilot_utc", "unix_us": us})
 
     def _on_connected(self, connected: bool) -> None:
+        if connected and not self._link_up:
+            self._ask_rates()                   # a reconnection may be a rebooted autopilot
+        self._link_up = bool(connected)
         if connected != self.vehicle.connected:
             log.info("autopilot %s", "connected" if connected else "disconnected",
                      extra={"event": "autopilot_link", "connected": bool(connected)})
@@ -339,10 +397,9 @@ class MavsdkAutopilot:
     def _on_mission_current(self, msg: Any) -> None:
         if self._uploading:
             return
-        try:
-            f = json.loads(msg.fields_json)
-            state, total = int(f["mission_state"]), int(f["total"])
-        except (KeyError, TypeError, ValueError):
+        f = fields_of(msg.fields_json)
+        state, total = _uint_field(f, "mission_state", 256), _uint_field(f, "total", 2**16)
+        if state is None or total is None:
             return
         if state in (MISSION_NOT_STARTED, MISSION_ACTIVE, MISSION_PAUSED):
             self._complete_armed = True

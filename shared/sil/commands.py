@@ -22,7 +22,7 @@ MavlinkReceiver::handle_message_command_both (src/modules/mavlink/mavlink_receiv
 | DO_FLIGHTTERMINATION 185 | param1 > 0.5 armed: ACCEPTED, the flight ends; else DENIED |
 | DO_GO_AROUND 191, DO_SET_ROI* / NAV_ROI | ACCEPTED (nothing to do for this aircraft) |
 | REQUEST_MESSAGE 512, REQUEST_AUTOPILOT_CAPABILITIES 520, GET_HOME_POSITION 410 | the message and ACCEPTED; a message the SIL does not produce (also PROTOCOL_VERSION, REQUEST_PROTOCOL_VERSION 519: not in this MAVLink dialect): DENIED |
-| SET_MESSAGE_INTERVAL 511 | ACCEPTED, or FAILED for a message the SIL does not stream |
+| SET_MESSAGE_INTERVAL 511 | ACCEPTED (for the link it came in on, as PX4's per-instance rates; record ``message_interval``), or FAILED for a message the SIL does not stream |
 | GET_MESSAGE_INTERVAL 510 | MESSAGE_INTERVAL (-1 disabled, 0 not available) and ACCEPTED |
 | camera, mount, gimbal, gripper, winch, actuator, VTOL transition, logging, ... (Commander's "handled by other parts of the system") | no ACK |
 | DO_PAUSE_CONTINUE 193 and everything else | UNSUPPORTED (Commander's default case) |
@@ -148,7 +148,11 @@ def run_command(core: AutopilotCore, msg: Any,
         core.send(reply)
         return ACCEPTED
     if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
-        return ACCEPTED if core.scheduler.set_interval_us(int(p[0]), p[1]) else FAILED
+        if not core.scheduler.set_interval_us(int(p[0]), p[1]):
+            return FAILED
+        core.record("message_interval", link=core.rx_link, stream=STREAM_NAMES[int(p[0])],
+                    interval_us=core.scheduler.interval_us(int(p[0])))
+        return ACCEPTED
     if cmd == M.MAV_CMD_GET_MESSAGE_INTERVAL:
         known = int(p[0]) in STREAM_NAMES
         core.send(M.MAVLink_message_interval_message(

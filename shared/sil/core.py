@@ -4,9 +4,9 @@
 (`protocol.MissionProtocol`), the parameter protocol (`params.ParamProtocol`), the navigator
 (`mission.Navigator`), the failsafes (`failsafe.FailsafeMonitor`), the commands
 (`commands.run_command`) and the plant (`vehicle.Vehicle`, i.e. `shared.flight.sim.FlightSim`).
-The owner (`sil.runner.SilAutopilot`) feeds it decoded messages with `handle(msg, wall_s)`,
+The owner (`sil.runner.SilAutopilot`) feeds it decoded messages with `handle(msg, wall_s, link)`,
 calls `poll(wall_s)`, advances simulation time with `advance(dt_s)`, asks for due telemetry with
-`telemetry(wall_s)` and drains `take_outbox()` / `take_records()`. Nothing here reads a clock,
+`telemetry(wall_s, link)` per link and drains `take_outbox()` / `take_records()`. Nothing here reads a clock,
 a file or a socket: the map (`Environment`), the UTC at start and the dataman contents are
 handed in.
 
@@ -109,8 +109,10 @@ class AutopilotCore:
         self._apply_params()
         self.params.on_change = self._param_changed
         self.nav.set_mode(FlightMode.LOITER, start_m)
-        self.scheduler = tm.TelemetryScheduler(tm.default_rates_hz(config.telemetry_rate_hz),
-                                               config.max_wall_rate_hz)
+        self._stream_rates_hz = tm.default_rates_hz(config.telemetry_rate_hz)
+        self._max_wall_rate_hz = config.max_wall_rate_hz
+        self._schedulers: dict[int, tm.TelemetryScheduler] = {}
+        self.rx_link = 0                    # the link the message being handled came in on
         self.t_s = 0.0
         self.wall_s = 0.0
         self.heartbeat_due = False
@@ -123,7 +125,7 @@ class AutopilotCore:
         self._outbox: list[MAVLinkMessage] = []
         self._records: list[dict[str, Any]] = []
         self._battery_warned = 1.0
-        self._reached_repeats = 0
+        self._reached_repeats: dict[int, int] = {}     # per link: MISSION_ITEM_REACHED repeats sent
         self.drop_item_reached = False     # fault: no MISSION_ITEM_REACHED leaves (a lossy downlink)
         self._p_max_w = float(power_required_w(aircraft.va_cmd_mps, config.start_alt_amsl_m,
                                                aircraft.gamma_max_rad, aircraft))
@@ -278,7 +280,7 @@ class AutopilotCore:
             if ev.kind == "item_reached":
                 if not self.drop_item_reached:
                     self._outbox.append(M.MAVLink_mission_item_reached_message(ev.seq))
-                self._reached_repeats = 0
+                self._reached_repeats.clear()
                 self.record("item_reached", seq=ev.seq)
             elif ev.kind == "current_changed":
                 self.dataman_dirty = True
@@ -365,7 +367,8 @@ class AutopilotCore:
         nav_items = nav_items_from_mission(items, self.home_lla[2], self._to_map)
         self._apply_nav_events(self.nav.set_items(nav_items, self.vehicle.pos_m, current_seq,
                                                   feasibility(items)))
-        self._reached_repeats = REACHED_REPEATS
+        self._reached_repeats = dict.fromkeys(self._schedulers, REACHED_REPEATS)
+        self._reached_repeats[-1] = REACHED_REPEATS       # and links not heard of yet
         if not items:
             self.mission_started = False
         self.dataman_dirty = True
@@ -527,16 +530,31 @@ class AutopilotCore:
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_PX4, base,
                                            custom, status, 3)
 
-    def telemetry(self, wall_s: float) -> list[MAVLinkMessage]:
-        """The streams due now (simulation-time intervals, wall-time caps)."""
-        names = self.scheduler.due(self.t_s, wall_s)
+    @property
+    def scheduler(self) -> tm.TelemetryScheduler:
+        """The stream rates of the link the message being handled came in on (`rx_link`)."""
+        return self.scheduler_of(self.rx_link)
+
+    def scheduler_of(self, link: int) -> tm.TelemetryScheduler:
+        """Link ``link``'s stream rates. PX4 runs one MAVLink instance per link, each with its own
+        rates (src/modules/mavlink/mavlink_main.cpp), so SET_MESSAGE_INTERVAL from the companion
+        computer leaves the ground station's link as it was."""
+        sch = self._schedulers.get(link)
+        if sch is None:
+            sch = self._schedulers[link] = tm.TelemetryScheduler(self._stream_rates_hz, self._max_wall_rate_hz)
+        return sch
+
+    def telemetry(self, wall_s: float, link: int = 0) -> list[MAVLinkMessage]:
+        """The streams due now on link ``link`` (simulation-time intervals, wall-time caps)."""
+        names = self.scheduler_of(link).due(self.t_s, wall_s)
         if not names:
             return []
         s = self.reported_snapshot()
         out = [self.stream_message(n, s) for n in names]
+        sent = self._reached_repeats.get(link, self._reached_repeats.get(-1, 0))
         if "MISSION_CURRENT" in names and self.nav.items and self.nav.seq_reached >= 0 \
-                and self._reached_repeats < REACHED_REPEATS and not self.drop_item_reached:
-            self._reached_repeats += 1
+                and sent < REACHED_REPEATS and not self.drop_item_reached:
+            self._reached_repeats[link] = sent + 1
             out.append(M.MAVLink_mission_item_reached_message(self.nav.seq_reached))
         return out
 
@@ -579,9 +597,10 @@ class AutopilotCore:
                                                  n if n else UINT16_MAX, state, 0)
 
     # -- inputs --------------------------------------------------------------------------------
-    def handle(self, msg: Any, wall_s: float) -> None:
-        """Consume one decoded message; replies go to the outbox."""
+    def handle(self, msg: Any, wall_s: float, link: int = 0) -> None:
+        """Consume one decoded message that came in on link ``link``; replies go to the outbox."""
         self.wall_s = wall_s
+        self.rx_link = link
         kind = msg.get_type()
         if kind == "BAD_DATA":
             return

@@ -42,6 +42,7 @@ def test_valid_config(tmp_path) -> None:
     assert c.cache_dir == tmp_path / "cache" and c.planner.budget_s == 8 and c.planner.lookahead_s == 5
     assert c.home.heading_deg == 270 and c.telemetry_rate_hz == 5 and c.map_bundle is None
     assert c.planner.name is None and c.planner.lpp_config().planner.value == "rrtconnect_anytime"
+    assert c.mavlink.stream_rate_hz == 4.0          # the default: position at 4 Hz on the companion link
     with pytest.raises(AttributeError):
         c.vehicle_id = "x"  # type: ignore[misc]
 
@@ -52,6 +53,8 @@ def test_valid_config(tmp_path) -> None:
     ({"vehicle_id": ...}, "vehicle_id"),
     ({"vehicle_id": "a b"}, "vehicle_id"),
     ({"mavlink__url": "http://x"}, "mavlink.url"),
+    ({"mavlink__stream_rate_hz": -1}, "mavlink.stream_rate_hz"),
+    ({"mavlink__stream_rate_hz": 500}, "mavlink.stream_rate_hz"),
     ({"zenoh__listen": ["127.0.0.1:7501"]}, "zenoh.listen[0]"),
     ({"zenoh__lease_ms": 10}, "zenoh.lease_ms"),
     ({"link__grace_s": -1}, "link.grace_s"),

@@ -279,3 +279,33 @@ async def test_mavsdk_reconnects_after_link_cut(udp_port) -> None:
             assert ap.vehicle.autopilot_restarts == 0          # a link outage, not a reboot
     finally:
         await asyncio.to_thread(sil.close)
+
+
+async def test_asks_the_stream_rates_it_reads_again_after_an_autopilot_restart(udp_port) -> None:
+    """SET_MESSAGE_INTERVAL for position, attitude and GPS on the companion link, and again when
+    the autopilot comes back from a restart (PX4 forgets the rates)."""
+    from shared.sil.config import SilConfig
+    from sil.runner import SilAutopilot
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+
+    def sil_up() -> SilAutopilot:
+        return SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
+                                      home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON,
+                                      start_alt_amsl_m=ALT, start_heading_deg=90, speed=10, heartbeat_hz=5)).start()
+
+    def rates(sil: SilAutopilot) -> dict[str, int]:       # MAVSDK asks EXTENDED_SYS_STATE itself
+        return {e["stream"]: e["interval_us"] for e in sil.events("message_interval")
+                if e["link"] == 0 and e["stream"] in want}
+
+    want = {"GLOBAL_POSITION_INT": 250_000, "ATTITUDE": 500_000, "GPS_RAW_INT": 1_000_000}
+    sil = sil_up()
+    try:
+        async with running(MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", 5, stream_rate_hz=4.0)) as ap:
+            await until(lambda: rates(sil) == want, what="the rates asked")
+            await until(lambda: sil.t_sim_s > 20.0, what="20 s of flight")    # a boot time to go back from
+            await asyncio.to_thread(sil.close)
+            sil = sil_up()                              # the same port: a restarted autopilot
+            await until(lambda: rates(sil) == want, timeout_s=15, what="the rates asked again")
+            assert ap.vehicle.connected
+    finally:
+        await asyncio.to_thread(sil.close)

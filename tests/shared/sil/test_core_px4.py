@@ -209,3 +209,24 @@ def test_dataman_restores_lists_and_current_item():
     assert len(restarted.nav.items) == 4 and restarted.nav.current_seq == 2
     assert len(restarted.failsafe.fence.areas) == 1
     assert restarted.nav.mode is FlightMode.LOITER
+
+
+def test_message_interval_applies_to_the_link_it_came_in_on():
+    """PX4 keeps stream rates per MAVLink instance: the companion computer slowing its position
+    stream leaves the ground station's link at the default rate."""
+    core = core_for()
+    core.take_outbox()
+    msg = wire(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                              M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1e6, 0, 0, 0, 0, 0))
+    core.handle(msg, 0.0, link=0)
+    assert [m.result for m in core.take_outbox() if m.get_type() == "COMMAND_ACK"] == [M.MAV_RESULT_ACCEPTED]
+    assert [r for r in core.take_records() if r["event"] == "message_interval"] == [
+        {"t_sim_s": 0.0, "event": "message_interval", "link": 0, "stream": "GLOBAL_POSITION_INT", "interval_us": 1000000}]
+    counts = {0: 0, 1: 0}
+    wall = [0.0]
+    for _ in range(100):                     # 10 s at 0.1 s steps
+        wall[0] += 0.1
+        core.advance(0.1)
+        for link in counts:
+            counts[link] += sum(m.get_type() == "GLOBAL_POSITION_INT" for m in core.telemetry(wall[0], link))
+    assert 9 <= counts[0] <= 11 and 95 <= counts[1] <= 101, counts
