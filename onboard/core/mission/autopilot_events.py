@@ -76,6 +76,8 @@ class ModeWatch:
         self.takeover = False
         self.text = ""                      # the autopilot's latest warning, and when it came
         self.text_ns = 0
+        # the last stand-down: (state, expected mode) before it, and when (`undo_for_restart`)
+        self.stood: tuple[MissionState, str | None, int] | None = None
 
 
 def stamp(core: MissionCore, action: AutopilotAction) -> AutopilotAction:
@@ -128,8 +130,9 @@ def stand_down(core: MissionCore, mode: str) -> None:
     """The autopilot flies on its own (``mode``): hands off until `take_over`."""
     core.cancel_planning()
     core.ledger.abandon()
-    core.modes.expected, core.modes.takeover = None, False
     w = core.modes
+    w.stood = (core.state, w.expected, core.now_ns)
+    w.expected, w.takeover = None, False
     why = f" after {w.text!r}" if w.text and core.now_ns - w.text_ns < 10_000_000_000 else ""
     fault = core.faults.active_reason()
     core.go(S.STOOD_DOWN, f"autopilot_{mode}".lower(),
@@ -138,6 +141,32 @@ def stand_down(core: MissionCore, mode: str) -> None:
             "or when the autopilot is switched back to Mission")
     log.warning("autopilot changed mode to %s on its own: standing down", mode,
                 extra={"event": "stand_down", "mode": mode, "autopilot_text": w.text})
+
+
+#: A stand-down this close before a restart is seen was the reboot's boot mode: the autopilot's
+#: HEARTBEAT can come before the SYSTEM_TIME whose boot time shows the reboot (both ~1 Hz).
+RESTART_RACE_NS = 5_000_000_000
+
+
+def undo_for_restart(core: MissionCore) -> bool:
+    """After a restart was seen: a stand-down of the last `RESTART_RACE_NS` into a mode the daemon
+    sets itself (HOLD: the mode PX4 boots in) is undone; the core is back in the state it flew,
+    for the reconnection to ensure its mission. True if it was undone."""
+    w = core.modes
+    if core.state is not S.STOOD_DOWN or w.stood is None:
+        return False
+    state, expected, at_ns = w.stood
+    if core.now_ns - at_ns > RESTART_RACE_NS or core.vehicle.flight_mode not in OWN_MODES:
+        return False
+    from onboard.core.mission.snapshot import resume_planning
+    w.stood, w.expected = None, expected
+    state = resume_planning(core, state)
+    core.go(state, "autopilot_restarted",
+            f"the mode change {RESTART_RACE_NS / 1e9:.0f} s before was the autopilot's restart, not its decision: "
+            f"flying on in {state.value}")
+    log.warning("stand-down undone: the autopilot had restarted", extra={"event": "stand_down_undone",
+                                                                          "state": state.value})
+    return True
 
 
 def take_over(core: MissionCore, cause: str) -> None:

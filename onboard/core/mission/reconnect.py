@@ -12,7 +12,8 @@ Reactions (called by `MissionCore.step`), applying the pure decisions of `onboar
   ledger deferred and reads the autopilot's parameters again (`autopilot_params`). A restart is
   a reconnection for the mode watch too: the mode the autopilot boots in is not a decision of
   its own (only a mode the daemon never commands stands it down), and a naive RTL or a hold is
-  commanded again. A disconnection or restart defers what was in flight (`ledger`).
+  commanded again; a stand-down just before the restart was seen (the boot mode's HEARTBEAT came
+  before the boot time) is undone (`autopilot_events.undo_for_restart`). A disconnection or restart defers what was in flight (`ledger`).
 - ``lost`` / ``on_done`` / ``on_tick``: a core started without a usable state (state file
   corrupt, unusable, or missing from a folder used before) *adopts* the autopilot's truth:
   once the autopilot is connected and reports a position and a flight mode (MAVSDK's first
@@ -94,6 +95,7 @@ def on_vehicle(core: MissionCore, v: VehicleState) -> None:
     if was.connected and (restarted or not v.connected):
         core.ledger.disconnected(core.state.value)
     if restarted:
+        autopilot_events.undo_for_restart(core)
         log.warning("the autopilot restarted (%d seen); ensuring the mission in %s", v.autopilot_restarts,
                     core.state.value, extra={"event": "autopilot_restarted", "restarts": v.autopilot_restarts,
                                              "state": core.state.value, "current_seq": core.current_seq})

@@ -57,6 +57,19 @@ class Snapshot:
                    map_bundle_id=str(d.get("map_bundle_id", "")), map_checksum=str(d.get("map_checksum", "")))
 
 
+def resume_planning(core: MissionCore, state: MissionState) -> MissionState:
+    """The state to carry on in after an interruption of ``state``: a planning state is the state
+    it was flying in (`transitions.RESUME_AFTER_RESTART`), with its planning asked again at the
+    first tick; any other state is itself."""
+    if state not in RESUME_AFTER_RESTART:
+        return state
+    state, kind = RESUME_AFTER_RESTART[state]
+    nxt = core.next_goal() if kind is PlanKind.REPLAN else (core.cfg.home, None)
+    if nxt is not None:
+        core.policy.defer(Request(kind, nxt[0], nxt[1], 0), core.now_ns, delay_s=0.0)
+    return state
+
+
 def resume(core: MissionCore, s: Snapshot) -> None:
     """Make a fresh ``core`` carry on from ``s``.
 
@@ -68,12 +81,7 @@ def resume(core: MissionCore, s: Snapshot) -> None:
     """
     core.plan, core.mission, core.current_seq = s.plan, s.mission, s.current_seq
     core.tracker, core.map_bundle_id, core.map_checksum = GoalTracker(s.goals), s.map_bundle_id, s.map_checksum
-    state = s.state
-    if state in RESUME_AFTER_RESTART:
-        state, kind = RESUME_AFTER_RESTART[state]
-        nxt = core.next_goal() if kind is PlanKind.REPLAN else (core.cfg.home, None)
-        if nxt is not None:
-            core.policy.defer(Request(kind, nxt[0], nxt[1], 0), core.now_ns, delay_s=0.0)
+    state = resume_planning(core, s.state)
     core.machine = StateMachine(state, f"restored: {s.reason}")
     if state is MissionState.NAIVE_RTL:
         core.modes.expected = "RETURN_TO_LAUNCH"

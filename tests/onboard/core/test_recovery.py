@@ -213,6 +213,24 @@ def test_restart_into_a_mode_the_daemon_never_sets_stands_down(core, clock) -> N
     assert not [a for a in of(st, EnsureMission) if a.start] and not of(st, UploadMission)
 
 
+def test_a_boot_mode_seen_before_the_restart_is_no_stand_down(core, clock) -> None:
+    """The rebooted autopilot's HOLD came a moment before the boot time that shows the restart:
+    the stand-down it caused is undone and the mission is ensured at its item; a stand-down long
+    before a restart stays."""
+    flying(core, clock)
+    core.step(clock(), Telemetry(vehicle(seq=12, mode="HOLD")))
+    assert core.state is S.STOOD_DOWN
+    st = core.step(clock(1), Telemetry(replace(vehicle(seq=-1, total=0, mode="HOLD"), autopilot_restarts=1)))
+    (ens,) = of(st, EnsureMission)
+    assert core.state is S.MISSION and ens.start and ens.current_seq == 12 and core.modes.expected == "MISSION"
+    core.step(clock(), ActionDone(ens.action_id, True))
+    core.step(clock(1), Telemetry(replace(vehicle(seq=12), autopilot_restarts=1)))
+    core.step(clock(1), Telemetry(replace(vehicle(seq=12, mode="HOLD"), autopilot_restarts=1)))
+    assert core.state is S.STOOD_DOWN                          # a later HOLD is the operator's again
+    core.step(clock(10), Telemetry(replace(vehicle(seq=12, mode="HOLD"), autopilot_restarts=2)))
+    assert core.state is S.STOOD_DOWN                          # and stays so after a restart 10 s on
+
+
 def test_adopted_mode_is_expected_and_a_later_foreign_one_stands_down(cfg, clock) -> None:
     c = lost_core(cfg, clock)
     (dl,) = of(c.step(clock(), Telemetry(vehicle(seq=7))), DownloadMission)
