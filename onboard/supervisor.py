@@ -63,7 +63,7 @@ from onboard.services.autopilot import AutopilotService
 from onboard.services.ground import GroundService
 from onboard.services.maps import MapService
 from onboard.services.mission import MissionService
-from onboard.services.persist import PersistService, restore_heartbeat_margin
+from onboard.services.persist import HEARTBEAT_PERSIST_S, PersistService, restore_heartbeat_margin
 from onboard.services.planner import PlannerService
 from onboard.services.telemetry import TelemetryService
 
@@ -119,12 +119,13 @@ class Supervisor:
         presence = Presence(cfg.presence)
         lease_s = cfg.heartbeat_timeout_s if presence is Presence.SIGNED_HEARTBEATS else \
             max(cfg.zenoh.lease_ms / 1000.0, 1.0)
-        self.monitor = LinkMonitor(now, lease_s=lease_s, grace_s=cfg.grace_s, presence=presence)
+        replay = self.store.load_replay()
+        margin_s = HEARTBEAT_PERSIST_S if any(k.endswith("/heartbeat") for k in replay.last_seq) else 0.0
+        self.monitor = LinkMonitor(now, lease_s=lease_s, grace_s=cfg.grace_s, presence=presence, startup_s=margin_s)
         self.trusted_clock = TrustedClock(ClockPolicy(cfg.security.trusted_time), adapters.autopilot,
                                           unix_ns=unix_clock_ns, mono_ns=clock_ns, synced=clock_synced)
         adapters.planner.use_clock(self.trusted_clock.now_ns)   # mission time -> the wind's time axis
         trusted = {k.key_id: Ed25519PublicKey.from_public_bytes(k.raw) for k in cfg.security.trusted_keys}
-        replay = self.store.load_replay()
         lost = replay.status is LoadStatus.CORRUPT
         if lost:
             log.error("replay table lost: every request is refused until %.0f s of trusted time have passed",

@@ -6,7 +6,9 @@ Zenoh liveliness token being present. When the evidence ends the link is SUSPECT
 gone for ``grace_s`` the link is LOST (the mission core then plans the return home). Any evidence
 returns it to UP at once. A signed ``leaving`` heartbeat ends the evidence at once (an operator
 closing the link on purpose). The monitor starts SUSPECT at its creation time, so a daemon that
-boots (or restarts in flight) without a ground station declares the link LOST after the grace time.
+boots (or restarts in flight) without a ground station declares the link LOST after the grace time
+(plus ``startup_s``: a restarted daemon refuses the heartbeats of its restored replay margin,
+`onboard.services.persist.HEARTBEAT_MARGIN_US`, and gives the ground station that long first).
 
 Why signed heartbeats and not the liveliness token (the default, `Presence.SIGNED_HEARTBEATS`):
 anyone who can reach the Zenoh port can declare the token, so with it a keyless peer could keep
@@ -57,17 +59,19 @@ class LinkStatus:
 
 class LinkMonitor:
     def __init__(self, now_ns: int, lease_s: float, grace_s: float,
-                 presence: Presence = Presence.LIVELINESS) -> None:
+                 presence: Presence = Presence.LIVELINESS, startup_s: float = 0.0) -> None:
         if not lease_s > 0:
             raise ValueError(f"lease_s: must be > 0, got {lease_s!r}")
         if not grace_s >= 0:
             raise ValueError(f"grace_s: must be >= 0, got {grace_s!r}")
+        if not startup_s >= 0:
+            raise ValueError(f"startup_s: must be >= 0, got {startup_s!r}")
         self.presence = presence
         self._lease_ns = int(lease_s * 1e9)
         self._grace_ns = int(grace_s * 1e9)
         self._token = False
         self._last_msg_ns: int | None = None
-        self._evidence_lost_ns = now_ns
+        self._evidence_lost_ns = now_ns + int(startup_s * 1e9)
         self._state = LinkState.SUSPECT
         self._since_ns = now_ns
         self.ignored_token_events = 0

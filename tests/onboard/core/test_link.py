@@ -22,6 +22,19 @@ def test_never_seen_gcs_is_lost_after_grace() -> None:
     assert m.step(3 * S).state is LinkState.LOST
 
 
+def test_a_restarted_daemon_gives_the_gcs_its_replay_margin_first() -> None:
+    """Restored heartbeat sequences are raised by a margin (heartbeats inside it are refused):
+    a restarted daemon waits that long more before it calls a silent link lost; once the link
+    was up, the normal grace applies."""
+    m = LinkMonitor(0, lease_s=1.0, grace_s=1.0, startup_s=2.0)
+    assert m.step(int(2.9 * S)).state is LinkState.SUSPECT
+    assert m.step(3 * S).state is LinkState.LOST
+    m = LinkMonitor(0, lease_s=1.0, grace_s=1.0, startup_s=2.0)
+    assert m.step(int(1.5 * S), LinkEvent.MESSAGE).state is LinkState.UP
+    assert m.step(int(3.4 * S)).state is LinkState.SUSPECT
+    assert m.step(int(3.5 * S)).state is LinkState.LOST
+
+
 def test_messages_keep_link_up_for_the_lease() -> None:
     m = LinkMonitor(0, lease_s=2.0, grace_s=1.0)
     assert m.step(0, LinkEvent.MESSAGE).state is LinkState.UP
