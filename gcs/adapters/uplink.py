@@ -37,8 +37,8 @@ import zenoh
 
 from shared.plan import Command, Heartbeat, MapChunk, MapTransferBegin, Plan, PlanError, Reply, Signer, Status
 from shared.plan.codec import decode
-from shared.plan.keys import (DEFAULT_CHUNK_SIZE, command_key, gcs_alive_key, heartbeat_key, map_key, mission_key,
-                              plan_key, status_key)
+from shared.plan.keys import (DEFAULT_CHUNK_SIZE, MAX_REQUEST_BYTES, command_key, gcs_alive_key, heartbeat_key,
+                              map_key, mission_key, plan_key, status_key)
 from shared.plan.schemas import MissionReport
 
 MAX_MISSION_REPORT_BYTES = 8 * 1024 * 1024
@@ -280,12 +280,20 @@ class ZenohUplink:
                 self._busy -= 1
         for reply in replies:
             if reply.ok is None:
-                raise UplinkError(f"{key}: the vehicle answered with an error: {reply.err.payload.to_string()}")
+                err = reply.err.payload.to_string()
+                if err == "Timeout":                  # Zenoh's own: no queryable answered in time
+                    break
+                raise UplinkError(f"{key}: the vehicle answered with an error: {err}")
             try:
                 out: Reply = decode("reply", reply.ok.payload.to_bytes())
                 return out
             except (PlanError, TypeError) as exc:
                 raise UplinkError(f"{key}: malformed reply from the vehicle ({exc})") from None
+        kind = key.rsplit("/", 1)[-1]
+        if len(wire) > MAX_REQUEST_BYTES.get(kind, len(wire)):
+            raise UplinkError(f"{key}: no reply within {self.cfg.timeout_s:g} s: the signed request is {len(wire)} "
+                              f"bytes, above a vehicle's default {kind} limit of {MAX_REQUEST_BYTES[kind]} bytes "
+                              "(limits.max_request_bytes); the vehicle drops such a message unread")
         raise UplinkError(f"{key}: no reply within {self.cfg.timeout_s:g} s "
                           f"(is vehicle {self.cfg.vehicle_id!r} reachable at {', '.join(self.cfg.connect)}?)")
 

@@ -38,8 +38,15 @@ from onboard.core.intake import IntakeLimits, Lane
 log = logging.getLogger(__name__)
 
 
-def zenoh_config(cfg: ZenohConfig, mode: str = "peer") -> zenoh.Config:
-    """The Zenoh session config: peer, no multicast/gossip scouting, short lease, fast reconnect."""
+#: Zenoh's framing around a request's payload (key expression, attachment, headers), generously.
+ZENOH_OVERHEAD_BYTES = 64 * 1024
+
+
+def zenoh_config(cfg: ZenohConfig, mode: str = "peer", max_message_bytes: int | None = None) -> zenoh.Config:
+    """The Zenoh session config: peer, no multicast/gossip scouting, short lease, fast reconnect.
+    ``max_message_bytes``: Zenoh drops any larger message it receives before it reaches Python
+    (``transport.link.rx.max_message_size``; the session stays open, later messages arrive), so
+    an oversized flood costs neither memory nor a callback here."""
     conf: dict[str, Any] = {
         "mode": mode,
         "listen": {"endpoints": list(cfg.listen)},
@@ -49,7 +56,8 @@ def zenoh_config(cfg: ZenohConfig, mode: str = "peer") -> zenoh.Config:
         "transport": {
             "shared_memory": {"enabled": False},
             "link": {"tx": {"lease": cfg.lease_ms, "keep_alive": 4},
-                     "tcp": {"so_sndbuf": 65536}},
+                     "tcp": {"so_sndbuf": 65536},
+                     **({"rx": {"max_message_size": int(max_message_bytes)}} if max_message_bytes else {})},
             "unicast": {"open_timeout": 1000, "accept_timeout": 1000},
         },
     }
@@ -82,7 +90,7 @@ class ZenohGroundLink:
         if self._closed:
             raise LinkClosedError("zenoh ground link is closed")
         self._loop = asyncio.get_running_loop()
-        conf = zenoh_config(self._cfg)
+        conf = zenoh_config(self._cfg, max_message_bytes=max(self.gate.limits.max_bytes.values()) + ZENOH_OVERHEAD_BYTES)
         self._session = await asyncio.to_thread(zenoh.open, conf)
         s, vid = self._session, self.vehicle_id
         for kind, key in (("plan", keys.plan_key(vid)), ("map", keys.map_key(vid)), ("cmd", keys.command_key(vid))):

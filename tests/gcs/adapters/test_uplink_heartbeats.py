@@ -82,3 +82,32 @@ def test_holding_needs_a_key(tcp_port) -> None:
             raise AssertionError("hold_link without a key must fail")
     finally:
         up.close()
+
+
+def test_an_oversized_request_times_out_with_the_reason(tcp_port) -> None:
+    """The vehicle's Zenoh drops a message above its largest limit unread (no reply): the ground
+    station says why instead of blaming reachability."""
+    import pytest
+
+    from onboard.adapters.zenoh_link import ZenohGroundLink
+    from onboard.config import ZenohConfig
+    from shared.plan.keys import plan_key
+
+    async def scenario() -> str:
+        link = ZenohGroundLink("ts1", ZenohConfig(listen=(f"tcp/127.0.0.1:{tcp_port}",), lease_ms=500))
+        await link.open()
+        try:
+            up = ZenohUplink(UplinkConfig("ts1", (f"tcp/127.0.0.1:{tcp_port}",), timeout_s=1.0),
+                             Signer(generate_private_key(), "ts1"))
+            assert up.wait_connected(5)
+            up._sign = lambda payload: bytes(14 << 20)            # a 14 MiB envelope
+            with pytest.raises(UplinkError) as err:
+                await asyncio.to_thread(up._request, plan_key("ts1"), None)
+            up.close()
+            return str(err.value)
+        finally:
+            await link.close()
+
+    import asyncio
+    msg = asyncio.run(scenario())
+    assert "14680064 bytes, above a vehicle's default plan limit of 12582912 bytes" in msg, msg

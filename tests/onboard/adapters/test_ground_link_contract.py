@@ -66,7 +66,7 @@ async def test_large_payload(pair) -> None:
     assert out["detail"]["n"] == 2 * 1024 * 1024
 
 
-@pytest.mark.parametrize("kind, size", [("cmd", 4097), ("map", (6 << 20) + 1), ("plan", 14 << 20)])
+@pytest.mark.parametrize("kind, size", [("cmd", 4097), ("map", (6 << 20) + 1), ("plan", (12 << 20) + 1)])
 async def test_oversize_refused_at_the_gate(pair, kind, size) -> None:
     """Issue 15.1: the size limit per key comes before anything else; the request never reaches recv."""
     link, gcs = pair
@@ -75,6 +75,26 @@ async def test_oversize_refused_at_the_gate(pair, kind, size) -> None:
     assert link.gate.shed_counts["too_large"] == 1
     with pytest.raises(TimeoutError):
         await asyncio.wait_for(link.recv(LANE_OF[kind]), 0.3)
+
+
+async def test_zenoh_drops_a_message_above_every_limit_unread(tcp_port) -> None:
+    """Issue 15.1/15.3: above the largest per-key limit (+ framing) Zenoh itself drops the message
+    (transport.link.rx.max_message_size): no Python callback, no memory; the session stays up."""
+    from onboard.adapters.zenoh_link import ZenohGroundLink
+    link = ZenohGroundLink("ts1", ZenohConfig(listen=(f"tcp/127.0.0.1:{tcp_port}",), lease_ms=500), LIMITS)
+    await link.open()
+    gcs = await asyncio.to_thread(ZenohGcs, "ts1", f"tcp/127.0.0.1:{tcp_port}")
+    try:
+        with pytest.raises(TimeoutError):
+            await gcs.request("plan", bytes(14 << 20), timeout_s=1.0)
+        assert link.gate.shed_counts.get("too_large", 0) == 0
+        server = asyncio.ensure_future(serve(link, lane=Lane.SMALL))
+        out = json.loads(await gcs.request("cmd", b"x" * 100))
+        await server
+        assert out["accepted"] is True
+    finally:
+        await gcs.close()
+        await link.close()
 
 
 async def test_heartbeat_in_the_small_lane_without_reply(pair) -> None:
