@@ -49,6 +49,7 @@ from typing import Any
 
 from shared.plan import Plan, Reply, Waypoint
 from onboard.core.link import LinkState
+import onboard.core.mission.geometry as geo
 from onboard.core.mission import (autopilot_events, autopilot_params, faults, gates, goals, ledger, notices, policy,
                                   reconnect, snapshot, standby)
 from onboard.core.mission.config import CoreConfig
@@ -208,8 +209,8 @@ class MissionCore:
             self.ledger.forget("mode")
 
     def hold(self) -> None:
-        """Loiter here at a safe altitude (`policy.hold_alt_m`)."""
-        self.send(HoldPosition(self.new_id(), policy.hold_alt_m(self.vehicle.pose, self.cfg.hold_min_alt_amsl_m,
+        """Loiter here at a safe altitude (`geometry.hold_alt_m`)."""
+        self.send(HoldPosition(self.new_id(), geo.hold_alt_m(self.vehicle.pose, self.cfg.hold_min_alt_amsl_m,
                                                                 self.checker)))
 
     def plan_to(self, req: Request, cause: str) -> None:

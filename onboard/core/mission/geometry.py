@@ -186,3 +186,14 @@ def _chord_holds(xyz: Any, i: int, j: int, tol_m: float) -> bool:
     mid = xyz[i + 1:j] - a
     t = np.clip(mid @ d / max(float(d @ d), 1e-9), 0.0, 1.0)
     return bool(np.all(np.linalg.norm(mid - t[:, None] * d, axis=1) <= tol_m))
+
+
+def hold_alt_m(pose: Pose | None, floor_m: float, checker: Any) -> float | None:
+    """The altitude AMSL to hold at: the current one, raised to ``floor_m`` and to the map's
+    safe altitude above the aircraft. None without a position (the autopilot holds where it is)."""
+    if pose is None:
+        return None
+    alt = max(pose.alt_amsl_m, floor_m)
+    if checker is not None:
+        alt = max(alt, checker.min_safe_alt_m(pose))
+    return alt

@@ -10,8 +10,10 @@ Rules:
   within ``goal_tolerance_m`` of the goal and is free on the current map, free(W^L, M_o) = 1 of
   eq. (4.16) (`path_problem`).
 - INVALID_GOAL on a REPLAN moves on to the next free goal (``NEXT_GOAL``); when none is left the
-  aircraft returns home. Any other failure holds at a safe altitude (`hold_alt_m`) and retries
+  aircraft returns home. Any other failure holds at a safe altitude (`geometry.hold_alt_m`) and retries
   after ``retry_s``; after ``max_plan_attempts`` failures the request escalates along `ESCALATION`.
+- An intent is planned, or waits for a position, in RTH_PLANNING / REPLANNING, so it is persisted
+  and a restart resumes it; a retry after failures plans while holding.
 - An accepted path is flown at once (`on_result`): an RTH or GOTO path as it is; a REPLAN path
   followed by the rest of the plan after the goal it reaches, without a gap. A mission with more
   items than the autopilot holds (`checker.mission_capacity_problem`, ``max_mission_items``) is
@@ -25,7 +27,7 @@ import logging
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from shared.plan import GeoPoint, Pose, Waypoint
+from shared.plan import GeoPoint, Waypoint
 from shared.planning import PlannerStatus
 import onboard.core.mission.geometry as geo
 from onboard.core.checker import mission_capacity_problem
@@ -53,20 +55,28 @@ def plan_to(core: MissionCore, req: Request, cause: str) -> None:
     if start is None:                      # no (trusted) position: keep the intent, try again later
         # a stale position waits retry_s; none reported yet (just restarted) the next tick
         core.policy.defer(req, core.now_ns, delay_s=None if stale else 0.0)
-        core.machine.reason = f"{req.kind.value} planning waits for a {'fresh ' if stale else ''}position"
-        return
-    rid = core.new_id()
-    core.policy.begin(rid, req, core.now_ns)
-    core.emit(RequestPlanning(rid, req.kind, start, req.goal, core.cfg.planner_budget_s))
-    if cause == "retry":
-        core.touch()                       # keep holding while the retry plans
-    elif req.kind is PlanKind.RTH:
-        core.go(S.RTH_PLANNING, cause, "planning a safe return home")
-    elif core.state in AIRBORNE:
-        core.go(S.REPLANNING, cause, f"planning {req.kind.value} to {req.goal.lat_deg:.5f},{req.goal.lon_deg:.5f}")
-    log.info("planning request %d %s", rid, req.kind.value,
-             extra={"event": "plan_request", "request_id": rid, "kind": req.kind.value,
-                    "start": start.to_dict(), "goal": req.goal.to_dict(), "attempt": req.attempts + 1})
+        reason = f"{req.kind.value} planning waits for a {'fresh ' if stale else ''}position"
+    else:
+        rid = core.new_id()
+        core.policy.begin(rid, req, core.now_ns)
+        core.emit(RequestPlanning(rid, req.kind, start, req.goal, core.cfg.planner_budget_s))
+        log.info("planning request %d %s", rid, req.kind.value,
+                 extra={"event": "plan_request", "request_id": rid, "kind": req.kind.value,
+                        "start": start.to_dict(), "goal": req.goal.to_dict(), "attempt": req.attempts + 1})
+        reason = "planning a safe return home" if req.kind is PlanKind.RTH else \
+            f"planning {req.kind.value} to {req.goal.lat_deg:.5f},{req.goal.lon_deg:.5f}"
+    _enter_planning(core, req, cause, reason, waiting=start is None)
+
+
+def _enter_planning(core: MissionCore, req: Request, cause: str, reason: str, waiting: bool) -> None:
+    """Plan (or wait for a position) in RTH_PLANNING / REPLANNING, so the intent is persisted and
+    a restart resumes it (`snapshot.resume_planning`); a retry after failures keeps holding."""
+    if cause == "retry" and req.attempts > 0:
+        core.touch()
+    elif req.kind is PlanKind.RTH or core.state in AIRBORNE:
+        core.go(S.RTH_PLANNING if req.kind is PlanKind.RTH else S.REPLANNING, cause, reason)
+    if waiting:
+        core.machine.reason = reason
 
 
 def solved(status: PlannerStatus) -> bool:
@@ -209,17 +219,6 @@ def start_pose(v: VehicleState, mission: Mission | None, current_seq: int, looka
             and 0 <= current_seq < len(mission.points)):
         return geo.pose_by_follower(pose, mission.points, current_seq, lookahead_s)
     return geo.dead_reckon(pose, lookahead_s)
-
-
-def hold_alt_m(pose: Pose | None, floor_m: float, checker: PathChecker | None) -> float | None:
-    """The altitude AMSL to hold at: the current one, raised to ``floor_m`` and to the map's
-    safe altitude above the aircraft. None without a position (the autopilot holds where it is)."""
-    if pose is None:
-        return None
-    alt = max(pose.alt_amsl_m, floor_m)
-    if checker is not None:
-        alt = max(alt, checker.min_safe_alt_m(pose))
-    return alt
 
 
 # -------------------------------------------------------------------------------------- reactions

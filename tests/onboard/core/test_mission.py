@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 import pytest
 
@@ -316,6 +317,21 @@ def test_restore_during_rth_planning_replans_home(core, cfg, clock) -> None:
     r.step(clock(), Telemetry(vehicle(seq=6)))
     st = r.step(clock(), Tick())
     assert of(st, RequestPlanning)[0].kind is PlanKind.RTH
+    # the resumed intent is planned in RTH_PLANNING again: persisted, so a second restart (before
+    # the return is flown) still plans home instead of holding for ever
+    assert r.state is S.RTH_PLANNING and r.snapshot()["state"] == "RTH_PLANNING"
+    r2 = MissionCore.restore(cfg, clock(), r.snapshot())
+    r2.step(clock(), Telemetry(vehicle(seq=6)))
+    assert of(r2.step(clock(), Tick()), RequestPlanning)[0].kind is PlanKind.RTH
+
+
+def test_an_intent_waiting_for_a_position_is_persisted_as_planning(core, cfg, clock) -> None:
+    flying(core, clock)
+    core.step(clock(), Telemetry(replace(vehicle(seq=6), gps_ok=False)))   # GPS lost: a stale position
+    st = core.step(clock(), CommandReceived(Command("rth")))
+    assert not of(st, RequestPlanning) and core.state is S.RTH_PLANNING
+    assert "waits for a fresh position" in core.status.reason
+    assert MissionCore.restore(cfg, clock(), core.snapshot()).state is S.HOLD   # resumes to plan home
 
 
 def test_rth_start_follows_the_mission_round_a_lane_end(cfg, clock) -> None:
