@@ -37,8 +37,10 @@ def _run(args: argparse.Namespace) -> int:
     problems = listen_problems(cfg.zenoh.listen)
     if problems:
         raise CliError(f"{args.config}: " + "; ".join(problems), problems[0].split(":", 1)[0])
+    from onboard.adapters.allocator import tune_allocator
     from onboard.supervisor import Supervisor, real_adapters
     setup_logging(cfg.log_level)
+    tune_allocator()                   # before Zenoh's and MAVSDK's threads start
     log = logging.getLogger("onboard")
 
     async def main() -> int:

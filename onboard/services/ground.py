@@ -94,6 +94,7 @@ class GroundService:
         self._durable = durable
         self._housekeeping_s = housekeeping_s
         self._log_rejected = _RejectLog(log_burst, log_period_s)
+        self._bulk_verify = asyncio.Lock()
         self.requests = 0
         self.rejected = 0
         self.heartbeats = 0
@@ -145,7 +146,8 @@ class GroundService:
         verified = False
         try:
             if len(req.payload) > _INLINE_BYTES:
-                verdict = await asyncio.to_thread(self.verifier.verify, req.payload, kinds, limit)
+                async with self._bulk_verify:     # one at a time: a 12 MB envelope's copies are ~36 MB
+                    verdict = await asyncio.to_thread(self.verifier.verify, req.payload, kinds, limit)
             else:
                 verdict = self.verifier.verify(req.payload, kinds, limit)
             verified = verdict.accepted
