@@ -72,7 +72,7 @@ from onboard.lpp.postprocess import (VerifiedPath, refine_headings, refine_posit
                                      segments_free, smooth_algorithm6, verify_many, verify_through)
 from onboard.lpp.problem import LocalPlanResult, LocalProblem, PlanMetrics
 from onboard.lpp.profile import (FitSettings, climb_deficit_m, fit_altitudes, loiter_chain,
-                                 route_estimate_m)
+                                 route_estimate_m, shortened_route)
 from onboard.lpp.routes import GeodesicRoutes
 from onboard.lpp.world import PlanningWorld
 from shared.flight import FlightError
@@ -199,8 +199,15 @@ class LocalPathPlanner:
         ceiling = max(s[2], g[2]) + self.config.z_headroom_m
         routes = [direct]
         for r in q.geodesic.routes(s, g, up, GEODESIC_CLIMB_EXTRA_M, ceiling):
-            if r is not None and not any(np.array_equal(r, x) for x in routes):
-                routes.append(r)
+            if r is None:
+                continue
+            # the grid route and the route without the vertices whose turns loop (both fitted:
+            # the shorter one may cross a no-fly zone or need a loiter that does not fit)
+            short = r if stop() else shortened_route(r, self.env, self.world.terrain_floor_m,
+                                                     self.fit)
+            for x in (r, short):
+                if not any(np.array_equal(x, y) for y in routes):
+                    routes.append(x)
         for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(routes[1:])):
             if stop():
                 return

@@ -59,6 +59,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from onboard.lpp.climb import LOITER_ARC_RAD, LoiterSites, helix_radius_m, loiter_exit
+from onboard.lpp.routes import bisector_headings
 from shared.flight import Envelope, FlightError
 from shared.flight.dubins import dubins_airplane_sample
 
@@ -222,6 +223,106 @@ def route_estimate_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
     deficit, length = _deficit_and_length(poses, env, floor_m, settings)
     up = env.tan_gamma_max * settings.slope_factor
     return length + max(0.0, deficit) / up
+
+
+def shortened_route(poses: FloatArray, env: Envelope, floor_m: FloorFn,
+                    settings: FitSettings = FitSettings()) -> FloatArray:
+    """The route of ``poses`` with intermediate vertices dropped while that lowers its
+    `route_estimate_m` by more than a metre: each round drops the vertex whose removal lowers it
+    most, and the vertices left get the bisector headings of their legs again
+    (`routes.bisector_headings`); ``poses[0]`` and ``poses[-1]`` are kept. A route pulled taut on
+    a coarse grid can keep vertices closer than a turn diameter (2 R_min), and the Dubins car
+    path through them loops; the estimate counts the loops, the climb the terrain under the
+    shorter route needs, and the loiter that climb costs. A heuristic: the caller fits and
+    verifies it like any route (it ignores no-fly zones, which the floor does not hold).
+
+    The estimate is assembled from per-leg figures (`_leg_stats`: length L_j and the largest
+    ``floor + clearance - up * s`` over the leg): deficit = max(z_0, max_j (M_j - up S_j),
+    z_K - up S) - z_0 with S_j the length before leg j, so a round samples only the up to three
+    legs each drop changes (one Dubins sampling call for all of them)."""
+    best = np.array(poses, dtype=np.float64)
+    if len(best) <= 2:
+        return best
+    up = env.tan_gamma_max * settings.slope_factor
+    z0, zk = float(best[0, 2]), float(best[-1, 2])
+
+    def estimate(length: FloatArray, top: FloatArray) -> float:
+        s0 = np.concatenate([[0.0], np.cumsum(length)[:-1]])
+        total = float(np.sum(length))
+        deficit = max(z0, float(np.max(top - up * s0)), zk - up * total) - z0
+        return total + max(0.0, deficit) / up if math.isfinite(total) else math.inf
+
+    n = len(best) - 1
+    length, top = _leg_stats(best[:-1], best[1:], np.arange(n) == 0, np.arange(n) == n - 1,
+                             env, floor_m, settings)
+    best_m = estimate(length, top)
+    while len(best) > 2:
+        n = len(best) - 1                       # legs now; a drop leaves n - 1
+        drops, spans, a, b, first, last = [], [], [], [], [], []
+        for k in range(1, n):
+            d = bisector_headings(np.delete(best, k, axis=0), (k - 1, k))
+            lo, hi = max(0, k - 2), min(k, n - 2)      # the changed legs of the new chain
+            drops.append(d)
+            spans.append((lo, hi, len(a)))
+            for j in range(lo, hi + 1):
+                a.append(d[j])
+                b.append(d[j + 1])
+                first.append(j == 0)
+                last.append(j == n - 2)
+        new_len, new_top = _leg_stats(np.array(a), np.array(b), np.array(first), np.array(last),
+                                      env, floor_m, settings)
+        est = []
+        for k, (lo, hi, i0) in zip(range(1, n), spans):
+            m = hi - lo + 1
+            est.append(estimate(np.concatenate([length[:lo], new_len[i0:i0 + m], length[k + 2:]]),
+                                np.concatenate([top[:lo], new_top[i0:i0 + m], top[k + 2:]])))
+        i = int(np.argmin(est))
+        if not est[i] < best_m - 1.0:
+            break
+        lo, hi, i0 = spans[i]
+        m, k = hi - lo + 1, i + 1                       # k: the vertex dropped
+        length = np.concatenate([length[:lo], new_len[i0:i0 + m], length[k + 2:]])
+        top = np.concatenate([top[:lo], new_top[i0:i0 + m], top[k + 2:]])
+        best, best_m = drops[i], est[i]
+    return best
+
+
+def _leg_stats(a: FloatArray, b: FloatArray, first: NDArray[np.bool_], last: NDArray[np.bool_],
+               env: Envelope, floor_m: FloorFn,
+               settings: FitSettings) -> tuple[FloatArray, FloatArray]:
+    """Per leg ``a[i] -> b[i]`` (the planar car path): its length and the largest ``floor +
+    clearance - up * s`` over its samples (s from the leg's start; a ``first`` leg without its
+    first sample, a ``last`` leg without its last, as the estimate sets the start's and the
+    goal's own altitudes there); both inf where the leg cannot be built or leaves the map. One
+    Dubins sampling and one floor call for all the legs."""
+    n = len(a)
+    b_flat = np.array(b, dtype=np.float64)
+    b_flat[:, 2] = a[:, 2]
+    try:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            pts, off = dubins_airplane_sample(a, b_flat, env, settings.step_m)
+    except FlightError:
+        if n == 1:
+            return np.full(1, math.inf), np.full(1, math.inf)
+        parts = [_leg_stats(a[i:i + 1], b[i:i + 1], first[i:i + 1], last[i:i + 1], env, floor_m,
+                            settings) for i in range(n)]
+        return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
+    start = off[:-1]
+    leg = np.repeat(np.arange(n), np.diff(off))                      # the leg of every sample
+    chord = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+    chord[off[1:-1] - 1] = 0.0                                       # no chord across legs
+    cs = np.concatenate([[0.0], np.cumsum(chord)])
+    s_local = cs - cs[start][leg]
+    length = cs[off[1:] - 1] - cs[start]
+    raw = np.asarray(floor_m(pts[:, 0], pts[:, 1]), dtype=np.float64)
+    bad = ~(np.all(np.isfinite(pts), axis=1) & np.isfinite(raw))
+    up = env.tan_gamma_max * settings.slope_factor
+    v = np.where(bad, 0.0, raw) + settings.clearance_m - up * s_local
+    v[start[first]] = -math.inf
+    v[off[1:][last] - 1] = -math.inf
+    top = np.maximum.reduceat(v, start)
+    broken = np.add.reduceat(bad, start) > 0
+    return np.where(broken, math.inf, length), np.where(broken, math.inf, top)
 
 
 def _deficit_and_length(poses: FloatArray, env: Envelope, floor_m: FloorFn,

@@ -34,6 +34,20 @@ FloatArray = NDArray[np.float64]
 _STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
 
+def bisector_headings(poses: FloatArray, only: tuple[int, ...] | None = None) -> FloatArray:
+    """``poses`` (K, 4) with every intermediate vertex's heading (or those of the indices
+    ``only``) set to the bisector of its legs in and out (clockwise from north); the first and
+    last poses unchanged. In place; returned."""
+    inner = range(1, len(poses) - 1)
+    for k in inner if only is None else [i for i in only if i in inner]:
+        a, b = poses[k] - poses[k - 1], poses[k + 1] - poses[k]
+        ua = a[:2] / max(float(np.hypot(*a[:2])), 1e-9)
+        ub = b[:2] / max(float(np.hypot(*b[:2])), 1e-9)
+        t = ua + ub
+        poses[k, 3] = math.atan2(t[0], t[1]) % (2.0 * math.pi)
+    return poses
+
+
 class GeodesicRoutes:
     """The coarse floor of one map (``floor_m`` (ny, nx): blocks of ``FloorGrid`` cells, the
     highest cell floor or no-fly band top in each) and its routes (module docstring)."""
@@ -146,12 +160,7 @@ class GeodesicRoutes:
         out[:, :2] = taut
         out[:, 2] = float(start[2])
         out[0], out[-1] = start, goal
-        for k in range(1, len(out) - 1):
-            a, b = out[k] - out[k - 1], out[k + 1] - out[k]
-            ua, ub = a[:2] / max(float(np.hypot(*a[:2])), 1e-9), b[:2] / max(float(np.hypot(*b[:2])), 1e-9)
-            t = ua + ub
-            out[k, 3] = math.atan2(t[0], t[1]) % (2.0 * math.pi)
-        return out
+        return bisector_headings(out)
 
     def _pull(self, pts: list[tuple[float, float]], ok: NDArray[np.bool_]) -> FloatArray:
         """Greedy string pulling: from each kept point, the farthest later point in sight (the

@@ -10,7 +10,9 @@ import pytest
 
 from onboard.lpp.climb import loiter_exit
 from onboard.lpp.postprocess import segments_free, verify_through
-from onboard.lpp.profile import FitSettings, climb_deficit_m, fit_altitudes, loiter_chain
+from onboard.lpp.profile import (FitSettings, climb_deficit_m, fit_altitudes, loiter_chain,
+                                 route_estimate_m, shortened_route)
+from onboard.lpp.routes import bisector_headings
 from shared.flight import TWIN_STRATOS_ENVELOPE as ENV
 from shared.flight.dubins import dubins_airplane_lengths, dubins_airplane_path, dubins_path_through
 
@@ -156,6 +158,44 @@ def test_loiter_chain_climbs_at_a_given_site_and_respects_legs_free() -> None:
                         legs_free=lambda a, b: np.zeros(len(a), dtype=bool)) is None
     # a ramp to the entry that would hit the ridge itself is refused
     assert loiter_chain(start, np.array([12000.0, 0.0, 0.0, math.pi / 2]), 1, goal, ENV, floor) is None
+
+
+def _mountain(level_m: float, top_m: float, x0_m: float, y0_m: float, radius_m: float):  # type: ignore[no-untyped-def]
+    def floor(x, y):  # type: ignore[no-untyped-def]
+        d = np.hypot(np.asarray(x, dtype=float) - x0_m, np.asarray(y, dtype=float) - y0_m)
+        return np.where(d < radius_m, top_m, level_m)
+    return floor
+
+
+def test_shortened_route_drops_the_vertices_whose_turns_loop() -> None:
+    # a grid route with a dogleg of vertices 300-420 m apart (closer than 2 R_min = 939 m):
+    # the car path through them loops; on flat terrain the straight line is the shortest
+    route = bisector_headings(np.array([[0.0, 0.0, 1000.0, math.pi / 2],
+                                        [5000.0, 0.0, 1000.0, 0.0],
+                                        [5300.0, 300.0, 1000.0, 0.0],
+                                        [5600.0, 0.0, 1000.0, 0.0],
+                                        [15000.0, 0.0, 1000.0, math.pi / 2]]))
+    floor = _flat(500.0)
+    short = shortened_route(route, ENV, floor)
+    assert route_estimate_m(route, ENV, floor) > 15500.0
+    np.testing.assert_array_equal(short[[0, -1]], route[[0, -1]])
+    assert not np.any(short[:, 1] > 0.0)          # the dogleg's apex is gone, no loop is left
+    assert route_estimate_m(short, ENV, floor) == pytest.approx(15000.0, abs=1.0)
+
+
+def test_shortened_route_keeps_the_vertex_round_a_mountain_the_climb_cannot_clear() -> None:
+    # the straight route crosses a 3000 m mountain a 2 deg climb from 1000 m never reaches: the
+    # estimate counts the loiter that climb would need, so the vertex that goes round it stays,
+    # while its looping neighbour goes
+    route = bisector_headings(np.array([[0.0, 0.0, 1000.0, math.pi / 2],
+                                        [5000.0, 3000.0, 1000.0, 0.0],
+                                        [5300.0, 3300.0, 1000.0, 0.0],
+                                        [10000.0, 0.0, 1000.0, math.pi / 2]]))
+    floor = _mountain(500.0, 3000.0, 5000.0, 0.0, 1500.0)
+    short = shortened_route(route, ENV, floor)
+    assert len(short) == 3 and short[1, 1] >= 3000.0
+    assert route_estimate_m(short, ENV, floor) < route_estimate_m(route, ENV, floor) - 100.0
+    assert route_estimate_m(short, ENV, floor) < 13000.0
 
 
 def test_degenerate_input_fits_nothing() -> None:
