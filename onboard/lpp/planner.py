@@ -26,10 +26,12 @@ Phases (the methods of the same names; `TimeBudget` holds the deadlines and the 
 2. ``_construct`` (``rrtconnect_anytime`` only; the thesis's planners are compared by their
    trees): deterministic candidates: ramp chains when the goal is steeper than a straight climb
    or descent reaches (`onboard.lpp.climb`); the straight route and the geodesic routes a 2 deg
-   climb can follow (`onboard.lpp.routes`), each with its altitude profile fitted and a loiter
-   climb where it must climb faster than 2 deg allows (`onboard.lpp.profile`); and, when the
-   straight route needs a loiter, loiters at sites clear of terrain off it
-   (`climb.LoiterSites`). At most ``construct_share`` of the planning time.
+   climb can follow (`onboard.lpp.routes`; each also without the vertices whose turns loop,
+   `profile.shortened_route`), in the order of their estimated length, each with its altitude
+   profile fitted and a loiter climb where it must climb faster than 2 deg allows
+   (`onboard.lpp.profile`); and, when the straight route needs a loiter, loiters at sites
+   clear of terrain off it (`climb.LoiterSites`). At most ``construct_share`` of the planning
+   time.
 3. ``_search``: OMPL trees until the planning deadline (`_ompl_backend`): for
    ``rrtconnect_anytime`` RRTConnect restarted over a cycle of planar route trees, the ramp
    space, the helix space and the ramp space with Tab. 5.17's 10 km range; the thesis's planners
@@ -191,7 +193,11 @@ class LocalPathPlanner:
             return
         # the straight route first (anytime: on open terrain a path in a few ms, elsewhere a
         # path with a loiter), then the shortest routes a 2 deg climb can follow with growing
-        # loiter allowances (routes.GeodesicRoutes), fitted in the order of their estimated length
+        # loiter allowances (routes.GeodesicRoutes), each also without the vertices whose turns
+        # loop, fitted in the order of their estimated length; past the share (never past the
+        # planning deadline) while nothing is verified or the estimate is below the best
+        # verified length (under load the share can end with the straight route's long loiter,
+        # before the route that needs none is fitted)
         direct = np.vstack([s, g])
         self._consider(q, self._candidate(q, direct, route_only=True))
         deficit = climb_deficit_m(direct, self.env, self.world.terrain_floor_m, self.fit)
@@ -199,17 +205,15 @@ class LocalPathPlanner:
         ceiling = max(s[2], g[2]) + self.config.z_headroom_m
         routes = [direct]
         for r in q.geodesic.routes(s, g, up, GEODESIC_CLIMB_EXTRA_M, ceiling):
-            if r is None:
+            if r is None or q.budget.plan():
                 continue
-            # the grid route and the route without the vertices whose turns loop (both fitted:
-            # the shorter one may cross a no-fly zone or need a loiter that does not fit)
-            short = r if stop() else shortened_route(r, self.env, self.world.terrain_floor_m,
-                                                     self.fit)
-            for x in (r, short):
+            # the grid route and the shortened one, both fitted: the shorter one may cross a
+            # no-fly zone (the estimate does not see them) or need a loiter that does not fit
+            for x in (r, shortened_route(r, self.env, self.world.terrain_floor_m, self.fit)):
                 if not any(np.array_equal(x, y) for y in routes):
                     routes.append(x)
         for est, _, r in sorted((self._estimate_m(r), k, r) for k, r in enumerate(routes[1:])):
-            if stop():
+            if q.budget.plan() or (stop() and q.best is not None and est >= q.best.length_m):
                 return
             c = self._candidate(q, r, route_only=True)
             c.triage_m = est

@@ -212,7 +212,7 @@ def climb_deficit_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
                     settings: FitSettings = FitSettings()) -> float:
     """How much higher than a climb at the limit from ``poses[0]`` reaches the route of ``poses``
     must go somewhere (floor + clearance, or the goal), m; <= 0 when no loiter is needed."""
-    return _deficit_and_length(poses, env, floor_m, settings)[0]
+    return _deficits_and_length(poses, env, floor_m, settings)[0]
 
 
 def route_estimate_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
@@ -220,9 +220,21 @@ def route_estimate_m(poses: FloatArray, env: Envelope, floor_m: FloorFn,
     """The horizontal length a fit of the route of ``poses`` will have, roughly: the route's own
     length plus the loiter its climb deficit needs at the limit (inf if nothing can be fitted).
     One Dubins sampling call: what to fit first."""
-    deficit, length = _deficit_and_length(poses, env, floor_m, settings)
-    up = env.tan_gamma_max * settings.slope_factor
-    return length + max(0.0, deficit) / up
+    deficit, strict, length = _deficits_and_length(poses, env, floor_m, settings)
+    return length + _loiter_length_m(deficit, strict, env, settings)
+
+
+def _loiter_length_m(deficit_m: float, strict_m: float, env: Envelope,
+                     settings: FitSettings) -> float:
+    """The horizontal length the loiter for a route's climb deficit adds, roughly: none when a
+    climb at the limit reaches 1 m over the floor everywhere (``strict_m <= 0``: the fit lets the
+    clearance give way, `fit_altitudes` step 1), else a helix that climbs ``deficit_m`` at the
+    limit, at least one whole turn of radius R_min (a loiter under one turn is one whole turn,
+    `_Fitter._loiters`)."""
+    if not strict_m > 0.0:
+        return 0.0
+    one_turn_m = (LOITER_ARC_RAD + 2.0 * math.pi) * env.r_min_m
+    return max(deficit_m / (env.tan_gamma_max * settings.slope_factor), one_turn_m)
 
 
 def shortened_route(poses: FloatArray, env: Envelope, floor_m: FloorFn,
@@ -238,8 +250,9 @@ def shortened_route(poses: FloatArray, env: Envelope, floor_m: FloorFn,
 
     The estimate is assembled from per-leg figures (`_leg_stats`: length L_j and the largest
     ``floor + clearance - up * s`` over the leg): deficit = max(z_0, max_j (M_j - up S_j),
-    z_K - up S) - z_0 with S_j the length before leg j, so a round samples only the up to three
-    legs each drop changes (one Dubins sampling call for all of them)."""
+    z_K - up S) - z_0 with S_j the length before leg j (the strict deficit the same with
+    ``clearance - 1`` less), so a round samples only the up to three legs each drop changes (one
+    Dubins sampling call for all of them)."""
     best = np.array(poses, dtype=np.float64)
     if len(best) <= 2:
         return best
@@ -249,8 +262,11 @@ def shortened_route(poses: FloatArray, env: Envelope, floor_m: FloorFn,
     def estimate(length: FloatArray, top: FloatArray) -> float:
         s0 = np.concatenate([[0.0], np.cumsum(length)[:-1]])
         total = float(np.sum(length))
-        deficit = max(z0, float(np.max(top - up * s0)), zk - up * total) - z0
-        return total + max(0.0, deficit) / up if math.isfinite(total) else math.inf
+        if not math.isfinite(total):
+            return math.inf
+        deficit, strict = (max(z0, float(np.max(top - below - up * s0)), zk - up * total) - z0
+                           for below in (0.0, settings.clearance_m - 1.0))
+        return total + _loiter_length_m(deficit, strict, env, settings)
 
     n = len(best) - 1
     length, top = _leg_stats(best[:-1], best[1:], np.arange(n) == 0, np.arange(n) == n - 1,
@@ -325,17 +341,23 @@ def _leg_stats(a: FloatArray, b: FloatArray, first: NDArray[np.bool_], last: NDA
     return np.where(broken, math.inf, length), np.where(broken, math.inf, top)
 
 
-def _deficit_and_length(poses: FloatArray, env: Envelope, floor_m: FloorFn,
-                        settings: FitSettings) -> tuple[float, float]:
+def _deficits_and_length(poses: FloatArray, env: Envelope, floor_m: FloorFn,
+                         settings: FitSettings) -> tuple[float, float, float]:
+    """The climb deficit over floor + clearance (`climb_deficit_m`), the same over floor + 1 m
+    (the strict floor of `fit_altitudes`) and the route's horizontal length; inf where the route
+    cannot be built or leaves the map."""
     p = np.asarray(poses, dtype=np.float64)
     route = _route(p, env, settings.step_m)
     raw = None if route is None else _floor(route, floor_m)
     if route is None or raw is None:
-        return math.inf, math.inf
-    need = raw + settings.clearance_m
-    need[0], need[-1] = p[0, 2], p[-1, 2]
+        return math.inf, math.inf, math.inf
     up = env.tan_gamma_max * settings.slope_factor
-    return float(np.max(need - up * route.s)) - float(p[0, 2]), float(route.s[-1])
+    out = []
+    for above_m in (settings.clearance_m, 1.0):
+        need = raw + above_m
+        need[0], need[-1] = p[0, 2], p[-1, 2]
+        out.append(float(np.max(need - up * route.s)) - float(p[0, 2]))
+    return out[0], out[1], float(route.s[-1])
 
 
 class _Fitter:
