@@ -31,7 +31,8 @@ Phases (the methods of the same names; `TimeBudget` holds the deadlines and the 
    profile fitted and a loiter climb where it must climb faster than 2 deg allows
    (`onboard.lpp.profile`); and, when the straight route needs a loiter, loiters at sites
    clear of terrain off it (`climb.LoiterSites`). At most ``construct_share`` of the planning
-   time.
+   time, except that routes are fitted past it while nothing is verified or their estimate is
+   below the best verified length (never past the planning deadline).
 3. ``_search``: OMPL trees until the planning deadline (`_ompl_backend`): for
    ``rrtconnect_anytime`` RRTConnect restarted over a cycle of planar route trees, the ramp
    space, the helix space and the ramp space with Tab. 5.17's 10 km range; the thesis's planners
@@ -179,9 +180,10 @@ class LocalPathPlanner:
         return None
 
     def _construct(self, q: _Query) -> None:
-        """Phase 2: ramp chains for a steep goal, the fitted straight route, loiter sites off it
-        (module docstring); within ``construct_share`` of the planning time, the trees get the
-        rest."""
+        """Phase 2: ramp chains for a steep goal, the fitted straight route, the geodesic
+        routes, loiter sites off the straight route (module docstring); within
+        ``construct_share`` of the planning time (the routes: see the module docstring), the
+        trees get the rest."""
         s, g = q.problem.start, q.problem.goal
         stop = q.budget.plan.sooner(q.budget.t0_s + self.config.construct_share
                                     * (q.budget.plan.remaining_s() + q.budget.elapsed_s()))
