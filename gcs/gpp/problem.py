@@ -21,6 +21,8 @@ for all sampled points. Criteria (Tab. 4.1):
   highest terrain within the horizontal margin, `shared.maps.dilation`, as in the obstacle map)
   + vertical margin, or outside the map (or within ``edge_buffer_m`` of its edge: the follower must not be blown out
   of the map), plus the number inside an NFZ grown by the margins (not normalised, 4.4.2).
+  Each sample is tested over the altitudes of its half segments (`z_span`): on a descent along
+  a ridge the chord between two clear samples is lower than both.
 * c_m, eq. (4.10): ``s_fm`` x total 3D length of the Dubins paths, summed over the sampled
   segments (chords: on a 469 m turn sampled every 100 m the chord is 0.2 % short of the arc;
   measuring the samples spares a second Dubins solve per leg).
@@ -127,6 +129,31 @@ class Decoded:
     ns: np.ndarray        # (P,) int
     ng: np.ndarray        # (P,) int
     wm: np.ndarray        # (P, 2)
+
+
+def z_span(z: np.ndarray, off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per sampled point of legs ``off`` (point ``i`` of leg ``l`` is ``off[l] + i``) the lowest
+    and highest altitude of the path within half a segment either side of it, in its own leg:
+    ``min / max(z_i, (z_i + z_(i-1)) / 2, (z_i + z_(i+1)) / 2)``. The follower flies the chords
+    between the samples, so a climb or descent passes between them lower (or higher) than either
+    sample; testing each sample over this span makes the sampled test cover the chords
+    vertically, as the horizontal planning buffer (>= half the sample step) covers them
+    horizontally."""
+    z = np.asarray(z, dtype=float)
+    lo, hi = z.copy(), z.copy()
+    if z.size < 2:
+        return lo, hi
+    mid = 0.5 * (z[:-1] + z[1:])
+    same = np.ones(z.size - 1, dtype=bool)
+    inner = np.asarray(off, dtype=np.int64)[1:-1]
+    same[inner[(inner > 0) & (inner < z.size)] - 1] = False    # the pair across a leg boundary
+    m_lo = np.where(same, mid, np.inf)
+    m_hi = np.where(same, mid, -np.inf)
+    np.minimum(lo[1:], m_lo, out=lo[1:])
+    np.minimum(lo[:-1], m_lo, out=lo[:-1])
+    np.maximum(hi[1:], m_hi, out=hi[1:])
+    np.maximum(hi[:-1], m_hi, out=hi[:-1])
+    return lo, hi
 
 
 def _legs(nodes: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -543,12 +570,21 @@ class GppProblem:
         leg_of = np.repeat(np.arange(L), nseg)
         sc = cand[leg_of]
         length_m = np.bincount(cand, weights=leg_len, minlength=P)
-        # c_o (4.8) on every sampled point: terrain (outside the grid is not free) + airspace;
-        # the first point of a later leg repeats the last of the previous one and is skipped
-        bad = self._bad_points(x, y, z)
+        # c_o (4.8) on every sampled point over the altitudes of its half segments (`z_span`):
+        # terrain (outside the grid is not free) + airspace; the first point of a later leg
+        # repeats the last of the previous one: its verdict joins that point's and is skipped
+        z_lo, z_hi = z_span(z, off)
+        bad = self._bad_points(x, y, z_lo)
         if self.airspace is not None and len(self.airspace):
-            bad += self.airspace.contains(pts[:, :3], self.margin_h_m, self.margin_v_m)
+            q = pts[:, :3].copy()
+            q[:, 2] = z_lo
+            inside = self.airspace.contains(q, self.margin_h_m, self.margin_v_m)
+            moving = np.flatnonzero(z_hi > z_lo)     # level samples: one altitude to test
+            q[moving, 2] = z_hi[moving]
+            inside[moving] |= self.airspace.contains(q[moving], self.margin_h_m, self.margin_v_m)
+            bad += inside
         rep = off[1:-1][cand[1:] == cand[:-1]]
+        bad[rep - 1] = np.maximum(bad[rep - 1], bad[rep])
         bad[rep] = 0.0
         ncol = np.bincount(pc, weights=bad, minlength=P)
         need_wind = self.wind is not None and (self.weights.get("wind", 0) > 0 or

@@ -1,5 +1,10 @@
 """The cost function is unchanged by the speed-ups: criteria of a fixed set of candidates equal
-the reference computed before them (tests/gcs/gpp/make_gpp_criteria_ref.py) to 1e-6."""
+the reference computed before them (tests/gcs/gpp/make_gpp_criteria_ref.py) to 1e-6.
+
+One deliberate change since: c_o tests each sample over the altitudes of its half segments
+(`gcs.gpp.problem.z_span`, issue 21: the MIL flies the chords between the samples), so a
+candidate may count more colliding samples than the reference, never fewer; its c_o and total
+grow by exactly those samples' cost and every other criterion is the reference's."""
 
 from __future__ import annotations
 
@@ -23,8 +28,12 @@ def test_criteria_equal_the_reference(name: str) -> None:
     p = ref.problem_of(ref.variants()[name])
     X = DATA[f"{name}/X"]
     c = p.evaluate(X)
+    extra = c.n_collisions - DATA[f"{name}/n_collisions"]
+    assert np.all(extra >= 0) and np.count_nonzero(extra) <= 0.02 * len(X)
+    cost = p.scaling["obstacle"] * extra
+    shift = {"obstacle": cost, "total": p.weights["obstacle"] * cost, "n_collisions": extra}
     for f in ref.FIELDS:
-        want = DATA[f"{name}/{f}"]
+        want = DATA[f"{name}/{f}"] + shift.get(f, 0)
         got = np.asarray(getattr(c, f))
         if f == "n_collisions":
             assert np.array_equal(got, want), f

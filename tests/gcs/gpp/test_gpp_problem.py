@@ -196,3 +196,59 @@ def test_obstacle_criterion_keeps_the_horizontal_terrain_margin(tiny_doc: dict[s
     ground = problem.terrain.elevation_m(x, y) + problem.margin_v_m
     beside = (z > ground) & (z <= floor)
     assert beside.sum() > 1000 and np.all(bad[beside] == 1.0)
+
+
+def test_z_span_is_the_altitude_range_of_each_samples_half_segments() -> None:
+    from gcs.gpp.problem import z_span
+
+    # two legs: a descent 0 -> 3 (points 0-2) and a climb (points 3-5), a level one (6-7)
+    z = np.array([10.0, 8.0, 6.0, 100.0, 104.0, 106.0, 50.0, 50.0])
+    off = np.array([0, 3, 6, 8])
+    lo, hi = z_span(z, off)
+    assert np.array_equal(lo, [9.0, 7.0, 6.0, 100.0, 102.0, 105.0, 50.0, 50.0])
+    assert np.array_equal(hi, [10.0, 9.0, 7.0, 102.0, 105.0, 106.0, 50.0, 50.0])
+    lo1, hi1 = z_span(np.array([5.0]), np.array([0, 1]))
+    assert lo1.tolist() == hi1.tolist() == [5.0]
+
+
+#: The best candidate of APPLowEmissionZywiec in the GFS wind (seed 1) before the obstacle test
+#: covered the chords between samples: its last leg descends along a ridge, every 100 m sample
+#: just above the planning floor (0.1 m at one), the chord between two of them 1 m inside the
+#: MIL's terrain margin (the MIL flight: NCOL 12).
+ZYWIEC_GFS_SEED1_X = [
+    3375.103753113379, -3640.515416671296, 789.1000377887403, 1.1187288467208056,
+    2322.985257537132, 3553.137539391531, 549.485947643488, 2.828453452095649,
+    2385.0658366238304, 3014.604812631425, 853.0560469503572, 1.8961820491905108,
+    -2960.322480060236, 1730.0046277526203, 1279.5203316077475, 1.8589555775965867,
+    -2160.4896541096196, 3410.8326640224686, 886.0742390408143, 3.546011757528345,
+    -2214.7351150806444, -3128.842885847578, 616.7293207536841, 2.6106170278092957,
+    0.7828863770326612, 0.27925429705130744, 1079.046280397451, -28.705124996399316]
+
+
+def test_a_plan_whose_chords_enter_the_margin_between_clear_samples_collides(
+        srtm_tile_dir: Any) -> None:
+    """c_o tests every sample over the altitudes of its half segments, so a descent whose
+    samples clear the floor but whose chord between them does not is a collision (the MIL flies
+    the chords)."""
+    from dataclasses import replace
+
+    from gcs.gpp.scenario import load_scenario
+    from gcs.mission_runner.scenarios import GFS_FILE, GFS_MEASUREMENT_RADIUS_M, gfs_wind
+    from shared.paths import shared_data_dir
+
+    if not (shared_data_dir() / GFS_FILE).is_file():
+        pytest.skip(f"GFS GRIB2 file not found at {shared_data_dir() / GFS_FILE}")
+    sc = load_scenario("zywiec")
+    sc = replace(sc, measurement=replace(sc.measurement, radius_m=GFS_MEASUREMENT_RADIUS_M))
+    bundle = build_map(sc, srtm_tile_dir).bundle
+    bundle = bundle.replace(wind=gfs_wind(bundle))
+    problem = build_problem(sc, bundle)
+    x = np.array(ZYWIEC_GFS_SEED1_X)
+    path = problem.path(x, 100.0)[:, :3]
+    # the chords, every 2 m, against the MIL's obstacle map (the scenario's margins)
+    seg = np.diff(path, axis=0)
+    f = np.linspace(0.0, 1.0, 51)[:-1]
+    dense = (path[:-1, None, :] + f[None, :, None] * seg[:, None, :]).reshape(-1, 3)
+    om = bundle.obstacle_map()
+    assert np.all(om.is_free(path)) and not np.all(om.is_free(dense))
+    assert problem.evaluate(x[None]).n_collisions[0] > 0
