@@ -1,7 +1,7 @@
 """Wind bench of the Local Path Planner (issue 21 items 1-2): plans that hold in real wind.
 
     .venv/bin/python bench/wind.py [--quick] [--json] [--budget S] [--seed N] [--speeds 5,10,15]
-        [--every K]
+        [--every K] [--scenario NAME] [--pairs I,J]
 
 Per wind case (still air; uniform 5, 10, 15 m/s from 8 directions; the real GFS forecast
 ``wind/gfs.t12z.pgrbf120.2p5deg.grib2`` of the data folder, valid 2011-01-15T12:00Z, imported by
@@ -20,7 +20,8 @@ ground track (the waypoint polyline), worst CT, the median of LEN / still-air LE
 queries EXACT in both, flight time. Targets (issue 21): NCOL flown 0 and max deviation below
 half the horizontal margin for every flown path, worst CT <= the budget. ``--quick``: 10 and
 15 m/s from 2 directions, every other pair, and the GFS case; ``--speeds`` (m/s, comma separated,
-all 8 directions each) and ``--every K`` (every K-th pair) select a part of the full set. The load average is printed; CT is
+all 8 directions each), ``--every K`` (every K-th pair), ``--scenario`` (one of the two) and
+``--pairs`` (pair indices) select a part of the full set. The load average is printed; CT is
 wall time on a possibly shared machine. Needs the SRTM tiles and the GRIB file
 (``STRATOS_DATA_DIR``); the GFS case is skipped (and said) without the GRIB file.
 """
@@ -139,16 +140,19 @@ def cases(quick: bool, speeds: tuple[float, ...] = SPEEDS_MPS) -> list[tuple[str
 
 
 def run(quick: bool, budget: float | None, seed: int, log: Any,
-        speeds: tuple[float, ...] = SPEEDS_MPS, every: int = 1) -> dict[str, Any]:
+        speeds: tuple[float, ...] = SPEEDS_MPS, every: int = 1,
+        names: tuple[str, ...] = SCENARIOS, only: tuple[int, ...] | None = None) -> dict[str, Any]:
     cfg = PlannerConfig().replace(seed=seed)
     rows: list[dict[str, Any]] = []
     still_len: dict[tuple[str, int], float] = {}
-    for name in SCENARIOS:
+    for name in names:
         sc = scenarios.load(name)
         bundle = sc.build_bundle()
         b = float(budget if budget is not None else sc.extra.get("budget_s", 1.0))
         pairs = list(enumerate(sc.pairs))
         pairs = pairs[::2 if quick else every]
+        if only is not None:
+            pairs = [(i, p) for i, p in pairs if i in only]
         winds: list[tuple[str, WindMap | None]] = [
             (c, None if s == 0.0 else WindMap.constant(wind_enu_from_meteorological(s, d)[0]))
             for c, s, d in cases(quick, speeds)]
@@ -230,11 +234,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speeds", default=",".join(f"{v:g}" for v in SPEEDS_MPS),
                     help="uniform wind speeds (m/s), each from 8 directions")
     ap.add_argument("--every", type=int, default=1, help="every K-th pair of each scenario")
+    ap.add_argument("--scenario", choices=SCENARIOS, default=None, help="only this scenario")
+    ap.add_argument("--pairs", default=None, help="only these pair indices (comma separated)")
     args = ap.parse_args(argv)
     try:
         speeds = tuple(float(v) for v in args.speeds.split(",") if v.strip())
     except ValueError:
         ap.error(f"--speeds: comma-separated numbers of m/s, got {args.speeds!r}")
+    try:
+        only = None if args.pairs is None else tuple(int(v) for v in args.pairs.split(","))
+    except ValueError:
+        ap.error(f"--pairs: comma-separated pair indices, got {args.pairs!r}")
+    names = SCENARIOS if args.scenario is None else (args.scenario,)
     if not speeds or not all(math.isfinite(v) and v > 0 for v in speeds) or args.every < 1:
         ap.error(f"--speeds must be positive m/s and --every >= 1, got {args.speeds!r}, "
                  f"{args.every!r}")
@@ -245,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     load0 = _load_average()
-    out = run(args.quick, args.budget, args.seed, log, speeds, args.every)
+    out = run(args.quick, args.budget, args.seed, log, speeds, args.every, names, only)
     out["load_average"] = f"{load0} -> {_load_average()}"
     out["quick"], out["speeds_mps"], out["every"] = args.quick, speeds, args.every
     if args.json:
