@@ -47,6 +47,9 @@ STEEP_FACTOR = 1.05
 #: arc between a loiter's entry pose and its exit pose on the entry's turning circle (rad):
 #: small, so the route after the loiter continues close to where it left off
 LOITER_ARC_RAD = 0.2
+#: the straight after the exit arc of the loiters planned in wind (m, `loiter_exit`): their
+#: helices turn on the side their site was screened for (still air keeps 0, its old geometry)
+LOITER_LEAD_M = 5.0
 
 
 def required_length_m(start: FloatArray, goal: FloatArray, env: Envelope) -> float:
@@ -132,16 +135,23 @@ def ramp_chains(start: FloatArray, goal: FloatArray, env: Envelope, grid: FloorG
 
 
 def loiter_exit(pose: FloatArray, dz_m: float, side: int, r_min_m: float,
-                arc_rad: float = LOITER_ARC_RAD) -> FloatArray:
+                arc_rad: float = LOITER_ARC_RAD, lead_m: float = 0.0) -> FloatArray:
     """The exit pose of a loiter climb (or, with ``dz_m < 0``, descent) entered at ``pose``:
     ``arc_rad`` along the turning circle of radius ``r_min_m`` on ``side`` (+1 right /
-    clockwise, -1 left) and ``dz_m`` higher. Headings clockwise from north (x east, y north)."""
+    clockwise, -1 left), then ``lead_m`` straight ahead, and ``dz_m`` higher. Headings clockwise
+    from north (x east, y north).
+
+    ``lead_m`` > 0 makes the car path between entry and exit the one word that turns on ``side``
+    first (arc, straight): with no straight the single arc is also the other side's word with
+    two empty parts (LSR = (0, 0, arc) ties RSR = (arc, 0, 0)), and the Dubins airplane solver,
+    which puts a climb's helix on the first arc's circle, may take the other side's."""
     x, y, z, chi = (float(v) for v in pose)
     r = r_min_m
     # centre of the circle: right of the velocity (sin chi, cos chi) for side +1, left for -1
     cx, cy = x + side * r * math.cos(chi), y - side * r * math.sin(chi)
     chi1 = chi + side * arc_rad
-    return np.array([cx - side * r * math.cos(chi1), cy + side * r * math.sin(chi1), z + dz_m,
+    return np.array([cx - side * r * math.cos(chi1) + lead_m * math.sin(chi1),
+                     cy + side * r * math.sin(chi1) + lead_m * math.cos(chi1), z + dz_m,
                      chi1 % (2.0 * math.pi)])
 
 
@@ -151,12 +161,12 @@ SITE_RADII = (1.0, 1.25, 1.5, 1.75, 2.0)
 
 
 def helix_radius_m(dz_m: float, tan_climb: float, r_min_m: float,
-                   arc_rad: float = LOITER_ARC_RAD) -> float:
+                   arc_rad: float = LOITER_ARC_RAD, lead_m: float = 0.0) -> float:
     """The helix radius of the loiter leg `loiter_exit` builds for ``dz_m`` (the high-altitude
     case: ``k = floor(extra / 2 pi R)`` turns of ``extra / (2 pi k)``, where ``extra`` is the
-    horizontal length the climb needs beyond the arc); nan when the climb is under one turn (a
-    medium-altitude leg, whose geometry is not a helix)."""
-    extra = abs(dz_m) / tan_climb - arc_rad * r_min_m
+    horizontal length the climb needs beyond the arc and the lead); nan when the climb is under
+    one turn (a medium-altitude leg, whose geometry is not a helix)."""
+    extra = abs(dz_m) / tan_climb - arc_rad * r_min_m - lead_m
     k = math.floor(extra / (2.0 * math.pi * r_min_m))
     return extra / (2.0 * math.pi * k) if k >= 1 else math.nan
 
@@ -203,9 +213,11 @@ class LoiterSites:
         self._grid = grid
         self._ox, self._oy, self._sx, self._sy = float(cx[0]), float(cy[0]), sx, sy
 
-    def floor_at_m(self, x_m: float, y_m: float, radius_m: float) -> float:
-        """The site floor of the circle of (at least) ``radius_m`` around (x, y); inf outside."""
-        k = int(np.searchsorted(np.asarray(SITE_RADII) * self.r_min_m, radius_m - 1e-6))
+    def floor_at_m(self, x_m: float, y_m: float, radius_m: float,
+                   tol_m: float = 1e-6) -> float:
+        """The site floor of the circle of (at least) ``radius_m`` (less ``tol_m``) around (x,
+        y); inf outside."""
+        k = int(np.searchsorted(np.asarray(SITE_RADII) * self.r_min_m, radius_m - tol_m))
         if k >= len(SITE_RADII):
             return math.inf
         j = int(round((x_m - self._ox) / self._sx))
@@ -215,17 +227,20 @@ class LoiterSites:
             return math.inf
         return float(self.site_floor_m[k, i, j])
 
-    def clear(self, entry: FloatArray, dz_m: float, side: int, tan_climb: float) -> bool:
+    def clear(self, entry: FloatArray, dz_m: float, side: int, tan_climb: float,
+              lead_m: float = 0.0) -> bool:
         """The screen of one loiter (`loiter_exit` from ``entry`` climbing ``dz_m`` on ``side``
-        at ``tan_climb``): its helix circle, tangent to the entry on that side, clear at the
-        entry's altitude. True for a climb under one turn (not a helix: left to the exact
-        check)."""
-        r = helix_radius_m(dz_m, tan_climb, self.r_min_m)
+        at ``tan_climb``, with its ``lead_m``): its helix circle, tangent to the entry on that
+        side, clear at the entry's altitude. True for a climb under one turn (not a helix: left
+        to the exact check). With a lead (the loiters planned in wind) a helix of whole turns,
+        whose radius is R to a part in 10^6, is looked up on the R ring (without, on the next)."""
+        r = helix_radius_m(dz_m, tan_climb, self.r_min_m, lead_m=lead_m)
         if math.isnan(r):
             return True
         chi = float(entry[3])
         cx, cy = entry[0] + side * r * math.cos(chi), entry[1] - side * r * math.sin(chi)
-        return self.floor_at_m(cx, cy, r) < float(entry[2])
+        tol = 1e-3 * self.r_min_m if lead_m > 0.0 else 1e-6
+        return self.floor_at_m(cx, cy, r, tol) < float(entry[2])
 
     def entries(self, start: FloatArray, goal: FloatArray, tan_climb: float, n: int,
                 spacing_m: float = 1500.0, spare_m: float = 20.0,

@@ -15,7 +15,9 @@ returned, the next one is tried. In wind every path of the query is planned with
 turn radius of its region (`PlanningWorld.envelope_for`), so its turns are ground arcs the
 aircraft holds downwind at full bank, and its local waypoints are lifted so the altitude the
 autopilot commands on a leg is never below the path (`onboard.lpp.follow`; those altitudes are
-verified too); in still air all three are exactly the still-air planner. Among verified paths, one that is still free ``follow_buffer_m``
+verified too), and its loiters end with a short straight so that their helices turn on the side
+their site was screened for (`onboard.lpp.climb.LOITER_LEAD_M`); in still air all four are
+exactly the still-air planner. Among verified paths, one that is still free ``follow_buffer_m``
 lower (room for the follower's altitude error; the buffer fades out within 1 km of the start and
 the goal) beats one that is not, then the shorter one wins. Returns within the budget plus at
 most one exact check.
@@ -63,7 +65,7 @@ from numpy.typing import NDArray
 
 from onboard.lpp._ompl_backend import OwenQuery, RawCandidate, RouteQuery, run_portfolio, seed_process
 from onboard.lpp.budget import TimeBudget
-from onboard.lpp.climb import LoiterSites, ramp_chains
+from onboard.lpp.climb import LOITER_LEAD_M, LoiterSites, ramp_chains
 from onboard.lpp.config import PlannerConfig, PlannerName
 from onboard.lpp.errors import LppError
 from onboard.lpp.floor_grid import FloorGrid
@@ -139,7 +141,8 @@ class LocalPathPlanner:
         self.config = cfg
         self.env = world.envelope
         self.fit = FitSettings(step_m=cfg.verify_step_m, clearance_m=cfg.altitude_clearance_m,
-                               n_loiter_points=cfg.loiter_points)
+                               n_loiter_points=cfg.loiter_points,
+                               loiter_lead_m=0.0 if world.wind is None else LOITER_LEAD_M)
         self._buffer_m = cfg.follow_buffer_m
         self._ends: FloatArray | None = None       # (2, 2) start and goal (x, y) of the query
 

@@ -162,6 +162,9 @@ class FitSettings:
     n_alternatives: int = 2
     n_loiter_points: int = 6
     n_stretched: int = 2
+    #: straight after a loiter's exit arc (`onboard.lpp.climb.loiter_exit`), m; 0 keeps the
+    #: still-air planner's loiters as they were
+    loiter_lead_m: float = 0.0
 
 
 def fit_altitudes(poses: FloatArray, env: Envelope, floor_m: FloorFn,
@@ -199,8 +202,9 @@ def loiter_chain(start: FloatArray, entry: FloatArray, side: int, goal: FloatArr
     e[2] = float(ramp[-1])
     g = np.asarray(goal, dtype=np.float64)[None]
     # the climb the rest needs from the loiter's exit (the exit at the entry's altitude)
-    deficit = climb_deficit_m(np.vstack([loiter_exit(e, 0.0, side, env.r_min_m), g[0]]), env,
-                              floor_m, settings)
+    deficit = climb_deficit_m(np.vstack([loiter_exit(e, 0.0, side, env.r_min_m,
+                                                     lead_m=settings.loiter_lead_m), g[0]]),
+                              env, floor_m, settings)
     if not 0.0 < deficit < math.inf:
         return None
     chains = f._loiters([(head[:1], e, g)], deficit, sides=(side,))
@@ -331,19 +335,21 @@ class _Fitter:
         in [R, 2R)) or whole turns of radius R. Every loiter is screened on the site map, the
         survivors' legs checked with one ``legs_free`` call; the first free one of an option gets
         the rest of its route fitted from the exit."""
-        env, tan_up = self.env, self.env.tan_gamma_max
+        env, tan_up, lead = self.env, self.env.tan_gamma_max, self.cfg.loiter_lead_m
         dz = deficit_m + LOITER_SPARE_M
-        whole = _whole_turns(dz, tan_up, env)
+        whole = _whole_turns(dz, tan_up, env, lead)
         # under one turn the exact height would be a medium-altitude leg between two poses 94 m
         # apart: no helix, and a root search that took up to 187 s on Tatra pair 6: one whole
         # turn instead
-        climbs = (dz, whole) if not math.isnan(helix_radius_m(dz, tan_up, env.r_min_m)) else (whole,)
+        exact = not math.isnan(helix_radius_m(dz, tan_up, env.r_min_m, lead_m=lead))
+        climbs = (dz, whole) if exact else (whole,)
         tries: list[tuple[int, FloatArray, FloatArray]] = []       # (option, entry, exit)
         for k, (_, entry, _) in enumerate(options):
             for side in sides:
                 for c in climbs:
-                    if self.sites is None or self.sites.clear(entry, c, side, tan_up):
-                        tries.append((k, entry, loiter_exit(entry, c, side, env.r_min_m)))
+                    if self.sites is None or self.sites.clear(entry, c, side, tan_up, lead):
+                        tries.append((k, entry, loiter_exit(entry, c, side, env.r_min_m,
+                                                            lead_m=lead)))
         if not tries:
             return []
         if self.legs_free is not None:
@@ -365,12 +371,13 @@ class _Fitter:
         return out
 
 
-def _whole_turns(dz_m: float, tan_climb: float, env: Envelope) -> float:
+def _whole_turns(dz_m: float, tan_climb: float, env: Envelope, lead_m: float = 0.0) -> float:
     """The smallest climb >= ``dz_m`` whose loiter leg is whole helix turns of radius R_min
-    (after the `loiter_exit` arc), at least one turn."""
+    (after the `loiter_exit` arc and its ``lead_m``), at least one turn."""
     r = env.r_min_m
-    turns = max(1, math.ceil((abs(dz_m) / tan_climb / r - LOITER_ARC_RAD) / (2.0 * math.pi)))
-    return (LOITER_ARC_RAD + 2.0 * math.pi * turns) * r * tan_climb * (1.0 + 1e-6)
+    turns = max(1, math.ceil(((abs(dz_m) / tan_climb - lead_m) / r - LOITER_ARC_RAD)
+                             / (2.0 * math.pi)))
+    return ((LOITER_ARC_RAD + 2.0 * math.pi * turns) * r + lead_m) * tan_climb * (1.0 + 1e-6)
 
 
 def _on_profile(p: FloatArray, route: _Route, env_z: FloatArray, cfg: FitSettings) -> FloatArray:

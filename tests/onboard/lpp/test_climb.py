@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from onboard.lpp import PlannerConfig, PlannerStatus, plan_local
-from onboard.lpp.climb import (LENGTH_SLACK, LoiterSites, helix_radius_m, loiter_exit, ramp_chains,
-                               required_length_m)
+from onboard.lpp.climb import (LENGTH_SLACK, LOITER_LEAD_M, LoiterSites, helix_radius_m,
+                               loiter_exit, ramp_chains, required_length_m)
 from onboard.lpp.problem import LocalProblem
 from onboard.lpp.world import PlanningWorld
 from shared import scenarios
@@ -64,6 +64,37 @@ def test_a_loiter_exit_gives_a_helix_beside_the_entry(side: int) -> None:
         assert side * x.max() if side > 0 else -x.min() == pytest.approx(2 * r, rel=0.02)
         assert np.all(side * x >= -1.0)                          # on the side asked for
     assert math.isnan(helix_radius_m(50.0, ENV.tan_gamma_max, ENV.r_min_m))   # under one turn
+
+
+#: still air keeps its old loiter geometry (bench/lpp.py's figures), whose right-hand loiters
+#: the solver flies on the left at most headings: for a right-hand loiter the car path is one
+#: right arc, which LSR (0, 0, arc) ties with RSR (arc, 0, 0); the Dubins airplane solver takes
+#: the first word of the tie and puts the climb helix on its first circle, the left one
+STILL_AIR_SIDE = pytest.mark.xfail(strict=True, reason="issue 21: still-air loiters keep the "
+                                   "tie (lead 0); fixing it changes bench/lpp.py's figures")
+
+
+@pytest.mark.parametrize("side,lead_m", [(1, LOITER_LEAD_M), (-1, LOITER_LEAD_M),
+                                         pytest.param(1, 0.0, marks=STILL_AIR_SIDE)])
+@pytest.mark.parametrize("r_min_m", [ENV.r_min_m, 1350.0])
+def test_a_loiter_climbs_on_its_side_at_any_heading(side: int, r_min_m: float,
+                                                     lead_m: float) -> None:
+    """With the lead straight after its exit arc (the loiters planned in wind) the helix turns
+    on the side asked for; the site screen (`LoiterSites.clear`) checks that side's circle."""
+    from onboard.lpp.profile import _whole_turns
+    from shared.flight import Envelope
+
+    env = Envelope(r_min_m, ENV.gamma_min_rad, ENV.gamma_max_rad)
+    for chi in (0.3, 1.0, 2.5, 4.0):
+        entry = np.array([0.0, 0.0, 1000.0, chi])
+        for dz in (600.0, _whole_turns(600.0, env.tan_gamma_max, env, lead_m)):
+            ex = loiter_exit(entry, dz, side, r_min_m, lead_m=lead_m)
+            leg = dubins_airplane_path(entry, ex, env)
+            assert leg.case == "high" and leg.segments[0].kind == "helix"
+            assert leg.segments[0].radius_m == pytest.approx(
+                helix_radius_m(dz, env.tan_gamma_max, r_min_m, lead_m=lead_m), rel=1e-6)
+            heading = np.unwrap(leg.sample(25.0)[:, 3])
+            assert side * (heading[-1] - heading[0]) > 0.0
 
 
 def test_loiter_sites_see_the_hill_and_the_box(world) -> None:  # type: ignore[no-untyped-def]

@@ -156,3 +156,24 @@ def test_query_radius_snaps_up_to_prepared_loiter_sites(bundle) -> None:  # type
     high = np.array([2000.0, 7500.0, 4000.0, 0.0])           # 30 m/s at 5000 m: its own radius
     assert w.envelope_for(high, high, 600.0).r_min_m == pytest.approx(
         math.ceil(wind_safe_radius_m(TWIN_STRATOS, 30.0) / 25.0) * 25.0)
+
+
+@pytest.mark.srtm
+def test_a_climb_behind_a_ridge_loiters_where_its_site_is_clear_in_strong_wind(
+        srtm_tile_dir) -> None:  # type: ignore[no-untyped-def]
+    """Tatra pair 8 (896 m up behind a ridge) in 15 m/s (R 1350 m): the one clear loiter circle
+    is the start's right-hand one. Its helix must turn right (`climb.LOITER_LEAD_M`) and its
+    whole turns be screened on the R ring: then a ~36 km path; before, every fitted profile
+    collided within the 1 s budget and the trees found a 62-81 km one in 5 s."""
+    from shared import scenarios
+
+    sc = scenarios.load("tatra_pairs")
+    wm = WindMap.constant(wind_enu_from_meteorological(15.0, 270.0)[0])
+    w = PlanningWorld.from_bundle(sc.build_bundle(srtm_tile_dir).replace(wind=wm))
+    cfg = PlannerConfig()
+    w.prepare(cfg.grid_cell_m, cfg.grid_extra_margin_m)
+    s, g = sc.pairs[8]
+    r = LocalPathPlanner(w, cfg).solve(LocalProblem(s, g, 2.0))
+    assert r.status is PlannerStatus.EXACT, r.reason
+    assert r.metrics.len_m < 45_000.0
+    assert w.ground_track_problem(r.waypoints[:, :3], 0.0) is None
