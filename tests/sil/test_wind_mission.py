@@ -19,9 +19,9 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(480)]
 def test_zywiec_gfs_wind_link_loss_rth(fly, srtm_tile_dir) -> None:
     if not (shared_data_dir() / GFS_FILE).is_file():
         pytest.skip(f"GFS GRIB2 file not found at {shared_data_dir() / GFS_FILE} (STRATOS_DATA_DIR)")
-    # seed 2: the first GPP plan of seed 1 fails its MIL validation in this wind (NCOL 12) and,
-    # counted once, is a failed run (seeds 1-6: 5 of 6 first plans pass; bench/e2e.py counts them)
-    prep, rec, m = fly("zywiec_gfs_linkloss", seed=2, srtm_dir=srtm_tile_dir)
+    # seed 1: its first GPP plan failed the MIL check in this wind (NCOL 12) until the GPP tested
+    # the chords between its samples (`gcs.gpp.problem.z_span`); first plans of seeds 1-30 pass
+    prep, rec, m = fly("zywiec_gfs_linkloss", seed=1, srtm_dir=srtm_tile_dir)
     assert m.success, explain(m, rec)
     assert m.end_state == "HOME"
     assert [x["kind"] for x in rec.missions][-1] == "RTH"
