@@ -579,7 +579,7 @@ class GppProblem:
             q = pts[:, :3].copy()
             q[:, 2] = z_lo
             inside = self.airspace.contains(q, self.margin_h_m, self.margin_v_m)
-            moving = np.flatnonzero(z_hi > z_lo)     # level samples: one altitude to test
+            moving = np.flatnonzero((z_hi > z_lo) & ~inside)    # level ones: one test
             q[moving, 2] = z_hi[moving]
             inside[moving] |= self.airspace.contains(q[moving], self.margin_h_m, self.margin_v_m)
             bad += inside
