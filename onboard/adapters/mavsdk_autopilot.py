@@ -20,7 +20,8 @@ Upload verification (as a PX4 user must, mavlink.io mission protocol: the final 
 be lost, and MAVSDK then reports a failure although the autopilot stored the list): a failed
 transfer is followed by a download; when its items equal what was sent (command, frame, degE7
 positions, float32 altitudes: `mission_checksum`, a CRC-32 of them), the upload counts as done,
-else it fails and the core retries it.
+else it fails and the core retries it. A refusal for lack of room (MAV_MISSION_NO_SPACE) is not
+retried as such: it sets ``mission_capacity`` to one item less, which plans are checked against.
 
 Mission completion: from MAVSDK's progress (the last item reached; PX4 repeats
 MISSION_ITEM_REACHED) and from MISSION_CURRENT's ``mission_state`` COMPLETE (streamed at 1 Hz,
@@ -76,7 +77,7 @@ from typing import Any
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkError
 from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
 from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync
-from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError
+from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError, MissionRawResult
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.server_utility import ServerUtilityAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
@@ -221,6 +222,7 @@ class MavsdkAutopilot:
         self._param_int: dict[str, bool] = {}    # parameter name -> int32 (else float), as read
         self._own_mode: str | None = None        # the mode this adapter's last mode change set
         self.utc_sample: tuple[int, int] | None = None     # (autopilot UTC ns, monotonic ns at arrival)
+        self.mission_capacity: int | None = None  # learnt from a MAV_MISSION_NO_SPACE refusal (`_no_room`)
 
     def _set(self, **kw: Any) -> None:
         self.vehicle = replace(self.vehicle, **kw)
@@ -446,6 +448,8 @@ class MavsdkAutopilot:
             try:
                 await mr.upload_mission(mission_items(points, current_seq))
             except _ERRORS as exc:
+                if getattr(exc, "result", None) is MissionRawResult.TOO_MANY_MISSION_ITEMS:
+                    self._no_room(len(points))
                 await self._verify_upload(mr, points, exc)
             finally:
                 self._uploading = False
@@ -460,6 +464,16 @@ class MavsdkAutopilot:
         log.info("mission uploaded: %d items%s", len(points), ", started" if start else "",
                  extra={"event": "mission_uploaded", "n_items": len(points), "start": start,
                         "current_seq": current_seq})
+
+    def _no_room(self, n_items: int) -> None:
+        """The autopilot refused ``n_items`` (MAV_MISSION_NO_SPACE): at most ``n_items - 1`` from now
+        on (``mission_capacity``, which the daemon checks plans against); raises AutopilotError."""
+        cap = n_items - 1 if self.mission_capacity is None else min(self.mission_capacity, n_items - 1)
+        self.mission_capacity = cap
+        log.warning("the autopilot has no room for %d mission items: at most %d from now on", n_items, cap,
+                    extra={"event": "mission_capacity", "n_items": n_items, "capacity": cap})
+        raise AutopilotError(f"upload_mission: the autopilot has no room for {n_items} items "
+                             f"(MAV_MISSION_NO_SPACE); plans of more than {cap} are refused from now on")
 
     async def _verify_upload(self, mr: MissionRawAsync, points: Sequence[GeoPoint], failure: Exception) -> None:
         """After a failed transfer: done if the autopilot holds exactly ``points``, else raise."""

@@ -309,3 +309,25 @@ async def test_asks_the_stream_rates_it_reads_again_after_an_autopilot_restart(u
             assert ap.vehicle.connected
     finally:
         await asyncio.to_thread(sil.close)
+
+
+async def test_an_autopilot_without_room_sets_the_capacity_plans_are_checked_against(udp_port) -> None:
+    """MAV_MISSION_NO_SPACE (MAVSDK: TOO_MANY_MISSION_ITEMS) names the failure and bounds the
+    plans the daemon accepts from then on (the supervisor reads ``mission_capacity``)."""
+    from shared.sil.config import SilConfig
+    from sil.runner import SilAutopilot
+    from onboard.adapters.mavsdk_autopilot import MavsdkAutopilot
+    sil = SilAutopilot(SilConfig(link=f"udpout:127.0.0.1:{udp_port}", home_lat_deg=LAT, home_lon_deg=LON - 0.01,
+                                 home_alt_amsl_m=400, start_lat_deg=LAT, start_lon_deg=LON, start_alt_amsl_m=ALT,
+                                 start_heading_deg=90, speed=10, heartbeat_hz=5, max_items=10)).start()
+    try:
+        async with running(MavsdkAutopilot(f"udpin://127.0.0.1:{udp_port}", first_autopilot_timeout_s=5)) as ap:
+            await until(lambda: ap.vehicle.connected and ap.vehicle.pose is not None, what="connection")
+            assert ap.mission_capacity is None
+            with pytest.raises(AutopilotError, match="no room for 12 items"):
+                await ap.upload_mission(route(12, 0.005), start=False)
+            assert ap.mission_capacity == 11
+            await ap.upload_mission(route(10, 0.005), start=False)          # what fits still uploads
+            assert ap.mission_capacity == 11
+    finally:
+        await asyncio.to_thread(sil.close)
