@@ -84,10 +84,12 @@ def mil_validate(sc: Scenario, built: BuiltMap, result: GppResult,
 
 def planner_for(sc: Scenario, algorithm: str | None = None,
                 seed: int | None = None) -> GlobalPathPlanner:
-    """The scenario's planner: its optimizer and settings (or ``algorithm``), its seed (or ``seed``)."""
+    """The scenario's planner: its optimizer and settings (or ``algorithm``), its seed (or
+    ``seed``), its local waypoint spacing."""
     algo = algorithm or sc.optimizer.algorithm
     return GlobalPathPlanner(algo, sc.optimizer.settings.get(algo),
-                             seed=sc.optimizer.seed if seed is None else seed)
+                             seed=sc.optimizer.seed if seed is None else seed,
+                             local_step_m=sc.optimizer.local_path_step_m)
 
 
 def plan_scenario(sc: Scenario, *, srtm_dir: str | Path | None = None, algorithm: str | None = None,

@@ -107,7 +107,7 @@ class MapSpec:
     bundle: str | None = None
     box: tuple[float, float, float, float] | None = None        # S, W, N, E degrees
     origin: tuple[float, float, float] | None = None            # lat, lon, alt AMSL
-    terrain_source: str = "synthetic"                           # "srtm" | "synthetic"
+    terrain_source: str = "synthetic"          # "srtm" | "synthetic" | "synthetic_everest"
     terrain_spacing_m: float = 90.0
     terrain_seed: int = 1
     airspace_geojson: str | None = None
@@ -224,6 +224,9 @@ class OptimizerSpec:
     max_cfe: int | None = None
     timeout_s: float | None = None
     settings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: spacing of the plan's local waypoints (5.6.4: 100 m); a long mission samples coarser so that
+    #: its plan fits the autopilot's mission store (the SIL's holds 1000 items)
+    local_path_step_m: float = 100.0
 
 
 @dataclass(frozen=True)
@@ -297,7 +300,7 @@ def _parse_map(d: Any, base_dir: str) -> MapSpec:
               _R.number(o, "lon_deg", "map.origin", lo=-180, hi=180),
               _R.number(o, "alt_m", "map.origin", lo=-500, hi=9000))
     t = _R.section(d["terrain"], "map.terrain", {"spacing_m", "seed"}, required={"source"})
-    src = _R.string(t, "source", "map.terrain", choices=("srtm", "synthetic"))
+    src = _R.string(t, "source", "map.terrain", choices=("srtm", "synthetic", "synthetic_everest"))
     spacing = _R.number(t, "spacing_m", "map.terrain", lo=10, hi=5000, default=90.0)
     tseed = _R.integer(t, "seed", "map.terrain", lo=0, default=1)
     geojson = None
@@ -430,7 +433,8 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
                        _R.number(dv, "box_margin_m", "decision", lo=0, hi=50000, default=500.0))
     if dec.alt_max_m <= dec.alt_min_m:
         raise GppError(f"decision.alt_max_m: {dec.alt_max_m!r} must exceed alt_min_m {dec.alt_min_m!r}")
-    o = _R.section(d.get("optimizer", {}) or {}, "optimizer", {"algorithm", "seed", "max_cfe", "timeout_s", "settings"})
+    o = _R.section(d.get("optimizer", {}) or {}, "optimizer",
+                   {"algorithm", "seed", "max_cfe", "timeout_s", "settings", "local_path_step_m"})
     settings = o.get("settings", {}) or {}
     if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
         raise GppError(f"optimizer.settings: {settings!r} must map algorithm names to mappings")
@@ -441,7 +445,8 @@ def parse_scenario(doc: Any, source: str = "<scenario>", base_dir: str = ".") ->
                         _R.integer(o, "seed", "optimizer", lo=0, default=1),
                         _R.integer(o, "max_cfe", "optimizer", lo=1) if "max_cfe" in o else None,
                         _R.number(o, "timeout_s", "optimizer", gt=0) if "timeout_s" in o else None,
-                        {str(k): dict(v) for k, v in settings.items()})
+                        {str(k): dict(v) for k, v in settings.items()},
+                        _R.number(o, "local_path_step_m", "optimizer", lo=10, hi=1000, default=100.0))
     s = _R.section(d.get("success", {}) or {}, "success", {"ft_safety_factor", "ft_max_s"})
     succ = SuccessSpec(_R.number(s, "ft_safety_factor", "success", lo=1, hi=20, default=2.5),
                        _R.number(s, "ft_max_s", "success", gt=0) if "ft_max_s" in s else None)

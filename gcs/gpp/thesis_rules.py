@@ -100,6 +100,7 @@ THESIS_FT_BOUND_S: dict[str, FtBound] = {
     "zywiec": FtBound(2964.0, "Tab. 5.24", "eq. (5.11), s_m = 2.5, thesis waypoints"),
     "zywiec_linkloss": FtBound(2964.0, "Tab. 5.24", "eq. (5.11), s_m = 2.5, thesis waypoints"),
     "kongsvegen_static": FtBound(21125.0, "Tab. 5.27", "eq. (5.11), s_m = 2.5, simplified case"),
+    "kongsvegen_thesis": FtBound(21125.0, "Tab. 5.27", "eq. (5.11), s_m = 2.5, simplified case"),
     "kongsvegen": FtBound(26348.0, "Tab. 5.27", "eq. (5.11), s_m = 3.0, full case"),
 }
 

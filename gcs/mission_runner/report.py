@@ -21,7 +21,8 @@ from gcs.mission_runner.run import RunRecord
 from gcs.mission_runner.scenarios import THESIS_NAMES, Prepared
 
 TABLES = {"adaptive_lpp1": "Tab. 5.19", "adaptive_lpp2": "Tab. 5.21", "adaptive_lpp3": "Tab. 5.23",
-          "zywiec": "Tab. 5.25", "zywiec_linkloss": "Tab. 5.26", "kongsvegen": "Tab. 5.29"}
+          "zywiec": "Tab. 5.25", "zywiec_linkloss": "Tab. 5.26", "kongsvegen": "Tab. 5.29",
+          "kongsvegen_thesis": "Tab. 5.28"}
 
 
 def _f(v: Any, fmt: str = ".1f", none: str = "-") -> str:

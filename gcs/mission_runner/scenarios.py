@@ -1,9 +1,11 @@
 """The end-to-end scenarios (5.6.5, 5.7): map + plan files and the timeline of ground actions.
 
-GPP missions (``zywiec``, ``zywiec_linkloss``, ``kongsvegen``): the GCS plans the scenario of
+GPP missions (``zywiec``, ``zywiec_linkloss``, ``kongsvegen``, ``kongsvegen_thesis``): the GCS plans the scenario of
 `gcs/scenarios` with the GPP (in-process, as ``stratos-gcs plan`` does), saves the scenario's map
 bundle and the plan file, and the daemon gets both over Zenoh. Home (the RTH goal) is the mission's
-goal pose, the landing approach of Tabs. 5.24 / 5.27.
+goal pose, the landing approach of Tabs. 5.24 / 5.27. ``kongsvegen_thesis`` is the simplified
+static case of 5.7.3 (Tab. 5.28: steps 1, 2, 3 and 7) at the thesis's scale (~260 km, the
+measurement area of `gcs/scenarios/kongsvegen_thesis.yaml`), flown to COMPLETE.
 
 LPP missions (``adaptive_lpp1/2/3``, SPEC placements shipped in `shared.scenarios`, real SRTM
 terrain): the thesis's LPP plans from the start pose to the goal. Our vehicle only flies plans it
@@ -29,10 +31,10 @@ from gcs.mission_runner.run import MissionSpec, TimedAction
 from shared.plan import Waypoint
 
 GPP_SCENARIOS = {"zywiec": "zywiec", "zywiec_linkloss": "zywiec", "kongsvegen": "kongsvegen",
-                 "zywiec_gfs_linkloss": "zywiec"}
+                 "zywiec_gfs_linkloss": "zywiec", "kongsvegen_thesis": "kongsvegen_thesis"}
 LPP_SCENARIOS = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3")
 ALL = ("adaptive_lpp1", "adaptive_lpp2", "adaptive_lpp3", "zywiec", "zywiec_linkloss", "kongsvegen",
-       "zywiec_gfs_linkloss")
+       "zywiec_gfs_linkloss", "kongsvegen_thesis")
 #: scenarios whose map carries the real GFS forecast (issue 21: the data folder's GRIB file,
 #: imported by `gcs.importers.grib`, mission time 0 at its valid time) instead of the scenario's wind
 GFS_WIND = {"zywiec_gfs_linkloss"}
@@ -49,7 +51,11 @@ THESIS_NAMES = {"adaptive_lpp1": "AdaptiveLPP1", "adaptive_lpp2": "AdaptiveLPP2"
                 "adaptive_lpp3": "AdaptiveLPP3", "zywiec": "APPLowEmissionZywiec",
                 "zywiec_linkloss": "APPLowEmissionZywiec+link loss",
                 "kongsvegen": "APPBlackCarbonKongsvegen+re-plan+link loss",
-                "zywiec_gfs_linkloss": "APPLowEmissionZywiec+GFS wind+link loss"}
+                "zywiec_gfs_linkloss": "APPLowEmissionZywiec+GFS wind+link loss",
+                "kongsvegen_thesis": "APPBlackCarbonKongsvegen at the thesis's scale (static)"}
+#: SIL speed factor of the GPP missions that are not flown at the default x50: the thesis-scale
+#: Kongsvegen flies ~15,000 s (about 2.5 min of wall at x100)
+GPP_SPEED = {"kongsvegen_thesis": 100.0}
 
 
 class FirstPlanFailed(RuntimeError):
@@ -287,7 +293,8 @@ def prepare(name: str, out: Path, *, srtm_dir: str | Path | None = None, seed: i
             srtm_dir = default_srtm()
         return prepare_lpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or LPP_SPEED[name])
     if name in GPP_SCENARIOS:
-        return prepare_gpp(name, out, srtm_dir=srtm_dir, seed=seed, speed=speed or 50.0, progress=progress)
+        return prepare_gpp(name, out, srtm_dir=srtm_dir, seed=seed,
+                           speed=speed or GPP_SPEED.get(name, 50.0), progress=progress)
     raise ValueError(f"scenario: unknown name {name!r} (known: {', '.join(ALL)})")
 
 
