@@ -1,9 +1,10 @@
 """Scenario -> map bundle -> `GppProblem` (the checks that need the map live here).
 
-Terrain: ``source: srtm`` reads the tiles from the given SRTM folder; with no folder given the
+Terrain: ``source: srtm`` reads the tiles from the given SRTM folder (``synthetic_everest``: the
+SYNTHETIC TERRAIN of `shared.maps.synthetic_everest`); with no folder given an SRTM
 map falls back to the deterministic synthetic terrain of the scenario's seed and says so in
 `BuiltMap.notes` (the CLI prints it). Wind: none, constant, or `WindMap.synthetic` over the map
-box, 0-8000 m AMSL, for ``duration_s`` (12 h by default, the thesis's forecast window), with the
+box, 0-8000 m AMSL (or 2 km above the highest ground), for ``duration_s`` (12 h by default, the thesis's forecast window), with the
 scenario's reference speed at 1000 m above the lowest ground. Pollution: `PollutionModel`
 (eq. 3.14) at the scenario's centre and growth rate. The margins of the scenario become the
 bundle's margins.
@@ -30,7 +31,7 @@ from shared.maps import Airspace, MapBundle, NoFlyZone, PollutionModel, Terrain,
 @dataclass(frozen=True)
 class BuiltMap:
     bundle: MapBundle
-    terrain_source: str          # "srtm" | "synthetic" | "bundle"
+    terrain_source: str          # "srtm" | "synthetic" | "synthetic_everest" | "bundle"
     notes: tuple[str, ...] = ()
 
 
@@ -52,6 +53,11 @@ def build_map(sc: Scenario, srtm_dir: str | Path | None = None) -> BuiltMap:
     if m.terrain_source == "srtm" and srtm_dir is not None:
         terrain = Terrain.from_srtm(srtm_dir, frame, m.box, m.terrain_spacing_m)
         src = "srtm"
+    elif m.terrain_source == "synthetic_everest":
+        terrain = Terrain.synthetic_everest(frame, m.box, m.terrain_spacing_m)
+        src = "synthetic_everest"
+        notes.append("SYNTHETIC TERRAIN shaped like the thesis's Everest box (shared/maps/"
+                     "synthetic_everest.py): not real ground")
     else:
         terrain = Terrain.synthetic(frame, m.box, m.terrain_spacing_m, seed=m.terrain_seed)
         src = "synthetic"
@@ -76,7 +82,9 @@ def build_map(sc: Scenario, srtm_dir: str | Path | None = None) -> BuiltMap:
     if m.wind_model == "constant":
         wind = WindMap.constant(np.asarray(m.wind_enu_mps))
     elif m.wind_model == "synthetic":
-        wind = WindMap.synthetic((xmin, xmax), (ymin, ymax), (0.0, 8000.0),
+        # up to 8000 m AMSL, or 2000 m above the highest ground (the Everest box: 10,848 m)
+        top_m = max(8000.0, float(terrain.elev_m.max()) + 2000.0)
+        wind = WindMap.synthetic((xmin, xmax), (ymin, ymax), (0.0, top_m),
                                  (0.0, m.wind_duration_s), seed=m.wind_seed,
                                  ref_speed_mps=m.wind_speed_mps,
                                  ground_amsl_m=float(terrain.elev_m.min()))

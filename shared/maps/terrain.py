@@ -551,6 +551,17 @@ class Terrain:
         elev = synthetic_elevation_m(x, y, seed)
         return cls(x_m=x, y_m=y, elev_m=elev.astype(np.float32), source=f"synthetic:seed={int(seed)}")
 
+    @classmethod
+    def synthetic_everest(cls, frame: LocalFrame, box: Box, spacing_m: float = 90.0) -> Terrain:
+        """SYNTHETIC TERRAIN shaped like the thesis's Everest box (`shared.maps.synthetic_everest`:
+        the massif's summits and ridges at their published positions and heights), on the grid
+        `from_srtm` would use for this box; source ``synthetic:everest``."""
+        from shared.maps.synthetic_everest import everest_elevation_m
+        validate_box(box)
+        x, y = grid_axes_in_box(frame, box, spacing_m)
+        elev = everest_elevation_m(frame, x, y)
+        return cls(x_m=x, y_m=y, elev_m=elev.astype(np.float32), source="synthetic:everest")
+
     # --- storage (no pickle) ----------------------------------------------------------------
     def to_npz_arrays(self) -> dict[str, np.ndarray]:
         """Arrays for `MapBundle` / ``np.savez``: axes float64, elevations float32, strings as unicode."""
