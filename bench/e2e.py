@@ -7,16 +7,18 @@ For every scenario and seed: plan (GPP scenarios: the GPP with that seed; LPP sc
 onboard LPP worker seeded by the run), fly it on `stratos-sil` with `stratos-onboard run` and the
 GCS processes (`gcs.mission_runner`), analyse the records. Prints the per-run tables of Tabs. 5.19
 (AdaptiveLPP1), 5.21 (AdaptiveLPP2), 5.23 (AdaptiveLPP3), 5.25/5.26 (APPLowEmissionZywiec static /
-link loss) and 5.29 (Kongsvegen with a global re-plan and link loss), then per scenario
+link loss), 5.28 (``kongsvegen_thesis``: Kongsvegen static at the thesis's scale, ~260 km) and 5.29
+(Kongsvegen with a global re-plan and link loss), then per scenario
 ``{"success_rate", "ft_max_s", "ncol_total", "lpp_ct_max_s", "rth_reaction_p95_s"}`` (with
 ``--json`` only that JSON object on stdout; tables on stderr). Target: 30/30 in every scenario:
-``--seeds 30`` (about 4 h for all six). The default is 3 seeds (~25 min) so that ``make bench``,
+``--seeds 30`` (about 5.5 h for all eight). The default is 3 seeds (~35 min) so that ``make bench``,
 which runs every benchmark, stays practical.
 
 Runs are sequential (each one already uses both cores: SIL, daemon, LPP worker). Default
-scenarios: all six; the LPP ones and Żywiec need the SRTM tile (``--srtm-dir``,
+scenarios: all eight; the LPP ones and Żywiec need the SRTM tile (``--srtm-dir``,
 ``$STRATOS_SRTM_DIR`` or ../shared/data/srtm) and are skipped with a note when it is absent.
-Wall time per run: ~45-60 s (LPP, x30), ~60-75 s (Żywiec, x50), ~3 min (Kongsvegen, x100).
+Wall time per run: ~45-60 s (LPP, x30), ~60-75 s (Żywiec, x50), ~3 min (Kongsvegen, x100; the
+thesis-scale one also ~3 min at x100).
 
 Counting (issue 20.1): every run counts once, on its first GPP plan. A plan that fails its MIL
 validation is never sent: the run is a failure, reported as "not flown" (no re-plan with another

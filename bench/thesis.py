@@ -1,7 +1,8 @@
 """The dissertation's tables side by side with ours, measured under the thesis's rules and ours.
 
     .venv/bin/python bench/thesis.py [--quick] [--json] [--doc docs/thesis-comparison.md]
-        [--cases N --seeds N --zywiec-seeds N --kongsvegen-seeds N --lpp-seeds N --e2e-seeds N]
+        [--cases N --seeds N --everest-cases N --zywiec-seeds N --kongsvegen-seeds N
+         --lpp-seeds N --e2e-seeds N --e2e-scenarios A,B]
 
 Rules (`gcs.gpp.thesis_rules`): ``thesis`` = Tab. 5.7 optimizer settings exactly, no deadline,
 ACO_R for the APP missions, the tables' FT limits, one attempt per run, and the thesis's metric
@@ -10,23 +11,20 @@ proportional to FT); ``ours`` = the scenario's optimizer and settings, eq. (5.11
 waypoints, the metrics of the MIL-simulated track. Every run is measured both ways where both
 definitions apply; a table the run did not measure is printed as "not measured" with the reason.
 
-Tables: 5.10 / 5.11 (GPP optimizer comparison on our AlgorithmsComparisonGPP cases), 5.16 (LPP
-algorithm grading on the Tatra pairs, via bench/lpp.py), 5.25 and 5.28 (Żywiec and Kongsvegen
-static: GPP plans against the independent human-expert reference of `gcs.gpp.expert`, flown in
-the MIL, "how many of N plans beat it"), and the SIL end-to-end ones 5.19 / 5.21 / 5.23 / 5.26 /
-5.29 (via `gcs.mission_runner`, only with ``--e2e-seeds N``: 45-180 s of wall per run).
+Tables: 5.10 / 5.11 (GPP optimizer comparison on our AlgorithmsComparisonGPP cases, and under
+thesis rules on Tab. 5.6's Everest box with the SYNTHETIC TERRAIN of
+`shared.maps.synthetic_everest`), 5.16 (LPP algorithm grading on the Tatra pairs, via
+bench/lpp.py), 5.25 and 5.28 (Żywiec and Kongsvegen static, Kongsvegen at the thesis's scale:
+GPP plans against the independent human-expert reference of `gcs.gpp.expert`, flown in the MIL,
+"how many of N plans beat it"), and the SIL end-to-end ones 5.19 / 5.21 / 5.23 / 5.25 / 5.26 /
+5.28 / 5.29 (via `gcs.mission_runner`, with ``--e2e-seeds N``: 45-200 s of wall per run).
 
-``--quick``: AlgorithmsComparisonGPP cases 1-2 x 1 seed, Żywiec 3 seeds, Kongsvegen 2 seeds, LPP
-1 seed, no SIL runs. The default (full) run: 10 cases x 2 seeds, Żywiec 30, Kongsvegen 10, LPP 5
-seeds, SIL 2 seeds per scenario (the thesis's own sizes are 10 x 5, 30, 30, 30 and 30).
-``--doc PATH`` writes the Markdown comparison (docs/thesis-comparison.md is generated so, never
-edited by hand); ``--from-json FILE`` re-renders a saved ``--json`` report without measuring.
-
-Measured 2026-12-19 on the shared 2-core machine, commit 4d52e8a: ``--quick`` 476 s of wall at
-load average 8-15 (1 min 51 s of CPU: on an idle machine about 2-3 minutes); SIL runs with
-``--e2e-seeds 1``: adaptive_lpp3 + zywiec_linkloss 98 s, adaptive_lpp1 + adaptive_lpp2 +
-kongsvegen 401 s (load 7-13), all five passed under both rules. The full run was not timed
-(estimate from these: 45-60 minutes at that load).
+Run sizes: `QUICK_SIZE` (``--quick``, no SIL runs) and `FULL_SIZE` (the default), each
+overridden by its option; the full run is cut below the thesis's sizes (`THESIS_SIZE`) to fit
+an hour, and its report says which. ``--doc PATH`` writes the Markdown comparison
+(docs/thesis-comparison.md is generated so, never edited by hand); ``--from-json FILE``
+re-renders a saved ``--json`` report without measuring. The measured wall times are in
+docs/thesis-comparison.md's head (the run that generated it) and in the lead's report.
 """
 
 from __future__ import annotations
@@ -88,13 +86,21 @@ TAB_5_28 = {"runs": 30, "success": 30,
             "row_1": {"ft_s": 17426.153, "len_m": 265305, "eee_wh": 506.069, "smoo": 0.771}}
 #: SIL end-to-end tables: the thesis's success counts out of 30 (5.6.5, 5.7.2, 5.7.3).
 E2E_THESIS = {"adaptive_lpp1": ("5.19", 24), "adaptive_lpp2": ("5.21", 20),
-              "adaptive_lpp3": ("5.23", 25), "zywiec_linkloss": ("5.26", 28),
+              "adaptive_lpp3": ("5.23", 25), "zywiec": ("5.25", 25),
+              "zywiec_linkloss": ("5.26", 28), "kongsvegen_thesis": ("5.28", 30),
               "kongsvegen": ("5.29", 26)}
+#: The GPP scenario of the Tab. 5.28 rows: Kongsvegen at the thesis's scale (~260 km)
+KONGSVEGEN_STATIC = "kongsvegen_thesis"
+#: The optimizer comparison's scenarios: our Tatra cases, and Tab. 5.6's Everest box on the
+#: SYNTHETIC TERRAIN of shared/maps/synthetic_everest.py
+GPP_SCENARIOS = {"gpp": "algorithms_comparison", "gpp_everest": "algorithms_comparison_everest"}
 
 # ------------------------------------------------------------------ the settings that differ
 DIFF = {
     "5.10": ("terrain: SRTM Western Tatras, 0.12 x 0.23 deg (the thesis's Everest tile N27E086 is not "
-             "available, and no synthetic Everest-shaped terrain was built); NFZs: our three prisms (the "
+             "available; the Everest rows use Tab. 5.6's own box with a SYNTHETIC TERRAIN shaped like "
+             "the massif, shared/maps/synthetic_everest.py, and our Tatra cases' positions since the "
+             "thesis does not publish its cases); NFZs: our three prisms (the "
              "thesis's are not published); wind: synthetic 4 m/s field (thesis: a Meteomatics forecast); "
              "scaling factors s_f: ours (the thesis's 'adjusted empirically' are not published), so COST "
              "values compare only as ranks; our cost function is ~1000x faster than the thesis's MATLAB, "
@@ -110,14 +116,27 @@ DIFF = {
              "eq. (5.11) over its own polygon, is applied to our longer pattern; city NFZ: our octagon; "
              "wind: synthetic 5 m/s (thesis: forecast); s_f: ours; expert reference: our rule "
              "(gcs/gpp/expert.py), not the thesis's expert's clicks"),
-    "5.28": ("terrain: synthetic (SRTM does not cover Svalbard); the mission: ~91 km with our 6 km "
-             "polygon against the thesis's ~265 km (Tab. 5.27's measurement areas are not published; "
-             "the thesis-scale mission was not built); wind: synthetic 10 m/s; s_f: ours"),
+    "5.28": ("terrain: synthetic (SRTM does not cover Svalbard); the mission: gcs/scenarios/"
+             "kongsvegen_thesis.yaml, the thesis's scale (~260 km): Tab. 5.27 publishes no measurement "
+             "polygon, so ours (7.5 km disc, 12 lanes 1250 m apart) is sized so that eq. (5.11) over the "
+             "plan's waypoints gives about Tab. 5.27's 21125 s; local waypoints every 300 m (the SIL "
+             "autopilot holds 1000 mission items); wind: synthetic 10 m/s; s_f: ours"),
     "e2e": ("flown in the SIL with the real processes (stratos-sil, stratos-onboard, the GCS) instead "
             "of the thesis's MATLAB simulation; LPP: our default planner; terrain: the SPEC's Tatra "
             "placements (thesis: High Tatras N49E020 / Everest, not available)"),
 }
 GPP_METRICS = ("ct_s", "cfe", "cost", "len_m", "smoo", "npts", "eee_kwh", "ncol")
+
+#: Run sizes (argparse dest -> runs). ``--quick`` stays under 10 minutes; the full run is cut to
+#: fit an hour on the shared 2-core machine (measured: see the module doc), which the report
+#: states next to the thesis's own sizes (`FULL_CUTS`).
+QUICK_SIZE = {"cases": 2, "seeds": 1, "everest_cases": 1, "zywiec_seeds": 3, "kongsvegen_seeds": 2,
+              "lpp_seeds": 1, "e2e_seeds": 0}
+FULL_SIZE = {"cases": 10, "seeds": 1, "everest_cases": 10, "zywiec_seeds": 30,
+             "kongsvegen_seeds": 5, "lpp_seeds": 3, "e2e_seeds": 1}
+THESIS_SIZE = {"cases": 10, "seeds": 5, "everest_cases": 10, "zywiec_seeds": 30,
+               "kongsvegen_seeds": 30, "lpp_seeds": 30, "e2e_seeds": 30}
+FULL_CUTS = ("seeds", "kongsvegen_seeds", "lpp_seeds", "e2e_seeds")
 
 
 # ------------------------------------------------------------------ helpers
@@ -204,8 +223,10 @@ def grade_tab_5_11(rows: list[dict[str, Any]], which: str) -> dict[str, float]:
 
 # ------------------------------------------------------------------ the sections
 def section_gpp(tile: Path | None, case_ids: list[int], seeds: int, log: Any,
-                rules: tuple[str, ...] = ("thesis", "ours")) -> dict[str, Any]:
-    base = load_scenario("algorithms_comparison")
+                rules: tuple[str, ...] = ("thesis", "ours"),
+                scenario: str = GPP_SCENARIOS["gpp"]) -> dict[str, Any]:
+    """Tab. 5.10 / 5.11 on ``scenario``'s cases ``case_ids`` x ``seeds``, under ``rules``."""
+    base = load_scenario(scenario)
     built0 = build_map(base, tile)
     rows: dict[str, list[dict[str, Any]]] = {"thesis": [], "ours": []}
     ours_algos = list(THESIS_ALGORITHMS) + [DEFAULT_ALGORITHM] if "ours" in rules else []
@@ -217,14 +238,15 @@ def section_gpp(tile: Path | None, case_ids: list[int], seeds: int, log: Any,
             for algo in thesis_algos:
                 r = gpp_run(apply_rules(sc0, "thesis", algo), built, seed)
                 rows["thesis"].append(r)
-                log(f"5.10 thesis case {k} seed {seed} {algo:11s} COST {r['cost']:8.1f} CFE "
+                log(f"5.10 {base.id} thesis case {k} seed {seed} {algo:11s} COST {r['cost']:8.1f} CFE "
                     f"{r['cfe']:6d} CT {r['ct_s']:5.1f} s NCOL planned {r['planned']['ncol']}")
             for algo in ours_algos:
                 r = gpp_run(sc0, built, seed, algo)
                 rows["ours"].append(r)
-                log(f"5.10 ours   case {k} seed {seed} {algo:11s} COST {r['cost']:8.1f} CFE "
+                log(f"5.10 {base.id} ours   case {k} seed {seed} {algo:11s} COST {r['cost']:8.1f} CFE "
                     f"{r['cfe']:6d} CT {r['ct_s']:5.1f} s NCOL MIL {r['mil']['ncol']}")
-    return {"case_ids": case_ids, "seeds": seeds, "terrain": built0.terrain_source,
+    return {"scenario": scenario, "case_ids": case_ids, "seeds": seeds,
+            "terrain": built0.terrain_source, "rules": list(rules),
             "thesis_rules": gpp_table(rows["thesis"], "planned"),
             "thesis_rules_mil": gpp_table(rows["thesis"], "mil"),
             "ours": gpp_table(rows["ours"], "mil"),
@@ -235,10 +257,11 @@ def section_gpp(tile: Path | None, case_ids: list[int], seeds: int, log: Any,
 
 def section_static(name: str, tile: Path | None, seeds: int, log: Any,
                    rule_sets: tuple[str, ...] = ("thesis", "ours")) -> dict[str, Any]:
-    """Tab. 5.25 (``zywiec``) or 5.28 (``kongsvegen``): GPP plans against the expert's path."""
-    sc = load_scenario(name)
+    """Tab. 5.25 (``zywiec``) or 5.28 (``kongsvegen``: the thesis-scale `KONGSVEGEN_STATIC`): GPP
+    plans against the expert's path."""
+    sc = load_scenario(KONGSVEGEN_STATIC if name == "kongsvegen" else name)
     built = build_map(sc, tile)
-    out: dict[str, Any] = {"seeds": seeds, "terrain": built.terrain_source}
+    out: dict[str, Any] = {"seeds": seeds, "terrain": built.terrain_source, "scenario": sc.source}
     for rules in rule_sets:
         s = apply_rules(sc, rules)
         ref = fly_expert(s, built).to_dict()
@@ -386,7 +409,8 @@ def render(rep: dict[str, Any]) -> str:
              f"load average {meta['load_start']} at the start and {meta['load_end']} at the end "
              f"(the shared 2-core machine), {meta['wall_s']:.0f} s of wall. Run size: "
              f"{meta['size']}. The thesis's own sizes: Tab. 5.10 10 cases x 5 seeds, "
-             "Tabs. 5.19-5.29 30 runs each.\n")
+             "Tabs. 5.19-5.29 30 runs each."
+             + (f" Cut to fit the hour: {meta['cuts']}." if meta.get("cuts") else "") + "\n")
     s.append("Two sets of rules (`gcs/gpp/thesis_rules.py`): **thesis** = Tab. 5.7 optimizer "
              "settings exactly (PSO: one swarm of 400, stall 25), no deadline, ACO_R for the APP "
              "missions, the tables' FT limits, one attempt per run, the thesis's metric definitions; "
@@ -403,21 +427,49 @@ def render(rep: dict[str, Any]) -> str:
                  "Under thesis rules LEN / SMOO / NPTS / EEE / NCOL are those of the planned path with "
                  "zero wind (5.5.2, footnote 5: the thesis skipped the simulation); under ours, of the "
                  "MIL flight. EEE in kWh as Tab. 5.10.\n")
+    ge = rep.get("gpp_everest")
+    if ge is None:
+        s.append("Everest rows not measured in this run: " + rep["skipped"].get("gpp_everest", "")
+                 + "\n")
+        ge = {"thesis_rules": {}, "ours": {}, "tab_5_11_thesis_rules": {}, "tab_5_11_ours": {}}
+    else:
+        s.append(f"Everest rows: **SYNTHETIC TERRAIN** (not real ground) shaped like the thesis's "
+                 f"Everest box (`shared/maps/synthetic_everest.py`: the massif's summits and ridges at "
+                 f"their published positions and heights, Everest 8848 m) on Tab. 5.6's own box and "
+                 f"origin, `gcs/scenarios/algorithms_comparison_everest.yaml`: cases {ge['case_ids']} x "
+                 f"{ge['seeds']} seed(s) under {' and '.join(ge['rules'])} rules. The thesis does not "
+                 "publish its ten cases; ours keep the Tatra cases' positions, 400 m above the ground "
+                 "near them, the polygon at 7600 m.\n")
     head = ["algorithm", "column"] + list(GPP_METRICS)
     rows = []
     for a in THESIS_ALGORITHMS:
         rows.append([a, "thesis Tab. 5.10"] + [TAB_5_10[a][k] for k in GPP_METRICS])
         rows.append([a, "ours, thesis rules"] + [g["thesis_rules"].get(a, {}).get(k) for k in GPP_METRICS])
         rows.append([a, "ours, our rules"] + [g["ours"].get(a, {}).get(k) for k in GPP_METRICS])
+        rows.append([a, "ours, synthetic Everest, thesis rules"]
+                    + [ge["thesis_rules"].get(a, {}).get(k) for k in GPP_METRICS])
+        if ge["ours"]:
+            rows.append([a, "ours, synthetic Everest, our rules"]
+                        + [ge["ours"].get(a, {}).get(k) for k in GPP_METRICS])
     rows.append([DEFAULT_ALGORITHM, "ours, our rules"]
                 + [g["ours"].get(DEFAULT_ALGORITHM, {}).get(k) for k in GPP_METRICS])
+    if ge["ours"]:
+        rows.append([DEFAULT_ALGORITHM, "ours, synthetic Everest, our rules"]
+                    + [ge["ours"].get(DEFAULT_ALGORITHM, {}).get(k) for k in GPP_METRICS])
     s.append(md_table(head, rows) + "\n")
     s.append("Tab. 5.11 fitness (eq. 5.10, the thesis's weights; the best of n gets n - 1 points):\n")
     rows = [[a, TAB_5_11_FITNESS_PCT[a], g["tab_5_11_thesis_rules"].get(a),
-             g["tab_5_11_ours"].get(a)] for a in THESIS_ALGORITHMS]
-    rows.append([DEFAULT_ALGORITHM, None, None, g["tab_5_11_ours"].get(DEFAULT_ALGORITHM)])
+             g["tab_5_11_ours"].get(a), ge["tab_5_11_thesis_rules"].get(a)] for a in THESIS_ALGORITHMS]
+    rows.append([DEFAULT_ALGORITHM, None, None, g["tab_5_11_ours"].get(DEFAULT_ALGORITHM), None])
     s.append(md_table(["algorithm", "thesis %", "ours, thesis rules %",
-                       "ours, our rules (5 algorithms) %"], rows) + "\n")
+                       "ours, our rules (5 algorithms) %",
+                       "ours, synthetic Everest, thesis rules %"], rows) + "\n")
+    if ge["thesis_rules"]:
+        rank_ev = sorted(THESIS_ALGORITHMS,
+                         key=lambda a: ge["thesis_rules"].get(a, {}).get("cost", math.inf))
+        s.append(f"COST ranking by median on the synthetic Everest box under thesis rules: "
+                 f"{' < '.join(rank_ev)} (thesis: "
+                 f"{' < '.join(sorted(THESIS_ALGORITHMS, key=lambda a: TAB_5_10[a]['cost']))}).\n")
     if g["thesis_rules"]:
         rank_th = sorted(THESIS_ALGORITHMS, key=lambda a: TAB_5_10[a]["cost"])
         rank_us = sorted(THESIS_ALGORITHMS,
@@ -443,8 +495,6 @@ def render(rep: dict[str, Any]) -> str:
                      f"{cost['pso']:.0f} against {pso_ours:.0f} with ours (three seeded swarms of 300): "
                      "our PSO's restarts and seeding, not the deadline, are what put it ahead.\n")
     s.append("Settings that still differ: " + DIFF["5.10"] + ".\n")
-    s.append("Tab. 5.10 / 5.11 on the thesis's own Everest case coordinates: not measured (no "
-             "Everest terrain, and no synthetic terrain shaped like the thesis's box was built).\n")
     s.append("## Tab. 5.16: LPP algorithm grading\n")
     lp = rep.get("lpp")
     if lp is None:
@@ -539,12 +589,22 @@ def render(rep: dict[str, Any]) -> str:
                      "with no turn points at the lane ends the follower loops wide outside the "
                      "pattern, into the 200 m horizontal margin of the hills beside it; the "
                      "thesis's expert placed its own points (not published).\n")
+        longer = [r for r in ("thesis", "ours") if r in z
+                  and z[r]["median"]["len_m"] > z[r]["reference"]["len_m"]]
+        if key == "kongsvegen" and longer:
+            o = z[longer[0]]
+            s.append(f"Gap: our plans are longer than our expert's path (median LEN "
+                     f"{o['median']['len_m'] / 1e3:.0f} km against {o['reference']['len_m'] / 1e3:.0f} "
+                     "km; the thesis: +12 % on the mean, every plan longer): the lanes are 1250 m apart "
+                     "and the GPP plans with the wind-safe turn radius (about 1.5 km in this wind), so "
+                     "each lane change is a Dubins loop outside the polygon, while the expert's corners "
+                     "are left to the follower, which turns tighter in the wind it meets.\n")
         if "thesis" in z and z["thesis"]["success"] < z["thesis"]["runs"]:
             s.append("Gap: under thesis rules some plans fail the table's FT limit: it is eq. (5.11) "
                      "over the thesis's unpublished (smaller) pattern, our polygon's lanes alone are "
                      "longer than what it stands for.\n")
         s.append("Settings that still differ: " + DIFF[tab] + ".\n")
-    s.append("## SIL end to end: Tabs. 5.19, 5.21, 5.23, 5.26, 5.29\n")
+    s.append("## SIL end to end: Tabs. 5.19, 5.21, 5.23, 5.25, 5.26, 5.28, 5.29\n")
     e = rep.get("e2e")
     if e is None:
         s.append("not measured: " + rep["skipped"].get("e2e", "") + "\n")
@@ -572,8 +632,12 @@ def render(rep: dict[str, Any]) -> str:
     s.append("Thesis rules here: the table's FT limit, NCOL = 0, LPP CT <= 4.55 s, the first GPP "
              "attempt only. Settings that still differ: " + DIFF["e2e"] + ".\n")
     s.append("## Not done\n")
-    s.append("Kongsvegen at the thesis's scale (~265 km, Tab. 5.27's measurement areas) with helical "
-             "climbs: not built. Tab. 5.10 / 5.11 on an Everest-shaped synthetic terrain: not built.\n")
+    s.append("Tab. 5.29 (Kongsvegen with the global re-plan and link loss) is still flown on the small "
+             "mission (`kongsvegen`, ~91 km and a second site 4.5 km away): the thesis-scale mission "
+             "(`kongsvegen_thesis`, ~260 km) is flown in its static form only (Tab. 5.28). The thesis's "
+             "ten AlgorithmsComparisonGPP cases and its Everest elevation data are not published / "
+             "not available: the Everest rows are our cases on a synthetic massif. Run sizes are "
+             "below the thesis's 30 runs (see the run size above).\n")
     return "\n".join(s)
 
 
@@ -584,6 +648,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="which rules to plan under (default both; a SIL run is judged by both)")
     ap.add_argument("--cases", type=int, default=None, help="AlgorithmsComparisonGPP cases 1..N")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per case and algorithm")
+    ap.add_argument("--everest-cases", type=int, default=None,
+                    help="cases 1..N of the synthetic Everest box (thesis rules only; 0: none)")
     ap.add_argument("--zywiec-seeds", type=int, default=None)
     ap.add_argument("--kongsvegen-seeds", type=int, default=None)
     ap.add_argument("--lpp-seeds", type=int, default=None)
@@ -603,12 +669,8 @@ def main(argv: list[str] | None = None) -> int:
         print(text)
         return 0
     q = args.quick
-    size = {"cases": args.cases if args.cases is not None else (2 if q else 10),
-            "seeds": args.seeds if args.seeds is not None else (1 if q else 2),
-            "zywiec_seeds": args.zywiec_seeds if args.zywiec_seeds is not None else (3 if q else 30),
-            "kongsvegen_seeds": args.kongsvegen_seeds if args.kongsvegen_seeds is not None else (2 if q else 10),
-            "lpp_seeds": args.lpp_seeds if args.lpp_seeds is not None else (1 if q else 5),
-            "e2e_seeds": args.e2e_seeds if args.e2e_seeds is not None else (0 if q else 2)}
+    given = {k: getattr(args, k) for k in FULL_SIZE}
+    size = {k: v if v is not None else (QUICK_SIZE if q else FULL_SIZE)[k] for k, v in given.items()}
     if any(v < 0 for v in size.values()):
         ap.error(f"run sizes must be >= 0, got {size}")
 
@@ -625,6 +687,11 @@ def main(argv: list[str] | None = None) -> int:
                                  rule_sets)
     else:
         rep["skipped"]["gpp"] = "--cases 0 or --seeds 0"
+    if size["everest_cases"] and size["seeds"] and "thesis" in rule_sets:
+        rep["gpp_everest"] = section_gpp(None, list(range(1, size["everest_cases"] + 1)),
+                                         size["seeds"], log, ("thesis",), GPP_SCENARIOS["gpp_everest"])
+    else:
+        rep["skipped"]["gpp_everest"] = "--everest-cases 0, --seeds 0 or --rules ours"
     if size["lpp_seeds"]:
         if tile is None:
             rep["skipped"]["lpp"] = f"the SRTM tile N49E019.hgt is not in {d}"
@@ -649,7 +716,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         rep["skipped"]["e2e"] = ("SIL runs take 45-180 s of wall each (the --quick mode makes "
                                  "none); run with --e2e-seeds N")
+    cuts = [] if q else [f"{k} {size[k]} (the thesis: {THESIS_SIZE[k]})" for k in FULL_CUTS
+                         if size[k] == FULL_SIZE[k]]
     rep["meta"] = {"quick": q, "rules": list(rule_sets), "size": ", ".join(f"{k} {v}" for k, v in size.items()),
+                   "cuts": "; ".join(cuts),
                    "sizes": size, "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                    "commit": commit(), "load_start": load0, "load_end": load_average(),
                    "wall_s": time.monotonic() - t0, "terrain_tile": str(tile) if tile else None}

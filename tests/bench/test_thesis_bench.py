@@ -26,14 +26,15 @@ def thesis() -> object:
 def test_nothing_measured_is_printed_as_not_measured(thesis: object, tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
     doc = tmp_path / "cmp.md"
-    args = ["--quick", "--cases", "0", "--lpp-seeds", "0", "--zywiec-seeds", "0",
-            "--kongsvegen-seeds", "0", "--json", "--doc", str(doc)]
+    args = ["--quick", "--cases", "0", "--everest-cases", "0", "--lpp-seeds", "0",
+            "--zywiec-seeds", "0", "--kongsvegen-seeds", "0", "--json", "--doc", str(doc)]
     assert thesis.main(args) == 0                                  # type: ignore[attr-defined]
     rep = json.loads(capsys.readouterr().out)
-    assert set(rep["skipped"]) == {"gpp", "lpp", "zywiec", "kongsvegen", "e2e"}
+    assert set(rep["skipped"]) == {"gpp", "gpp_everest", "lpp", "zywiec", "kongsvegen", "e2e"}
     text = doc.read_text()
     for tab in ("5.10", "5.16", "5.25", "5.28", "5.19", "5.29"):
         assert f"Tab. {tab}" in text
+    assert "Everest rows not measured" in text
     assert text.count("not measured") >= 5
     assert "load average" in text and "Run size" in text          # the run is stated
     assert "24/30" in text and "19 of 30" in text                  # the thesis's columns
