@@ -130,7 +130,7 @@ GPP_METRICS = ("ct_s", "cfe", "cost", "len_m", "smoo", "npts", "eee_kwh", "ncol"
 #: Run sizes (argparse dest -> runs). ``--quick`` stays under 10 minutes; the full run is cut to
 #: fit an hour on the shared 2-core machine (measured: see the module doc), which the report
 #: states next to the thesis's own sizes (`FULL_CUTS`).
-QUICK_SIZE = {"cases": 2, "seeds": 1, "everest_cases": 1, "zywiec_seeds": 3, "kongsvegen_seeds": 2,
+QUICK_SIZE = {"cases": 2, "seeds": 1, "everest_cases": 1, "zywiec_seeds": 3, "kongsvegen_seeds": 1,
               "lpp_seeds": 1, "e2e_seeds": 0}
 FULL_SIZE = {"cases": 10, "seeds": 1, "everest_cases": 10, "zywiec_seeds": 30,
              "kongsvegen_seeds": 5, "lpp_seeds": 3, "e2e_seeds": 1}
