@@ -211,8 +211,13 @@ def kill_in_states(rig: FaultRig, mon: Monitor, problems: list[str]) -> tuple[fl
                 problems.append(f"{state}: {on_disk} on disk after {request!r} was acknowledged")
                 return
             s0 = rig.status()
-        else:
+        else:       # killed once the state is on disk (a transition is persisted within ms)
             s0 = rig.wait(lambda s: s.state == state, 30, state)
+            try:
+                wait_until(lambda: rig.durable_state() == state, 5, f"{state} on disk")
+            except AssertionError:
+                problems.append(f"{state}: not on disk 5 s after it was published ({rig.durable_state()} there)")
+                return
         want = expect or (lambda s: s.state == s0.state and s.plan_id == s0.plan_id and s.mission_id == s0.mission_id)
         try:        # a planning state's restored status is at once replaced by the planning itself
             times[state] = restart_and_wait(rig, mon, lambda s: want(s) and (bool(request) or s.reason.startswith(
