@@ -320,9 +320,15 @@ def parse_config(data: Any, base_dir: Path, source: Path | None = None) -> Onboa
         raise ConfigError(f"log.level: {lg.get('level')!r} is not one of {', '.join(_LEVELS)}")
 
     spacing = float(planner.lpp_config().waypoint_spacing_m)
+    faults = _faults(r, top.get("faults", {}))
+    clock_hz = min(mav.stream_rate_hz, 2.0)         # the autopilot clock's rate (ATTITUDE) when asked
+    if clock_hz > 0 and 0 < faults.frozen_after_s < 3.0 / clock_hz:
+        raise ConfigError(f"faults.frozen_telemetry.after_s: {faults.frozen_after_s:g} s is under three periods of "
+                          f"the autopilot clock the daemon asks for ({clock_hz:g} Hz, mavlink.stream_rate_hz): "
+                          f"at least {3.0 / clock_hz:g} s, or 0 (off)")
     return OnboardConfig(vid, mav, zen, grace_s, sec, cache_dir, home, planner, rate, bundle, level, source,
                          presence, hb_timeout, limits, test_config, _autopilot(r, top.get("autopilot", {}), spacing),
-                         _faults(r, top.get("faults", {})))
+                         faults)
 
 
 def _autopilot(r: _Reader, d: Any, spacing_m: float) -> ParamPolicy:

@@ -55,6 +55,7 @@ def test_valid_config(tmp_path) -> None:
     ({"mavlink__url": "http://x"}, "mavlink.url"),
     ({"mavlink__stream_rate_hz": -1}, "mavlink.stream_rate_hz"),
     ({"mavlink__stream_rate_hz": 500}, "mavlink.stream_rate_hz"),
+    ({"faults": {"frozen_telemetry": {"after_s": 1.0}}}, "faults.frozen_telemetry.after_s"),
     ({"zenoh__listen": ["127.0.0.1:7501"]}, "zenoh.listen[0]"),
     ({"zenoh__lease_ms": 10}, "zenoh.lease_ms"),
     ({"link__grace_s": -1}, "link.grace_s"),
